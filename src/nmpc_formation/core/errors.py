@@ -1,0 +1,17 @@
+"""Errors of the core library: one class per concern, each message names what and where."""
+
+from __future__ import annotations
+
+__all__ = ["FormationError", "ScenarioError", "MeasurementError"]
+
+
+class FormationError(Exception):
+    """Base class of every error the core raises on purpose."""
+
+
+class ScenarioError(FormationError, ValueError):
+    """A scenario or parameter file is invalid; the message names the key, the value and what is allowed."""
+
+
+class MeasurementError(FormationError, ValueError):
+    """A measurement or intent is unusable (NaN, out of range, wrong shape); the message says which field."""

@@ -1,0 +1,313 @@
+"""Compiled (numba) kernels of the NMPCF prediction model: Euler rollout, cost, adjoint gradient, solver loop.
+
+Prediction state, per follower (the paper's Eq. 8 plus the extra states Eq. 8 needs):
+
+* ``own`` shape (2,): follower speed V_F [m/s] and flight path angle gamma_F [rad].
+* ``oth`` shape (M, 6): per other vehicle m (index 0 is the leader)
+  [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s), V_m (m/s), gamma_m (rad)].
+* ``acc`` shape (N, M, 2): assumed tangential/normal acceleration of every other vehicle over
+  the horizon [m/s^2] (intent, estimate held constant, or zero).
+* ``u`` shape (N, 2): the follower's tangential/normal acceleration [m/s^2].
+
+``params`` is a float64 vector, indices given by the ``P_*`` constants below.
+Every function here is pure and allocation-light; the Python API lives in ``solver.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+P_DT = 0
+P_RHO_D = 1
+P_THETA_D = 2
+P_W_RHO = 3
+P_W_THETA = 4
+P_R1 = 5
+P_R2 = 6
+P_MU = 7
+P_RC = 8
+P_UMAX = 9
+P_VMIN = 10
+P_RHOMIN = 11
+N_PARAMS = 12
+
+STATUS_CONVERGED = 0
+STATUS_MAX_ITER = 1
+STATUS_STEP_TOO_SMALL = 2
+
+METHOD_GRADIENT = 0  # the paper's iteration (Sec. 2.3): fixed step, shrink on failure
+METHOD_BB = 1  # projected gradient with Barzilai-Borwein step, monotone backtracking
+
+_CACHE = True
+
+
+@njit(cache=_CACHE, fastmath=False)
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to (-pi, pi] [rad]."""
+    return a - 2.0 * math.pi * math.floor((a + math.pi) / (2.0 * math.pi))
+
+
+@njit(cache=_CACHE)
+def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
+    """Euler rollout (Eq. 12) of the relative dynamics (Eq. 8) into own_tr (N+1,2), oth_tr (N+1,M,6)."""
+    n = u.shape[0]
+    m_count = oth0.shape[0]
+    dt = params[P_DT]
+    vmin = params[P_VMIN]
+    rhomin = params[P_RHOMIN]
+    own_tr[0, 0] = own0[0]
+    own_tr[0, 1] = own0[1]
+    for m in range(m_count):
+        for s in range(6):
+            oth_tr[0, m, s] = oth0[m, s]
+    for i in range(n):
+        vf = own_tr[i, 0]
+        gf = own_tr[i, 1]
+        u1 = u[i, 0]
+        u2 = u[i, 1]
+        for m in range(m_count):
+            rho = oth_tr[i, m, 0]
+            lam = oth_tr[i, m, 1]
+            rd = oth_tr[i, m, 2]
+            ld = oth_tr[i, m, 3]
+            vm = oth_tr[i, m, 4]
+            gm = oth_tr[i, m, 5]
+            at = acc[i, m, 0]
+            an = acc[i, m, 1]
+            ca = math.cos(gm - lam)
+            sa = math.sin(gm - lam)
+            cb = math.cos(gf - lam)
+            sb = math.sin(gf - lam)
+            rr = max(rho, rhomin)
+            f3 = rho * ld * ld + at * ca - an * sa - u1 * cb + u2 * sb
+            f4 = (-2.0 * rd * ld + at * sa + an * ca - u1 * sb - u2 * cb) / rr
+            oth_tr[i + 1, m, 0] = rho + dt * rd
+            oth_tr[i + 1, m, 1] = lam + dt * ld
+            oth_tr[i + 1, m, 2] = rd + dt * f3
+            oth_tr[i + 1, m, 3] = ld + dt * f4
+            oth_tr[i + 1, m, 4] = vm + dt * at
+            oth_tr[i + 1, m, 5] = gm + dt * an / max(vm, vmin)
+        own_tr[i + 1, 0] = vf + dt * u1
+        own_tr[i + 1, 1] = gf + dt * u2 / max(vf, vmin)
+
+
+@njit(cache=_CACHE)
+def cost_of(u, oth_tr, params) -> float:
+    """J of Eq. 19 for a rolled-out trajectory: terminal cost + control cost + collision penalty."""
+    n = u.shape[0]
+    m_count = oth_tr.shape[1]
+    r1 = params[P_R1]
+    r2 = params[P_R2]
+    mu = params[P_MU]
+    rc = params[P_RC]
+    j = 0.0
+    for i in range(n):
+        j += 0.5 * (r1 * u[i, 0] * u[i, 0] + r2 * u[i, 1] * u[i, 1])
+    for i in range(1, n + 1):
+        for m in range(m_count):
+            s = rc - oth_tr[i, m, 0]
+            if s > 0.0:
+                j += mu * s * s
+    e_rho = params[P_RHO_D] - oth_tr[n, 0, 0]
+    e_th = wrap_angle(params[P_THETA_D] - (oth_tr[n, 0, 5] - oth_tr[n, 0, 1]))
+    j += 0.5 * (params[P_W_RHO] * e_rho * e_rho + params[P_W_THETA] * e_th * e_th)
+    return j
+
+
+@njit(cache=_CACHE)
+def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
+    """Adjoint gradient dJ/du (Eq. 25-28) into grad (N,2); lam_* are (2,) and (M,6) work arrays."""
+    n = u.shape[0]
+    m_count = oth_tr.shape[1]
+    dt = params[P_DT]
+    vmin = params[P_VMIN]
+    rhomin = params[P_RHOMIN]
+    mu = params[P_MU]
+    rc = params[P_RC]
+    # Terminal multiplier, Eq. 25 (plus the collision penalty at the terminal state).
+    for m in range(m_count):
+        for s in range(6):
+            lam_oth[m, s] = 0.0
+    lam_own[0] = 0.0
+    lam_own[1] = 0.0
+    e_rho = params[P_RHO_D] - oth_tr[n, 0, 0]
+    e_th = wrap_angle(params[P_THETA_D] - (oth_tr[n, 0, 5] - oth_tr[n, 0, 1]))
+    lam_oth[0, 0] = -params[P_W_RHO] * e_rho
+    lam_oth[0, 1] = params[P_W_THETA] * e_th
+    lam_oth[0, 5] = -params[P_W_THETA] * e_th
+    for m in range(m_count):
+        s = rc - oth_tr[n, m, 0]
+        if s > 0.0:
+            lam_oth[m, 0] += -2.0 * mu * s
+    # Backward sweep, Eq. 26; lam currently holds lambda(i+1).
+    for i in range(n - 1, -1, -1):
+        vf = own_tr[i, 0]
+        gf = own_tr[i, 1]
+        u1 = u[i, 0]
+        u2 = u[i, 1]
+        g1 = params[P_R1] * u1
+        g2 = params[P_R2] * u2
+        new_own0 = lam_own[0]
+        new_own1 = lam_own[1]
+        vfc = max(vf, vmin)
+        # own-state rows of df/du and df/dx
+        g1 += lam_own[0] * dt
+        g2 += lam_own[1] * dt / vfc
+        if vf > vmin:
+            new_own0 += lam_own[1] * dt * (-u2 / (vf * vf))
+        for m in range(m_count):
+            rho = oth_tr[i, m, 0]
+            lm = oth_tr[i, m, 1]
+            rd = oth_tr[i, m, 2]
+            ld = oth_tr[i, m, 3]
+            vm = oth_tr[i, m, 4]
+            gm = oth_tr[i, m, 5]
+            at = acc[i, m, 0]
+            an = acc[i, m, 1]
+            ca = math.cos(gm - lm)
+            sa = math.sin(gm - lm)
+            cb = math.cos(gf - lm)
+            sb = math.sin(gf - lm)
+            l0 = lam_oth[m, 0]
+            l1 = lam_oth[m, 1]
+            l2 = lam_oth[m, 2]
+            l3 = lam_oth[m, 3]
+            l4 = lam_oth[m, 4]
+            l5 = lam_oth[m, 5]
+            clamped = rho <= rhomin
+            rr = max(rho, rhomin)
+            num = -2.0 * rd * ld + at * sa + an * ca - u1 * sb - u2 * cb
+            # partials of f3 = rho*ld^2 + at*ca - an*sa - u1*cb + u2*sb
+            d3_rho = ld * ld
+            d3_lam = num + 2.0 * rd * ld
+            d3_ld = 2.0 * rho * ld
+            d3_gm = -at * sa - an * ca
+            d3_gf = u1 * sb + u2 * cb
+            # partials of f4 = num / rr
+            d4_rho = 0.0 if clamped else -num / (rr * rr)
+            d4_lam = (-at * ca + an * sa + u1 * cb - u2 * sb) / rr
+            d4_rd = -2.0 * ld / rr
+            d4_ld = -2.0 * rd / rr
+            d4_gm = (at * ca - an * sa) / rr
+            d4_gf = (-u1 * cb + u2 * sb) / rr
+            # lambda(i) = lambda(i+1) (I + dt dfc/dx)
+            lam_oth[m, 0] = l0 + dt * (l2 * d3_rho + l3 * d4_rho)
+            lam_oth[m, 1] = l1 + dt * (l2 * d3_lam + l3 * d4_lam)
+            lam_oth[m, 2] = l2 + dt * (l0 + l3 * d4_rd)
+            lam_oth[m, 3] = l3 + dt * (l1 + l2 * d3_ld + l3 * d4_ld)
+            d5_vm = 0.0 if vm <= vmin else -an / (vm * vm)
+            lam_oth[m, 4] = l4 + dt * (l5 * d5_vm)
+            lam_oth[m, 5] = l5 + dt * (l2 * d3_gm + l3 * d4_gm)
+            new_own1 += dt * (l2 * d3_gf + l3 * d4_gf)
+            # dH/du, Eq. 28
+            g1 += dt * (l2 * (-cb) + l3 * (-sb / rr))
+            g2 += dt * (l2 * sb + l3 * (-cb / rr))
+            # collision penalty at x(i), i >= 1 (x(0) does not depend on u)
+            if i >= 1:
+                s = rc - rho
+                if s > 0.0:
+                    lam_oth[m, 0] += -2.0 * mu * s
+        lam_own[0] = new_own0
+        lam_own[1] = new_own1
+        grad[i, 0] = g1
+        grad[i, 1] = g2
+
+
+@njit(cache=_CACHE)
+def _project(u, umax):
+    """Saturation of Eq. 21-22, in place."""
+    n = u.shape[0]
+    for i in range(n):
+        for c in range(2):
+            if u[i, c] > umax:
+                u[i, c] = umax
+            elif u[i, c] < -umax:
+                u[i, c] = -umax
+
+
+@njit(cache=_CACHE)
+def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_tr, oth_tr):
+    """Minimise J over u (N,2) in place from the warm start u; returns (J, iterations, status, final step).
+
+    ``method`` METHOD_GRADIENT is the paper's loop (step Delta kept, halved when J would grow);
+    METHOD_BB uses the Barzilai-Borwein step with the same accept-only-if-J-decreases rule.
+    Stops when |dJ| <= tol * (1 + |J|) or after max_iter gradient evaluations.
+    """
+    n = u.shape[0]
+    m_count = oth0.shape[0]
+    umax = params[P_UMAX]
+    grad = np.empty((n, 2))
+    grad_old = np.empty((n, 2))
+    u_old = np.empty((n, 2))
+    u_try = np.empty((n, 2))
+    lam_own = np.empty(2)
+    lam_oth = np.empty((m_count, 6))
+    own_try = np.empty_like(own_tr)
+    oth_try = np.empty_like(oth_tr)
+    _project(u, umax)
+    rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
+    j = cost_of(u, oth_tr, params)
+    gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
+    step = step0
+    status = STATUS_MAX_ITER
+    it = 0
+    while it < max_iter:
+        it += 1
+        accepted = False
+        for _ in range(40):
+            for i in range(n):
+                u_try[i, 0] = u[i, 0] - step * grad[i, 0]
+                u_try[i, 1] = u[i, 1] - step * grad[i, 1]
+            _project(u_try, umax)
+            rollout(own0, oth0, acc, u_try, params, own_try, oth_try)
+            j_try = cost_of(u_try, oth_try, params)
+            if j_try < j:
+                accepted = True
+                break
+            step *= 0.5
+        if not accepted:
+            status = STATUS_STEP_TOO_SMALL
+            break
+        dj = j - j_try
+        u_old[:, :] = u
+        grad_old[:, :] = grad
+        u[:, :] = u_try
+        own_tr[:, :] = own_try
+        oth_tr[:, :, :] = oth_try
+        j = j_try
+        gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
+        if dj <= tol * (1.0 + abs(j)):
+            status = STATUS_CONVERGED
+            break
+        if method == METHOD_BB:
+            ss = 0.0
+            sy = 0.0
+            for i in range(n):
+                for c in range(2):
+                    s_ = u[i, c] - u_old[i, c]
+                    y_ = grad[i, c] - grad_old[i, c]
+                    ss += s_ * s_
+                    sy += s_ * y_
+            if sy > 0.0:
+                step = min(max(ss / sy, 1e-3 * step0), 1e3 * step0)
+            else:
+                step = step0
+    return j, it, status, step
+
+
+@njit(cache=_CACHE)
+def cost_and_gradient(own0, oth0, acc, u, params, grad):
+    """J(u) and dJ/du (into grad) for a given u (N,2); used by tests and benchmarks."""
+    n = u.shape[0]
+    m_count = oth0.shape[0]
+    own_tr = np.empty((n + 1, 2))
+    oth_tr = np.empty((n + 1, m_count, 6))
+    lam_own = np.empty(2)
+    lam_oth = np.empty((m_count, 6))
+    rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
+    j = cost_of(u, oth_tr, params)
+    gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
+    return j

@@ -1,0 +1,81 @@
+"""Per-mission metrics (Table 4 and more) from a run's states and commands, and their table."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .dynamics import slot_position
+from .scenario import Scenario
+
+__all__ = ["mission_metrics", "format_table", "min_pair_distance"]
+
+
+def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(K, V) distance [m] from each vehicle to its nearest other vehicle, from states (K, V, 4)."""
+    d = np.linalg.norm(states[:, :, None, :2] - states[:, None, :, :2], axis=-1)
+    v = states.shape[1]
+    d[:, np.arange(v), np.arange(v)] = np.inf
+    return d.min(axis=2)
+
+
+def mission_metrics(sc: Scenario, states: NDArray[np.float64], commands: NDArray[np.float64],
+                    iterations: NDArray[np.int64] | None = None,
+                    solve_time: NDArray[np.float64] | None = None) -> list[dict[str, Any]]:
+    """Metrics per mission and follower; states (K+1, V, 4), commands (K, V, 2), solver stats (K, F).
+
+    terminal_range_error_m is |rho - rho_d| at the mission's end (Table 4's "terminal distance"),
+    terminal_slot_error_m the distance to the slot point, min_distance_m the smallest distance to
+    any other vehicle over the mission, max_abs_u_mps2 the largest |u_i| commanded in it.
+    """
+    dt = sc.controller.dt
+    dist = min_pair_distance(states)
+    out = []
+    for m in sc.missions:
+        ks, ke = int(round(m.start / dt)), int(round(m.end / dt))
+        ke = min(ke, states.shape[0] - 1)
+        lead = states[ke, 0]
+        fol: dict[str, Any] = {}
+        for i, f in enumerate(sc.followers, start=1):
+            rho_d, theta_d = m.slots[f.name]
+            rho = float(np.hypot(*(lead[:2] - states[ke, i, :2])))
+            slot = slot_position(lead, rho_d, theta_d)
+            entry: dict[str, Any] = {
+                "terminal_range_error_m": abs(rho - rho_d),
+                "terminal_slot_error_m": float(np.hypot(*(states[ke, i, :2] - slot))),
+                "min_distance_m": float(dist[ks:ke + 1, i].min()),
+                "max_abs_u_mps2": float(np.abs(commands[ks:ke, i]).max()) if ke > ks else 0.0,
+            }
+            if iterations is not None and ke > ks:
+                it = iterations[ks:ke, i - 1]
+                entry["iterations_mean"] = float(it.mean())
+                entry["iterations_max"] = int(it.max())
+            if solve_time is not None and ke > ks:
+                st = solve_time[ks:ke, i - 1] * 1e3
+                entry["solve_time_median_ms"] = float(np.median(st))
+                entry["solve_time_max_ms"] = float(st.max())
+            fol[f.name] = entry
+        out.append({"name": m.name, "start_s": m.start, "end_s": m.end,
+                    "team_min_distance_m": float(dist[ks:ke + 1].min()), "followers": fol})
+    return out
+
+
+def format_table(sc: Scenario, missions: list[dict[str, Any]], mode: str) -> str:
+    """Plain-text table of ours beside the scenario's reference values (Table 4) for ``mode``."""
+    ref = sc.reference.get(mode, {}) if isinstance(sc.reference, dict) else {}
+    lines = [f"mode {mode}  (dt = {sc.controller.dt} s, horizon = {sc.controller.horizon} steps"
+             f" = {sc.controller.horizon * sc.controller.dt:g} s)",
+             f"{'mission':<8}{'follower':<9}{'|rho-rho_d| (m)':>16}{'paper':>8}{'slot err (m)':>14}"
+             f"{'min dist (m)':>14}{'paper':>8}{'max|u| (m/s2)':>15}"]
+    for m in missions:
+        for f, e in m["followers"].items():
+            r = ref.get(m["name"], {}).get(f, {}) if isinstance(ref, dict) else {}
+            pr = r.get("terminal_distance_m")
+            pm = r.get("min_distance_m")
+            lines.append(f"{m['name']:<8}{f:<9}{e['terminal_range_error_m']:>16.2f}"
+                         f"{(f'{pr:.2f}' if pr is not None else '-'):>8}{e['terminal_slot_error_m']:>14.2f}"
+                         f"{e['min_distance_m']:>14.2f}{(f'{pm:.2f}' if pm is not None else '-'):>8}"
+                         f"{e['max_abs_u_mps2']:>15.2f}")
+    return "\n".join(lines)

@@ -1,0 +1,299 @@
+"""Scenario files (YAML): vehicles, leader profile, missions, controller and sensor settings, validated.
+
+Every invalid entry is refused with one ``ScenarioError`` naming the file, the key path, the value
+and what is allowed. The schema is documented in ``config/scenarios/README.md``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+
+from .dynamics import state_from_velocity
+from .errors import ScenarioError
+from .profiles import AccelProfile, AxisProfile, Constant, DampedSine, PiecewiseConstant
+from .solver import SolverSettings
+
+__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "load_scenario", "parse_scenario", "G"]
+
+G = 9.81
+"""Gravity [m/s^2], as the paper gives it."""
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    name: str
+    initial: NDArray[np.float64] = field(compare=False)
+    """(4,) [X (m), Y (m), V (m/s), gamma (rad)]."""
+
+
+@dataclass(frozen=True)
+class Mission:
+    name: str
+    start: float
+    end: float
+    slots: dict[str, tuple[float, float]]
+    """follower -> (rho_d [m], theta_d [rad]) in the leader frame (Table 1)."""
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    range_noise: float = 0.0
+    """1-sigma range noise [m]."""
+    los_noise: float = 0.0
+    """1-sigma LOS angle noise [rad]."""
+    dropout: float = 0.0
+    """Probability that one measurement (one follower, one other vehicle, one step) is lost."""
+    rates: str = "measured"
+    """'measured': rho_dot, lambda_dot come from the sensor (ideal); 'estimated': onboard filter."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    duration: float
+    leader: Vehicle
+    leader_profile: AccelProfile
+    followers: tuple[Vehicle, ...]
+    missions: tuple[Mission, ...]
+    controller: SolverSettings
+    sensors: SensorModel
+    seed: int = 0
+    comm_failure_at: float | None = None
+    """Time [s] from which no intent is delivered (None: never)."""
+    truth_substeps: int = 1
+    reference: dict[str, Any] = field(default_factory=dict, compare=False)
+    """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
+    source: str = "<memory>"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """All vehicle names, leader first."""
+        return (self.leader.name,) + tuple(f.name for f in self.followers)
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration / self.controller.dt))
+
+    def mission_at(self, t: float) -> Mission:
+        """The mission active at time t [s] (the last one stays active past its end)."""
+        for m in self.missions:
+            if m.start <= t < m.end:
+                return m
+        return self.missions[-1] if t >= self.missions[-1].end else self.missions[0]
+
+
+class _Node:
+    """A mapping being read: pops known keys, then refuses whatever is left."""
+
+    def __init__(self, data: Any, path: str, src: str) -> None:
+        self.path, self.src = path, src
+        if not isinstance(data, dict):
+            self.fail(path or "<top>", data, "a mapping of keys")
+        self.data = dict(data)
+
+    def fail(self, key: str, value: Any, allowed: str) -> None:
+        msg = f"scenario {self.src}: key '{key}' = {value!r}: must be {allowed}"
+        raise ScenarioError(msg)
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def get(self, name: str, conv: Callable[[Any], Any], allowed: str, default: Any = ..., check: Callable[[Any], bool] | None = None) -> Any:
+        if name not in self.data:
+            if default is ...:
+                msg = f"scenario {self.src}: key '{self.key(name)}' is missing: it must be {allowed}"
+                raise ScenarioError(msg)
+            return default
+        raw = self.data.pop(name)
+        try:
+            value = conv(raw)
+        except (TypeError, ValueError):
+            self.fail(self.key(name), raw, allowed)
+        if check is not None and not check(value):
+            self.fail(self.key(name), raw, allowed)
+        return value
+
+    def child(self, name: str, default: Any = ...) -> _Node:
+        if name not in self.data and default is not ...:
+            return _Node(default, self.key(name), self.src)
+        if name not in self.data:
+            msg = f"scenario {self.src}: key '{self.key(name)}' is missing"
+            raise ScenarioError(msg)
+        return _Node(self.data.pop(name), self.key(name), self.src)
+
+    def done(self, allowed: tuple[str, ...]) -> None:
+        if self.data:
+            extra = sorted(self.data)[0]
+            msg = (f"scenario {self.src}: unknown key '{self.key(str(extra))}' (allowed here: "
+                   f"{', '.join(allowed)})")
+            raise ScenarioError(msg)
+
+
+def _num(x: Any) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float)):
+        raise TypeError
+    v = float(x)
+    if math.isnan(v):
+        raise ValueError
+    return v
+
+
+def _int(x: Any) -> int:
+    if isinstance(x, bool) or not isinstance(x, int):
+        raise TypeError
+    return int(x)
+
+
+def _finite(v: float) -> bool:
+    return math.isfinite(v)
+
+
+def _axis(node: _Node) -> AxisProfile:
+    kind = node.get("type", str, "one of constant, damped_sine, piecewise_constant",
+                    check=lambda s: s in ("constant", "damped_sine", "piecewise_constant"))
+    if kind == "constant":
+        prof: AxisProfile = Constant(node.get("value", _num, "a finite number (m/s^2)", check=_finite))
+        node.done(("type", "value"))
+    elif kind == "damped_sine":
+        prof = DampedSine(
+            c=node.get("c", _num, "a finite number (m/s^2)", 0.0, _finite),
+            amplitude=node.get("amplitude", _num, "a finite number (m/s^2)", 0.0, _finite),
+            tau=node.get("tau_s", _num, "a number > 0 (s), .inf for no decay", math.inf, lambda v: v > 0),
+            omega=node.get("omega_radps", _num, "a finite number (rad/s)", 1.0, _finite),
+            phi=node.get("phi_rad", _num, "a finite number (rad)", 0.0, _finite))
+        node.done(("type", "c", "amplitude", "tau_s", "omega_radps", "phi_rad"))
+    else:
+        times = node.get("times_s", lambda v: tuple(_num(x) for x in v), "a list of increasing times from 0 (s)",
+                         check=lambda v: len(v) >= 1 and v[0] == 0 and all(b > a for a, b in zip(v, v[1:])))
+        values = node.get("values", lambda v: tuple(_num(x) for x in v), "a list of finite numbers, one per time",
+                          check=lambda v: len(v) == len(times) and all(map(_finite, v)))
+        prof = PiecewiseConstant(times, values)
+        node.done(("type", "times_s", "values"))
+    return prof
+
+
+def _initial(node: _Node, name: str) -> NDArray[np.float64]:
+    v = node.get(name, lambda x: [_num(e) for e in x], "a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed > 0",
+                 check=lambda x: len(x) == 4 and all(map(_finite, x)) and math.hypot(x[0], x[1]) > 0)
+    return state_from_velocity(*v)
+
+
+def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
+    """Validate a scenario mapping (as loaded from YAML) into a ``Scenario``."""
+    top = _Node(data, "", source)
+    name = top.get("name", str, "a string", "scenario")
+    _ = top.get("description", str, "a string", "")
+    duration = top.get("duration_s", _num, "a number > 0 (s)", check=lambda v: 0 < v < math.inf)
+    seed = top.get("seed", _int, "an integer >= 0", 0, lambda v: v >= 0)
+
+    ln = top.child("leader")
+    leader_name = ln.get("name", str, "a string", "leader")
+    leader = Vehicle(leader_name, _initial(ln, "initial"))
+    an = ln.child("acceleration")
+    profile = AccelProfile(_axis(an.child("tangential")), _axis(an.child("normal")))
+    an.done(("tangential", "normal"))
+    ln.done(("name", "initial", "acceleration"))
+
+    fn = top.child("followers")
+    if not fn.data:
+        fn.fail("followers", {}, "a mapping of at least one follower name to its settings")
+    followers = []
+    for fname in list(fn.data):
+        f = fn.child(fname)
+        if fname == leader_name:
+            f.fail(f.path, fname, "a name different from the leader's")
+        followers.append(Vehicle(str(fname), _initial(f, "initial")))
+        f.done(("initial",))
+    fnames = {f.name for f in followers}
+
+    cn = top.child("controller", {})
+    u_max = cn.get("u_max_g", _num, "a number > 0 (multiples of g = 9.81 m/s^2)", 2.0, lambda v: 0 < v < math.inf) * G
+    p0 = cn.get("p0_diag", lambda v: tuple(_num(x) for x in v), "two numbers >= 0 [rho weight, theta weight]",
+                (1.0, 5000.0), lambda v: len(v) == 2 and all(x >= 0 and _finite(x) for x in v))
+    method = cn.get("method", str, "'gradient' (the paper's) or 'bb' (Barzilai-Borwein)", "bb",
+                    lambda v: v in ("gradient", "bb"))
+    controller = SolverSettings(
+        dt=cn.get("dt_s", _num, "a number > 0 (s)", 0.1, lambda v: 0 < v < math.inf),
+        horizon=cn.get("horizon_steps", _int, "an integer >= 1", 50, lambda v: v >= 1),
+        u_max=u_max, p0_diag=p0,  # type: ignore[arg-type]
+        collision_radius=cn.get("collision_radius_m", _num, "a number >= 0 (m)", 30.0, lambda v: 0 <= v < math.inf),
+        mu=cn.get("mu", _num, "a number >= 0", 1.0e4, lambda v: 0 <= v < math.inf),
+        tol=cn.get("tolerance", _num, "a number > 0", 1.0e-7, lambda v: 0 < v < 1),
+        max_iter=cn.get("max_iterations", _int, "an integer >= 1", 200, lambda v: v >= 1),
+        method=method)
+    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "mu", "tolerance",
+             "max_iterations", "method"))
+    if abs(duration / controller.dt - round(duration / controller.dt)) > 1e-6:
+        top.fail("duration_s", duration, f"a whole number of sampling times (controller.dt_s = {controller.dt})")
+
+    sn = top.child("sensors", {})
+    sensors = SensorModel(
+        range_noise=sn.get("range_noise_m", _num, "a number >= 0 (m)", 0.0, lambda v: 0 <= v < math.inf),
+        los_noise=math.radians(sn.get("los_noise_deg", _num, "a number >= 0 (deg)", 0.0, lambda v: 0 <= v < 180)),
+        dropout=sn.get("dropout_probability", _num, "a number in [0, 1)", 0.0, lambda v: 0 <= v < 1),
+        rates=sn.get("rates", str, "'measured' or 'estimated'", "measured", lambda v: v in ("measured", "estimated")))
+    sn.done(("range_noise_m", "los_noise_deg", "dropout_probability", "rates"))
+
+    comm = top.child("communication", {})
+    failure = comm.get("failure_at_s", lambda v: None if v is None else _num(v), "a time >= 0 (s) or null", None,
+                       lambda v: v is None or v >= 0)
+    comm.done(("failure_at_s",))
+
+    mn = top.get("missions", list, "a list of missions", check=lambda v: len(v) >= 1)
+    missions = []
+    prev_end = 0.0
+    for i, raw in enumerate(mn):
+        m = _Node(raw, f"missions[{i}]", source)
+        mname = m.get("name", str, "a string", f"M{i + 1}")
+        start = m.get("start_s", _num, f"the previous mission's end ({prev_end} s)", check=lambda v: v == prev_end)
+        end = m.get("end_s", _num, f"a time > start_s and <= duration_s ({duration} s)",
+                    check=lambda v: start < v <= duration + 1e-9)
+        sl = m.child("slots")
+        slots = {}
+        for fname in list(sl.data):
+            if fname not in fnames:
+                sl.fail(sl.key(str(fname)), fname, f"one of the followers {sorted(fnames)}")
+            s = sl.child(fname)
+            slots[str(fname)] = (s.get("rho_d_m", _num, "a number > 0 (m)", check=lambda v: 0 < v < math.inf),
+                                 math.radians(s.get("theta_d_deg", _num, "an angle in [-180, 180] (deg)",
+                                                    check=lambda v: -180 <= v <= 180)))
+            s.done(("rho_d_m", "theta_d_deg"))
+        for fname in sorted(fnames - set(slots)):
+            sl.fail(sl.key(fname), None, "a slot {rho_d_m, theta_d_deg}: every follower needs one in every mission")
+        m.done(("name", "start_s", "end_s", "slots"))
+        missions.append(Mission(mname, start, end, slots))
+        prev_end = end
+    if abs(prev_end - duration) > 1e-9:
+        top.fail(f"missions[{len(mn) - 1}].end_s", prev_end, f"equal to duration_s ({duration} s)")
+    substeps = top.get("truth_substeps", _int, "an integer >= 1", 1, lambda v: v >= 1)
+    reference = top.get("reference", dict, "a mapping mode -> mission -> follower -> metrics", {})
+    top.done(("name", "description", "duration_s", "seed", "leader", "followers", "controller", "sensors",
+              "communication", "missions", "truth_substeps", "reference"))
+    return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
+                    missions=tuple(missions), controller=controller, sensors=sensors, seed=seed,
+                    comm_failure_at=failure, truth_substeps=substeps, reference=reference, source=source)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario YAML file; raises ScenarioError with a one-line message."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        msg = f"scenario {p}: cannot be read ({exc.strerror or exc})"
+        raise ScenarioError(msg) from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}" if mark is not None else ""
+        msg = f"scenario {p}: not valid YAML{where}"
+        raise ScenarioError(msg) from None
+    return parse_scenario(data, str(p))

@@ -1,0 +1,117 @@
+"""In-process lockstep simulator: the whole team, every follower's NMPC, the truth; deterministic."""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .follower import MODES, FollowerConfig, FollowerController, Intent
+from .scenario import Scenario
+from .world import LeaderGuidance, SensorEmulator, TeamTruth
+
+__all__ = ["Series", "run_scenario", "make_followers"]
+
+
+@dataclass
+class Series:
+    """Time series of one run; V vehicles (leader first), F = V - 1 followers, M = V - 1 others each."""
+
+    names: tuple[str, ...]
+    dt: float
+    t: NDArray[np.float64]
+    """(K+1,) [s]."""
+    states: NDArray[np.float64]
+    """(K+1, V, 4) true [X, Y, V, gamma]."""
+    commands: NDArray[np.float64]
+    """(K, V, 2) applied [a_T, a_N] [m/s^2]."""
+    iterations: NDArray[np.int64]
+    """(K, F) solver iterations."""
+    solve_time: NDArray[np.float64]
+    """(K, F) solve wall time [s]."""
+    cost: NDArray[np.float64]
+    """(K, F) optimal cost."""
+    estimate: NDArray[np.float64]
+    """(K, F, M, 2) estimated acceleration of the others [m/s^2]."""
+    intent_used: NDArray[np.bool_]
+    """(K, F) whether the leader's intent was used."""
+    meta: dict[str, object] = field(default_factory=dict)
+
+
+def make_followers(sc: Scenario, mode: str) -> list[FollowerController]:
+    """One controller per follower of the scenario, others ordered leader first then followers."""
+    if mode not in MODES:
+        msg = f"mode {mode!r}: must be one of {', '.join(MODES)}"
+        raise ValueError(msg)
+    out = []
+    for f in sc.followers:
+        others = tuple(n for n in sc.names if n != f.name)
+        cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
+                             rates=sc.sensors.rates,  # type: ignore[arg-type]
+                             sigma_range=max(sc.sensors.range_noise, 0.1),
+                             sigma_los=max(sc.sensors.los_noise, math.radians(0.05)))
+        out.append(FollowerController(cfg))
+    return out
+
+
+def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
+                 progress: Callable[[int, int], None] | None = None) -> Series:
+    """Fly the scenario in lockstep with every follower in ``mode``; returns the full time series.
+
+    Step k: the leader commands a_L(t_k) and announces its intent for t_k..; every follower senses,
+    receives the leader's intent of step k and the other followers' intents of step k-1 (as in the
+    multi-process lockstep, where followers solve in parallel), solves, and the truth advances.
+    """
+    ctrl = sc.controller
+    n_steps = sc.steps
+    truth = TeamTruth.from_scenario(sc)
+    leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
+    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed)
+    followers = make_followers(sc, mode)
+    v = len(sc.names)
+    nf = v - 1
+    states = np.empty((n_steps + 1, v, 4))
+    commands = np.empty((n_steps, v, 2))
+    iters = np.empty((n_steps, nf), dtype=np.int64)
+    solve_t = np.empty((n_steps, nf))
+    cost = np.empty((n_steps, nf))
+    est = np.empty((n_steps, nf, nf, 2))
+    used = np.zeros((n_steps, nf), dtype=bool)
+    states[0] = truth.states
+    prev_intents: dict[str, Intent] = {}
+    wall0 = time.perf_counter()
+    for k in range(n_steps):
+        t = truth.t
+        comm = sc.comm_failure_at is None or t < sc.comm_failure_at
+        cmd = np.empty((v, 2))
+        cmd[0] = leader.command(t)
+        intents = dict(prev_intents) if comm else {}
+        if comm:
+            intents[sc.leader.name] = leader.intent(t)
+        new_intents: dict[str, Intent] = {}
+        mission = sc.mission_at(t)
+        for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, truth.states))):
+            rho_d, theta_d = mission.slots[ctl.config.name]
+            mine = {n: it for n, it in intents.items() if n != ctl.config.name}
+            out = ctl.step(meas, rho_d, theta_d, mine)
+            cmd[i + 1] = out.command
+            new_intents[ctl.config.name] = out.intent
+            iters[k, i] = out.result.iterations
+            solve_t[k, i] = out.result.solve_time_s
+            cost[k, i] = out.result.cost
+            est[k, i] = out.estimate
+            used[k, i] = out.sources[0] == "intent"
+        prev_intents = new_intents
+        commands[k] = cmd
+        truth.step(cmd)
+        states[k + 1] = truth.states
+        if progress is not None:
+            progress(k + 1, n_steps)
+    t_axis = ctrl.dt * np.arange(n_steps + 1)
+    return Series(names=sc.names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
+                  solve_time=solve_t, cost=cost, estimate=est, intent_used=used,
+                  meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0})

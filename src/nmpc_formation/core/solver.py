@@ -1,0 +1,172 @@
+"""NMPCF solver (paper Sec. 2.2-2.3): configured once, ``solve(problem) -> SolveResult``, shifted warm start."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from . import kernels as K
+
+__all__ = ["SolverSettings", "Problem", "SolveResult", "NmpcSolver", "STATUS_NAMES"]
+
+Method = Literal["gradient", "bb"]
+STATUS_NAMES = {K.STATUS_CONVERGED: "converged", K.STATUS_MAX_ITER: "max_iterations",
+                K.STATUS_STEP_TOO_SMALL: "step_too_small"}
+_METHODS = {"gradient": K.METHOD_GRADIENT, "bb": K.METHOD_BB}
+
+
+@dataclass(frozen=True)
+class SolverSettings:
+    """Controller settings; defaults are the ones the paper reproduction uses."""
+
+    dt: float = 0.1
+    """Sampling time Delta T [s] (Eq. 12)."""
+    horizon: int = 50
+    """Prediction horizon N [steps]."""
+    u_max: float = 2.0 * 9.81
+    """Input bound |u_i| <= u_max [m/s^2] (Eq. 17, 21-22)."""
+    p0_diag: tuple[float, float] = (1.0, 5000.0)
+    """Terminal weight P0 = rho_d * diag(p0_diag) (Table 3)."""
+    collision_radius: float = 30.0
+    """R_c [m] (Eq. 18)."""
+    mu: float = 1.0e4
+    """Collision penalty weight mu_j (Eq. 19), the same for every vehicle [1/m^2 cost units]."""
+    tol: float = 1.0e-7
+    """Stop when the accepted decrease dJ <= tol * (1 + |J|)."""
+    max_iter: int = 200
+    """Iteration cap (accepted steps) per solve."""
+    method: Method = "bb"
+    """'gradient': the paper's plain gradient iteration; 'bb': Barzilai-Borwein step size."""
+    v_min: float = 1.0
+    """Speed floor in the gamma-rate denominators of the prediction [m/s] (numerical guard)."""
+    rho_min: float = 1.0
+    """Range floor in the lambda-rate denominator of the prediction [m] (numerical guard)."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.dt > 0, "dt", self.dt, "> 0 s"),
+            (self.horizon >= 1, "horizon", self.horizon, "an integer >= 1"),
+            (self.u_max > 0, "u_max", self.u_max, "> 0 m/s^2"),
+            (all(w >= 0 for w in self.p0_diag) and len(self.p0_diag) == 2, "p0_diag", self.p0_diag,
+             "two weights >= 0"),
+            (self.collision_radius >= 0, "collision_radius", self.collision_radius, ">= 0 m"),
+            (self.mu >= 0, "mu", self.mu, ">= 0"),
+            (self.tol > 0, "tol", self.tol, "> 0"),
+            (self.max_iter >= 1, "max_iter", self.max_iter, "an integer >= 1"),
+            (self.method in _METHODS, "method", self.method, f"one of {sorted(_METHODS)}"),
+        ]
+        for ok, key, value, allowed in checks:
+            if not ok:
+                msg = f"solver setting '{key}' = {value!r}: must be {allowed}"
+                raise ValueError(msg)
+
+
+@dataclass
+class Problem:
+    """One NMPCF instance at time k (Eq. 15): initial prediction state, others' accelerations, slot."""
+
+    own: NDArray[np.float64]
+    """(2,) [V_F (m/s), gamma_F (rad)]."""
+    others: NDArray[np.float64]
+    """(M, 6) [rho, lambda, rho_dot, lambda_dot, V, gamma] per other vehicle; row 0 is the leader."""
+    accel: NDArray[np.float64]
+    """(N, M, 2) tangential/normal acceleration of each other vehicle over the horizon [m/s^2]."""
+    rho_d: float
+    """Desired range to the leader [m] (Eq. 14)."""
+    theta_d: float
+    """Desired theta = gamma_L - lambda [rad] (Eq. 14)."""
+
+
+@dataclass
+class SolveResult:
+    """Outcome of one solve: cost, the optimal input sequence, predicted states, effort, status."""
+
+    cost: float
+    inputs: NDArray[np.float64]
+    """(N, 2) optimal [a_FT, a_FN] [m/s^2]; inputs[0] is applied."""
+    own_states: NDArray[np.float64]
+    """(N+1, 2) predicted [V_F, gamma_F]."""
+    other_states: NDArray[np.float64]
+    """(N+1, M, 6) predicted relative states of the other vehicles."""
+    iterations: int
+    status: str
+    solve_time_s: float
+    params: NDArray[np.float64] = field(repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.status == "converged"
+
+
+class NmpcSolver:
+    """NMPCF solver for one follower: holds settings and the warm start between calls."""
+
+    def __init__(self, settings: SolverSettings) -> None:
+        self.settings = settings
+        self._warm: NDArray[np.float64] | None = None
+
+    def reset(self) -> None:
+        """Forget the warm start (next solve starts from u = 0)."""
+        self._warm = None
+
+    def params_for(self, problem: Problem) -> NDArray[np.float64]:
+        """Parameter vector of the kernels, with Table 3's variable weights for this rho(k)."""
+        s = self.settings
+        rho_k = float(problem.others[0, 0])
+        r = rho_k * rho_k / problem.rho_d  # R = rho(k)/rho_d * diag(rho(k), rho(k))
+        p = np.zeros(K.N_PARAMS)
+        p[K.P_DT] = s.dt
+        p[K.P_RHO_D] = problem.rho_d
+        p[K.P_THETA_D] = problem.theta_d
+        p[K.P_W_RHO] = problem.rho_d * s.p0_diag[0]
+        p[K.P_W_THETA] = problem.rho_d * s.p0_diag[1]
+        p[K.P_R1] = r
+        p[K.P_R2] = r
+        p[K.P_MU] = s.mu
+        p[K.P_RC] = s.collision_radius
+        p[K.P_UMAX] = s.u_max
+        p[K.P_VMIN] = s.v_min
+        p[K.P_RHOMIN] = s.rho_min
+        return p
+
+    def warm_start(self) -> NDArray[np.float64]:
+        """Shifted previous solution {u(k+1), ..., u(k+N-1), u(k+N-1)} (Sec. 2.3), or zeros."""
+        n = self.settings.horizon
+        if self._warm is None:
+            return np.zeros((n, 2))
+        w = self._warm
+        return np.vstack([w[1:], w[-1:]])
+
+    def solve(self, problem: Problem, u0: NDArray[np.float64] | None = None) -> SolveResult:
+        """Solve NMPCF/NMPCF-M for ``problem`` from ``u0`` (default: the shifted warm start)."""
+        s = self.settings
+        n = s.horizon
+        own = np.ascontiguousarray(problem.own, dtype=np.float64)
+        oth = np.ascontiguousarray(problem.others, dtype=np.float64)
+        acc = np.ascontiguousarray(problem.accel, dtype=np.float64)
+        if own.shape != (2,) or oth.ndim != 2 or oth.shape[1] != 6 or oth.shape[0] < 1:
+            msg = f"problem shapes: own {own.shape} must be (2,), others {oth.shape} must be (M>=1, 6)"
+            raise ValueError(msg)
+        if acc.shape != (n, oth.shape[0], 2):
+            msg = f"problem accel shape {acc.shape} must be (N={n}, M={oth.shape[0]}, 2)"
+            raise ValueError(msg)
+        u = np.array(self.warm_start() if u0 is None else u0, dtype=np.float64, order="C")
+        if u.shape != (n, 2):
+            msg = f"initial input sequence shape {u.shape} must be ({n}, 2)"
+            raise ValueError(msg)
+        params = self.params_for(problem)
+        own_tr = np.empty((n + 1, 2))
+        oth_tr = np.empty((n + 1, oth.shape[0], 6))
+        step0 = 1.0 / max(params[K.P_R1], params[K.P_R2], 1e-9)
+        t0 = time.perf_counter()
+        j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, _METHODS[s.method], s.tol,
+                                             s.max_iter, step0, own_tr, oth_tr)
+        elapsed = time.perf_counter() - t0
+        self._warm = u.copy()
+        return SolveResult(cost=float(j), inputs=u, own_states=own_tr, other_states=oth_tr,
+                           iterations=int(iters), status=STATUS_NAMES[int(status)],
+                           solve_time_s=elapsed, params=params)

@@ -1,0 +1,86 @@
+"""The truth and what sensors make of it: team state, leader guidance, passive measurements.
+
+These pieces are shared by the in-process simulator and the ROS simulator, leader and sensor
+emulator nodes, so that both ways of flying consume random numbers and floats in the same order.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .dynamics import relative_polar, rk4_step
+from .follower import Intent, Measurement
+from .profiles import AccelProfile
+from .scenario import Scenario, SensorModel
+
+__all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator"]
+
+
+class TeamTruth:
+    """True states of every vehicle (V, 4) [X, Y, V, gamma], leader first; RK4 with zero-order hold."""
+
+    def __init__(self, initial: NDArray[np.float64], dt: float, substeps: int = 1) -> None:
+        self.states = np.array(initial, dtype=np.float64)
+        self.dt = dt
+        self.substeps = substeps
+        self.k = 0
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario) -> TeamTruth:
+        init = np.stack([sc.leader.initial] + [f.initial for f in sc.followers])
+        return cls(init, sc.controller.dt, sc.truth_substeps)
+
+    @property
+    def t(self) -> float:
+        return self.k * self.dt
+
+    def step(self, commands: NDArray[np.float64]) -> None:
+        """Apply commands (V, 2) [a_T, a_N] for one sampling time."""
+        self.states = rk4_step(self.states, np.asarray(commands, dtype=np.float64), self.dt, self.substeps)
+        self.k += 1
+
+
+class LeaderGuidance:
+    """The leader flies its scripted acceleration profile and announces it over the horizon."""
+
+    def __init__(self, profile: AccelProfile, dt: float, horizon: int) -> None:
+        self.profile, self.dt, self.horizon = profile, dt, horizon
+
+    def command(self, t: float) -> NDArray[np.float64]:
+        return self.profile.at(t)
+
+    def intent(self, t: float) -> Intent:
+        return Intent(t, self.dt, self.profile.horizon(t, self.dt, self.horizon))
+
+
+class SensorEmulator:
+    """Passive measurements of every other vehicle for every follower, with the scenario's noise.
+
+    Random numbers are drawn in a fixed order per step (followers in order; per follower M range
+    noises, M LOS noises, M dropout draws), so a seed fixes the whole sequence.
+    """
+
+    def __init__(self, model: SensorModel, seed: int) -> None:
+        self.model = model
+        self.rng = np.random.default_rng(seed)
+
+    def measure_all(self, t: float, states: NDArray[np.float64]) -> list[Measurement]:
+        """One Measurement per follower (vehicles 1..V-1) from true states (V, 4)."""
+        v = states.shape[0]
+        out = []
+        for f in range(1, v):
+            others = [j for j in range(v) if j != f]
+            polar = relative_polar(states[f], states[others])
+            m = len(others)
+            nr = self.rng.standard_normal(m)
+            nl = self.rng.standard_normal(m)
+            drop = self.rng.random(m)
+            polar[:, 0] += self.model.range_noise * nr
+            polar[:, 1] += self.model.los_noise * nl
+            valid = drop >= self.model.dropout
+            if self.model.rates == "estimated":
+                polar[:, 2:] = np.nan
+            polar[~valid] = np.nan
+            out.append(Measurement(t=t, own=states[f, 2:4].copy(), polar=polar, valid=valid))
+        return out

@@ -1,0 +1,44 @@
+"""Topic, service and frame names of the system: the one place they are spelled (see README, Interfaces)."""
+
+from __future__ import annotations
+
+WORLD_FRAME = "world"
+"""Inertial I-frame of the paper (x east, y north, angles counter-clockwise from x)."""
+
+CLOCK = "/clock"  # rosgraph_msgs/Clock, simulator -> all (simulated time)
+SCENARIO = "/scenario"  # std_msgs/String (YAML text of the scenario), simulator, transient local
+DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray, every node
+
+
+def body_frame(vehicle: str) -> str:
+    """Body frame of a vehicle: x along its velocity, y to its left (tangential / normal axes)."""
+    return f"{vehicle}/base_link"
+
+
+def truth(vehicle: str) -> str:
+    """nav_msgs/Odometry, simulator -> sensor emulator, recorder: the true state (never a follower)."""
+    return f"/{vehicle}/truth/odom"
+
+
+def cmd_accel(vehicle: str) -> str:
+    """geometry_msgs/AccelStamped, vehicle guidance -> simulator: linear.x = a_T, linear.y = a_N [m/s^2]."""
+    return f"/{vehicle}/cmd_accel"
+
+
+def intent(vehicle: str) -> str:
+    """trajectory_msgs/MultiDOFJointTrajectory: planned [a_T, a_N] over the horizon (radio link)."""
+    return f"/{vehicle}/intent"
+
+
+def nav(follower: str) -> str:
+    """nav_msgs/Odometry, sensor emulator -> follower: own speed (twist.linear.x) and heading (yaw) only."""
+    return f"/{follower}/sensors/nav"
+
+
+def polar(follower: str) -> str:
+    """sensor_msgs/JointState, sensor emulator -> follower: per other vehicle '<name>/range' [m] and
+    '<name>/los' [rad] as position, their rates as velocity (NaN when not measured)."""
+    return f"/{follower}/sensors/polar"
+
+
+LEADER_INTENT_SWITCH = "/leader/set_intent_enabled"  # std_srvs/SetBool, on the leader
