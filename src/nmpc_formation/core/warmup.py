@@ -1,0 +1,20 @@
+"""Compile (and cache on disk) every numba kernel by solving one small problem: ``python -m ...warmup``."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .solver import NmpcSolver, Problem, SolverSettings
+
+
+def warm_up() -> None:
+    """Solve one tiny NMPCF instance with each method, which compiles and caches the kernels."""
+    for method in ("bb", "gradient"):
+        solver = NmpcSolver(SolverSettings(horizon=5, method=method, max_iter=3))
+        others = np.array([[200.0, 0.5, -1.0, 0.01, 30.0, 0.0], [150.0, 1.0, 0.0, 0.0, 30.0, 0.0]])
+        solver.solve(Problem(own=np.array([30.0, 0.0]), others=others, accel=np.zeros((5, 2, 2)),
+                             rho_d=70.0, theta_d=0.5))
+
+
+if __name__ == "__main__":
+    warm_up()
