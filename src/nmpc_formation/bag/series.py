@@ -1,0 +1,265 @@
+"""A run as arrays from a bag (truth, commands, scenario), and a core ``Series`` written as a bag.
+
+The topics and types are those of ``nmpc_formation.ros.topics``: truth ``nav_msgs/Odometry`` per
+vehicle (position, yaw = gamma, twist.linear = speed along the body x axis), ``cmd_accel``
+``geometry_msgs/AccelStamped`` (linear.x = a_T, linear.y = a_N), ``/scenario`` ``std_msgs/String``
+(the scenario YAML). Step k of a run is the message whose header stamp is k * dt [s] of sim time.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
+from rosbags.rosbag2 import StoragePlugin, Writer
+from rosbags.rosbag2.errors import WriterError
+
+from ..core.dynamics import relative_polar
+from ..core.errors import ScenarioError
+from ..core.scenario import Scenario, parse_scenario
+from ..core.simulator import Series
+from ..core.world import LeaderGuidance
+from ..ros import topics
+from .errors import BagContentError, BagError
+from .reader import BagInfo, BagReader, jazzy_typestore
+
+__all__ = ["BagRun", "load_run", "series_to_bag", "guess_mode", "stamp_ns", "reliable_qos", "MODE_KEY"]
+
+MODE_KEY = "nmpc_formation.mode"
+"""Key of the follower mode in a bag's metadata custom_data (written by series_to_bag)."""
+
+_MODES = ("nmpcf-zero", "nmpcf-m", "nmpcf", "auto")  # longest first: name matching
+
+
+def reliable_qos(transient_local: bool = False, depth: int = 10) -> Qos:
+    """The QoS profile a RELIABLE KEEP_LAST publisher offers (TRANSIENT_LOCAL for latched topics)."""
+    inf = QosTime(2147483647, 4294967295)
+    return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE,
+               QosDurability.TRANSIENT_LOCAL if transient_local else QosDurability.VOLATILE,
+               inf, inf, QosLiveliness.AUTOMATIC, inf, False)
+
+
+def stamp_ns(stamp: Any) -> int:
+    """builtin_interfaces/Time as integer nanoseconds."""
+    return int(stamp.sec) * 1_000_000_000 + int(stamp.nanosec)
+
+
+def guess_mode(path: Path, info: BagInfo) -> str:
+    """Follower mode of a bag: its custom_data, else a mode named in the folder name, else 'unknown'."""
+    if info.custom_data.get(MODE_KEY):
+        return info.custom_data[MODE_KEY]
+    name = path.resolve().name.lower()
+    for mode in _MODES:
+        if re.search(rf"(^|[^a-z]){re.escape(mode)}($|[^a-z-])", name):
+            return mode
+    return "unknown"
+
+
+@dataclass
+class BagRun:
+    """States and commands of one recorded run, indexed by step k (t = k dt)."""
+
+    path: Path
+    scenario: Scenario
+    scenario_text: str
+    mode: str
+    t: NDArray[np.float64]
+    """(K+1,) [s]."""
+    states: NDArray[np.float64]
+    """(K+1, V, 4) true [X (m), Y (m), V (m/s), gamma (rad)], NaN where no truth was recorded."""
+    commands: NDArray[np.float64]
+    """(K, V, 2) commanded [a_T, a_N] [m/s^2], NaN where none was recorded."""
+    counts: dict[str, int] = field(default_factory=dict)
+    """Messages per topic in the bag."""
+    missing: dict[str, int] = field(default_factory=dict)
+    """Topic -> steps without a message (within the recorded span)."""
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        return self.scenario.names
+
+
+def _yaw(q: Any) -> float:
+    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+
+
+def _scenario(reader: BagReader) -> tuple[Scenario, str]:
+    text = None
+    for conn, _, raw in reader.messages([topics.SCENARIO]):
+        text = reader.decode(raw, conn.msgtype).data
+    if text is None:
+        msg = f"bag {reader.path}: no message on {topics.SCENARIO} (record the simulator's scenario topic)"
+        raise BagContentError(msg)
+    try:
+        sc = parse_scenario(yaml.safe_load(text), f"{reader.path}:{topics.SCENARIO}")
+    except (ScenarioError, yaml.YAMLError) as exc:
+        msg = f"bag {reader.path}: {topics.SCENARIO} holds no valid scenario ({str(exc).splitlines()[0]})"
+        raise BagContentError(msg) from None
+    return sc, text
+
+
+def load_run(path: str | Path, mode: str | None = None) -> BagRun:
+    """Read truth states, commands and the scenario of a bag into arrays (BagError when unusable)."""
+    p = Path(path)
+    with BagReader(p) as reader:
+        info = reader.info
+        sc, text = _scenario(reader)
+        dt = sc.controller.dt
+        k_max = sc.steps
+        v = len(sc.names)
+        states = np.full((k_max + 1, v, 4), np.nan)
+        commands = np.full((k_max, v, 2), np.nan)
+        truth_topic = {topics.truth(n): i for i, n in enumerate(sc.names)}
+        cmd_topic = {topics.cmd_accel(n): i for i, n in enumerate(sc.names)}
+        have = [t for t in truth_topic if t in info.topics]
+        if len(have) < v:
+            lack = [t for t in truth_topic if t not in info.topics]
+            msg = f"bag {p}: no truth topic {lack[0]} (needed for states; {len(lack)} of {v} missing)"
+            raise BagContentError(msg)
+        last = -1
+        for conn, _, raw in reader.messages(list(truth_topic) + list(cmd_topic)):
+            m = reader.decode(raw, conn.msgtype)
+            k = int(round(stamp_ns(m.header.stamp) * 1e-9 / dt))
+            if conn.topic in truth_topic:
+                if 0 <= k <= k_max:
+                    pose, tw = m.pose.pose, m.twist.twist.linear
+                    states[k, truth_topic[conn.topic]] = (pose.position.x, pose.position.y,
+                                                          math.hypot(tw.x, tw.y), _yaw(pose.orientation))
+                    last = max(last, k)
+            elif 0 <= k < k_max:
+                commands[k, cmd_topic[conn.topic]] = (m.accel.linear.x, m.accel.linear.y)
+    if last < 1:
+        msg = f"bag {p}: fewer than two steps of truth on {have[0]}"
+        raise BagContentError(msg)
+    states, commands = states[:last + 1], commands[:last]
+    missing = {}
+    for t, i in truth_topic.items():
+        if n := int(np.isnan(states[:, i, 0]).sum()):
+            missing[t] = n
+    for t, i in cmd_topic.items():
+        if n := int(np.isnan(commands[:, i, 0]).sum()):
+            missing[t] = n
+    counts = {name: s.count for name, s in info.topics.items()}
+    return BagRun(path=p, scenario=sc, scenario_text=text, mode=mode or guess_mode(p, info),
+                  t=dt * np.arange(last + 1), states=states, commands=commands, counts=counts, missing=missing)
+
+
+def _time(ts: Any, t: float) -> Any:
+    ns = int(round(t * 1e9))
+    return ts.types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def _duration(ts: Any, t: float) -> Any:
+    ns = int(round(t * 1e9))
+    return ts.types["builtin_interfaces/msg/Duration"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: str | Path, *,
+                  storage: str = "mcap", mode: str | None = None, sensors: bool = True) -> Path:
+    """Write a core run as the ROS system would record it: /clock, /scenario, truth, cmd_accel, the
+    leader's intent and (``sensors``) every follower's noise-free nav and polar measurements.
+
+    Receive times are the sim times; messages are written in step order, /scenario first.
+    """
+    p = Path(path)
+    plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}.get(storage)
+    if plugin is None:
+        msg = f"bag {p}: storage {storage!r}: must be 'mcap' or 'sqlite3'"
+        raise BagError(msg)
+    ts = jazzy_typestore()
+    T = ts.types
+    header = T["std_msgs/msg/Header"]
+    vec = T["geometry_msgs/msg/Vector3"]
+    names = series.names
+    dt = series.dt
+    leader = LeaderGuidance(scenario.leader_profile, dt, scenario.controller.horizon)
+    try:
+        writer = Writer(p, version=9, storage_plugin=plugin)
+        if mode or series.meta.get("mode"):
+            writer.set_custom_data(MODE_KEY, str(mode or series.meta.get("mode")))
+        writer.open()
+    except WriterError as exc:
+        msg = f"bag {p}: cannot be written ({exc})"
+        raise BagError(msg) from None
+
+    def conn(topic: str, msgtype: str, latched: bool = False) -> Any:
+        return writer.add_connection(topic, msgtype, typestore=ts,
+                                     offered_qos_profiles=[reliable_qos(latched, 1 if latched else 10)])
+
+    def put(c: Any, t: float, msg: Any) -> None:
+        writer.write(c, int(round(t * 1e9)), ts.serialize_cdr(msg, c.msgtype))
+
+    c_clock = conn(topics.CLOCK, "rosgraph_msgs/msg/Clock")
+    c_sc = conn(topics.SCENARIO, "std_msgs/msg/String", latched=True)
+    c_truth = [conn(topics.truth(n), "nav_msgs/msg/Odometry") for n in names]
+    c_cmd = [conn(topics.cmd_accel(n), "geometry_msgs/msg/AccelStamped") for n in names]
+    c_int = conn(topics.intent(names[0]), "trajectory_msgs/msg/MultiDOFJointTrajectory")
+    c_nav = [conn(topics.nav(n), "nav_msgs/msg/Odometry") for n in names[1:]] if sensors else []
+    c_pol = [conn(topics.polar(n), "sensor_msgs/msg/JointState") for n in names[1:]] if sensors else []
+    zeros36 = np.zeros(36)
+    quat = T["geometry_msgs/msg/Quaternion"]
+    point = T["geometry_msgs/msg/Point"]
+
+    def odom(t: float, i: int, s: NDArray[np.float64], own_only: bool) -> Any:
+        x, y = (0.0, 0.0) if own_only else (float(s[0]), float(s[1]))
+        pose = T["geometry_msgs/msg/PoseWithCovariance"](
+            pose=T["geometry_msgs/msg/Pose"](position=point(x=x, y=y, z=0.0),
+                                            orientation=quat(x=0.0, y=0.0, z=math.sin(s[3] / 2),
+                                                             w=math.cos(s[3] / 2))),
+            covariance=zeros36)
+        twist = T["geometry_msgs/msg/TwistWithCovariance"](
+            twist=T["geometry_msgs/msg/Twist"](linear=vec(x=float(s[2]), y=0.0, z=0.0),
+                                              angular=vec(x=0.0, y=0.0, z=0.0)), covariance=zeros36)
+        return T["nav_msgs/msg/Odometry"](header=header(stamp=_time(ts, t), frame_id=topics.WORLD_FRAME),
+                                          child_frame_id=topics.body_frame(names[i]), pose=pose, twist=twist)
+
+    try:
+        put(c_sc, 0.0, T["std_msgs/msg/String"](data=scenario_text))
+        k_end = series.states.shape[0] - 1
+        for k in range(k_end + 1):
+            t = float(series.t[k])
+            put(c_clock, t, T["rosgraph_msgs/msg/Clock"](clock=_time(ts, t)))
+            for i in range(len(names)):
+                put(c_truth[i], t, odom(t, i, series.states[k, i], False))
+            if k == k_end:
+                break
+            it = leader.intent(t)
+            pts = [T["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
+                transforms=[T["geometry_msgs/msg/Transform"](translation=vec(x=0.0, y=0.0, z=0.0),
+                                                            rotation=quat(x=0.0, y=0.0, z=0.0, w=1.0))],
+                velocities=[T["geometry_msgs/msg/Twist"](linear=vec(x=0.0, y=0.0, z=0.0),
+                                                        angular=vec(x=0.0, y=0.0, z=0.0))],
+                accelerations=[T["geometry_msgs/msg/Twist"](linear=vec(x=float(a[0]), y=float(a[1]), z=0.0),
+                                                           angular=vec(x=0.0, y=0.0, z=0.0))],
+                time_from_start=_duration(ts, j * dt))
+                for j, a in enumerate(it.accel)]
+            put(c_int, t, T["trajectory_msgs/msg/MultiDOFJointTrajectory"](
+                header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[0])),
+                joint_names=[names[0]], points=pts))
+            for f in range(1, len(names)) if sensors else ():
+                put(c_nav[f - 1], t, odom(t, f, series.states[k, f], True))
+                others = [j for j in range(len(names)) if j != f]
+                pol = relative_polar(series.states[k, f], series.states[k, others])
+                jn = [f"{names[j]}/{q}" for j in others for q in ("range", "los")]
+                put(c_pol[f - 1], t, T["sensor_msgs/msg/JointState"](
+                    header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[f])), name=jn,
+                    position=pol[:, :2].reshape(-1).astype(np.float64),
+                    velocity=pol[:, 2:].reshape(-1).astype(np.float64), effort=np.zeros(0)))
+            for i in range(len(names)):
+                c = series.commands[k, i]
+                acc = T["geometry_msgs/msg/Accel"](linear=vec(x=float(c[0]), y=float(c[1]), z=0.0),
+                                                   angular=vec(x=0.0, y=0.0, z=0.0))
+                put(c_cmd[i], t, T["geometry_msgs/msg/AccelStamped"](
+                    header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[i])), accel=acc))
+        writer.close()
+    except BaseException:
+        writer.abort()
+        raise
+    return p
