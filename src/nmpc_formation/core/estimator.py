@@ -82,46 +82,56 @@ class RateEstimator:
         r[..., 0, 1] = r[..., 1, 0] = (sr2 - sl2) * c * s
         return r
 
+    _seen: NDArray[np.bool_]
+
     def step(self, rho: NDArray[np.float64], lam: NDArray[np.float64], valid: NDArray[np.bool_],
              own_accel_xy: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Predict with the last own acceleration (2,) [m/s^2], update with valid rows; returns (M, 4) polar."""
+        """Predict with the last own acceleration (2,) [m/s^2], update with valid rows; returns (M, 4) polar.
+
+        Rows never measured yet are NaN; rows not measured now are the filter's prediction.
+        """
         rho = np.asarray(rho, dtype=np.float64)
         lam = np.asarray(lam, dtype=np.float64)
         z = np.stack([rho * np.cos(lam), rho * np.sin(lam)], axis=-1)
         m = rho.shape[0]
         if self._x is None:
             self._x = np.zeros((m, 4))
-            self._x[:, :2] = np.where(valid[:, None], z, 0.0)
             self._p = np.zeros((m, 4, 4))
-            self._p[:, :2, :2] = self._cov_meas(rho, lam)
-            self._p[:, 2, 2] = self._p[:, 3, 3] = 30.0 ** 2
-        else:
-            dt = self.dt
-            f = np.eye(4)
-            f[0, 2] = f[1, 3] = dt
-            q1 = np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]]) * self.q
-            qm = np.zeros((4, 4))
-            qm[np.ix_([0, 2], [0, 2])] = q1
-            qm[np.ix_([1, 3], [1, 3])] = q1
-            # relative acceleration = other's (noise) - own (known)
-            b = -np.array([0.5 * dt * dt * own_accel_xy[0], 0.5 * dt * dt * own_accel_xy[1],
-                           dt * own_accel_xy[0], dt * own_accel_xy[1]])
-            self._x = self._x @ f.T + b
-            self._p = f @ self._p @ f.T + qm
-            h = np.zeros((2, 4))
-            h[0, 0] = h[1, 1] = 1.0
-            r = self._cov_meas(rho, lam)
-            for i in np.flatnonzero(valid):
-                p = self._p[i]
-                s_mat = h @ p @ h.T + r[i]
-                gain = p @ h.T @ np.linalg.inv(s_mat)
-                self._x[i] = self._x[i] + gain @ (z[i] - h @ self._x[i])
-                self._p[i] = (np.eye(4) - gain @ h) @ p
+            self._seen = np.zeros(m, dtype=bool)
+        dt = self.dt
+        f = np.eye(4)
+        f[0, 2] = f[1, 3] = dt
+        q1 = np.array([[dt ** 3 / 3, dt ** 2 / 2], [dt ** 2 / 2, dt]]) * self.q
+        qm = np.zeros((4, 4))
+        qm[np.ix_([0, 2], [0, 2])] = q1
+        qm[np.ix_([1, 3], [1, 3])] = q1
+        # relative acceleration = other's (noise) - own (known)
+        b = -np.array([0.5 * dt * dt * own_accel_xy[0], 0.5 * dt * dt * own_accel_xy[1],
+                       dt * own_accel_xy[0], dt * own_accel_xy[1]])
+        self._x = self._x @ f.T + b
+        self._p = f @ self._p @ f.T + qm
+        h = np.zeros((2, 4))
+        h[0, 0] = h[1, 1] = 1.0
+        r = self._cov_meas(rho, lam)
+        for i in np.flatnonzero(valid):
+            if not self._seen[i]:  # first sight: position from the measurement, velocity unknown
+                self._x[i] = [z[i, 0], z[i, 1], 0.0, 0.0]
+                self._p[i] = np.zeros((4, 4))
+                self._p[i, :2, :2] = r[i]
+                self._p[i, 2, 2] = self._p[i, 3, 3] = 30.0 ** 2
+                self._seen[i] = True
+                continue
+            p = self._p[i]
+            s_mat = h @ p @ h.T + r[i]
+            gain = p @ h.T @ np.linalg.inv(s_mat)
+            self._x[i] = self._x[i] + gain @ (z[i] - h @ self._x[i])
+            self._p[i] = (np.eye(4) - gain @ h) @ p
+        seen = self._seen
         px, py, vx, vy = (self._x[:, i] for i in range(4))
-        r_est = np.hypot(px, py)
+        r_est = np.where(seen, np.maximum(np.hypot(px, py), 1e-6), np.nan)
         out = np.empty((m, 4))
         out[:, 0] = np.where(valid, rho, r_est)
-        out[:, 1] = np.where(valid, lam, np.arctan2(py, px))
+        out[:, 1] = np.where(valid, lam, np.where(seen, np.arctan2(py, px), np.nan))
         out[:, 2] = (px * vx + py * vy) / r_est
         out[:, 3] = (px * vy - py * vx) / (r_est * r_est)
         return out

@@ -26,6 +26,9 @@ from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
 __all__ = ["Mode", "MODES", "Intent", "Measurement", "FollowerConfig", "FollowerOutput", "FollowerController",
            "align_intent"]
 
+_FAR_AWAY = np.array([1.0e6, 0.0, 0.0, 0.0, 30.0, 0.0])
+"""Prediction row of a vehicle that is not seen: far outside every collision radius, not moving."""
+
 Mode = Literal["nmpcf", "nmpcf-m", "nmpcf-zero", "auto"]
 MODES: tuple[str, ...] = ("nmpcf", "nmpcf-m", "nmpcf-zero", "auto")
 
@@ -73,6 +76,9 @@ class FollowerConfig:
     """LOS noise the rate filter assumes [rad] (rates='estimated')."""
     accel_limit: float = 3.0 * 9.81
     """Largest acceleration magnitude an estimate or intent may claim [m/s^2]."""
+    lost_timeout: float = 1.0
+    """A vehicle unmeasured for longer than this [s] is lost: dropped from the prediction; a lost leader
+    puts the follower in its safe behaviour (no formation term: hold speed and heading, avoid the rest)."""
 
 
 @dataclass
@@ -88,6 +94,10 @@ class FollowerOutput:
     """Per other vehicle: 'intent', 'estimate' or 'zero'."""
     estimate: NDArray[np.float64]
     """(M, 2) the current prediction-error estimate of the others' acceleration."""
+    lost: tuple[str, ...] = ()
+    """Vehicles unmeasured for longer than the lost timeout (or never measured)."""
+    leader_lost: bool = False
+    """True while the follower is in its safe behaviour (no leader measurement)."""
 
 
 class FollowerController:
@@ -100,32 +110,31 @@ class FollowerController:
         m = len(config.others)
         self.estimator = AccelEstimator(m, s.dt, config.accel_limit)
         self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if config.rates == "estimated" else None
-        self._last_pred: NDArray[np.float64] | None = None  # (M, 6) dead-reckoned states for step k+1
+        self._last_pred = np.tile(_FAR_AWAY, (m, 1))  # (M, 6) dead-reckoned states for step k+1
+        self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
 
-    def _initial_states(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_]]:
+    def _initial_states(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
+        """(M, 6) prediction initial states, which rows were measured, which vehicles are lost."""
         polar = np.array(meas.polar, dtype=np.float64)
         valid = np.array(meas.valid, dtype=bool)
         if self.rates is not None:
+            valid &= np.all(np.isfinite(polar[:, :2]), axis=1)
             polar = self.rates.step(polar[:, 0], polar[:, 1], valid, self._last_cmd_xy)
-        else:
-            valid &= np.all(np.isfinite(polar), axis=1)
-        motion = other_motion_from_polar(float(meas.own[0]), float(meas.own[1]), polar)
-        init = np.concatenate([polar, motion], axis=1)
-        if self._last_pred is not None:
-            init = np.where(valid[:, None], init, self._last_pred)
-        elif not valid.all():
-            missing = [n for n, v in zip(self.config.others, valid) if not v]
-            msg = f"follower {self.config.name}: no first measurement of {missing}"
-            raise ValueError(msg)
-        return init, valid
+        valid &= np.all(np.isfinite(polar), axis=1)
+        motion = other_motion_from_polar(float(meas.own[0]), float(meas.own[1]), np.where(valid[:, None], polar, 1.0))
+        init = np.where(valid[:, None], np.concatenate([polar, motion], axis=1), self._last_pred)
+        self._last_seen[valid] = meas.t
+        lost = meas.t - self._last_seen > self.config.lost_timeout + 1e-9
+        init[lost] = _FAR_AWAY  # out of every collision term
+        return init, valid, lost
 
     def step(self, meas: Measurement, rho_d: float, theta_d: float,
              intents: dict[str, Intent] | None = None) -> FollowerOutput:
         """Solve NMPCF at time meas.t for the slot (rho_d [m], theta_d [rad]); intents by vehicle name."""
         cfg = self.config
         n = cfg.solver.horizon
-        init, valid = self._initial_states(meas)
+        init, valid, lost = self._initial_states(meas)
         estimate = self.estimator.update(init[:, :4], valid)
         accel = np.zeros((n, len(cfg.others), 2))
         sources = []
@@ -141,13 +150,16 @@ class FollowerController:
                 accel[:, j] = estimate[j]
                 sources.append("estimate")
         own = np.asarray(meas.own, dtype=np.float64)
-        result = self.solver.solve(Problem(own=own, others=init, accel=accel, rho_d=rho_d, theta_d=theta_d))
+        accel[:, lost] = 0.0
+        result = self.solver.solve(Problem(own=own, others=init, accel=accel, rho_d=rho_d, theta_d=theta_d,
+                                           track=not bool(lost[0])))
         self.estimator.record_prediction(init, result.other_states[1], accel[0], valid)
-        self._last_pred = result.other_states[1].copy()
+        self._last_pred = np.where(lost[:, None], _FAR_AWAY, result.other_states[1])
         cmd = result.inputs[0].copy()
         g = float(own[1])
         self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
                                       cmd[0] * math.sin(g) + cmd[1] * math.cos(g)])
         return FollowerOutput(command=cmd, intent=Intent(meas.t, cfg.solver.dt, result.inputs.copy()),
                               result=result, accel_used=accel[0].copy(), sources=tuple(sources),
-                              estimate=estimate.copy())
+                              estimate=estimate.copy(),
+                              lost=tuple(n for n, gone in zip(cfg.others, lost) if gone), leader_lost=bool(lost[0]))

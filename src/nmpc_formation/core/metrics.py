@@ -33,9 +33,11 @@ def mission_metrics(sc: Scenario, states: NDArray[np.float64], commands: NDArray
     dt = sc.controller.dt
     dist = min_pair_distance(states)
     out = []
+    last = states.shape[0] - 1
     for m in sc.missions:
-        ks, ke = int(round(m.start / dt)), int(round(m.end / dt))
-        ke = min(ke, states.shape[0] - 1)
+        ks, ke = int(round(m.start / dt)), min(int(round(m.end / dt)), last)
+        if ks >= ke:  # the run ended before this mission began
+            continue
         lead = states[ke, 0]
         fol: dict[str, Any] = {}
         for i, f in enumerate(sc.followers, start=1):
@@ -65,16 +67,17 @@ def mission_metrics(sc: Scenario, states: NDArray[np.float64], commands: NDArray
 def format_table(sc: Scenario, missions: list[dict[str, Any]], mode: str) -> str:
     """Plain-text table of ours beside the scenario's reference values (Table 4) for ``mode``."""
     ref = sc.reference.get(mode, {}) if isinstance(sc.reference, dict) else {}
+    w = max([8] + [len(m["name"]) + 2 for m in missions])
     lines = [f"mode {mode}  (dt = {sc.controller.dt} s, horizon = {sc.controller.horizon} steps"
              f" = {sc.controller.horizon * sc.controller.dt:g} s)",
-             f"{'mission':<8}{'follower':<9}{'|rho-rho_d| (m)':>16}{'paper':>8}{'slot err (m)':>14}"
+             f"{'mission':<{w}}{'follower':<9}{'|rho-rho_d| (m)':>16}{'paper':>8}{'slot err (m)':>14}"
              f"{'min dist (m)':>14}{'paper':>8}{'max|u| (m/s2)':>15}"]
     for m in missions:
         for f, e in m["followers"].items():
             r = ref.get(m["name"], {}).get(f, {}) if isinstance(ref, dict) else {}
             pr = r.get("terminal_distance_m")
             pm = r.get("min_distance_m")
-            lines.append(f"{m['name']:<8}{f:<9}{e['terminal_range_error_m']:>16.2f}"
+            lines.append(f"{m['name']:<{w}}{f:<9}{e['terminal_range_error_m']:>16.2f}"
                          f"{(f'{pr:.2f}' if pr is not None else '-'):>8}{e['terminal_slot_error_m']:>14.2f}"
                          f"{e['min_distance_m']:>14.2f}{(f'{pm:.2f}' if pm is not None else '-'):>8}"
                          f"{e['max_abs_u_mps2']:>15.2f}")

@@ -79,6 +79,8 @@ class Problem:
     """Desired range to the leader [m] (Eq. 14)."""
     theta_d: float
     """Desired theta = gamma_L - lambda [rad] (Eq. 14)."""
+    track: bool = True
+    """False when the leader is lost: no terminal cost (the follower holds speed and heading, avoids others)."""
 
 
 @dataclass
@@ -116,14 +118,14 @@ class NmpcSolver:
     def params_for(self, problem: Problem) -> NDArray[np.float64]:
         """Parameter vector of the kernels, with Table 3's variable weights for this rho(k)."""
         s = self.settings
-        rho_k = float(problem.others[0, 0])
+        rho_k = float(problem.others[0, 0]) if problem.track else problem.rho_d
         r = rho_k * rho_k / problem.rho_d  # R = rho(k)/rho_d * diag(rho(k), rho(k))
         p = np.zeros(K.N_PARAMS)
         p[K.P_DT] = s.dt
         p[K.P_RHO_D] = problem.rho_d
         p[K.P_THETA_D] = problem.theta_d
-        p[K.P_W_RHO] = problem.rho_d * s.p0_diag[0]
-        p[K.P_W_THETA] = problem.rho_d * s.p0_diag[1]
+        p[K.P_W_RHO] = problem.rho_d * s.p0_diag[0] if problem.track else 0.0
+        p[K.P_W_THETA] = problem.rho_d * s.p0_diag[1] if problem.track else 0.0
         p[K.P_R1] = r
         p[K.P_R2] = r
         p[K.P_MU] = s.mu

@@ -1,0 +1,85 @@
+"""The prediction model and its adjoint gradient: Eq. 8 against Cartesian truth, Eq. 25-28 against finite differences."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core import kernels as K
+from nmpc_formation.core.dynamics import other_motion_from_polar, relative_polar, rk4_step
+from nmpc_formation.core.solver import NmpcSolver, Problem, SolverSettings
+
+
+def _problem(rng: np.random.Generator, n: int = 20, m: int = 3, close: bool = False) -> tuple[Problem, np.ndarray]:
+    own = np.array([30.0 + rng.normal(), rng.normal(0, 0.5)])
+    oth = np.empty((m, 6))
+    oth[:, 0] = rng.uniform(32, 45, m) if close else rng.uniform(60, 250, m)
+    oth[:, 1] = rng.uniform(-np.pi, np.pi, m)
+    oth[:, 2] = rng.normal(0, 5, m)
+    oth[:, 3] = rng.normal(0, 0.05, m)
+    oth[:, 4] = rng.uniform(20, 40, m)
+    oth[:, 5] = rng.uniform(-np.pi, np.pi, m)
+    acc = rng.normal(0, 3, (n, m, 2))
+    u = rng.normal(0, 4, (n, 2))
+    return Problem(own, oth, acc, rho_d=70.0, theta_d=0.4), u
+
+
+@pytest.mark.parametrize("close", [False, True], ids=["free", "collision-penalty-active"])
+def test_adjoint_gradient_matches_finite_differences(close: bool) -> None:
+    rng = np.random.default_rng(3)
+    for trial in range(5):
+        prob, u = _problem(rng, close=close)
+        solver = NmpcSolver(SolverSettings(horizon=u.shape[0], collision_radius=60.0 if close else 30.0))
+        p = solver.params_for(prob)
+        g = np.empty_like(u)
+        K.cost_and_gradient(prob.own, prob.others, prob.accel, u, p, g)
+        fd = np.empty_like(u)
+        h = 1e-5
+        scratch = np.empty_like(u)
+        for i in range(u.shape[0]):
+            for c in range(2):
+                up = u.copy(); up[i, c] += h
+                um = u.copy(); um[i, c] -= h
+                fd[i, c] = (K.cost_and_gradient(prob.own, prob.others, prob.accel, up, p, scratch)
+                            - K.cost_and_gradient(prob.own, prob.others, prob.accel, um, p, scratch)) / (2 * h)
+        scale = np.abs(fd).max()
+        assert scale > 1.0  # the test is about a non-trivial gradient
+        np.testing.assert_allclose(g, fd, atol=1e-5 * scale, err_msg=f"trial {trial}")
+    if close:  # the penalty really was active in these instances
+        own_tr = np.empty((u.shape[0] + 1, 2)); oth_tr = np.empty((u.shape[0] + 1, 3, 6))
+        K.rollout(prob.own, prob.others, prob.accel, u, p, own_tr, oth_tr)
+        assert (oth_tr[1:, :, 0] < 60.0).any()
+
+
+def test_relative_model_matches_cartesian_truth() -> None:
+    """Eq. 8's right-hand side equals the time derivative of the polar state of two point masses."""
+    follower = np.array([0.0, 0.0, 28.0, 0.3])
+    other = np.array([150.0, 60.0, 32.0, -0.4])
+    u = np.array([2.0, -5.0])
+    a = np.array([1.5, 4.0])
+    dt = 1e-4
+    p0 = relative_polar(follower, other[None])[0]
+    f1 = rk4_step(follower, u, dt)
+    o1 = rk4_step(other, a, dt)
+    p1 = relative_polar(f1, o1[None])[0]
+    numeric = (p1 - p0) / dt
+    vm, gm = other_motion_from_polar(follower[2], follower[3], p0[None])[0]
+    oth = np.array([[*p0, vm, gm]])
+    params = NmpcSolver(SolverSettings(dt=dt, horizon=1)).params_for(
+        Problem(follower[2:], oth, a.reshape(1, 1, 2), 70.0, 0.0))
+    own_tr = np.empty((2, 2)); oth_tr = np.empty((2, 1, 6))
+    K.rollout(follower[2:].copy(), oth, a.reshape(1, 1, 2), u.reshape(1, 2), params, own_tr, oth_tr)
+    model = (oth_tr[1, 0, :4] - oth_tr[0, 0, :4]) / dt
+    np.testing.assert_allclose(model, numeric, rtol=2e-3, atol=1e-6)
+    # the extra states: other's speed/heading and own speed/heading
+    np.testing.assert_allclose(oth_tr[1, 0, 4:], [vm + dt * a[0], gm + dt * a[1] / vm])
+    np.testing.assert_allclose(own_tr[1], [follower[2] + dt * u[0], follower[3] + dt * u[1] / follower[2]])
+
+
+def test_eq7_recovers_the_other_vehicles_speed_and_heading() -> None:
+    follower = np.array([10.0, -40.0, 27.0, 0.2])
+    others = np.array([[120.0, 0.0, 30.0, 2.5], [-80.0, 90.0, 35.0, -1.0]])
+    polar = relative_polar(follower, others)
+    motion = other_motion_from_polar(follower[2], follower[3], polar)
+    np.testing.assert_allclose(motion[:, 0], others[:, 2], rtol=1e-12)
+    np.testing.assert_allclose(np.angle(np.exp(1j * (motion[:, 1] - others[:, 3]))), 0.0, atol=1e-12)

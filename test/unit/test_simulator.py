@@ -1,0 +1,76 @@
+"""Closed-loop runs of the paper scenario: Table 4's thresholds, determinism, more followers."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.scenario import Scenario, SensorModel, load_scenario
+from nmpc_formation.core.simulator import run_scenario
+
+
+@pytest.fixture(scope="module")
+def paper_runs(paper: Scenario) -> dict:
+    out = {}
+    for mode in ("nmpcf", "nmpcf-m", "nmpcf-zero"):
+        s = run_scenario(paper, mode)
+        out[mode] = mission_metrics(paper, s.states, s.commands)
+    return out
+
+
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_paper_scenario_meets_table_4(paper_runs: dict, mode: str) -> None:
+    limits = {"I": 2.5, "II": 0.5, "III": 2.5}
+    for m in paper_runs[mode]:
+        for f, e in m["followers"].items():
+            assert e["min_distance_m"] > 30.0, (mode, m["name"], f)
+            assert e["terminal_range_error_m"] <= limits[m["name"]], (mode, m["name"], f)
+            assert e["max_abs_u_mps2"] <= 2 * 9.81 + 1e-12
+
+
+def test_nmpcf_m_is_close_to_nmpcf_and_zero_assumption_is_worse(paper_runs: dict) -> None:
+    for name in ("I", "III"):
+        full = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf"], name).items()}
+        mod = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf-m"], name).items()}
+        zero = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf-zero"], name).items()}
+        for f in full:
+            assert abs(mod[f] - full[f]) < 0.5
+            assert zero[f] > 2.0 * full[f] and zero[f] > full[f] + 2.0
+
+
+def _mission(missions: list, name: str) -> dict:
+    return next(m["followers"] for m in missions if m["name"] == name)
+
+
+def test_runs_are_deterministic_even_with_noise(paper: Scenario) -> None:
+    sc = dataclasses.replace(paper, duration=10.0,
+                             sensors=SensorModel(range_noise=1.0, los_noise=np.radians(0.5), dropout=0.1,
+                                                 rates="estimated"))
+    a = run_scenario(sc, "nmpcf-m")
+    b = run_scenario(sc, "nmpcf-m")
+    np.testing.assert_array_equal(a.states, b.states)
+    np.testing.assert_array_equal(a.commands, b.commands)
+    c = run_scenario(sc, "nmpcf-m", seed=99)
+    assert not np.array_equal(a.states, c.states)  # the seed is what fixes the noise
+
+
+def test_four_followers_fly_without_collision(root) -> None:
+    sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
+    assert len(sc.followers) == 4
+    for mode in ("nmpcf", "nmpcf-m"):
+        s = run_scenario(sc, mode)
+        ms = mission_metrics(sc, s.states, s.commands)
+        assert min(m["team_min_distance_m"] for m in ms) > 30.0
+        assert max(e["terminal_range_error_m"] for m in ms for e in m["followers"].values()) < 3.0
+
+
+def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario) -> None:
+    sc = dataclasses.replace(paper, duration=30.0, comm_failure_at=20.0)
+    s = run_scenario(sc, "auto")
+    k_fail = 200
+    assert s.intent_used[:k_fail].all() and not s.intent_used[k_fail:].any()
+    ms = mission_metrics(sc, s.states, s.commands)
+    assert min(m["team_min_distance_m"] for m in ms) > 30.0
