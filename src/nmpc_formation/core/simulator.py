@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from .follower import MODES, FollowerConfig, FollowerController, Intent
 from .scenario import Scenario
-from .world import LeaderGuidance, SensorEmulator, TeamTruth
+from .world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
 
 __all__ = ["Series", "run_scenario", "make_followers"]
 
@@ -94,7 +94,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             intents[sc.leader.name] = leader.intent(t)
         new_intents: dict[str, Intent] = {}
         mission = sc.mission_at(t)
-        for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, truth.states))):
+        for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = mission.slots[ctl.config.name]
             mine = {n: it for n, it in intents.items() if n != ctl.config.name}
             out = ctl.step(meas, rho_d, theta_d, mine)

@@ -6,6 +6,8 @@ emulator nodes, so that both ways of flying consume random numbers and floats in
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -14,7 +16,28 @@ from .follower import Intent, Measurement
 from .profiles import AccelProfile
 from .scenario import Scenario, SensorModel
 
-__all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator"]
+__all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
+           "canonical_states"]
+
+
+def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of a rotation by ``yaw`` [rad] about z (how Odometry carries gamma)."""
+    half = 0.5 * float(yaw)
+    return (0.0, 0.0, math.sin(half), math.cos(half))
+
+
+def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
+    """Yaw [rad] in (-pi, pi] of a unit quaternion (x, y, z, w)."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def canonical_states(states: NDArray[np.float64]) -> NDArray[np.float64]:
+    """States (V, 4) with gamma as it comes back from a quaternion, so that the sensors see the same
+    floats in-process and across ROS (where the truth travels as nav_msgs/Odometry)."""
+    out = np.array(states, dtype=np.float64)
+    for i in range(out.shape[0]):
+        out[i, 3] = quaternion_to_yaw(*yaw_to_quaternion(out[i, 3]))
+    return out
 
 
 class TeamTruth:
