@@ -1,0 +1,162 @@
+"""Recorder node: every topic of a run (or a chosen set) into a rosbag2 bag, CDR bytes as received.
+
+Topics are discovered while recording (a new publisher's topic is subscribed within one discovery
+period), each with a QoS that matches all its publishers (RELIABLE when they are) and a deep
+history; the offered QoS of every publisher goes into metadata.yaml. SIGINT or SIGTERM stops
+taking new samples only after the queues are drained, then closes the bag so that it is readable.
+
+    scripts/run_node.sh recorder --ros-args -p path:=runs/paper_nmpcf [-p storage:=sqlite3]
+        [-p topics:="['/leader/truth/odom', '/clock']"] [-p overwrite:=true]
+"""
+
+from __future__ import annotations
+
+import importlib
+import signal
+import sys
+import time
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
+
+from ..bag.errors import BagError
+from ..bag.rosqos import subscription_qos, to_bag_qos
+from ..bag.sink import STORAGES, BagSink
+
+__all__ = ["RecorderNode", "main", "message_class"]
+
+DEFAULT_EXCLUDE = ["/rosout", "/parameter_events"]
+
+
+def message_class(msgtype: str) -> Any:
+    """The rclpy message class of 'pkg/msg/Name' (ImportError/AttributeError when not installed)."""
+    pkg, kind, name = msgtype.split("/")
+    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
+
+
+class RecorderNode(Node):
+    """Subscribes to the selected topics as they appear and writes what arrives to a ``BagSink``."""
+
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        path = self.declare_parameter("path", "").value
+        storage = self.declare_parameter("storage", "mcap").value
+        self.selected = [t for t in self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or [] if t]
+        self.exclude = set(self.declare_parameter("exclude", DEFAULT_EXCLUDE).value or [])
+        overwrite = bool(self.declare_parameter("overwrite", False).value)
+        self.depth = int(self.declare_parameter("depth", 1000).value)
+        period = float(self.declare_parameter("discovery_period_s", 0.1).value)
+        if not path:
+            raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
+        if storage not in STORAGES:
+            msg = f"recorder: parameter 'storage' = {storage!r}: must be one of {', '.join(STORAGES)}"
+            raise BagError(msg)
+        if self.depth < 1 or period <= 0:
+            raise BagError("recorder: parameters 'depth' must be >= 1 and 'discovery_period_s' > 0")
+        self.sink = BagSink(path, storage, overwrite)
+        self._subs: dict[str, Any] = {}
+        self._gids: dict[str, set[Any]] = {}
+        self._warned: set[str] = set()
+        self.discover()
+        self.timer = self.create_timer(period, self.discover)
+        what = ", ".join(self.selected) if self.selected else "all topics"
+        self.get_logger().info(f"recording {what} to {path} ({storage})")
+
+    def _wanted(self, topic: str) -> bool:
+        if self.selected:
+            return topic in self.selected
+        return topic not in self.exclude
+
+    def _warn_once(self, key: str, text: str) -> None:
+        if key not in self._warned:
+            self._warned.add(key)
+            self.get_logger().warning(text)
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has a publisher; note the QoS of new publishers."""
+        for topic, types in self.get_topic_names_and_types():
+            if not self._wanted(topic):
+                continue
+            pubs = [p for p in self.get_publishers_info_by_topic(topic) if p.node_name != self.get_name()
+                    or p.node_namespace != self.get_namespace()]
+            if not pubs:
+                continue
+            if topic in self._subs:
+                for p in pubs:
+                    gid = bytes(p.endpoint_gid)
+                    if gid not in self._gids[topic]:
+                        self._gids[topic].add(gid)
+                        self.sink.add_offered_qos(topic, to_bag_qos(p.qos_profile))
+                continue
+            msgtype = types[0]
+            if len(types) > 1:
+                self._warn_once(topic, f"topic {topic} has several types {types}: recording {msgtype}")
+            try:
+                cls = message_class(msgtype)
+            except (ImportError, AttributeError, ValueError):
+                self._warn_once(topic, f"topic {topic}: type {msgtype} is not installed here: not recorded")
+                continue
+            offered = [to_bag_qos(p.qos_profile) for p in pubs if p.topic_type == msgtype]
+            rihs = str(pubs[0].topic_type_hash) if pubs[0].topic_type_hash is not None else ""
+            self.sink.add_topic(topic, msgtype, offered, rihs)
+            self._gids[topic] = {bytes(p.endpoint_gid) for p in pubs}
+            self._subs[topic] = self.create_subscription(
+                cls, topic, lambda data, t=topic: self.sink.write(t, time.time_ns(), data),
+                subscription_qos(offered, self.depth), raw=True)
+            self.get_logger().debug(f"recording {topic} [{msgtype}]")
+
+    def close(self) -> None:
+        self.sink.close()
+        n = sum(self.sink.counts.values())
+        self.get_logger().info(f"wrote {n} messages on {len(self.sink.counts)} topics to {self.sink.path}")
+
+
+def main(args: list[str] | None = None) -> None:
+    """Entry point ``recorder``: record until SIGINT/SIGTERM, drain, close the bag."""
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = {"signal": 0}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop["signal"] = signum
+
+    signal.signal(signal.SIGINT, on_signal)
+    signal.signal(signal.SIGTERM, on_signal)
+    node: RecorderNode | None = None
+    code = 0
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop["signal"] and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        # drain: take whatever the middleware still holds, until nothing arrived for 0.2 s
+        before, idle_since = -1, time.monotonic()
+        while rclpy.ok() and time.monotonic() - idle_since < 0.2:
+            executor.spin_once(timeout_sec=0.02)
+            n = sum(node.sink.counts.values())
+            if n != before:
+                before, idle_since = n, time.monotonic()
+    except BagError as exc:
+        print(f"recorder: {exc}" if not str(exc).startswith("recorder:") else str(exc), file=sys.stderr)
+        code = 1
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            try:
+                node.close()
+            except BagError as exc:
+                print(f"recorder: {exc}", file=sys.stderr)
+                code = 1
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()
