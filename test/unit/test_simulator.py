@@ -74,3 +74,15 @@ def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario) -> None:
     assert s.intent_used[:k_fail].all() and not s.intent_used[k_fail:].any()
     ms = mission_metrics(sc, s.states, s.commands)
     assert min(m["team_min_distance_m"] for m in ms) > 30.0
+
+
+def test_collision_penalty_is_what_keeps_crossing_followers_apart(root) -> None:
+    """Mission I with the slots swapped: F1 and F2 cross; without mu they come within 30 m."""
+    sc = load_scenario(root / "config" / "scenarios" / "crossing.yaml")
+    sc = dataclasses.replace(sc, duration=40.0, missions=sc.missions[:1])
+    seps = {}
+    for mu in (0.0, 1e4):
+        run = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, mu=mu))
+        s = run_scenario(run, "nmpcf-m")
+        seps[mu] = mission_metrics(run, s.states, s.commands)[0]["team_min_distance_m"]
+    assert seps[0.0] < 30.0 < seps[1e4]
