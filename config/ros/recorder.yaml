@@ -4,7 +4,7 @@ recorder:
     path: ""                 # the new bag's folder; set it: -p path:=runs/NAME
     storage: mcap            # mcap | sqlite3
     topics: [""]             # [""] or empty: every topic (discovered while recording); else these only
-    exclude: ["/rosout", "/parameter_events"]   # left out when recording every topic
+    exclude: [""]            # topics left out when recording every topic ([""]: none)
     overwrite: false         # true: replace an existing bag at path
     depth: 1000              # KEEP_LAST depth of each subscription (no loss at realtime with 8 followers)
     discovery_period_s: 0.1  # how often new topics are looked for

@@ -29,7 +29,7 @@ from ..bag.sink import STORAGES, BagSink
 
 __all__ = ["RecorderNode", "main", "message_class"]
 
-DEFAULT_EXCLUDE = ["/rosout", "/parameter_events"]
+DEFAULT_EXCLUDE = [""]
 
 
 def message_class(msgtype: str) -> Any:
@@ -81,8 +81,7 @@ class RecorderNode(Node):
         for topic, types in self.get_topic_names_and_types():
             if not self._wanted(topic):
                 continue
-            pubs = [p for p in self.get_publishers_info_by_topic(topic) if p.node_name != self.get_name()
-                    or p.node_namespace != self.get_namespace()]
+            pubs = self.get_publishers_info_by_topic(topic)
             if not pubs:
                 continue
             if topic in self._subs:
