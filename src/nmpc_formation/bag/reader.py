@@ -77,6 +77,7 @@ class BagReader:
             raise BagError(msg)
         self._reader = Reader(self.path)
         self._typestore: Typestore | None = None
+        self._is_open = False
 
     def _fail(self, exc: BaseException) -> BagError:
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -84,13 +85,19 @@ class BagReader:
         return BagError(msg)
 
     def open(self) -> BagReader:
+        if self._is_open:
+            return self
         try:
             self._reader.open()
         except Exception as exc:  # rosbags raises ReaderError, KeyError, struct/zstd errors, ...
             raise self._fail(exc) from None
+        self._is_open = True
         return self
 
     def close(self) -> None:
+        if not self._is_open:
+            return
+        self._is_open = False
         try:
             self._reader.close()
         except Exception:  # closing a half-open reader must not hide the first error

@@ -25,7 +25,7 @@ from ..core.dynamics import relative_polar
 from ..core.errors import ScenarioError
 from ..core.scenario import Scenario, parse_scenario
 from ..core.simulator import Series
-from ..core.world import LeaderGuidance
+from ..core.world import LeaderGuidance, quaternion_to_yaw, yaw_to_quaternion
 from ..ros import topics
 from .errors import BagContentError, BagError
 from .reader import BagInfo, BagReader, jazzy_typestore
@@ -87,7 +87,7 @@ class BagRun:
 
 
 def _yaw(q: Any) -> float:
-    return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
+    return quaternion_to_yaw(q.x, q.y, q.z, q.w)
 
 
 def _scenario(reader: BagReader) -> tuple[Scenario, str]:
@@ -211,8 +211,7 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
         x, y = (0.0, 0.0) if own_only else (float(s[0]), float(s[1]))
         pose = T["geometry_msgs/msg/PoseWithCovariance"](
             pose=T["geometry_msgs/msg/Pose"](position=point(x=x, y=y, z=0.0),
-                                            orientation=quat(x=0.0, y=0.0, z=math.sin(s[3] / 2),
-                                                             w=math.cos(s[3] / 2))),
+                                            orientation=quat(*yaw_to_quaternion(float(s[3])))),
             covariance=zeros36)
         twist = T["geometry_msgs/msg/TwistWithCovariance"](
             twist=T["geometry_msgs/msg/Twist"](linear=vec(x=float(s[2]), y=0.0, z=0.0),

@@ -1,0 +1,77 @@
+"""Core run -> bag -> arrays: states, commands and Table 4 metrics survive both storages exactly."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+from nmpc_formation.bag import load_run, open_bag, series_to_bag
+from nmpc_formation.bag.series import MODE_KEY
+from nmpc_formation.core.metrics import format_table, mission_metrics
+from nmpc_formation.core.scenario import parse_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.ros import topics
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def short_text() -> str:
+    """The paper scenario cut to 6 s with three 2 s missions and a 2 s horizon (fast)."""
+    data = yaml.safe_load((ROOT / "config/scenarios/paper.yaml").read_text(encoding="utf-8"))
+    data["duration_s"] = 6.0
+    data["controller"]["horizon_steps"] = 20
+    for i, m in enumerate(data["missions"]):
+        m["start_s"], m["end_s"] = 2.0 * i, 2.0 * (i + 1)
+    return yaml.safe_dump(data, sort_keys=False)
+
+
+@pytest.fixture(scope="module")
+def run_nmpcf():
+    text = short_text()
+    sc = parse_scenario(yaml.safe_load(text))
+    return text, sc, run_scenario(sc, "nmpcf")
+
+
+@pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
+def test_round_trip_keeps_states_commands_and_metrics(tmp_path, run_nmpcf, storage):
+    text, sc, series = run_nmpcf
+    bag = series_to_bag(series, sc, text, tmp_path / "run", storage=storage)
+    with open_bag(bag) as r:
+        info = r.info
+    assert info.storage == storage
+    assert info.custom_data[MODE_KEY] == "nmpcf"
+    k = sc.steps
+    assert info.topics[topics.truth("leader")].count == k + 1
+    assert info.topics[topics.cmd_accel("F2")].count == k
+    assert info.topics[topics.polar("F1")].msgtype == "sensor_msgs/msg/JointState"
+    assert info.topics[topics.SCENARIO].count == 1
+    run = load_run(bag)
+    assert run.mode == "nmpcf" and run.missing == {}
+    assert run.scenario_text == text
+    np.testing.assert_array_equal(run.states[..., :3], series.states[..., :3])
+    dg = (run.states[..., 3] - series.states[..., 3] + np.pi) % (2 * np.pi) - np.pi
+    assert np.abs(dg).max() < 1e-12
+    np.testing.assert_array_equal(run.commands, series.commands)
+    ours = mission_metrics(run.scenario, run.states, run.commands)
+    core = mission_metrics(sc, series.states, series.commands)
+    for mo, mc in zip(ours, core):  # gamma travels as a quaternion: the slot error may differ by 1 ulp
+        assert mo["team_min_distance_m"] == mc["team_min_distance_m"]
+        for f, e in mo["followers"].items():
+            for key, value in e.items():
+                assert value == pytest.approx(mc["followers"][f][key], rel=1e-12), (mo["name"], f, key)
+            assert e["terminal_range_error_m"] == mc["followers"][f]["terminal_range_error_m"]
+    assert format_table(run.scenario, ours, "nmpcf") == format_table(sc, core, "nmpcf")
+
+
+def test_mode_from_folder_name_when_metadata_has_none(tmp_path, run_nmpcf):
+    text, sc, series = run_nmpcf
+    series.meta.pop("mode")
+    try:
+        bag = series_to_bag(series, sc, text, tmp_path / "paper_nmpcf-m")
+    finally:
+        series.meta["mode"] = "nmpcf"
+    assert load_run(bag).mode == "nmpcf-m"
+    assert load_run(bag, mode="nmpcf-zero").mode == "nmpcf-zero"
