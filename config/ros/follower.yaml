@@ -1,0 +1,14 @@
+# Follower nodes (nmpc_formation.ros.follower_node), one process each in namespace /<name>: /F1/follower, ...
+/**/follower:
+  ros__parameters:
+    scenario: config/scenarios/paper.yaml
+    timing: lockstep          # lockstep | realtime
+    name: ""                  # the vehicle (required): -p name:=F1
+    slot: ""                  # whose formation slots to fly; "" = name
+    mode: auto                # auto | nmpcf | nmpcf-m | nmpcf-zero
+    communication: true       # false: no radio (subscribe to no intent, send none)
+    comm_failure_at_s: -1.0   # radio failure time [s]: -1 the scenario's, .inf never
+    intent_timeout_s: 0.35    # realtime: an intent older than this [s sim] is stale -> link lost
+    intent_grace_s: 2.0       # lockstep: wall wait for an expected intent before the link is lost [s]
+    deadline_s: 0.0           # realtime: command later than this after its measurement is a missed deadline [s]; 0 = dt
+    report_path: ""           # final JSON summary; "" for none

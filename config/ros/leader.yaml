@@ -1,0 +1,7 @@
+# Leader node (nmpc_formation.ros.leader_node).
+leader:
+  ros__parameters:
+    scenario: config/scenarios/paper.yaml
+    timing: lockstep          # lockstep | realtime
+    intent_enabled: true      # false: --no-intent; switch at runtime with std_srvs/SetBool on /leader/set_intent_enabled
+    comm_failure_at_s: -1.0   # radio failure time [s]: -1 the scenario's, .inf never

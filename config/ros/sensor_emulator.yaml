@@ -1,0 +1,6 @@
+# Sensor emulator node (nmpc_formation.ros.sensor_emulator_node).
+sensor_emulator:
+  ros__parameters:
+    scenario: config/scenarios/paper.yaml
+    timing: lockstep          # lockstep | realtime
+    seed: -1                  # noise seed; -1 = the scenario's

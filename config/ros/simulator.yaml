@@ -1,0 +1,12 @@
+# Simulator node (nmpc_formation.ros.simulator_node); scripts/run_formation.sh adds scenario, timing, report_path.
+simulator:
+  ros__parameters:
+    scenario: config/scenarios/paper.yaml
+    timing: lockstep          # lockstep | realtime
+    command_hold_s: 0.5       # a vehicle whose commands stop keeps its last one this long [s sim], then flies straight
+    command_timeout_s: 2.0    # lockstep: wall wait for a missing command before holding the last one [s]
+    ready_timeout_s: 30.0     # wall wait for every node to report ready [s]
+    settle_s: 0.3             # wall pause between all-ready and step 0 [s]
+    realtime_factor: 1.0      # realtime: simulated s per wall s
+    report_path: ""           # final states and applied commands (.npz); "" for none
+    wait_for: [""]            # [""]: /leader, /sensor_emulator and /<F>/follower for every follower

@@ -1,0 +1,375 @@
+"""Follower node: one follower's onboard guidance (core FollowerController) between its sensors and its command.
+
+It subscribes to its own sensor topics only (nav, polar), /clock and, when the radio is used, the
+intents of the leader and of the other followers; it never sees the truth. Per step it publishes
+cmd_accel, its own intent and a /diagnostics status (mode in use, solver effort, estimate, link).
+
+Lockstep: step k is solved when nav and polar of step k are in, with the leader's intent of step k
+and the other followers' intents of step k-1, as ``core.simulator.run_scenario`` does. An expected
+intent that has not come ``intent_grace_s`` of wall time after the sensors marks that link lost;
+a lost link is not waited for again (it is used again as soon as its intent of the step is there).
+Realtime: a step is solved as soon as its sensors are in, with the latest intents no older than
+``intent_timeout_s``; latency and missed deadlines are recorded. A wall timer at dt watches both.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from ..core.errors import FormationError, MeasurementError
+from ..core.follower import FollowerOutput, Intent
+from ..core.simulator import make_followers
+from . import convert, qos, topics
+from .common import ERROR, OK, WARN, diagnostic, fatal, status, wall
+from .params import read_follower
+
+__all__ = ["FollowerNode", "SimWallMap", "FollowerStats", "ACTIVE_MODE", "main"]
+
+ACTIVE_MODE = {"intent": "nmpcf", "estimate": "nmpcf-m", "zero": "nmpcf-zero"}
+"""Mode in use, from where the leader's acceleration came this step."""
+
+
+class SimWallMap:
+    """Wall time at which the simulator published step t: the smallest (wall - t) seen on /clock."""
+
+    def __init__(self) -> None:
+        self.offset = math.inf
+
+    def update(self, t: float, wall_now: float) -> None:
+        self.offset = min(self.offset, wall_now - t)
+
+    def wall_of(self, t: float) -> float:
+        return t + self.offset
+
+
+class FollowerStats:
+    """Per-step bookkeeping of a follower run, and its JSON summary."""
+
+    def __init__(self, steps: int) -> None:
+        self.iterations = np.full(steps, -1, dtype=np.int64)
+        self.solve_time = np.full(steps, np.nan)
+        self.latency: list[float] = []
+        self.missed_deadlines = 0
+        self.skipped_steps = 0
+        self.solver_failures = 0
+        self.rejected: dict[str, int] = {}
+        self.switches: list[dict[str, Any]] = []
+
+    def reject(self, kind: str) -> None:
+        self.rejected[kind] = self.rejected.get(kind, 0) + 1
+
+    @property
+    def rejected_total(self) -> int:
+        return sum(self.rejected.values())
+
+    def summary(self) -> dict[str, Any]:
+        done = self.iterations >= 0
+        st = self.solve_time[done] * 1e3
+        lat = np.array(self.latency) * 1e3
+        out: dict[str, Any] = {
+            "steps_solved": int(done.sum()),
+            "iterations_mean": float(self.iterations[done].mean()) if done.any() else None,
+            "iterations_max": int(self.iterations[done].max()) if done.any() else None,
+            "solve_time_p50_ms": float(np.percentile(st, 50)) if st.size else None,
+            "solve_time_p99_ms": float(np.percentile(st, 99)) if st.size else None,
+            "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
+            "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
+            "latency_max_ms": float(lat.max()) if lat.size else None,
+            "missed_deadlines": self.missed_deadlines,
+            "skipped_steps": self.skipped_steps,
+            "solver_failures": self.solver_failures,
+            "rejected_inputs": self.rejected_total,
+            "rejected_by_input": dict(self.rejected),
+            "switches": list(self.switches),
+            "iterations": self.iterations.tolist(),
+            "solve_time_s": [None if math.isnan(x) else float(x) for x in self.solve_time],
+        }
+        return out
+
+
+class FollowerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("follower")
+        p = self.p = read_follower(self)
+        sc = self.sc = p.scenario
+        self.dt = sc.controller.dt
+        self.steps = sc.steps
+        self.lockstep = p.timing == "lockstep"
+        self.ctl = next(c for c in make_followers(sc, p.mode) if c.config.name == p.name)
+        self.others = self.ctl.config.others
+        self.leader = self.others[0]
+        self.accel_limit = self.ctl.config.accel_limit
+        listen = p.communication and p.mode in ("nmpcf", "auto")
+        self.senders: tuple[str, ...] = self.others if listen else ()
+        self.link = {s: True for s in self.senders}
+        self.active_mode = ""
+        self.nav: dict[int, np.ndarray] = {}
+        self.polar: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.intents: dict[str, dict[int, Intent]] = {s: {} for s in self.senders}
+        self.next_k = 0
+        self.last_done = -1
+        self.grace_until: float | None = None
+        self.last_output: FollowerOutput | None = None
+        self.last_latency = math.nan
+        self.stats = FollowerStats(self.steps)
+        self.wallmap = SimWallMap()
+        self.reported = False
+        self.last_sensor_wall = wall()
+
+        sensor_qos = qos.sensor(self.lockstep)
+        me = p.name
+        self.sub_nav = self.create_subscription(Odometry, topics.nav(me), self._on_nav, sensor_qos)
+        self.sub_polar = self.create_subscription(JointState, topics.polar(me), self._on_polar, sensor_qos)
+        self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.intent(s),
+                                                     lambda m, s=s: self._on_intent(s, m), qos.INTENT)
+                            for s in self.senders]
+        self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(me), qos.COMMAND)
+        self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, topics.intent(me), qos.INTENT)
+                           if p.communication else None)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.poll = self.create_timer(0.05, self._on_poll)
+        self.watchdog = self.create_timer(self.dt, self._on_watchdog)
+        self.get_logger().info(f"{me}: mode {p.mode}, {p.timing}, slot {p.slot}, "
+                               f"listening to {list(self.senders) or 'no intents'}")
+
+    # --- inputs --------------------------------------------------------------------------------------
+    def _reject(self, kind: str, exc: Exception) -> None:
+        self.stats.reject(kind)
+        self.get_logger().warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}",
+                                  throttle_duration_sec=5.0)
+
+    def _on_nav(self, msg: Odometry) -> None:
+        try:
+            k, own = convert.nav_from_msg(msg, self.p.name, self.dt)
+        except MeasurementError as exc:
+            self._reject("nav", exc)
+            return
+        if k > self.last_done:
+            self.nav[k] = own
+            self._try_step()
+
+    def _on_polar(self, msg: JointState) -> None:
+        try:
+            k, polar, valid = convert.polar_from_msg(msg, self.p.name, self.others, self.dt)
+        except MeasurementError as exc:
+            self._reject("polar", exc)
+            return
+        if k > self.last_done:
+            self.polar[k] = (polar, valid)
+            self._try_step()
+
+    def _on_intent(self, sender: str, msg: MultiDOFJointTrajectory) -> None:
+        try:
+            k, intent = convert.intent_from_msg(msg, sender, self.dt, self.accel_limit)
+        except MeasurementError as exc:
+            self._reject(f"intent:{sender}", exc)
+            return
+        buf = self.intents[sender]
+        if self.lockstep:
+            buf[k] = intent
+        elif not buf or k >= max(buf):
+            buf.clear()
+            buf[k] = intent
+        self._try_step()
+
+    def _on_clock(self, msg: Clock) -> None:
+        try:
+            k = convert.step_of(msg.clock, self.dt, "/clock")
+        except MeasurementError as exc:
+            self._reject("clock", exc)
+            return
+        self.wallmap.update(k * self.dt, wall())
+
+    # --- stepping ------------------------------------------------------------------------------------
+    def _wanted(self, k: int) -> list[tuple[str, int]]:
+        """(sender, step of its intent) this step uses: the leader's of step k, the followers' of k-1."""
+        return [(s, k if s == self.leader else k - 1) for s in self.senders if (k if s == self.leader else k - 1) >= 0]
+
+    def _try_step(self) -> None:
+        if self.lockstep:
+            self._try_lockstep()
+        else:
+            self._try_realtime()
+
+    def _try_lockstep(self) -> None:
+        while self.next_k < self.steps:
+            k = self.next_k
+            if k not in self.nav or k not in self.polar:
+                return
+            wanted = self._wanted(k)
+            missing = [s for s, kk in wanted if self.link[s] and kk not in self.intents[s]]
+            if missing:
+                now = wall()
+                if self.grace_until is None:
+                    self.grace_until = now + self.p.intent_grace_s
+                    return
+                if now < self.grace_until:
+                    return
+            self.grace_until = None
+            intents = {s: self.intents[s][kk] for s, kk in wanted if kk in self.intents[s]}
+            self._step(k, intents, f"no intent within {self.p.intent_grace_s:g} s (wall) of the sensors")
+
+    def _try_realtime(self) -> None:
+        ready = [k for k in self.nav if k in self.polar and k > self.last_done]
+        if not ready:
+            return
+        k = max(ready)
+        if self.last_done >= 0 and k > self.last_done + 1:
+            self.stats.skipped_steps += k - self.last_done - 1
+            self.stats.missed_deadlines += k - self.last_done - 1
+        t = k * self.dt
+        intents = {}
+        for s in self.senders:
+            for intent in self.intents[s].values():
+                if abs(t - intent.t0) <= self.p.intent_timeout_s + 1e-9:
+                    intents[s] = intent
+        if k < self.steps:
+            self._step(k, intents, f"no intent younger than {self.p.intent_timeout_s:g} s")
+
+    def _step(self, k: int, intents: dict[str, Intent], why_lost: str) -> None:
+        t = k * self.dt
+        self.last_sensor_wall = wall()
+        for s in self.senders:
+            up = s in intents
+            if up != self.link[s]:
+                self.link[s] = up
+                msg = f"t = {t:.1f} s: link to {s} {'back' if up else 'lost'}" + ("" if up else f" ({why_lost})")
+                self.get_logger().warning(msg) if not up else self.get_logger().info(msg)
+                self.stats.switches.append({"t_s": t, "step": k, "link": s, "state": "up" if up else "lost"})
+        own = self.nav.pop(k)
+        polar, valid = self.polar.pop(k)
+        meas = convert.measurement_from(k, self.dt, own, polar, valid)
+        rho_d, theta_d = self.sc.mission_at(t).slots[self.p.slot]
+        try:
+            out = self.ctl.step(meas, rho_d, theta_d, intents)
+        except (FormationError, ValueError, FloatingPointError) as exc:
+            self.stats.solver_failures += 1
+            self.get_logger().error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",
+                                    throttle_duration_sec=5.0)
+            out = None
+        if out is not None:
+            fail = self.p.comm_failure_at
+            if self.pub_intent is not None and (fail is None or (k + 1) * self.dt < fail):
+                self.pub_intent.publish(convert.intent_to_msg(self.p.name, k, self.dt, out.intent.accel))
+            cmd = out.command
+        else:
+            cmd = np.zeros(2)
+        self.pub_cmd.publish(convert.accel_to_msg(self.p.name, k, self.dt, cmd))
+        if not self.lockstep and math.isfinite(self.wallmap.offset):
+            self.last_latency = wall() - self.wallmap.wall_of(t)
+            self.stats.latency.append(self.last_latency)
+            if self.last_latency > self.p.deadline_s:
+                self.stats.missed_deadlines += 1
+        self.last_done = k
+        self.next_k = k + 1
+        for buf in (self.nav, self.polar):
+            for old in [kk for kk in buf if kk <= k]:
+                del buf[old]
+        if self.lockstep:
+            for s in self.senders:
+                for old in [kk for kk in self.intents[s] if kk < k]:
+                    del self.intents[s][old]
+        if out is not None:
+            self.last_output = out
+            self.stats.iterations[k] = out.result.iterations
+            self.stats.solve_time[k] = out.result.solve_time_s
+            mode = ACTIVE_MODE[out.sources[0]]
+            if mode != self.active_mode:
+                if self.active_mode:
+                    self.get_logger().warning(f"t = {t:.1f} s: mode {self.active_mode} -> {mode}")
+                    self.stats.switches.append({"t_s": t, "step": k, "mode_from": self.active_mode, "mode_to": mode})
+                self.active_mode = mode
+        self._publish_diag(k)
+        if k == self.steps - 1:
+            self.write_report()
+
+    # --- timers --------------------------------------------------------------------------------------
+    def _on_poll(self) -> None:
+        if self.lockstep and self.grace_until is not None and wall() >= self.grace_until:
+            self._try_lockstep()
+        if self.last_done < 0:
+            self._publish_diag(-1)
+
+    def _on_watchdog(self) -> None:
+        if not self.lockstep and 0 <= self.last_done < self.steps - 1 and wall() - self.last_sensor_wall > 2 * self.dt:
+            self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s",
+                                      throttle_duration_sec=5.0)
+
+    def _ready(self) -> bool:
+        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents]
+        return all(s.get_publisher_count() > 0 for s in subs) and self.pub_cmd.get_subscription_count() > 0
+
+    def _publish_diag(self, k: int) -> None:
+        out = self.last_output
+        lost = [s for s, up in self.link.items() if not up]
+        vals: dict[str, Any] = {
+            "ready": self._ready() if k < 0 else True, "step": k, "t_s": max(k, 0) * self.dt,
+            "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
+            "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
+            "rejected_inputs": self.stats.rejected_total, "solver_failures": self.stats.solver_failures,
+        }
+        if out is not None:
+            vals.update({"solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
+                         "solver_status": out.result.status,
+                         "leader_accel_source": out.sources[0],
+                         "est_leader_a_T_mps2": float(out.estimate[0, 0]),
+                         "est_leader_a_N_mps2": float(out.estimate[0, 1]),
+                         "leader_lost": out.leader_lost})
+        if not self.lockstep:
+            vals.update({"latency_ms": self.last_latency * 1e3, "missed_deadlines": self.stats.missed_deadlines})
+        level = OK
+        if lost or self.stats.rejected_total:
+            level = WARN
+        if out is not None and out.leader_lost or self.stats.solver_failures:
+            level = ERROR
+        message = f"{self.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
+        self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), self.p.name,
+                                                             level, message, vals)]))
+
+    def write_report(self) -> None:
+        if not self.p.report_path or self.reported:
+            return
+        self.reported = True
+        data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
+                "deadline_s": self.p.deadline_s, **self.stats.summary()}
+        path = Path(self.p.report_path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(path.name + ".tmp")
+        tmp.write_text(json.dumps(data), encoding="utf-8")
+        tmp.replace(path)
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = FollowerNode()
+        rclpy.spin(node)
+    except FormationError as exc:
+        fatal("follower", exc)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.write_report()
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

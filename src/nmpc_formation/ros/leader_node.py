@@ -1,0 +1,121 @@
+"""Leader node: flies the scenario's acceleration profile (core LeaderGuidance) and announces its intent.
+
+Lockstep: on /clock of step k it publishes its intent of step k, then its command of step k.
+Realtime: a wall timer at dt does the same for the latest step /clock announced.
+The intent is off with ``intent_enabled: false`` (--no-intent), from ``comm_failure_at_s`` on (scripted
+radio failure) and whenever the std_srvs/SetBool service topics.LEADER_INTENT_SWITCH says so.
+"""
+
+from __future__ import annotations
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from ..core.errors import FormationError, MeasurementError
+from ..core.world import LeaderGuidance
+from . import convert, qos, topics
+from .common import OK, WARN, diagnostic, fatal, status
+from .params import read_leader
+
+__all__ = ["LeaderNode", "main"]
+
+
+class LeaderNode(Node):
+    def __init__(self) -> None:
+        super().__init__("leader")
+        p = self.p = read_leader(self)
+        sc = self.sc = p.scenario
+        self.dt = sc.controller.dt
+        self.vehicle = sc.leader.name
+        self.guidance = LeaderGuidance(sc.leader_profile, self.dt, sc.controller.horizon)
+        self.lockstep = p.timing == "lockstep"
+        self.enabled = p.intent_enabled
+        self.clock_k = -1
+        self.done_k = -1
+        self.intents_sent = 0
+        self.intent_state = None  # last state logged: True on air, False off
+        self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(self.vehicle), qos.COMMAND)
+        self.pub_intent = self.create_publisher(MultiDOFJointTrajectory, topics.intent(self.vehicle), qos.INTENT)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        self.srv = self.create_service(SetBool, topics.LEADER_INTENT_SWITCH, self._on_switch)
+        self.diag_timer = self.create_timer(0.25, self._publish_diag)
+        if not self.lockstep:
+            self.timer = self.create_timer(self.dt, self._on_timer)
+
+    def _ready(self) -> bool:
+        return self.sub_clock.get_publisher_count() > 0 and self.pub_cmd.get_subscription_count() > 0
+
+    def _on_switch(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
+        self.enabled = bool(req.data)
+        resp.success = True
+        resp.message = f"intent {'on' if self.enabled else 'off'}"
+        self.get_logger().info(f"t = {max(self.clock_k, 0) * self.dt:.1f} s: {resp.message} (service)")
+        return resp
+
+    def _on_clock(self, msg: Clock) -> None:
+        try:
+            k = convert.step_of(msg.clock, self.dt, "/clock")
+        except MeasurementError as exc:
+            self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
+            return
+        self.clock_k = max(self.clock_k, k)
+        if self.lockstep and k > self.done_k:
+            self._fly(k)
+
+    def _on_timer(self) -> None:
+        if self.clock_k >= 0:
+            self._fly(self.clock_k)
+
+    def _intent_on(self, k: int) -> bool:
+        fail = self.p.comm_failure_at
+        on = self.enabled and (fail is None or k * self.dt < fail)
+        if on != self.intent_state:
+            why = "" if self.intent_state is None else (
+                " (scripted radio failure)" if self.enabled else " (switched off)")
+            self.get_logger().info(f"t = {k * self.dt:.1f} s: intent {'on' if on else 'off'}{why}")
+            self.intent_state = on
+        return on
+
+    def _fly(self, k: int) -> None:
+        if k >= self.sc.steps:
+            return
+        t = k * self.dt
+        if self._intent_on(k):
+            self.pub_intent.publish(convert.intent_to_msg(self.vehicle, k, self.dt, self.guidance.intent(t).accel))
+            self.intents_sent += 1
+        self.pub_cmd.publish(convert.accel_to_msg(self.vehicle, k, self.dt, self.guidance.command(t)))
+        self.done_k = k
+
+    def _publish_diag(self) -> None:
+        vals = {"ready": self._ready(), "step": self.done_k, "intent_enabled": self.enabled,
+                "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent}
+        self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
+            self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
+            "intent on air" if self.intent_state else "no intent", vals)]))
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = LeaderNode()
+        rclpy.spin(node)
+    except FormationError as exc:
+        fatal("leader", exc)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,430 @@
+"""Process launcher of scripts/run_formation.sh: every node in its own process, the run to its end, the table.
+
+It starts simulator, sensor emulator, leader and one follower per scenario follower (plus the
+recorder with --record), watches them, prints the per-mission table (core ``format_table``) from the
+simulator's final report, writes the JSON of ``formation-sim`` (plus a "ros" section) and stops every
+process it started, also on Ctrl-C / SIGTERM.
+
+Exit status: 0 ok; 1 a node died or the run did not finish; 2 bad arguments; 3 collision (two vehicles
+closer than the collision radius R_c, the scenario's controller.collision_radius_m unless
+--collision-radius); 130 / 143 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, IO
+
+import numpy as np
+
+from ..core.errors import FormationError
+from ..core.follower import MODES
+from ..core.metrics import format_table
+from ..core.scenario import Scenario, load_scenario
+from ..core.simulator import Series
+
+__all__ = ["main", "reserve_domain", "node_commands", "NodeProcess", "stop_all", "ros_env"]
+
+ROOT = Path(__file__).resolve().parents[3]
+EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
+_DOMAIN_PORT_BASE = 22100
+"""Domain reservation: a TCP port 22100 + id bound on localhost while a run uses that ROS_DOMAIN_ID."""
+
+
+def reserve_domain(preferred: int | None = None) -> tuple[int, socket.socket]:
+    """A ROS_DOMAIN_ID in 1..100 no other run on this machine holds, and the socket that holds it.
+
+    Like ros-jazzy-domain-coordinator: the id is taken by binding a localhost port; keep the socket
+    open as long as the id is in use. Starts from ``preferred`` (default: from the pid).
+    """
+    start = (os.getpid() % 100) if preferred is None else (preferred - 1) % 100
+    for i in range(100):
+        dom = (start + i) % 100 + 1
+        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            s.bind(("127.0.0.1", _DOMAIN_PORT_BASE + dom))
+        except OSError:
+            s.close()
+            continue
+        return dom, s
+    msg = "no free ROS_DOMAIN_ID in 1..100 (all reserved by other runs)"
+    raise RuntimeError(msg)
+
+
+def ros_env(domain: int) -> dict[str, str]:
+    """Environment of every node: the domain, localhost-only discovery, unbuffered output."""
+    env = dict(os.environ)
+    env["ROS_DOMAIN_ID"] = str(domain)
+    env.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env["PYTHONUNBUFFERED"] = "1"
+    env.setdefault("RCUTILS_LOGGING_BUFFERED_STREAM", "0")
+    return env
+
+
+@dataclass
+class NodeProcess:
+    name: str
+    argv: list[str]
+    log_path: Path
+    proc: subprocess.Popen[bytes] | None = None
+    started: float = 0.0
+    log: IO[bytes] | None = field(default=None, repr=False)
+
+    def start(self, env: dict[str, str]) -> None:
+        self.log = self.log_path.open("wb")
+        self.started = time.monotonic()
+        self.proc = subprocess.Popen(self.argv, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                     env=env, cwd=str(ROOT), start_new_session=True)
+
+    @property
+    def returncode(self) -> int | None:
+        return None if self.proc is None else self.proc.poll()
+
+    def signal(self, sig: int) -> None:
+        if self.proc is not None and self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, sig)
+            except ProcessLookupError:
+                pass
+
+    def tail(self, n: int = 8) -> str:
+        try:
+            lines = self.log_path.read_text(encoding="utf-8", errors="replace").splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + x for x in lines[-n:])
+
+
+def stop_all(procs: list[NodeProcess], timeout: float = 5.0) -> None:
+    """SIGINT every process group, then SIGTERM, then SIGKILL, waiting for each; none is left behind."""
+    for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
+        alive = [p for p in procs if p.returncode is None]
+        if not alive:
+            break
+        for p in alive:
+            p.signal(sig)
+        end = time.monotonic() + wait
+        for p in alive:
+            assert p.proc is not None
+            try:
+                p.proc.wait(max(0.0, end - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+    for p in procs:  # the process group may hold children (run_node.sh -> python)
+        if p.proc is not None:
+            try:
+                os.killpg(p.proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                pass
+        if p.log is not None:
+            p.log.close()
+
+
+def _python_node(module: str, params_file: str, overrides: dict[str, Any], extra: list[str] | None = None) -> list[str]:
+    argv = [sys.executable, "-m", f"nmpc_formation.ros.{module}", "--ros-args",
+            "--params-file", str(ROOT / "config" / "ros" / params_file)]
+    argv += list(extra or [])
+    for k, v in overrides.items():
+        if isinstance(v, bool):
+            v = "true" if v else "false"
+        elif isinstance(v, float):
+            v = (".inf" if v > 0 else "-.inf") if math.isinf(v) else repr(v)
+        argv += ["-p", f"{k}:={v}"]
+    return argv
+
+
+def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
+                  comm_failure_at: float | None, run_dir: Path) -> list[tuple[str, list[str]]]:
+    """(name, argv) of every node of a run, simulator last (it waits for the others)."""
+    timing = "realtime" if realtime else "lockstep"
+    common: dict[str, Any] = {"scenario": sc_path, "timing": timing}
+    fail: dict[str, Any] = {} if comm_failure_at is None else {"comm_failure_at_s": comm_failure_at}
+    out = [("sensor_emulator", _python_node("sensor_emulator_node", "sensor_emulator.yaml", common)),
+           ("leader", _python_node("leader_node", "leader.yaml",
+                                   {**common, "intent_enabled": not no_intent, **fail}))]
+    for f in sc.followers:
+        out.append((f"follower {f.name}", _python_node(
+            "follower_node", "follower.yaml",
+            {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail,
+             "report_path": str(run_dir / f"follower_{f.name}.json")},
+            ["-r", f"__ns:=/{f.name}"])))
+    out.append(("simulator", _python_node("simulator_node", "simulator.yaml",
+                                          {**common, "report_path": str(run_dir / "simulator.npz")})))
+    return out
+
+
+class _Monitor:
+    """A small rclpy node of the launcher: progress from /clock, readiness and switches from /diagnostics."""
+
+    def __init__(self, dt: float) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rosgraph_msgs.msg import Clock
+
+        from . import qos, topics
+        from .common import is_ready_status
+
+        self._rclpy = rclpy
+        self._is_ready = is_ready_status
+        rclpy.init(args=[])
+        self.node = rclpy.create_node("run_formation")
+        self.dt = dt
+        self.t = -1.0
+        self.ready: dict[str, float] = {}
+        self.modes: dict[str, str] = {}
+        self.events: list[str] = []
+        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
+
+    def _on_clock(self, msg: Any) -> None:
+        self.t = max(self.t, msg.clock.sec + msg.clock.nanosec * 1e-9)
+
+    def _on_diag(self, msg: Any) -> None:
+        for st in msg.status:
+            if st.name not in self.ready and self._is_ready(st):
+                self.ready[st.name] = time.monotonic()
+            vals = {kv.key: kv.value for kv in st.values}
+            mode = vals.get("active_mode")
+            if mode:
+                prev = self.modes.get(st.name)
+                if prev is not None and prev != mode:
+                    self.events.append(f"t = {float(vals.get('t_s', 'nan')):.1f} s: {st.name} {prev} -> {mode}"
+                                       f" (link {vals.get('link', '?')})")
+                self.modes[st.name] = mode
+
+    def spin(self, timeout: float) -> None:
+        self._rclpy.spin_once(self.node, timeout_sec=timeout)
+
+    def close(self) -> None:
+        self.node.destroy_node()
+        self._rclpy.try_shutdown()
+
+
+def _series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series, dict[str, Any]]:
+    """The core Series of the run (truth and applied commands from the simulator, solver stats from
+    each follower's report) and the followers' summaries."""
+    rep = np.load(run_dir / "simulator.npz")
+    states, commands = rep["states"], rep["commands"]
+    steps, nf = commands.shape[0], len(sc.followers)
+    iters = np.zeros((steps, nf), dtype=np.int64)
+    solve = np.zeros((steps, nf))
+    summaries: dict[str, Any] = {}
+    for i, f in enumerate(sc.followers):
+        path = run_dir / f"follower_{f.name}.json"
+        if not path.exists():
+            summaries[f.name] = {"missing": True}
+            continue
+        doc = json.loads(path.read_text(encoding="utf-8"))
+        it = np.array(doc.pop("iterations"), dtype=np.int64)
+        st = np.array([np.nan if x is None else x for x in doc.pop("solve_time_s")])
+        iters[:, i] = np.where(it >= 0, it, 0)[:steps]
+        solve[:, i] = np.nan_to_num(st, nan=0.0)[:steps]
+        summaries[f.name] = doc
+    series = Series(names=sc.names, dt=sc.controller.dt, t=sc.controller.dt * np.arange(steps + 1), states=states,
+                    commands=commands, iterations=iters, solve_time=solve, cost=np.zeros((steps, nf)),
+                    estimate=np.zeros((steps, nf, nf, 2)), intent_used=np.zeros((steps, nf), dtype=bool),
+                    meta={"mode": mode, "scenario": sc.name, "wall_time_s": float(rep["wall_time_s"])})
+    series.meta["command_source"] = rep["command_source"]
+    return series, summaries
+
+
+def _paper_mode(sc: Scenario, mode: str, intents: bool) -> str:
+    """Which of the scenario's reference columns to print beside ``mode`` (auto flies NMPCF with intents)."""
+    if mode == "auto":
+        return "nmpcf" if intents else "nmpcf-m"
+    return mode
+
+
+def _parse(argv: list[str] | None) -> argparse.Namespace:
+    ap = argparse.ArgumentParser(prog="run_formation.sh", description="Fly a scenario with every node in its own "
+                                 "ROS 2 process and print the per-mission table beside the paper's values.")
+    ap.add_argument("--scenario", default="config/scenarios/paper.yaml", help="scenario YAML file")
+    ap.add_argument("--mode", default="auto", choices=MODES, help="information mode of every follower")
+    ap.add_argument("--no-intent", action="store_true", help="no radio: no vehicle sends or uses intents")
+    ap.add_argument("--comm-failure-at", type=float, default=None, metavar="T",
+                    help="radio failure at T s (default: the scenario's communication.failure_at_s)")
+    ap.add_argument("--realtime", action="store_true", help="wall-clock timers at dt instead of lockstep")
+    ap.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS_DOMAIN_ID (default: a free one)")
+    ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (scripts/run_node.sh recorder)")
+    ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
+    ap.add_argument("--collision-radius", type=float, default=None, metavar="M",
+                    help="separation below which the run fails (default: the scenario's R_c)")
+    ap.add_argument("--log-dir", default=None, metavar="DIR", help="node logs and reports (default: a temp dir)")
+    args = ap.parse_args(argv)
+    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
+        ap.error(f"--domain-id {args.domain_id}: must be in 0..232")
+    if args.comm_failure_at is not None and not args.comm_failure_at >= 0:
+        ap.error(f"--comm-failure-at {args.comm_failure_at}: must be a time >= 0 s")
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launcher
+    args = _parse(argv)
+    t0 = time.monotonic()
+    try:
+        sc = load_scenario(args.scenario)
+    except FormationError as exc:
+        print(f"run_formation: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    sc_path = str(Path(args.scenario).resolve())
+    lock = None
+    if args.domain_id is not None:
+        domain = args.domain_id
+    elif os.environ.get("ROS_DOMAIN_ID"):
+        domain = int(os.environ["ROS_DOMAIN_ID"])
+    else:
+        domain, lock = reserve_domain()
+    os.environ.update({"ROS_DOMAIN_ID": str(domain)})
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env = ros_env(domain)
+    r_c = sc.controller.collision_radius if args.collision_radius is None else args.collision_radius
+    fail = args.comm_failure_at if args.comm_failure_at is not None else sc.comm_failure_at
+    timing = "realtime" if args.realtime else "lockstep"
+    print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles, {sc.duration:g} s), mode {args.mode}, "
+          f"{timing}, intents {'off' if args.no_intent else 'on'}"
+          f"{'' if fail is None else f', radio failure at {fail:g} s'}, ROS_DOMAIN_ID={domain}", flush=True)
+    run_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="run_formation_"))
+    run_dir.mkdir(parents=True, exist_ok=True)
+    for stale in ("simulator.npz", *(f"follower_{f.name}.json" for f in sc.followers)):
+        (run_dir / stale).unlink(missing_ok=True)
+
+    stop = {"sig": 0}
+
+    def _on_signal(signum: int, _frame: Any) -> None:
+        stop["sig"] = signum
+
+    old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    procs: list[NodeProcess] = []
+    recorder: NodeProcess | None = None
+    monitor: _Monitor | None = None
+    code = EXIT_OK
+    try:
+        if args.record:
+            recorder = NodeProcess("recorder", [str(ROOT / "scripts" / "run_node.sh"), "recorder", "--ros-args", "-p",
+                                                f"path:={args.record}"], run_dir / "recorder.log")
+            recorder.start(env)
+        for name, cmd in node_commands(sc_path, sc, args.mode, args.realtime, args.no_intent,
+                                       args.comm_failure_at, run_dir):
+            p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log")
+            p.start(env)
+            procs.append(p)
+        monitor = _Monitor(sc.controller.dt)
+        sim = procs[-1]
+        announced = False
+        next_progress = 0.25
+        while True:
+            monitor.spin(0.1)
+            for e in monitor.events:
+                print(f"  {e}", flush=True)
+            monitor.events.clear()
+            if stop["sig"]:
+                print(f"run_formation: interrupted (signal {stop['sig']}), stopping every node", file=sys.stderr)
+                code = 128 + stop["sig"]
+                break
+            if not announced and len(monitor.ready) >= len(procs) - 1:
+                announced = True
+                worst = max(monitor.ready[n] - next(p.started for p in procs if p.name == _proc_name(n))
+                            for n in monitor.ready if _proc_name(n))
+                print(f"  every node ready ({len(procs)} processes, slowest {worst:.2f} s after its start)",
+                      flush=True)
+            if monitor.t >= next_progress * sc.duration:
+                print(f"  t = {monitor.t:.1f} s / {sc.duration:g} s  ({time.monotonic() - t0:.1f} s wall)", flush=True)
+                next_progress += 0.25
+            dead = [p for p in procs[:-1] if p.returncode is not None]
+            if dead:
+                for p in dead:
+                    print(f"run_formation: node '{p.name}' died (exit {p.returncode}); its log {p.log_path}:\n"
+                          f"{p.tail()}", file=sys.stderr)
+                code = EXIT_NODE
+                break
+            if sim.returncode is not None:
+                if sim.returncode != 0:
+                    print(f"run_formation: simulator exited with {sim.returncode}; its log {sim.log_path}:\n"
+                          f"{sim.tail()}", file=sys.stderr)
+                    code = EXIT_NODE
+                break
+        if code == EXIT_OK:  # followers write their report when they solved the last step
+            end = time.monotonic() + 5.0
+            want = [run_dir / f"follower_{f.name}.json" for f in sc.followers]
+            while time.monotonic() < end and not all(w.exists() for w in want):
+                monitor.spin(0.05)
+    finally:
+        if monitor is not None:
+            monitor.close()
+        if recorder is not None:
+            recorder.signal(signal.SIGINT)
+        stop_all(procs)
+        if recorder is not None:
+            try:
+                assert recorder.proc is not None
+                recorder.proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                pass
+            stop_all([recorder])
+        for s, h in old.items():
+            signal.signal(s, h)
+        if lock is not None:
+            lock.close()
+    if code != EXIT_OK:
+        return code
+    return _report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0)
+
+
+def _proc_name(diag_name: str) -> str:
+    """Launcher name of the process behind a node's diagnostic status name."""
+    parts = diag_name.strip("/").split("/")
+    if len(parts) == 2 and parts[1] == "follower":
+        return f"follower {parts[0]}"
+    return parts[0]
+
+
+def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fail: float | None,
+            timing: str, wall_s: float) -> int:
+    from ..cli.sim import results_json
+
+    series, summaries = _series_from_reports(sc, run_dir, args.mode)
+    doc = results_json(sc, series, args.mode)
+    team_min = min(m["team_min_distance_m"] for m in doc["missions"])
+    src = series.meta.pop("command_source")
+    doc["ros"] = {"timing": timing, "intents": not args.no_intent, "comm_failure_at_s": fail,
+                  "collision_radius_m": r_c, "team_min_distance_m": team_min, "collision": bool(team_min < r_c),
+                  "held_commands": int((src == 1).sum()), "straight_commands": int((src == 2).sum()),
+                  "run_wall_time_s": wall_s, "followers": summaries}
+    ref = _paper_mode(sc, args.mode, not args.no_intent and fail is None)
+    table = format_table(sc, doc["missions"], ref).splitlines()
+    if ref != args.mode:
+        table[0] = table[0].replace(f"mode {ref}", f"mode {args.mode} (paper column: {ref})", 1)
+    print("\n".join(table))
+    for f, s in summaries.items():
+        if s.get("missing"):
+            print(f"  {f}: no report", flush=True)
+            continue
+        line = (f"  {f}: {s['steps_solved']} steps, solve p50 {s['solve_time_p50_ms']:.2f} ms p99 "
+                f"{s['solve_time_p99_ms']:.2f} ms, rejected inputs {s['rejected_inputs']}")
+        if timing == "realtime":
+            line += (f", latency p50 {s['latency_p50_ms']:.2f} ms p99 {s['latency_p99_ms']:.2f} ms, "
+                     f"missed deadlines {s['missed_deadlines']}")
+        print(line)
+    verdict = "COLLISION" if team_min < r_c else "no collision"
+    print(f"minimum separation {team_min:.2f} m, collision radius R_c = {r_c:g} m: {verdict}; "
+          f"wall time {wall_s:.1f} s (simulator {series.meta['wall_time_s']:.1f} s)", flush=True)
+    if args.json:
+        path = Path(args.json)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    return EXIT_COLLISION if team_min < r_c or not math.isfinite(team_min) else EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())

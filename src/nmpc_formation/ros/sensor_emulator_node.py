@@ -1,0 +1,114 @@
+"""Sensor emulator node: from the truth of every vehicle at step k, each follower's nav and polar sensors.
+
+Calls core ``SensorEmulator.measure_all`` once per step, steps in order, so the random numbers are
+drawn exactly as in-process. The nav message carries the follower's speed and the very quaternion of
+its truth message (heading); the polar message the ranges and LOS angles of every other vehicle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from nav_msgs.msg import Odometry
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import JointState
+
+from ..core.errors import FormationError, MeasurementError
+from ..core.world import SensorEmulator
+from . import convert, qos, topics
+from .common import OK, WARN, diagnostic, fatal, status
+from .params import read_sensor_emulator
+
+__all__ = ["SensorEmulatorNode", "main"]
+
+
+class SensorEmulatorNode(Node):
+    def __init__(self) -> None:
+        super().__init__("sensor_emulator")
+        p = self.p = read_sensor_emulator(self)
+        sc = self.sc = p.scenario
+        self.dt = sc.controller.dt
+        self.names = sc.names
+        self.followers = tuple(f.name for f in sc.followers)
+        self.lockstep = p.timing == "lockstep"
+        self.emulator = SensorEmulator(sc.sensors, p.seed)
+        self.buffer: dict[int, dict[str, tuple[np.ndarray, tuple[float, float, float, float]]]] = {}
+        self.next_k = 0
+        self.measured = 0
+        self.skipped = 0
+        self.rejected = 0
+        sensor_qos = qos.sensor(self.lockstep)
+        self.pub_nav = {f: self.create_publisher(Odometry, topics.nav(f), sensor_qos) for f in self.followers}
+        self.pub_polar = {f: self.create_publisher(JointState, topics.polar(f), sensor_qos) for f in self.followers}
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, n=n: self._on_truth(n, m), qos.STATE)
+                     for n in self.names]
+        self.timer = self.create_timer(0.25, self._publish_diag)
+
+    def _ready(self) -> bool:
+        return (all(s.get_publisher_count() > 0 for s in self.subs)
+                and all(p.get_subscription_count() > 0 for p in (*self.pub_nav.values(), *self.pub_polar.values())))
+
+    def _on_truth(self, vehicle: str, msg: Odometry) -> None:
+        try:
+            k, state = convert.truth_from_msg(msg, vehicle, self.dt)
+        except MeasurementError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
+            return
+        if k < self.next_k:
+            return
+        o = msg.pose.pose.orientation
+        self.buffer.setdefault(k, {})[vehicle] = (state, (o.x, o.y, o.z, o.w))
+        complete = [kk for kk, got in self.buffer.items() if len(got) == len(self.names)]
+        if not complete:
+            return
+        if self.lockstep:
+            if self.next_k not in complete:
+                return
+            self._measure(self.next_k)
+        else:  # realtime: the newest complete step; older incomplete ones are dropped
+            kk = max(complete)
+            self.skipped += kk - self.next_k
+            self._measure(kk)
+
+    def _measure(self, k: int) -> None:
+        got = self.buffer.pop(k)
+        for old in [kk for kk in self.buffer if kk < k]:
+            del self.buffer[old]
+        states = np.stack([got[n][0] for n in self.names])
+        for meas, f in zip(self.emulator.measure_all(k * self.dt, states), self.followers):
+            others = [n for n in self.names if n != f]
+            self.pub_nav[f].publish(convert.nav_to_msg(f, k, self.dt, float(meas.own[0]), got[f][1]))
+            self.pub_polar[f].publish(convert.polar_to_msg(k, self.dt, others, meas.polar))
+        self.measured += 1
+        self.next_k = k + 1
+
+    def _publish_diag(self) -> None:
+        vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
+                "skipped_steps": self.skipped, "rejected_inputs": self.rejected, "seed": self.p.seed}
+        level = OK if not (self.rejected or self.skipped) else WARN
+        self.pub_diag.publish(diagnostic(self.next_k - 1, self.dt, [status(
+            self.get_fully_qualified_name(), "sensor_emulator", level, "measuring", vals)]))
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = SensorEmulatorNode()
+        rclpy.spin(node)
+    except FormationError as exc:
+        fatal("sensor_emulator", exc)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

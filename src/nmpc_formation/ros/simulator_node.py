@@ -1,0 +1,238 @@
+"""Simulator node: owns the truth (core TeamTruth), integrates the commands, publishes truth and /clock.
+
+Lockstep (default): step k is published, then the truth advances to k+1 only when the command of
+step k of every vehicle arrived (or, for a silent vehicle, after ``command_timeout_s`` of wall time).
+Realtime: a wall timer at dt applies whatever each vehicle commanded last. Either way a vehicle whose
+commands stop keeps its last one for ``command_hold_s`` of simulated time, then flies straight.
+At the end it writes the report (states, applied commands) and exits 0.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.task import Future
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from ..core.errors import FormationError, MeasurementError
+from ..core.world import TeamTruth
+from . import convert, qos, topics
+from .common import ERROR, OK, WARN, diagnostic, fatal, is_ready_status, status, wall
+from .params import read_simulator
+
+__all__ = ["SimulatorNode", "main", "default_wait_set"]
+
+
+def default_wait_set(follower_names: tuple[str, ...]) -> tuple[str, ...]:
+    """Fully qualified names of the nodes a lockstep run waits for: leader, sensor emulator, followers."""
+    return ("/leader", "/sensor_emulator") + tuple(f"/{f}/follower" for f in follower_names)
+
+
+class SimulatorNode(Node):
+    def __init__(self) -> None:
+        super().__init__("simulator")
+        p = self.p = read_simulator(self)
+        sc = self.sc = p.scenario
+        self.dt = sc.controller.dt
+        self.names = sc.names
+        self.truth = TeamTruth.from_scenario(sc)
+        self.steps = sc.steps
+        self.lockstep = p.timing == "lockstep"
+        self.done: Future = Future()
+        v = len(self.names)
+        self.states = np.empty((self.steps + 1, v, 4))
+        self.commands = np.empty((self.steps, v, 2))
+        self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
+        self.pending: dict[str, dict[int, np.ndarray]] = {n: {} for n in self.names}
+        self.last: dict[str, tuple[int, np.ndarray]] = {}
+        self.silent: set[str] = set()
+        self.rejected = 0
+        self.ready_seen: set[str] = set()
+        self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
+        self.phase = "waiting"
+        self.t_start = wall()
+        self.t_ready = 0.0
+        self.t_step = 0.0
+        self.run_wall = 0.0
+
+        self.pub_truth = {n: self.create_publisher(type(convert.truth_to_msg(n, 0, self.dt, np.zeros(4))),
+                                                   topics.truth(n), qos.STATE) for n in self.names}
+        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
+        self.pub_scenario = self.create_publisher(String, topics.SCENARIO, qos.SCENARIO)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.subs = [self.create_subscription(AccelStamped, topics.cmd_accel(n),
+                                              lambda m, n=n: self._on_cmd(n, m), qos.COMMAND) for n in self.names]
+        self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag,
+                                                 qos.DIAGNOSTICS)
+        self.pub_scenario.publish(String(data=Path(p.scenario_path).read_text(encoding="utf-8")))
+        self.poll = self.create_timer(0.05, self._on_poll)
+        self.rt_timer = None
+        self.get_logger().info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
+                               f"{p.timing}; waiting for {sorted(self.wait_set)}")
+
+    # --- readiness -----------------------------------------------------------------------------------
+    def _connected(self) -> bool:
+        return (all(pub.get_subscription_count() > 0 for pub in self.pub_truth.values())
+                and all(s.get_publisher_count() > 0 for s in self.subs))
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            if st.name in self.wait_set and is_ready_status(st):
+                self.ready_seen.add(st.name)
+
+    def _on_poll(self) -> None:
+        now = wall()
+        if self.phase == "waiting":
+            if self.ready_seen >= self.wait_set and self._connected():
+                self.phase, self.t_ready = "settling", now
+                self.get_logger().info(f"every node ready after {now - self.t_start:.2f} s")
+            elif now - self.t_start > self.p.ready_timeout_s:
+                missing = sorted(self.wait_set - self.ready_seen)
+                self.get_logger().error(f"nodes not ready after {self.p.ready_timeout_s} s: {missing}"
+                                        f"{'' if self._connected() else ' (topics not connected)'}")
+                self.done.set_result(1)
+            self._publish_diag(WARN, "waiting for nodes")
+        elif self.phase == "settling" and now - self.t_ready >= self.p.settle_s:
+            self.phase = "running"
+            self.run_wall = now
+            self._publish_step()
+            if not self.lockstep:
+                self.rt_timer = self.create_timer(self.dt / self.p.realtime_factor, self._advance_realtime)
+        elif self.phase == "running" and self.lockstep and now - self.t_step > self.p.command_timeout_s:
+            k = self.truth.k
+            missing = [n for n in self.names if k not in self.pending[n] and n not in self.silent]
+            if missing:
+                self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
+                                          f"{self.p.command_timeout_s} s; holding their last one")
+                self.silent.update(missing)
+            self._advance()
+
+    # --- commands ------------------------------------------------------------------------------------
+    def _on_cmd(self, vehicle: str, msg: AccelStamped) -> None:
+        try:
+            k, cmd = convert.accel_from_msg(msg, vehicle, self.dt)
+        except MeasurementError as exc:
+            self.rejected += 1
+            self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
+            return
+        if self.lockstep and k < self.truth.k:
+            return  # late for its step: the hold already applied
+        self.pending[vehicle][k] = cmd
+        if vehicle in self.silent:
+            self.silent.discard(vehicle)
+            self.get_logger().info(f"commands from {vehicle} are back")
+        if self.phase == "running" and self.lockstep:
+            self._try_advance()
+
+    def _try_advance(self) -> None:
+        k = self.truth.k
+        if all(k in self.pending[n] or n in self.silent for n in self.names):
+            self._advance()
+
+    def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
+        """Command applied to ``vehicle`` at step k and its source: 0 fresh, 1 held last one, 2 straight.
+
+        Lockstep takes the command made for step k; realtime the newest that arrived since the last step.
+        """
+        pend = self.pending[vehicle]
+        fresh_k = None
+        if pend:
+            fresh_k = (k if k in pend else None) if self.lockstep else max(pend)
+            if fresh_k is not None:
+                self.last[vehicle] = (fresh_k, pend[fresh_k])
+            upto = k if fresh_k is None else max(k, fresh_k)
+            for kk in [kk for kk in pend if kk <= upto]:
+                del pend[kk]
+        if fresh_k is not None:
+            return self.last[vehicle][1], 0
+        if vehicle in self.last:
+            kk, cmd = self.last[vehicle]
+            if (k - kk) * self.dt <= self.p.command_hold_s + 1e-9:
+                return cmd, 1
+        return np.zeros(2), 2
+
+    def _advance(self) -> None:
+        k = self.truth.k
+        if self.phase != "running" or k >= self.steps:
+            return
+        cmd = np.empty((len(self.names), 2))
+        for i, n in enumerate(self.names):
+            cmd[i], self.cmd_source[k, i] = self._command_of(n, k)
+        self.commands[k] = cmd
+        self.truth.step(cmd)
+        self._publish_step()
+
+    def _advance_realtime(self) -> None:
+        self._advance()
+
+    # --- outputs -------------------------------------------------------------------------------------
+    def _publish_step(self) -> None:
+        k = self.truth.k
+        self.states[k] = self.truth.states
+        self.t_step = wall()
+        clock = Clock()
+        clock.clock = convert.stamp_of(k, self.dt)
+        self.pub_clock.publish(clock)
+        for i, n in enumerate(self.names):
+            self.pub_truth[n].publish(convert.truth_to_msg(n, k, self.dt, self.truth.states[i]))
+        if k % 10 == 0 or k == self.steps:
+            self._publish_diag(OK if not self.silent else WARN, "running" if k < self.steps else "done")
+        if k >= self.steps:
+            self._finish()
+
+    def _publish_diag(self, level: bytes, message: str) -> None:
+        k = self.truth.k
+        held = int((self.cmd_source[:k] == 1).sum())
+        straight = int((self.cmd_source[:k] == 2).sum())
+        vals = {"ready": self._connected(), "step": k, "t_s": k * self.dt, "timing": self.p.timing,
+                "held_commands": held, "straight_commands": straight, "rejected_inputs": self.rejected,
+                "silent_vehicles": ",".join(sorted(self.silent))}
+        self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), "simulator",
+                                                             level if not straight else ERROR, message, vals)]))
+
+    def _finish(self) -> None:
+        run_wall = wall() - self.run_wall
+        self.get_logger().info(f"done: {self.steps} steps ({self.steps * self.dt:g} s simulated) in {run_wall:.2f} s")
+        if self.p.report_path:
+            path = Path(self.p.report_path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_name(path.name + ".tmp.npz")
+            np.savez(tmp, names=np.array(self.names), dt=self.dt, states=self.states, commands=self.commands,
+                     command_source=self.cmd_source, wall_time_s=run_wall, timing=self.p.timing,
+                     scenario=self.sc.name, rejected=self.rejected)
+            tmp.replace(path)
+        if self.rt_timer is not None:
+            self.rt_timer.cancel()
+        # leave time for the last messages to reach recorders, then stop spinning
+        self.create_timer(0.5, lambda: None if self.done.done() else self.done.set_result(0))
+
+
+def main(args: list[str] | None = None) -> None:
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = SimulatorNode()
+        rclpy.spin_until_future_complete(node, node.done)
+        code = int(node.done.result() or 0) if node.done.done() else 0
+    except FormationError as exc:
+        fatal("simulator", exc)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()
