@@ -1,0 +1,252 @@
+"""Recorder and player as real processes in an isolated DDS domain: what crossed the wire is in the bag."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pytest
+
+from nmpc_formation.bag import BagError, open_bag
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[2]
+PY = sys.executable
+
+
+@pytest.fixture(scope="module")
+def ros_env():
+    """A ROS_DOMAIN_ID of our own for this run (a bound port reserves it), localhost discovery only."""
+    base = 30 + os.getpid() % 150
+    for i in range(200):
+        dom = 1 + (base + i) % 200
+        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        try:
+            s.bind(("127.0.0.1", 27000 + dom))
+        except OSError:
+            s.close()
+            continue
+        env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
+                   PYTHONUNBUFFERED="1")
+        env.pop("ROS_STATIC_PEERS", None)
+        yield env
+        s.close()
+        return
+    pytest.skip("no free ROS_DOMAIN_ID")
+
+
+PUBLISHER = textwrap.dedent('''
+    import json, sys, time
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+    from std_msgs.msg import String
+    from nav_msgs.msg import Odometry
+    from sensor_msgs.msg import JointState
+    from geometry_msgs.msg import AccelStamped
+    n_main, n_late, wait_all = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3] == "all"
+    rclpy.init()
+    node = Node("test_publisher")
+    counts = {}
+    def wait(pub, what):
+        if not wait_all and what != "odom":
+            return
+        end = time.monotonic() + 20
+        while pub.get_subscription_count() < 1:
+            if time.monotonic() > end:
+                sys.exit("no subscriber on " + what)
+            time.sleep(0.02)
+    lat = node.create_publisher(String, "/scenario", QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    lat.publish(String(data="name: test"))  # before anyone listens: the recorder must get it (latched)
+    counts["/scenario"] = 1
+    odo = node.create_publisher(Odometry, "/t/truth/odom", 10)
+    pol = node.create_publisher(JointState, "/t/sensors/polar", QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))
+    wait(odo, "odom"); wait(pol, "polar")
+    time.sleep(0.3)
+    for i in range(n_main):
+        m = Odometry(); m.header.stamp.sec = i; m.pose.pose.position.x = float(i); odo.publish(m)
+        j = JointState(); j.name = ["a/range"]; j.position = [float(i)]; pol.publish(j)
+        time.sleep(0.002)
+    counts["/t/truth/odom"] = counts["/t/sensors/polar"] = n_main
+    late = node.create_publisher(AccelStamped, "/t/cmd_accel", 10)  # a topic that appears mid-recording
+    wait(late, "late")
+    time.sleep(0.3)
+    for i in range(n_late):
+        a = AccelStamped(); a.accel.linear.x = float(i); late.publish(a)
+        time.sleep(0.002)
+    counts["/t/cmd_accel"] = n_late
+    time.sleep(0.5)
+    print(json.dumps(counts), flush=True)
+    node.destroy_node(); rclpy.try_shutdown()
+''')
+
+TYPES = {"/scenario": "std_msgs/msg/String", "/t/truth/odom": "nav_msgs/msg/Odometry",
+         "/t/sensors/polar": "sensor_msgs/msg/JointState", "/t/cmd_accel": "geometry_msgs/msg/AccelStamped"}
+
+
+def start_recorder(env, path, *params):
+    args = [PY, "-m", "nmpc_formation.ros.recorder_node", "--ros-args", "-p", f"path:={path}"]
+    for p in params:
+        args += ["-p", p]
+    return subprocess.Popen(args, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def stop(proc, sig=signal.SIGINT, timeout=20):
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=timeout)
+    return proc.returncode, out, err
+
+
+def publish(env, n_main, n_late, wait="all"):
+    res = subprocess.run([PY, "-c", PUBLISHER, str(n_main), str(n_late), wait], env=env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+def record(env, path, *params, n_main=400, n_late=60, sig=signal.SIGINT, wait="all"):
+    rec = start_recorder(env, path, *params)
+    try:
+        published = publish(env, n_main, n_late, wait)
+    except BaseException:
+        rec.kill()
+        raise
+    rc, _, err = stop(rec, sig)
+    assert rc == 0, err
+    return published
+
+
+@pytest.mark.parametrize("storage,sig", [("mcap", signal.SIGINT), ("sqlite3", signal.SIGTERM)])
+def test_recorder_keeps_every_message_type_and_qos(tmp_path, ros_env, storage, sig):
+    bag = tmp_path / f"rec_{storage}"
+    published = record(ros_env, bag, f"storage:={storage}", sig=sig)
+    assert published == {"/scenario": 1, "/t/truth/odom": 400, "/t/sensors/polar": 400, "/t/cmd_accel": 60}
+    with open_bag(bag) as r:
+        info = r.info
+        assert info.storage == storage
+        recorded = {t: s.count for t, s in info.topics.items() if t in TYPES}
+        assert recorded == published
+        for t, ty in TYPES.items():
+            assert info.topics[t].msgtype == ty
+        assert info.topics["/t/sensors/polar"].offered_qos[0].reliability.name == "BEST_EFFORT"
+        assert info.topics["/t/truth/odom"].offered_qos[0].reliability.name == "RELIABLE"
+        assert info.topics["/scenario"].offered_qos[0].durability.name == "TRANSIENT_LOCAL"
+        xs = [r.decode(raw, c.msgtype).pose.pose.position.x for c, _, raw in r.messages(["/t/truth/odom"])]
+        assert xs == [float(i) for i in range(400)]  # in order, none lost, none doubled
+    meta = (bag / "metadata.yaml").read_text()
+    assert "message_count: 400" in meta and "type_description_hash" in meta
+    if storage == "mcap":
+        from mcap.reader import make_reader
+
+        with open(next(bag.glob("*.mcap")), "rb") as f:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+            chans = {c.id: c for c in summary.channels.values()}
+            schemas = {s.id: s.name for s in summary.schemas.values()}
+            counts = {chans[cid].topic: n for cid, n in summary.statistics.channel_message_counts.items()}
+            assert {t: counts[t] for t in TYPES} == published
+            assert {chans[c].topic: schemas[chans[c].schema_id] for c in chans if chans[c].topic in TYPES} == TYPES
+            assert all(chans[c].message_encoding == "cdr" for c in chans)
+            n = sum(1 for _ in reader.iter_messages(topics=["/t/cmd_accel"]))
+            assert n == 60
+
+
+def test_recorder_chosen_topics_only(tmp_path, ros_env):
+    bag = tmp_path / "chosen"
+    record(ros_env, bag, "topics:=['/t/truth/odom', '/scenario']", n_main=100, n_late=10, wait="odom")
+    with open_bag(bag) as r:
+        assert {t: s.count for t, s in r.info.topics.items()} == {"/t/truth/odom": 100, "/scenario": 1}
+
+
+def test_recorder_refuses_existing_bag(tmp_path, ros_env):
+    (tmp_path / "old").mkdir()
+    (tmp_path / "old" / "metadata.yaml").write_text("keep me")
+    proc = start_recorder(ros_env, tmp_path / "old")
+    out, err = proc.communicate(timeout=30)
+    assert proc.returncode == 1
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "overwrite:=true" in lines[0] and str(tmp_path / "old") in lines[0]
+    assert (tmp_path / "old" / "metadata.yaml").read_text() == "keep me"
+
+
+def test_killed_recorder_leaves_a_bag_that_says_truncated(tmp_path, ros_env):
+    bag = tmp_path / "killed"
+    rec = start_recorder(ros_env, bag)
+    publish(ros_env, 100, 1)
+    stop(rec, signal.SIGKILL)
+    with pytest.raises(BagError, match="truncated"):
+        open_bag(bag)
+    res = subprocess.run([PY, "-m", "nmpc_formation.bag.report", str(bag), "--out", str(tmp_path / "o")],
+                         env=ros_env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2 and res.stderr.count("\n") == 1 and "truncated" in res.stderr
+    assert "Traceback" not in res.stderr
+
+
+SUBSCRIBER = textwrap.dedent('''
+    import json, sys, time
+    import rclpy
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile, ReliabilityPolicy, DurabilityPolicy
+    from std_msgs.msg import String
+    from nav_msgs.msg import Odometry
+    from rosgraph_msgs.msg import Clock
+    rclpy.init()
+    node = Node("test_subscriber")
+    got = {"scenario": [], "odom": [], "clock": 0}
+    node.create_subscription(String, "/scenario", lambda m: got["scenario"].append(m.data),
+                             QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    node.create_subscription(Odometry, sys.argv[1], lambda m: got["odom"].append(m.pose.pose.position.x), 1000)
+    node.create_subscription(Clock, "/clock", lambda m: got.__setitem__("clock", got["clock"] + 1), 1000)
+    end = time.monotonic() + float(sys.argv[2])
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=0.05)
+    print(json.dumps(got), flush=True)
+''')
+
+
+def test_replay_with_remap_offset_and_rate(tmp_path, ros_env):
+    bag = tmp_path / "src"
+    record(ros_env, bag, n_main=200, n_late=5)
+    with open_bag(bag) as r:
+        t = [ts for _, ts, _ in r.messages(["/t/truth/odom"])]
+        start = r.info.start_ns
+    offset = (t[100] - start) * 1e-9 - 1e-4  # the 101st odometry message on
+    sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/moved/odom", "12"], env=ros_env, stdout=subprocess.PIPE,
+                           text=True)
+    t0 = time.monotonic()
+    res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--remap", "/t/truth/odom:=/moved/odom",
+                          "--start-offset", f"{offset:.6f}", "--rate", "4", "--topics", "/t/truth/odom", "/scenario",
+                          "--wait-subscribers", "10"], env=ros_env, capture_output=True, text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    assert "published" in res.stderr
+    wall = time.monotonic() - t0
+    out, _ = sub.communicate(timeout=30)
+    got = json.loads(out.strip().splitlines()[-1])
+    assert got["odom"] == [float(i) for i in range(100, 200)]
+    assert got["scenario"] == ["name: test"]  # latched, recorded before the offset, still delivered
+    assert got["clock"] == 0  # no --clock: no clock
+    assert wall < 10  # no waiting out the subscriber timeout: every played topic had its subscriber
+
+
+@pytest.mark.parametrize("bad", ["missing", "not_a_bag", "truncated"])
+def test_replay_of_a_bad_bag_is_one_line(tmp_path, ros_env, bad):
+    p = tmp_path / bad
+    if bad == "not_a_bag":
+        p.mkdir()
+        (p / "x.txt").write_text("x")
+    elif bad == "truncated":
+        p.mkdir()
+        (p / "rec_0.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 100)
+    res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(p)], env=ros_env, capture_output=True, text=True,
+                         timeout=60)
+    assert res.returncode == 1
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and str(p) in lines[0] and "Traceback" not in res.stderr
