@@ -9,6 +9,6 @@
     communication: true       # false: no radio (subscribe to no intent, send none)
     comm_failure_at_s: -1.0   # radio failure time [s]: -1 the scenario's, .inf never
     intent_timeout_s: 0.35    # realtime: an intent older than this [s sim] is stale -> link lost
-    intent_grace_s: 2.0       # lockstep: wall wait for an expected intent before the link is lost [s]
+    intent_grace_s: 1.0       # lockstep: wall wait for an expected intent before the link is lost [s]
     deadline_s: 0.0           # realtime: command later than this after its measurement is a missed deadline [s]; 0 = dt
     report_path: ""           # final JSON summary; "" for none

@@ -33,6 +33,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.simulator import make_followers
+from ..core.warmup import warm_up
 from . import convert, qos, topics
 from .common import ERROR, OK, WARN, diagnostic, fatal, status, wall
 from .params import read_follower
@@ -110,6 +111,7 @@ class FollowerNode(Node):
         self.steps = sc.steps
         self.lockstep = p.timing == "lockstep"
         self.ctl = next(c for c in make_followers(sc, p.mode) if c.config.name == p.name)
+        warm_up()  # load the cached numba kernels now, not in the first step
         self.others = self.ctl.config.others
         self.leader = self.others[0]
         self.accel_limit = self.ctl.config.accel_limit
@@ -210,7 +212,14 @@ class FollowerNode(Node):
         while self.next_k < self.steps:
             k = self.next_k
             if k not in self.nav or k not in self.polar:
-                return
+                later = [kk for kk in self.nav if kk in self.polar and kk > k]
+                if not later:
+                    return
+                # the simulator went on without us (we were too late): catch up, never solve old steps
+                k = self.next_k = min(later)
+                self.stats.skipped_steps += 1
+                self.get_logger().warning(f"t = {k * self.dt:.1f} s: sensors of earlier steps missing; "
+                                          "the simulator went on, catching up", throttle_duration_sec=5.0)
             wanted = self._wanted(k)
             missing = [s for s, kk in wanted if self.link[s] and kk not in self.intents[s]]
             if missing:
@@ -244,7 +253,7 @@ class FollowerNode(Node):
     def _step(self, k: int, intents: dict[str, Intent], why_lost: str) -> None:
         t = k * self.dt
         self.last_sensor_wall = wall()
-        for s in self.senders:
+        for s, _ in self._wanted(k):
             up = s in intents
             if up != self.link[s]:
                 self.link[s] = up

@@ -27,6 +27,7 @@ from pathlib import Path
 from typing import Any, IO
 
 import numpy as np
+import yaml
 
 from ..core.errors import FormationError
 from ..core.follower import MODES
@@ -34,7 +35,7 @@ from ..core.metrics import format_table
 from ..core.scenario import Scenario, load_scenario
 from ..core.simulator import Series
 
-__all__ = ["main", "reserve_domain", "node_commands", "NodeProcess", "stop_all", "ros_env"]
+__all__ = ["main", "reserve_domain", "truncate_scenario", "node_commands", "NodeProcess", "stop_all", "ros_env"]
 
 ROOT = Path(__file__).resolve().parents[3]
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
@@ -60,6 +61,19 @@ def reserve_domain(preferred: int | None = None) -> tuple[int, socket.socket]:
         return dom, s
     msg = "no free ROS_DOMAIN_ID in 1..100 (all reserved by other runs)"
     raise RuntimeError(msg)
+
+
+def truncate_scenario(src: str, duration: float, dst: Path) -> str:
+    """Write the first ``duration`` seconds of a scenario file to ``dst`` (missions cut there); returns dst."""
+    data = yaml.safe_load(Path(src).read_text(encoding="utf-8"))
+    data["duration_s"] = float(duration)
+    missions = [m for m in data.get("missions", []) if float(m.get("start_s", 0.0)) < duration]
+    if missions:
+        missions[-1]["end_s"] = float(duration)
+    data["missions"] = missions
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    dst.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return str(dst)
 
 
 def ros_env(domain: int) -> dict[str, str]:
@@ -260,10 +274,14 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
     ap.add_argument("--collision-radius", type=float, default=None, metavar="M",
                     help="separation below which the run fails (default: the scenario's R_c)")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="fly only the first S seconds (a truncated copy of the scenario)")
     ap.add_argument("--log-dir", default=None, metavar="DIR", help="node logs and reports (default: a temp dir)")
     args = ap.parse_args(argv)
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         ap.error(f"--domain-id {args.domain_id}: must be in 0..232")
+    if args.duration is not None and not args.duration > 0:
+        ap.error(f"--duration {args.duration}: must be > 0 s")
     if args.comm_failure_at is not None and not args.comm_failure_at >= 0:
         ap.error(f"--comm-failure-at {args.comm_failure_at}: must be a time >= 0 s")
     return args
@@ -277,7 +295,16 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     except FormationError as exc:
         print(f"run_formation: {exc}", file=sys.stderr)
         return EXIT_USAGE
+    run_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="run_formation_"))
+    run_dir.mkdir(parents=True, exist_ok=True)
     sc_path = str(Path(args.scenario).resolve())
+    if args.duration is not None and args.duration < sc.duration:
+        try:
+            sc_path = truncate_scenario(sc_path, args.duration, run_dir / "scenario.yaml")
+            sc = load_scenario(sc_path)
+        except FormationError as exc:
+            print(f"run_formation: --duration {args.duration:g}: {exc}", file=sys.stderr)
+            return EXIT_USAGE
     lock = None
     if args.domain_id is not None:
         domain = args.domain_id
@@ -294,8 +321,6 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles, {sc.duration:g} s), mode {args.mode}, "
           f"{timing}, intents {'off' if args.no_intent else 'on'}"
           f"{'' if fail is None else f', radio failure at {fail:g} s'}, ROS_DOMAIN_ID={domain}", flush=True)
-    run_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="run_formation_"))
-    run_dir.mkdir(parents=True, exist_ok=True)
     for stale in ("simulator.npz", *(f"follower_{f.name}.json" for f in sc.followers)):
         (run_dir / stale).unlink(missing_ok=True)
 

@@ -121,7 +121,7 @@ def read_simulator(node: Node) -> SimulatorParams:
         scenario_path=path, scenario=sc,
         timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
         command_hold_s=r.number("command_hold_s", 0.5, "hold time of a stopped command [s]", *_NONNEG),
-        command_timeout_s=r.number("command_timeout_s", 2.0, "lockstep wall wait for a command [s]", *_POS),
+        command_timeout_s=r.number("command_timeout_s", 5.0, "lockstep wall wait for a command [s]", *_POS),
         ready_timeout_s=r.number("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]", *_POS),
         settle_s=r.number("settle_s", 0.3, "wall pause after all ready [s]", *_NONNEG),
         report_path=r.string("report_path", "", "final report .npz path"),
@@ -190,7 +190,7 @@ def read_follower(node: Node) -> FollowerParams:
         communication=r.boolean("communication", True, "use the radio link"),
         comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)),
         intent_timeout_s=r.number("intent_timeout_s", 0.35, "realtime intent staleness [s]", *_POS),
-        intent_grace_s=r.number("intent_grace_s", 2.0, "lockstep wall wait for an intent [s]", *_POS),
+        intent_grace_s=r.number("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]", *_POS),
         deadline_s=deadline if deadline > 0 else sc.controller.dt,
         report_path=r.string("report_path", "", "final JSON report path"))
 
