@@ -39,8 +39,9 @@ __all__ = ["main", "reserve_domain", "truncate_scenario", "node_commands", "Node
 
 ROOT = Path(__file__).resolve().parents[3]
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
-_DOMAIN_PORT_BASE = 22100
-"""Domain reservation: a TCP port 22100 + id bound on localhost while a run uses that ROS_DOMAIN_ID."""
+_DOMAIN_PORT_BASE = 27000
+"""Domain reservation: a TCP port 27000 + id bound on localhost while a run uses that ROS_DOMAIN_ID
+(the same ports the bag tests bind, so the two never share a domain)."""
 
 
 def reserve_domain(preferred: int | None = None) -> tuple[int, socket.socket]:
