@@ -5,10 +5,15 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
 py="${PYTHON:-python3}"
-want="$(cat "$root/requirements.txt" "$root/pyproject.toml" | sha256sum | cut -c1-16)"
-if [[ "${1:-}" == "--bench" ]]; then want="$want-bench"; fi
+# The stamp holds the one state last installed (a --bench install also serves plain runs): going back
+# to older pins reinstalls them. Everything pip reads for the install is hashed.
+want="$(cat "$root/requirements.txt" "$root/pyproject.toml" "$root/setup.py" "$root/setup.cfg" | sha256sum | cut -c1-16)"
+if [[ "${1:-}" == "--bench" ]]; then want="$want-bench-$(sha256sum < "$root/requirements-bench.txt" | cut -c1-8)"; fi
 stamp="$venv/.installed"
-if [[ -f "$stamp" && "$(cat "$stamp")" == *"$want"* ]]; then exit 0; fi
+if [[ -f "$stamp" ]]; then
+  have="$(cat "$stamp")"
+  if [[ "$have" == "$want" || "$have" == "$want"-bench-* ]]; then exit 0; fi
+fi
 if ! "$py" -c 'import sys; sys.exit(0 if sys.version_info[:2] >= (3, 11) else 1)' 2>/dev/null; then
   echo "setup_env: need Python >= 3.11 as '$py' (set PYTHON=...)" >&2; exit 1
 fi
@@ -23,5 +28,4 @@ echo "setup_env: installing into $venv (first run only)" >&2
 if [[ "${1:-}" == "--bench" ]]; then "$venv/bin/python" -m pip install -q -r "$root/requirements-bench.txt"; fi
 # Compile and cache the numba kernels now, so that nodes start in well under 3 s later.
 "$venv/bin/python" -m nmpc_formation.core.warmup
-cur="$(cat "$stamp" 2>/dev/null || true)"
-echo "$want $cur" > "$stamp"
+echo "$want" > "$stamp"
