@@ -50,11 +50,16 @@ class RecorderNode(Node):
         overwrite = bool(self.declare_parameter("overwrite", False).value)
         self.depth = int(self.declare_parameter("depth", 1000).value)
         period = float(self.declare_parameter("discovery_period_s", 0.1).value)
+        stamp = self.declare_parameter("timestamp", "receive").value
         if not path:
             raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
         if storage not in STORAGES:
             msg = f"recorder: parameter 'storage' = {storage!r}: must be one of {', '.join(STORAGES)}"
             raise BagError(msg)
+        if stamp not in ("receive", "publish"):
+            msg = f"recorder: parameter 'timestamp' = {stamp!r}: must be receive or publish"
+            raise BagError(msg)
+        self._stamp_key = "received_timestamp" if stamp == "receive" else "source_timestamp"
         if self.depth < 1 or period <= 0:
             raise BagError("recorder: parameters 'depth' must be >= 1 and 'discovery_period_s' > 0")
         self.sink = BagSink(path, storage, overwrite)
@@ -104,9 +109,15 @@ class RecorderNode(Node):
             self.sink.add_topic(topic, msgtype, offered, rihs)
             self._gids[topic] = {bytes(p.endpoint_gid) for p in pubs}
             self._subs[topic] = self.create_subscription(
-                cls, topic, lambda data, t=topic: self.sink.write(t, time.time_ns(), data),
+                cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),
                 subscription_qos(offered, self.depth), raw=True)
             self.get_logger().debug(f"recording {topic} [{msgtype}]")
+
+    def _on_message(self, topic: str, data: bytes, info: dict[str, int]) -> None:
+        """Bag time = when the middleware received the sample (or when it was published), not when the
+        executor got round to it: across topics that keeps the causal order of a lockstep run."""
+        ts = int(info.get(self._stamp_key, 0) or 0) if isinstance(info, dict) else 0
+        self.sink.write(topic, ts if ts > 0 else time.time_ns(), data)
 
     def close(self) -> None:
         self.sink.close()

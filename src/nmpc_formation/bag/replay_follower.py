@@ -1,0 +1,287 @@
+"""``scripts/replay_follower.sh BAG FOLLOWER [--tolerance X]``: fly one recorded follower again from its bag.
+
+A fresh follower node (the run's own command line, ``orchestrator.node_commands``, with the scenario
+taken from the bag's /scenario and the mode and timing from the follower's /diagnostics) gets the
+recorded inputs of FOLLOWER: its nav and polar sensors, the others' intents, /clock and /scenario,
+in an isolated DDS domain. Its commands are compared with the recorded /FOLLOWER/cmd_accel by stamp.
+
+Lockstep recordings are replayed step by step like the simulator does: the sensors of step k+1 go
+out only once the follower answered step k, so that nothing is overtaken and the commands must be
+identical (tolerance 0). Realtime recordings are replayed with their recorded timing.
+Exit: 0 within tolerance, 1 a difference above it or commands missing, 2 bad bag or arguments.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tempfile
+import threading
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..ros import topics
+from .errors import BagContentError, BagError
+from .reader import BagReader
+from .series import guess_mode, stamp_ns
+
+__all__ = ["RecordedFollower", "recorded_follower", "compare", "main"]
+
+
+@dataclass(frozen=True)
+class RecordedFollower:
+    name: str
+    leader: str
+    mode: str
+    timing: str
+    communication: bool
+    scenario_text: str
+    commands: dict[int, tuple[float, float]]
+    """Stamp [ns] -> recorded (a_T, a_N) [m/s^2]."""
+    inputs: tuple[str, ...]
+    """Topics to replay into the fresh follower."""
+
+
+def recorded_follower(reader: BagReader, follower: str) -> RecordedFollower:
+    """What the bag says about one follower: its parameters, its inputs, its commands."""
+    import yaml
+
+    info = reader.info
+    text = None
+    for c, _, raw in reader.messages([topics.SCENARIO]):
+        text = reader.decode(raw, c.msgtype).data
+    if text is None:
+        msg = f"bag {reader.path}: no message on {topics.SCENARIO}: cannot start a follower without its scenario"
+        raise BagContentError(msg)
+    from ..core.scenario import parse_scenario
+
+    sc = parse_scenario(yaml.safe_load(text), f"{reader.path}:{topics.SCENARIO}")
+    names = [f.name for f in sc.followers]
+    if follower not in names:
+        msg = f"bag {reader.path}: follower {follower!r} is not in its scenario (followers: {', '.join(names)})"
+        raise BagContentError(msg)
+    cmd_topic = topics.cmd_accel(follower)
+    if cmd_topic not in info.topics:
+        msg = f"bag {reader.path}: no topic {cmd_topic}: nothing to compare with"
+        raise BagContentError(msg)
+    mode, timing = "", ""
+    status_name = f"/{follower}/follower"
+    for c, _, raw in reader.messages([topics.DIAGNOSTICS]):
+        for st in reader.decode(raw, c.msgtype).status:
+            if st.name == status_name:
+                vals = {kv.key: kv.value for kv in st.values}
+                mode, timing = vals.get("mode", mode), vals.get("timing", timing)
+        if mode and timing:
+            break
+    mode = mode or guess_mode(reader.path, info)
+    if mode == "unknown":
+        msg = (f"bag {reader.path}: the mode of {follower} is unknown (no {status_name} status on "
+               f"{topics.DIAGNOSTICS}, none in the folder name): give --mode")
+        raise BagContentError(msg)
+    commands = {}
+    for c, _, raw in reader.messages([cmd_topic]):
+        m = reader.decode(raw, c.msgtype)
+        commands[stamp_ns(m.header.stamp)] = (float(m.accel.linear.x), float(m.accel.linear.y))
+    others = [n for n in sc.names if n != follower]
+    wanted = [topics.nav(follower), topics.polar(follower), topics.CLOCK, topics.SCENARIO]
+    wanted += [topics.intent(o) for o in others]
+    inputs = tuple(t for t in wanted if t in info.topics)
+    for need in (topics.nav(follower), topics.polar(follower)):
+        if need not in info.topics:
+            msg = f"bag {reader.path}: no topic {need}: the follower's sensors were not recorded"
+            raise BagContentError(msg)
+    return RecordedFollower(follower, sc.leader.name, mode, timing or "lockstep", topics.intent(follower) in info.topics, text,
+                            commands, inputs)
+
+
+def compare(recorded: dict[int, tuple[float, float]],
+            replayed: dict[int, tuple[float, float]]) -> tuple[float, int | None, int, list[int]]:
+    """(largest |difference| [m/s^2], its stamp, commands compared, recorded stamps with no replayed command)."""
+    worst, at, n, missing = 0.0, None, 0, []
+    for ts, a in sorted(recorded.items()):
+        b = replayed.get(ts)
+        if b is None:
+            missing.append(ts)
+            continue
+        n += 1
+        d = max(abs(a[0] - b[0]), abs(a[1] - b[1]))
+        d = math.inf if math.isnan(d) else d
+        if at is None or d > worst:
+            worst, at = d, ts
+    return worst, at, n, missing
+
+
+def _step_order(reader: BagReader, rec: RecordedFollower, dt_ns: int) -> list[tuple[int, int, int, int, bytes]]:
+    """The inputs as the lockstep simulator hands them out: (step that needs it, order, seq, connection id, bytes).
+
+    Step k needs the leader's intent of k, the other followers' intents of k-1, /clock and the sensors
+    of k; the sensors go last. The bag's own order across topics is kept only within that.
+    """
+    nav, polar, leader = topics.nav(rec.name), topics.polar(rec.name), topics.intent(rec.leader)
+    out = []
+    for seq, (c, _, raw) in enumerate(reader.messages(list(rec.inputs))):
+        if c.topic == topics.SCENARIO:
+            out.append((-1, 0, seq, c.id, raw))
+            continue
+        m = reader.decode(raw, c.msgtype)
+        stamp = m.clock if c.topic == topics.CLOCK else m.header.stamp
+        k = int(round(stamp_ns(stamp) / dt_ns))
+        if c.topic == topics.CLOCK:
+            out.append((k, 0, seq, c.id, raw))
+        elif c.topic == polar:
+            out.append((k, 2, seq, c.id, raw))
+        elif c.topic == nav:
+            out.append((k, 3, seq, c.id, raw))
+        else:  # an intent: the leader's is used at its own step, a follower's at the next one
+            out.append((k if c.topic == leader else k + 1, 1, seq, c.id, raw))
+    out.sort(key=lambda x: (x[0], x[1], x[2]))
+    return out
+
+
+def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: Path, run_dir: Path,
+            answer_timeout: float, ready_timeout: float) -> dict[int, tuple[float, float]]:
+    import os
+
+    import rclpy
+    from geometry_msgs.msg import AccelStamped
+    from rclpy.executors import SingleThreadedExecutor
+
+    from ..core.scenario import load_scenario
+    from ..ros import qos as ros_qos
+    from ..ros.orchestrator import NodeProcess, node_commands, ros_env, stop_all
+    from ..ros.player_node import PlayerNode, PlayOptions
+
+    sc = load_scenario(sc_path)
+    dt_ns = int(round(sc.controller.dt * 1e9))
+    cmds = [c for n, c in node_commands(str(sc_path), sc, rec.mode, rec.timing == "realtime", not rec.communication,
+                                        None, run_dir) if n == f"follower {rec.name}"]
+    env = ros_env(env_domain)
+    proc = NodeProcess(f"follower {rec.name}", cmds[0], run_dir / f"follower_{rec.name}.log")
+    os.environ.update({"ROS_DOMAIN_ID": str(env_domain), "ROS_AUTOMATIC_DISCOVERY_RANGE":
+                       env["ROS_AUTOMATIC_DISCOVERY_RANGE"]})
+    got: dict[int, tuple[float, float]] = {}
+    cond = threading.Condition()
+
+    def on_cmd(m: Any) -> None:
+        with cond:
+            got[stamp_ns(m.header.stamp)] = (float(m.accel.linear.x), float(m.accel.linear.y))
+            cond.notify_all()
+
+    rclpy.init(args=[])
+    node = None
+    executor = None
+    spin = None
+    try:
+        opts = PlayOptions(bag=str(reader.path), topics=list(rec.inputs), clock=topics.CLOCK in rec.inputs)
+        node = PlayerNode(reader, opts, name="replay_follower")
+        node.create_subscription(AccelStamped, topics.cmd_accel(rec.name), on_cmd, ros_qos.COMMAND)
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        spin = threading.Thread(target=executor.spin, daemon=True)
+        spin.start()
+        proc.start(env)
+        need = [t for t in rec.inputs if t != topics.SCENARIO]
+        end = time.monotonic() + ready_timeout
+        pubs = {p.topic_name: p for p in node.pubs.values()}
+        while any(pubs[t].get_subscription_count() == 0 for t in need if t in pubs):
+            if proc.returncode is not None:
+                msg = f"follower {rec.name} exited with {proc.returncode} before it subscribed; log {proc.log_path}"
+                raise BagError(msg)
+            if time.monotonic() > end:
+                lonely = [t for t in need if t in pubs and pubs[t].get_subscription_count() == 0]
+                msg = f"follower {rec.name} did not subscribe to {', '.join(lonely)} within {ready_timeout:g} s"
+                raise BagError(msg)
+            time.sleep(0.05)
+        time.sleep(0.5)
+        if rec.timing == "lockstep":
+            last_key = 0
+            for key, _, _, cid, raw in _step_order(reader, rec, dt_ns):
+                if key > last_key and key >= 1:
+                    last_key = key
+                    prev = (key - 1) * dt_ns
+                    if prev in rec.commands:
+                        with cond:
+                            ok = cond.wait_for(lambda: prev in got or proc.returncode is not None, answer_timeout)
+                        if proc.returncode is not None:
+                            msg = f"follower {rec.name} exited with {proc.returncode} at t = {prev * 1e-9:g} s"
+                            raise BagError(msg)
+                        if not ok:
+                            print(f"replay_follower: warning: no command for t = {prev * 1e-9:g} s within "
+                                  f"{answer_timeout:g} s; going on", file=sys.stderr)
+                node.pubs[cid].publish(raw)
+        else:
+            node.play(lambda: proc.returncode is not None)
+        last = max(rec.commands)
+        with cond:
+            cond.wait_for(lambda: last in got, answer_timeout)
+        time.sleep(0.2)
+    finally:
+        stop_all([proc])
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        if spin is not None:
+            spin.join(timeout=2.0)
+    with cond:
+        return dict(got)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="replay_follower.sh", description=__doc__.splitlines()[0])
+    ap.add_argument("bag", type=Path)
+    ap.add_argument("follower", help="follower name, e.g. F1")
+    ap.add_argument("--tolerance", type=float, default=0.0, help="largest allowed difference [m/s^2] (default 0)")
+    ap.add_argument("--mode", default=None, help="the follower's mode when the bag does not tell it")
+    ap.add_argument("--answer-timeout", type=float, default=10.0, help="wall wait for one command [s]")
+    ap.add_argument("--ready-timeout", type=float, default=60.0, help="wall wait for the follower to subscribe [s]")
+    ap.add_argument("--keep", type=Path, default=None, help="keep the follower's log and scenario in this folder")
+    a = ap.parse_args(argv)
+    if not a.tolerance >= 0:
+        ap.error(f"--tolerance {a.tolerance}: must be >= 0")
+    from ..ros.orchestrator import reserve_domain
+
+    try:
+        with BagReader(a.bag) as reader:
+            rec = recorded_follower(reader, a.follower)
+            if a.mode:
+                rec = RecordedFollower(rec.name, rec.leader, a.mode, rec.timing, rec.communication, rec.scenario_text,
+                                       rec.commands, rec.inputs)
+            work = Path(tempfile.mkdtemp(prefix="replay_follower_")) if a.keep is None else a.keep
+            work.mkdir(parents=True, exist_ok=True)
+            sc_path = work / "scenario.yaml"
+            sc_path.write_text(rec.scenario_text, encoding="utf-8")
+            domain, lock = reserve_domain()
+            try:
+                t0 = time.monotonic()
+                got = _replay(reader, rec, domain, sc_path, work, a.answer_timeout, a.ready_timeout)
+            finally:
+                lock.close()
+    except BagError as exc:
+        print(f"replay_follower: {exc}", file=sys.stderr)
+        return 2
+    worst, at, n, missing = compare(rec.commands, got)
+    where = f" at t = {at * 1e-9:.1f} s" if at is not None else ""
+    print(f"replay_follower: {rec.name} (mode {rec.mode}, {rec.timing}, intents "
+          f"{'on' if rec.communication else 'off'}): {n} of {len(rec.commands)} recorded commands compared, "
+          f"largest difference {worst:.3g} m/s^2{where}; tolerance {a.tolerance:g} m/s^2; "
+          f"{time.monotonic() - t0:.1f} s wall")
+    if missing:
+        print(f"replay_follower: {len(missing)} recorded commands got no replayed command (first at t = "
+              f"{missing[0] * 1e-9:.1f} s); follower log {work}", file=sys.stderr)
+        return 1
+    if worst > a.tolerance:
+        print(f"replay_follower: difference {worst:.3g} m/s^2 above the tolerance {a.tolerance:g} m/s^2",
+              file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
