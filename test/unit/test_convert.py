@@ -63,7 +63,7 @@ def test_nav_keeps_the_truth_quaternion() -> None:
 
 
 @pytest.mark.parametrize(("field", "value", "match"), [
-    ("speed", math.nan, "must be finite"), ("speed", -1.0, "speed >= 0"),
+    ("speed", math.nan, "must be finite"), ("speed", math.inf, "must be finite"),
     ("qz", math.inf, "must be finite"), ("qz", 0.5, "unit quaternion")])
 def test_bad_nav_is_refused(field: str, value: float, match: str) -> None:
     nav = convert.nav_to_msg("F1", 0, DT, 30.0, (0.0, 0.0, 0.0, 1.0))

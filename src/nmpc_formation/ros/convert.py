@@ -132,10 +132,8 @@ def nav_from_msg(msg: Odometry, follower: str, dt: float) -> tuple[int, NDArray[
     _frame(msg.header.frame_id, topics.WORLD_FRAME, f"{what} header.frame_id")
     _frame(msg.child_frame_id, topics.body_frame(follower), f"{what} child_frame_id")
     k = step_of(msg.header.stamp, dt, f"{what} stamp")
+    # no sign check: the core point mass may fly backwards (V < 0) and the follower must still see it
     v = _finite(msg.twist.twist.linear.x, f"{what} twist.linear.x")
-    if v < 0.0:
-        msg_ = f"{what} twist.linear.x = {v}: must be a speed >= 0 m/s"
-        raise MeasurementError(msg_)
     return k, np.array([v, _yaw(msg, what)])
 
 

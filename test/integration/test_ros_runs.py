@@ -1,0 +1,205 @@
+"""scripts/run_formation.sh end to end: lockstep equals the in-process run, comm failure, four followers,
+realtime, Ctrl-C. Every run in its own ROS_DOMAIN_ID with localhost discovery; values asserted, not timing."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import os
+import signal
+import subprocess
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.ros.orchestrator import reserve_domain, truncate_scenario
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[2]
+RUN = str(ROOT / "scripts" / "run_formation.sh")
+POSITION_KEYS = ("terminal_range_error_m", "terminal_slot_error_m", "min_distance_m", "max_abs_u_mps2")
+
+
+@pytest.fixture()
+def domain():
+    dom, lock = reserve_domain()
+    yield dom
+    lock.close()
+
+
+def _env(dom: int) -> dict[str, str]:
+    return dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+
+
+def _leftovers(marker: str) -> list[str]:
+    """Command lines of live processes that mention ``marker`` (our run dir): must be none after a run."""
+    out = []
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if marker in cmd:
+            out.append(cmd)
+    return out
+
+
+def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([RUN, "--domain-id", str(dom), "--log-dir", str(run_dir), *args], env=_env(dom),
+                          capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+
+
+def _assert_same_metrics(ros: list[dict[str, Any]], ref: list[dict[str, Any]]) -> None:
+    assert [m["name"] for m in ros] == [m["name"] for m in ref]
+    for a, b in zip(ros, ref):
+        assert a["team_min_distance_m"] == pytest.approx(b["team_min_distance_m"], abs=1e-6)
+        for f, e in b["followers"].items():
+            for key in POSITION_KEYS:
+                assert a["followers"][f][key] == pytest.approx(e[key], abs=1e-6), (a["name"], f, key)
+
+
+def test_lockstep_paper_equals_in_process_and_leaves_no_process(domain: int, tmp_path: Path) -> None:
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--json", str(out_json)], domain, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    lines = res.stdout.splitlines()
+    assert lines[0].startswith("run_formation: scenario paper")
+    assert any(line.startswith("mission follower") for line in lines)  # the format_table header
+    assert sum(1 for line in lines if line.split()[:2] in (["I", "F1"], ["III", "F2"])) == 2
+    assert _leftovers(str(tmp_path)) == []
+
+    sc = load_scenario(ROOT / "config" / "scenarios" / "paper.yaml")
+    ref = run_scenario(sc, "auto")
+    doc = json.loads(out_json.read_text())
+    assert doc["scenario"] == "paper" and doc["mode"] == "auto"
+    _assert_same_metrics(doc["missions"], mission_metrics(sc, ref.states, ref.commands))
+    rep = np.load(tmp_path / "simulator.npz")
+    assert np.abs(rep["states"] - ref.states).max() <= 1e-6
+    assert doc["ros"]["held_commands"] == 0 and doc["ros"]["straight_commands"] == 0
+    for f in ("F1", "F2"):
+        s = doc["ros"]["followers"][f]
+        assert s["steps_solved"] == sc.steps
+        assert s["rejected_inputs"] == 0
+        assert [e for e in s["switches"] if "mode_to" in e] == []  # the link never dropped: NMPCF throughout
+
+
+class _DiagListener:
+    """An rclpy node in the test's domain collecting the followers' /diagnostics statuses."""
+
+    def __init__(self, dom: int) -> None:
+        import rclpy
+        from diagnostic_msgs.msg import DiagnosticArray
+        from rclpy.executors import SingleThreadedExecutor
+
+        from nmpc_formation.ros import qos, topics
+
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        self.ctx = rclpy.Context()
+        rclpy.init(context=self.ctx, domain_id=dom)
+        self.node = rclpy.create_node("test_diag_listener", context=self.ctx)
+        self.statuses: list[tuple[str, dict[str, str]]] = []
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on, qos.DIAGNOSTICS)
+        self.ex = SingleThreadedExecutor(context=self.ctx)
+        self.ex.add_node(self.node)
+        self.stop = False
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _on(self, msg: Any) -> None:
+        for st in msg.status:
+            if st.name.endswith("/follower"):
+                self.statuses.append((st.name, {kv.key: kv.value for kv in st.values}))
+
+    def _spin(self) -> None:
+        while not self.stop:
+            self.ex.spin_once(timeout_sec=0.1)
+
+    def close(self) -> None:
+        import rclpy
+
+        self.stop = True
+        self.thread.join(5.0)
+        self.ex.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.ctx)
+
+
+def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain: int, tmp_path: Path) -> None:
+    listener = _DiagListener(domain)
+    try:
+        out_json = tmp_path / "metrics.json"
+        res = _run(["--comm-failure-at", "20", "--duration", "40", "--json", str(out_json)], domain, tmp_path)
+    finally:
+        listener.close()
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "nmpcf -> nmpcf-m" in res.stdout
+    doc = json.loads(out_json.read_text())
+    assert doc["ros"]["team_min_distance_m"] >= 30.0
+    for f in ("F1", "F2"):
+        seen = [(int(v["step"]), v["active_mode"], v["link"]) for name, v in listener.statuses
+                if name == f"/{f}/follower" and int(v["step"]) >= 0]
+        assert seen, f"no /diagnostics of {f}"
+        before = {m for k, m, _ in seen if k < 200}
+        after = [(k, m, link) for k, m, link in seen if k >= 200]
+        assert before == {"nmpcf"}
+        assert after[0][0] <= 201 and after[0][1] == "nmpcf-m" and after[0][2].startswith("lost")
+        assert {m for _, m, _ in after} == {"nmpcf-m"}
+        switches = [e for e in doc["ros"]["followers"][f]["switches"] if "mode_to" in e]
+        assert switches == [{"t_s": 20.0, "step": 200, "mode_from": "nmpcf", "mode_to": "nmpcf-m"}]
+    # and the run is still the in-process one with the same radio failure
+    sc = load_scenario(truncate_scenario(str(ROOT / "config" / "scenarios" / "paper.yaml"), 40.0,
+                                         tmp_path / "ref.yaml"))
+    ref = run_scenario(dataclasses.replace(sc, comm_failure_at=20.0), "auto")
+    _assert_same_metrics(doc["missions"], mission_metrics(sc, ref.states, ref.commands))
+
+
+def test_four_followers_fly_without_collision(domain: int, tmp_path: Path) -> None:
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--scenario", str(ROOT / "config" / "scenarios" / "four_followers.yaml"), "--duration", "100",
+                "--json", str(out_json)], domain, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    doc = json.loads(out_json.read_text())
+    assert set(doc["missions"][0]["followers"]) == {"F1", "F2", "F3", "F4"}
+    assert doc["ros"]["team_min_distance_m"] > doc["ros"]["collision_radius_m"] == 30.0
+    assert all(s["steps_solved"] == 1000 for s in doc["ros"]["followers"].values())
+    assert _leftovers(str(tmp_path)) == []
+
+
+def test_realtime_reports_latency_and_deadlines(domain: int, tmp_path: Path) -> None:
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--realtime", "--duration", "6", "--json", str(out_json)], domain, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "latency p50" in res.stdout
+    doc = json.loads(out_json.read_text())
+    assert doc["ros"]["timing"] == "realtime"
+    for s in doc["ros"]["followers"].values():
+        assert 0 < s["steps_solved"] <= 60
+        assert s["latency_p50_ms"] > 0.0 and s["latency_p99_ms"] >= s["latency_p50_ms"]
+        assert isinstance(s["missed_deadlines"], int) and s["missed_deadlines"] >= 0
+    assert _leftovers(str(tmp_path)) == []
+
+
+def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path) -> None:
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path)], env=_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
+    assert proc.stdout is not None
+    first = proc.stdout.readline()
+    assert first.startswith("run_formation: scenario paper")
+    ready = proc.stdout.readline()  # "every node ready ..." (or EOF if the run failed)
+    assert "every node ready" in ready
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    assert "interrupted" in err
+    assert _leftovers(str(tmp_path)) == []
