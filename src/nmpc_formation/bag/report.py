@@ -109,30 +109,55 @@ def _per_follower(plt: Any, runs: Sequence[BagRun], labels: list[str], series: l
 
 
 def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
+    """Left: every vehicle in the I-frame with the slots at each mission's end. Right: the followers in
+    the leader frame (x forward, y left), where the slots of Table 1 are fixed points."""
     sc, s = run.scenario, run.states
-    fig, ax = plt.subplots(figsize=(8.5, 6.5))
+    fig, (ax, axl) = plt.subplots(1, 2, figsize=(13.5, 6.2), gridspec_kw={"width_ratios": [1.25, 1]})
+    dt = sc.controller.dt
+    marks = ["s", "^", "D", "v", "P", "*"]
     for i, name in enumerate(sc.names):
         col = "k" if i == 0 else f"C{i - 1}"
         ax.plot(s[:, i, 0], s[:, i, 1], color=col, lw=1.6 if i == 0 else 1.2, label=name)
         ax.plot(s[0, i, 0], s[0, i, 1], "o", color=col, ms=5)
-    dt = sc.controller.dt
-    marks = ["s", "^", "D", "v", "P", "*"]
+    g = s[:, 0, 3]
+    for i, f in enumerate(sc.followers, start=1):
+        d = s[:, i, :2] - s[:, 0, :2]
+        xl = np.cos(g) * d[:, 0] + np.sin(g) * d[:, 1]
+        yl = -np.sin(g) * d[:, 0] + np.cos(g) * d[:, 1]
+        axl.plot(xl, yl, color=f"C{i - 1}", lw=1.0, label=f.name)
+        axl.plot(xl[0], yl[0], "o", color=f"C{i - 1}", ms=5)
+    axl.plot(0.0, 0.0, marker=(3, 0, -90), color="k", ms=12, ls="none", label=sc.leader.name)
     for mi, m in enumerate(sc.missions):
         k = min(int(round(m.end / dt)), s.shape[0] - 1)
         lead = s[k, 0]
+        mk = marks[mi % len(marks)]
+        lab = f"slots, mission {m.name} ({m.start:g}-{m.end:g} s)"
         for i, f in enumerate(sc.followers, start=1):
-            slot = slot_position(lead, *m.slots[f.name])
-            ax.plot(slot[0], slot[1], marks[mi % len(marks)], mfc="none", mec=f"C{i - 1}", ms=11, mew=1.5,
-                    label=f"slots at end of mission {m.name} (t = {s.shape[0] and run.t[k]:g} s)" if i == 1 else None)
+            rho_d, theta_d = m.slots[f.name]
+            slot = slot_position(lead, rho_d, theta_d)
+            ax.plot(slot[0], slot[1], mk, mfc="none", mec="0.25", ms=11, mew=1.3, label=lab if i == 1 else None)
             ax.plot(s[k, i, 0], s[k, i, 1], ".", color=f"C{i - 1}", ms=6)
-        ax.plot(lead[0], lead[1], marks[mi % len(marks)], color="k", ms=5)
+            axl.plot(-rho_d * math.cos(theta_d), rho_d * math.sin(theta_d), mk, mfc="none", mec="0.25", ms=12,
+                     mew=1.3, label=lab if i == 1 else None)
+        ax.plot(lead[0], lead[1], mk, color="k", ms=5)
     ax.set_xlabel("X (m)")
     ax.set_ylabel("Y (m)")
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
-    ax.set_title(f"Trajectories, {label} (o: start; open markers: formation slots)", fontsize=11)
-    fig.tight_layout()
+    ax.set_title("I-frame (o: start; open markers: slots at the mission's end)", fontsize=10)
+    axl.set_xlabel("along the leader's velocity $x_L$ (m)")
+    axl.set_ylabel("to the leader's left $y_L$ (m)")
+    axl.set_aspect("equal", adjustable="datalim")
+    axl.grid(alpha=0.3)
+    axl.set_title("Leader frame (o: start; open markers: slots)", fontsize=10)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = axl.get_legend_handles_labels()
+    seen = dict(zip(l1, h1))
+    seen.update({lb: h for h, lb in zip(h2, l2) if lb not in seen})
+    fig.legend(list(seen.values()), list(seen.keys()), loc="lower center", ncol=min(len(seen), 6), fontsize=8.5,
+               frameon=False)
+    fig.suptitle(f"Trajectories, {label}", fontsize=11)
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -205,11 +230,52 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
     return result
 
 
+_CAPTIONS = {
+    "leader_accel.png": "Leader's acceleration a_LT, a_LN (paper Fig. 2, Eq. 37).",
+    "output_errors.png": "Output errors rho_d - rho and theta_d - theta of every follower, one line per mode "
+                         "(paper Figs. 3-4).",
+    "follower_commands.png": "Followers' acceleration commands a_FT, a_FN (paper Fig. 5).",
+    "output_difference.png": "Output difference NMPCF - NMPCF-M (paper Fig. 6): bounded, goes to zero.",
+}
+
+
+def write_index(runs: Sequence[BagRun], result: dict[str, Any], out: Path, title: str) -> Path:
+    """index.md: Table 4 (ours beside the paper's), the full tables and every figure of ``out``."""
+    files = json.loads((out / "files.json").read_text(encoding="utf-8"))["figures"]
+    lines = [f"# {title}", "", f"Made by `formation-report` from {len(runs)} bag(s) alone:", ""]
+    lines += [f"- `{r.path}`: mode {r.mode}, scenario {r.scenario.name}, {r.states.shape[0] - 1} steps"
+              + (f", steps missing: {r.missing}" if r.missing else "") for r in runs]
+    lines += ["", "## Table 4: terminal |rho - rho_d| and minimum distance (m), ours (paper)", ""]
+    sc = runs[0].scenario
+    head = "| mode | follower | " + " | ".join(f"terminal {m.name}" for m in sc.missions) + " | " + \
+        " | ".join(f"min dist {m.name}" for m in sc.missions) + " |"
+    lines += [head, "|" + "---|" * (2 + 2 * len(sc.missions))]
+    for run, (label, data) in zip(runs, result.items()):
+        ref = run.scenario.reference.get(run.mode, {}) if isinstance(run.scenario.reference, dict) else {}
+        for f in run.scenario.followers:
+            cells = []
+            for key, rkey in (("terminal_range_error_m", "terminal_distance_m"), ("min_distance_m", "min_distance_m")):
+                for m in data["missions"]:
+                    p = ref.get(m["name"], {}).get(f.name, {}).get(rkey)
+                    cells.append(f"{m['followers'][f.name][key]:.2f}" + (f" ({p:.2f})" if p is not None else ""))
+            lines.append(f"| {label} | {f.name} | " + " | ".join(cells) + " |")
+    lines += ["", "## Per-mission tables (`core.metrics.format_table`)", "", "```",
+              (out / "table.txt").read_text(encoding="utf-8").rstrip(), "```", "", "## Figures", ""]
+    for name in files:
+        cap = _CAPTIONS.get(name, "Trajectories of every vehicle with the formation slots (I-frame and leader frame)."
+                            if name.startswith("trajectories_") else name)
+        lines += [f"### {name[:-4]}", "", cap, "", f"![{name[:-4]}]({name})", ""]
+    path = out / "index.md"
+    path.write_text("\n".join(lines), encoding="utf-8")
+    return path
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of ``formation-report``."""
     ap = argparse.ArgumentParser(prog="formation-report", description=__doc__.splitlines()[0])
     ap.add_argument("bags", nargs="+", type=Path, help="rosbag2 folders (MCAP or sqlite3)")
     ap.add_argument("--out", type=Path, required=True, help="folder for table.txt, metrics.json and PNGs")
+    ap.add_argument("--index", default=None, metavar="TITLE", help="also write index.md with this title")
     ap.add_argument("--mode", action="append", default=None,
                     help="follower mode of each bag, in order (default: from the bag's metadata or folder name)")
     args = ap.parse_args(argv)
@@ -222,7 +288,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if len(names) > 1:
             msg = f"bags {', '.join(map(str, args.bags))}: different vehicles ({' vs '.join(map(str, names))})"
             raise BagError(msg)
-        write_report(runs, args.out)
+        result = write_report(runs, args.out)
+        if args.index:
+            write_index(runs, result, args.out, args.index)
     except BagError as exc:
         print(f"formation-report: {exc}", file=sys.stderr)
         return 2
