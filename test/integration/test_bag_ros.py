@@ -250,3 +250,47 @@ def test_replay_of_a_bad_bag_is_one_line(tmp_path, ros_env, bad):
     assert res.returncode == 1
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and str(p) in lines[0] and "Traceback" not in res.stderr
+
+
+def short_scenario(path: Path) -> Path:
+    """The paper scenario cut to 6 s, three 2 s missions, a 2 s horizon."""
+    import yaml
+
+    data = yaml.safe_load((ROOT / "config/scenarios/paper.yaml").read_text(encoding="utf-8"))
+    data["duration_s"] = 6.0
+    data["controller"]["horizon_steps"] = 20
+    for i, m in enumerate(data["missions"]):
+        m["start_s"], m["end_s"] = 2.0 * i, 2.0 * (i + 1)
+    path.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def test_record_a_run_then_refly_a_follower_identically(tmp_path, ros_env):
+    from nmpc_formation.bag import load_run
+
+    sc = short_scenario(tmp_path / "short.yaml")
+    bag = tmp_path / "short_nmpcf"
+    env = {k: v for k, v in ros_env.items() if k != "ROS_DOMAIN_ID"}  # the launcher reserves its own
+    run = subprocess.run([str(ROOT / "scripts/run_formation.sh"), "--scenario", str(sc), "--mode", "nmpcf",
+                          "--record", str(bag), "--log-dir", str(tmp_path / "logs")], env=env, capture_output=True,
+                         text=True, timeout=180)
+    assert run.returncode == 0, run.stdout + run.stderr
+    with open_bag(bag) as r:
+        counts = {t: s.count for t, s in r.info.topics.items()}
+    for v in ("leader", "F1", "F2"):
+        assert counts[f"/{v}/truth/odom"] == 61 and counts[f"/{v}/cmd_accel"] == 60
+    for f in ("F1", "F2"):
+        assert counts[f"/{f}/sensors/nav"] == 61 and counts[f"/{f}/sensors/polar"] == 61
+    assert counts["/scenario"] == 1 and counts["/clock"] == 61
+    # the table the launcher printed (from the simulator) is the one the bag gives
+    from nmpc_formation.core.metrics import format_table, mission_metrics
+
+    b = load_run(bag)
+    assert b.mode == "nmpcf" and b.missing == {}
+    table = format_table(b.scenario, mission_metrics(b.scenario, b.states, b.commands), "nmpcf")
+    for line in table.splitlines()[2:]:
+        assert line in run.stdout
+    res = subprocess.run([str(ROOT / "scripts/replay_follower.sh"), str(bag), "F2"], env=env, capture_output=True,
+                         text=True, timeout=180)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "60 of 60 recorded commands compared, largest difference 0 m/s^2" in res.stdout

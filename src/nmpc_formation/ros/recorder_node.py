@@ -4,6 +4,9 @@ Topics are discovered while recording (a new publisher's topic is subscribed wit
 period), each with a QoS that matches all its publishers (RELIABLE when they are) and a deep
 history; the offered QoS of every publisher goes into metadata.yaml. SIGINT or SIGTERM stops
 taking new samples only after the queues are drained, then closes the bag so that it is readable.
+Every 0.5 s it reports on /diagnostics (status '/recorder', key 'subscribed' = every wanted topic
+that has a publisher is subscribed and matched; key 'ready' instead with -p announce_ready:=true,
+so that a lockstep start can wait for it).
 
     scripts/run_node.sh recorder --ros-args -p path:=runs/paper_nmpcf [-p storage:=sqlite3]
         [-p topics:="['/leader/truth/odom', '/clock']"] [-p overwrite:=true]
@@ -18,6 +21,7 @@ import time
 from typing import Any
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -26,6 +30,8 @@ from rclpy.signals import SignalHandlerOptions
 from ..bag.errors import BagError
 from ..bag.rosqos import subscription_qos, to_bag_qos
 from ..bag.sink import STORAGES, BagSink
+from . import qos, topics
+from .common import OK, READY_KEY, diagnostic, status
 
 __all__ = ["RecorderNode", "main", "message_class"]
 
@@ -51,6 +57,9 @@ class RecorderNode(Node):
         self.depth = int(self.declare_parameter("depth", 1000).value)
         period = float(self.declare_parameter("discovery_period_s", 0.1).value)
         stamp = self.declare_parameter("timestamp", "receive").value
+        # key of the readiness value in its /diagnostics status: READY_KEY makes a lockstep start wait for it
+        # (simulator wait_for); off by default, where launchers count every ready status as one of theirs
+        self._ready_key = READY_KEY if self.declare_parameter("announce_ready", False).value else "subscribed"
         if not path:
             raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
         if storage not in STORAGES:
@@ -66,8 +75,10 @@ class RecorderNode(Node):
         self._subs: dict[str, Any] = {}
         self._gids: dict[str, set[Any]] = {}
         self._warned: set[str] = set()
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.discover()
         self.timer = self.create_timer(period, self.discover)
+        self.diag_timer = self.create_timer(0.5, self.publish_status)
         what = ", ".join(self.selected) if self.selected else "all topics"
         self.get_logger().info(f"recording {what} to {path} ({storage})")
 
@@ -112,6 +123,26 @@ class RecorderNode(Node):
                 cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),
                 subscription_qos(offered, self.depth), raw=True)
             self.get_logger().debug(f"recording {topic} [{msgtype}]")
+
+    def ready(self) -> bool:
+        """Every wanted topic that has a publisher is subscribed and matched (the lockstep start may go)."""
+        if self.selected and any(t not in self._subs for t in self.selected):
+            return False
+        for topic, _ in self.get_topic_names_and_types():
+            if self._wanted(topic) and self.count_publishers(topic) > 0:
+                sub = self._subs.get(topic)
+                if sub is None and topic not in self._warned:
+                    return False
+                if sub is not None and sub.get_publisher_count() == 0:
+                    return False
+        return True
+
+    def publish_status(self) -> None:
+        """/diagnostics status '<fqn>' with ready, topics and messages (the run launcher may wait for it)."""
+        n = sum(self.sink.counts.values())
+        st = status(self.get_fully_qualified_name(), "recorder", OK, f"recording {len(self._subs)} topics",
+                    {self._ready_key: self.ready(), "topics": len(self._subs), "messages": n, "path": str(self.sink.path)})
+        self.pub_diag.publish(diagnostic(-1, 1.0, [st]))
 
     def _on_message(self, topic: str, data: bytes, info: dict[str, int]) -> None:
         """Bag time = when the middleware received the sample (or when it was published), not when the
