@@ -192,7 +192,9 @@ class _Monitor:
 
         self._rclpy = rclpy
         self._is_ready = is_ready_status
-        rclpy.init(args=[])
+        from rclpy.signals import SignalHandlerOptions
+
+        rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our handler stops the run
         self.node = rclpy.create_node("run_formation")
         self.dt = dt
         self.t = -1.0
@@ -346,6 +348,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
             p.start(env)
             procs.append(p)
         monitor = _Monitor(sc.controller.dt)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _on_signal)
         sim = procs[-1]
         announced = False
         next_progress = 0.25
