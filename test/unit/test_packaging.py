@@ -393,3 +393,9 @@ def test_compose_recorder_writes_into_the_mounted_bag_folder() -> None:
     _, _, params = ros_args(service_command("recorder", {}))
     assert params["path"] == "/bags/formation"
     assert ros_args(service_command("recorder", {"BAG_NAME": "run7"}))[2]["path"] == "/bags/run7"
+
+
+def test_compose_image_tag_is_the_package_version_and_the_install_script_is_executable() -> None:
+    assert {svc["image"] for svc in SERVICES.values()} == {f"{NAME}:{PROJECT['version']}"}
+    # the Dockerfile runs scripts/setup_env.sh directly; COPY keeps the mode bits of the checkout
+    assert (ROOT / "scripts" / "setup_env.sh").stat().st_mode & 0o111
