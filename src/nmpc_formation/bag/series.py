@@ -227,6 +227,15 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
             put(c_clock, t, T["rosgraph_msgs/msg/Clock"](clock=_time(ts, t)))
             for i in range(len(names)):
                 put(c_truth[i], t, odom(t, i, series.states[k, i], False))
+            for f in range(1, len(names)) if sensors else ():
+                put(c_nav[f - 1], t, odom(t, f, series.states[k, f], True))
+                others = [j for j in range(len(names)) if j != f]
+                pol = relative_polar(series.states[k, f], series.states[k, others])
+                jn = [f"{names[j]}/{q}" for j in others for q in ("range", "los")]
+                put(c_pol[f - 1], t, T["sensor_msgs/msg/JointState"](
+                    header=header(stamp=_time(ts, t), frame_id=topics.WORLD_FRAME), name=jn,
+                    position=pol[:, :2].reshape(-1).astype(np.float64),
+                    velocity=pol[:, 2:].reshape(-1).astype(np.float64), effort=np.zeros(0)))
             if k == k_end:
                 break
             it = leader.intent(t)
@@ -242,15 +251,6 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
             put(c_int, t, T["trajectory_msgs/msg/MultiDOFJointTrajectory"](
                 header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[0])),
                 joint_names=[names[0]], points=pts))
-            for f in range(1, len(names)) if sensors else ():
-                put(c_nav[f - 1], t, odom(t, f, series.states[k, f], True))
-                others = [j for j in range(len(names)) if j != f]
-                pol = relative_polar(series.states[k, f], series.states[k, others])
-                jn = [f"{names[j]}/{q}" for j in others for q in ("range", "los")]
-                put(c_pol[f - 1], t, T["sensor_msgs/msg/JointState"](
-                    header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[f])), name=jn,
-                    position=pol[:, :2].reshape(-1).astype(np.float64),
-                    velocity=pol[:, 2:].reshape(-1).astype(np.float64), effort=np.zeros(0)))
             for i in range(len(names)):
                 c = series.commands[k, i]
                 acc = T["geometry_msgs/msg/Accel"](linear=vec(x=float(c[0]), y=float(c[1]), z=0.0),
