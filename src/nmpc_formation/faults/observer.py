@@ -1,0 +1,67 @@
+"""A listening rclpy node for tests: /clock progress and every node's /diagnostics values per step."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+
+from ..ros import qos, topics
+
+__all__ = ["Observer"]
+
+
+class Observer:
+    """Owns an rclpy context; records the newest /clock step and {status name: {step: values}}."""
+
+    def __init__(self, dt: float, name: str = "fault_observer") -> None:
+        self.context = rclpy.Context()
+        rclpy.init(args=[], context=self.context)
+        self.node = Node(name, context=self.context)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.dt = dt
+        self.clock_k = -1
+        self.diag: dict[str, dict[int, dict[str, str]]] = {}
+        self.levels: dict[str, dict[int, int]] = {}
+        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
+
+    def _on_clock(self, msg: Clock) -> None:
+        ns = int(msg.clock.sec) * 1_000_000_000 + int(msg.clock.nanosec)
+        self.clock_k = max(self.clock_k, int(round(ns * 1e-9 / self.dt)))
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            vals = {kv.key: kv.value for kv in st.values}
+            try:
+                k = int(vals.get("step", "-1"))
+            except ValueError:
+                k = -1
+            self.diag.setdefault(st.name, {})[k] = vals
+            self.levels.setdefault(st.name, {})[k] = int.from_bytes(st.level, "little") if isinstance(
+                st.level, bytes) else int(st.level)
+
+    def spin(self, seconds: float = 0.05) -> None:
+        self.executor.spin_once(timeout_sec=seconds)
+
+    def spin_until(self, cond: Callable[[], bool], timeout: float, what: str) -> None:
+        end = time.monotonic() + timeout
+        while not cond():
+            if time.monotonic() > end:
+                msg = f"timed out after {timeout} s waiting for {what}"
+                raise TimeoutError(msg)
+            self.spin(0.05)
+
+    def values(self, status_name: str) -> dict[int, dict[str, Any]]:
+        return self.diag.get(status_name, {})
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
