@@ -203,3 +203,57 @@ def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path) -> None:
     assert proc.returncode == 130, err
     assert "interrupted" in err
     assert _leftovers(str(tmp_path)) == []
+
+
+def test_leader_intent_switch_service_off_then_on(domain: int, tmp_path: Path) -> None:
+    """auto: the leader's intent switched off at runtime -> NMPCF-M; switched on again -> NMPCF."""
+    import rclpy
+    from std_srvs.srv import SetBool
+
+    from nmpc_formation.ros import topics
+
+    listener = _DiagListener(domain)
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path), "--duration", "60"],
+                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=str(ROOT))
+    node = rclpy.create_node("test_switch", context=listener.ctx)
+    client = node.create_client(SetBool, topics.LEADER_INTENT_SWITCH)
+    calls: list[Any] = []
+
+    def f1_step() -> int:
+        steps = [int(v["step"]) for name, v in list(listener.statuses) if name == "/F1/follower"]
+        return max(steps, default=-1)
+
+    def switch(on: bool) -> int:
+        assert client.wait_for_service(timeout_sec=20.0)
+        fut = client.call_async(SetBool.Request(data=on))
+        end = time.monotonic() + 20
+        while not fut.done() and time.monotonic() < end:
+            time.sleep(0.05)
+        assert fut.done() and fut.result().success
+        calls.append(f1_step())
+        return calls[-1]
+
+    try:
+        listener.ex.add_node(node)
+        end = time.monotonic() + 60
+        while f1_step() < 100 and time.monotonic() < end:
+            time.sleep(0.05)
+        k_off = switch(False)
+        while f1_step() < k_off + 100 and time.monotonic() < end + 60:
+            time.sleep(0.05)
+        k_on = switch(True)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        listener.close()
+    assert proc.returncode == 0, err
+    modes = [(int(v["step"]), v["active_mode"]) for name, v in listener.statuses
+             if name == "/F1/follower" and int(v["step"]) >= 0]
+    seq = [m for i, (_, m) in enumerate(modes) if i == 0 or modes[i - 1][1] != m]
+    assert seq == ["nmpcf", "nmpcf-m", "nmpcf"]
+    k_lost = next(k for k, m in modes if m == "nmpcf-m")
+    k_back = next(k for k, m in modes if m == "nmpcf" and k > k_lost)
+    assert k_lost >= 100 and k_back - k_lost >= 50  # off after step 100, for about 100 steps
+    assert k_on >= k_off + 100
