@@ -100,10 +100,10 @@ def _per_follower(plt: Any, runs: Sequence[BagRun], labels: list[str], series: l
         for q in range(nq):
             axes[r0 * nq + q, c].set_visible(False)
     handles, labs = axes[0, 0].get_legend_handles_labels()
-    fig.legend(handles, labs, loc="upper center", ncol=min(len(labs), 4), frameon=False,
-               bbox_to_anchor=(0.5, 1.0))
-    fig.suptitle(title, y=1.0 - 0.45 / fig.get_figheight(), fontsize=11, x=0.01, ha="left")
-    fig.tight_layout(rect=(0, 0, 1, 1 - 0.55 / fig.get_figheight()))
+    top = 1 - 0.12 / fig.get_figheight()
+    fig.legend(handles, labs, loc="upper right", ncol=min(len(labs), 4), frameon=False, bbox_to_anchor=(0.995, top + 0.01))
+    fig.suptitle(title, x=0.01, y=top, ha="left", va="top", fontsize=11)
+    fig.tight_layout(rect=(0, 0, 1, 1 - 0.32 / fig.get_figheight()))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -165,8 +165,8 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
 def _leader_accel(plt: Any, run: BagRun, path: Path) -> None:
     fig, ax = plt.subplots(figsize=(8, 3.8))
     t = run.t[: run.commands.shape[0]]
-    ax.plot(t, run.commands[:, 0, 0], color="tab:blue", label="a_LT (tangential)")
-    ax.plot(t, run.commands[:, 0, 1], color="tab:red", ls="--", label="a_LN (normal)")
+    ax.plot(t, run.commands[:, 0, 0], color="tab:blue", label="$a_{LT}$ (tangential)")
+    ax.plot(t, run.commands[:, 0, 1], color="tab:red", ls="--", label="$a_{LN}$ (normal)")
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("acceleration (m/s$^2$)")
     ax.grid(alpha=0.3)
