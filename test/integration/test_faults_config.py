@@ -1,0 +1,247 @@
+"""Bad configuration: every parameter of every node and every scenario key, each with invalid values.
+
+Each must stop the node or tool with a non-zero exit status (2; the recorder 1) and one line naming the key, the value and what is
+allowed. Node parameters: the list of keys comes from config/ros/<node>.yaml (a new parameter without a
+bad value below fails the test); each bad value is given on the command line (``--ros-args -p``) and the
+node is constructed in this process, which is where the nodes validate (main() prints the error as one
+line and exits 2: checked once per node in real processes, in parallel). Scenario keys: every leaf and
+mapping of paper.yaml, through formation-sim's main().
+"""
+
+from __future__ import annotations
+
+import copy
+import importlib
+import math
+import subprocess
+import sys
+from pathlib import Path
+from typing import Any
+
+import pytest
+import rclpy
+import yaml
+
+from nmpc_formation.cli import sim
+from nmpc_formation.faults.system import Domain
+
+pytestmark = pytest.mark.ros
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
+
+NODES = {  # config file -> (module, class, required extra parameters, exception type main() turns into one line)
+    "simulator": ("simulator_node", "SimulatorNode", []),
+    "leader": ("leader_node", "LeaderNode", []),
+    "follower": ("follower_node", "FollowerNode", ["name:=F1"]),
+    "sensor_emulator": ("sensor_emulator_node", "SensorEmulatorNode", []),
+    "recorder": ("recorder_node", "RecorderNode", []),
+}
+
+BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refused
+    "simulator": {
+        "scenario": ["/nonexistent/paper.yaml", "42"],
+        "timing": ["sometimes", "3"],
+        "command_hold_s": ["-1.0", "abc", ".nan"],
+        "command_timeout_s": ["0.0", "-2.0", ".inf"],
+        "ready_timeout_s": ["0.0", "abc"],
+        "settle_s": ["-0.1", "[1.0]"],
+        "realtime_factor": ["0.0", ".inf", "-1.0"],
+        "report_path": ["42"],
+        "wait_for": ["[1, 2]", "leader"],
+    },
+    "leader": {
+        "scenario": ["/nonexistent/paper.yaml"],
+        "timing": ["sometimes"],
+        "intent_enabled": ["maybe", "1"],
+        "comm_failure_at_s": ["-5.0", "abc", ".nan"],
+    },
+    "follower": {
+        "scenario": ["/nonexistent/paper.yaml"],
+        "timing": ["sometimes"],
+        "name": ["F9", "leader"],
+        "slot": ["F9"],
+        "mode": ["fast", "1"],
+        "communication": ["maybe", "2"],
+        "comm_failure_at_s": ["-2.0", "abc"],
+        "intent_timeout_s": ["0.0", "-1.0"],
+        "intent_grace_s": ["-1.0", "0.0"],
+        "deadline_s": ["-1.0", "abc"],
+        "report_path": ["42"],
+    },
+    "sensor_emulator": {
+        "scenario": ["/nonexistent/paper.yaml"],
+        "timing": ["sometimes"],
+        "seed": ["1.5", "-2", "abc"],
+    },
+    "recorder": {
+        "path": ["''"],
+        "storage": ["csv"],
+        "depth": ["0", "-5"],
+        "timestamp": ["never"],
+    },
+}
+RECORDER_NOT_YET = {"topics", "exclude", "overwrite", "discovery_period_s", "announce_ready"}
+"""Recorder parameters that no bad value stops in one line yet (a wrong type is a traceback, a bad
+discovery_period_s a line without its value): wip/test_faults_config_WIP.py, RELIABILITY.md."""
+
+
+def _keys(node: str) -> list[str]:
+    doc = yaml.safe_load((ROOT / "config" / "ros" / f"{node}.yaml").read_text(encoding="utf-8"))
+    (section,) = doc.values()
+    return sorted(section["ros__parameters"])
+
+
+CASES = [(node, key, value) for node in NODES for key in _keys(node)
+         if not (node == "recorder" and key in RECORDER_NOT_YET) for value in BAD[node].get(key, [None])]
+
+
+@pytest.fixture(scope="module")
+def ros_context():
+    d = Domain()
+    d.apply()
+    yield d
+    d.close()
+
+
+def _unquote(value: str) -> str:
+    return value.strip("'")
+
+
+@pytest.mark.parametrize(("node", "key", "value"), CASES, ids=[f"{n}.{k}={v}" for n, k, v in CASES])
+def test_bad_node_parameter_refused_in_one_line(node: str, key: str, value: str | None, tmp_path: Path,
+                                                ros_context: Domain, monkeypatch: pytest.MonkeyPatch) -> None:
+    assert value is not None, f"no bad value listed for parameter '{key}' of {node}: add one to BAD"
+    module, cls, extra = NODES[node]
+    monkeypatch.chdir(ROOT)
+    args = ["--ros-args", "--params-file", str(ROOT / "config" / "ros" / f"{node}.yaml")]
+    if node == "recorder" and key != "path":
+        args += ["-p", f"path:={tmp_path / 'bag'}"]
+    for e in extra:
+        if not e.startswith(f"{key}:="):
+            args += ["-p", e]
+    args += ["-p", f"{key}:={value}"]
+    mod = importlib.import_module(f"nmpc_formation.ros.{module}")
+    rclpy.init(args=["node", *args])
+    built = None
+    try:
+        try:
+            built = getattr(mod, cls)()
+        except Exception as exc:  # noqa: BLE001 - which one is the point of the test
+            err = exc
+        else:
+            err = None
+    finally:
+        if built is not None:
+            built.destroy_node()
+        rclpy.try_shutdown()
+    assert err is not None, f"{node}: parameter '{key}' = {value} was accepted"
+    # main() prints str(exc) as the one line for these exception types, and a traceback for any other
+    handled = _handled_by_main(node)
+    assert isinstance(err, handled), f"{node}: '{key}' = {value}: {type(err).__name__} would be a traceback: {err}"
+    line = str(err)
+    assert "\n" not in line.strip(), line
+    assert f"'{key}'" in line or f"{key} " in line, line
+    shown = _unquote(value)
+    assert shown in line or repr(yaml.safe_load(value)) in line, line
+    assert "must" in line or "cannot" in line or "is empty" in line, line
+
+
+def _handled_by_main(node: str) -> tuple[type[BaseException], ...]:
+    from nmpc_formation.core.errors import FormationError
+    if node == "recorder":
+        from nmpc_formation.bag.errors import BagError
+        return (BagError,)
+    return (FormationError,)
+
+
+@pytest.mark.parametrize("node", list(NODES))
+def test_one_real_process_per_node_exits_2_with_one_line(node: str, ros_context: Domain) -> None:
+    """The constructor's error becomes a non-zero exit and one line on stderr (one key per node)."""
+    module, _, extra = NODES[node]
+    key = {"recorder": "storage"}.get(node, "timing")
+    argv = [sys.executable, "-m", f"nmpc_formation.ros.{module}", "--ros-args", "--params-file",
+            str(ROOT / "config" / "ros" / f"{node}.yaml"), "-p", f"{key}:=sometimes", "-p", "path:=/tmp/x"]
+    for e in extra:
+        argv += ["-p", e]
+    res = subprocess.run(argv, env=ros_context.env, capture_output=True, text=True, timeout=60, cwd=str(ROOT))
+    lines = [x for x in res.stderr.splitlines() if x.strip()]
+    assert res.returncode == (1 if node == "recorder" else 2), res.stderr  # the recorder's usage error is 1
+    assert len(lines) == 1 and f"'{key}'" in lines[0] and "'sometimes'" in lines[0], res.stderr
+
+
+# --- scenario keys, through formation-sim ---------------------------------------------------------------
+
+def _leaves(node: Any, path: str = "") -> list[tuple[str, tuple[Any, ...]]]:
+    """(key path as the errors spell it, access path) of every entry of the scenario document."""
+    out = []
+    if isinstance(node, dict):
+        for k, v in node.items():
+            p = f"{path}.{k}" if path else str(k)
+            out.append((p, (k,)))
+            out += [(q, (k, *a)) for q, a in _leaves(v, p)]
+    elif isinstance(node, list) and node and isinstance(node[0], dict):
+        for i, v in enumerate(node):
+            p = f"{path}[{i}]"
+            out += [(q, (i, *a)) for q, a in _leaves(v, p)]
+    return out
+
+
+SCENARIO = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+FREE_TEXT = {"name", "description", "reference"}
+"""Keys whose any string is valid (labels) or that are printed only (the published reference values)."""
+RANGE_BAD: dict[str, list[Any]] = {  # values of the right type but out of range, by last key
+    "duration_s": [0.0, -1.0, 150.05], "seed": [-1, 1.5], "initial": [[0.0, 0.0, 1.0, 2.0], [30.0, 0.0, 1.0]],
+    "type": ["square"], "tau_s": [0.0], "value": [math.inf], "start_s": [5.0], "end_s": [1000.0],
+    "rho_d_m": [0.0, -70.0], "theta_d_deg": [200.0], "dt_s": [0.0, -0.1], "horizon_steps": [0, 2.5],
+    "u_max_g": [0.0, math.inf], "p0_diag": [[1.0], [-1.0, 5.0]], "collision_radius_m": [-1.0], "mu": [-1.0],
+    "tolerance": [0.0, 1.0], "max_iterations": [0], "method": ["newton"], "range_noise_m": [-1.0],
+    "los_noise_deg": [-0.5, 180.0], "dropout_probability": [1.0, -0.1], "rates": ["guessed"],
+    "failure_at_s": [-3.0], "truth_substeps": [0], "amplitude": [math.nan], "c": [math.inf],
+    "omega_radps": [math.inf], "phi_rad": [math.inf], "missions": [[]], "followers": [{}],
+}
+SCENARIO_CASES = []
+for _path, _access in _leaves(SCENARIO):
+    _last = str(_access[-1])
+    if _last in FREE_TEXT or _path.startswith("reference"):
+        continue
+    for _bad in ["abc", *RANGE_BAD.get(_last, [])]:
+        SCENARIO_CASES.append((_path, _access, _bad))
+    if _last in ("leader", "tangential", "controller", "sensors", "communication", "F1", "slots"):
+        SCENARIO_CASES.append((f"{_path}.surplus_key", (*_access, "surplus_key"), 1.0))
+
+
+def _set(doc: Any, access: tuple[Any, ...], value: Any) -> None:
+    for a in access[:-1]:
+        doc = doc[a]
+    doc[access[-1]] = value
+
+
+@pytest.mark.parametrize(("path", "access", "bad"), SCENARIO_CASES,
+                         ids=[f"{p}={b!r}" for p, _, b in SCENARIO_CASES])
+def test_bad_scenario_key_refused_in_one_line(path: str, access: tuple[Any, ...], bad: Any, tmp_path: Path,
+                                              capsys: pytest.CaptureFixture[str]) -> None:
+    doc = copy.deepcopy(SCENARIO)
+    _set(doc, access, bad)
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    code = sim.main(["--scenario", str(f), "--quiet"])
+    err = capsys.readouterr().err
+    lines = [x for x in err.splitlines() if x.strip()]
+    assert code == 2, f"{path} = {bad!r} accepted (exit {code})"
+    assert len(lines) == 1, err
+    head = path.rsplit(".", 1)[0] if path.endswith("surplus_key") else path
+    assert f"'{head}" in lines[0] or f"'{path}'" in lines[0], lines[0]
+    assert "must be" in lines[0] or "allowed here" in lines[0], lines[0]
+
+
+def test_formation_sim_process_exits_2_with_one_line(tmp_path: Path) -> None:
+    doc = copy.deepcopy(SCENARIO)
+    doc["controller"]["horizon_steps"] = 0
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(doc), encoding="utf-8")
+    res = subprocess.run([str(ROOT / ".venv" / "bin" / "formation-sim"), "--scenario", str(f)],
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 2
+    assert res.stderr.strip() == (f"formation-sim: scenario {f}: key 'controller.horizon_steps' = 0: "
+                                  "must be an integer >= 1")
