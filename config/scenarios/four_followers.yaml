@@ -1,5 +1,6 @@
-# Four followers: a V, then a trail, then the V mirrored (every follower changes side). Same leader
-# and controller as the paper; slots at least 70 m apart.
+# Four followers: a V, then two in trail with two on the wings, then the V mirrored (every follower
+# changes side). Same leader and controller as the paper; slots at least 70 m apart, and every
+# change of slot can be flown without slowing below 15 m/s.
 name: four_followers
 description: Paper leader (Eq. 37) with four followers changing formation three times
 duration_s: 150.0
@@ -24,14 +25,14 @@ missions:
       F2: {rho_d_m: 70.0, theta_d_deg: 45.0}
       F3: {rho_d_m: 140.0, theta_d_deg: -45.0}
       F4: {rho_d_m: 140.0, theta_d_deg: 45.0}
-  - name: trail
+  - name: trail and wings
     start_s: 40.0
     end_s: 100.0
     slots:
       F1: {rho_d_m: 70.0, theta_d_deg: 0.0}
       F2: {rho_d_m: 140.0, theta_d_deg: 0.0}
-      F3: {rho_d_m: 210.0, theta_d_deg: 0.0}
-      F4: {rho_d_m: 280.0, theta_d_deg: 0.0}
+      F3: {rho_d_m: 110.0, theta_d_deg: -40.0}
+      F4: {rho_d_m: 110.0, theta_d_deg: 40.0}
   - name: mirrored V
     start_s: 100.0
     end_s: 150.0

@@ -24,12 +24,13 @@ def _problem(rng: np.random.Generator, n: int = 20, m: int = 3, close: bool = Fa
     return Problem(own, oth, acc, rho_d=70.0, theta_d=0.4), u
 
 
-@pytest.mark.parametrize("close", [False, True], ids=["free", "collision-penalty-active"])
+@pytest.mark.parametrize("close", [False, True], ids=["free", "collision-and-speed-penalties-active"])
 def test_adjoint_gradient_matches_finite_differences(close: bool) -> None:
     rng = np.random.default_rng(3)
     for trial in range(5):
         prob, u = _problem(rng, close=close)
-        solver = NmpcSolver(SolverSettings(horizon=u.shape[0], collision_radius=60.0 if close else 30.0))
+        envelope = {"speed_min": 29.5, "speed_max": 31.0} if close else {}
+        solver = NmpcSolver(SolverSettings(horizon=u.shape[0], collision_radius=60.0 if close else 30.0, **envelope))
         p = solver.params_for(prob)
         g = np.empty_like(u)
         K.cost_and_gradient(prob.own, prob.others, prob.accel, u, p, g)
@@ -49,6 +50,7 @@ def test_adjoint_gradient_matches_finite_differences(close: bool) -> None:
         own_tr = np.empty((u.shape[0] + 1, 2)); oth_tr = np.empty((u.shape[0] + 1, 3, 6))
         K.rollout(prob.own, prob.others, prob.accel, u, p, own_tr, oth_tr)
         assert (oth_tr[1:, :, 0] < 60.0).any()
+        assert K.speed_cost(own_tr, p) > 0.0
 
 
 def test_relative_model_matches_cartesian_truth() -> None:

@@ -58,6 +58,7 @@ def test_runs_are_deterministic_even_with_noise(paper: Scenario) -> None:
 
 
 def test_four_followers_fly_without_collision(root) -> None:
+    """Mission III swaps F3 and F4 head-on: the hard case for collision avoidance."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     assert len(sc.followers) == 4
     for mode in ("nmpcf", "nmpcf-m"):
@@ -65,6 +66,14 @@ def test_four_followers_fly_without_collision(root) -> None:
         ms = mission_metrics(sc, s.states, s.commands)
         assert min(m["team_min_distance_m"] for m in ms) > 30.0
         assert max(e["terminal_range_error_m"] for m in ms for e in m["followers"].values()) < 3.0
+        assert s.states[:, 1:, 2].min() > 15.0 - 1.0  # the speed envelope holds (soft, so a little slack)
+
+
+def test_robust_intents_are_what_keeps_full_information_followers_apart(root) -> None:
+    """With intents alone, F3 and F4 each expect the other's last plan to give way, and they collide."""
+    sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
+    s = run_scenario(sc, "nmpcf", robust_intents=False)
+    assert min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands)) < 30.0
 
 
 def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario) -> None:

@@ -76,6 +76,9 @@ class FollowerConfig:
     """LOS noise the rate filter assumes [rad] (rates='estimated')."""
     accel_limit: float = 3.0 * 9.81
     """Largest acceleration magnitude an estimate or intent may claim [m/s^2]."""
+    robust_intents: bool = True
+    """In the collision terms, predict every other follower flown by its intent AND by its estimated
+    acceleration (two rows), so that simultaneous replanning cannot make both expect the other to give way."""
     lost_timeout: float = 1.0
     """A vehicle unmeasured for longer than this [s] is lost: dropped from the prediction; a lost leader
     puts the follower in its safe behaviour (no formation term: hold speed and heading, avoid the rest)."""
@@ -151,10 +154,17 @@ class FollowerController:
                 sources.append("estimate")
         own = np.asarray(meas.own, dtype=np.float64)
         accel[:, lost] = 0.0
-        result = self.solver.solve(Problem(own=own, others=init, accel=accel, rho_d=rho_d, theta_d=theta_d,
+        m = len(cfg.others)
+        shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost[j]]
+        others, acc_all = init, accel
+        if shadow:  # the same follower once more, flying on as its estimate says: robust to its replanning
+            others = np.concatenate([init, init[shadow]])
+            acc_all = np.concatenate([accel, np.broadcast_to(estimate[shadow], (n, len(shadow), 2))], axis=1)
+        result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
                                            track=not bool(lost[0])))
-        self.estimator.record_prediction(init, result.other_states[1], accel[0], valid)
-        self._last_pred = np.where(lost[:, None], _FAR_AWAY, result.other_states[1])
+        pred_next = result.other_states[1, :m]
+        self.estimator.record_prediction(init, pred_next, accel[0], valid)
+        self._last_pred = np.where(lost[:, None], _FAR_AWAY, pred_next)
         cmd = result.inputs[0].copy()
         g = float(own[1])
         self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),

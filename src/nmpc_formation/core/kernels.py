@@ -9,7 +9,9 @@ Prediction state, per follower (the paper's Eq. 8 plus the extra states Eq. 8 ne
   the horizon [m/s^2] (intent, estimate held constant, or zero).
 * ``u`` shape (N, 2): the follower's tangential/normal acceleration [m/s^2].
 
-``params`` is a float64 vector, indices given by the ``P_*`` constants below.
+``params`` is a float64 vector, indices given by the ``P_*`` constants below. Beyond the paper, the
+solver also keeps the follower's own speed inside an envelope [V_lo, V_hi] by a penalty of the
+same form as the collision terms (a point mass would otherwise brake through zero speed).
 Every function here is pure and allocation-light; the Python API lives in ``solver.py``.
 """
 
@@ -32,7 +34,10 @@ P_RC = 8
 P_UMAX = 9
 P_VMIN = 10
 P_RHOMIN = 11
-N_PARAMS = 12
+P_V_LO = 12
+P_V_HI = 13
+P_MU_V = 14
+N_PARAMS = 15
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITER = 1
@@ -118,6 +123,39 @@ def cost_of(u, oth_tr, params) -> float:
 
 
 @njit(cache=_CACHE)
+def speed_cost(own_tr, params) -> float:
+    """Speed-envelope penalty mu_v * (max(0, V_lo - V_F)^2 + max(0, V_F - V_hi)^2) over states 1..N."""
+    j = 0.0
+    for i in range(1, own_tr.shape[0]):
+        v = own_tr[i, 0]
+        lo = params[P_V_LO] - v
+        hi = v - params[P_V_HI]
+        if lo > 0.0:
+            j += params[P_MU_V] * lo * lo
+        elif hi > 0.0:
+            j += params[P_MU_V] * hi * hi
+    return j
+
+
+@njit(cache=_CACHE)
+def _speed_cost_grad(v, params) -> float:
+    """d(speed penalty)/dV_F at one state."""
+    lo = params[P_V_LO] - v
+    hi = v - params[P_V_HI]
+    if lo > 0.0:
+        return -2.0 * params[P_MU_V] * lo
+    if hi > 0.0:
+        return 2.0 * params[P_MU_V] * hi
+    return 0.0
+
+
+@njit(cache=_CACHE)
+def total_cost(u, own_tr, oth_tr, params) -> float:
+    """Everything the solver minimises: Eq. 19 plus the speed envelope."""
+    return cost_of(u, oth_tr, params) + speed_cost(own_tr, params)
+
+
+@njit(cache=_CACHE)
 def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
     """Adjoint gradient dJ/du (Eq. 25-28) into grad (N,2); lam_* are (2,) and (M,6) work arrays."""
     n = u.shape[0]
@@ -131,7 +169,7 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
     for m in range(m_count):
         for s in range(6):
             lam_oth[m, s] = 0.0
-    lam_own[0] = 0.0
+    lam_own[0] = _speed_cost_grad(own_tr[n, 0], params)
     lam_own[1] = 0.0
     e_rho = params[P_RHO_D] - oth_tr[n, 0, 0]
     e_th = wrap_angle(params[P_THETA_D] - (oth_tr[n, 0, 5] - oth_tr[n, 0, 1]))
@@ -210,6 +248,8 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
                 s = rc - rho
                 if s > 0.0:
                     lam_oth[m, 0] += -2.0 * mu * s
+        if i >= 1:
+            new_own0 += _speed_cost_grad(vf, params)
         lam_own[0] = new_own0
         lam_own[1] = new_own1
         grad[i, 0] = g1
@@ -249,7 +289,7 @@ def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_t
     oth_try = np.empty_like(oth_tr)
     _project(u, umax)
     rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
-    j = cost_of(u, oth_tr, params)
+    j = total_cost(u, own_tr, oth_tr, params)
     gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
     step = step0
     status = STATUS_MAX_ITER
@@ -263,7 +303,7 @@ def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_t
                 u_try[i, 1] = u[i, 1] - step * grad[i, 1]
             _project(u_try, umax)
             rollout(own0, oth0, acc, u_try, params, own_try, oth_try)
-            j_try = cost_of(u_try, oth_try, params)
+            j_try = total_cost(u_try, own_try, oth_try, params)
             if j_try < j:
                 accepted = True
                 break
@@ -308,6 +348,6 @@ def cost_and_gradient(own0, oth0, acc, u, params, grad):
     lam_own = np.empty(2)
     lam_oth = np.empty((m_count, 6))
     rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
-    j = cost_of(u, oth_tr, params)
+    j = total_cost(u, own_tr, oth_tr, params)
     gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
     return j

@@ -225,11 +225,14 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         u_max=u_max, p0_diag=p0,  # type: ignore[arg-type]
         collision_radius=cn.get("collision_radius_m", _num, "a number >= 0 (m)", 30.0, lambda v: 0 <= v < math.inf),
         mu=cn.get("mu", _num, "a number >= 0", 1.0e4, lambda v: 0 <= v < math.inf),
+        speed_min=cn.get("speed_min_mps", _num, "a number >= 0 (m/s)", 15.0, lambda v: 0 <= v < math.inf),
+        speed_max=cn.get("speed_max_mps", _num, "a number > 0 (m/s)", 60.0, lambda v: 0 < v < math.inf),
+        mu_speed=cn.get("mu_speed", _num, "a number >= 0", 1.0e4, lambda v: 0 <= v < math.inf),
         tol=cn.get("tolerance", _num, "a number > 0", 1.0e-7, lambda v: 0 < v < 1),
         max_iter=cn.get("max_iterations", _int, "an integer >= 1", 200, lambda v: v >= 1),
         method=method)
-    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "mu", "tolerance",
-             "max_iterations", "method"))
+    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "mu", "speed_min_mps",
+             "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method"))
     if abs(duration / controller.dt - round(duration / controller.dt)) > 1e-6:
         top.fail("duration_s", duration, f"a whole number of sampling times (controller.dt_s = {controller.dt})")
 

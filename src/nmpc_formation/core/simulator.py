@@ -42,8 +42,11 @@ class Series:
     meta: dict[str, object] = field(default_factory=dict)
 
 
-def make_followers(sc: Scenario, mode: str) -> list[FollowerController]:
-    """One controller per follower of the scenario, others ordered leader first then followers."""
+def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerController]:
+    """One controller per follower of the scenario, others ordered leader first then followers.
+
+    ``options`` override FollowerConfig fields (e.g. robust_intents=False) for experiments.
+    """
     if mode not in MODES:
         msg = f"mode {mode!r}: must be one of {', '.join(MODES)}"
         raise ValueError(msg)
@@ -53,13 +56,14 @@ def make_followers(sc: Scenario, mode: str) -> list[FollowerController]:
         cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
                              rates=sc.sensors.rates,  # type: ignore[arg-type]
                              sigma_range=max(sc.sensors.range_noise, 0.1),
-                             sigma_los=max(sc.sensors.los_noise, math.radians(0.05)))
+                             sigma_los=max(sc.sensors.los_noise, math.radians(0.05)),
+                             **options)  # type: ignore[arg-type]
         out.append(FollowerController(cfg))
     return out
 
 
 def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
-                 progress: Callable[[int, int], None] | None = None) -> Series:
+                 progress: Callable[[int, int], None] | None = None, **follower_options: object) -> Series:
     """Fly the scenario in lockstep with every follower in ``mode``; returns the full time series.
 
     Step k: the leader commands a_L(t_k) and announces its intent for t_k..; every follower senses,
@@ -71,7 +75,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     truth = TeamTruth.from_scenario(sc)
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
     sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed)
-    followers = make_followers(sc, mode)
+    followers = make_followers(sc, mode, **follower_options)
     v = len(sc.names)
     nf = v - 1
     states = np.empty((n_steps + 1, v, 4))

@@ -41,6 +41,12 @@ class SolverSettings:
     """Iteration cap (accepted steps) per solve."""
     method: Method = "bb"
     """'gradient': the paper's plain gradient iteration; 'bb': Barzilai-Borwein step size."""
+    speed_min: float = 15.0
+    """Lower end of the follower's speed envelope [m/s] (not in the paper: a fixed wing cannot hover)."""
+    speed_max: float = 60.0
+    """Upper end of the follower's speed envelope [m/s]."""
+    mu_speed: float = 1.0e4
+    """Weight of the speed-envelope penalty mu_v (V outside the envelope)^2, per predicted state."""
     v_min: float = 1.0
     """Speed floor in the gamma-rate denominators of the prediction [m/s] (numerical guard)."""
     rho_min: float = 1.0
@@ -55,6 +61,9 @@ class SolverSettings:
              "two weights >= 0"),
             (self.collision_radius >= 0, "collision_radius", self.collision_radius, ">= 0 m"),
             (self.mu >= 0, "mu", self.mu, ">= 0"),
+            (0 <= self.speed_min < self.speed_max, "speed_min/speed_max", (self.speed_min, self.speed_max),
+             "0 <= speed_min < speed_max (m/s)"),
+            (self.mu_speed >= 0, "mu_speed", self.mu_speed, ">= 0"),
             (self.tol > 0, "tol", self.tol, "> 0"),
             (self.max_iter >= 1, "max_iter", self.max_iter, "an integer >= 1"),
             (self.method in _METHODS, "method", self.method, f"one of {sorted(_METHODS)}"),
@@ -133,6 +142,9 @@ class NmpcSolver:
         p[K.P_UMAX] = s.u_max
         p[K.P_VMIN] = s.v_min
         p[K.P_RHOMIN] = s.rho_min
+        p[K.P_V_LO] = s.speed_min
+        p[K.P_V_HI] = s.speed_max
+        p[K.P_MU_V] = s.mu_speed
         return p
 
     def warm_start(self) -> NDArray[np.float64]:
