@@ -1,0 +1,39 @@
+# The paper's scenario (paper.yaml: Eq. 37, Tables 1-3) flown with imperfect passive sensors:
+# range noise 1 m and LOS noise 0.5 deg (1 sigma, white, Gaussian), 10 % of the measurements lost
+# (each follower, each other vehicle, each step independently), and the range and LOS rates not
+# measured but estimated onboard by the core's Kalman filter (sensors.rates: estimated).
+# Issue 5, item 1; the results beside the ideal sensors are in RELIABILITY.md.
+name: paper_noisy
+description: paper.yaml with noisy, lossy passive sensors and estimated rates
+duration_s: 150.0
+seed: 0
+leader:
+  name: leader
+  initial: [30.0, 0.0, 120.0, 0.0]     # Table 2: [Vx (m/s), Vy (m/s), X (m), Y (m)]
+  acceleration:                        # Eq. 37: a_LT = 3 e^(-t/10) sin t, a_LN = 1 + 10 e^(-t/10) sin t
+    tangential: {type: damped_sine, c: 0.0, amplitude: 3.0, tau_s: 10.0, omega_radps: 1.0, phi_rad: 0.0}
+    normal:     {type: damped_sine, c: 1.0, amplitude: 10.0, tau_s: 10.0, omega_radps: 1.0, phi_rad: 0.0}
+followers:
+  F1: {initial: [30.0, 0.0, 50.0, -200.0]}
+  F2: {initial: [30.0, 0.0, 50.0, 200.0]}
+missions:                              # Table 1, slots in the L-frame: theta = gamma_L - lambda
+  - {name: I,   start_s: 0.0,   end_s: 40.0,  slots: {F1: {rho_d_m: 70.0, theta_d_deg: -45.0}, F2: {rho_d_m: 70.0,  theta_d_deg: 45.0}}}
+  - {name: II,  start_s: 40.0,  end_s: 100.0, slots: {F1: {rho_d_m: 70.0, theta_d_deg: 0.0},   F2: {rho_d_m: 140.0, theta_d_deg: 0.0}}}
+  - {name: III, start_s: 100.0, end_s: 150.0, slots: {F1: {rho_d_m: 70.0, theta_d_deg: 45.0},  F2: {rho_d_m: 70.0,  theta_d_deg: -45.0}}}
+controller:
+  dt_s: 0.1                # not in the paper
+  horizon_steps: 50        # 5 s; not in the paper
+  u_max_g: 2.0             # Eq. 17
+  p0_diag: [1.0, 5000.0]   # Table 3: P0 = rho_d diag(1, 5000); R = rho(k)/rho_d diag(rho(k), rho(k))
+  collision_radius_m: 30.0 # Sec. 4.2
+  mu: 10000.0              # not in the paper
+  tolerance: 1.0e-7
+  max_iterations: 200
+  method: bb
+sensors:
+  range_noise_m: 1.0          # 1 sigma
+  los_noise_deg: 0.5          # 1 sigma
+  dropout_probability: 0.1    # 10 % of the measurements lost
+  rates: estimated            # rho_dot, lambda_dot from the onboard Kalman filter (core RateEstimator)
+communication:
+  failure_at_s: null

@@ -1,0 +1,78 @@
+"""Noisy and lossy sensors (config/scenarios/paper_noisy.yaml): range noise 1 m, LOS noise 0.5 deg, 10 % of
+the measurements lost, rates from the onboard Kalman filter. In-process over several noise seeds (the
+numbers of RELIABILITY.md), and once across processes, where lockstep must equal the in-process run."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.faults.system import Domain, FormationRun
+from nmpc_formation.ros.orchestrator import truncate_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+NOISY = ROOT / "config" / "scenarios" / "paper_noisy.yaml"
+PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
+SEEDS = (0, 1, 2)
+
+
+def _terminal(sc, series) -> dict[tuple[str, str], float]:  # type: ignore[no-untyped-def]
+    mm = mission_metrics(sc, series.states, series.commands)
+    return {(m["name"], f): v["terminal_range_error_m"] for m in mm for f, v in m["followers"].items()}
+
+
+def _min_sep(sc, series) -> float:  # type: ignore[no-untyped-def]
+    return min(m["team_min_distance_m"] for m in mission_metrics(sc, series.states, series.commands))
+
+
+def test_noisy_scenario_is_the_paper_with_noisy_sensors() -> None:
+    noisy, paper = load_scenario(NOISY), load_scenario(PAPER)
+    assert noisy.sensors.range_noise == 1.0
+    assert noisy.sensors.los_noise == pytest.approx(np.radians(0.5))
+    assert noisy.sensors.dropout == 0.1
+    assert noisy.sensors.rates == "estimated"
+    assert (noisy.missions, noisy.controller, noisy.leader_profile) == (paper.missions, paper.controller,
+                                                                       paper.leader_profile)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_noisy_sensors_keep_separation_and_terminal_errors_near_ideal(seed: int) -> None:
+    noisy, paper = load_scenario(NOISY), load_scenario(PAPER)
+    ideal = run_scenario(paper, "auto")
+    run = run_scenario(noisy, "auto", seed=seed)
+    assert _min_sep(noisy, run) > 50.0  # R_c = 30 m
+    t_ideal, t_noisy = _terminal(paper, ideal), _terminal(noisy, run)
+    for key, e in t_noisy.items():  # ideal: 0.0-1.6 m; the paper's (ideal sensors) up to 2.42 m
+        assert e <= 3.0, (key, e, t_ideal[key])
+    assert np.abs(run.commands[:, 1:]).max() <= noisy.controller.u_max
+
+
+@pytest.mark.ros
+def test_noisy_sensors_across_processes_equal_in_process(tmp_path: Path) -> None:
+    """Mission I (40 s) of paper_noisy flown by run_formation.sh's processes in lockstep: the sensor
+    emulator draws the same noise and dropouts, the followers' Kalman filters see the same floats."""
+    d = Domain()
+    try:
+        sc_path = truncate_scenario(str(NOISY), 40.0, tmp_path / "scenario.yaml")
+        sc = load_scenario(sc_path)
+        run = FormationRun(sc_path, tmp_path, d.env)
+        try:
+            run.start()
+            code = run.wait(180.0)
+            run.wait_reports()
+        finally:
+            run.stop()
+        assert code == 0, run.logs()
+        rep = run.report()
+    finally:
+        d.close()
+    ref = run_scenario(sc, "auto")
+    np.testing.assert_array_equal(rep.commands, ref.commands)
+    np.testing.assert_array_equal(rep.states, ref.states)
+    assert _min_sep(sc, ref) > sc.controller.collision_radius
+    assert all(f["rejected_inputs"] == 0 for f in rep.followers.values())
