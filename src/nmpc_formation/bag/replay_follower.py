@@ -185,7 +185,8 @@ def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: 
         spin = threading.Thread(target=executor.spin, daemon=True)
         spin.start()
         proc.start(env)
-        need = [t for t in rec.inputs if t != topics.SCENARIO]
+        listens = rec.communication and rec.mode in ("nmpcf", "auto")  # as the follower node decides
+        need = [t for t in rec.inputs if t != topics.SCENARIO and (listens or not t.endswith("/intent"))]
         end = time.monotonic() + ready_timeout
         pubs = {p.topic_name: p for p in node.pubs.values()}
         while any(pubs[t].get_subscription_count() == 0 for t in need if t in pubs):
