@@ -75,7 +75,7 @@ class BagRun:
     states: NDArray[np.float64]
     """(K+1, V, 4) true [X (m), Y (m), V (m/s), gamma (rad)], NaN where no truth was recorded."""
     commands: NDArray[np.float64]
-    """(K, V, 2) commanded [a_T, a_N] [m/s^2], NaN where none was recorded."""
+    """(K, V, 2) commanded [a_T, a_N] [m/s^2]; a step without one holds the previous (as the simulator)."""
     counts: dict[str, int] = field(default_factory=dict)
     """Messages per topic in the bag."""
     missing: dict[str, int] = field(default_factory=dict)
@@ -105,6 +105,22 @@ def _scenario(reader: BagReader) -> tuple[Scenario, str]:
     return sc, text
 
 
+def _diagnostics_mode(reader: BagReader, sc: Scenario) -> str | None:
+    """The 'mode' the followers' /diagnostics statuses report, when they all agree (None otherwise)."""
+    names = {f"/{f.name}/follower" for f in sc.followers}
+    seen: dict[str, str] = {}
+    for conn, _, raw in reader.messages([topics.DIAGNOSTICS]):
+        for st in reader.decode(raw, conn.msgtype).status:
+            if st.name in names and st.name not in seen:
+                for kv in st.values:
+                    if kv.key == "mode":
+                        seen[st.name] = kv.value
+        if len(seen) == len(names):
+            break
+    modes = set(seen.values())
+    return modes.pop() if len(modes) == 1 else None
+
+
 def load_run(path: str | Path, mode: str | None = None) -> BagRun:
     """Read truth states, commands and the scenario of a bag into arrays (BagError when unusable)."""
     p = Path(path)
@@ -123,6 +139,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
             lack = [t for t in truth_topic if t not in info.topics]
             msg = f"bag {p}: no truth topic {lack[0]} (needed for states; {len(lack)} of {v} missing)"
             raise BagContentError(msg)
+        diag_mode = None if info.custom_data.get(MODE_KEY) else _diagnostics_mode(reader, sc)
         last = -1
         for conn, _, raw in reader.messages(list(truth_topic) + list(cmd_topic)):
             m = reader.decode(raw, conn.msgtype)
@@ -146,8 +163,11 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
     for t, i in cmd_topic.items():
         if n := int(np.isnan(commands[:, i, 0]).sum()):
             missing[t] = n
+    for i in range(v):  # a step without a command: the simulator holds the last one (zero-order hold)
+        for k in np.flatnonzero(np.isnan(commands[:, i, 0])):
+            commands[k, i] = commands[k - 1, i] if k > 0 else 0.0
     counts = {name: s.count for name, s in info.topics.items()}
-    return BagRun(path=p, scenario=sc, scenario_text=text, mode=mode or guess_mode(p, info),
+    return BagRun(path=p, scenario=sc, scenario_text=text, mode=mode or diag_mode or guess_mode(p, info),
                   t=dt * np.arange(last + 1), states=states, commands=commands, counts=counts, missing=missing)
 
 
