@@ -206,8 +206,14 @@ SUBSCRIBER = textwrap.dedent('''
     node.create_subscription(Odometry, sys.argv[1], lambda m: got["odom"].append(m.pose.pose.position.x), 1000)
     node.create_subscription(Clock, "/clock", lambda m: got.__setitem__("clock", got["clock"] + 1), 1000)
     end = time.monotonic() + float(sys.argv[2])
+    want = int(sys.argv[3])
+    done_at = None
     while time.monotonic() < end:
         rclpy.spin_once(node, timeout_sec=0.05)
+        if done_at is None and len(got["odom"]) >= want:
+            done_at = time.monotonic()
+        if done_at is not None and time.monotonic() - done_at > 0.5:  # anything beyond what we expect?
+            break
     print(json.dumps(got), flush=True)
 ''')
 
@@ -219,7 +225,7 @@ def test_replay_with_remap_offset_and_rate(tmp_path, ros_env):
         t = [ts for _, ts, _ in r.messages(["/t/truth/odom"])]
         start = r.info.start_ns
     offset = (t[100] - start) * 1e-9 - 1e-4  # the 101st odometry message on
-    sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/moved/odom", "12"], env=ros_env, stdout=subprocess.PIPE,
+    sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/moved/odom", "20", "100"], env=ros_env, stdout=subprocess.PIPE,
                            text=True)
     t0 = time.monotonic()
     res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--remap", "/t/truth/odom:=/moved/odom",
@@ -234,6 +240,18 @@ def test_replay_with_remap_offset_and_rate(tmp_path, ros_env):
     assert got["scenario"] == ["name: test"]  # latched, recorded before the offset, still delivered
     assert got["clock"] == 0  # no --clock: no clock
     assert wall < 10  # no waiting out the subscriber timeout: every played topic had its subscriber
+    # --clock on a bag without /clock: a clock from the bag times; --duration cuts the bag short
+    span = (t[-1] - t[0]) * 1e-9
+    sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/t/truth/odom", "20", "50"], env=ros_env, stdout=subprocess.PIPE,
+                           text=True)
+    res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--clock", "--duration", f"{(t[49] - start) * 1e-9 + 1e-4:.6f}",
+                          "--topics", "/t/truth/odom", "--wait-subscribers", "10"], env=ros_env, capture_output=True,
+                         text=True, timeout=60)
+    assert res.returncode == 0, res.stderr
+    out, _ = sub.communicate(timeout=30)
+    got = json.loads(out.strip().splitlines()[-1])
+    assert got["odom"] == [float(i) for i in range(50)]
+    assert 1 <= got["clock"] <= 50 and span > 0
 
 
 @pytest.mark.parametrize("bad", ["missing", "not_a_bag", "truncated"])
