@@ -20,17 +20,22 @@ mkdir -p "$out"
 run() {  # name, args...
   local name="$1"; shift
   echo "== $name: scripts/run_formation.sh $*" >&2
-  "$root/scripts/run_formation.sh" --log-dir "$out/$name" --json "$out/$name.json" "$@" > "$out/$name.txt"
+  local rc=0
+  "$root/scripts/run_formation.sh" --log-dir "$out/$name" --json "$out/$name.json" "$@" > "$out/$name.txt" || rc=$?
+  echo "$rc" > "$out/$name.rc"
+  if [[ $rc -ne 0 && $rc -ne 3 ]]; then echo "bench_ros.sh: $name failed (exit $rc), see $out/$name.txt" >&2; exit 1; fi
 }
+echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)" > "$out/load.txt"
 run lockstep_paper --scenario "$root/config/scenarios/paper.yaml"
 run realtime_2 --scenario "$root/config/scenarios/paper.yaml" --realtime --duration "$dur"
 run realtime_8 --scenario "$root/config/scenarios/eight_followers.yaml" --realtime --duration "$dur"
+echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/load.txt"
 "$root/.venv/bin/python" - "$out" "$(nproc)" <<'PY'
 import json, sys
 from pathlib import Path
 out, cores = Path(sys.argv[1]), sys.argv[2]
 lock = json.loads((out / "lockstep_paper.json").read_text())
-print(f"machine: {cores} cores")
+print(f"machine: {cores} cores; " + "; ".join((out / "load.txt").read_text().splitlines()) + " (1, 5, 15 min)")
 print(f"lockstep paper (150 s simulated, {len(lock['ros']['followers'])} followers): simulator "
       f"{lock['wall_time_s']:.1f} s wall, whole run_formation.sh {lock['ros']['run_wall_time_s']:.1f} s")
 for name in ("realtime_2", "realtime_8"):
@@ -44,5 +49,6 @@ for name in ("realtime_2", "realtime_8"):
     sp99 = max(s["solve_time_p99_ms"] for s in f.values())
     print(f"{name}: {len(f)} followers, latency p50 {p50[len(p50) // 2]:.1f} ms (median follower), "
           f"p99 {p99:.1f} ms (worst follower), max {worst:.1f} ms; missed deadlines {missed} of {total}"
-          f" steps (deadline {d['dt_s'] * 1e3:.0f} ms); solve p99 {sp99:.2f} ms")
+          f" steps (deadline {d['dt_s'] * 1e3:.0f} ms); solve p99 {sp99:.2f} ms; min separation "
+          f"{d['ros']['team_min_distance_m']:.1f} m (exit {(out / f'{name}.rc').read_text().strip()})")
 PY

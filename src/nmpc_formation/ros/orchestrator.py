@@ -160,8 +160,9 @@ def _python_node(module: str, params_file: str, overrides: dict[str, Any], extra
 
 
 def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
-                  comm_failure_at: float | None, run_dir: Path) -> list[tuple[str, list[str]]]:
-    """(name, argv) of every node of a run, simulator last (it waits for the others)."""
+                  comm_failure_at: float | None, run_dir: Path,
+                  also_wait_for: tuple[str, ...] = ()) -> list[tuple[str, list[str]]]:
+    """(name, argv) of every node of a run, simulator last (it waits for the others and ``also_wait_for``)."""
     timing = "realtime" if realtime else "lockstep"
     common: dict[str, Any] = {"scenario": sc_path, "timing": timing}
     fail: dict[str, Any] = {} if comm_failure_at is None else {"comm_failure_at_s": comm_failure_at}
@@ -174,8 +175,13 @@ def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_inte
             {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail,
              "report_path": str(run_dir / f"follower_{f.name}.json")},
             ["-r", f"__ns:=/{f.name}"])))
-    out.append(("simulator", _python_node("simulator_node", "simulator.yaml",
-                                          {**common, "report_path": str(run_dir / "simulator.npz")})))
+    sim: dict[str, Any] = {**common, "report_path": str(run_dir / "simulator.npz")}
+    if also_wait_for:
+        from .simulator_node import default_wait_set
+
+        names = default_wait_set(tuple(f.name for f in sc.followers)) + tuple(also_wait_for)
+        sim["wait_for"] = "[" + ",".join(f"'{n}'" for n in names) + "]"
+    out.append(("simulator", _python_node("simulator_node", "simulator.yaml", sim)))
     return out
 
 
@@ -340,10 +346,11 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     try:
         if args.record:
             recorder = NodeProcess("recorder", [str(ROOT / "scripts" / "run_node.sh"), "recorder", "--ros-args", "-p",
-                                                f"path:={args.record}"], run_dir / "recorder.log")
+                                                f"path:={Path(args.record).resolve()}", "-p",
+                                                "announce_ready:=true"], run_dir / "recorder.log")
             recorder.start(env)
         for name, cmd in node_commands(sc_path, sc, args.mode, args.realtime, args.no_intent,
-                                       args.comm_failure_at, run_dir):
+                                       args.comm_failure_at, run_dir, ("/recorder",) if recorder else ()):
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log")
             p.start(env)
             procs.append(p)
@@ -362,16 +369,17 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
                 print(f"run_formation: interrupted (signal {stop['sig']}), stopping every node", file=sys.stderr)
                 code = 128 + stop["sig"]
                 break
-            if not announced and len(monitor.ready) >= len(procs) - 1:
+            if not announced and len(monitor.ready) >= len(procs) - 1 + (recorder is not None):
                 announced = True
-                worst = max(monitor.ready[n] - next(p.started for p in procs if p.name == _proc_name(n))
-                            for n in monitor.ready if _proc_name(n))
-                print(f"  every node ready ({len(procs)} processes, slowest {worst:.2f} s after its start)",
+                started = {p.name: p.started for p in procs + ([recorder] if recorder else [])}
+                worst = max([monitor.ready[n] - started[_proc_name(n)] for n in monitor.ready
+                             if _proc_name(n) in started] or [0.0])
+                print(f"  every node ready ({len(started)} processes, slowest {worst:.2f} s after its start)",
                       flush=True)
             if monitor.t >= next_progress * sc.duration:
                 print(f"  t = {monitor.t:.1f} s / {sc.duration:g} s  ({time.monotonic() - t0:.1f} s wall)", flush=True)
                 next_progress += 0.25
-            dead = [p for p in procs[:-1] if p.returncode is not None]
+            dead = [p for p in procs[:-1] + ([recorder] if recorder else []) if p.returncode is not None]
             if dead:
                 for p in dead:
                     print(f"run_formation: node '{p.name}' died (exit {p.returncode}); its log {p.log_path}:\n"

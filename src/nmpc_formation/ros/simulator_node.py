@@ -16,6 +16,7 @@ import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
@@ -63,8 +64,7 @@ class SimulatorNode(Node):
         self.t_step = 0.0
         self.run_wall = 0.0
 
-        self.pub_truth = {n: self.create_publisher(type(convert.truth_to_msg(n, 0, self.dt, np.zeros(4))),
-                                                   topics.truth(n), qos.STATE) for n in self.names}
+        self.pub_truth = {n: self.create_publisher(Odometry, topics.truth(n), qos.STATE) for n in self.names}
         self.pub_clock = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
         self.pub_scenario = self.create_publisher(String, topics.SCENARIO, qos.SCENARIO)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
