@@ -209,7 +209,11 @@ def main(args: list[str] | None = None) -> None:
     # our options come before --ros-args (rcl would take '--remap A:=B' for a deprecated remap rule)
     cut = argv.index("--ros-args") if "--ros-args" in argv else len(argv)
     opts = parse_args(argv[1:cut])
-    rclpy.init(args=argv[:1] + argv[cut:], signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=argv[:1] + argv[cut:], signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl refuses the command line (RCLError): one line, not a traceback
+        print(f"replay: bad ROS arguments: {str(exc).splitlines()[0]}", file=sys.stderr)
+        sys.exit(2)
     flag = {"stop": False}
 
     def on_signal(_signum: int, _frame: Any) -> None:

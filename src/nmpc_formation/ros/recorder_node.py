@@ -158,7 +158,11 @@ class RecorderNode(Node):
 
 def main(args: list[str] | None = None) -> None:
     """Entry point ``recorder``: record until SIGINT/SIGTERM, drain, close the bag."""
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except Exception as exc:  # rcl refuses the command line (RCLError): one line, not a traceback
+        print(f"recorder: bad ROS arguments: {str(exc).splitlines()[0]}", file=sys.stderr)
+        sys.exit(2)
     stop = {"signal": 0}
 
     def on_signal(signum: int, _frame: Any) -> None:
