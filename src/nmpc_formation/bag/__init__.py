@@ -1,4 +1,4 @@
-"""Record, replay and analyse rosbag2 bags of formation runs (rosbags + mcap, no rclpy needed here)."""
+"""Record, replay and analyse rosbag2 bags of formation runs (rosbags; rclpy only in rosqos and replay_follower)."""
 
 from __future__ import annotations
 
