@@ -163,3 +163,55 @@ def test_malformed_intent_is_refused(mutate, match: str) -> None:  # noqa: ANN00
     mutate(msg)
     with pytest.raises(MeasurementError, match=match):
         convert.intent_from_msg(msg, "leader", DT, 30.0)
+
+
+def _full_intent(accel: np.ndarray) -> object:
+    """An intent with transforms and velocities filled too (as other tools may write it)."""
+    from geometry_msgs.msg import Transform, Twist
+
+    msg = convert.intent_to_msg("leader", 3, DT, accel)
+    for p in msg.points:
+        p.transforms = [Transform(), Transform()]
+        p.velocities = [Twist()]
+    return msg
+
+
+@pytest.mark.parametrize("full", [False, True], ids=["lean", "with-transforms"])
+def test_intent_from_cdr_equals_intent_from_msg(full: bool) -> None:
+    from rclpy.serialization import serialize_message
+
+    rng = np.random.default_rng(1)
+    accel = rng.uniform(-19.0, 19.0, (50, 2))
+    msg = _full_intent(accel) if full else convert.intent_to_msg("leader", 3, DT, accel)
+    k1, a = convert.intent_from_msg(msg, "leader", DT, 30.0)
+    k2, b = convert.intent_from_cdr(serialize_message(msg), "leader", DT, 30.0)
+    assert k1 == k2 == 3
+    assert a.t0 == b.t0 and a.dt == b.dt
+    assert np.array_equal(a.accel, b.accel)
+
+
+@pytest.mark.parametrize(("mutate", "match"), [
+    (lambda m: setattr(m, "joint_names", ["F1"]), "joint_names"),
+    (lambda m: setattr(m.header, "frame_id", "world"), "frame_id"),
+    (lambda m: setattr(m, "points", []), "no points"),
+    (lambda m: setattr(m.points[2].time_from_start, "nanosec", 250_000_000), "time_from_start"),
+    (lambda m: setattr(m.points[1].accelerations[0].linear, "y", math.inf), "must be finite"),
+    (lambda m: setattr(m.points[1].accelerations[0].linear, "x", 100.0), "must be <="),
+    (lambda m: setattr(m.points[1], "accelerations", []), "no accelerations"),
+])
+def test_malformed_serialized_intent_is_refused(mutate, match: str) -> None:  # noqa: ANN001
+    from rclpy.serialization import serialize_message
+
+    msg = convert.intent_to_msg("leader", 0, DT, np.zeros((5, 2)))
+    mutate(msg)
+    with pytest.raises(MeasurementError, match=match):
+        convert.intent_from_cdr(serialize_message(msg), "leader", DT, 30.0)
+
+
+def test_truncated_serialized_intent_is_refused() -> None:
+    from rclpy.serialization import serialize_message
+
+    data = serialize_message(convert.intent_to_msg("leader", 0, DT, np.zeros((5, 2))))
+    for cut in (3, 10, len(data) // 2, len(data) - 5):
+        with pytest.raises(MeasurementError, match="not a valid serialized"):
+            convert.intent_from_cdr(data[:cut], "leader", DT, 30.0)

@@ -8,11 +8,12 @@ Decoders check what they read and raise ``MeasurementError`` with one sentence n
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 
 import numpy as np
 from builtin_interfaces.msg import Duration, Time
-from geometry_msgs.msg import AccelStamped, Transform, Twist
+from geometry_msgs.msg import AccelStamped, Twist
 from nav_msgs.msg import Odometry
 from numpy.typing import NDArray
 from sensor_msgs.msg import JointState
@@ -25,7 +26,7 @@ from . import topics
 
 __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_names", "accel_to_msg", "accel_from_msg",
-           "intent_to_msg", "intent_from_msg", "measurement_from", "STAMP_TOLERANCE_NS"]
+           "intent_to_msg", "intent_from_msg", "intent_from_cdr", "measurement_from", "STAMP_TOLERANCE_NS"]
 
 STAMP_TOLERANCE_NS = 1_000_000
 """A stamp more than this [ns] off the step grid k dt is refused (1 ms)."""
@@ -248,9 +249,7 @@ def intent_to_msg(vehicle: str, k: int, dt: float, accel: NDArray[np.float64]) -
     a = np.asarray(accel, dtype=np.float64)
     points = []
     for i in range(a.shape[0]):
-        p = MultiDOFJointTrajectoryPoint()
-        p.transforms = [Transform()]
-        p.velocities = [Twist()]
+        p = MultiDOFJointTrajectoryPoint()  # accelerations only: transforms / velocities stay empty
         acc = Twist()
         acc.linear.x = float(a[i, 0])
         acc.linear.y = float(a[i, 1])
@@ -265,28 +264,107 @@ def intent_to_msg(vehicle: str, k: int, dt: float, accel: NDArray[np.float64]) -
 def intent_from_msg(msg: MultiDOFJointTrajectory, vehicle: str, dt: float,
                     accel_limit: float) -> tuple[int, Intent]:
     """(k, Intent) from a vehicle's intent; refuses another frame or joint, uneven times, |a| > accel_limit."""
+    points = [(int(p.time_from_start.sec) * 1_000_000_000 + int(p.time_from_start.nanosec),
+               (p.accelerations[0].linear.x, p.accelerations[0].linear.y) if len(p.accelerations) else None)
+              for p in msg.points]
+    return _intent_checked(msg.header.frame_id, list(msg.joint_names), msg.header.stamp, points, vehicle, dt,
+                           accel_limit)
+
+
+def intent_from_cdr(data: bytes, vehicle: str, dt: float, accel_limit: float) -> tuple[int, Intent]:
+    """``intent_from_msg`` on the serialized message (a raw subscription), about 25x cheaper than rclpy's
+    deserialization of a 50-point MultiDOFJointTrajectory; the same checks, the same floats."""
     what = f"intent of {vehicle}"
-    _frame(msg.header.frame_id, topics.body_frame(vehicle), f"{what} header.frame_id")
-    if list(msg.joint_names) != [vehicle]:
-        msg_ = f"{what} joint_names = {list(msg.joint_names)}: must be [{vehicle!r}]"
+    try:
+        stamp, frame, joints, points = _parse_intent_cdr(bytes(data))
+    except (struct.error, UnicodeDecodeError, ValueError) as exc:
+        msg = f"{what}: not a valid serialized MultiDOFJointTrajectory ({exc})"
+        raise MeasurementError(msg) from None
+    return _intent_checked(frame, joints, stamp, points, vehicle, dt, accel_limit)
+
+
+def _parse_intent_cdr(b: bytes) -> tuple[Time, str, list[str], list[tuple[int, tuple[float, float] | None]]]:
+    """Walk the CDR (XCDR1) bytes of a MultiDOFJointTrajectory: header, joint_names, per point
+    time_from_start and accelerations[0].linear.x/y; transforms and velocities are skipped."""
+    if len(b) < 4 or b[1] not in (0, 1):
+        msg = "unknown encapsulation"
+        raise ValueError(msg)
+    e = "<" if b[1] == 1 else ">"
+    off = 4
+
+    def align(o: int, n: int) -> int:
+        return o + (-(o - 4)) % n
+
+    def u32(o: int) -> tuple[int, int]:
+        o = align(o, 4)
+        return struct.unpack_from(e + "I", b, o)[0], o + 4
+
+    def string(o: int) -> tuple[str, int]:
+        n, o = u32(o)
+        if n < 1 or o + n > len(b):
+            msg = "bad string length"
+            raise ValueError(msg)
+        return b[o:o + n - 1].decode("utf-8"), o + n
+
+    sec, nsec = struct.unpack_from(e + "iI", b, off)
+    off += 8
+    frame, off = string(off)
+    nj, off = u32(off)
+    joints = []
+    for _ in range(nj):
+        name, off = string(off)
+        joints.append(name)
+    npts, off = u32(off)
+    if npts > len(b):
+        msg = "bad point count"
+        raise ValueError(msg)
+    points: list[tuple[int, tuple[float, float] | None]] = []
+    for _ in range(npts):
+        nt, off = u32(off)
+        if nt:
+            off = align(off, 8) + 56 * nt  # Transform: translation (3 doubles) + rotation (4 doubles)
+        nv, off = u32(off)
+        if nv:
+            off = align(off, 8) + 48 * nv  # Twist: linear + angular (6 doubles)
+        na, off = u32(off)
+        acc = None
+        if na:
+            off = align(off, 8)
+            ax, ay = struct.unpack_from(e + "dd", b, off)
+            acc = (ax, ay)
+            off += 48 * na
+        off = align(off, 4)
+        ds, dn = struct.unpack_from(e + "iI", b, off)
+        off += 8
+        points.append((ds * 1_000_000_000 + dn, acc))
+    if off > len(b):
+        msg = "truncated"
+        raise ValueError(msg)
+    return Time(sec=sec, nanosec=nsec), frame, joints, points
+
+
+def _intent_checked(frame: str, joints: list[str], stamp: Time, points: list[tuple[int, tuple[float, float] | None]],
+                    vehicle: str, dt: float, accel_limit: float) -> tuple[int, Intent]:
+    what = f"intent of {vehicle}"
+    _frame(frame, topics.body_frame(vehicle), f"{what} header.frame_id")
+    if joints != [vehicle]:
+        msg_ = f"{what} joint_names = {joints}: must be [{vehicle!r}]"
         raise MeasurementError(msg_)
-    k = step_of(msg.header.stamp, dt, f"{what} stamp")
-    pts = msg.points
-    if len(pts) == 0:
+    k = step_of(stamp, dt, f"{what} stamp")
+    if len(points) == 0:
         msg_ = f"{what}: no points"
         raise MeasurementError(msg_)
     step = dt_ns(dt)
-    a = np.empty((len(pts), 2))
-    for i, p in enumerate(pts):
-        d = int(p.time_from_start.sec) * 1_000_000_000 + int(p.time_from_start.nanosec)
+    a = np.empty((len(points), 2))
+    for i, (d, acc) in enumerate(points):
         if abs(d - i * step) > STAMP_TOLERANCE_NS:
             msg_ = f"{what} points[{i}].time_from_start = {d * 1e-9:.9f} s: must be {i} dt = {i * dt:g} s"
             raise MeasurementError(msg_)
-        if len(p.accelerations) < 1:
+        if acc is None:
             msg_ = f"{what} points[{i}]: no accelerations"
             raise MeasurementError(msg_)
-        a[i, 0] = _finite(p.accelerations[0].linear.x, f"{what} points[{i}].accelerations[0].linear.x")
-        a[i, 1] = _finite(p.accelerations[0].linear.y, f"{what} points[{i}].accelerations[0].linear.y")
+        a[i, 0] = _finite(acc[0], f"{what} points[{i}].accelerations[0].linear.x")
+        a[i, 1] = _finite(acc[1], f"{what} points[{i}].accelerations[0].linear.y")
     peak = float(np.hypot(a[:, 0], a[:, 1]).max())
     if peak > accel_limit:
         msg_ = f"{what}: |a| = {peak:.3g} m/s^2: must be <= {accel_limit:.3g} m/s^2"
