@@ -195,8 +195,10 @@ def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path) -> None:
     assert proc.stdout is not None
     first = proc.stdout.readline()
     assert first.startswith("run_formation: scenario paper")
-    ready = proc.stdout.readline()  # "every node ready ..." (or EOF if the run failed)
-    assert "every node ready" in ready
+    ready = ""
+    while "every node ready" not in ready:
+        ready = proc.stdout.readline()
+        assert ready, "run_formation.sh ended before every node was ready"
     time.sleep(1.0)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=60)

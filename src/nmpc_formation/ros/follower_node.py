@@ -111,7 +111,6 @@ class FollowerNode(Node):
         self.steps = sc.steps
         self.lockstep = p.timing == "lockstep"
         self.ctl = next(c for c in make_followers(sc, p.mode) if c.config.name == p.name)
-        warm_up()  # load the cached numba kernels now, not in the first step
         self.others = self.ctl.config.others
         self.leader = self.others[0]
         self.accel_limit = self.ctl.config.accel_limit
@@ -147,6 +146,7 @@ class FollowerNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.poll = self.create_timer(0.05, self._on_poll)
         self.watchdog = self.create_timer(self.dt, self._on_watchdog)
+        warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
         self.get_logger().info(f"{me}: mode {p.mode}, {p.timing}, slot {p.slot}, "
                                f"listening to {list(self.senders) or 'no intents'}")
 

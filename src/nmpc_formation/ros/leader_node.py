@@ -45,7 +45,7 @@ class LeaderNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.srv = self.create_service(SetBool, topics.LEADER_INTENT_SWITCH, self._on_switch)
-        self.diag_timer = self.create_timer(0.25, self._publish_diag)
+        self.diag_timer = self.create_timer(0.1, self._publish_diag)
         if not self.lockstep:
             self.timer = self.create_timer(self.dt, self._on_timer)
 

@@ -369,13 +369,12 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
                 print(f"run_formation: interrupted (signal {stop['sig']}), stopping every node", file=sys.stderr)
                 code = 128 + stop["sig"]
                 break
-            if not announced and len(monitor.ready) >= len(procs) - 1 + (recorder is not None):
-                announced = True
+            if not announced and (len(monitor.ready) >= len(procs) - 1 + (recorder is not None) or monitor.t >= 0):
+                announced = True  # (the simulator steps only when every node is ready)
                 started = {p.name: p.started for p in procs + ([recorder] if recorder else [])}
-                worst = max([monitor.ready[n] - started[_proc_name(n)] for n in monitor.ready
-                             if _proc_name(n) in started] or [0.0])
-                print(f"  every node ready ({len(started)} processes, slowest {worst:.2f} s after its start)",
-                      flush=True)
+                seen = [monitor.ready[n] - started[_proc_name(n)] for n in monitor.ready if _proc_name(n) in started]
+                worst = f", slowest {max(seen):.2f} s after its start" if len(seen) == len(started) else ""
+                print(f"  every node ready ({len(started)} processes{worst})", flush=True)
             if monitor.t >= next_progress * sc.duration:
                 print(f"  t = {monitor.t:.1f} s / {sc.duration:g} s  ({time.monotonic() - t0:.1f} s wall)", flush=True)
                 next_progress += 0.25

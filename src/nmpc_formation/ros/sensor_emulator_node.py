@@ -45,7 +45,7 @@ class SensorEmulatorNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, n=n: self._on_truth(n, m), qos.STATE)
                      for n in self.names]
-        self.timer = self.create_timer(0.25, self._publish_diag)
+        self.timer = self.create_timer(0.1, self._publish_diag)
 
     def _ready(self) -> bool:
         return (all(s.get_publisher_count() > 0 for s in self.subs)

@@ -103,6 +103,7 @@ class SimulatorNode(Node):
         elif self.phase == "settling" and now - self.t_ready >= self.p.settle_s:
             self.phase = "running"
             self.run_wall = now
+            self.destroy_subscription(self.sub_diag)  # readiness only: not every follower's status per step
             self._publish_step()
             if not self.lockstep:
                 self.rt_timer = self.create_timer(self.dt / self.p.realtime_factor, self._advance_realtime)
