@@ -142,8 +142,9 @@ class FollowerHarness:
 
     # --- the loop ------------------------------------------------------------------------------------
     def run(self, steps: int | None = None, before: Hook | None = None, step_timeout: float = 15.0,
-            communication: Callable[[int], bool] | None = None) -> HarnessResult:
-        """Fly ``steps`` steps (default: the scenario's); ``before(h, k)`` runs before step k's good messages."""
+            communication: Callable[[int], bool] | None = None, after_intents: Hook | None = None) -> HarnessResult:
+        """Fly ``steps`` steps (default: the scenario's); ``before(h, k)`` runs before step k's good messages,
+        ``after_intents(h, k)`` after its good intents and /clock, before its sensors."""
         sc, dt = self.sc, self.dt
         steps = sc.steps if steps is None else steps
         self.wait_ready()
@@ -174,6 +175,8 @@ class FollowerHarness:
             clock = Clock()
             clock.clock = convert.stamp_of(k, dt)
             self.pub_clock.publish(clock)
+            if after_intents is not None:
+                after_intents(self, k)
             meas_all = sensors.measure_all(t, canonical_states(truth.states))
             new: dict[str, Intent] = {}
             for i, (f, meas) in enumerate(zip(sc.followers, meas_all), start=1):

@@ -1,0 +1,101 @@
+"""A rogue on the radio link: a second publisher on a vehicle's intent topic, or a listener on it.
+
+    python -m nmpc_formation.faults.rogue --vehicle leader --mode wild --count 300 --rate 50 --scenario S.yaml
+    python -m nmpc_formation.faults.rogue --vehicle leader --mode plausible --count 300 ...
+    python -m nmpc_formation.faults.rogue --vehicle leader --mode listen --seconds 8 ...
+
+``wild``: intents broken by the ``faults.mutate`` intent mutations (NaN, > 3 g, wrong frame or joint,
+uneven times, off-grid stamps), stamped at the step /clock last announced. ``plausible``: well-formed
+intents of that step that lie (a constant 1 g turn), which no validation can tell from the truth.
+Senders wait for --matches subscribers first; "matched" is the most they saw while sending.
+``listen``: count the intents that arrive (what a victim would see). Waits up to --wait-s for a matched
+subscriber (or publisher), sends, waits for acknowledgements, then prints one JSON line and exits:
+{"mode", "sent", "received", "matched"}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+import rclpy
+from rclpy.node import Node
+from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from ..core.scenario import load_scenario
+from ..ros import convert, qos, topics
+from .mutate import MALFORMED, Fuzzer
+
+__all__ = ["main"]
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="faults.rogue", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", required=True)
+    ap.add_argument("--vehicle", default="leader")
+    ap.add_argument("--mode", choices=("wild", "plausible", "listen"), default="wild")
+    ap.add_argument("--count", type=int, default=100)
+    ap.add_argument("--rate", type=float, default=50.0, help="messages per second (wall)")
+    ap.add_argument("--seconds", type=float, default=5.0, help="listen: how long")
+    ap.add_argument("--wait-s", type=float, default=20.0, help="how long to wait for a match")
+    ap.add_argument("--matches", type=int, default=1, help="subscribers to wait for before sending")
+    ap.add_argument("--seed", type=int, default=1)
+    a = ap.parse_args(argv)
+    sc = load_scenario(a.scenario)
+    dt, n = sc.controller.dt, sc.controller.horizon
+    rclpy.init(args=[])
+    node = Node("rogue")
+    clock = {"k": 0}
+
+    def on_clock(msg: Clock) -> None:
+        try:
+            clock["k"] = max(clock["k"], convert.step_of(msg.clock, dt))
+        except ValueError:
+            pass
+
+    node.create_subscription(Clock, topics.CLOCK, on_clock, qos.CLOCK)
+    out = {"mode": a.mode, "sent": 0, "received": 0, "matched": 0}
+    end_wait = time.monotonic() + a.wait_s
+    try:
+        if a.mode == "listen":
+            def on_intent(_msg: MultiDOFJointTrajectory) -> None:
+                out["received"] += 1
+            sub = node.create_subscription(MultiDOFJointTrajectory, topics.intent(a.vehicle), on_intent, qos.INTENT)
+            end = time.monotonic() + a.seconds
+            while time.monotonic() < end:
+                rclpy.spin_once(node, timeout_sec=0.05)
+                out["matched"] = max(out["matched"], sub.get_publisher_count())
+        else:
+            pub = node.create_publisher(MultiDOFJointTrajectory, topics.intent(a.vehicle), qos.INTENT)
+            while pub.get_subscription_count() < a.matches and time.monotonic() < end_wait:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            out["matched"] = pub.get_subscription_count()
+            fuzz = Fuzzer({"intent": MALFORMED["intent"]}, a.seed)
+            lie = np.tile([0.0, 9.81], (n, 1))
+            period = 1.0 / a.rate
+            if out["matched"]:
+                for _ in range(a.count):
+                    rclpy.spin_once(node, timeout_sec=0.0)
+                    k = clock["k"]
+                    if a.mode == "wild":
+                        msg = fuzz.break_("intent", lambda k=k: convert.intent_to_msg(a.vehicle, k, dt, lie), k, dt)
+                    else:
+                        msg = convert.intent_to_msg(a.vehicle, k, dt, lie)
+                    pub.publish(msg)
+                    out["sent"] += 1
+                    out["matched"] = max(out["matched"], pub.get_subscription_count())
+                    time.sleep(period)
+                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    print(json.dumps(out), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
