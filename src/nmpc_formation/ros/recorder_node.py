@@ -44,6 +44,22 @@ def message_class(msgtype: str) -> Any:
     return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
+def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
+    """Truth and commands of every vehicle, sensors of every follower, of the scenario in a /scenario
+    message: what ``ready`` waits for besides what it has seen (an unreadable scenario: nothing)."""
+    import yaml
+
+    try:
+        doc = yaml.safe_load(sink.typestore.deserialize_cdr(data, "std_msgs/msg/String").data)
+        leader = str(doc.get("leader", {}).get("name", "leader"))
+        followers = [str(f) for f in doc.get("followers", {})]
+    except Exception:  # not our scenario format: readiness stays generic
+        return ()
+    out = [topics.truth(v) for v in [leader, *followers]] + [topics.cmd_accel(v) for v in [leader, *followers]]
+    out += [topics.nav(f) for f in followers] + [topics.polar(f) for f in followers]
+    return tuple(out)
+
+
 class RecorderNode(Node):
     """Subscribes to the selected topics as they appear and writes what arrives to a ``BagSink``."""
 
@@ -75,6 +91,7 @@ class RecorderNode(Node):
         self._subs: dict[str, Any] = {}
         self._gids: dict[str, set[Any]] = {}
         self._warned: set[str] = set()
+        self._expected: tuple[str, ...] = ()  # from /scenario: topics every formation run has
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.discover()
         self.timer = self.create_timer(period, self.discover)
@@ -125,8 +142,11 @@ class RecorderNode(Node):
             self.get_logger().debug(f"recording {topic} [{msgtype}]")
 
     def ready(self) -> bool:
-        """Every wanted topic that has a publisher is subscribed and matched (the lockstep start may go)."""
+        """Every wanted topic that has a publisher is subscribed and matched, and once a /scenario arrived
+        also every truth, command and sensor topic of its vehicles (the lockstep start may go)."""
         if self.selected and any(t not in self._subs for t in self.selected):
+            return False
+        if any(t not in self._subs for t in self._expected if self._wanted(t)):
             return False
         for topic, _ in self.get_topic_names_and_types():
             if self._wanted(topic) and self.count_publishers(topic) > 0:
@@ -149,6 +169,8 @@ class RecorderNode(Node):
         executor got round to it: across topics that keeps the causal order of a lockstep run."""
         ts = int(info.get(self._stamp_key, 0) or 0) if isinstance(info, dict) else 0
         self.sink.write(topic, ts if ts > 0 else time.time_ns(), data)
+        if topic == topics.SCENARIO and not self._expected:
+            self._expected = _scenario_topics(self.sink, data)
 
     def close(self) -> None:
         self.sink.close()
