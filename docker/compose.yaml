@@ -36,7 +36,8 @@ services:
   recorder:
     <<: *node
     command: [recorder, --ros-args, --params-file, config/ros/recorder.yaml,
-              -p, "path:=/bags/${BAG_NAME:-formation}", -p, "overwrite:=${BAG_OVERWRITE:-false}"]
+              -p, "path:=/bags/${BAG_NAME:-formation}", -p, "overwrite:=${BAG_OVERWRITE:-false}",
+              -p, "announce_ready:=true"]  # as with --record: the simulator waits for it before step 0
     volumes:
       - ${BAG_DIR:-../out/bags}:/bags
     stop_grace_period: 30s  # drain and close the bag
@@ -66,10 +67,12 @@ services:
               -p, "name:=F2", -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
               -p, "comm_failure_at_s:=${COMM_FAILURE_AT:--1.0}"]
 
-  # Started last, as by the launcher; it waits for leader, sensor_emulator, F1 and F2 to be ready,
-  # flies the scenario and exits: --exit-code-from simulator then stops the others.
+  # Started last, as by the launcher; it waits for leader, sensor_emulator, F1, F2 and the recorder
+  # to be ready (the launcher's --record), flies the scenario and exits: --exit-code-from simulator
+  # then stops the others.
   simulator:
     <<: *node
     command: [simulator, --ros-args, --params-file, config/ros/simulator.yaml,
-              -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}"]
+              -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
+              -p, "wait_for:=['/leader','/sensor_emulator','/F1/follower','/F2/follower','/recorder']"]
     depends_on: [recorder, sensor_emulator, leader, follower_f1, follower_f2]

@@ -362,7 +362,9 @@ def test_compose_commands_equal_the_launchers_for_the_same_switches(tmp_path: Pa
     from nmpc_formation.ros.orchestrator import node_commands
 
     sc_file = "config/scenarios/paper.yaml"
-    nodes = node_commands(str((ROOT / sc_file).resolve()), load_scenario(ROOT / sc_file), run_dir=tmp_path, **launch)
+    # compose always records: the launcher's --record, whose simulator also waits for the recorder
+    nodes = node_commands(str((ROOT / sc_file).resolve()), load_scenario(ROOT / sc_file), run_dir=tmp_path,
+                          also_wait_for=("/recorder",), **launch)
     services = {}
     for service in SERVICES:
         argv = service_command(service, env)
@@ -392,6 +394,8 @@ def test_compose_recorder_writes_into_the_mounted_bag_folder() -> None:
     assert targets == ["/bags"]
     _, _, params = ros_args(service_command("recorder", {}))
     assert params["path"] == "/bags/formation"
+    assert params["announce_ready"] is True  # as the launcher starts it with --record
+    assert "/recorder" in ros_args(service_command("simulator", {}))[2]["wait_for"]
     assert ros_args(service_command("recorder", {"BAG_NAME": "run7"}))[2]["path"] == "/bags/run7"
 
 
