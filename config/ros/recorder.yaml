@@ -8,5 +8,5 @@ recorder:
     overwrite: false         # true: replace an existing bag at path
     depth: 1000              # KEEP_LAST depth of each subscription (no loss at realtime with 8 followers)
     timestamp: receive       # bag time of a message: receive (middleware reception) | publish (source time)
-    discovery_period_s: 0.1
-    announce_ready: false    # true: its /diagnostics status says ready=true once subscribed (simulator wait_for)  # how often new topics are looked for
+    discovery_period_s: 0.1  # how often new topics are looked for [s]
+    announce_ready: false    # true: its /diagnostics status says ready=true once subscribed (simulator wait_for)

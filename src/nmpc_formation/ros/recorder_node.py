@@ -18,13 +18,14 @@ import importlib
 import signal
 import sys
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
 from rclpy.signals import SignalHandlerOptions
 
 from ..bag.errors import BagError
@@ -33,9 +34,8 @@ from ..bag.sink import STORAGES, BagSink
 from . import qos, topics
 from .common import OK, READY_KEY, diagnostic, status
 
-__all__ = ["RecorderNode", "main", "message_class"]
+__all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main", "message_class"]
 
-DEFAULT_EXCLUDE = [""]
 
 
 def message_class(msgtype: str) -> Any:
@@ -60,33 +60,89 @@ def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
     return tuple(out)
 
 
+@dataclass(frozen=True)
+class RecorderParams:
+    path: str
+    """Folder of the new bag."""
+    storage: str
+    """'mcap' or 'sqlite3'."""
+    topics: tuple[str, ...]
+    """Only these topics (empty: every topic, discovered while recording)."""
+    exclude: tuple[str, ...]
+    """Topics left out when recording every topic."""
+    overwrite: bool
+    """Replace an existing bag at path."""
+    depth: int
+    """KEEP_LAST depth of every subscription."""
+    timestamp: str
+    """Bag time: 'receive' (middleware reception) or 'publish' (source time)."""
+    discovery_period_s: float
+    """How often new topics are looked for [s]."""
+    announce_ready: bool
+    """Report 'ready' (not 'subscribed') on /diagnostics, for the simulator's wait_for."""
+
+
+def _bad(name: str, value: Any, allowed: str) -> BagError:
+    return BagError(f"recorder: parameter '{name}' = {value!r}: must be {allowed}")
+
+
+def read_recorder_params(node: Node) -> RecorderParams:
+    """Declare and check every parameter; a bad one is a BagError of one line (name, value, what is allowed)."""
+    def raw(name: str, default: Any) -> Any:
+        return node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+
+    def topic_list(name: str) -> tuple[str, ...]:
+        v = raw(name, [""])
+        if v is None:
+            return ()
+        if not isinstance(v, (list, tuple)) or not all(isinstance(t, str) for t in v):
+            raise _bad(name, v, "a list of topic names, e.g. \"['/clock', '/leader/truth/odom']\"")
+        bad = [t for t in v if t and not t.startswith("/")]
+        if bad:
+            raise _bad(name, list(v), f"absolute topic names (starting with /), not {bad[0]!r}")
+        return tuple(t for t in v if t)
+
+    def flag(name: str) -> bool:
+        v = raw(name, False)
+        if not isinstance(v, bool):
+            raise _bad(name, v, "true or false")
+        return v
+
+    path = raw("path", "")
+    if not isinstance(path, str):
+        raise _bad("path", path, "a folder path (string)")
+    if not path:
+        raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
+    storage = raw("storage", "mcap")
+    if storage not in STORAGES:
+        raise _bad("storage", storage, f"one of {', '.join(STORAGES)}")
+    selected, exclude = topic_list("topics"), topic_list("exclude")
+    overwrite = flag("overwrite")
+    depth = raw("depth", 1000)
+    if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= 1_000_000:
+        raise _bad("depth", depth, "an integer in 1..1000000")
+    stamp = raw("timestamp", "receive")
+    if stamp not in ("receive", "publish"):
+        raise _bad("timestamp", stamp, "receive or publish")
+    period = raw("discovery_period_s", 0.1)
+    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < float(period) <= 60:
+        raise _bad("discovery_period_s", period, "a number of seconds in (0, 60]")
+    return RecorderParams(path, storage, selected, exclude, overwrite, int(depth), stamp, float(period),
+                          flag("announce_ready"))
+
+
 class RecorderNode(Node):
     """Subscribes to the selected topics as they appear and writes what arrives to a ``BagSink``."""
 
     def __init__(self) -> None:
         super().__init__("recorder")
-        path = self.declare_parameter("path", "").value
-        storage = self.declare_parameter("storage", "mcap").value
-        self.selected = [t for t in self.declare_parameter("topics", Parameter.Type.STRING_ARRAY).value or [] if t]
-        self.exclude = set(self.declare_parameter("exclude", DEFAULT_EXCLUDE).value or [])
-        overwrite = bool(self.declare_parameter("overwrite", False).value)
-        self.depth = int(self.declare_parameter("depth", 1000).value)
-        period = float(self.declare_parameter("discovery_period_s", 0.1).value)
-        stamp = self.declare_parameter("timestamp", "receive").value
+        p = read_recorder_params(self)
+        path, storage, overwrite, period = p.path, p.storage, p.overwrite, p.discovery_period_s
+        self.selected, self.exclude, self.depth = list(p.topics), set(p.exclude), p.depth
+        self._stamp_key = "received_timestamp" if p.timestamp == "receive" else "source_timestamp"
         # key of the readiness value in its /diagnostics status: READY_KEY makes a lockstep start wait for it
         # (simulator wait_for); off by default, where launchers count every ready status as one of theirs
-        self._ready_key = READY_KEY if self.declare_parameter("announce_ready", False).value else "subscribed"
-        if not path:
-            raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
-        if storage not in STORAGES:
-            msg = f"recorder: parameter 'storage' = {storage!r}: must be one of {', '.join(STORAGES)}"
-            raise BagError(msg)
-        if stamp not in ("receive", "publish"):
-            msg = f"recorder: parameter 'timestamp' = {stamp!r}: must be receive or publish"
-            raise BagError(msg)
-        self._stamp_key = "received_timestamp" if stamp == "receive" else "source_timestamp"
-        if self.depth < 1 or period <= 0:
-            raise BagError("recorder: parameters 'depth' must be >= 1 and 'discovery_period_s' > 0")
+        self._ready_key = READY_KEY if p.announce_ready else "subscribed"
         self.sink = BagSink(path, storage, overwrite)
         self._subs: dict[str, Any] = {}
         self._gids: dict[str, set[Any]] = {}
