@@ -143,7 +143,11 @@ class RecorderNode(Node):
         # key of the readiness value in its /diagnostics status: READY_KEY makes a lockstep start wait for it
         # (simulator wait_for); off by default, where launchers count every ready status as one of theirs
         self._ready_key = READY_KEY if p.announce_ready else "subscribed"
-        self.sink = BagSink(path, storage, overwrite)
+        try:
+            self.sink = BagSink(path, storage, overwrite)
+        except BagError as exc:  # name the parameter: "recorder: parameter 'path' = '...': exists already; ..."
+            why = str(exc).split(": ", 1)[1] if str(exc).startswith("bag ") else str(exc)
+            raise BagError(f"recorder: parameter 'path' = {path!r}: {why}") from None
         self._subs: dict[str, Any] = {}
         self._gids: dict[str, set[Any]] = {}
         self._warned: set[str] = set()
