@@ -259,3 +259,16 @@ def test_leader_intent_switch_service_off_then_on(domain: int, tmp_path: Path) -
     k_back = next(k for k, m in modes if m == "nmpcf" and k > k_lost)
     assert k_lost >= 100 and k_back - k_lost >= 50  # off after step 100, for about 100 steps
     assert k_on >= k_off + 100
+
+
+def test_lockstep_with_noise_dropout_and_estimated_rates_equals_in_process(domain: int, tmp_path: Path) -> None:
+    """Same random numbers in the same order (sensor emulator), dropouts as NaN, the rate filter onboard."""
+    res = _run(["--scenario", str(ROOT / "config" / "scenarios" / "paper_noisy.yaml"), "--duration", "30",
+                "--mode", "nmpcf-m"], domain, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(tmp_path / "scenario.yaml")
+    assert sc.sensors.dropout > 0 and sc.sensors.rates == "estimated"
+    ref = run_scenario(sc, "nmpcf-m")
+    rep = np.load(tmp_path / "simulator.npz")
+    assert np.abs(rep["states"] - ref.states).max() <= 1e-6
+    assert np.abs(rep["commands"] - ref.commands).max() <= 1e-9
