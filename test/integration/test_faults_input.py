@@ -94,3 +94,5 @@ def test_fuzz_every_input_topic_refused_counted_and_flown_through(tmp_path: Path
     np.testing.assert_array_equal(res.commands, ref.commands)
     assert res.report["steps_solved"] == sc.steps
     assert res.report["solver_failures"] == 0
+    print(f"fuzz: {total} invalid messages in {FUZZ_STEPS} steps, by topic {dict(sent)}; mutations "
+          f"{dict(sorted(fuzz.used.items()))}; largest |u| {np.abs(u).max():.2f} m/s^2")

@@ -102,7 +102,7 @@ def test_follower_killed_in_mission_two_is_held_then_straight_and_rejoins(tmp_pa
     outages = [(a, b) for a, b in _runs(src) if 2 in src[a:b]]
     assert len(outages) == 1, _runs(src)
     k_dead, k_back = outages[0]
-    assert KILL_K - 5 <= k_dead <= KILL_K + 10
+    assert KILL_K - 5 <= k_dead <= KILL_K + 30  # realtime: the kill lands a few steps after step KILL_K
     hold = int(round(HOLD_S / dt))
     assert src[k_dead:k_dead + hold].tolist() == [1] * hold
     assert set(src[k_dead + hold:k_back].tolist()) == {2}

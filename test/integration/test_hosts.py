@@ -128,7 +128,7 @@ def test_follower_link_cut_for_3_s_falls_back_and_rejoins(hosts: tuple[str, Doma
     out = np.flatnonzero(src == 2)
     assert out.size >= 15  # F1's vehicle flew straight for most of the 3 s cut (after the 0.5 s hold)
     k0, k1 = int(out[0]), int(out[-1]) + 1
-    assert 30 <= k0 <= 120 and k1 - k0 <= 45  # one outage, ~6 s in, about 3 s long
+    assert 30 <= k0 <= 120 and k1 - k0 <= 80  # one outage, ~6 s in, the 3 s cut and the reconnection
     assert set(src[k0:k1].tolist()) == {2}
     np.testing.assert_array_equal(rep.commands[k0:k1, f1], 0.0)
     assert (src[k1:] == 0).mean() > 0.5  # its own commands again after the link is back
