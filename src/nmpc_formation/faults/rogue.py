@@ -44,6 +44,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--wait-s", type=float, default=20.0, help="how long to wait for a match")
     ap.add_argument("--matches", type=int, default=1, help="subscribers to wait for before sending")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--stamp-offset", type=int, default=0, help="stamp = the step /clock announced + this")
+    ap.add_argument("--after-step", type=int, default=0, help="send once /clock announced this step")
     a = ap.parse_args(argv)
     sc = load_scenario(a.scenario)
     dt, n = sc.controller.dt, sc.controller.horizon
@@ -77,10 +79,12 @@ def main(argv: list[str] | None = None) -> int:
             fuzz = Fuzzer({"intent": MALFORMED["intent"]}, a.seed)
             lie = np.tile([0.0, 9.81], (n, 1))
             period = 1.0 / a.rate
+            while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
+                rclpy.spin_once(node, timeout_sec=0.05)
             if out["matched"]:
                 for _ in range(a.count):
                     rclpy.spin_once(node, timeout_sec=0.0)
-                    k = clock["k"]
+                    k = clock["k"] + a.stamp_offset
                     if a.mode == "wild":
                         msg = fuzz.break_("intent", lambda k=k: convert.intent_to_msg(a.vehicle, k, dt, lie), k, dt)
                     else:
