@@ -8,8 +8,9 @@ Lockstep: step k is solved when nav and polar of step k are in, with the leader'
 and the other followers' intents of step k-1, as ``core.simulator.run_scenario`` does. An expected
 intent that has not come ``intent_grace_s`` of wall time after the sensors marks that link lost;
 a lost link is not waited for again (it is used again as soon as its intent of the step is there).
-Realtime: a step is solved as soon as its sensors are in, with the latest intents no older than
-``intent_timeout_s``; latency and missed deadlines are recorded. A wall timer at dt watches both.
+Realtime: a step is solved as soon as its sensors are in (``trigger: arrival``; or on a wall timer at dt,
+``trigger: timer``), with the latest intents no older than ``intent_timeout_s``; latency and missed
+deadlines are recorded. A wall timer at dt watches for sensors that stop coming.
 """
 
 from __future__ import annotations
@@ -206,7 +207,7 @@ class FollowerNode(Node):
     def _try_step(self) -> None:
         if self.lockstep:
             self._try_lockstep()
-        else:
+        elif self.p.trigger == "arrival":
             self._try_realtime()
 
     def _try_lockstep(self) -> None:
@@ -316,6 +317,8 @@ class FollowerNode(Node):
             self._publish_diag(-1)
 
     def _on_watchdog(self) -> None:
+        if not self.lockstep and self.p.trigger == "timer":
+            self._try_realtime()
         if not self.lockstep and 0 <= self.last_done < self.steps - 1 and wall() - self.last_sensor_wall > 2 * self.dt:
             self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s",
                                       throttle_duration_sec=5.0)

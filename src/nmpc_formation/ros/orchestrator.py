@@ -161,7 +161,7 @@ def _python_node(module: str, params_file: str, overrides: dict[str, Any], extra
 
 def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                   comm_failure_at: float | None, run_dir: Path,
-                  also_wait_for: tuple[str, ...] = ()) -> list[tuple[str, list[str]]]:
+                  also_wait_for: tuple[str, ...] = (), trigger: str = "arrival") -> list[tuple[str, list[str]]]:
     """(name, argv) of every node of a run, simulator last (it waits for the others and ``also_wait_for``)."""
     timing = "realtime" if realtime else "lockstep"
     common: dict[str, Any] = {"scenario": sc_path, "timing": timing}
@@ -172,7 +172,7 @@ def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_inte
     for f in sc.followers:
         out.append((f"follower {f.name}", _python_node(
             "follower_node", "follower.yaml",
-            {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail,
+            {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail, "trigger": trigger,
              "report_path": str(run_dir / f"follower_{f.name}.json")},
             ["-r", f"__ns:=/{f.name}"])))
     sim: dict[str, Any] = {**common, "report_path": str(run_dir / "simulator.npz")}
@@ -278,6 +278,8 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--comm-failure-at", type=float, default=None, metavar="T",
                     help="radio failure at T s (default: the scenario's communication.failure_at_s)")
     ap.add_argument("--realtime", action="store_true", help="wall-clock timers at dt instead of lockstep")
+    ap.add_argument("--trigger", default="arrival", choices=("arrival", "timer"),
+                    help="realtime: followers solve when their sensors arrive, or on a wall timer at dt")
     ap.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS_DOMAIN_ID (default: a free one)")
     ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (scripts/run_node.sh recorder)")
     ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
@@ -350,7 +352,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
                                                 "announce_ready:=true"], run_dir / "recorder.log")
             recorder.start(env)
         for name, cmd in node_commands(sc_path, sc, args.mode, args.realtime, args.no_intent,
-                                       args.comm_failure_at, run_dir, ("/recorder",) if recorder else ()):
+                                       args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
+                                       args.trigger):
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log")
             p.start(env)
             procs.append(p)

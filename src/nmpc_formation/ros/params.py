@@ -171,6 +171,8 @@ class FollowerParams:
     """Lockstep: wall time [s] to wait for an expected intent before declaring the link lost."""
     deadline_s: float
     """Realtime: a command later than this [s] after its measurement's stamp is a missed deadline."""
+    trigger: str
+    """Realtime: 'arrival' solves when a step's sensors are in; 'timer' on a free-running wall timer at dt."""
     report_path: str
     """Where to write the final JSON summary (stats, switches, latency); '' for none."""
 
@@ -192,6 +194,7 @@ def read_follower(node: Node) -> FollowerParams:
         intent_timeout_s=r.number("intent_timeout_s", 0.35, "realtime intent staleness [s]", *_POS),
         intent_grace_s=r.number("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]", *_POS),
         deadline_s=deadline if deadline > 0 else sc.controller.dt,
+        trigger=r.string("trigger", "arrival", "realtime solve trigger", ("arrival", "timer")),
         report_path=r.string("report_path", "", "final JSON report path"))
 
 
