@@ -189,7 +189,37 @@ def test_realtime_reports_latency_and_deadlines(domain: int, tmp_path: Path) -> 
     assert _leftovers(str(tmp_path)) == []
 
 
-def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path) -> None:
+def _pids(marker: str, *words: str) -> list[int]:
+    out = []
+    for pid in os.listdir("/proc"):
+        try:
+            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if marker in cmd and all(w in cmd for w in words):
+            out.append(int(pid))
+    return out
+
+
+def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain: int, tmp_path: Path) -> None:
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path)], env=_env(domain),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
+    assert proc.stdout is not None
+    line = ""
+    while "every node ready" not in line:
+        line = proc.stdout.readline()
+        assert line, "run_formation.sh ended before every node was ready"
+    victims = _pids(str(tmp_path), "follower_node", "follower_F2.json")
+    assert len(victims) == 1
+    os.kill(victims[0], signal.SIGKILL)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1, out + err
+    assert "node 'follower F2' died" in err
+    assert _leftovers(str(tmp_path)) == []
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
+def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path, sig: int) -> None:
     proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path)], env=_env(domain),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
     assert proc.stdout is not None
@@ -200,9 +230,9 @@ def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path) -> None:
         ready = proc.stdout.readline()
         assert ready, "run_formation.sh ended before every node was ready"
     time.sleep(1.0)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     _, err = proc.communicate(timeout=60)
-    assert proc.returncode == 130, err
+    assert proc.returncode == 128 + sig, err
     assert "interrupted" in err
     assert _leftovers(str(tmp_path)) == []
 
