@@ -172,7 +172,8 @@ def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_inte
     for f in sc.followers:
         out.append((f"follower {f.name}", _python_node(
             "follower_node", "follower.yaml",
-            {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail, "trigger": trigger,
+            {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail,
+             **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
              "report_path": str(run_dir / f"follower_{f.name}.json")},
             ["-r", f"__ns:=/{f.name}"])))
     sim: dict[str, Any] = {**common, "report_path": str(run_dir / "simulator.npz")}
