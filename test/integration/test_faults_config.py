@@ -68,6 +68,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "intent_grace_s": ["-1.0", "0.0"],
         "deadline_s": ["-1.0", "abc"],
         "report_path": ["42"],
+        "trigger": ["sometimes", "1"],
     },
     "sensor_emulator": {
         "scenario": ["/nonexistent/paper.yaml"],
@@ -75,14 +76,17 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "seed": ["1.5", "-2", "abc"],
     },
     "recorder": {
-        "path": ["''"],
-        "storage": ["csv"],
+        "path": ["''", "/proc/nonexistent_dir/bag"],
+        "storage": ["csv", "1"],
+        "topics": ["[1, 2]", "abc"],
+        "exclude": ["[1]", "5"],
+        "overwrite": ["maybe"],
+        "depth": ["0", "-5", "abc"],
+        "discovery_period_s": ["0.0", "abc"],
         "timestamp": ["never"],
+        "announce_ready": ["maybe"],
     },
 }
-RECORDER_NOT_YET = {"topics", "exclude", "overwrite", "depth", "discovery_period_s", "announce_ready"}
-"""Recorder parameters that no bad value stops in one line yet (a wrong type is a traceback, a bad
-depth or discovery_period_s a line without the value): wip/test_faults_config_WIP.py, RELIABILITY.md."""
 
 
 def _keys(node: str) -> list[str]:
@@ -91,8 +95,7 @@ def _keys(node: str) -> list[str]:
     return sorted(section["ros__parameters"])
 
 
-CASES = [(node, key, value) for node in NODES for key in _keys(node)
-         if not (node == "recorder" and key in RECORDER_NOT_YET) for value in BAD[node].get(key, [None])]
+CASES = [(node, key, value) for node in NODES for key in _keys(node) for value in BAD[node].get(key, [None])]
 
 
 @pytest.fixture(scope="module")
