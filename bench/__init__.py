@@ -1,0 +1,1 @@
+"""Benchmarks of the NMPCF solver (not part of the installed package)."""
