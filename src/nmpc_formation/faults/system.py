@@ -33,17 +33,30 @@ def python_module(module: str, *args: str) -> list[str]:
 class Domain:
     """A ROS_DOMAIN_ID reserved for this test run (released on close), and the environment that uses it."""
 
+    _KEYS = ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")
+
     def __init__(self, discovery_range: str = "LOCALHOST") -> None:
         self.id, self._lock = reserve_domain()
         self.env = ros_env(self.id)
         self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = discovery_range
+        self._saved: dict[str, str | None] | None = None
 
     def apply(self) -> None:
-        """Put this domain into os.environ (for the rclpy context of the test process itself)."""
+        """Put this domain into os.environ (for the rclpy context of the test process itself) until close()."""
+        if self._saved is None:
+            self._saved = {k: os.environ.get(k) for k in self._KEYS}
         os.environ["ROS_DOMAIN_ID"] = str(self.id)
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = self.env["ROS_AUTOMATIC_DISCOVERY_RANGE"]
 
     def close(self) -> None:
+        """Release the id and give os.environ back what it had."""
+        if self._saved is not None:
+            for k, v in self._saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+            self._saved = None
         self._lock.close()
 
 
