@@ -87,6 +87,16 @@ def ros_env(domain: int) -> dict[str, str]:
     return env
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the launcher dies, even by SIGKILL (Linux prctl)."""
+    try:
+        import ctypes
+
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
 @dataclass
 class NodeProcess:
     name: str
@@ -100,7 +110,7 @@ class NodeProcess:
         self.log = self.log_path.open("wb")
         self.started = time.monotonic()
         self.proc = subprocess.Popen(self.argv, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                                     env=env, cwd=str(ROOT), start_new_session=True)
+                                     env=env, cwd=str(ROOT), start_new_session=True, preexec_fn=_die_with_parent)
 
     @property
     def returncode(self) -> int | None:
