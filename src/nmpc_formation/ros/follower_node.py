@@ -132,11 +132,14 @@ class FollowerNode(Node):
         self.reported = False
         self.last_sensor_wall = wall()
 
+        self.clock_k = -1
+        self.horizon = sc.controller.horizon
         sensor_qos = qos.sensor(self.lockstep)
         me = p.name
+        # /clock first: when it and a sensor are both waiting, the executor takes it first
+        self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, topics.nav(me), self._on_nav, sensor_qos)
         self.sub_polar = self.create_subscription(JointState, topics.polar(me), self._on_polar, sensor_qos)
-        self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         # raw: intents are decoded from their CDR bytes (convert.intent_from_cdr), 25x cheaper than rclpy's
         self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.intent(s),
                                                      lambda m, s=s: self._on_intent(s, m), qos.INTENT, raw=True)
@@ -157,29 +160,51 @@ class FollowerNode(Node):
         self.get_logger().warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}",
                                   throttle_duration_sec=5.0)
 
+    def _check_step(self, k: int, what: str, sensor: bool) -> None:
+        """Contextual checks: a sensor of a step already solved, anything more than one step past /clock."""
+        if sensor and k <= self.last_done:
+            msg = f"{what} of step {k}: step {self.last_done} is already solved (out of order or repeated)"
+            raise MeasurementError(msg)
+        if k > self.clock_k + 1:
+            msg = f"{what} of step {k}: more than one step past /clock (step {self.clock_k})"
+            raise MeasurementError(msg)
+
     def _on_nav(self, msg: Odometry) -> None:
         try:
             k, own = convert.nav_from_msg(msg, self.p.name, self.dt)
+            self._check_step(k, "nav", True)
+            if abs(own[0]) > self.p.max_speed_mps:
+                err = f"nav speed {own[0]:.6g} m/s: beyond max_speed_mps = {self.p.max_speed_mps:g}"
+                raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject("nav", exc)
             return
-        if k > self.last_done:
-            self.nav[k] = own
-            self._try_step()
+        self.nav[k] = own
+        self._try_step()
 
     def _on_polar(self, msg: JointState) -> None:
         try:
             k, polar, valid = convert.polar_from_msg(msg, self.p.name, self.others, self.dt)
+            self._check_step(k, "polar", True)
+            if (polar[valid, 0] > self.p.max_range_m).any():
+                err = f"polar range {np.nanmax(polar[:, 0]):.6g} m: beyond max_range_m = {self.p.max_range_m:g}"
+                raise MeasurementError(err)
+            if (np.abs(polar[valid, 1]) > np.pi).any():
+                err = f"polar LOS {np.nanmax(np.abs(polar[:, 1])):.6g} rad: beyond pi"
+                raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject("polar", exc)
             return
-        if k > self.last_done:
-            self.polar[k] = (polar, valid)
-            self._try_step()
+        self.polar[k] = (polar, valid)
+        self._try_step()
 
     def _on_intent(self, sender: str, data: bytes) -> None:
         try:
             k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit)
+            self._check_step(k, f"intent of {sender}", False)
+            if intent.accel.shape[0] != self.horizon:
+                err = f"intent of {sender}: {intent.accel.shape[0]} points: must be the horizon, {self.horizon}"
+                raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject(f"intent:{sender}", exc)
             return
@@ -194,9 +219,13 @@ class FollowerNode(Node):
     def _on_clock(self, msg: Clock) -> None:
         try:
             k = convert.step_of(msg.clock, self.dt, "/clock")
+            if k < self.clock_k:
+                err = f"/clock went back from step {self.clock_k} to {k}"
+                raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject("clock", exc)
             return
+        self.clock_k = k
         self.wallmap.update(k * self.dt, wall())
 
     # --- stepping ------------------------------------------------------------------------------------
@@ -335,6 +364,7 @@ class FollowerNode(Node):
             "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
             "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
             "rejected_inputs": self.stats.rejected_total, "solver_failures": self.stats.solver_failures,
+            **{f"rejected_{kind.replace(':', '_')}": n for kind, n in sorted(self.stats.rejected.items())},
         }
         if out is not None:
             vals.update({"solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
@@ -377,6 +407,9 @@ def main(args: list[str] | None = None) -> None:
         fatal("follower", exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.write_report()

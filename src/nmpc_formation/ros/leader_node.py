@@ -111,6 +111,9 @@ def main(args: list[str] | None = None) -> None:
         fatal("leader", exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -7,7 +7,9 @@ The defaults live in ``config/ros/<node>.yaml``; the values below only apply wit
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Callable
 
 from rcl_interfaces.msg import ParameterDescriptor
@@ -25,6 +27,10 @@ TIMINGS = ("lockstep", "realtime")
 
 class ParamError(FormationError, ValueError):
     """A node parameter is invalid; the message names the parameter, its value and what is allowed."""
+
+
+_RCLPY_OWN = ("use_sim_time", "start_type_description_service")
+"""Parameters rclpy declares on every node itself."""
 
 
 class _Reader:
@@ -70,6 +76,28 @@ class _Reader:
         if not isinstance(v, bool):
             self.fail(name, v, "true or false")
         return bool(v)
+
+    def report_path(self, name: str, doc: str) -> str:
+        """A path this node will write at the end: refused now if its folder cannot be made or written."""
+        v = self.string(name, "", doc)
+        if v:
+            parent = Path(v).resolve().parent
+            try:
+                parent.mkdir(parents=True, exist_ok=True)
+            except OSError as exc:
+                self.fail(name, v, f"a path whose folder can be created ({exc.strerror or exc})")
+            if Path(v).is_dir() or not os.access(parent, os.W_OK):
+                self.fail(name, v, "a writable file path")
+        return v
+
+    def finish(self) -> None:
+        """Refuse a parameter given to the node (-p, params file) that it does not declare (a typo)."""
+        declared = set(self.node._parameters)  # noqa: SLF001 - rclpy keeps them there
+        extra = sorted(set(self.node._parameter_overrides) - declared)  # noqa: SLF001
+        if extra:
+            msg = (f"parameter '{extra[0]}' is unknown to {self.node.get_name()}: the parameters are "
+                   f"{', '.join(sorted(n for n in declared if n not in _RCLPY_OWN))}")
+            raise ParamError(msg)
 
     def scenario(self) -> tuple[str, Scenario]:
         path = self.string("scenario", "", "path of the scenario YAML file", required=True)
@@ -117,16 +145,18 @@ def read_simulator(node: Node) -> SimulatorParams:
     if not isinstance(wait_raw, list) or not all(isinstance(x, str) for x in wait_raw):
         r.fail("wait_for", wait_raw, "a list of node names")
     wait = tuple(x for x in wait_raw if x)
-    return SimulatorParams(
+    out = SimulatorParams(
         scenario_path=path, scenario=sc,
         timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
         command_hold_s=r.number("command_hold_s", 0.5, "hold time of a stopped command [s]", *_NONNEG),
         command_timeout_s=r.number("command_timeout_s", 5.0, "lockstep wall wait for a command [s]", *_POS),
         ready_timeout_s=r.number("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]", *_POS),
         settle_s=r.number("settle_s", 0.3, "wall pause after all ready [s]", *_NONNEG),
-        report_path=r.string("report_path", "", "final report .npz path"),
+        report_path=r.report_path("report_path", "final report .npz path"),
         wait_for=wait,
         realtime_factor=r.number("realtime_factor", 1.0, "simulated s per wall s", *_POS))
+    r.finish()
+    return out
 
 
 @dataclass(frozen=True)
@@ -143,11 +173,13 @@ class LeaderParams:
 def read_leader(node: Node) -> LeaderParams:
     r = _Reader(node)
     path, sc = r.scenario()
-    return LeaderParams(
+    out = LeaderParams(
         scenario_path=path, scenario=sc,
         timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
         intent_enabled=r.boolean("intent_enabled", True, "publish the intent"),
         comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)))
+    r.finish()
+    return out
 
 
 @dataclass(frozen=True)
@@ -175,6 +207,10 @@ class FollowerParams:
     """Realtime: 'arrival' solves when a step's sensors are in; 'timer' on a free-running wall timer at dt."""
     report_path: str
     """Where to write the final JSON summary (stats, switches, latency); '' for none."""
+    max_range_m: float
+    """A range measurement beyond this [m] is refused (sensor limit)."""
+    max_speed_mps: float
+    """An own speed |V| beyond this [m/s] is refused."""
 
 
 def read_follower(node: Node) -> FollowerParams:
@@ -185,7 +221,7 @@ def read_follower(node: Node) -> FollowerParams:
     slot = r.string("slot", "", "follower whose slots to fly ('' = name)", ("",) + names) or name
     mode = r.string("mode", "auto", "information mode", MODES)
     deadline = r.number("deadline_s", 0.0, "realtime deadline [s] (0 = dt)", *_NONNEG)
-    return FollowerParams(
+    out = FollowerParams(
         scenario_path=path, scenario=sc,
         timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
         name=name, slot=slot, mode=mode,
@@ -195,7 +231,11 @@ def read_follower(node: Node) -> FollowerParams:
         intent_grace_s=r.number("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]", *_POS),
         deadline_s=deadline if deadline > 0 else sc.controller.dt,
         trigger=r.string("trigger", "arrival", "realtime solve trigger", ("arrival", "timer")),
-        report_path=r.string("report_path", "", "final JSON report path"))
+        report_path=r.report_path("report_path", "final JSON report path"),
+        max_range_m=r.number("max_range_m", 10000.0, "sensor range limit [m]", *_POS),
+        max_speed_mps=r.number("max_speed_mps", 200.0, "own speed limit [m/s]", *_POS))
+    r.finish()
+    return out
 
 
 @dataclass(frozen=True)
@@ -211,6 +251,8 @@ def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
     r = _Reader(node)
     path, sc = r.scenario()
     seed = r.integer("seed", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1")
-    return SensorEmulatorParams(scenario_path=path, scenario=sc,
-                                timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
-                                seed=sc.seed if seed < 0 else seed)
+    out = SensorEmulatorParams(scenario_path=path, scenario=sc,
+                               timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
+                               seed=sc.seed if seed < 0 else seed)
+    r.finish()
+    return out

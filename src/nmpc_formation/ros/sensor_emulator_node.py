@@ -104,6 +104,9 @@ def main(args: list[str] | None = None) -> None:
         fatal("sensor_emulator", exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()

@@ -153,11 +153,18 @@ class SimulatorNode(Node):
             for kk in [kk for kk in pend if kk <= upto]:
                 del pend[kk]
         if fresh_k is not None:
+            if not self.lockstep and vehicle in self.silent:
+                self.silent.discard(vehicle)
+                self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
             return self.last[vehicle][1], 0
         if vehicle in self.last:
             kk, cmd = self.last[vehicle]
             if (k - kk) * self.dt <= self.p.command_hold_s + 1e-9:
                 return cmd, 1
+        if not self.lockstep and vehicle not in self.silent:
+            self.silent.add(vehicle)
+            self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
+                                      f"{self.p.command_hold_s:g} s; flying it straight")
         return np.zeros(2), 2
 
     def _advance(self) -> None:
@@ -228,6 +235,9 @@ def main(args: list[str] | None = None) -> None:
         fatal("simulator", exc)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
