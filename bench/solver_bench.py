@@ -153,8 +153,8 @@ def select_instances(pool: list[Instance], count: int, rc: float) -> list[Instan
 
 
 def solve_ours(inst: Instance, method: str, tol: float, max_iter: int
-               ) -> tuple[float, int, int, float, NDArray[np.float64]]:
-    """Our kernel from the instance's warm start: (J, iterations, status, kernel seconds, u)."""
+               ) -> tuple[float, int, int, float, NDArray[np.float64], float]:
+    """Our kernel from the instance's warm start: (J, iterations, status, kernel wall s, u, process CPU s)."""
     p = inst.problem
     own = np.ascontiguousarray(p.own, dtype=np.float64)
     oth = np.ascontiguousarray(p.others, dtype=np.float64)
@@ -166,10 +166,12 @@ def solve_ours(inst: Instance, method: str, tol: float, max_iter: int
     params = inst.params
     step0 = 1.0 / max(params[K.P_R1], params[K.P_R2], 1e-9)  # as NmpcSolver.solve
     code = K.METHOD_BB if method == "bb" else K.METHOD_GRADIENT
+    c0 = time.process_time()
     t0 = time.perf_counter()
     j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, code, tol, max_iter, step0, own_tr, oth_tr)
     elapsed = time.perf_counter() - t0
-    return float(j), int(iters), int(status), elapsed, u
+    cpu = time.process_time() - c0
+    return float(j), int(iters), int(status), elapsed, u, cpu
 
 
 def kernel_cost(inst: Instance, u: NDArray[np.float64]) -> float:
@@ -259,17 +261,19 @@ class IpoptReference:
         """J(u) by the CasADi expression."""
         return float(self.cost(np.ravel(u), pack_parameters(inst.problem, inst.params)))
 
-    def solve(self, inst: Instance) -> tuple[float, int, str, float, NDArray[np.float64]]:
-        """(J, iterations, return status, seconds of the solver call, u) from the instance's warm start."""
+    def solve(self, inst: Instance) -> tuple[float, int, str, float, NDArray[np.float64], float]:
+        """(J, iterations, return status, wall s of the solver call, u, process CPU s) from the warm start."""
         umax = float(inst.params[K.P_UMAX])
         x0 = np.clip(np.ravel(inst.u0), -umax, umax)
         pv = pack_parameters(inst.problem, inst.params)
+        c0 = time.process_time()
         t0 = time.perf_counter()
         sol = self.solver(x0=x0, p=pv, lbx=-umax, ubx=umax)
         elapsed = time.perf_counter() - t0
+        cpu = time.process_time() - c0
         st = self.solver.stats()
         u = np.array(sol["x"]).reshape(self.n, 2)
-        return float(sol["f"]), int(st.get("iter_count", -1)), str(st.get("return_status", "?")), elapsed, u
+        return float(sol["f"]), int(st.get("iter_count", -1)), str(st.get("return_status", "?")), elapsed, u, cpu
 
 
 # --------------------------------------------------------------------------------------------- report
@@ -356,10 +360,10 @@ def _min_separation(series: Any) -> float:
 
 
 def _best_of(repeats: int, inst: Instance, tol: float, max_iter: int
-             ) -> tuple[float, int, int, float, NDArray[np.float64]]:
+             ) -> tuple[float, int, int, float, NDArray[np.float64], float]:
     """solve_ours with 'bb', the fastest of ``repeats`` calls as its time."""
     outs = [solve_ours(inst, "bb", tol, max_iter) for _ in range(repeats)]
-    return outs[-1][:3] + (min(o[3] for o in outs),) + outs[-1][4:]
+    return outs[-1][:3] + (min(o[3] for o in outs), outs[-1][4], min(o[5] for o in outs))
 
 
 def _git_head() -> str:
@@ -415,21 +419,23 @@ def main(argv: list[str] | None = None) -> int:
     m_counts = np.unique([x.problem.others.shape[0] for x in insts], return_counts=True)
 
     keys = ("bb", "gradient", "ipopt")
-    fields = ("J", "t", "it", "st", "v_guard", "vm_guard", "rho_guard", "env")
+    fields = ("J", "t", "cpu", "it", "st", "v_guard", "vm_guard", "rho_guard", "env")
     rec: dict[str, dict[str, list[Any]]] = {k: {f: [] for f in fields} for k in keys + ("warm",)}
     check_err = 0.0
     t0 = time.perf_counter()
     for idx, inst in enumerate(insts):
         best = dict.fromkeys(keys, math.inf)
+        best_cpu = dict.fromkeys(keys, math.inf)
         for _ in range(args.repeats):  # interleaved, so that a busy moment hits every solver alike
             outs = {"bb": solve_ours(inst, "bb", s.tol, s.max_iter),
                     "gradient": solve_ours(inst, "gradient", s.tol, s.max_iter),
                     "ipopt": refs[inst.problem.others.shape[0]].solve(inst)}
             for key in keys:
                 best[key] = min(best[key], outs[key][3])
+                best_cpu[key] = min(best_cpu[key], outs[key][5])
         for key in keys:
-            j, it, st, _, u = outs[key]
-            for f, v in (("J", j), ("t", best[key]), ("it", it), ("st", st)):
+            j, it, st, _, u, _ = outs[key]
+            for f, v in (("J", j), ("t", best[key]), ("cpu", best_cpu[key]), ("it", it), ("st", st)):
                 rec[key][f].append(v)
             for f, v in zip(("v_guard", "vm_guard", "rho_guard", "env"), _guards(inst, u, s)):
                 rec[key][f].append(v)
@@ -441,7 +447,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"  solved {idx + 1}/{len(insts)} ({time.perf_counter() - t0:.0f} s)", flush=True)
     solve_s = time.perf_counter() - t0
 
-    arr = {k: {f: np.array(rec[k][f]) for f in ("J", "t", "it")} for k in keys}
+    arr = {k: {f: np.array(rec[k][f]) for f in ("J", "t", "cpu", "it")} for k in keys}
     j_ip = arr["ipopt"]["J"]
     gaps = {k: (arr[k]["J"] - j_ip) / np.abs(j_ip) for k in ("bb", "gradient")}
 
@@ -470,13 +476,17 @@ def main(argv: list[str] | None = None) -> int:
                                "capped": int(sum(r[2] for r in res))})
 
     scen: dict[str, list[float]] = {}
+    scen_cpu: dict[str, list[float]] = {}
     for mode in MODES if args.scenario_runs else ():
-        walls = []
+        walls, cpus = [], []
         for _ in range(args.scenario_runs):
+            c0 = time.process_time()
             w0 = time.perf_counter()
             run_scenario(sc, mode)
             walls.append(time.perf_counter() - w0)
+            cpus.append(time.process_time() - c0)
         scen[mode] = walls
+        scen_cpu[mode] = cpus
     fallback_rows = []
     if not args.no_sweep:
         for mode in MODES:
@@ -511,19 +521,24 @@ def main(argv: list[str] | None = None) -> int:
         f"{k} {sum(rec[k]['env'])}" for k in ("warm",) + keys))
     lines.append(f"- CasADi J vs kernel J at IPOPT's solutions: max relative difference {check_err:.1e}")
     lines += ["", f"## Solve time per instance [ms] (fastest of {args.repeats}; ours: kernel call; IPOPT: nlpsol call)",
-              "", "| solver | median | p99 | max | mean | mean iterations |", "|---|---|---|---|---|---|"]
+              "", "| solver | median | p99 | max | mean | CPU median | CPU p99 | mean iterations |",
+              "|---|---|---|---|---|---|---|---|"]
     for key, label in (("bb", f"ours 'bb' (tol {s.tol:g}, max_iter {s.max_iter})"),
                        ("gradient", f"ours 'gradient' (tol {s.tol:g}, max_iter {s.max_iter})"),
                        ("ipopt", f"IPOPT (tol {IPOPT_TOL:g})")):
-        t = arr[key]["t"]
+        t, c = arr[key]["t"], arr[key]["cpu"]
         lines.append(f"| {label} | {1e3 * np.median(t):.3f} | {1e3 * _pct(t, 99):.3f} | {1e3 * t.max():.3f} "
-                     f"| {1e3 * t.mean():.3f} | {arr[key]['it'].mean():.1f} |")
+                     f"| {1e3 * t.mean():.3f} | {1e3 * np.median(c):.3f} | {1e3 * _pct(c, 99):.3f} "
+                     f"| {arr[key]['it'].mean():.1f} |")
     med = {k: float(np.median(arr[k]["t"])) for k in keys}
     p99 = {k: _pct(arr[k]["t"], 99) for k in keys}
     lines += ["", f"- ratio of medians IPOPT / bb: {med['ipopt'] / med['bb']:.0f}; IPOPT / gradient: "
               f"{med['ipopt'] / med['gradient']:.0f}; gradient / bb: {med['gradient'] / med['bb']:.2f} "
               f"(p99: {p99['ipopt'] / p99['bb']:.0f}, {p99['ipopt'] / p99['gradient']:.0f}, "
               f"{p99['gradient'] / p99['bb']:.2f})"]
+    cmed = {k: float(np.median(arr[k]["cpu"])) for k in keys}
+    lines.append(f"- ratio of CPU-time medians IPOPT / bb: {cmed['ipopt'] / cmed['bb']:.0f}; IPOPT / gradient: "
+                 f"{cmed['ipopt'] / cmed['gradient']:.0f}; gradient / bb: {cmed['gradient'] / cmed['bb']:.2f}")
     names = {K.STATUS_CONVERGED: "converged", K.STATUS_MAX_ITER: "max_iter", K.STATUS_STEP_TOO_SMALL: "step_too_small"}
     for k in keys:
         codes = [names.get(c, c) if k != "ipopt" else c for c in rec[k]["st"]]
@@ -560,9 +575,10 @@ def main(argv: list[str] | None = None) -> int:
                          f"| {r['solve_ms'][0]:.2f} / {r['solve_ms'][1]:.2f} |")
     if scen:
         lines += ["", f"## Whole scenario ({sc.duration:g} s, {len(sc.followers)} followers, in process) [s]", "",
-                  "| mode | median | min | max | runs |", "|---|---|---|---|---|"]
+                  "| mode | wall median | wall min | wall max | CPU median | runs |", "|---|---|---|---|---|---|"]
         for mode, walls in scen.items():
-            lines.append(f"| {mode} | {np.median(walls):.3f} | {min(walls):.3f} | {max(walls):.3f} | {len(walls)} |")
+            lines.append(f"| {mode} | {np.median(walls):.3f} | {min(walls):.3f} | {max(walls):.3f} "
+                         f"| {np.median(scen_cpu[mode]):.3f} | {len(walls)} |")
     lines += ["", f"benchmark wall time {time.perf_counter() - wall0:.0f} s (instance solves {solve_s:.0f} s)"]
     print("\n".join(lines))
 
@@ -572,11 +588,12 @@ def main(argv: list[str] | None = None) -> int:
                                          "ipopt_tol": IPOPT_TOL},
            "instances": [{"mode": x.mode, "follower": x.follower, "t": x.t, "mission": x.mission,
                           "min_rho_warm": x.min_rho_warm, "min_rho_solution": x.min_rho_solution} for x in insts],
-           "solvers": {k: {"J": rec[k]["J"], "t": rec[k]["t"], "it": rec[k]["it"],
+           "solvers": {k: {"J": rec[k]["J"], "t": rec[k]["t"], "cpu": rec[k]["cpu"], "it": rec[k]["it"],
                            "status": [str(c) for c in rec[k]["st"]], "v_min_guard_own": rec[k]["v_guard"],
                            "v_min_guard_other": rec[k]["vm_guard"],
                            "rho_min_guard": rec[k]["rho_guard"]} for k in keys},
-           "sweep": sweep_rows, "fallback_closed_loop": fallback_rows, "scenario_wall_s": scen}
+           "sweep": sweep_rows, "fallback_closed_loop": fallback_rows, "scenario_wall_s": scen,
+           "scenario_cpu_s": scen_cpu}
     out.write_text(json.dumps(raw, indent=1))
     print(f"raw results: {out}")
     return 0
