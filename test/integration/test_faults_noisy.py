@@ -76,3 +76,15 @@ def test_noisy_sensors_across_processes_equal_in_process(tmp_path: Path) -> None
     np.testing.assert_array_equal(rep.states, ref.states)
     assert _min_sep(sc, ref) > sc.controller.collision_radius
     assert all(f["rejected_inputs"] == 0 for f in rep.followers.values())
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_nmpcf_m_without_radio_keeps_separation_under_noise(seed: int) -> None:
+    """No radio at all: the Eq. 30 estimate, low-passed (controller.estimator_gain 0.2), must carry it.
+    With the gain at 1 (Eq. 30 as printed) seeds 0 and 3 came to 29.5 and 27.2 m."""
+    sc = load_scenario(NOISY)
+    assert sc.estimator_gain == 0.2
+    s = run_scenario(sc, "nmpcf-m", seed=seed)
+    mm = mission_metrics(sc, s.states, s.commands)
+    assert min(m["team_min_distance_m"] for m in mm) > 45.0  # R_c = 30 m
+    assert max(f["terminal_range_error_m"] for m in mm for f in m["followers"].values()) < 10.0

@@ -15,11 +15,19 @@ __all__ = ["AccelEstimator", "RateEstimator"]
 
 
 class AccelEstimator:
-    """Acceleration [a_T, a_N] of M other vehicles from the prediction error (Eq. 29-31), shape (M, 2)."""
+    """Acceleration [a_T, a_N] of M other vehicles from the prediction error (Eq. 29-31), shape (M, 2).
 
-    def __init__(self, n_others: int, dt: float, a_limit: float) -> None:
+    ``gain`` 1 is the paper's Eq. 30 (exact after one step, Eq. 34); a gain g < 1 moves the estimate
+    only g of the way to Eq. 30's value each step, a first-order filter for noisy sensors.
+    """
+
+    def __init__(self, n_others: int, dt: float, a_limit: float, gain: float = 1.0) -> None:
+        if not 0.0 < gain <= 1.0:
+            msg = f"estimator gain {gain!r}: must be in (0, 1]"
+            raise ValueError(msg)
         self.dt = dt
         self.a_limit = a_limit
+        self.gain = gain
         self.estimate = np.zeros((n_others, 2))  # Eq. 31: a_hat(0) = 0
         self._pred: NDArray[np.float64] | None = None  # (M, 2) predicted [rho_dot, lambda_dot] at k
         self._base: NDArray[np.float64] | None = None  # (M, 2) acceleration the prediction assumed
@@ -40,6 +48,8 @@ class AccelEstimator:
         c = np.cos(self._theta_prev)
         s = np.sin(self._theta_prev)
         new = self._base + np.stack([c * a1 + s * a2, -s * a1 + c * a2], axis=-1)
+        if self.gain < 1.0:  # low-pass: a noisy rate error divided by dt would otherwise dominate
+            new = self.estimate + self.gain * (new - self.estimate)
         mag = np.linalg.norm(new, axis=1, keepdims=True)
         new = np.where(mag > self.a_limit, new * (self.a_limit / np.maximum(mag, 1e-12)), new)
         finite = ok & np.all(np.isfinite(new), axis=1)

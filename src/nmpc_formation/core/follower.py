@@ -74,6 +74,8 @@ class FollowerConfig:
     """Range noise the rate filter assumes [m] (rates='estimated')."""
     sigma_los: float = math.radians(0.5)
     """LOS noise the rate filter assumes [rad] (rates='estimated')."""
+    estimator_gain: float = 1.0
+    """Gain of the acceleration estimate (1: the paper's Eq. 30; < 1 low-pass for noisy sensors)."""
     accel_limit: float = 3.0 * 9.81
     """Largest acceleration magnitude an estimate or intent may claim [m/s^2]."""
     robust_intents: bool = True
@@ -111,7 +113,7 @@ class FollowerController:
         s = config.solver
         self.solver = NmpcSolver(s)
         m = len(config.others)
-        self.estimator = AccelEstimator(m, s.dt, config.accel_limit)
+        self.estimator = AccelEstimator(m, s.dt, config.accel_limit, config.estimator_gain)
         self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if config.rates == "estimated" else None
         self._last_pred = np.tile(_FAR_AWAY, (m, 1))  # (M, 6) dead-reckoned states for step k+1
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured

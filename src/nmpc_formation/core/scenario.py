@@ -68,6 +68,8 @@ class Scenario:
     comm_failure_at: float | None = None
     """Time [s] from which no intent is delivered (None: never)."""
     truth_substeps: int = 1
+    estimator_gain: float = 1.0
+    """Gain of every follower's acceleration estimate (1: the paper's Eq. 30; < 1 for noisy sensors)."""
     reference: dict[str, Any] = field(default_factory=dict, compare=False)
     """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
     source: str = "<memory>"
@@ -231,8 +233,10 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         tol=cn.get("tolerance", _num, "a number > 0", 1.0e-7, lambda v: 0 < v < 1),
         max_iter=cn.get("max_iterations", _int, "an integer >= 1", 200, lambda v: v >= 1),
         method=method)
+    estimator_gain = cn.get("estimator_gain", _num, "a number in (0, 1] (1: the paper's Eq. 30)", 1.0,
+                            lambda v: 0 < v <= 1)
     cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "mu", "speed_min_mps",
-             "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method"))
+             "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method", "estimator_gain"))
     if abs(duration / controller.dt - round(duration / controller.dt)) > 1e-6:
         top.fail("duration_s", duration, f"a whole number of sampling times (controller.dt_s = {controller.dt})")
 
@@ -281,7 +285,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
               "communication", "missions", "truth_substeps", "reference"))
     return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                     missions=tuple(missions), controller=controller, sensors=sensors, seed=seed,
-                    comm_failure_at=failure, truth_substeps=substeps, reference=reference, source=source)
+                    comm_failure_at=failure, truth_substeps=substeps, estimator_gain=estimator_gain,
+                    reference=reference, source=source)
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -57,7 +57,7 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
                              rates=sc.sensors.rates,  # type: ignore[arg-type]
                              sigma_range=max(sc.sensors.range_noise, 0.1),
                              sigma_los=max(sc.sensors.los_noise, math.radians(0.05)),
-                             **options)  # type: ignore[arg-type]
+                             **{"estimator_gain": sc.estimator_gain, **options})  # type: ignore[arg-type]
         out.append(FollowerController(cfg))
     return out
 

@@ -179,6 +179,16 @@ class NmpcSolver:
         t0 = time.perf_counter()
         j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, _METHODS[s.method], s.tol,
                                              s.max_iter, step0, own_tr, oth_tr)
+        if status == K.STATUS_MAX_ITER and u0 is None and self._warm is not None:
+            # A warm start can sit in a poor local minimum after a slot change (seen: 5.4x IPOPT's cost
+            # at t = 40 s); one cold solve from u = 0, keeping the better of the two, gets out of it.
+            u_cold = np.zeros((n, 2))
+            own_c, oth_c = np.empty_like(own_tr), np.empty_like(oth_tr)
+            j_c, it_c, st_c, _ = K.solve_kernel(own, oth, acc, u_cold, params, _METHODS[s.method], s.tol,
+                                                s.max_iter, step0, own_c, oth_c)
+            iters += it_c
+            if j_c < j:
+                j, status, u, own_tr, oth_tr = j_c, st_c, u_cold, own_c, oth_c
         elapsed = time.perf_counter() - t0
         self._warm = u.copy()
         return SolveResult(cost=float(j), inputs=u, own_states=own_tr, other_states=oth_tr,
