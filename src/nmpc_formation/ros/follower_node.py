@@ -133,6 +133,7 @@ class FollowerNode(Node):
         self.last_sensor_wall = wall()
 
         self.clock_k = -1
+        self.clock_candidate: int | None = None
         self.horizon = sc.controller.horizon
         sensor_qos = qos.sensor(self.lockstep)
         me = p.name
@@ -142,7 +143,8 @@ class FollowerNode(Node):
         self.sub_polar = self.create_subscription(JointState, topics.polar(me), self._on_polar, sensor_qos)
         # raw: intents are decoded from their CDR bytes (convert.intent_from_cdr), 25x cheaper than rclpy's
         self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.intent(s),
-                                                     lambda m, s=s: self._on_intent(s, m), qos.INTENT, raw=True)
+                                                     lambda m, s=s: self._on_intent(s, m), qos.INTENT_READER,
+                                                     raw=True)
                             for s in self.senders]
         self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(me), qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, topics.intent(me), qos.INTENT)
@@ -222,6 +224,13 @@ class FollowerNode(Node):
             if k < self.clock_k:
                 err = f"/clock went back from step {self.clock_k} to {k}"
                 raise MeasurementError(err)
+            if self.clock_k >= 0 and k > self.clock_k + 1:
+                # a jump ahead is believed only when the next /clock confirms it (one step later)
+                confirmed = self.clock_candidate is not None and k == self.clock_candidate + 1
+                self.clock_candidate = None if confirmed else k
+                if not confirmed:
+                    err = f"/clock jumped ahead from step {self.clock_k} to {k}"
+                    raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject("clock", exc)
             return

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["STATE", "COMMAND", "INTENT", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor"]
+__all__ = ["STATE", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor"]
 
 _DEPTH = 10
 
@@ -24,6 +24,11 @@ COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH, reliability=
 INTENT = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
 """Horizon intents (the radio link): reliable, transient local (a late subscriber gets the latest)."""
+
+INTENT_READER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500, reliability=ReliabilityPolicy.RELIABLE,
+                           durability=DurabilityPolicy.TRANSIENT_LOCAL)
+"""A follower's intent subscriptions: the queue is shared by every writer of the topic, so it is deep
+enough that a flood of bad intents from a rogue writer does not push the true ones out before they are read."""
 
 CLOCK = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.TRANSIENT_LOCAL)
