@@ -394,7 +394,8 @@ class FollowerNode(Node):
                                                              level, message, vals)]))
 
     def write_report(self) -> None:
-        if not self.p.report_path or self.reported:
+        """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
+        if not self.p.report_path:
             return
         self.reported = True
         data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
