@@ -1,12 +1,10 @@
-"""WIP (not collected: outside test/): bad parameter values no node refuses in one line yet.
+"""Bad parameter values that need more than a range check: unwritable paths, wrong types, the recorder.
 
-Same requirement as test/integration/test_faults_config.py. Fails today (RELIABILITY.md, item 6):
-* simulator and follower accept a report_path they cannot write (they fail at the end of the run);
-* the recorder's typed parameters (topics, exclude, overwrite, depth, discovery_period_s, announce_ready,
-  storage) raise rclpy's InvalidParameterTypeException on a wrong type: a traceback, not one line;
-* the recorder's depth < 1 / discovery_period_s <= 0 line does not show the value; a path it cannot create does not
-  name the parameter.
-Run: .venv/bin/python -m pytest -q -p no:cacheprovider wip/test_faults_config_WIP.py
+Same requirement as test/integration/test_faults_config.py (RELIABILITY.md, item 6), for the cases that
+once slipped through: a report_path the simulator or follower cannot write (once found only at the end of
+the run); the recorder's typed parameters given a wrong type (once rclpy's traceback); the recorder's
+depth < 1 / discovery_period_s <= 0 and an uncreatable path (once without the value or the parameter name).
+Run: .venv/bin/python -m pytest -q -p no:cacheprovider test/integration/test_faults_config_more.py
 """
 
 from __future__ import annotations
@@ -19,7 +17,7 @@ import rclpy
 
 from nmpc_formation.faults.system import Domain
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 GAPS = [
     ("simulator", "simulator_node", "SimulatorNode", "report_path", "/proc/nonexistent_dir/report.npz"),
     ("follower", "follower_node", "FollowerNode", "report_path", "/proc/nonexistent_dir/F1.json"),

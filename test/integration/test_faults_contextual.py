@@ -1,10 +1,10 @@
-"""WIP (not collected: outside test/): bad input a follower can only refuse with its own context.
+"""Bad input a follower can only refuse with its own context (refused and counted since 1f772d6).
 
 Stamps out of order or from the future, absurd but finite ranges, speeds and LOS angles, intents that
 are not one horizon long, /clock jumping back or ahead. The requirement (issue 5, item 2) is the same as
-for malformed input: each refused and counted, the follower flies exactly as without them. Fails today:
-see RELIABILITY.md, "What the follower node does not refuse yet". Run it with
-    .venv/bin/python -m pytest -q -p no:cacheprovider wip/test_faults_contextual_WIP.py
+for malformed input: each refused and counted, the follower flies exactly as without them
+(RELIABILITY.md, item 2). Run it with
+    .venv/bin/python -m pytest -q -p no:cacheprovider test/integration/test_faults_contextual.py
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ from nmpc_formation.ros.orchestrator import truncate_scenario
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 
 

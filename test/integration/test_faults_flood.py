@@ -1,12 +1,12 @@
-"""WIP (not collected: outside test/): a flood of invalid intents must not push out the true ones.
+"""A flood of invalid intents must not push out the true ones.
 
 A rogue process sends 4000 wild intents on /leader/intent as fast as it can (asked for 2000/s). Every intent
 reader keeps the last 10 samples of the topic, whoever wrote them (KEEP_LAST 10, keyless topic), so the flood
-evicts the leader's own intents before the follower takes them. Measured once (RELIABILITY.md, item 5):
-only 895 of the 4000 reached the follower's callback (and were refused), the leader's intent of steps 1-4
-was lost, the follower switched to NMPCF-M for them and its commands were off by up to 2.85 m/s^2.
-Wanted: the flight of the fault-free run. Run:
-    .venv/bin/python -m pytest -q -s -p no:cacheprovider wip/test_faults_flood_WIP.py
+could evict the leader's own intents before the follower took them. Measured before the fix
+(RELIABILITY.md, item 5): only 895 of the 4000 reached the follower's callback (and were refused), the
+leader's intent of steps 1-4 was lost, the follower switched to NMPCF-M for them and its commands were
+off by up to 2.85 m/s^2. Required: the flight of the fault-free run. Run:
+    .venv/bin/python -m pytest -q -s -p no:cacheprovider test/integration/test_faults_flood.py
 """
 
 from __future__ import annotations
