@@ -467,6 +467,11 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
             line += (f", latency p50 {s['latency_p50_ms']:.2f} ms p99 {s['latency_p99_ms']:.2f} ms, "
                      f"missed deadlines {s['missed_deadlines']}")
         print(line)
+        # the follower's own record of its mode switches: complete, unlike the live /diagnostics lines
+        # above, which the launcher's monitor can miss when its queue overflows on a busy machine
+        for e in s.get("switches", []):
+            if "mode_to" in e:
+                print(f"    t = {e['t_s']:.1f} s (step {e['step']}): {f} {e['mode_from']} -> {e['mode_to']}")
     verdict = "COLLISION" if team_min < r_c else "no collision"
     print(f"minimum separation {team_min:.2f} m, collision radius R_c = {r_c:g} m: {verdict}; "
           f"wall time {wall_s:.1f} s (simulator {series.meta['wall_time_s']:.1f} s)", flush=True)
