@@ -6,7 +6,8 @@ simulator:
     command_hold_s: 0.5       # a vehicle whose commands stop keeps its last one this long [s sim], then flies straight
     command_timeout_s: 5.0    # lockstep: wall wait for a missing command before holding the last one [s] (> intent_grace_s)
     ready_timeout_s: 30.0     # wall wait for every node to report ready [s]
-    settle_s: 0.3             # wall pause between all-ready and step 0 [s]
+    settle_s: 3.0             # wall pause between all-ready and step 0 [s]: one DDS participant-announcement
+                              # period, so observers that joined late (monitors, test listeners) are matched
     realtime_factor: 1.0      # realtime: simulated s per wall s
     report_path: ""           # final states and applied commands (.npz); "" for none
     wait_for: [""]            # [""]: /leader, /sensor_emulator and /<F>/follower for every follower

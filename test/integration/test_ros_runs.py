@@ -149,12 +149,9 @@ def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain: int, tm
         seen = [(int(v["step"]), v["active_mode"], v["link"]) for name, v in listener.statuses
                 if name == f"/{f}/follower" and int(v["step"]) >= 0]
         assert seen, f"no /diagnostics of {f}"
-        # The listener may match the followers' /diagnostics writers only during the 1 s intent grace at
-        # step 200 (on a quiet machine the first 200 steps take ~1.5 s, less than DDS discovery of a
-        # late reader): what it saw before must be nmpcf; the follower's own report below says it was.
         before = {m for k, m, _ in seen if k < 200}
         after = [(k, m, link) for k, m, link in seen if k >= 200]
-        assert before <= {"nmpcf"}
+        assert before == {"nmpcf"}
         assert after[0][0] <= 201 and after[0][1] == "nmpcf-m" and after[0][2].startswith("lost")
         assert {m for _, m, _ in after} == {"nmpcf-m"}
         switches = [e for e in doc["ros"]["followers"][f]["switches"] if "mode_to" in e]

@@ -151,7 +151,7 @@ def read_simulator(node: Node) -> SimulatorParams:
         command_hold_s=r.number("command_hold_s", 0.5, "hold time of a stopped command [s]", *_NONNEG),
         command_timeout_s=r.number("command_timeout_s", 5.0, "lockstep wall wait for a command [s]", *_POS),
         ready_timeout_s=r.number("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]", *_POS),
-        settle_s=r.number("settle_s", 0.3, "wall pause after all ready [s]", *_NONNEG),
+        settle_s=r.number("settle_s", 3.0, "wall pause after all ready [s]", *_NONNEG),
         report_path=r.report_path("report_path", "final report .npz path"),
         wait_for=wait,
         realtime_factor=r.number("realtime_factor", 1.0, "simulated s per wall s", *_POS))
