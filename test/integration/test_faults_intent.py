@@ -77,7 +77,7 @@ def test_wild_rogue_refused_counted_and_other_domain_unseen(tmp_path: Path, doma
                 p.kill()
                 p.wait()
         other.close()
-    assert got_wild["matched"] == 1 and got_wild["sent"] == 300
+    assert got_wild["matched"] == 1 and got_wild["sent"] == 300 and got_wild["acked"] is True
     assert got_else == {"mode": "plausible", "sent": 0, "received": 0, "matched": 0}  # another domain: unseen
     assert res.report["rejected_by_input"] == {"intent:leader": 300}
     assert int(res.diag[sc.steps - 1]["rejected_inputs"]) == 300

@@ -7,10 +7,12 @@
 ``wild``: intents broken by the ``faults.mutate`` intent mutations (NaN, > 3 g, wrong frame or joint,
 uneven times, off-grid stamps), stamped at the step /clock last announced. ``plausible``: well-formed
 intents of that step that lie (a constant 1 g turn), which no validation can tell from the truth.
-Senders wait for --matches subscribers first; "matched" is the most they saw while sending.
+Senders wait for --matches subscribers first; "matched" is the most they saw while sending. They write
+with KEEP_ALL history: a KEEP_LAST writer (depth 10) sending at 100 Hz on a loaded machine overwrites
+samples not yet acknowledged, so "sent" would not be what the victim got.
 ``listen``: count the intents that arrive (what a victim would see). Waits up to --wait-s for a matched
 subscriber (or publisher), sends, waits for acknowledgements, then prints one JSON line and exits:
-{"mode", "sent", "received", "matched"}.
+{"mode", "sent", "received", "matched", "acked"} ("acked": every sample acknowledged within 10 s).
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ import time
 import numpy as np
 import rclpy
 from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -31,6 +34,10 @@ from ..ros import convert, qos, topics
 from .mutate import MALFORMED, Fuzzer
 
 __all__ = ["main"]
+
+_WRITER = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=qos.INTENT.reliability,
+                     durability=qos.INTENT.durability)
+"""The rogue's writer: the intent topic's QoS, but every sample kept until acknowledged."""
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -72,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
                 rclpy.spin_once(node, timeout_sec=0.05)
                 out["matched"] = max(out["matched"], sub.get_publisher_count())
         else:
-            pub = node.create_publisher(MultiDOFJointTrajectory, topics.intent(a.vehicle), qos.INTENT)
+            pub = node.create_publisher(MultiDOFJointTrajectory, topics.intent(a.vehicle), _WRITER)
             while pub.get_subscription_count() < a.matches and time.monotonic() < end_wait:
                 rclpy.spin_once(node, timeout_sec=0.05)
             out["matched"] = pub.get_subscription_count()
@@ -93,7 +100,7 @@ def main(argv: list[str] | None = None) -> int:
                     out["sent"] += 1
                     out["matched"] = max(out["matched"], pub.get_subscription_count())
                     time.sleep(period)
-                pub.wait_for_all_acked(rclpy.duration.Duration(seconds=5.0))
+                out["acked"] = bool(pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0)))
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
