@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from .dynamics import slot_position
 from .scenario import Scenario
 
-__all__ = ["mission_metrics", "format_table", "min_pair_distance"]
+__all__ = ["mission_metrics", "format_table", "min_pair_distance", "slot_errors", "outages"]
 
 
 def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -19,6 +19,56 @@ def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
     v = states.shape[1]
     d[:, np.arange(v), np.arange(v)] = np.inf
     return d.min(axis=2)
+
+
+def slot_errors(sc: Scenario, states: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(K+1, F) distance [m] from each follower to its slot of the mission flown at that step; NaN
+    between missions. states (K+1, V, 4), leader first."""
+    dt = sc.controller.dt
+    out = np.full((states.shape[0], len(sc.followers)), np.nan)
+    for k in range(states.shape[0]):
+        t = k * dt
+        m = next((m for m in sc.missions if m.start - 1e-9 <= t <= m.end + 1e-9), None)
+        if m is None:
+            continue
+        for i, f in enumerate(sc.followers, start=1):
+            out[k, i - 1] = np.hypot(*(states[k, i, :2] - slot_position(states[k, 0], *m.slots[f.name])))
+    return out
+
+
+def outages(sc: Scenario, states: NDArray[np.float64], source: NDArray[np.int8], slot_tol_m: float = 5.0,
+            min_s: float = 0.5) -> list[dict[str, Any]]:
+    """Spells without fresh commands, from the simulator's command source (K, V): 0 fresh, 1 held last
+    command, 2 flown straight. A spell is a maximal run of steps that are not fresh and either holds
+    straight flight or lasts ``min_s`` [s] or more (a realtime command late for one step is not one).
+
+    Each: vehicle, start_s, end_s (first fresh command again; None: never), held_s, straight_s and,
+    for a follower, back_in_slot_s: the first time from end_s on within ``slot_tol_m`` of its slot.
+    """
+    dt = sc.controller.dt
+    errs = slot_errors(sc, states) if sc.followers else np.zeros((states.shape[0], 0))
+    out: list[dict[str, Any]] = []
+    for v, name in enumerate(sc.names):
+        src = source[:, v]
+        k = 0
+        while k < len(src):
+            if src[k] == 0:
+                k += 1
+                continue
+            e = k
+            while e < len(src) and src[e] != 0:
+                e += 1
+            run = src[k:e]
+            if (run == 2).any() or (e - k) * dt >= min_s - 1e-9:
+                item: dict[str, Any] = {"vehicle": name, "start_s": k * dt, "end_s": e * dt if e < len(src) else None,
+                                        "held_s": float((run == 1).sum() * dt),
+                                        "straight_s": float((run == 2).sum() * dt)}
+                if v > 0:
+                    ok = np.nonzero(errs[e:, v - 1] <= slot_tol_m)[0] if e < len(src) else np.array([], dtype=int)
+                    item["back_in_slot_s"] = float((e + ok[0]) * dt) if ok.size else None
+                out.append(item)
+            k = e
+    return out
 
 
 def mission_metrics(sc: Scenario, states: NDArray[np.float64], commands: NDArray[np.float64],
