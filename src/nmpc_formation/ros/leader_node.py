@@ -1,7 +1,8 @@
 """Leader node: flies the scenario's acceleration profile (core LeaderGuidance) and announces its intent.
 
-Lockstep: on /clock of step k it publishes its intent of step k, then its command of step k.
-Realtime: a wall timer at dt does the same for the latest step /clock announced.
+On /clock of a new step k it publishes its intent of step k, then its command of step k, in lockstep
+and in realtime alike: the simulator's /clock sets the pace (dt / ``realtime_factor`` of wall time in
+realtime), so the leader never misses a step (a wall timer at dt flew only 201 of 400 steps at factor 2).
 The intent is off with ``intent_enabled: false`` (--no-intent), from ``comm_failure_at_s`` on (scripted
 radio failure) and whenever the std_srvs/SetBool service topics.LEADER_INTENT_SWITCH says so.
 """
@@ -34,7 +35,6 @@ class LeaderNode(Node):
         self.dt = sc.controller.dt
         self.vehicle = sc.leader.name
         self.guidance = LeaderGuidance(sc.leader_profile, self.dt, sc.controller.horizon)
-        self.lockstep = p.timing == "lockstep"
         self.enabled = p.intent_enabled
         self.clock_k = -1
         self.done_k = -1
@@ -46,8 +46,6 @@ class LeaderNode(Node):
         self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.srv = self.create_service(SetBool, topics.LEADER_INTENT_SWITCH, self._on_switch)
         self.diag_timer = self.create_timer(0.1, self._publish_diag)
-        if not self.lockstep:
-            self.timer = self.create_timer(self.dt, self._on_timer)
 
     def _ready(self) -> bool:
         return self.sub_clock.get_publisher_count() > 0 and self.pub_cmd.get_subscription_count() > 0
@@ -66,12 +64,8 @@ class LeaderNode(Node):
             self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
             return
         self.clock_k = max(self.clock_k, k)
-        if self.lockstep and k > self.done_k:
+        if k > self.done_k:
             self._fly(k)
-
-    def _on_timer(self) -> None:
-        if self.clock_k >= 0:
-            self._fly(self.clock_k)
 
     def _intent_on(self, k: int) -> bool:
         fail = self.p.comm_failure_at
