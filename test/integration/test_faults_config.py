@@ -247,3 +247,22 @@ def test_formation_sim_process_exits_2_with_one_line(tmp_path: Path) -> None:
     assert res.returncode == 2
     assert res.stderr.strip() == (f"formation-sim: scenario {f}: key 'controller.horizon_steps' = 0: "
                                   "must be an integer >= 1")
+
+
+@pytest.mark.parametrize("argv,names", [
+    (["--kill", "F9@3"], "--kill 'F9@3'"), (["--kill", "F1"], "--kill 'F1'"),
+    (["--kill", "F1@-1"], "--kill 'F1@-1'"), (["--kill", "F1@inf"], "--kill 'F1@inf'"),
+    (["--kill", "leader@soon"], "--kill 'leader@soon'"), (["--restart-after", "-1"], "--restart-after -1"),
+    (["--realtime-factor", "2"], "--realtime-factor 2"), (["--realtime", "--realtime-factor", "0"], "--realtime-factor 0"),
+], ids=lambda x: " ".join(x) if isinstance(x, list) else "")
+def test_launcher_fault_options_refused_with_the_option_and_what_is_allowed(
+        argv: list[str], names: str, capsys: pytest.CaptureFixture[str]) -> None:
+    from nmpc_formation.ros import orchestrator
+
+    try:
+        code = orchestrator.main(["--scenario", str(ROOT / "config" / "scenarios" / "paper.yaml"), *argv])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert code == 2
+    assert names in last and "must be" in last, last

@@ -1,16 +1,21 @@
-"""A follower process SIGKILLed in the middle of mission II and restarted with scripts/run_node.sh.
+"""A follower process SIGKILLed in the middle of mission II and restarted, flown by the launcher itself.
 
-The whole team runs as run_formation.sh starts it, in realtime (a restart takes wall time; in lockstep
-the rest of the team would run ahead without F1 as fast as it can). F1's process is killed at t = 17 s
-(mission II is 15-35 s here); the simulator holds F1's last command for command_hold_s,
-then flies it straight, and counts both on /diagnostics; F2 loses F1's intent and flies on its estimate;
-nobody comes within R_c. A new F1 process (run_node.sh, the same parameters), started right after the
-kill, joins the running simulator and flies F1 back to its slot. Asserted: the exact hold/straight/fresh sequence of F1's applied commands, what they were, the
-separation, the rejoin and F1's slot error at the end; the times to rejoin go to RELIABILITY.md.
+    scripts/run_formation.sh --realtime --kill F1@17 --restart-after 0 --log-dir DIR
+
+The whole team in realtime (a restart takes wall time; in lockstep the rest of the team would run ahead
+without F1 as fast as it can). The launcher SIGKILLs F1's process at t = 17 s (mission II is 15-35 s
+here), keeps the run going and restarts F1 at once with scripts/run_node.sh and the same parameters; the
+simulator holds F1's last command for command_hold_s, then flies it straight, and counts both on
+/diagnostics; F2 loses F1's intent and flies on its estimate; nobody comes within R_c; the new F1 joins
+the running simulator and flies F1 back to its slot. Asserted: the exact hold/straight/fresh sequence of
+F1's applied commands, what they were, the separation, the rejoin, F1's slot error at the end and what
+the launcher reported of it; the times to rejoin go to RELIABILITY.md.
 """
 
 from __future__ import annotations
 
+import json
+import subprocess
 import time
 from pathlib import Path
 
@@ -21,16 +26,14 @@ import yaml
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.faults.observer import Observer
-from nmpc_formation.faults.system import ROOT, Domain, FormationRun
-from nmpc_formation.ros.orchestrator import NodeProcess
+from nmpc_formation.faults.system import ROOT, Domain, RunReport
 
 pytestmark = pytest.mark.ros
 
-REALTIME_FACTOR = 1.0
-"""Realtime at real time (the leader's own timer runs at dt of wall time whatever the factor)."""
-KILL_K = 170
-"""F1 is killed once the simulator announced step 170 (t = 17 s, 2 s into mission II)."""
-HOLD_S = 0.5
+KILL_T = 17.0
+"""F1 is killed once /clock reached t = 17 s (2 s into mission II)."""
+HOLD_S = float(yaml.safe_load((ROOT / "config" / "ros" / "simulator.yaml").read_text())["simulator"]
+               ["ros__parameters"]["command_hold_s"])
 
 
 def _scenario(dst: Path) -> str:
@@ -64,36 +67,26 @@ def test_follower_killed_in_mission_two_is_held_then_straight_and_rejoins(tmp_pa
     sc_path = _scenario(tmp_path / "scenario.yaml")
     sc = load_scenario(sc_path)
     dt = sc.controller.dt
-    run = FormationRun(sc_path, tmp_path, d.env, timing="realtime", extra_args={
-        "simulator": ["-p", f"command_hold_s:={HOLD_S}", "-p", f"realtime_factor:={REALTIME_FACTOR}"]})
-    f1_argv = next(argv for name, argv in run.commands() if name == "follower F1")
-    restart = NodeProcess("follower F1 (restarted)",
-                          [str(ROOT / "scripts" / "run_node.sh"), "follower", *f1_argv[f1_argv.index("--ros-args"):]],
-                          tmp_path / "follower_F1_restarted.log")
+    run_dir, out_json = tmp_path / "run", tmp_path / "metrics.json"
     obs = Observer(dt)
-    t_back = None
     try:
-        run.start()
-        obs.spin_until(lambda: obs.clock_k >= KILL_K, 120.0, f"step {KILL_K}")
-        run.kill("follower F1")
-        t_kill = time.monotonic()
-        (tmp_path / "follower_F1.json").unlink(missing_ok=True)
-        restart.start(d.env)
-        run.procs.append(restart)
-
-        def poll() -> None:
-            nonlocal t_back
+        proc = subprocess.Popen([str(ROOT / "scripts" / "run_formation.sh"), "--scenario", sc_path, "--realtime",
+                                 "--kill", f"F1@{KILL_T:g}", "--restart-after", "0", "--domain-id", str(d.id),
+                                 "--log-dir", str(run_dir), "--json", str(out_json)],
+                                env=d.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
+        end = time.monotonic() + 180.0
+        while proc.poll() is None and time.monotonic() < end:
             obs.spin(0.05)
-            if t_back is None and any(k > KILL_K for k in obs.values("/F1/follower")):
-                t_back = time.monotonic()
-        code = run.wait(120.0, poll=poll)
-        run.wait_reports()
+        if proc.poll() is None:
+            proc.kill()
+        out, err = proc.communicate(timeout=30)
     finally:
-        run.stop()
         obs.close()
         d.close()
-    assert code == 0, run.logs()
-    rep = run.report()
+    assert proc.returncode == 0, out + err
+    assert "--kill: SIGKILL to 'follower F1' at t = 17." in err
+    assert "node 'follower F1' died at t = 17." in err and "restarted 'follower F1'" in err
+    rep = RunReport.load(run_dir, sc)
     f1 = sc.names.index("F1")
     src = rep.source[:, f1]
 
@@ -102,7 +95,8 @@ def test_follower_killed_in_mission_two_is_held_then_straight_and_rejoins(tmp_pa
     outages = [(a, b) for a, b in _runs(src) if 2 in src[a:b]]
     assert len(outages) == 1, _runs(src)
     k_dead, k_back = outages[0]
-    assert KILL_K - 5 <= k_dead <= KILL_K + 30  # realtime: the kill lands a few steps after step KILL_K
+    kill_k = int(round(KILL_T / dt))
+    assert kill_k - 1 <= k_dead <= kill_k + 30  # realtime: the kill lands a few steps after step 170
     hold = int(round(HOLD_S / dt))
     assert src[k_dead:k_dead + hold].tolist() == [1] * hold
     assert set(src[k_dead + hold:k_back].tolist()) == {2}
@@ -112,21 +106,28 @@ def test_follower_killed_in_mission_two_is_held_then_straight_and_rejoins(tmp_pa
     assert k_back < sc.steps  # rejoined
     assert (src[k_back:] == 0).mean() > 0.5  # fresh again (realtime: a late command is held for its step)
 
-    # the run reported it: the simulator's status counted the straight flight (and the held commands)
+    # the run reported it: the simulator's status counted the straight flight (and the held commands),
+    # the launcher's JSON has the kill, the death, the restart and this outage
     sim = obs.values("/simulator")
     last = sim[max(sim)]
     assert int(last["straight_commands"]) == int((rep.source == 2).sum()) >= k_back - k_dead - hold
     assert int(last["held_commands"]) == int((rep.source == 1).sum())
+    ros = json.loads(out_json.read_text())["ros"]
+    assert [(e["node"], e["event"]) for e in ros["node_events"]] == [
+        ("follower F1", "killed"), ("follower F1", "died"), ("follower F1", "restarted")]
+    spell = next(o for o in ros["outages"] if o["vehicle"] == "F1" and o["straight_s"] > 0)
+    assert spell["start_s"] == pytest.approx(k_dead * dt) and spell["end_s"] == pytest.approx(k_back * dt)
+    assert spell["held_s"] == pytest.approx(HOLD_S) and spell["back_in_slot_s"] is not None
+    assert f"F1: no fresh command from t = {k_dead * dt:.1f} s, back at t = {k_back * dt:.1f} s" in out
 
     # the others kept their separation, F1 is back in its slot at the end of mission II
     mm = mission_metrics(sc, rep.states, rep.commands)
     sep = min(m["team_min_distance_m"] for m in mm)
     assert sep > sc.controller.collision_radius
-    err = mm[-1]["followers"]["F1"]["terminal_range_error_m"]
-    assert err < 3.0
+    err_m = mm[-1]["followers"]["F1"]["terminal_range_error_m"]
+    assert err_m < 3.0
     assert rep.followers["F1"]["steps_solved"] >= 0.5 * (sc.steps - k_back)
     print(f"kill at step {k_dead} (t = {k_dead * dt:.1f} s), fresh again at step {k_back} (t = {k_back * dt:.1f} s): "
-          f"{(k_back - k_dead) * dt:.1f} s simulated = {(k_back - k_dead) * dt / REALTIME_FACTOR:.1f} s wall without "
-          f"guidance; restart -> first status {(t_back or float('nan')) - t_kill:.2f} s wall; F1 terminal range "
-          f"error {err:.2f} m; min separation {sep:.2f} m; straight steps of every vehicle {(rep.source == 2).sum(0)}, "
-          f"held {(rep.source == 1).sum(0)}")
+          f"{(k_back - k_dead) * dt:.1f} s without guidance; within 5 m of its slot at t = "
+          f"{spell['back_in_slot_s']:.1f} s; F1 terminal range error {err_m:.2f} m; min separation {sep:.2f} m; "
+          f"straight steps of every vehicle {(rep.source == 2).sum(0)}, held {(rep.source == 1).sum(0)}")

@@ -189,6 +189,17 @@ def test_realtime_reports_latency_and_deadlines(domain: int, tmp_path: Path) -> 
     assert _leftovers(str(tmp_path)) == []
 
 
+def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain: int, tmp_path: Path) -> None:
+    """The leader flies each step /clock announces: at realtime_factor 2 a wall timer at dt flew only about
+    half of them (98 of 200 leader commands held before the fix)."""
+    res = _run(["--realtime", "--realtime-factor", "2", "--duration", "10"], domain, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    src = np.load(tmp_path / "simulator.npz")["command_source"]
+    assert src.shape == (100, 3)
+    assert (src[10:, 0] == 0).mean() >= 0.95, np.nonzero(src[:, 0])  # after the first second: fresh (old: half)
+    assert (src[10:, 1:] == 0).mean() > 0.8  # the followers keep up too (a late one is held for its step)
+
+
 def _pids(marker: str, *words: str) -> list[int]:
     out = []
     for pid in os.listdir("/proc"):
@@ -215,6 +226,26 @@ def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain: int, tmp
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1, out + err
     assert "node 'follower F2' died" in err
+    assert _leftovers(str(tmp_path)) == []
+
+
+def test_keep_going_flies_on_without_a_killed_follower(domain: int, tmp_path: Path) -> None:
+    """Lockstep, --kill F2@5 --keep-going: the simulator waits command_timeout_s for F2, then holds, then
+    flies it straight to the end; F1 and the leader fly on; the launcher reports the outage, exit 0."""
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--duration", "12", "--kill", "F2@5", "--keep-going", "--json", str(out_json)], domain, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "node 'follower F2' died at t = 5.0 s (exit -9) (--kill); the run goes on" in res.stderr
+    assert "F2: no report" in res.stdout
+    ros = json.loads(out_json.read_text())["ros"]
+    assert [(e["node"], e["event"]) for e in ros["node_events"]] == [("follower F2", "killed"),
+                                                                     ("follower F2", "died")]
+    spells = [o for o in ros["outages"] if o["vehicle"] == "F2"]
+    assert len(spells) == 1 and spells[0]["end_s"] is None and spells[0]["back_in_slot_s"] is None
+    assert 5.0 <= spells[0]["start_s"] <= 5.2 and spells[0]["held_s"] == pytest.approx(0.5)
+    src = np.load(tmp_path / "simulator.npz")["command_source"]
+    assert (src[:, :2] == 0).all()  # the leader and F1: every command fresh (lockstep)
+    assert ros["followers"]["F1"]["steps_solved"] == 120
     assert _leftovers(str(tmp_path)) == []
 
 

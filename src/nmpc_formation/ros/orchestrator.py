@@ -5,6 +5,10 @@ recorder with --record), watches them, prints the per-mission table (core ``form
 simulator's final report, writes the JSON of ``formation-sim`` (plus a "ros" section) and stops every
 process it started, also on Ctrl-C / SIGTERM.
 
+A node that dies ends the run, unless it guides a vehicle and --keep-going / --restart-after say
+otherwise (``supervisor``); --kill VEHICLE@T injects that fault. Spells without fresh commands and the
+time back in the slot are printed after the table (core ``outages``).
+
 Exit status: 0 ok; 1 a node died or the run did not finish; 2 bad arguments; 3 collision (two vehicles
 closer than the collision radius R_c, the scenario's controller.collision_radius_m unless
 --collision-radius); 130 / 143 interrupted.
@@ -31,14 +35,17 @@ import yaml
 
 from ..core.errors import FormationError
 from ..core.follower import MODES
-from ..core.metrics import format_table
+from ..core.metrics import format_table, outages
 from ..core.scenario import Scenario, load_scenario
 from ..core.simulator import Series
+from .supervisor import Supervisor, parse_kill
 
 __all__ = ["main", "reserve_domain", "truncate_scenario", "node_commands", "NodeProcess", "stop_all", "ros_env"]
 
 ROOT = Path(__file__).resolve().parents[3]
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
+SLOT_TOL_M = 5.0
+"""A follower back from an outage is "in its slot" once within this distance [m] of it."""
 _DOMAIN_PORT_BASE = 27000
 """Domain reservation: a TCP port 27000 + id bound on localhost while a run uses that ROS_DOMAIN_ID
 (the same ports the bag tests bind, so the two never share a domain)."""
@@ -299,6 +306,16 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--duration", type=float, default=None, metavar="S",
                     help="fly only the first S seconds (a truncated copy of the scenario)")
     ap.add_argument("--log-dir", default=None, metavar="DIR", help="node logs and reports (default: a temp dir)")
+    ap.add_argument("--realtime-factor", type=float, default=None, metavar="F",
+                    help="realtime: simulated s per wall s (default: config/ros/simulator.yaml, 1)")
+    ap.add_argument("--keep-going", action="store_true",
+                    help="a leader or follower node that dies does not end the run (its vehicle holds, then "
+                         "flies straight)")
+    ap.add_argument("--restart-after", type=float, default=None, metavar="S",
+                    help="restart a dead leader or follower node S s (wall) after it died (implies --keep-going)")
+    ap.add_argument("--kill", action="append", default=[], metavar="VEHICLE@T",
+                    help="fault injection: SIGKILL the node of VEHICLE once simulated time reaches T s "
+                         "(repeatable; add --keep-going or --restart-after to fly on)")
     args = ap.parse_args(argv)
     if args.domain_id is not None and not 0 <= args.domain_id <= 232:
         ap.error(f"--domain-id {args.domain_id}: must be in 0..232")
@@ -306,6 +323,10 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
         ap.error(f"--duration {args.duration}: must be > 0 s")
     if args.comm_failure_at is not None and not args.comm_failure_at >= 0:
         ap.error(f"--comm-failure-at {args.comm_failure_at}: must be a time >= 0 s")
+    if args.realtime_factor is not None and not (args.realtime and 0 < args.realtime_factor < math.inf):
+        ap.error(f"--realtime-factor {args.realtime_factor}: must be > 0 and finite, with --realtime")
+    if args.restart_after is not None and not 0 <= args.restart_after < math.inf:
+        ap.error(f"--restart-after {args.restart_after}: must be a wall time >= 0 s")
     return args
 
 
@@ -315,6 +336,11 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     try:
         sc = load_scenario(args.scenario)
     except FormationError as exc:
+        print(f"run_formation: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        kills = [parse_kill(k, sc.names) for k in args.kill]
+    except ValueError as exc:
         print(f"run_formation: {exc}", file=sys.stderr)
         return EXIT_USAGE
     run_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="run_formation_"))
@@ -355,6 +381,7 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     procs: list[NodeProcess] = []
     recorder: NodeProcess | None = None
     monitor: _Monitor | None = None
+    supervisor: Supervisor | None = None
     code = EXIT_OK
     try:
         if args.record:
@@ -365,9 +392,13 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
         for name, cmd in node_commands(sc_path, sc, args.mode, args.realtime, args.no_intent,
                                        args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
                                        args.trigger):
+            if name == "simulator" and args.realtime_factor is not None:
+                cmd = [*cmd, "-p", f"realtime_factor:={args.realtime_factor!r}"]
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log")
             p.start(env)
             procs.append(p)
+        supervisor = Supervisor(sc, procs, args.keep_going, args.restart_after, kills,
+                                ROOT / "scripts" / "run_node.sh")
         monitor = _Monitor(sc.controller.dt)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _on_signal)
@@ -392,7 +423,7 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
             if monitor.t >= next_progress * sc.duration:
                 print(f"  t = {monitor.t:.1f} s / {sc.duration:g} s  ({time.monotonic() - t0:.1f} s wall)", flush=True)
                 next_progress += 0.25
-            dead = [p for p in procs[:-1] + ([recorder] if recorder else []) if p.returncode is not None]
+            dead = supervisor.tick(monitor.t, env) + ([recorder] if recorder and recorder.returncode is not None else [])
             if dead:
                 for p in dead:
                     print(f"run_formation: node '{p.name}' died (exit {p.returncode}); its log {p.log_path}:\n"
@@ -407,7 +438,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
                 break
         if code == EXIT_OK:  # followers write their report when they solved the last step
             end = time.monotonic() + 5.0
-            want = [run_dir / f"follower_{f.name}.json" for f in sc.followers]
+            down = supervisor.down()
+            want = [run_dir / f"follower_{f.name}.json" for f in sc.followers if f"follower {f.name}" not in down]
             while time.monotonic() < end and not all(w.exists() for w in want):
                 monitor.spin(0.05)
     finally:
@@ -415,7 +447,7 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
             monitor.close()
         if recorder is not None:
             recorder.signal(signal.SIGINT)
-        stop_all(procs)
+        stop_all(procs + (supervisor.retired if supervisor else []))
         if recorder is not None:
             try:
                 assert recorder.proc is not None
@@ -429,7 +461,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
             lock.close()
     if code != EXIT_OK:
         return code
-    return _report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0)
+    assert supervisor is not None
+    return _report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0, supervisor.events)
 
 
 def _proc_name(diag_name: str) -> str:
@@ -441,17 +474,19 @@ def _proc_name(diag_name: str) -> str:
 
 
 def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fail: float | None,
-            timing: str, wall_s: float) -> int:
+            timing: str, wall_s: float, node_events: list[dict[str, Any]]) -> int:
     from ..cli.sim import results_json
 
     series, summaries = _series_from_reports(sc, run_dir, args.mode)
     doc = results_json(sc, series, args.mode)
     team_min = min(m["team_min_distance_m"] for m in doc["missions"])
     src = series.meta.pop("command_source")
+    spells = outages(sc, series.states, src, SLOT_TOL_M)
     doc["ros"] = {"timing": timing, "intents": not args.no_intent, "comm_failure_at_s": fail,
                   "collision_radius_m": r_c, "team_min_distance_m": team_min, "collision": bool(team_min < r_c),
                   "held_commands": int((src == 1).sum()), "straight_commands": int((src == 2).sum()),
-                  "run_wall_time_s": wall_s, "followers": summaries}
+                  "run_wall_time_s": wall_s, "followers": summaries, "node_events": node_events,
+                  "outages": spells}
     ref = _paper_mode(sc, args.mode, not args.no_intent and fail is None)
     table = format_table(sc, doc["missions"], ref).splitlines()
     if ref != args.mode:
@@ -472,6 +507,18 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
         for e in s.get("switches", []):
             if "mode_to" in e:
                 print(f"    t = {e['t_s']:.1f} s (step {e['step']}): {f} {e['mode_from']} -> {e['mode_to']}")
+    for e in node_events:
+        extra = f" (exit {e['exit']})" if "exit" in e else ""
+        print(f"  t = {e['t_s']:.1f} s: node '{e['node']}' {e['event']}{extra}")
+    for o in spells:
+        back = "never" if o["end_s"] is None else f"at t = {o['end_s']:.1f} s"
+        line = (f"  {o['vehicle']}: no fresh command from t = {o['start_s']:.1f} s, back {back} "
+                f"(held {o['held_s']:.1f} s, straight {o['straight_s']:.1f} s)")
+        if "back_in_slot_s" in o:
+            slot = o["back_in_slot_s"]
+            line += (f", not back within {SLOT_TOL_M:g} m of its slot" if slot is None else
+                     f", within {SLOT_TOL_M:g} m of its slot at t = {slot:.1f} s")
+        print(line)
     verdict = "COLLISION" if team_min < r_c else "no collision"
     print(f"minimum separation {team_min:.2f} m, collision radius R_c = {r_c:g} m: {verdict}; "
           f"wall time {wall_s:.1f} s (simulator {series.meta['wall_time_s']:.1f} s)", flush=True)
