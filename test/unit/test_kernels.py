@@ -85,3 +85,44 @@ def test_eq7_recovers_the_other_vehicles_speed_and_heading() -> None:
     motion = other_motion_from_polar(follower[2], follower[3], polar)
     np.testing.assert_allclose(motion[:, 0], others[:, 2], rtol=1e-12)
     np.testing.assert_allclose(np.angle(np.exp(1j * (motion[:, 1] - others[:, 3]))), 0.0, atol=1e-12)
+
+
+def _head_on() -> tuple[Problem, SolverSettings]:
+    """A vehicle 100 m ahead, head-on at 30 m/s each, 0.02 rad off the line of sight: with u = 0 it is
+    predicted to pass (nearly) through us 1.7 s ahead; the leader 70 m away, behind on the left."""
+    own = np.array([30.0, 0.0])
+    oth = np.array([[70.0, 0.75 * np.pi, 0.0, 0.0, 30.0, 0.0],
+                    [100.0, 0.02, -60.0, 0.004, 30.0, np.pi]])
+    return Problem(own, oth, np.zeros((50, 2, 2)), rho_d=70.0, theta_d=0.0), SolverSettings()
+
+
+def test_a_vehicle_predicted_through_us_keeps_the_prediction_finite_and_physical() -> None:
+    """Eq. 8's Euler step blew up to inf when rho went through 0: J = inf, the solve stopped after one
+    iteration and the follower flew its stale plan (four_followers.yaml, NMPCF-M, R_c = 34 m: a 0.7 m pass)."""
+    prob, settings = _head_on()
+    solver = NmpcSolver(settings)
+    p = solver.params_for(prob)
+    n = settings.horizon
+    own_tr, oth_tr = np.empty((n + 1, 2)), np.empty((n + 1, 2, 6))
+    K.rollout(prob.own, prob.others, prob.accel, np.zeros((n, 2)), p, own_tr, oth_tr)
+    assert np.isfinite(oth_tr).all()
+    assert oth_tr[:, 1, 0].min() == pytest.approx(settings.rho_min)  # predicted through us: held at rho_min
+    vb = np.abs(own_tr[:-1, 0, None]) + np.abs(oth_tr[:-1, :, 4])
+    assert (np.abs(oth_tr[1:, :, 2]) <= vb + 1e-9).all()
+    assert (np.abs(oth_tr[1:, :, 0] * oth_tr[1:, :, 3]) <= vb + 1e-9).all()
+    res = solver.solve(prob, np.zeros((n, 2)))
+    assert np.isfinite(res.cost) and res.iterations > 1
+    assert res.other_states[:, 1, 0].min() > 0.8 * settings.collision_radius  # the solution steers clear
+
+
+def test_adjoint_gradient_with_a_bounded_prediction_is_a_descent_direction() -> None:
+    """Where the rollout holds a state at its bound the adjoint takes its derivative as 0: the gradient
+    is then no longer exact, but a small step against it must still lower J."""
+    prob, settings = _head_on()
+    p = NmpcSolver(settings).params_for(prob)
+    u = np.zeros((settings.horizon, 2))
+    g = np.empty_like(u)
+    j0 = K.cost_and_gradient(prob.own, prob.others, prob.accel, u, p, g)
+    scratch = np.empty_like(u)
+    step = 1e-3 / np.abs(g).max()
+    assert K.cost_and_gradient(prob.own, prob.others, prob.accel, u - step * g, p, scratch) < j0

@@ -69,11 +69,28 @@ def test_four_followers_fly_without_collision(root) -> None:
         assert s.states[:, 1:, 2].min() > 15.0 - 1.0  # the speed envelope holds (soft, so a little slack)
 
 
-def test_robust_intents_are_what_keeps_full_information_followers_apart(root) -> None:
-    """With intents alone, F3 and F4 each expect the other's last plan to give way, and they collide."""
+def test_robust_intents_add_margin_to_the_head_on_swap(root) -> None:
+    """Each other follower predicted on its intent and on its estimate keeps F3 and F4 further apart in
+    their head-on swap than its intent alone (measured 33.1 vs 30.4 m). Before the prediction was
+    bounded (kernels._bounded) intents alone came to 10.8 m: 68 solves ended with J = inf."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
-    s = run_scenario(sc, "nmpcf", robust_intents=False)
-    assert min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands)) < 30.0
+    seps = {}
+    for robust in (False, True):
+        s = run_scenario(sc, "nmpcf", robust_intents=robust)
+        seps[robust] = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
+    assert 30.0 < seps[False] < seps[True] - 1.0, seps
+
+
+@pytest.mark.parametrize("r_c", [34.0, 40.0, 50.0])
+def test_estimated_followers_keep_any_collision_radius_in_the_head_on_swap(root, r_c: float) -> None:
+    """NMPCF-M, four followers, R_c other than the paper's: these passed 0.7, 9.0 and 3.5 m apart while
+    a vehicle predicted through the follower made the prediction overflow (J = inf, stale plan flown)."""
+    sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
+    sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, collision_radius=r_c))
+    s = run_scenario(sc, "nmpcf-m")
+    assert np.isfinite(s.cost).all()
+    sep = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
+    assert sep > r_c - 0.5  # a soft penalty: a little inside R_c is allowed, a near miss is not
 
 
 def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario) -> None:

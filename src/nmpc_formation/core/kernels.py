@@ -56,6 +56,25 @@ def wrap_angle(a: float) -> float:
 
 
 @njit(cache=_CACHE)
+def _bounded(rho, rd, ld, vf, vm, rhomin):
+    """Next (rho, rho_dot, lambda_dot) held to what two vehicles at speeds V_F, V_m can do:
+    rho >= rho_min, |rho_dot| <= V_F + V_m, |rho * lambda_dot| <= V_F + V_m. Also returns which of
+    the three were clipped (their derivative is then taken as 0 by the adjoint)."""
+    vb = abs(vf) + abs(vm)
+    c0 = rho < rhomin
+    if c0:
+        rho = rhomin
+    c2 = abs(rd) > vb
+    if c2:
+        rd = vb if rd > 0.0 else -vb
+    lb = vb / rho
+    c3 = abs(ld) > lb
+    if c3:
+        ld = lb if ld > 0.0 else -lb
+    return rho, rd, ld, c0, c2, c3
+
+
+@njit(cache=_CACHE)
 def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
     """Euler rollout (Eq. 12) of the relative dynamics (Eq. 8) into own_tr (N+1,2), oth_tr (N+1,M,6)."""
     n = u.shape[0]
@@ -89,10 +108,14 @@ def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
             rr = max(rho, rhomin)
             f3 = rho * ld * ld + at * ca - an * sa - u1 * cb + u2 * sb
             f4 = (-2.0 * rd * ld + at * sa + an * ca - u1 * sb - u2 * cb) / rr
-            oth_tr[i + 1, m, 0] = rho + dt * rd
+            # Eq. 8 is singular at rho = 0 and its Euler step unstable once dt |rho_dot| ~ rho: a vehicle
+            # predicted to pass through us blew up to inf within a few steps. Keep the prediction
+            # physical: rho >= rho_min, |rho_dot| and rho |lambda_dot| <= V_F + V_m (see _bounded).
+            rho_n, rd_n, ld_n, _, _, _ = _bounded(rho + dt * rd, rd + dt * f3, ld + dt * f4, vf, vm, rhomin)
+            oth_tr[i + 1, m, 0] = rho_n
             oth_tr[i + 1, m, 1] = lam + dt * ld
-            oth_tr[i + 1, m, 2] = rd + dt * f3
-            oth_tr[i + 1, m, 3] = ld + dt * f4
+            oth_tr[i + 1, m, 2] = rd_n
+            oth_tr[i + 1, m, 3] = ld_n
             oth_tr[i + 1, m, 4] = vm + dt * at
             oth_tr[i + 1, m, 5] = gm + dt * an / max(vm, vmin)
         own_tr[i + 1, 0] = vf + dt * u1
@@ -218,6 +241,15 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
             clamped = rho <= rhomin
             rr = max(rho, rhomin)
             num = -2.0 * rd * ld + at * sa + an * ca - u1 * sb - u2 * cb
+            # a component of x(i+1) held at its bound by the rollout does not depend on x(i), u(i)
+            f3 = rho * ld * ld + at * ca - an * sa - u1 * cb + u2 * sb
+            _, _, _, c0, c2, c3 = _bounded(rho + dt * rd, rd + dt * f3, ld + dt * num / rr, vf, vm, rhomin)
+            if c0:
+                l0 = 0.0
+            if c2:
+                l2 = 0.0
+            if c3:
+                l3 = 0.0
             # partials of f3 = rho*ld^2 + at*ca - an*sa - u1*cb + u2*sb
             d3_rho = ld * ld
             d3_lam = num + 2.0 * rd * ld
