@@ -1,5 +1,6 @@
-# Paper scenario with mission I's slots swapped: F1 and F2 must cross each other, so the collision
-# terms (Eq. 18-20) decide the outcome. Used to show the penalty at work in closed loop.
+# Paper scenario with mission I's slots swapped: F1 and F2 must cross each other. The collision terms
+# (Eq. 18-20) are active while they cross, but the crossing keeps 43 m even without them (NMPCF-M,
+# mu = 0); four_followers.yaml's head-on swap is where they decide the outcome.
 # Sampling time, horizon, mu and the solver tolerances are ours: the paper does not give them.
 name: crossing
 description: Paper scenario with the mission-I slots swapped, so F1 and F2 must cross each other (collision terms active)

@@ -102,13 +102,16 @@ def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario) -> None:
     assert min(m["team_min_distance_m"] for m in ms) > 30.0
 
 
-def test_collision_penalty_is_what_keeps_crossing_followers_apart(root) -> None:
-    """Mission I with the slots swapped: F1 and F2 cross; without mu they come within 30 m."""
-    sc = load_scenario(root / "config" / "scenarios" / "crossing.yaml")
-    sc = dataclasses.replace(sc, duration=40.0, missions=sc.missions[:1])
-    seps = {}
-    for mu in (0.0, 1e4):
-        run = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, mu=mu))
-        s = run_scenario(run, "nmpcf-m")
-        seps[mu] = mission_metrics(run, s.states, s.commands)[0]["team_min_distance_m"]
-    assert seps[0.0] < 30.0 < seps[1e4]
+def test_collision_penalty_is_what_keeps_the_head_on_swap_apart(root) -> None:
+    """four_followers.yaml's mirrored V: without mu F3 and F4 fly into each other (1.0-1.1 m), with it
+    they keep R_c. (crossing.yaml, used here first, keeps 43 m even without mu: its 5.1 m without mu
+    was the prediction overflow bounded since, not the missing penalty.)"""
+    sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
+    sc = dataclasses.replace(sc, duration=110.0)  # the swap is at 100-110 s
+    for mode in ("nmpcf", "nmpcf-m"):
+        seps = {}
+        for mu in (0.0, 1e4):
+            run = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, mu=mu))
+            s = run_scenario(run, mode)
+            seps[mu] = min(m["team_min_distance_m"] for m in mission_metrics(run, s.states, s.commands))
+        assert seps[0.0] < 10.0 and seps[1e4] > 30.0, (mode, seps)
