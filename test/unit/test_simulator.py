@@ -74,6 +74,7 @@ def test_robust_intents_add_margin_to_the_head_on_swap(root) -> None:
     their head-on swap than its intent alone (measured 33.1 vs 30.4 m). Before the prediction was
     bounded (kernels._bounded) intents alone came to 10.8 m: 68 solves ended with J = inf."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
+    sc = dataclasses.replace(sc, duration=110.0)  # the swap is at 100-110 s
     seps = {}
     for robust in (False, True):
         s = run_scenario(sc, "nmpcf", robust_intents=robust)
@@ -86,7 +87,8 @@ def test_estimated_followers_keep_any_collision_radius_in_the_head_on_swap(root,
     """NMPCF-M, four followers, R_c other than the paper's: these passed 0.7, 9.0 and 3.5 m apart while
     a vehicle predicted through the follower made the prediction overflow (J = inf, stale plan flown)."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
-    sc = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, collision_radius=r_c))
+    sc = dataclasses.replace(sc, duration=110.0,  # the swap is at 100-110 s
+                             controller=dataclasses.replace(sc.controller, collision_radius=r_c))
     s = run_scenario(sc, "nmpcf-m")
     assert np.isfinite(s.cost).all()
     sep = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
