@@ -168,7 +168,8 @@ def solve_ours(inst: Instance, method: str, tol: float, max_iter: int
     code = K.METHOD_BB if method == "bb" else K.METHOD_GRADIENT
     c0 = time.process_time()
     t0 = time.perf_counter()
-    j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, code, tol, max_iter, step0, own_tr, oth_tr)
+    rc = np.full(oth.shape[0], params[K.P_RC])  # the benchmark instances carry no track margins
+    j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, rc, code, tol, max_iter, step0, own_tr, oth_tr)
     elapsed = time.perf_counter() - t0
     cpu = time.process_time() - c0
     return float(j), int(iters), int(status), elapsed, u, cpu
@@ -178,7 +179,8 @@ def kernel_cost(inst: Instance, u: NDArray[np.float64]) -> float:
     """J the solver minimises (kernels.total_cost) for inputs u (N, 2), by our kernels, no projection."""
     u = np.ascontiguousarray(u, dtype=np.float64)
     own_tr, oth_tr = _rollout(inst.problem, u, inst.params)
-    return float(K.total_cost(u, own_tr, oth_tr, inst.params))
+    rc = np.full(oth_tr.shape[1], inst.params[K.P_RC])
+    return float(K.total_cost(u, own_tr, oth_tr, inst.params, rc))
 
 
 # --------------------------------------------------------------------------------------------- CasADi / IPOPT

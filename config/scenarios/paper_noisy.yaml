@@ -30,7 +30,6 @@ controller:
   tolerance: 1.0e-7
   max_iterations: 200
   method: bb
-  estimator_gain: 0.2      # low-pass Eq. 30: with Eq. 30 as printed (1.0) NMPCF-M broke R_c on 2 of 5 seeds
 sensors:
   range_noise_m: 1.0          # 1 sigma
   los_noise_deg: 0.5          # 1 sigma

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from nmpc_formation.core import kernels as K
 from nmpc_formation.core.dynamics import other_motion_from_polar, relative_polar, rk4_step
@@ -13,10 +14,13 @@ from nmpc_formation.core.follower import FollowerConfig, FollowerController, Mea
 from nmpc_formation.core.solver import NmpcSolver, Problem, SolverSettings
 
 
-def test_constant_leader_acceleration_is_recovered_exactly_after_one_step() -> None:
-    """Eq. 34: a_hat_L(k) = a_L(k-1) when the truth moves as the prediction model does."""
+@pytest.mark.parametrize(("estimator", "tol"), [("paper", 1e-9), ("ekf", 1e-3)])
+def test_constant_leader_acceleration_is_recovered_exactly_after_one_step(estimator: str, tol: float) -> None:
+    """Eq. 34: a_hat_L(k) = a_L(k-1) when the truth moves as the prediction model does; the tracking
+    filter, told the sensor is ideal, gives the same to 1e-3 m/s^2 (its rate rows are Eq. 8's Euler step)."""
     settings = SolverSettings(horizon=20)
-    ctl = FollowerController(FollowerConfig("F1", ("leader", "F2"), mode="nmpcf-m", solver=settings))
+    ctl = FollowerController(FollowerConfig("F1", ("leader", "F2"), mode="nmpcf-m", solver=settings,
+                                            estimator=estimator, sigma_range=0.0, sigma_los=0.0))
     a_true = np.array([[1.7, -4.2], [0.0, 2.5]])  # leader and the other follower, constant
     own = np.array([30.0, 0.1])
     polar = np.array([[210.0, 1.2, -3.0, 0.02], [380.0, 1.5, -1.0, 0.01]])
@@ -28,19 +32,20 @@ def test_constant_leader_acceleration_is_recovered_exactly_after_one_step() -> N
     own_tr, oth_tr = np.empty((2, 2)), np.empty((2, 2, 6))
     K.rollout(own, oth, a_true[None], out0.command[None], params, own_tr, oth_tr)
     out1 = ctl.step(Measurement(0.1, own_tr[1], oth_tr[1, :, :4], np.ones(2, bool)), 70.0, math.radians(-45))
-    np.testing.assert_allclose(out1.estimate, a_true, atol=1e-9)
+    np.testing.assert_allclose(out1.estimate, a_true, atol=tol)
     assert out1.sources == ("estimate", "estimate")
-    np.testing.assert_allclose(out1.accel_used, a_true, atol=1e-9)  # Eq. 32: held over the horizon
+    np.testing.assert_allclose(out1.accel_used, a_true, atol=tol)  # the first horizon step uses it whole
 
 
-def test_estimate_is_held_through_a_dropout() -> None:
+@pytest.mark.parametrize("estimator", ["paper", "ekf"])
+def test_estimate_is_held_through_a_dropout(estimator: str) -> None:
     settings = SolverSettings(horizon=10)
-    ctl = FollowerController(FollowerConfig("F1", ("leader",), mode="nmpcf-m", solver=settings))
+    ctl = FollowerController(FollowerConfig("F1", ("leader",), mode="nmpcf-m", solver=settings, estimator=estimator))
     own = np.array([30.0, 0.0])
     oth = np.array([[150.0, 0.5, -2.0, 0.01, 30.0, 0.3]])
     ctl.step(Measurement(0.0, own, oth[:, :4], np.array([True])), 70.0, 0.0)
-    est_before = ctl.estimator.estimate.copy()
-    out = ctl.step(Measurement(0.1, own, np.full((1, 4), np.nan), np.array([False])), 70.0, 0.0)
+    est_before = ctl.step(Measurement(0.1, own, oth[:, :4], np.array([True])), 70.0, 0.0).estimate
+    out = ctl.step(Measurement(0.2, own, np.full((1, 4), np.nan), np.array([False])), 70.0, 0.0)
     np.testing.assert_array_equal(out.estimate, est_before)
     assert np.all(np.isfinite(out.command))
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 import pytest
@@ -18,10 +19,12 @@ def paper_runs(paper: Scenario) -> dict:
     for mode in ("nmpcf", "nmpcf-m", "nmpcf-zero"):
         s = run_scenario(paper, mode)
         out[mode] = mission_metrics(paper, s.states, s.commands)
+    s = run_scenario(paper, "nmpcf-m", maneuver_tau=math.inf)  # the paper's Eq. 32: the estimate held
+    out["nmpcf-m-eq32"] = mission_metrics(paper, s.states, s.commands)
     return out
 
 
-@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m", "nmpcf-m-eq32"])
 def test_paper_scenario_meets_table_4(paper_runs: dict, mode: str) -> None:
     limits = {"I": 2.5, "II": 0.5, "III": 2.5}
     for m in paper_runs[mode]:
@@ -32,13 +35,24 @@ def test_paper_scenario_meets_table_4(paper_runs: dict, mode: str) -> None:
 
 
 def test_nmpcf_m_is_close_to_nmpcf_and_zero_assumption_is_worse(paper_runs: dict) -> None:
+    """The paper's claims (Sec. 4.1-4.2) for its own method: NMPCF-M with Eq. 32 is as good as NMPCF."""
     for name in ("I", "III"):
         full = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf"], name).items()}
-        mod = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf-m"], name).items()}
+        mod = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf-m-eq32"], name).items()}
         zero = {f: e["terminal_range_error_m"] for f, e in _mission(paper_runs["nmpcf-zero"], name).items()}
         for f in full:
             assert abs(mod[f] - full[f]) < 0.5
             assert zero[f] > 2.0 * full[f] and zero[f] > full[f] + 2.0
+
+
+def test_default_nmpcf_m_is_no_worse_than_the_papers_anywhere(paper_runs: dict) -> None:
+    """Our default (the filter's estimate decaying over the horizon, tau 10 s) against Eq. 32's held
+    estimate, ideal sensors: at most 0.2 m worse in any mission (II: +0.05, +0.14 m), better in I and III."""
+    for m_ours, m_paper in zip(paper_runs["nmpcf-m"], paper_runs["nmpcf-m-eq32"]):
+        for f, e in m_ours["followers"].items():
+            assert e["terminal_range_error_m"] <= m_paper["followers"][f]["terminal_range_error_m"] + 0.2, (m_ours["name"], f)
+    for name in ("I", "III"):
+        assert max(e["terminal_range_error_m"] for e in _mission(paper_runs["nmpcf-m"], name).values()) < 0.8
 
 
 def _mission(missions: list, name: str) -> dict:
@@ -64,22 +78,21 @@ def test_four_followers_fly_without_collision(root) -> None:
     for mode in ("nmpcf", "nmpcf-m"):
         s = run_scenario(sc, mode)
         ms = mission_metrics(sc, s.states, s.commands)
-        assert min(m["team_min_distance_m"] for m in ms) > 30.0
+        assert min(m["team_min_distance_m"] for m in ms) >= 31.0  # R_c = 30 m, penalised from 33 m
         assert max(e["terminal_range_error_m"] for m in ms for e in m["followers"].values()) < 3.0
         assert s.states[:, 1:, 2].min() > 15.0 - 1.0  # the speed envelope holds (soft, so a little slack)
 
 
-def test_robust_intents_add_margin_to_the_head_on_swap(root) -> None:
-    """Each other follower predicted on its intent and on its estimate keeps F3 and F4 further apart in
-    their head-on swap than its intent alone (measured 33.1 vs 30.4 m). Before the prediction was
-    bounded (kernels._bounded) intents alone came to 10.8 m: 68 solves ended with J = inf."""
+def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intents(root) -> None:
+    """The collision penalty acts at R_c + collision_buffer (3 m): the swap keeps >= 31 m whether the other
+    followers are predicted on their intents alone or also on their estimates (measured 33.3 m both, where
+    without the buffer it was 30.3-30.4 m on one CPU and 30.4-33.1 m on another: last-bit chaos)."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     sc = dataclasses.replace(sc, duration=110.0)  # the swap is at 100-110 s
-    seps = {}
     for robust in (False, True):
         s = run_scenario(sc, "nmpcf", robust_intents=robust)
-        seps[robust] = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
-    assert 30.0 < seps[False] < seps[True] - 1.0, seps
+        sep = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
+        assert sep >= 31.0, (robust, sep)
 
 
 @pytest.mark.parametrize("r_c", [34.0, 40.0, 50.0])
@@ -116,4 +129,4 @@ def test_collision_penalty_is_what_keeps_the_head_on_swap_apart(root) -> None:
             run = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, mu=mu))
             s = run_scenario(run, mode)
             seps[mu] = min(m["team_min_distance_m"] for m in mission_metrics(run, s.states, s.commands))
-        assert seps[0.0] < 10.0 and seps[1e4] > 30.0, (mode, seps)
+        assert seps[0.0] < 10.0 and seps[1e4] >= 31.0, (mode, seps)

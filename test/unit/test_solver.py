@@ -43,9 +43,12 @@ def test_collision_penalty_is_mu_times_violation_squared_only_inside_rc() -> Non
     tr = np.zeros((n + 1, 2, 6))
     tr[:, 0, 0] = 70.0  # leader on the slot: terminal cost 0
     tr[:, 1, 0] = [25.0, 40.0, 29.0, 30.0, 10.0]  # other follower: inside at i=2 (1 m) and i=4 (20 m)
-    assert K.cost_of(u, tr, p) == pytest.approx(7.0 * (1.0 ** 2 + 20.0 ** 2))  # i=0 excluded, 30.0 is not inside
+    rc = np.full(2, 30.0)
+    assert K.cost_of(u, tr, p, rc) == pytest.approx(7.0 * (1.0 ** 2 + 20.0 ** 2))  # i=0 excluded, 30.0 is not inside
     tr[:, 1, 0] = 31.0
-    assert K.cost_of(u, tr, p) == 0.0
+    assert K.cost_of(u, tr, p, rc) == 0.0
+    rc[1] = 33.0  # a track's own margin widens its radius only
+    assert K.cost_of(u, tr, p, rc) == pytest.approx(7.0 * 4 * 2.0 ** 2)  # states 1..4
 
 
 def test_collision_penalty_keeps_prediction_outside_rc() -> None:

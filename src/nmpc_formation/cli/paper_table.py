@@ -1,8 +1,14 @@
-"""``python -m nmpc_formation.cli.paper_table``: Table 4 as Markdown, ours beside the paper's, all modes."""
+"""``python -m nmpc_formation.cli.paper_table``: Table 4 as Markdown, ours beside the paper's, all modes.
+
+Besides our default NMPCF-M (tracking filter, estimate decaying over the horizon), the row
+``nmpcf-m (Eq. 32)`` holds the estimate constant over the horizon as the paper does; with ideal
+sensors its filter gives Eq. 29-30's estimate (to 1e-3 m/s^2), so that row is the paper's method.
+"""
 
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 
 from ..core.metrics import mission_metrics
@@ -20,8 +26,11 @@ def main(argv: list[str] | None = None) -> int:
     print("| mode | follower | abs(rho-rho_d) I (m) | II | III | paper I | II | III | min dist I (m) | II | III "
           "| paper I | II | III | slot error I (m) | II | III |")
     print("|---|---|" + "---|" * 15)
-    for mode in ("nmpcf", "nmpcf-m", "nmpcf-zero"):
-        s = run_scenario(sc, mode)
+    rows: list[tuple[str, str, dict[str, object]]] = [
+        ("nmpcf", "nmpcf", {}), ("nmpcf-m", "nmpcf-m", {}), ("nmpcf-m (Eq. 32)", "nmpcf-m", {"maneuver_tau": math.inf}),
+        ("nmpcf-zero", "nmpcf-zero", {})]
+    for label, mode, options in rows:
+        s = run_scenario(sc, mode, **options)
         ms = mission_metrics(sc, s.states, s.commands)
         ref = sc.reference.get(mode, {})
         for f in sc.followers:
@@ -33,7 +42,7 @@ def main(argv: list[str] | None = None) -> int:
 
             cells = (ours("terminal_range_error_m") + paper("terminal_distance_m") + ours("min_distance_m")
                      + paper("min_distance_m") + ours("terminal_slot_error_m"))
-            print(f"| {mode} | {f.name} | " + " | ".join(cells) + " |")
+            print(f"| {label} | {f.name} | " + " | ".join(cells) + " |")
     return 0
 
 

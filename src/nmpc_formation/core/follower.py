@@ -4,8 +4,10 @@ This is the whole onboard logic, shared by the in-process simulator and the ROS 
 the two fly the same numbers. Information modes (paper Sec. 2-4):
 
 * ``nmpcf``: the others' acceleration over the horizon comes from their intents (radio).
-* ``nmpcf-m``: no radio; the acceleration is estimated from the prediction error (Eq. 29-31) and
-  held over the horizon (Eq. 32), for the leader and the other followers alike.
+* ``nmpcf-m``: no radio; the acceleration is estimated from the measurements, for the leader and the
+  other followers alike: by default by the tracking filter of ``core.tracker`` (which reproduces
+  Eq. 29-31 with ideal sensors), or by Eq. 29-31 as printed (``estimator='paper'``); over the horizon
+  it is held (Eq. 32) or decays with the manoeuvre time constant ``maneuver_tau``.
 * ``nmpcf-zero``: no radio and the others' acceleration is assumed zero (Sec. 4.1).
 * ``auto``: an intent when one is fresh, the estimate otherwise (per vehicle, every step).
 """
@@ -22,6 +24,7 @@ from numpy.typing import NDArray
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
+from .tracker import PolarTracker, TrackerSettings
 
 __all__ = ["Mode", "MODES", "Intent", "Measurement", "FollowerConfig", "FollowerOutput", "FollowerController",
            "align_intent"]
@@ -31,6 +34,8 @@ _FAR_AWAY = np.array([1.0e6, 0.0, 0.0, 0.0, 30.0, 0.0])
 
 Mode = Literal["nmpcf", "nmpcf-m", "nmpcf-zero", "auto"]
 MODES: tuple[str, ...] = ("nmpcf", "nmpcf-m", "nmpcf-zero", "auto")
+Estimator = Literal["ekf", "paper"]
+ESTIMATORS: tuple[str, ...] = ("ekf", "paper")
 
 
 @dataclass(frozen=True)
@@ -74,8 +79,17 @@ class FollowerConfig:
     """Range noise the rate filter assumes [m] (rates='estimated')."""
     sigma_los: float = math.radians(0.5)
     """LOS noise the rate filter assumes [rad] (rates='estimated')."""
+    estimator: Estimator = "ekf"
+    """'ekf': the tracking filter (core.tracker); 'paper': Eq. 29-31 as printed, with the rate filter
+    ``RateEstimator`` when rates are not measured."""
     estimator_gain: float = 1.0
-    """Gain of the acceleration estimate (1: the paper's Eq. 30; < 1 low-pass for noisy sensors)."""
+    """Gain of the 'paper' estimate (1: Eq. 30; < 1 low-pass for noisy sensors)."""
+    jerk_psd: float = 1.0
+    """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5]."""
+    maneuver_tau: float = 10.0
+    """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32)."""
+    margin_sigmas: float = 3.0
+    """'ekf': the collision radius around each vehicle grows by this many sigma of its position estimate."""
     accel_limit: float = 3.0 * 9.81
     """Largest acceleration magnitude an estimate or intent may claim [m/s^2]."""
     robust_intents: bool = True
@@ -103,6 +117,10 @@ class FollowerOutput:
     """Vehicles unmeasured for longer than the lost timeout (or never measured)."""
     leader_lost: bool = False
     """True while the follower is in its safe behaviour (no leader measurement)."""
+    position_sigma: NDArray[np.float64] | None = None
+    """(M,) 1-sigma of each other vehicle's estimated position [m] ('ekf'; None for 'paper')."""
+    margin: NDArray[np.float64] | None = None
+    """(M,) extra collision radius used for each other vehicle this step [m]."""
 
 
 class FollowerController:
@@ -113,11 +131,27 @@ class FollowerController:
         s = config.solver
         self.solver = NmpcSolver(s)
         m = len(config.others)
+        if config.estimator not in ESTIMATORS:
+            msg = f"estimator {config.estimator!r}: must be one of {', '.join(ESTIMATORS)}"
+            raise ValueError(msg)
+        if not config.maneuver_tau > 0 or not config.margin_sigmas >= 0:
+            msg = (f"maneuver_tau {config.maneuver_tau!r} s must be > 0 and margin_sigmas "
+                   f"{config.margin_sigmas!r} >= 0")
+            raise ValueError(msg)
+        self.tracker: PolarTracker | None = None
+        if config.estimator == "ekf":
+            measured = config.rates == "measured"
+            self.tracker = PolarTracker(m, TrackerSettings(
+                dt=s.dt, sigma_range=config.sigma_range, sigma_los=config.sigma_los, rates_measured=measured,
+                jerk_psd=config.jerk_psd, v_min=s.v_min, rho_min=s.rho_min))
         self.estimator = AccelEstimator(m, s.dt, config.accel_limit, config.estimator_gain)
         self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if config.rates == "estimated" else None
         self._last_pred = np.tile(_FAR_AWAY, (m, 1))  # (M, 6) dead-reckoned states for step k+1
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
+        self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
+        phi = 0.0 if math.isinf(config.maneuver_tau) else s.dt / config.maneuver_tau
+        self._decay = np.exp(-phi * np.arange(s.horizon))[:, None]  # (N, 1) estimate's share at step i
 
     def _initial_states(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
         """(M, 6) prediction initial states, which rows were measured, which vehicles are lost."""
@@ -134,13 +168,40 @@ class FollowerController:
         init[lost] = _FAR_AWAY  # out of every collision term
         return init, valid, lost
 
+    def _track(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_],
+                                                  NDArray[np.float64], NDArray[np.float64]]:
+        """'ekf': (M, 6) initial states, rows measured (and not gated), lost vehicles, (M, 2) estimate,
+        (M,) position sigma [m]."""
+        assert self.tracker is not None
+        tr, dt = self.tracker, self.config.solver.dt
+        polar = np.array(meas.polar, dtype=np.float64)
+        valid = np.array(meas.valid, dtype=bool) & np.all(np.isfinite(polar[:, :tr.dim_z]), axis=1)
+        if self._prev is not None:
+            t0, v0, g0, u0 = self._prev
+            steps = int(min(max(round((meas.t - t0) / dt), 1), 100))
+            tr.predict(v0, g0, u0, steps)
+        used = tr.update(polar, valid)
+        self._last_seen[used] = meas.t
+        lost = meas.t - self._last_seen > self.config.lost_timeout + 1e-9
+        tr.drop(lost)
+        est = tr.polar()
+        ok = tr.active
+        motion = other_motion_from_polar(float(meas.own[0]), float(meas.own[1]), np.where(ok[:, None], est, 1.0))
+        init = np.where(ok[:, None], np.concatenate([np.where(ok[:, None], est, 1.0), motion], axis=1), _FAR_AWAY)
+        sigma = np.where(ok, tr.position_sigma(), 0.0)
+        return init, used, ~ok, tr.accel(), sigma
+
     def step(self, meas: Measurement, rho_d: float, theta_d: float,
              intents: dict[str, Intent] | None = None) -> FollowerOutput:
         """Solve NMPCF at time meas.t for the slot (rho_d [m], theta_d [rad]); intents by vehicle name."""
         cfg = self.config
         n = cfg.solver.horizon
-        init, valid, lost = self._initial_states(meas)
-        estimate = self.estimator.update(init[:, :4], valid)
+        sigma: NDArray[np.float64] | None = None
+        if self.tracker is not None:
+            init, valid, lost, estimate, sigma = self._track(meas)
+        else:
+            init, valid, lost = self._initial_states(meas)
+            estimate = self.estimator.update(init[:, :4], valid)
         accel = np.zeros((n, len(cfg.others), 2))
         sources = []
         intents = intents or {}
@@ -152,26 +213,31 @@ class FollowerController:
             elif cfg.mode in ("nmpcf", "nmpcf-zero"):  # NMPCF without its intent assumes zero (Sec. 4.1)
                 sources.append("zero")
             else:
-                accel[:, j] = estimate[j]
+                accel[:, j] = estimate[j] * self._decay
                 sources.append("estimate")
         own = np.asarray(meas.own, dtype=np.float64)
         accel[:, lost] = 0.0
         m = len(cfg.others)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost[j]]
         others, acc_all = init, accel
+        margin = np.zeros(m) if sigma is None else cfg.margin_sigmas * sigma
         if shadow:  # the same follower once more, flying on as its estimate says: robust to its replanning
             others = np.concatenate([init, init[shadow]])
-            acc_all = np.concatenate([accel, np.broadcast_to(estimate[shadow], (n, len(shadow), 2))], axis=1)
+            acc_all = np.concatenate([accel, estimate[shadow][None] * self._decay[:, :, None]], axis=1)
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
-                                           track=not bool(lost[0])))
+                                           track=not bool(lost[0]),
+                                           margin=np.concatenate([margin, margin[shadow]])))
         pred_next = result.other_states[1, :m]
-        self.estimator.record_prediction(init, pred_next, accel[0], valid)
-        self._last_pred = np.where(lost[:, None], _FAR_AWAY, pred_next)
+        if self.tracker is None:
+            self.estimator.record_prediction(init, pred_next, accel[0], valid)
+            self._last_pred = np.where(lost[:, None], _FAR_AWAY, pred_next)
         cmd = result.inputs[0].copy()
+        self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
         g = float(own[1])
         self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
                                       cmd[0] * math.sin(g) + cmd[1] * math.cos(g)])
         return FollowerOutput(command=cmd, intent=Intent(meas.t, cfg.solver.dt, result.inputs.copy()),
                               result=result, accel_used=accel[0].copy(), sources=tuple(sources),
                               estimate=estimate.copy(),
-                              lost=tuple(n for n, gone in zip(cfg.others, lost) if gone), leader_lost=bool(lost[0]))
+                              lost=tuple(n for n, gone in zip(cfg.others, lost) if gone), leader_lost=bool(lost[0]),
+                              position_sigma=sigma, margin=margin)

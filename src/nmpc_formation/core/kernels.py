@@ -9,7 +9,8 @@ Prediction state, per follower (the paper's Eq. 8 plus the extra states Eq. 8 ne
   the horizon [m/s^2] (intent, estimate held constant, or zero).
 * ``u`` shape (N, 2): the follower's tangential/normal acceleration [m/s^2].
 
-``params`` is a float64 vector, indices given by the ``P_*`` constants below. Beyond the paper, the
+``params`` is a float64 vector, indices given by the ``P_*`` constants below; ``rc`` shape (M,) is the
+collision radius penalised around each other vehicle [m] (R_c plus that track's safety margin). Beyond the paper, the
 solver also keeps the follower's own speed inside an envelope [V_lo, V_hi] by a penalty of the
 same form as the collision terms (a point mass would otherwise brake through zero speed).
 Every function here is pure and allocation-light; the Python API lives in ``solver.py``.
@@ -123,20 +124,19 @@ def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
 
 
 @njit(cache=_CACHE)
-def cost_of(u, oth_tr, params) -> float:
+def cost_of(u, oth_tr, params, rc) -> float:
     """J of Eq. 19 for a rolled-out trajectory: terminal cost + control cost + collision penalty."""
     n = u.shape[0]
     m_count = oth_tr.shape[1]
     r1 = params[P_R1]
     r2 = params[P_R2]
     mu = params[P_MU]
-    rc = params[P_RC]
     j = 0.0
     for i in range(n):
         j += 0.5 * (r1 * u[i, 0] * u[i, 0] + r2 * u[i, 1] * u[i, 1])
     for i in range(1, n + 1):
         for m in range(m_count):
-            s = rc - oth_tr[i, m, 0]
+            s = rc[m] - oth_tr[i, m, 0]
             if s > 0.0:
                 j += mu * s * s
     e_rho = params[P_RHO_D] - oth_tr[n, 0, 0]
@@ -173,13 +173,13 @@ def _speed_cost_grad(v, params) -> float:
 
 
 @njit(cache=_CACHE)
-def total_cost(u, own_tr, oth_tr, params) -> float:
+def total_cost(u, own_tr, oth_tr, params, rc) -> float:
     """Everything the solver minimises: Eq. 19 plus the speed envelope."""
-    return cost_of(u, oth_tr, params) + speed_cost(own_tr, params)
+    return cost_of(u, oth_tr, params, rc) + speed_cost(own_tr, params)
 
 
 @njit(cache=_CACHE)
-def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
+def gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
     """Adjoint gradient dJ/du (Eq. 25-28) into grad (N,2); lam_* are (2,) and (M,6) work arrays."""
     n = u.shape[0]
     m_count = oth_tr.shape[1]
@@ -187,7 +187,6 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
     vmin = params[P_VMIN]
     rhomin = params[P_RHOMIN]
     mu = params[P_MU]
-    rc = params[P_RC]
     # Terminal multiplier, Eq. 25 (plus the collision penalty at the terminal state).
     for m in range(m_count):
         for s in range(6):
@@ -200,7 +199,7 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
     lam_oth[0, 1] = params[P_W_THETA] * e_th
     lam_oth[0, 5] = -params[P_W_THETA] * e_th
     for m in range(m_count):
-        s = rc - oth_tr[n, m, 0]
+        s = rc[m] - oth_tr[n, m, 0]
         if s > 0.0:
             lam_oth[m, 0] += -2.0 * mu * s
     # Backward sweep, Eq. 26; lam currently holds lambda(i+1).
@@ -244,8 +243,8 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
             # a component of x(i+1) held at its bound by the rollout does not depend on x(i), u(i)
             f3 = rho * ld * ld + at * ca - an * sa - u1 * cb + u2 * sb
             _, _, _, c0, c2, c3 = _bounded(rho + dt * rd, rd + dt * f3, ld + dt * num / rr, vf, vm, rhomin)
-            if c0:
-                l0 = 0.0
+            # rho held at rho_min keeps its derivative (straight through): with it zeroed, a prediction
+            # through us gave no gradient towards a way out, and the solve stopped inside the radius
             if c2:
                 l2 = 0.0
             if c3:
@@ -277,7 +276,7 @@ def gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth):
             g2 += dt * (l2 * sb + l3 * (-cb / rr))
             # collision penalty at x(i), i >= 1 (x(0) does not depend on u)
             if i >= 1:
-                s = rc - rho
+                s = rc[m] - rho
                 if s > 0.0:
                     lam_oth[m, 0] += -2.0 * mu * s
         if i >= 1:
@@ -301,7 +300,7 @@ def _project(u, umax):
 
 
 @njit(cache=_CACHE)
-def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_tr, oth_tr):
+def solve_kernel(own0, oth0, acc, u, params, rc, method, tol, max_iter, step0, own_tr, oth_tr):
     """Minimise J over u (N,2) in place from the warm start u; returns (J, iterations, status, final step).
 
     ``method`` METHOD_GRADIENT is the paper's loop (step Delta kept, halved when J would grow);
@@ -321,8 +320,8 @@ def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_t
     oth_try = np.empty_like(oth_tr)
     _project(u, umax)
     rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
-    j = total_cost(u, own_tr, oth_tr, params)
-    gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
+    j = total_cost(u, own_tr, oth_tr, params, rc)
+    gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth)
     step = step0
     status = STATUS_MAX_ITER
     it = 0
@@ -335,7 +334,7 @@ def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_t
                 u_try[i, 1] = u[i, 1] - step * grad[i, 1]
             _project(u_try, umax)
             rollout(own0, oth0, acc, u_try, params, own_try, oth_try)
-            j_try = total_cost(u_try, own_try, oth_try, params)
+            j_try = total_cost(u_try, own_try, oth_try, params, rc)
             if j_try < j:
                 accepted = True
                 break
@@ -350,7 +349,7 @@ def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_t
         own_tr[:, :] = own_try
         oth_tr[:, :, :] = oth_try
         j = j_try
-        gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
+        gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth)
         if dj <= tol * (1.0 + abs(j)):
             status = STATUS_CONVERGED
             break
@@ -371,8 +370,7 @@ def solve_kernel(own0, oth0, acc, u, params, method, tol, max_iter, step0, own_t
 
 
 @njit(cache=_CACHE)
-def cost_and_gradient(own0, oth0, acc, u, params, grad):
-    """J(u) and dJ/du (into grad) for a given u (N,2); used by tests and benchmarks."""
+def _cost_and_gradient(own0, oth0, acc, u, params, rc, grad):
     n = u.shape[0]
     m_count = oth0.shape[0]
     own_tr = np.empty((n + 1, 2))
@@ -380,6 +378,13 @@ def cost_and_gradient(own0, oth0, acc, u, params, grad):
     lam_own = np.empty(2)
     lam_oth = np.empty((m_count, 6))
     rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
-    j = total_cost(u, own_tr, oth_tr, params)
-    gradient(u, own_tr, oth_tr, acc, params, grad, lam_own, lam_oth)
+    j = total_cost(u, own_tr, oth_tr, params, rc)
+    gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth)
     return j
+
+
+def cost_and_gradient(own0, oth0, acc, u, params, grad, rc=None) -> float:
+    """J(u) and dJ/du (into grad) for a given u (N,2); ``rc`` (M,) defaults to params' R_c for every
+    vehicle. Used by tests and benchmarks."""
+    radius = np.full(oth0.shape[0], params[P_RC]) if rc is None else np.ascontiguousarray(rc, dtype=np.float64)
+    return float(_cost_and_gradient(own0, oth0, acc, u, params, radius, grad))

@@ -20,7 +20,7 @@ from .errors import ScenarioError
 from .profiles import AccelProfile, AxisProfile, Constant, DampedSine, PiecewiseConstant
 from .solver import SolverSettings
 
-__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "load_scenario", "parse_scenario", "G"]
+__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "load_scenario", "parse_scenario", "G"]
 
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
@@ -55,6 +55,22 @@ class SensorModel:
 
 
 @dataclass(frozen=True)
+class EstimatorModel:
+    """How every follower estimates the other vehicles (``estimator:`` block of a scenario)."""
+
+    kind: str = "ekf"
+    """'ekf': the tracking filter of core.tracker (the default); 'paper': Eq. 29-31 as printed."""
+    gain: float = 1.0
+    """'paper' only: share of Eq. 30's correction taken per step (1: as printed; < 1 low-pass)."""
+    jerk_psd: float = 1.0
+    """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5]."""
+    maneuver_tau: float = 10.0
+    """Decay time constant of an estimated acceleration over the horizon [s] (inf: held, Eq. 32)."""
+    margin_sigmas: float = 3.0
+    """'ekf': collision radius grows by this many sigma of each track's position estimate."""
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     duration: float
@@ -68,8 +84,8 @@ class Scenario:
     comm_failure_at: float | None = None
     """Time [s] from which no intent is delivered (None: never)."""
     truth_substeps: int = 1
-    estimator_gain: float = 1.0
-    """Gain of every follower's acceleration estimate (1: the paper's Eq. 30; < 1 for noisy sensors)."""
+    estimator: EstimatorModel = field(default_factory=EstimatorModel)
+    """How the followers estimate the others (NMPCF-M), see EstimatorModel."""
     reference: dict[str, Any] = field(default_factory=dict, compare=False)
     """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
     source: str = "<memory>"
@@ -226,6 +242,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         horizon=cn.get("horizon_steps", _int, "an integer >= 1", 50, lambda v: v >= 1),
         u_max=u_max, p0_diag=p0,  # type: ignore[arg-type]
         collision_radius=cn.get("collision_radius_m", _num, "a number >= 0 (m)", 30.0, lambda v: 0 <= v < math.inf),
+        collision_buffer=cn.get("collision_buffer_m", _num, "a number in [0, 100] (m)", 3.0, lambda v: 0 <= v <= 100),
         mu=cn.get("mu", _num, "a number >= 0", 1.0e4, lambda v: 0 <= v < math.inf),
         speed_min=cn.get("speed_min_mps", _num, "a number >= 0 (m/s)", 15.0, lambda v: 0 <= v < math.inf),
         speed_max=cn.get("speed_max_mps", _num, "a number > 0 (m/s)", 60.0, lambda v: 0 < v < math.inf),
@@ -233,10 +250,17 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         tol=cn.get("tolerance", _num, "a number > 0", 1.0e-7, lambda v: 0 < v < 1),
         max_iter=cn.get("max_iterations", _int, "an integer >= 1", 200, lambda v: v >= 1),
         method=method)
-    estimator_gain = cn.get("estimator_gain", _num, "a number in (0, 1] (1: the paper's Eq. 30)", 1.0,
-                            lambda v: 0 < v <= 1)
-    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "mu", "speed_min_mps",
-             "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method", "estimator_gain"))
+    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "collision_buffer_m", "mu",
+             "speed_min_mps", "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method"))
+    en = top.child("estimator", {})
+    estimator = EstimatorModel(
+        kind=en.get("type", str, "'ekf' (tracking filter) or 'paper' (Eq. 29-31)", "ekf", lambda v: v in ("ekf", "paper")),
+        gain=en.get("gain", _num, "a number in (0, 1] (1: the paper's Eq. 30)", 1.0, lambda v: 0 < v <= 1),
+        jerk_psd=en.get("jerk_psd_m2ps5", _num, "a number in (0, 1e4] (m^2/s^5)", 1.0, lambda v: 0 < v <= 1e4),
+        maneuver_tau=en.get("maneuver_tau_s", _num, "a number > 0 (s), .inf to hold the estimate (Eq. 32)", 10.0,
+                            lambda v: v > 0),
+        margin_sigmas=en.get("margin_sigmas", _num, "a number in [0, 10]", 3.0, lambda v: 0 <= v <= 10))
+    en.done(("type", "gain", "jerk_psd_m2ps5", "maneuver_tau_s", "margin_sigmas"))
     if abs(duration / controller.dt - round(duration / controller.dt)) > 1e-6:
         top.fail("duration_s", duration, f"a whole number of sampling times (controller.dt_s = {controller.dt})")
 
@@ -281,11 +305,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         top.fail(f"missions[{len(mn) - 1}].end_s", prev_end, f"equal to duration_s ({duration} s)")
     substeps = top.get("truth_substeps", _int, "an integer >= 1", 1, lambda v: v >= 1)
     reference = top.get("reference", dict, "a mapping mode -> mission -> follower -> metrics", {})
-    top.done(("name", "description", "duration_s", "seed", "leader", "followers", "controller", "sensors",
+    top.done(("name", "description", "duration_s", "seed", "leader", "followers", "controller", "estimator", "sensors",
               "communication", "missions", "truth_substeps", "reference"))
     return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                     missions=tuple(missions), controller=controller, sensors=sensors, seed=seed,
-                    comm_failure_at=failure, truth_substeps=substeps, estimator_gain=estimator_gain,
+                    comm_failure_at=failure, truth_substeps=substeps, estimator=estimator,
                     reference=reference, source=source)
 
 

@@ -50,14 +50,19 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
     if mode not in MODES:
         msg = f"mode {mode!r}: must be one of {', '.join(MODES)}"
         raise ValueError(msg)
+    est = sc.estimator
     out = []
     for f in sc.followers:
         others = tuple(n for n in sc.names if n != f.name)
+        paper = est.kind == "paper"  # the paper's rate filter needs a floor under an ideal sensor; the EKF does not
+        settings: dict[str, object] = {
+            "estimator": est.kind, "estimator_gain": est.gain, "jerk_psd": est.jerk_psd,
+            "maneuver_tau": est.maneuver_tau, "margin_sigmas": est.margin_sigmas,
+            "sigma_range": max(sc.sensors.range_noise, 0.1) if paper else sc.sensors.range_noise,
+            "sigma_los": max(sc.sensors.los_noise, math.radians(0.05)) if paper else sc.sensors.los_noise}
         cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
                              rates=sc.sensors.rates,  # type: ignore[arg-type]
-                             sigma_range=max(sc.sensors.range_noise, 0.1),
-                             sigma_los=max(sc.sensors.los_noise, math.radians(0.05)),
-                             **{"estimator_gain": sc.estimator_gain, **options})  # type: ignore[arg-type]
+                             **{**settings, **options})  # type: ignore[arg-type]
         out.append(FollowerController(cfg))
     return out
 

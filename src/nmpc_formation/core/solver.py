@@ -32,7 +32,10 @@ class SolverSettings:
     p0_diag: tuple[float, float] = (1.0, 5000.0)
     """Terminal weight P0 = rho_d * diag(p0_diag) (Table 3)."""
     collision_radius: float = 30.0
-    """R_c [m] (Eq. 18)."""
+    """R_c [m] (Eq. 18): the closed loop must never come closer than this."""
+    collision_buffer: float = 3.0
+    """Extra radius the penalty acts at beyond R_c [m] (ours): the penalty is soft, so a vehicle pressed by
+    it settles a little inside the radius it penalises; the buffer keeps that inside the buffer, not R_c."""
     mu: float = 1.0e4
     """Collision penalty weight mu_j (Eq. 19), the same for every vehicle [1/m^2 cost units]."""
     tol: float = 1.0e-7
@@ -60,6 +63,7 @@ class SolverSettings:
             (all(w >= 0 for w in self.p0_diag) and len(self.p0_diag) == 2, "p0_diag", self.p0_diag,
              "two weights >= 0"),
             (self.collision_radius >= 0, "collision_radius", self.collision_radius, ">= 0 m"),
+            (self.collision_buffer >= 0, "collision_buffer", self.collision_buffer, ">= 0 m"),
             (self.mu >= 0, "mu", self.mu, ">= 0"),
             (0 <= self.speed_min < self.speed_max, "speed_min/speed_max", (self.speed_min, self.speed_max),
              "0 <= speed_min < speed_max (m/s)"),
@@ -90,6 +94,20 @@ class Problem:
     """Desired theta = gamma_L - lambda [rad] (Eq. 14)."""
     track: bool = True
     """False when the leader is lost: no terminal cost (the follower holds speed and heading, avoids others)."""
+    margin: NDArray[np.float64] | None = None
+    """(M,) extra collision radius per other vehicle [m] (its track's uncertainty), on top of R_c + buffer."""
+
+    def radii(self, settings: SolverSettings) -> NDArray[np.float64]:
+        """(M,) radius the collision penalty acts at for each other vehicle [m]."""
+        base = settings.collision_radius + settings.collision_buffer
+        m = self.others.shape[0]
+        if self.margin is None:
+            return np.full(m, base)
+        margin = np.asarray(self.margin, dtype=np.float64)
+        if margin.shape != (m,) or not np.all(np.isfinite(margin)) or np.any(margin < 0):
+            msg = f"problem margin {margin!r} must be (M={m},) finite values >= 0 m"
+            raise ValueError(msg)
+        return base + margin
 
 
 @dataclass
@@ -138,7 +156,7 @@ class NmpcSolver:
         p[K.P_R1] = r
         p[K.P_R2] = r
         p[K.P_MU] = s.mu
-        p[K.P_RC] = s.collision_radius
+        p[K.P_RC] = s.collision_radius + s.collision_buffer  # where the penalty starts, before track margins
         p[K.P_UMAX] = s.u_max
         p[K.P_VMIN] = s.v_min
         p[K.P_RHOMIN] = s.rho_min
@@ -173,18 +191,19 @@ class NmpcSolver:
             msg = f"initial input sequence shape {u.shape} must be ({n}, 2)"
             raise ValueError(msg)
         params = self.params_for(problem)
+        rc = problem.radii(s)
         own_tr = np.empty((n + 1, 2))
         oth_tr = np.empty((n + 1, oth.shape[0], 6))
         step0 = 1.0 / max(params[K.P_R1], params[K.P_R2], 1e-9)
         t0 = time.perf_counter()
-        j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, _METHODS[s.method], s.tol,
+        j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, rc, _METHODS[s.method], s.tol,
                                              s.max_iter, step0, own_tr, oth_tr)
         if status == K.STATUS_MAX_ITER and u0 is None and self._warm is not None:
             # A warm start can sit in a poor local minimum after a slot change (seen: 5.4x IPOPT's cost
             # at t = 40 s); one cold solve from u = 0, keeping the better of the two, gets out of it.
             u_cold = np.zeros((n, 2))
             own_c, oth_c = np.empty_like(own_tr), np.empty_like(oth_tr)
-            j_c, it_c, st_c, _ = K.solve_kernel(own, oth, acc, u_cold, params, _METHODS[s.method], s.tol,
+            j_c, it_c, st_c, _ = K.solve_kernel(own, oth, acc, u_cold, params, rc, _METHODS[s.method], s.tol,
                                                 s.max_iter, step0, own_c, oth_c)
             iters += it_c
             if j_c < j:

@@ -1,0 +1,103 @@
+"""The tracking filter (core.tracker): its process Jacobian, Eq. 34 with ideal sensors, gating, dropouts."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core import kernels as K
+from nmpc_formation.core.estimator import AccelEstimator
+from nmpc_formation.core.scenario import Scenario
+from nmpc_formation.core.simulator import make_followers
+from nmpc_formation.core.solver import NmpcSolver, Problem
+from nmpc_formation.core.tracker import PolarTracker, TrackerSettings, process
+from nmpc_formation.core.world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
+
+
+def test_process_jacobian_equals_finite_differences() -> None:
+    x = np.array([[180.0, 0.7, -4.0, 0.015, 1.3, -2.2], [60.0, -2.5, 3.0, -0.04, -0.5, 4.0]])
+    u = np.array([2.0, -3.0])
+    _, jac = process(x, 31.0, 0.2, u, 0.1)
+    for j in range(6):
+        h = 1e-6 * max(1.0, abs(x[0, j]))
+        xp, xm = x.copy(), x.copy()
+        xp[:, j] += h
+        xm[:, j] -= h
+        fd = (process(xp, 31.0, 0.2, u, 0.1)[0] - process(xm, 31.0, 0.2, u, 0.1)[0]) / (2 * h)
+        np.testing.assert_allclose(jac[:, :, j], fd, rtol=1e-5, atol=1e-8)
+
+
+def test_with_ideal_sensors_the_filter_gives_the_papers_estimate(paper: Scenario) -> None:
+    """The paper scenario's first 20 s in closed loop with ideal sensors: the filter's acceleration of
+    the leader and of the other follower equals Eq. 29-30 computed on the same data to 1e-3 m/s^2
+    (from the second step on; Eq. 31 gives 0 at the first)."""
+    truth = TeamTruth.from_scenario(paper)
+    leader = LeaderGuidance(paper.leader_profile, paper.controller.dt, paper.controller.horizon)
+    sensors = SensorEmulator(paper.sensors, 0)
+    ctls = make_followers(paper, "nmpcf-m")
+    assert all(c.tracker is not None for c in ctls)  # the default
+    dt = paper.controller.dt
+    refs = [AccelEstimator(2, dt, 3.0 * 9.81) for _ in ctls]
+    worst = 0.0
+    for k in range(200):
+        t = truth.t
+        cmd = [leader.command(t)]
+        for c, ref, meas in zip(ctls, refs, sensors.measure_all(t, canonical_states(truth.states))):
+            out = c.step(meas, *paper.mission_at(t).slots[c.config.name])
+            init = np.concatenate([meas.polar, out.result.other_states[0, :, 4:]], axis=1)
+            paper_estimate = ref.update(init[:, :4], meas.valid)
+            if k >= 1:
+                worst = max(worst, float(np.abs(out.estimate - paper_estimate).max()))
+            # Eq. 29's x+(k+1): the model's one step with the estimate and the command applied
+            p = NmpcSolver(c.config.solver).params_for(Problem(meas.own, init, np.zeros((1, 2, 2)), 70.0, 0.0))
+            own_tr, oth_tr = np.empty((2, 2)), np.empty((2, 2, 6))
+            K.rollout(meas.own, init, paper_estimate[None], out.command[None], p, own_tr, oth_tr)
+            ref.record_prediction(init, oth_tr[1], paper_estimate, meas.valid)
+            cmd.append(out.command)
+        truth.step(np.array(cmd))
+    print(f"worst difference {worst:.2e} m/s^2")
+    assert worst < 1e-3, worst
+
+
+def _tracker(**kw: float) -> PolarTracker:
+    return PolarTracker(1, TrackerSettings(dt=0.1, sigma_range=1.0, sigma_los=math.radians(0.5), **kw))
+
+
+def test_an_outlier_is_refused_counted_and_leaves_the_track_alone() -> None:
+    tr = _tracker()
+    z = np.array([[200.0, 0.3, np.nan, np.nan]])
+    rng = np.random.default_rng(0)
+    for _ in range(50):  # a vehicle holding station at 200 m
+        tr.predict(30.0, 0.0, np.zeros(2))
+        zn = z.copy()
+        zn[0, 0] += rng.normal(0.0, 1.0)
+        zn[0, 1] += rng.normal(0.0, math.radians(0.5))
+        assert tr.update(zn, np.array([True]))[0]
+    before = tr.x.copy()
+    tr.predict(30.0, 0.0, np.zeros(2))
+    predicted = tr.x.copy()
+    used = tr.update(np.array([[260.0, 0.3, np.nan, np.nan]]), np.array([True]))  # 60 m off: 60 sigma
+    assert not used[0] and tr.refused[0] == 1 and tr.restarts[0] == 0
+    np.testing.assert_array_equal(tr.x, predicted)  # the track is only predicted
+    assert abs(tr.x[0, 0] - before[0, 0]) < 1.0
+    for _ in range(4):  # the same far range four more times: the vehicle really is there
+        tr.predict(30.0, 0.0, np.zeros(2))
+        tr.update(np.array([[260.0, 0.3, np.nan, np.nan]]), np.array([True]))
+    assert tr.refused[0] == 5 and tr.restarts[0] == 1
+    assert tr.x[0, 0] == pytest.approx(260.0)
+
+
+def test_a_dropout_is_bridged_by_prediction_and_widens_the_position_sigma() -> None:
+    tr = _tracker()
+    for k in range(30):
+        tr.predict(30.0, 0.0, np.zeros(2))
+        tr.update(np.array([[150.0 - 2.0 * 0.1 * k, 0.2, np.nan, np.nan]]), np.array([True]))
+    sigma0 = float(tr.position_sigma()[0])
+    rho0 = float(tr.x[0, 0])
+    for _ in range(5):  # half a second without a measurement
+        tr.predict(30.0, 0.0, np.zeros(2))
+        tr.update(np.full((1, 4), np.nan), np.array([False]))
+    assert tr.position_sigma()[0] > 1.5 * sigma0
+    assert tr.x[0, 0] == pytest.approx(rho0 - 1.0, abs=0.5)  # closing at 2 m/s, dead reckoned
