@@ -52,6 +52,8 @@ class SensorModel:
     """Probability that one measurement (one follower, one other vehicle, one step) is lost."""
     rates: str = "measured"
     """'measured': rho_dot, lambda_dot come from the sensor (ideal); 'estimated': onboard filter."""
+    max_range: float = 10000.0
+    """Sensor range [m]: a vehicle measured beyond it is not measured at all (a dropout)."""
 
 
 @dataclass(frozen=True)
@@ -245,8 +247,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         range_noise=sn.get("range_noise_m", _num, "a number >= 0 (m)", 0.0, lambda v: 0 <= v < math.inf),
         los_noise=math.radians(sn.get("los_noise_deg", _num, "a number >= 0 (deg)", 0.0, lambda v: 0 <= v < 180)),
         dropout=sn.get("dropout_probability", _num, "a number in [0, 1)", 0.0, lambda v: 0 <= v < 1),
-        rates=sn.get("rates", str, "'measured' or 'estimated'", "measured", lambda v: v in ("measured", "estimated")))
-    sn.done(("range_noise_m", "los_noise_deg", "dropout_probability", "rates"))
+        rates=sn.get("rates", str, "'measured' or 'estimated'", "measured", lambda v: v in ("measured", "estimated")),
+        max_range=sn.get("max_range_m", _num, "a number > 0 (m)", 10000.0, lambda v: 0 < v < math.inf))
+    sn.done(("range_noise_m", "los_noise_deg", "dropout_probability", "rates", "max_range_m"))
 
     comm = top.child("communication", {})
     failure = comm.get("failure_at_s", lambda v: None if v is None else _num(v), "a time >= 0 (s) or null", None,

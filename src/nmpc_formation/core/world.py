@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from .dynamics import relative_polar, rk4_step
 from .follower import Intent, Measurement
+from .measurement_check import wrap_angle
 from .profiles import AccelProfile
 from .scenario import Scenario, SensorModel
 
@@ -81,7 +82,10 @@ class SensorEmulator:
     """Passive measurements of every other vehicle for every follower, with the scenario's noise.
 
     Random numbers are drawn in a fixed order per step (followers in order; per follower M range
-    noises, M LOS noises, M dropout draws), so a seed fixes the whole sequence.
+    noises, M LOS noises, M dropout draws), so a seed fixes the whole sequence; the draws are made for
+    every row, also for a vehicle that is not measured. As a sensor does it, the noisy LOS is an angle
+    in (-pi, pi], and a vehicle whose measured range is beyond ``model.max_range`` (or not > 0) is not
+    measured (valid False, NaN), like a dropout.
     """
 
     def __init__(self, model: SensorModel, seed: int) -> None:
@@ -100,8 +104,8 @@ class SensorEmulator:
             nl = self.rng.standard_normal(m)
             drop = self.rng.random(m)
             polar[:, 0] += self.model.range_noise * nr
-            polar[:, 1] += self.model.los_noise * nl
-            valid = drop >= self.model.dropout
+            polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
+            valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
             if self.model.rates == "estimated":
                 polar[:, 2:] = np.nan
             polar[~valid] = np.nan

@@ -1,0 +1,181 @@
+"""Sensing as a sensor does it (issue 9, item 4): the emulator's LOS is an angle in (-pi, pi], a vehicle
+beyond the sensor's range is not measured, and a follower refuses one implausible row, not the message."""
+
+from __future__ import annotations
+
+import copy
+import math
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.errors import ScenarioError
+from nmpc_formation.core.measurement_check import REASONS, check_polar, describe_row, wrap_angle
+from nmpc_formation.core.scenario import SensorModel, load_scenario, parse_scenario
+from nmpc_formation.core.world import SensorEmulator
+
+PI = math.pi
+
+
+# --- wrapping -------------------------------------------------------------------------------------------
+
+def test_wrap_angle_maps_into_minus_pi_pi_and_keeps_inside_values_bit_for_bit() -> None:
+    inside = np.array([0.0, 1.0, -1.0, PI, -PI, 3.14159, -3.14159, np.nextafter(PI, 0.0)])
+    np.testing.assert_array_equal(wrap_angle(inside), inside)
+    outside = np.array([3.15657, -3.16085, 2 * PI, -2 * PI, 3 * PI, 7.0, -7.0, 1e3, np.nextafter(PI, 4.0)])
+    w = wrap_angle(outside)
+    assert np.all(w > -PI) and np.all(w <= PI)
+    np.testing.assert_allclose(np.cos(w), np.cos(outside), atol=1e-9)
+    np.testing.assert_allclose(np.sin(w), np.sin(outside), atol=1e-9)
+    assert w[0] == pytest.approx(3.15657 - 2 * PI, abs=1e-12)
+    assert w[1] == pytest.approx(-3.16085 + 2 * PI, abs=1e-12)
+    assert w[2] == pytest.approx(0.0, abs=1e-12) and w[4] == pytest.approx(PI, abs=1e-12)
+
+
+def _behind(n: int = 2) -> np.ndarray:
+    """Follower 1 flies at the origin heading +x; the leader and follower 2 are right behind it (LOS = pi)."""
+    st = np.zeros((n + 1, 4))
+    st[:, 2] = 30.0
+    st[0, :2] = (-100.0, 0.0)
+    st[1, :2] = (0.0, 0.0)
+    if n >= 2:
+        st[2, :2] = (-300.0, 1e-9)
+    return st
+
+
+def test_noisy_los_is_wrapped_into_minus_pi_pi() -> None:
+    """The true LOS is pi: with 0.5 deg noise about half the draws would land beyond pi unwrapped."""
+    em = SensorEmulator(SensorModel(range_noise=1.0, los_noise=math.radians(0.5)), seed=0)
+    lam = np.concatenate([em.measure_all(0.1 * k, _behind())[0].polar[:, 1] for k in range(200)])
+    assert np.all(lam > -PI) and np.all(lam <= PI)
+    near_minus = (lam < 0).mean()
+    assert 0.3 < near_minus < 0.7  # the ones that crossed pi come back as ~ -pi, not as 3.15
+    err = np.angle(np.exp(1j * (lam - PI)))
+    assert np.abs(err).max() < math.radians(3.0)
+
+
+def test_noise_draws_are_as_before_for_every_row_every_step() -> None:
+    """Seeds give the same noise as before the sensor range: M range, M LOS, M dropout draws per follower,
+    also for rows that end up not measured; an in-range LOS is the old float bit for bit."""
+    model = SensorModel(range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, max_range=250.0)
+    em = SensorEmulator(model, seed=7)
+    rng = np.random.default_rng(7)
+    from nmpc_formation.core.dynamics import relative_polar
+    states = _behind()
+    states[0, :2] = (100.0, 20.0)  # leader ahead: LOS far from pi
+    for k in range(5):
+        out = em.measure_all(0.1 * k, states)
+        for f, meas in zip((1, 2), out):
+            others = [j for j in range(3) if j != f]
+            truth = relative_polar(states[f], states[others])
+            nr, nl, drop = rng.standard_normal(2), rng.standard_normal(2), rng.random(2)
+            rho = truth[:, 0] + model.range_noise * nr
+            lam = truth[:, 1] + model.los_noise * nl
+            want_valid = (drop >= model.dropout) & (rho <= model.max_range)
+            np.testing.assert_array_equal(meas.valid, want_valid)
+            np.testing.assert_array_equal(meas.polar[want_valid, 0], rho[want_valid])
+            np.testing.assert_array_equal(meas.polar[want_valid, 1], lam[want_valid])
+            assert np.isnan(meas.polar[~want_valid]).all()
+        assert not out[0].valid[1] and not out[1].valid[1]  # F1 <-> F2 are 300 m apart: beyond 250 m
+
+
+def test_a_vehicle_beyond_the_sensor_range_is_not_measured_the_others_are() -> None:
+    st = _behind()
+    st[2, :2] = (0.0, 12000.0)  # follower 2 is 12 km away from follower 1
+    em = SensorEmulator(SensorModel(), seed=0)  # default range 10 km
+    f1, f2 = em.measure_all(0.0, st)
+    assert f1.valid.tolist() == [True, False] and np.isnan(f1.polar[1]).all()
+    assert f1.polar[0, 0] == pytest.approx(100.0)
+    assert f2.valid.tolist() == [False, False]  # the leader is 12 km from follower 2 as well
+    em = SensorEmulator(SensorModel(max_range=20000.0), seed=0)
+    assert em.measure_all(0.0, st)[0].valid.all()
+
+
+# --- the scenario key -----------------------------------------------------------------------------------
+
+def _raw(paper_path: str = "config/scenarios/paper.yaml") -> dict:
+    import yaml
+    from pathlib import Path
+    root = Path(__file__).resolve().parents[2]
+    return yaml.safe_load((root / paper_path).read_text(encoding="utf-8"))
+
+
+def test_sensor_range_key_default_and_value() -> None:
+    assert parse_scenario(_raw()).sensors.max_range == 10000.0
+    d = _raw()
+    d["sensors"] = {**(d.get("sensors") or {}), "max_range_m": 2500}
+    assert parse_scenario(d).sensors.max_range == 2500.0
+
+
+@pytest.mark.parametrize("value", [0, -1.0, ".inf", "far", True, None])
+def test_sensor_range_key_refused_naming_key_value_and_allowed(value: object) -> None:
+    d = copy.deepcopy(_raw())
+    d["sensors"] = {**(d.get("sensors") or {}), "max_range_m": math.inf if value == ".inf" else value}
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(d, "x.yaml")
+    msg = str(err.value)
+    assert "\n" not in msg
+    assert "key 'sensors.max_range_m'" in msg and "must be a number > 0 (m)" in msg
+
+
+def test_paper_noisy_keeps_the_default_range() -> None:
+    from pathlib import Path
+    sc = load_scenario(Path(__file__).resolve().parents[2] / "config" / "scenarios" / "paper_noisy.yaml")
+    assert sc.sensors.max_range == 10000.0
+
+
+# --- the per-row check ----------------------------------------------------------------------------------
+
+def _rows() -> np.ndarray:
+    return np.array([[100.0, 0.5, -1.0, 0.01],
+                     [300.0, -3.0, 0.5, 0.001],
+                     [np.nan, np.nan, np.nan, np.nan],  # a dropout
+                     [50.0, PI, np.nan, np.nan]])  # rates not measured; LOS exactly pi is inside
+
+
+def test_plausible_rows_are_used_and_a_dropout_is_not_measured() -> None:
+    c = check_polar(_rows(), max_range=10000.0)
+    assert c.valid.tolist() == [True, True, False, True]
+    assert c.reasons == ("", "", "", "")
+    assert c.refused == []
+
+
+@pytest.mark.parametrize(("row", "reason"), [
+    ([100.0, 3.15657, 0.0, 0.0], "los_beyond_pi"),
+    ([100.0, -3.2, 0.0, 0.0], "los_beyond_pi"),
+    ([10000.5, 0.1, 0.0, 0.0], "range_beyond_max"),
+    ([0.0, 0.1, 0.0, 0.0], "range_not_positive"),
+    ([-5.0, 0.1, 0.0, 0.0], "range_not_positive"),
+    ([np.inf, 0.1, 0.0, 0.0], "not_finite"),
+    ([100.0, -np.inf, 0.0, 0.0], "not_finite"),
+    ([100.0, np.nan, 0.0, 0.0], "half_measured"),
+    ([np.nan, 0.1, 0.0, 0.0], "half_measured"),
+    ([100.0, 0.1, np.inf, 0.0], "rate_not_finite"),
+    ([-5.0, 7.0, 0.0, 0.0], "range_not_positive"),  # the first rule broken names it
+])
+def test_one_implausible_row_is_refused_alone(row: list[float], reason: str) -> None:
+    p = _rows()
+    p[1] = row
+    c = check_polar(p, max_range=10000.0)
+    assert c.valid.tolist() == [True, False, False, True]
+    assert c.reasons == ("", reason, "", "")
+    assert c.refused == [1]
+    assert reason in REASONS
+    text = describe_row(p, 1, reason, "F2", 10000.0)
+    assert text.startswith("F2") and "\n" not in text
+
+
+def test_every_row_can_be_refused_and_the_range_limit_is_inclusive() -> None:
+    p = np.array([[10000.0, 0.0, 0.0, 0.0], [20000.0, 0.0, 0.0, 0.0], [5.0, 4.0, 0.0, 0.0]])
+    c = check_polar(p, max_range=10000.0)
+    assert c.valid.tolist() == [True, False, False]
+    assert c.reasons == ("", "range_beyond_max", "los_beyond_pi")
+    assert check_polar(p).valid.tolist() == [True, True, False]  # no range limit by default
+    assert describe_row(p, 1, "range_beyond_max", "leader", 10000.0) == \
+        "leader/range = 20000 m: beyond max_range_m = 10000"
+    assert describe_row(p, 2, "los_beyond_pi", "F2") == "F2/los = 4 rad: beyond pi"
+
+
+def test_a_polar_array_of_the_wrong_shape_is_a_clear_error() -> None:
+    with pytest.raises(ValueError, match=r"shape \(3,\): must be \(M, 4\)"):
+        check_polar(np.zeros(3))
