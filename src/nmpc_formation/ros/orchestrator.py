@@ -266,11 +266,15 @@ def _series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series
         if not path.exists():
             summaries[f.name] = {"missing": True}
             continue
-        doc = json.loads(path.read_text(encoding="utf-8"))
-        it = np.array(doc.pop("iterations"), dtype=np.int64)
-        st = np.array([np.nan if x is None else x for x in doc.pop("solve_time_s")])
-        iters[:, i] = np.where(it >= 0, it, 0)[:steps]
-        solve[:, i] = np.nan_to_num(st, nan=0.0)[:steps]
+        try:
+            doc = json.loads(path.read_text(encoding="utf-8"))
+            it = np.array(doc.pop("iterations"), dtype=np.int64)
+            st = np.array([np.nan if x is None else x for x in doc.pop("solve_time_s")], dtype=np.float64)
+            iters[: min(steps, it.size), i] = np.where(it >= 0, it, 0)[:steps]
+            solve[: min(steps, st.size), i] = np.nan_to_num(st, nan=0.0)[:steps]
+        except (OSError, ValueError, TypeError, KeyError, AttributeError) as exc:
+            summaries[f.name] = {"unreadable": f"{type(exc).__name__}: {exc}"}
+            continue
         summaries[f.name] = doc
     series = Series(names=sc.names, dt=sc.controller.dt, t=sc.controller.dt * np.arange(steps + 1), states=states,
                     commands=commands, iterations=iters, solve_time=solve, cost=np.zeros((steps, nf)),
@@ -492,15 +496,20 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
     if ref != args.mode:
         table[0] = table[0].replace(f"mode {ref}", f"mode {args.mode} (paper column: {ref})", 1)
     print("\n".join(table))
+    broken = []
     for f, s in summaries.items():
         if s.get("missing"):
             print(f"  {f}: no report", flush=True)
             continue
+        lacks = _report_lacks(s)
+        if lacks:
+            broken.append(f"follower {f} {lacks} (its log: {run_dir / f'follower_{f}.log'})")
+            continue
         line = (f"  {f}: {s['steps_solved']} steps, solve p50 {s['solve_time_p50_ms']:.2f} ms p99 "
                 f"{s['solve_time_p99_ms']:.2f} ms, rejected inputs {s['rejected_inputs']}")
         if timing == "realtime":
-            line += (f", latency p50 {s['latency_p50_ms']:.2f} ms p99 {s['latency_p99_ms']:.2f} ms, "
-                     f"missed deadlines {s['missed_deadlines']}")
+            line += (f", latency p50 {_ms(s.get('latency_p50_ms'))} ms p99 {_ms(s.get('latency_p99_ms'))} ms, "
+                     f"missed deadlines {s.get('missed_deadlines')}")
         print(line)
         # the follower's own record of its mode switches: complete, unlike the live /diagnostics lines
         # above, which the launcher's monitor can miss when its queue overflows on a busy machine
@@ -526,7 +535,30 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
         path = Path(args.json)
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(json.dumps(doc, indent=2), encoding="utf-8")
+    for b in broken:
+        print(f"run_formation: {b}", file=sys.stderr, flush=True)
+    if broken:
+        return EXIT_NODE
     return EXIT_COLLISION if team_min < r_c or not math.isfinite(team_min) else EXIT_OK
+
+
+def _ms(v: Any) -> str:
+    return f"{v:.2f}" if isinstance(v, (int, float)) and not isinstance(v, bool) else "n/a"
+
+
+_SUMMARY_NUMBERS = ("steps_solved", "solve_time_p50_ms", "solve_time_p99_ms", "rejected_inputs")
+
+
+def _report_lacks(s: dict[str, Any]) -> str:
+    """'' when a follower's report has what the launcher prints, else what is wrong with it (a few words)."""
+    if "unreadable" in s:
+        return f"left an unreadable report ({s['unreadable']})"
+    if isinstance(s.get("steps_solved"), int) and s["steps_solved"] == 0:
+        return "never solved a step"
+    gaps = [k for k in _SUMMARY_NUMBERS if not isinstance(s.get(k), (int, float)) or isinstance(s.get(k), bool)]
+    if gaps:
+        return f"left a report without {', '.join(gaps)}"
+    return ""
 
 
 if __name__ == "__main__":

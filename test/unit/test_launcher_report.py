@@ -1,0 +1,67 @@
+"""The launcher's report of a finished run (ros/orchestrator.py ``_report``) when a follower's report is
+not what a full run leaves: one line naming the follower and a non-zero exit, never a traceback."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.ros import orchestrator
+from nmpc_formation.ros.orchestrator import EXIT_NODE, EXIT_OK, truncate_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
+
+
+def _run_dir(tmp_path: Path, f1: dict | str | None) -> tuple[object, Path]:
+    sc = load_scenario(truncate_scenario(PAPER, 1.0, tmp_path / "scenario.yaml"))
+    s = run_scenario(sc, "auto")
+    steps = sc.steps
+    np.savez(tmp_path / "simulator.npz", names=np.array(sc.names), dt=sc.controller.dt, states=s.states,
+             commands=s.commands, command_source=np.zeros((steps, len(sc.names)), dtype=np.int8), wall_time_s=1.0,
+             timing="lockstep", scenario=sc.name, rejected=0)
+    good = {"steps_solved": steps, "solve_time_p50_ms": 1.0, "solve_time_p99_ms": 2.0, "rejected_inputs": 0,
+            "iterations": [3] * steps, "solve_time_s": [0.001] * steps, "switches": []}
+    (tmp_path / "follower_F2.json").write_text(json.dumps(good), encoding="utf-8")
+    if f1 is not None:
+        (tmp_path / "follower_F1.json").write_text(f1 if isinstance(f1, str) else json.dumps(f1), encoding="utf-8")
+    return sc, tmp_path
+
+
+def _report(sc, run_dir: Path) -> int:  # type: ignore[no-untyped-def]
+    args = argparse.Namespace(mode="auto", no_intent=False, json=None)
+    return orchestrator._report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, [])  # noqa: SLF001
+
+
+NEVER_SOLVED = {"steps_solved": 0, "iterations_mean": None, "solve_time_p50_ms": None, "solve_time_p99_ms": None,
+                "rejected_inputs": 10, "iterations": [-1] * 10, "solve_time_s": [None] * 10, "switches": []}
+
+
+@pytest.mark.parametrize(("f1", "says"), [
+    (NEVER_SOLVED, "follower F1 never solved a step"),
+    ({**NEVER_SOLVED, "steps_solved": 3}, "follower F1 left a report without solve_time_p50_ms, solve_time_p99_ms"),
+    ({"steps_solved": 10}, "follower F1 left an unreadable report (KeyError"),
+    ("{not json", "follower F1 left an unreadable report (JSONDecodeError"),
+])
+def test_a_follower_without_solves_is_one_line_and_a_non_zero_exit(tmp_path: Path, capsys, f1, says: str) -> None:  # noqa: ANN001
+    sc, run_dir = _run_dir(tmp_path, f1)
+    code = _report(sc, run_dir)
+    err = capsys.readouterr().err
+    assert code == EXIT_NODE
+    lines = [ln for ln in err.splitlines() if ln]
+    assert len(lines) == 1 and lines[0].startswith(f"run_formation: {says}"), err
+    assert "follower_F1.log" in lines[0] and "Traceback" not in err
+
+
+def test_complete_reports_still_exit_ok(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    sc, run_dir = _run_dir(tmp_path, None)
+    (run_dir / "follower_F1.json").write_text((run_dir / "follower_F2.json").read_text())
+    assert _report(sc, run_dir) == EXIT_OK
+    out = capsys.readouterr()
+    assert "F1: 10 steps" in out.out and out.err == ""
