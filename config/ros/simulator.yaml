@@ -4,7 +4,7 @@ simulator:
     scenario: config/scenarios/paper.yaml
     timing: lockstep          # lockstep | realtime
     command_hold_s: 0.5       # a vehicle whose commands stop keeps its last one this long [s sim], then flies straight
-    command_timeout_s: 5.0    # lockstep: wall wait for a missing command before holding the last one [s] (> intent_grace_s)
+    command_timeout_s: 5.0    # lockstep: wall wait for a missing command before holding the last one [s] (> a follower's sensor_grace_s + intent_grace_s)
     ready_timeout_s: 30.0     # wall wait for every node to report ready [s]
     settle_s: 3.0             # wall pause between all-ready and step 0 [s]: one DDS participant-announcement
                               # period, so observers that joined late (monitors, test listeners) are matched

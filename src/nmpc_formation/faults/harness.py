@@ -142,9 +142,13 @@ class FollowerHarness:
 
     # --- the loop ------------------------------------------------------------------------------------
     def run(self, steps: int | None = None, before: Hook | None = None, step_timeout: float = 15.0,
-            communication: Callable[[int], bool] | None = None, after_intents: Hook | None = None) -> HarnessResult:
+            communication: Callable[[int], bool] | None = None, after_intents: Hook | None = None,
+            send_nav: Callable[[int], bool] | None = None,
+            edit_polar: Callable[[int, np.ndarray], np.ndarray | None] | None = None) -> HarnessResult:
         """Fly ``steps`` steps (default: the scenario's); ``before(h, k)`` runs before step k's good messages,
-        ``after_intents(h, k)`` after its good intents and /clock, before its sensors."""
+        ``after_intents(h, k)`` after its good intents and /clock, before its sensors. ``send_nav(k)`` False
+        withholds the follower's nav message of step k; ``edit_polar(k, polar)`` returns the polar array to
+        send instead of the measured one (M, 4), or None to withhold it (a lost message)."""
         sc, dt = self.sc, self.dt
         steps = sc.steps if steps is None else steps
         self.wait_ready()
@@ -181,9 +185,12 @@ class FollowerHarness:
             new: dict[str, Intent] = {}
             for i, (f, meas) in enumerate(zip(sc.followers, meas_all), start=1):
                 if f.name == self.name:
-                    self.pub_nav.publish(convert.nav_to_msg(f.name, k, dt, float(meas.own[0]),
-                                                            yaw_to_quaternion(float(truth.states[i, 3]))))
-                    self.pub_polar.publish(convert.polar_to_msg(k, dt, self.others_of[f.name], meas.polar))
+                    if send_nav is None or send_nav(k):
+                        self.pub_nav.publish(convert.nav_to_msg(f.name, k, dt, float(meas.own[0]),
+                                                                yaw_to_quaternion(float(truth.states[i, 3]))))
+                    polar = meas.polar if edit_polar is None else edit_polar(k, meas.polar.copy())
+                    if polar is not None:
+                        self.pub_polar.publish(convert.polar_to_msg(k, dt, self.others_of[f.name], polar))
                     continue
                 intents = dict(prev) if comm else {}
                 if comm:

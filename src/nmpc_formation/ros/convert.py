@@ -21,11 +21,12 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 
 from ..core.errors import MeasurementError
 from ..core.follower import Intent, Measurement
+from ..core.measurement_check import check_polar, describe_row
 from ..core.world import quaternion_to_yaw, yaw_to_quaternion
 from . import topics
 
 __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
-           "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_names", "accel_to_msg", "accel_from_msg",
+           "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg", "accel_from_msg",
            "intent_to_msg", "intent_from_msg", "intent_from_cdr", "measurement_from", "STAMP_TOLERANCE_NS"]
 
 STAMP_TOLERANCE_NS = 1_000_000
@@ -164,12 +165,13 @@ def polar_to_msg(k: int, dt: float, others: Sequence[str], polar: NDArray[np.flo
     return msg
 
 
-def polar_from_msg(msg: JointState, follower: str, others: Sequence[str],
-                   dt: float) -> tuple[int, NDArray[np.float64], NDArray[np.bool_]]:
-    """(k, polar (M, 4), valid (M,)) in the order of ``others``; both range and LOS NaN = not measured.
+def polar_rows_from_msg(msg: JointState, follower: str, others: Sequence[str],
+                        dt: float) -> tuple[int, NDArray[np.float64]]:
+    """(k, polar (M, 4)) in the order of ``others``, as received: the values of each row are not checked.
 
-    Refused: another frame, names not exactly one '/range' and one '/los' per other vehicle, lengths
-    that do not match, infinite values, a range <= 0, one of range/LOS NaN without the other.
+    Refused (the whole message, which cannot be read): another frame, a stamp off the dt grid, names not
+    exactly one '/range' and one '/los' per other vehicle, lengths that do not match. Which rows are
+    plausible is core ``measurement_check.check_polar``'s to say, row by row.
     """
     what = f"polar of {follower}"
     _frame(msg.header.frame_id, topics.WORLD_FRAME, f"{what} header.frame_id")
@@ -193,21 +195,25 @@ def polar_from_msg(msg: JointState, follower: str, others: Sequence[str],
             polar[j, c] = pos[i]
             if vel:
                 polar[j, 2 + c] = vel[i]
-    if np.isinf(polar).any():
-        msg_ = f"{what}: infinite value"
+    return k, polar
+
+
+def polar_from_msg(msg: JointState, follower: str, others: Sequence[str],
+                   dt: float) -> tuple[int, NDArray[np.float64], NDArray[np.bool_]]:
+    """(k, polar (M, 4), valid (M,)) in the order of ``others``; both range and LOS NaN = not measured.
+
+    Strict: the whole message is refused when it cannot be read (``polar_rows_from_msg``) or when any
+    row is implausible by ``check_polar`` without a range limit (infinite values, a range <= 0, one of
+    range/LOS NaN without the other, abs(LOS) > pi). The follower node refuses such rows one by one instead.
+    """
+    k, polar = polar_rows_from_msg(msg, follower, others, dt)
+    check = check_polar(polar)
+    if check.refused:
+        j = check.refused[0]
+        msg_ = f"polar of {follower}: {describe_row(polar, j, check.reasons[j], others[j])}"
         raise MeasurementError(msg_)
-    nan_pos = np.isnan(polar[:, :2])
-    if (nan_pos[:, 0] != nan_pos[:, 1]).any():
-        j = int(np.flatnonzero(nan_pos[:, 0] != nan_pos[:, 1])[0])
-        msg_ = f"{what}: {others[j]} has only one of range and LOS"
-        raise MeasurementError(msg_)
-    valid = ~nan_pos[:, 0]
-    if (polar[valid, 0] <= 0.0).any():
-        j = int(np.flatnonzero(valid & (polar[:, 0] <= 0.0))[0])
-        msg_ = f"{what}: {others[j]}/range = {polar[j, 0]}: must be > 0 m"
-        raise MeasurementError(msg_)
-    polar[~valid] = np.nan
-    return k, polar, valid
+    polar[~check.valid] = np.nan
+    return k, polar, check.valid
 
 
 def measurement_from(k: int, dt: float, own: NDArray[np.float64], polar: NDArray[np.float64],

@@ -8,6 +8,11 @@ Lockstep: step k is solved when nav and polar of step k are in, with the leader'
 and the other followers' intents of step k-1, as ``core.simulator.run_scenario`` does. An expected
 intent that has not come ``intent_grace_s`` of wall time after the sensors marks that link lost;
 a lost link is not waited for again (it is used again as soon as its intent of the step is there).
+Sensors are checked row by row (core ``measurement_check``): an implausible row of a polar message is
+refused alone, the other rows are used. Sensors of step k that have not come (or only with refused
+rows) ``sensor_grace_s`` of wall time after step k began (its /clock or its first sensor) make that
+step a dropout: the follower flies on its prediction (no polar: every row unmeasured; no nav: its
+own predicted speed and heading) and commands at once, so the simulator never waits for it.
 Realtime: a step is solved as soon as its sensors are in (``trigger: arrival``; or on a wall timer at dt,
 ``trigger: timer``), with the latest intents no older than ``intent_timeout_s``; latency and missed
 deadlines are recorded. A wall timer at dt watches for sensors that stop coming.
@@ -33,6 +38,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
+from ..core.measurement_check import check_polar, describe_row, wrap_angle
 from ..core.simulator import make_followers
 from ..core.warmup import warm_up
 from . import convert, qos, topics
@@ -69,10 +75,15 @@ class FollowerStats:
         self.skipped_steps = 0
         self.solver_failures = 0
         self.rejected: dict[str, int] = {}
+        self.refused_rows: dict[str, int] = {}
+        self.sensor_dropouts = 0
         self.switches: list[dict[str, Any]] = []
 
     def reject(self, kind: str) -> None:
         self.rejected[kind] = self.rejected.get(kind, 0) + 1
+
+    def refuse_row(self, reason: str) -> None:
+        self.refused_rows[reason] = self.refused_rows.get(reason, 0) + 1
 
     @property
     def rejected_total(self) -> int:
@@ -96,6 +107,8 @@ class FollowerStats:
             "solver_failures": self.solver_failures,
             "rejected_inputs": self.rejected_total,
             "rejected_by_input": dict(self.rejected),
+            "refused_rows_by_reason": dict(self.refused_rows),
+            "sensor_dropout_steps": self.sensor_dropouts,
             "switches": list(self.switches),
             "iterations": self.iterations.tolist(),
             "solve_time_s": [None if math.isnan(x) else float(x) for x in self.solve_time],
@@ -120,7 +133,8 @@ class FollowerNode(Node):
         self.link = {s: True for s in self.senders}
         self.active_mode = ""
         self.nav: dict[int, np.ndarray] = {}
-        self.polar: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self.polar: dict[int, tuple[np.ndarray, np.ndarray, bool]] = {}  # k -> polar, valid, no row refused
+        self.sensor_due: dict[int, float] = {}  # k -> wall time [s] step k began (its /clock or first sensor)
         self.intents: dict[str, dict[int, Intent]] = {s: {} for s in self.senders}
         self.next_k = 0
         self.last_done = -1
@@ -182,22 +196,30 @@ class FollowerNode(Node):
             self._reject("nav", exc)
             return
         self.nav[k] = own
+        self._due(k)
         self._try_step()
 
     def _on_polar(self, msg: JointState) -> None:
         try:
-            k, polar, valid = convert.polar_from_msg(msg, self.p.name, self.others, self.dt)
+            k, polar = convert.polar_rows_from_msg(msg, self.p.name, self.others, self.dt)
             self._check_step(k, "polar", True)
-            if (polar[valid, 0] > self.p.max_range_m).any():
-                err = f"polar range {np.nanmax(polar[:, 0]):.6g} m: beyond max_range_m = {self.p.max_range_m:g}"
-                raise MeasurementError(err)
-            if (np.abs(polar[valid, 1]) > np.pi).any():
-                err = f"polar LOS {np.nanmax(np.abs(polar[:, 1])):.6g} rad: beyond pi"
-                raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject("polar", exc)
             return
-        self.polar[k] = (polar, valid)
+        check = check_polar(polar, self.p.max_range_m)
+        clean = not check.refused
+        if not clean:  # the message counts once as a rejected input; each refused row by its reason
+            for j in check.refused:
+                self.stats.refuse_row(check.reasons[j])
+            j = check.refused[0]
+            what = describe_row(polar, j, check.reasons[j], self.others[j], self.p.max_range_m)
+            self._reject("polar", MeasurementError(
+                f"polar of step {k}: {what}; {len(check.refused)} of {len(self.others)} rows refused, the others used"))
+        polar[~check.valid] = np.nan
+        held = self.polar.get(k)
+        if held is None or clean or not held[2]:  # a copy with refused rows never replaces a clean one
+            self.polar[k] = (polar, check.valid, clean)
+        self._due(k)
         self._try_step()
 
     def _on_intent(self, sender: str, data: bytes) -> None:
@@ -236,6 +258,12 @@ class FollowerNode(Node):
             return
         self.clock_k = k
         self.wallmap.update(k * self.dt, wall())
+        self._due(k)
+
+    def _due(self, k: int) -> None:
+        """Step k has begun (lockstep): its sensors are due within sensor_grace_s from now."""
+        if self.lockstep and k >= self.next_k:
+            self.sensor_due.setdefault(k, wall())
 
     # --- stepping ------------------------------------------------------------------------------------
     def _wanted(self, k: int) -> list[tuple[str, int]]:
@@ -251,15 +279,16 @@ class FollowerNode(Node):
     def _try_lockstep(self) -> None:
         while self.next_k < self.steps:
             k = self.next_k
-            if k not in self.nav or k not in self.polar:
+            if k not in self.nav or k not in self.polar or not self.polar[k][2]:
                 later = [kk for kk in self.nav if kk in self.polar and kk > k]
-                if not later:
+                if later:
+                    # the simulator went on without us (we were too late): catch up, never solve old steps
+                    k = self.next_k = min(later)
+                    self.stats.skipped_steps += 1
+                    self.get_logger().warning(f"t = {k * self.dt:.1f} s: sensors of earlier steps missing; "
+                                              "the simulator went on, catching up", throttle_duration_sec=5.0)
+                elif not self._sensor_dropout(k):
                     return
-                # the simulator went on without us (we were too late): catch up, never solve old steps
-                k = self.next_k = min(later)
-                self.stats.skipped_steps += 1
-                self.get_logger().warning(f"t = {k * self.dt:.1f} s: sensors of earlier steps missing; "
-                                          "the simulator went on, catching up", throttle_duration_sec=5.0)
             wanted = self._wanted(k)
             missing = [s for s, kk in wanted if self.link[s] and kk not in self.intents[s]]
             if missing:
@@ -272,6 +301,33 @@ class FollowerNode(Node):
             self.grace_until = None
             intents = {s: self.intents[s][kk] for s, kk in wanted if kk in self.intents[s]}
             self._step(k, intents, f"no intent within {self.p.intent_grace_s:g} s (wall) of the sensors")
+
+    def _sensor_dropout(self, k: int) -> bool:
+        """Step k's sensors are late or partly refused: once sensor_grace_s is over, fly on what is there
+        and on the prediction (True); before that, or with no own state at all yet, wait (False)."""
+        due = self.sensor_due.get(k)
+        if due is None or wall() < due + self.p.sensor_grace_s:
+            return False
+        missing = []
+        if k not in self.nav:
+            out = self.last_output
+            if out is None:
+                return False  # nothing to predict our own speed and heading from: wait for the simulator
+            own = out.result.own_states[min(k - self.last_done, out.result.own_states.shape[0] - 1)].copy()
+            own[1] = float(wrap_angle(own[1]))
+            self.nav[k] = own
+            missing.append("nav")
+        if k not in self.polar:
+            m = len(self.others)
+            self.polar[k] = (np.full((m, 4), np.nan), np.zeros(m, dtype=bool), True)
+            missing.append("polar")
+        if missing:
+            self.stats.sensor_dropouts += 1
+            self.get_logger().warning(
+                f"t = {k * self.dt:.1f} s: no valid {' and '.join(missing)} of step {k} within "
+                f"{self.p.sensor_grace_s:g} s (wall): a dropout, flying on the prediction "
+                f"({self.stats.sensor_dropouts} such steps so far)", throttle_duration_sec=5.0)
+        return True
 
     def _try_realtime(self) -> None:
         ready = [k for k in self.nav if k in self.polar and k > self.last_done]
@@ -301,7 +357,7 @@ class FollowerNode(Node):
                 self.get_logger().warning(msg) if not up else self.get_logger().info(msg)
                 self.stats.switches.append({"t_s": t, "step": k, "link": s, "state": "up" if up else "lost"})
         own = self.nav.pop(k)
-        polar, valid = self.polar.pop(k)
+        polar, valid, _ = self.polar.pop(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
         rho_d, theta_d = self.sc.mission_at(t).slots[self.p.slot]
         try:
@@ -326,7 +382,7 @@ class FollowerNode(Node):
                 self.stats.missed_deadlines += 1
         self.last_done = k
         self.next_k = k + 1
-        for buf in (self.nav, self.polar):
+        for buf in (self.nav, self.polar, self.sensor_due):
             for old in [kk for kk in buf if kk <= k]:
                 del buf[old]
         if self.lockstep:
@@ -351,6 +407,9 @@ class FollowerNode(Node):
     def _on_poll(self) -> None:
         if self.lockstep and self.grace_until is not None and wall() >= self.grace_until:
             self._try_lockstep()
+        due = self.sensor_due.get(self.next_k)
+        if self.lockstep and self.grace_until is None and due is not None and wall() >= due + self.p.sensor_grace_s:
+            self._try_lockstep()
         if self.last_done < 0:
             self._publish_diag(-1)
 
@@ -374,6 +433,9 @@ class FollowerNode(Node):
             "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
             "rejected_inputs": self.stats.rejected_total, "solver_failures": self.stats.solver_failures,
             **{f"rejected_{kind.replace(':', '_')}": n for kind, n in sorted(self.stats.rejected.items())},
+            "refused_rows": sum(self.stats.refused_rows.values()),
+            **{f"refused_rows_{reason}": n for reason, n in sorted(self.stats.refused_rows.items())},
+            "sensor_dropout_steps": self.stats.sensor_dropouts,
         }
         if out is not None:
             vals.update({"solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
@@ -385,7 +447,7 @@ class FollowerNode(Node):
         if not self.lockstep:
             vals.update({"latency_ms": self.last_latency * 1e3, "missed_deadlines": self.stats.missed_deadlines})
         level = OK
-        if lost or self.stats.rejected_total:
+        if lost or self.stats.rejected_total or self.stats.sensor_dropouts:
             level = WARN
         if out is not None and out.leader_lost or self.stats.solver_failures:
             level = ERROR

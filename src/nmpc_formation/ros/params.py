@@ -201,6 +201,8 @@ class FollowerParams:
     """Realtime: an intent older than this [s, simulated] is stale; the link is then lost."""
     intent_grace_s: float
     """Lockstep: wall time [s] to wait for an expected intent before declaring the link lost."""
+    sensor_grace_s: float
+    """Lockstep: wall time [s] from a step's start to wait for its valid sensors before it is a dropout."""
     deadline_s: float
     """Realtime: a command later than this [s] after its measurement's stamp is a missed deadline."""
     trigger: str
@@ -208,7 +210,7 @@ class FollowerParams:
     report_path: str
     """Where to write the final JSON summary (stats, switches, latency); '' for none."""
     max_range_m: float
-    """A range measurement beyond this [m] is refused (sensor limit)."""
+    """A range measurement beyond this [m] is refused (that row only); at least the scenario's sensor range."""
     max_speed_mps: float
     """An own speed |V| beyond this [m/s] is refused."""
 
@@ -229,11 +231,15 @@ def read_follower(node: Node) -> FollowerParams:
         comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)),
         intent_timeout_s=r.number("intent_timeout_s", 0.35, "realtime intent staleness [s]", *_POS),
         intent_grace_s=r.number("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]", *_POS),
+        sensor_grace_s=r.number("sensor_grace_s", 1.0, "lockstep wall wait for a step's sensors [s]", *_POS),
         deadline_s=deadline if deadline > 0 else sc.controller.dt,
         trigger=r.string("trigger", "arrival", "realtime solve trigger", ("arrival", "timer")),
         report_path=r.report_path("report_path", "final JSON report path"),
         max_range_m=r.number("max_range_m", 10000.0, "sensor range limit [m]", *_POS),
         max_speed_mps=r.number("max_speed_mps", 200.0, "own speed limit [m/s]", *_POS))
+    if out.max_range_m < sc.sensors.max_range:
+        r.fail("max_range_m", out.max_range_m, f">= the scenario's sensors.max_range_m ({sc.sensors.max_range:g} m), "
+               "or the follower refuses what its sensor measures")
     r.finish()
     return out
 
