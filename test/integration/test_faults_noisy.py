@@ -54,16 +54,18 @@ def test_noisy_sensors_keep_separation_and_terminal_errors_near_ideal(seed: int)
 
 @pytest.mark.ros
 def test_noisy_sensors_across_processes_equal_in_process(tmp_path: Path) -> None:
-    """Mission I (40 s) of paper_noisy flown by run_formation.sh's processes in lockstep: the sensor
-    emulator draws the same noise and dropouts, the followers' Kalman filters see the same floats."""
+    """The whole 150 s of paper_noisy flown by run_formation.sh's processes in lockstep: the sensor
+    emulator draws the same noise and dropouts, the followers' Kalman filters see the same floats.
+    Before the emulator wrapped its noisy LOS into (-pi, pi], 10 polar messages of this run held a LOS
+    beyond pi: the followers refused them, waited 5 s for the simulator, and the runs parted by 38 m."""
     d = Domain()
     try:
-        sc_path = truncate_scenario(str(NOISY), 40.0, tmp_path / "scenario.yaml")
+        sc_path = str(NOISY)
         sc = load_scenario(sc_path)
         run = FormationRun(sc_path, tmp_path, d.env)
         try:
             run.start()
-            code = run.wait(180.0)
+            code = run.wait(900.0)
             run.wait_reports()
         finally:
             run.stop()
@@ -76,6 +78,9 @@ def test_noisy_sensors_across_processes_equal_in_process(tmp_path: Path) -> None
     np.testing.assert_array_equal(rep.states, ref.states)
     assert _min_sep(sc, ref) > sc.controller.collision_radius
     assert all(f["rejected_inputs"] == 0 for f in rep.followers.values())
+    assert all(f["refused_rows_by_reason"] == {} and f["sensor_dropout_steps"] == 0 for f in rep.followers.values())
+    assert all(f["steps_solved"] == sc.steps for f in rep.followers.values())
+    assert (rep.source == 0).all()  # every command fresh: the simulator never held one
 
 
 @pytest.mark.parametrize("seed", range(5))
