@@ -10,8 +10,7 @@ intent that has not come ``intent_grace_s`` of wall time after the sensors marks
 a lost link is not waited for again (it is used again as soon as its intent of the step is there).
 Sensors are checked row by row (core ``measurement_check``): an implausible row of a polar message is
 refused alone, the other rows are used. Sensors of step k that have not come (or only with refused
-rows) ``sensor_grace_s`` of wall time after step k began (its /clock or its first sensor) make that
-step a dropout: the follower flies on its prediction (no polar: every row unmeasured; no nav: its
+rows) ``sensor_grace_s`` of wall time after the first sensor message of step k make that step a dropout: the follower flies on its prediction (no polar: every row unmeasured; no nav: its
 own predicted speed and heading) and commands at once, so the simulator never waits for it.
 Realtime: a step is solved as soon as its sensors are in (``trigger: arrival``; or on a wall timer at dt,
 ``trigger: timer``), with the latest intents no older than ``intent_timeout_s``; latency and missed
@@ -134,7 +133,7 @@ class FollowerNode(Node):
         self.active_mode = ""
         self.nav: dict[int, np.ndarray] = {}
         self.polar: dict[int, tuple[np.ndarray, np.ndarray, bool]] = {}  # k -> polar, valid, no row refused
-        self.sensor_due: dict[int, float] = {}  # k -> wall time [s] step k began (its /clock or first sensor)
+        self.sensor_due: dict[int, float] = {}  # k -> wall time [s] the first sensor of step k came
         self.intents: dict[str, dict[int, Intent]] = {s: {} for s in self.senders}
         self.next_k = 0
         self.last_done = -1
@@ -258,10 +257,11 @@ class FollowerNode(Node):
             return
         self.clock_k = k
         self.wallmap.update(k * self.dt, wall())
-        self._due(k)
 
     def _due(self, k: int) -> None:
-        """Step k has begun (lockstep): its sensors are due within sensor_grace_s from now."""
+        """A sensor of step k is in (lockstep): the others of the step are due within sensor_grace_s from now.
+
+        Not /clock: a /clock jump that another writer made look confirmed would then drop a step's sensors."""
         if self.lockstep and k >= self.next_k:
             self.sensor_due.setdefault(k, wall())
 
