@@ -74,3 +74,45 @@ def test_unreadable_and_malformed_files(tmp_path: Path) -> None:
     bad.write_text("name: [unclosed\n")
     with pytest.raises(ScenarioError, match="not valid YAML at line"):
         load_scenario(bad)
+
+
+def _load_msg(path: Path) -> str:
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    msg = str(err.value)
+    assert "\n" not in msg and msg.startswith(f"scenario {path}: "), msg
+    return msg
+
+
+@pytest.mark.parametrize(("content", "expected"), [
+    ("name: caf\xe9\n".encode("latin-1"), "byte 0xe9 at offset 9 is not UTF-8: must be a UTF-8 text file"),
+    (b"\x7fELF\x02\x01\x01\x00\x00\x00\xd0\x11", "byte 0xd0 at offset 10 is not UTF-8: must be a UTF-8 text file"),
+    (b"name: a\x00b\n", "character #x0000 at offset 7: must be a YAML text file"),
+    (b"a: " + b"[" * 5000 + b"]" * 5000 + b"\n", "nested too deeply to read"),
+    (b"a: " + b"{a: " * 5000 + b"1" + b"}" * 5000 + b"\n", "nested too deeply to read"),
+    (b"x" * (1 << 20) + b"yz", "larger than 1048576 bytes: must be a scenario YAML file"),
+], ids=["latin-1", "binary", "nul", "deep-list", "deep-map", "huge"])
+def test_files_that_are_not_yaml_text_are_refused_in_one_line(content: bytes, expected: str, tmp_path: Path) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_bytes(content)
+    assert expected in _load_msg(f)
+
+
+def test_duplicate_keys_are_refused_naming_the_key_and_both_lines(tmp_path: Path) -> None:
+    lines = PAPER.read_text(encoding="utf-8").splitlines()
+    at = next(i for i, x in enumerate(lines) if x.startswith("  horizon_steps:"))
+    lines.insert(at + 2, "  horizon_steps: 80")  # PyYAML alone keeps the last one, silently
+    f = tmp_path / "dup.yaml"
+    f.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    assert _load_msg(f) == (f"scenario {f}: key 'horizon_steps' at line {at + 3} is given twice (first at line "
+                            f"{at + 1}): each key must appear once in its mapping")
+
+
+def test_exponent_without_a_dot_is_a_number_and_a_quoted_one_a_string(tmp_path: Path) -> None:
+    text = PAPER.read_text(encoding="utf-8").replace("tolerance: 1.0e-7", "tolerance: 1e-6")
+    assert "tolerance: 1e-6" in text
+    f = tmp_path / "exp.yaml"
+    f.write_text(text, encoding="utf-8")
+    assert load_scenario(f).controller.tol == 1e-6
+    f.write_text(text.replace("tolerance: 1e-6", "tolerance: '1e-6'"), encoding="utf-8")
+    assert "key 'controller.tolerance' = '1e-6': must be" in _load_msg(f)
