@@ -202,6 +202,16 @@ RANGE_BAD: dict[str, list[Any]] = {  # values of the right type but out of range
     "failure_at_s": [-3.0], "truth_substeps": [0], "amplitude": [math.nan], "c": [math.inf],
     "omega_radps": [math.inf], "phi_rad": [math.inf], "missions": [[]], "followers": [{}],
 }
+UPPER_BAD: dict[str, list[Any]] = {  # finite values above each key's upper bound (issue 10 item 5)
+    "duration_s": [1e6], "seed": [2**40], "initial": [[1e3, 0.0, 0.0, 0.0], [30.0, 0.0, 1e6, 0.0]],
+    "value": [1e3], "rho_d_m": [1e5], "dt_s": [1e-10, 1e-300, 2.0], "horizon_steps": [100000, 10**9],
+    "u_max_g": [50.0], "p0_diag": [[1.0, 1e12]], "collision_radius_m": [1e5], "mu": [1e12], "mu_speed": [1e12],
+    "speed_min_mps": [1e3, 61.0], "speed_max_mps": [1e3], "max_iterations": [10**6], "range_noise_m": [1e5],
+    "los_noise_deg": [90.0], "failure_at_s": [1e7], "truth_substeps": [10**9], "amplitude": [1e4], "c": [1e4],
+    "omega_radps": [1e4], "phi_rad": [100.0],
+}
+for _k, _v in UPPER_BAD.items():
+    RANGE_BAD[_k] = RANGE_BAD.get(_k, []) + _v
 SCENARIO_CASES = []
 for _path, _access in _leaves(SCENARIO):
     _last = str(_access[-1])
@@ -246,7 +256,7 @@ def test_formation_sim_process_exits_2_with_one_line(tmp_path: Path) -> None:
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.strip() == (f"formation-sim: scenario {f}: key 'controller.horizon_steps' = 0: "
-                                  "must be an integer >= 1")
+                                  "must be an integer in [1, 1000]")
 
 
 @pytest.mark.parametrize("argv,names", [

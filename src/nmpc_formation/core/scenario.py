@@ -26,6 +26,39 @@ __all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "load_scenario", "pa
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
 
+# Upper bounds: what a real mission could need, and no more (config/scenarios/README.md says why).
+MAX_DURATION_S = 86400.0
+"""A day [s]: the longest run, radio failure time and profile time."""
+MAX_STEPS = 1_000_000
+"""Steps of one run (a day at dt = 0.1 s is 864,000): the record of the run is kept in memory."""
+MAX_FOLLOWER_STEPS = 2_000_000
+"""Steps x followers of one run: the solves a run asks for (and its record, which grows with both)."""
+MAX_FOLLOWERS = 16
+"""Followers of one scenario: each is one process that predicts every other vehicle."""
+MAX_LIST = 10_000
+"""Entries of a list (missions, piecewise-constant profile times)."""
+MAX_ACCEL = 100.0
+"""abs(leader acceleration) [m/s^2], about 10 g."""
+MAX_SPEED_MPS = 340.0
+"""Speeds [m/s]: the speed of sound at sea level (the point-mass model is subsonic)."""
+MAX_POSITION_M = 1.0e5
+"""abs(X), abs(Y) of a start point [m]: 100 km."""
+MAX_RANGE_M = 1.0e4
+"""A slot's distance rho_d [m]: the followers' sensor range (config/ros/follower.yaml max_range_m)."""
+MAX_COLLISION_RADIUS_M = 1000.0
+"""R_c [m]."""
+MAX_WEIGHT = 1.0e8
+"""Cost weights (mu, mu_speed, p0_diag): 1e4 times the paper's largest (5000 for theta)."""
+MAX_REFERENCE = 1.0e6
+"""A published reference value [m]."""
+_NAME_RE = re.compile(r"[A-Za-z_][A-Za-z0-9_]{0,62}")
+_NAME = ("a ROS name token: 1 to 63 letters, digits or '_', not starting with a digit, without '__' "
+         "(reserved by ROS, as in __ns)")
+"""Vehicle names become ROS namespaces (/F1/...) and node names: refused at load, not in the nodes."""
+_ACCEL = f"a number in [-{MAX_ACCEL:g}, {MAX_ACCEL:g}] (m/s^2)"
+_REF_MODES = ("nmpcf", "nmpcf-m", "nmpcf-zero")
+_REF_METRICS = ("terminal_distance_m", "min_distance_m")
+
 
 @dataclass(frozen=True)
 class Vehicle:
@@ -158,33 +191,93 @@ def _finite(v: float) -> bool:
     return math.isfinite(v)
 
 
+def _accel(v: float) -> bool:
+    return abs(v) <= MAX_ACCEL
+
+
+def _text(x: Any) -> str:
+    if not isinstance(x, str):
+        raise TypeError
+    return x
+
+
+def _mapping(x: Any) -> dict[Any, Any]:
+    if not isinstance(x, dict):
+        raise TypeError
+    return x
+
+
+def _is_name(x: Any) -> bool:
+    """A vehicle name that is a valid ROS name token (node name, namespace)."""
+    return isinstance(x, str) and _NAME_RE.fullmatch(x) is not None and "__" not in x
+
+
+def _controller(cn: _Node, **kw: Any) -> SolverSettings:
+    """SolverSettings from the controller keys; their joint conditions refused like a single key."""
+    if not kw["speed_min"] < kw["speed_max"]:
+        cn.fail(cn.key("speed_min_mps"), kw["speed_min"],
+                f"below controller.speed_max_mps ({kw['speed_max']:g} m/s)")
+    try:
+        return SolverSettings(**kw)
+    except ValueError as exc:
+        msg = f"scenario {cn.src}: key '{cn.path}': {exc}"
+        raise ScenarioError(msg) from None
+
+
+def _reference(node: _Node, missions: tuple[str, ...], followers: set[str]) -> dict[str, Any]:
+    """The published values: mode -> mission -> follower -> {terminal_distance_m, min_distance_m} (m)."""
+    out: dict[str, Any] = {}
+    for mode in list(node.data):
+        if mode not in _REF_MODES:
+            node.fail(node.key(str(mode)), mode, f"a mode, one of {', '.join(_REF_MODES)}")
+        mn = node.child(mode)
+        out[mode] = {}
+        for mission in list(mn.data):
+            if str(mission) not in missions:
+                mn.fail(mn.key(str(mission)), mission, f"a mission name, one of {', '.join(missions)}")
+            fn = mn.child(mission)
+            out[mode][str(mission)] = {}
+            for f in list(fn.data):
+                if f not in followers:
+                    fn.fail(fn.key(str(f)), f, f"a follower name, one of {', '.join(sorted(followers))}")
+                vn = fn.child(f)
+                vals = {k: vn.get(k, _num, f"a number in [0, {MAX_REFERENCE:g}] (m) or absent", None,
+                                  lambda v: 0 <= v <= MAX_REFERENCE) for k in _REF_METRICS}
+                vn.done(_REF_METRICS)
+                out[mode][str(mission)][f] = {k: v for k, v in vals.items() if v is not None}
+    return out
+
+
 def _axis(node: _Node) -> AxisProfile:
     kind = node.get("type", str, "one of constant, damped_sine, piecewise_constant",
                     check=lambda s: s in ("constant", "damped_sine", "piecewise_constant"))
     if kind == "constant":
-        prof: AxisProfile = Constant(node.get("value", _num, "a finite number (m/s^2)", check=_finite))
+        prof: AxisProfile = Constant(node.get("value", _num, _ACCEL, check=_accel))
         node.done(("type", "value"))
     elif kind == "damped_sine":
         prof = DampedSine(
-            c=node.get("c", _num, "a finite number (m/s^2)", 0.0, _finite),
-            amplitude=node.get("amplitude", _num, "a finite number (m/s^2)", 0.0, _finite),
+            c=node.get("c", _num, _ACCEL, 0.0, _accel),
+            amplitude=node.get("amplitude", _num, _ACCEL, 0.0, _accel),
             tau=node.get("tau_s", _num, "a number > 0 (s), .inf for no decay", math.inf, lambda v: v > 0),
-            omega=node.get("omega_radps", _num, "a finite number (rad/s)", 1.0, _finite),
-            phi=node.get("phi_rad", _num, "a finite number (rad)", 0.0, _finite))
+            omega=node.get("omega_radps", _num, "a number in [-100, 100] (rad/s)", 1.0, lambda v: abs(v) <= 100),
+            phi=node.get("phi_rad", _num, "a number in [-2 pi, 2 pi] (rad)", 0.0, lambda v: abs(v) <= math.tau))
         node.done(("type", "c", "amplitude", "tau_s", "omega_radps", "phi_rad"))
     else:
-        times = node.get("times_s", lambda v: tuple(_num(x) for x in v), "a list of increasing times from 0 (s)",
-                         check=lambda v: len(v) >= 1 and v[0] == 0 and all(b > a for a, b in zip(v, v[1:])))
-        values = node.get("values", lambda v: tuple(_num(x) for x in v), "a list of finite numbers, one per time",
-                          check=lambda v: len(v) == len(times) and all(map(_finite, v)))
+        times = node.get("times_s", lambda v: tuple(_num(x) for x in v), f"a list of at most {MAX_LIST} increasing times from 0 to {MAX_DURATION_S:g} (s)",
+                         check=lambda v: 1 <= len(v) <= MAX_LIST and v[0] == 0 and v[-1] <= MAX_DURATION_S
+                         and all(b > a for a, b in zip(v, v[1:])))
+        values = node.get("values", lambda v: tuple(_num(x) for x in v), f"a list of numbers in [-{MAX_ACCEL}, {MAX_ACCEL}] (m/s^2), one per time",
+                          check=lambda v: len(v) == len(times) and all(map(_accel, v)))
         prof = PiecewiseConstant(times, values)
         node.done(("type", "times_s", "values"))
     return prof
 
 
 def _initial(node: _Node, name: str) -> NDArray[np.float64]:
-    v = node.get(name, lambda x: [_num(e) for e in x], "a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed > 0",
-                 check=lambda x: len(x) == 4 and all(map(_finite, x)) and math.hypot(x[0], x[1]) > 0)
+    v = node.get(name, lambda x: [_num(e) for e in x], f"a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed in (0, {MAX_SPEED_MPS:g}] m/s and abs(X), "
+                 f"abs(Y) <= {MAX_POSITION_M:g} m",
+                 check=lambda x: len(x) == 4 and all(map(_finite, x)) and 0 < math.hypot(x[0], x[1]) <= MAX_SPEED_MPS
+                 and abs(x[2]) <= MAX_POSITION_M and abs(x[3]) <= MAX_POSITION_M)
     return state_from_velocity(*v)
 
 
@@ -193,11 +286,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     top = _Node(data, "", source)
     name = top.get("name", str, "a string", "scenario")
     _ = top.get("description", str, "a string", "")
-    duration = top.get("duration_s", _num, "a number > 0 (s)", check=lambda v: 0 < v < math.inf)
-    seed = top.get("seed", _int, "an integer >= 0", 0, lambda v: v >= 0)
+    duration = top.get("duration_s", _num, f"a number in (0, {MAX_DURATION_S:g}] (s, a day)", check=lambda v: 0 < v <= MAX_DURATION_S)
+    seed = top.get("seed", _int, "an integer in [0, 2^32 - 1]", 0, lambda v: 0 <= v < 2**32)
 
     ln = top.child("leader")
-    leader_name = ln.get("name", str, "a string", "leader")
+    leader_name = ln.get("name", _text, _NAME, "leader", _is_name)
     leader = Vehicle(leader_name, _initial(ln, "initial"))
     an = ln.child("acceleration")
     profile = AccelProfile(_axis(an.child("tangential")), _axis(an.child("normal")))
@@ -205,10 +298,12 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     ln.done(("name", "initial", "acceleration"))
 
     fn = top.child("followers")
-    if not fn.data:
-        fn.fail("followers", {}, "a mapping of at least one follower name to its settings")
+    if not fn.data or len(fn.data) > MAX_FOLLOWERS:
+        fn.fail("followers", f"{len(fn.data)} followers", f"a mapping of 1 to {MAX_FOLLOWERS} follower names to their settings")
     followers = []
     for fname in list(fn.data):
+        if not _is_name(fname):
+            fn.fail(fn.key(str(fname)), fname, f"a follower name that is {_NAME}")
         f = fn.child(fname)
         if fname == leader_name:
             f.fail(f.path, fname, "a name different from the leader's")
@@ -217,22 +312,22 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     fnames = {f.name for f in followers}
 
     cn = top.child("controller", {})
-    u_max = cn.get("u_max_g", _num, "a number > 0 (multiples of g = 9.81 m/s^2)", 2.0, lambda v: 0 < v < math.inf) * G
-    p0 = cn.get("p0_diag", lambda v: tuple(_num(x) for x in v), "two numbers >= 0 [rho weight, theta weight]",
-                (1.0, 5000.0), lambda v: len(v) == 2 and all(x >= 0 and _finite(x) for x in v))
+    u_max = cn.get("u_max_g", _num, "a number in (0, 10] (multiples of g = 9.81 m/s^2)", 2.0, lambda v: 0 < v <= 10) * G
+    p0 = cn.get("p0_diag", lambda v: tuple(_num(x) for x in v), f"two numbers in [0, {MAX_WEIGHT:g}] [rho weight, theta weight]",
+                (1.0, 5000.0), lambda v: len(v) == 2 and all(0 <= x <= MAX_WEIGHT for x in v))
     method = cn.get("method", str, "'gradient' (the paper's) or 'bb' (Barzilai-Borwein)", "bb",
                     lambda v: v in ("gradient", "bb"))
-    controller = SolverSettings(
-        dt=cn.get("dt_s", _num, "a number > 0 (s)", 0.1, lambda v: 0 < v < math.inf),
-        horizon=cn.get("horizon_steps", _int, "an integer >= 1", 50, lambda v: v >= 1),
+    controller = _controller(
+        cn, dt=cn.get("dt_s", _num, "a number in [0.001, 1] (s)", 0.1, lambda v: 1e-3 <= v <= 1),
+        horizon=cn.get("horizon_steps", _int, "an integer in [1, 1000]", 50, lambda v: 1 <= v <= 1000),
         u_max=u_max, p0_diag=p0,  # type: ignore[arg-type]
-        collision_radius=cn.get("collision_radius_m", _num, "a number >= 0 (m)", 30.0, lambda v: 0 <= v < math.inf),
-        mu=cn.get("mu", _num, "a number >= 0", 1.0e4, lambda v: 0 <= v < math.inf),
-        speed_min=cn.get("speed_min_mps", _num, "a number >= 0 (m/s)", 15.0, lambda v: 0 <= v < math.inf),
-        speed_max=cn.get("speed_max_mps", _num, "a number > 0 (m/s)", 60.0, lambda v: 0 < v < math.inf),
-        mu_speed=cn.get("mu_speed", _num, "a number >= 0", 1.0e4, lambda v: 0 <= v < math.inf),
+        collision_radius=cn.get("collision_radius_m", _num, f"a number in [0, {MAX_COLLISION_RADIUS_M:g}] (m)", 30.0, lambda v: 0 <= v <= MAX_COLLISION_RADIUS_M),
+        mu=cn.get("mu", _num, f"a number in [0, {MAX_WEIGHT:g}]", 1.0e4, lambda v: 0 <= v <= MAX_WEIGHT),
+        speed_min=cn.get("speed_min_mps", _num, f"a number in [0, {MAX_SPEED_MPS:g}) (m/s)", 15.0, lambda v: 0 <= v < MAX_SPEED_MPS),
+        speed_max=cn.get("speed_max_mps", _num, f"a number in (0, {MAX_SPEED_MPS:g}] (m/s)", 60.0, lambda v: 0 < v <= MAX_SPEED_MPS),
+        mu_speed=cn.get("mu_speed", _num, f"a number in [0, {MAX_WEIGHT:g}]", 1.0e4, lambda v: 0 <= v <= MAX_WEIGHT),
         tol=cn.get("tolerance", _num, "a number > 0", 1.0e-7, lambda v: 0 < v < 1),
-        max_iter=cn.get("max_iterations", _int, "an integer >= 1", 200, lambda v: v >= 1),
+        max_iter=cn.get("max_iterations", _int, "an integer in [1, 1000]", 200, lambda v: 1 <= v <= 1000),
         method=method)
     estimator_gain = cn.get("estimator_gain", _num, "a number in (0, 1] (1: the paper's Eq. 30)", 1.0,
                             lambda v: 0 < v <= 1)
@@ -240,21 +335,30 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
              "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method", "estimator_gain"))
     if abs(duration / controller.dt - round(duration / controller.dt)) > 1e-6:
         top.fail("duration_s", duration, f"a whole number of sampling times (controller.dt_s = {controller.dt})")
+    steps = round(duration / controller.dt)
+    if steps < 1:
+        top.fail("duration_s", duration, f"at least one sampling time (controller.dt_s = {controller.dt} s)")
+    if steps > MAX_STEPS:
+        top.fail("duration_s", duration, f"at most {MAX_STEPS} sampling times (controller.dt_s = {controller.dt} s)"
+                 f": this is {steps}")
+    if steps * len(followers) > MAX_FOLLOWER_STEPS:
+        top.fail("duration_s", duration, f"at most {MAX_FOLLOWER_STEPS} steps x followers: {steps} steps (controller"
+                 f".dt_s = {controller.dt} s) x {len(followers)} followers is {steps * len(followers)}")
 
     sn = top.child("sensors", {})
     sensors = SensorModel(
-        range_noise=sn.get("range_noise_m", _num, "a number >= 0 (m)", 0.0, lambda v: 0 <= v < math.inf),
-        los_noise=math.radians(sn.get("los_noise_deg", _num, "a number >= 0 (deg)", 0.0, lambda v: 0 <= v < 180)),
+        range_noise=sn.get("range_noise_m", _num, "a number in [0, 1000] (m)", 0.0, lambda v: 0 <= v <= 1000),
+        los_noise=math.radians(sn.get("los_noise_deg", _num, "a number in [0, 30] (deg)", 0.0, lambda v: 0 <= v <= 30)),
         dropout=sn.get("dropout_probability", _num, "a number in [0, 1)", 0.0, lambda v: 0 <= v < 1),
         rates=sn.get("rates", str, "'measured' or 'estimated'", "measured", lambda v: v in ("measured", "estimated")))
     sn.done(("range_noise_m", "los_noise_deg", "dropout_probability", "rates"))
 
     comm = top.child("communication", {})
-    failure = comm.get("failure_at_s", lambda v: None if v is None else _num(v), "a time >= 0 (s) or null", None,
-                       lambda v: v is None or v >= 0)
+    failure = comm.get("failure_at_s", lambda v: None if v is None else _num(v), f"a time in [0, {MAX_DURATION_S:g}] (s) or null", None,
+                       lambda v: v is None or 0 <= v <= MAX_DURATION_S)
     comm.done(("failure_at_s",))
 
-    mn = top.get("missions", list, "a list of missions", check=lambda v: len(v) >= 1)
+    mn = top.get("missions", list, f"a list of 1 to {MAX_LIST} missions", check=lambda v: 1 <= len(v) <= MAX_LIST)
     missions = []
     prev_end = 0.0
     for i, raw in enumerate(mn):
@@ -269,7 +373,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
             if fname not in fnames:
                 sl.fail(sl.key(str(fname)), fname, f"one of the followers {sorted(fnames)}")
             s = sl.child(fname)
-            slots[str(fname)] = (s.get("rho_d_m", _num, "a number > 0 (m)", check=lambda v: 0 < v < math.inf),
+            slots[str(fname)] = (s.get("rho_d_m", _num, f"a number in (0, {MAX_RANGE_M:g}] (m)", check=lambda v: 0 < v <= MAX_RANGE_M),
                                  math.radians(s.get("theta_d_deg", _num, "an angle in [-180, 180] (deg)",
                                                     check=lambda v: -180 <= v <= 180)))
             s.done(("rho_d_m", "theta_d_deg"))
@@ -280,8 +384,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         prev_end = end
     if abs(prev_end - duration) > 1e-9:
         top.fail(f"missions[{len(mn) - 1}].end_s", prev_end, f"equal to duration_s ({duration} s)")
-    substeps = top.get("truth_substeps", _int, "an integer >= 1", 1, lambda v: v >= 1)
-    reference = top.get("reference", dict, "a mapping mode -> mission -> follower -> metrics", {})
+    substeps = top.get("truth_substeps", _int, "an integer in [1, 100]", 1, lambda v: 1 <= v <= 100)
+    reference = top.get("reference", _mapping, "a mapping mode -> mission -> follower -> metrics", {})
+    reference = _reference(_Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
     top.done(("name", "description", "duration_s", "seed", "leader", "followers", "controller", "sensors",
               "communication", "missions", "truth_substeps", "reference"))
     return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
