@@ -276,3 +276,62 @@ def test_launcher_fault_options_refused_with_the_option_and_what_is_allowed(
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert code == 2
     assert names in last and "must be" in last, last
+
+
+# --- issue 10 item 5: what escaped the one line (a traceback, exit 1, a hang, results lost) ---------
+
+UNWRITABLE = "/proc/nonexistent_dir/out.json"  # not creatable, also for root
+
+
+def _write(tmp_path: Path, name: str, content: bytes) -> Path:
+    f = tmp_path / name
+    f.write_bytes(content)
+    return f
+
+
+def _bad_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    """name -> (file, what the one line must say)."""
+    text = PAPER.read_text(encoding="utf-8")
+    speed = text.replace("controller:\n", "controller:\n  speed_min_mps: 70.0\n", 1)
+    assert speed != text
+    return {
+        "latin-1": (_write(tmp_path, "latin1.yaml", "name: caf\xe9\n".encode("latin-1")), "is not UTF-8"),
+        "deep": (_write(tmp_path, "deep.yaml", b"a: " + b"[" * 5000 + b"]" * 5000), "nested too deeply"),
+        "duplicate": (_write(tmp_path, "dup.yaml", (text + "seed: 3\n").encode()), "key 'seed' at line"),
+        "speed": (_write(tmp_path, "speed.yaml", speed.encode()), "key 'controller.speed_min_mps' = 70.0"),
+    }
+
+
+@pytest.mark.parametrize("case", ["latin-1", "deep", "duplicate", "speed"])
+def test_bad_scenario_files_exit_2_with_one_line_in_both_tools(case: str, tmp_path: Path, ros_context: Domain) -> None:
+    f, says = _bad_files(tmp_path)[case]
+    for argv in ([str(ROOT / ".venv" / "bin" / "formation-sim"), "--scenario", str(f)],
+                 [sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--scenario", str(f)]):
+        res = subprocess.run(argv, capture_output=True, text=True, timeout=60, env=ros_context.env, cwd=str(ROOT))
+        lines = [x for x in res.stderr.splitlines() if x.strip()]
+        assert res.returncode == 2, res.stderr
+        assert "Traceback" not in res.stderr and len(lines) == 1, res.stderr
+        assert f"scenario {f}: " in lines[0] and says in lines[0], lines[0]
+
+
+def _sim(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    try:
+        code = sim.main(argv)
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("opt", ["--json", "--csv"])
+def test_formation_sim_refuses_an_unwritable_output_before_the_run(opt: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # was found after the whole run: its results lost
+    code, err = _sim(["--scenario", str(PAPER), "--quiet", opt, UNWRITABLE], capsys)
+    assert code == 2
+    assert err.strip() == (f"formation-sim: {opt} {UNWRITABLE}: its folder cannot be created (No such file or "
+                           "directory): must be a writable file path"), err
+
+
+def test_formation_sim_refuses_a_negative_seed_naming_the_option(capsys: pytest.CaptureFixture[str]) -> None:
+    code, err = _sim(["--scenario", str(PAPER), "--quiet", "--seed", "-1"], capsys)
+    assert code == 2
+    assert err.strip().splitlines()[-1].endswith("--seed -1: must be an integer in [0, 2^32 - 1]"), err

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,7 +19,7 @@ from ..core.metrics import format_table, mission_metrics
 from ..core.scenario import Scenario, load_scenario
 from ..core.simulator import Series, run_scenario
 
-__all__ = ["main", "results_json", "write_csv"]
+__all__ = ["main", "results_json", "write_csv", "unwritable"]
 
 
 def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
@@ -53,6 +54,22 @@ def write_csv(path: Path, series: Series) -> None:
             w.writerow(row)
 
 
+def unwritable(path: Path) -> str | None:
+    """Why a file cannot be written at ``path`` at the end of a run (so say it before the run), or None.
+
+    Makes the missing folders, as the writer would."""
+    if path.is_dir():
+        return "is a folder"
+    parent = path.absolute().parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        return f"its folder cannot be created ({exc.strerror or exc})"
+    if not os.access(parent, os.W_OK | os.X_OK) or (path.exists() and not os.access(path, os.W_OK)):
+        return "is not writable"
+    return None
+
+
 class _Progress:
     """Progress on stderr for runs that take more than a couple of seconds."""
 
@@ -76,11 +93,18 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="formation-sim", description=__doc__)
     ap.add_argument("--scenario", default="config/scenarios/paper.yaml", help="scenario YAML file")
     ap.add_argument("--mode", default="nmpcf-m", choices=MODES, help="information mode of every follower")
-    ap.add_argument("--seed", type=int, default=None, help="sensor noise seed (default: the scenario's)")
+    ap.add_argument("--seed", type=int, default=None, help="sensor noise seed in [0, 2^32 - 1] (default: the scenario's)")
     ap.add_argument("--json", type=Path, default=None, help="write the metrics as JSON here")
     ap.add_argument("--csv", type=Path, default=None, help="write the time series as CSV here")
     ap.add_argument("--quiet", action="store_true", help="print no table")
     args = ap.parse_args(argv)
+    if args.seed is not None and not 0 <= args.seed < 2**32:
+        ap.error(f"--seed {args.seed}: must be an integer in [0, 2^32 - 1]")
+    for opt, path in (("--json", args.json), ("--csv", args.csv)):
+        why = None if path is None else unwritable(path)
+        if why is not None:  # before the run, not after it: the results would be lost
+            print(f"formation-sim: {opt} {path}: {why}: must be a writable file path", file=sys.stderr)
+            return 2
     try:
         sc = load_scenario(args.scenario)
         series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress())
