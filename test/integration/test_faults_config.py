@@ -335,3 +335,61 @@ def test_formation_sim_refuses_a_negative_seed_naming_the_option(capsys: pytest.
     code, err = _sim(["--scenario", str(PAPER), "--quiet", "--seed", "-1"], capsys)
     assert code == 2
     assert err.strip().splitlines()[-1].endswith("--seed -1: must be an integer in [0, 2^32 - 1]"), err
+
+
+def _launch(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    from nmpc_formation.ros import orchestrator
+
+    try:
+        code = orchestrator.main(["--scenario", str(PAPER), *argv])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    return code, capsys.readouterr().err.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize(("argv", "last"), [
+    (["--collision-radius", "nan"], "--collision-radius nan: must be a distance in [0, 1000] m"),
+    (["--collision-radius", "-5"], "--collision-radius -5.0: must be a distance in [0, 1000] m"),
+    (["--collision-radius", "1e9"], "--collision-radius 1000000000.0: must be a distance in [0, 1000] m"),
+    (["--duration", "1e-9"], "run_formation: --duration 1e-09: must be a whole number >= 1 of sampling times "
+                             "(controller.dt_s = 0.1 s)"),
+    (["--duration", "0.15"], "run_formation: --duration 0.15: must be a whole number >= 1 of sampling times "
+                             "(controller.dt_s = 0.1 s)"),
+    (["--duration", "nan"], "--duration nan: must be in (0, 86400] s"),
+    (["--duration", "1e6"], "--duration 1000000.0: must be in (0, 86400] s"),
+    (["--duration", "1", "--log-dir", "/proc/nonexistent_dir/logs"],
+     "run_formation: --log-dir /proc/nonexistent_dir/logs: cannot be created (No such file or directory): "
+     "must be a writable folder"),
+    (["--duration", "1", "--json", UNWRITABLE],  # was found after the flight: its results lost
+     f"run_formation: --json {UNWRITABLE}: its folder cannot be created (No such file or directory): "
+     "must be a writable file path"),
+    (["--comm-failure-at", "1e9"], "--comm-failure-at 1000000000.0: must be a time in [0, 86400] s or inf"),
+    (["--restart-after", "1e9"], "--restart-after 1000000000.0: must be a wall time in [0, 3600] s"),
+    (["--realtime", "--realtime-factor", "1e9"], "--realtime-factor 1000000000.0: must be > 0 and <= 1000, with --realtime"),
+], ids=lambda x: " ".join(x) if isinstance(x, list) else "")
+def test_launcher_arguments_refused_before_the_flight(argv: list[str], last: str, ros_context: Domain,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    code, line = _launch(argv, capsys)
+    assert code == 2
+    assert line.endswith(last), line
+
+
+@pytest.mark.parametrize("value", ["abc", "999", "-1"])
+def test_launcher_refuses_a_bad_ros_domain_id_in_the_environment(value: str, ros_context: Domain,
+                                                                 monkeypatch: pytest.MonkeyPatch,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setenv("ROS_DOMAIN_ID", value)
+    code, line = _launch(["--duration", "0.1"], capsys)
+    assert code == 2
+    assert line == (f"run_formation: environment ROS_DOMAIN_ID = {value!r}: must be an integer in 0..232 "
+                    "(or unset: the launcher reserves a free one)"), line
+
+
+def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(ros_context: Domain) -> None:
+    env = {**ros_context.env, "ROS_DOMAIN_ID": "abc"}
+    res = subprocess.run([sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--duration", "0.1"], env=env,
+                         capture_output=True, text=True, timeout=60, cwd=str(ROOT))
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert res.stderr.strip().splitlines() == [
+        "run_formation: environment ROS_DOMAIN_ID = 'abc': must be an integer in 0..232 (or unset: the launcher "
+        "reserves a free one)"], res.stderr

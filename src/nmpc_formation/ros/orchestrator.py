@@ -36,7 +36,7 @@ import yaml
 from ..core.errors import FormationError
 from ..core.follower import MODES
 from ..core.metrics import format_table, outages
-from ..core.scenario import Scenario, load_scenario
+from ..core.scenario import MAX_COLLISION_RADIUS_M, MAX_DURATION_S, Scenario, load_scenario, read_yaml
 from ..core.simulator import Series
 from .supervisor import Supervisor, parse_kill
 
@@ -46,6 +46,10 @@ ROOT = Path(__file__).resolve().parents[3]
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
 SLOT_TOL_M = 5.0
 """A follower back from an outage is "in its slot" once within this distance [m] of it."""
+MAX_DOMAIN_ID = 232
+"""The largest ROS_DOMAIN_ID (DDS port arithmetic; ids 0..101 and 215..232 are safe on Linux)."""
+MAX_REALTIME_FACTOR = 1000.0
+MAX_RESTART_AFTER_S = 3600.0
 _DOMAIN_PORT_BASE = 27000
 """Domain reservation: a TCP port 27000 + id bound on localhost while a run uses that ROS_DOMAIN_ID
 (the same ports the bag tests bind, so the two never share a domain)."""
@@ -73,7 +77,7 @@ def reserve_domain(preferred: int | None = None) -> tuple[int, socket.socket]:
 
 def truncate_scenario(src: str, duration: float, dst: Path) -> str:
     """Write the first ``duration`` seconds of a scenario file to ``dst`` (missions cut there); returns dst."""
-    data = yaml.safe_load(Path(src).read_text(encoding="utf-8"))
+    data = read_yaml(src)
     data["duration_s"] = float(duration)
     missions = [m for m in data.get("missions", []) if float(m.get("start_s", 0.0)) < duration]
     if missions:
@@ -317,26 +321,80 @@ def _parse(argv: list[str] | None) -> argparse.Namespace:
                     help="fault injection: SIGKILL the node of VEHICLE once simulated time reaches T s "
                          "(repeatable; add --keep-going or --restart-after to fly on)")
     args = ap.parse_args(argv)
-    if args.domain_id is not None and not 0 <= args.domain_id <= 232:
-        ap.error(f"--domain-id {args.domain_id}: must be in 0..232")
-    if args.duration is not None and not args.duration > 0:
-        ap.error(f"--duration {args.duration}: must be > 0 s")
-    if args.comm_failure_at is not None and not args.comm_failure_at >= 0:
-        ap.error(f"--comm-failure-at {args.comm_failure_at}: must be a time >= 0 s")
-    if args.realtime_factor is not None and not (args.realtime and 0 < args.realtime_factor < math.inf):
-        ap.error(f"--realtime-factor {args.realtime_factor}: must be > 0 and finite, with --realtime")
-    if args.restart_after is not None and not 0 <= args.restart_after < math.inf:
-        ap.error(f"--restart-after {args.restart_after}: must be a wall time >= 0 s")
+    if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
+        ap.error(f"--domain-id {args.domain_id}: must be in 0..{MAX_DOMAIN_ID}")
+    if args.duration is not None and not 0 < args.duration <= MAX_DURATION_S:
+        ap.error(f"--duration {args.duration}: must be in (0, {MAX_DURATION_S:g}] s")
+    if args.comm_failure_at is not None and not (0 <= args.comm_failure_at <= MAX_DURATION_S
+                                                 or args.comm_failure_at == math.inf):
+        ap.error(f"--comm-failure-at {args.comm_failure_at}: must be a time in [0, {MAX_DURATION_S:g}] s or inf")
+    if args.realtime_factor is not None and not (args.realtime and 0 < args.realtime_factor <= MAX_REALTIME_FACTOR):
+        ap.error(f"--realtime-factor {args.realtime_factor}: must be > 0 and <= {MAX_REALTIME_FACTOR:g}, "
+                 "with --realtime")
+    if args.restart_after is not None and not 0 <= args.restart_after <= MAX_RESTART_AFTER_S:
+        ap.error(f"--restart-after {args.restart_after}: must be a wall time in [0, {MAX_RESTART_AFTER_S:g}] s")
+    if args.collision_radius is not None and not 0 <= args.collision_radius <= MAX_COLLISION_RADIUS_M:
+        ap.error(f"--collision-radius {args.collision_radius}: must be a distance in [0, {MAX_COLLISION_RADIUS_M:g}] m")
     return args
+
+
+def _env_domain() -> int | None:
+    """ROS_DOMAIN_ID from the environment (None: unset or empty); ValueError with one line if invalid."""
+    raw = os.environ.get("ROS_DOMAIN_ID", "")
+    if not raw.strip():
+        return None
+    try:
+        dom = int(raw)
+    except ValueError:
+        dom = -1
+    if not 0 <= dom <= MAX_DOMAIN_ID:
+        msg = (f"environment ROS_DOMAIN_ID = {raw!r}: must be an integer in 0..{MAX_DOMAIN_ID} "
+               "(or unset: the launcher reserves a free one)")
+        raise ValueError(msg)
+    return dom
+
+
+def _check_outputs(args: argparse.Namespace) -> str | None:
+    """Why --log-dir or --json cannot be written (checked before the flight, not after it), or None."""
+    from ..cli.sim import unwritable
+
+    if args.log_dir:
+        d = Path(args.log_dir)
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return f"--log-dir {d}: cannot be created ({exc.strerror or exc}): must be a writable folder"
+        if not os.access(d, os.W_OK | os.X_OK):
+            return f"--log-dir {d}: is not writable: must be a writable folder"
+    if args.json:
+        why = unwritable(Path(args.json))
+        if why is not None:
+            return f"--json {args.json}: {why}: must be a writable file path"
+    return None
 
 
 def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launcher
     args = _parse(argv)
     t0 = time.monotonic()
     try:
+        env_domain = _env_domain()
+    except ValueError as exc:
+        print(f"run_formation: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    try:
         sc = load_scenario(args.scenario)
     except FormationError as exc:
         print(f"run_formation: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    if args.duration is not None and args.duration < sc.duration:
+        steps = args.duration / sc.controller.dt
+        if round(steps) < 1 or abs(steps - round(steps)) > 1e-6:
+            print(f"run_formation: --duration {args.duration:g}: must be a whole number >= 1 of sampling times "
+                  f"(controller.dt_s = {sc.controller.dt:g} s)", file=sys.stderr)
+            return EXIT_USAGE
+    why = _check_outputs(args)
+    if why is not None:
+        print(f"run_formation: {why}", file=sys.stderr)
         return EXIT_USAGE
     try:
         kills = [parse_kill(k, sc.names) for k in args.kill]
@@ -356,8 +414,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     lock = None
     if args.domain_id is not None:
         domain = args.domain_id
-    elif os.environ.get("ROS_DOMAIN_ID"):
-        domain = int(os.environ["ROS_DOMAIN_ID"])
+    elif env_domain is not None:
+        domain = env_domain
     else:
         domain, lock = reserve_domain()
     os.environ.update({"ROS_DOMAIN_ID": str(domain)})
