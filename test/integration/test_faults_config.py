@@ -393,3 +393,15 @@ def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(r
     assert res.stderr.strip().splitlines() == [
         "run_formation: environment ROS_DOMAIN_ID = 'abc': must be an integer in 0..232 (or unset: the launcher "
         "reserves a free one)"], res.stderr
+
+
+@pytest.mark.parametrize(("duration", "kept"), [(2.0, ["I"]), (50.0, ["I", "II"]), (150.0, ["I", "II", "III"])])
+def test_launcher_duration_copy_keeps_the_reference_of_its_missions(duration: float, kept: list[str],
+                                                                    tmp_path: Path) -> None:
+    from nmpc_formation.core.scenario import load_scenario
+    from nmpc_formation.ros.orchestrator import truncate_scenario
+
+    sc = load_scenario(truncate_scenario(str(PAPER), duration, tmp_path / "short.yaml"))
+    assert [m.name for m in sc.missions] == kept
+    assert {mode: sorted(per) for mode, per in sc.reference.items()} == {"nmpcf": kept, "nmpcf-m": kept}
+    assert sc.reference["nmpcf"]["I"]["F1"] == {"terminal_distance_m": 2.42, "min_distance_m": 34.20}

@@ -83,6 +83,10 @@ def truncate_scenario(src: str, duration: float, dst: Path) -> str:
     if missions:
         missions[-1]["end_s"] = float(duration)
     data["missions"] = missions
+    kept = {str(m.get("name")) for m in missions}
+    if isinstance(data.get("reference"), dict):  # the published values of the missions that are left
+        data["reference"] = {mode: {k: v for k, v in per.items() if str(k) in kept}
+                             for mode, per in data["reference"].items() if isinstance(per, dict)}
     dst.parent.mkdir(parents=True, exist_ok=True)
     dst.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return str(dst)
