@@ -202,6 +202,16 @@ RANGE_BAD: dict[str, list[Any]] = {  # values of the right type but out of range
     "failure_at_s": [-3.0], "truth_substeps": [0], "amplitude": [math.nan], "c": [math.inf],
     "omega_radps": [math.inf], "phi_rad": [math.inf], "missions": [[]], "followers": [{}],
 }
+UPPER_BAD: dict[str, list[Any]] = {  # finite values above each key's upper bound (issue 10 item 5)
+    "duration_s": [1e6], "seed": [2**40], "initial": [[1e3, 0.0, 0.0, 0.0], [30.0, 0.0, 1e6, 0.0]],
+    "value": [1e3], "rho_d_m": [1e5], "dt_s": [1e-10, 1e-300, 2.0], "horizon_steps": [100000, 10**9],
+    "u_max_g": [50.0], "p0_diag": [[1.0, 1e12]], "collision_radius_m": [1e5], "mu": [1e12], "mu_speed": [1e12],
+    "speed_min_mps": [1e3, 61.0], "speed_max_mps": [1e3], "max_iterations": [10**6], "range_noise_m": [1e5],
+    "los_noise_deg": [90.0], "failure_at_s": [1e7], "truth_substeps": [10**9], "amplitude": [1e4], "c": [1e4],
+    "omega_radps": [1e4], "phi_rad": [100.0],
+}
+for _k, _v in UPPER_BAD.items():
+    RANGE_BAD[_k] = RANGE_BAD.get(_k, []) + _v
 SCENARIO_CASES = []
 for _path, _access in _leaves(SCENARIO):
     _last = str(_access[-1])
@@ -246,7 +256,7 @@ def test_formation_sim_process_exits_2_with_one_line(tmp_path: Path) -> None:
                          capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     assert res.stderr.strip() == (f"formation-sim: scenario {f}: key 'controller.horizon_steps' = 0: "
-                                  "must be an integer >= 1")
+                                  "must be an integer in [1, 1000]")
 
 
 @pytest.mark.parametrize("argv,names", [
@@ -266,3 +276,132 @@ def test_launcher_fault_options_refused_with_the_option_and_what_is_allowed(
     last = capsys.readouterr().err.strip().splitlines()[-1]
     assert code == 2
     assert names in last and "must be" in last, last
+
+
+# --- issue 10 item 5: what escaped the one line (a traceback, exit 1, a hang, results lost) ---------
+
+UNWRITABLE = "/proc/nonexistent_dir/out.json"  # not creatable, also for root
+
+
+def _write(tmp_path: Path, name: str, content: bytes) -> Path:
+    f = tmp_path / name
+    f.write_bytes(content)
+    return f
+
+
+def _bad_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    """name -> (file, what the one line must say)."""
+    text = PAPER.read_text(encoding="utf-8")
+    speed = text.replace("controller:\n", "controller:\n  speed_min_mps: 70.0\n", 1)
+    assert speed != text
+    return {
+        "latin-1": (_write(tmp_path, "latin1.yaml", "name: caf\xe9\n".encode("latin-1")), "is not UTF-8"),
+        "deep": (_write(tmp_path, "deep.yaml", b"a: " + b"[" * 5000 + b"]" * 5000), "nested too deeply"),
+        "duplicate": (_write(tmp_path, "dup.yaml", (text + "seed: 3\n").encode()), "key 'seed' at line"),
+        "speed": (_write(tmp_path, "speed.yaml", speed.encode()), "key 'controller.speed_min_mps' = 70.0"),
+    }
+
+
+@pytest.mark.parametrize("case", ["latin-1", "deep", "duplicate", "speed"])
+def test_bad_scenario_files_exit_2_with_one_line_in_both_tools(case: str, tmp_path: Path, ros_context: Domain) -> None:
+    f, says = _bad_files(tmp_path)[case]
+    for argv in ([str(ROOT / ".venv" / "bin" / "formation-sim"), "--scenario", str(f)],
+                 [sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--scenario", str(f)]):
+        res = subprocess.run(argv, capture_output=True, text=True, timeout=60, env=ros_context.env, cwd=str(ROOT))
+        lines = [x for x in res.stderr.splitlines() if x.strip()]
+        assert res.returncode == 2, res.stderr
+        assert "Traceback" not in res.stderr and len(lines) == 1, res.stderr
+        assert f"scenario {f}: " in lines[0] and says in lines[0], lines[0]
+
+
+def _sim(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    try:
+        code = sim.main(argv)
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    return code, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("opt", ["--json", "--csv"])
+def test_formation_sim_refuses_an_unwritable_output_before_the_run(opt: str, capsys: pytest.CaptureFixture[str]) -> None:
+    # was found after the whole run: its results lost
+    code, err = _sim(["--scenario", str(PAPER), "--quiet", opt, UNWRITABLE], capsys)
+    assert code == 2
+    assert err.strip() == (f"formation-sim: {opt} {UNWRITABLE}: its folder cannot be created (No such file or "
+                           "directory): must be a writable file path"), err
+
+
+def test_formation_sim_refuses_a_negative_seed_naming_the_option(capsys: pytest.CaptureFixture[str]) -> None:
+    code, err = _sim(["--scenario", str(PAPER), "--quiet", "--seed", "-1"], capsys)
+    assert code == 2
+    assert err.strip().splitlines()[-1].endswith("--seed -1: must be an integer in [0, 2^32 - 1]"), err
+
+
+def _launch(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
+    from nmpc_formation.ros import orchestrator
+
+    try:
+        code = orchestrator.main(["--scenario", str(PAPER), *argv])
+    except SystemExit as exc:  # argparse's own refusals
+        code = exc.code
+    return code, capsys.readouterr().err.strip().splitlines()[-1]
+
+
+@pytest.mark.parametrize(("argv", "last"), [
+    (["--collision-radius", "nan"], "--collision-radius nan: must be a distance in [0, 1000] m"),
+    (["--collision-radius", "-5"], "--collision-radius -5.0: must be a distance in [0, 1000] m"),
+    (["--collision-radius", "1e9"], "--collision-radius 1000000000.0: must be a distance in [0, 1000] m"),
+    (["--duration", "1e-9"], "run_formation: --duration 1e-09: must be a whole number >= 1 of sampling times "
+                             "(controller.dt_s = 0.1 s)"),
+    (["--duration", "0.15"], "run_formation: --duration 0.15: must be a whole number >= 1 of sampling times "
+                             "(controller.dt_s = 0.1 s)"),
+    (["--duration", "nan"], "--duration nan: must be in (0, 86400] s"),
+    (["--duration", "1e6"], "--duration 1000000.0: must be in (0, 86400] s"),
+    (["--duration", "1", "--log-dir", "/proc/nonexistent_dir/logs"],
+     "run_formation: --log-dir /proc/nonexistent_dir/logs: cannot be created (No such file or directory): "
+     "must be a writable folder"),
+    (["--duration", "1", "--json", UNWRITABLE],  # was found after the flight: its results lost
+     f"run_formation: --json {UNWRITABLE}: its folder cannot be created (No such file or directory): "
+     "must be a writable file path"),
+    (["--comm-failure-at", "1e9"], "--comm-failure-at 1000000000.0: must be a time in [0, 86400] s or inf"),
+    (["--restart-after", "1e9"], "--restart-after 1000000000.0: must be a wall time in [0, 3600] s"),
+    (["--realtime", "--realtime-factor", "1e9"], "--realtime-factor 1000000000.0: must be > 0 and <= 1000, with --realtime"),
+], ids=lambda x: " ".join(x) if isinstance(x, list) else "")
+def test_launcher_arguments_refused_before_the_flight(argv: list[str], last: str, ros_context: Domain,
+                                                      capsys: pytest.CaptureFixture[str]) -> None:
+    code, line = _launch(argv, capsys)
+    assert code == 2
+    assert line.endswith(last), line
+
+
+@pytest.mark.parametrize("value", ["abc", "999", "-1"])
+def test_launcher_refuses_a_bad_ros_domain_id_in_the_environment(value: str, ros_context: Domain,
+                                                                 monkeypatch: pytest.MonkeyPatch,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    monkeypatch.setenv("ROS_DOMAIN_ID", value)
+    code, line = _launch(["--duration", "0.1"], capsys)
+    assert code == 2
+    assert line == (f"run_formation: environment ROS_DOMAIN_ID = {value!r}: must be an integer in 0..232 "
+                    "(or unset: the launcher reserves a free one)"), line
+
+
+def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(ros_context: Domain) -> None:
+    env = {**ros_context.env, "ROS_DOMAIN_ID": "abc"}
+    res = subprocess.run([sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--duration", "0.1"], env=env,
+                         capture_output=True, text=True, timeout=60, cwd=str(ROOT))
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert res.stderr.strip().splitlines() == [
+        "run_formation: environment ROS_DOMAIN_ID = 'abc': must be an integer in 0..232 (or unset: the launcher "
+        "reserves a free one)"], res.stderr
+
+
+@pytest.mark.parametrize(("duration", "kept"), [(2.0, ["I"]), (50.0, ["I", "II"]), (150.0, ["I", "II", "III"])])
+def test_launcher_duration_copy_keeps_the_reference_of_its_missions(duration: float, kept: list[str],
+                                                                    tmp_path: Path) -> None:
+    from nmpc_formation.core.scenario import load_scenario
+    from nmpc_formation.ros.orchestrator import truncate_scenario
+
+    sc = load_scenario(truncate_scenario(str(PAPER), duration, tmp_path / "short.yaml"))
+    assert [m.name for m in sc.missions] == kept
+    assert {mode: sorted(per) for mode, per in sc.reference.items()} == {"nmpcf": kept, "nmpcf-m": kept}
+    assert sc.reference["nmpcf"]["I"]["F1"] == {"terminal_distance_m": 2.42, "min_distance_m": 34.20}
