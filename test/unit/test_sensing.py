@@ -115,7 +115,7 @@ def test_sensor_range_key_refused_naming_key_value_and_allowed(value: object) ->
         parse_scenario(d, "x.yaml")
     msg = str(err.value)
     assert "\n" not in msg
-    assert "key 'sensors.max_range_m'" in msg and "must be a number > 0 (m)" in msg
+    assert "key 'sensors.max_range_m'" in msg and "must be a number in (0, 10000] (m)" in msg
 
 
 def test_paper_noisy_keeps_the_default_range() -> None:
