@@ -1,8 +1,9 @@
 # The paper's scenario (paper.yaml: Eq. 37, Tables 1-3) flown with imperfect passive sensors:
 # range noise 1 m and LOS noise 0.5 deg (1 sigma, white, Gaussian), 10 % of the measurements lost
 # (each follower, each other vehicle, each step independently), and the range and LOS rates not
-# measured but estimated onboard by the core's Kalman filter (sensors.rates: estimated).
-# Issue 5, item 1; the results beside the ideal sensors are in RELIABILITY.md.
+# measured but estimated onboard (sensors.rates: estimated). Only the sensors block differs from
+# paper.yaml: the default estimator (a tracking filter per vehicle, core/tracker.py) needs no tuning.
+# Monte Carlo results: ROBUSTNESS.md.
 name: paper_noisy
 description: paper.yaml with noisy, lossy passive sensors and estimated rates
 duration_s: 150.0
@@ -34,6 +35,6 @@ sensors:
   range_noise_m: 1.0          # 1 sigma
   los_noise_deg: 0.5          # 1 sigma
   dropout_probability: 0.1    # 10 % of the measurements lost
-  rates: estimated            # rho_dot, lambda_dot from the onboard Kalman filter (core RateEstimator)
+  rates: estimated            # rho_dot, lambda_dot estimated by each follower's tracking filter
 communication:
   failure_at_s: null

@@ -4,6 +4,7 @@ numbers of RELIABILITY.md), and once across processes, where lockstep must equal
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 
 import numpy as np
@@ -80,16 +81,40 @@ def test_noisy_sensors_across_processes_equal_in_process(tmp_path: Path) -> None
     assert all(f["rejected_inputs"] == 0 for f in rep.followers.values())
     assert all(f["refused_rows_by_reason"] == {} and f["sensor_dropout_steps"] == 0 for f in rep.followers.values())
     assert all(f["steps_solved"] == sc.steps for f in rep.followers.values())
+    gated = ref.meta["gate_refusals"]  # the tracking filters refused the same measurements in both runs
+    assert sum(n for g in gated.values() for n in g.values()) > 0
+    for name, per_vehicle in gated.items():
+        assert {k: rep.followers[name][f"gated_{k}"] for k in per_vehicle} == per_vehicle
     assert (rep.source == 0).all()  # every command fresh: the simulator never held one
 
 
-@pytest.mark.parametrize("seed", range(5))
-def test_nmpcf_m_without_radio_keeps_separation_under_noise(seed: int) -> None:
-    """No radio at all: the Eq. 30 estimate, low-passed (controller.estimator_gain 0.2), must carry it.
-    With the gain at 1 (Eq. 30 as printed) seeds 0 and 3 came to 29.5 and 27.2 m."""
+def test_nmpcf_m_without_radio_flies_the_paper_within_1_5_m_under_noise() -> None:
+    """No radio at all, seeds 0-4 of paper_noisy.yaml (a copy of paper.yaml with only its sensors changed,
+    nothing tuned): the tracking filter carries it. Terminal |rho - rho_d| pooled over missions and followers
+    p90 <= 1.5 m (measured 0.79 m; the paper's own, ideal sensors: 2.1-2.4 m; Eq. 30 as printed: 33.5 m),
+    separation >= R_c + 1 m, |u| <= u_max on each axis, and at most 2 % of the solves at the cap."""
     sc = load_scenario(NOISY)
-    assert sc.estimator_gain == 0.2
-    s = run_scenario(sc, "nmpcf-m", seed=seed)
-    mm = mission_metrics(sc, s.states, s.commands)
-    assert min(m["team_min_distance_m"] for m in mm) > 45.0  # R_c = 30 m
-    assert max(f["terminal_range_error_m"] for m in mm for f in m["followers"].values()) < 10.0
+    term, at_cap, solves = [], 0, 0
+    for seed in range(5):
+        s = run_scenario(sc, "nmpcf-m", seed=seed)
+        mm = mission_metrics(sc, s.states, s.commands)
+        term += [f["terminal_range_error_m"] for m in mm for f in m["followers"].values()]
+        assert min(m["team_min_distance_m"] for m in mm) >= sc.controller.collision_radius + 1.0, seed
+        assert np.abs(s.commands[:, 1:]).max() <= sc.controller.u_max
+        at_cap += int((s.iterations >= sc.controller.max_iter).sum())
+        solves += s.iterations.size
+    assert np.percentile(term, 90) <= 1.5, sorted(term)
+    assert max(term) <= 3.0, sorted(term)
+    assert at_cap <= 0.02 * solves, at_cap
+
+
+def test_the_papers_estimator_stays_selectable() -> None:
+    """estimator: {type: paper} flies Eq. 29-31 as printed (for the reproduction); on the same noise it is
+    the one that fails: its prediction error divided by dt turns 1 m of noise into metres per second squared."""
+    sc = load_scenario(NOISY)
+    paper = dataclasses.replace(sc, estimator=dataclasses.replace(sc.estimator, kind="paper"))
+    runs = {}
+    for name, scen in (("ekf", sc), ("paper", paper)):
+        s = run_scenario(dataclasses.replace(scen, duration=40.0), "nmpcf-m", seed=0)
+        runs[name] = max(f["terminal_range_error_m"] for f in mission_metrics(scen, s.states, s.commands)[0]["followers"].values())
+    assert runs["ekf"] < 3.0 and runs["paper"] > 3.0 * runs["ekf"], runs

@@ -123,4 +123,6 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     t_axis = ctrl.dt * np.arange(n_steps + 1)
     return Series(names=sc.names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
                   solve_time=solve_t, cost=cost, estimate=est, intent_used=used,
-                  meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0})
+                  meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0,
+                        "gate_refusals": {c.config.name: dict(zip(c.config.others, c.tracker.refused.tolist()))
+                                          for c in followers if c.tracker is not None}})

@@ -444,6 +444,9 @@ class FollowerNode(Node):
                          "est_leader_a_T_mps2": float(out.estimate[0, 0]),
                          "est_leader_a_N_mps2": float(out.estimate[0, 1]),
                          "leader_lost": out.leader_lost})
+            if out.position_sigma is not None:  # the tracking filter: uncertainty and gate refusals per vehicle
+                vals["est_leader_sigma_m"] = float(out.position_sigma[0])
+                vals.update(self._gate_counts())
         if not self.lockstep:
             vals.update({"latency_ms": self.last_latency * 1e3, "missed_deadlines": self.stats.missed_deadlines})
         level = OK
@@ -455,13 +458,22 @@ class FollowerNode(Node):
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), self.p.name,
                                                              level, message, vals)]))
 
+    def _gate_counts(self) -> dict[str, int]:
+        """Measurements the tracking filter's chi-square gate refused, and tracks it restarted, per vehicle."""
+        tr = self.ctl.tracker
+        if tr is None:
+            return {}
+        names = self.ctl.config.others
+        return {**{f"gated_{n}": int(c) for n, c in zip(names, tr.refused)},
+                **{f"track_restarts_{n}": int(c) for n, c in zip(names, tr.restarts)}}
+
     def write_report(self) -> None:
         """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
         if not self.p.report_path:
             return
         self.reported = True
         data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
-                "deadline_s": self.p.deadline_s, **self.stats.summary()}
+                "deadline_s": self.p.deadline_s, **self.stats.summary(), **self._gate_counts()}
         path = Path(self.p.report_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
