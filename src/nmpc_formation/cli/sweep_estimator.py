@@ -32,8 +32,9 @@ ESTIMATOR_VARIANTS: list[tuple[str, dict[str, object]]] = [
     ("the paper's Eq. 29-31 (estimator: paper)", {"kind": "paper"}),
 ]
 MARGIN_VARIANTS: list[tuple[str, float, float]] = [
-    ("buffer 3 m, 3 sigma (default)", 3.0, 3.0),
-    ("buffer 3 m, no sigma margin", 3.0, 0.0),
+    ("buffer 5 m, 3 sigma (default)", 5.0, 3.0),
+    ("buffer 5 m, no sigma margin", 5.0, 0.0),
+    ("buffer 3 m, 3 sigma", 3.0, 3.0),
     ("no buffer, 3 sigma", 0.0, 3.0),
     ("no buffer, no sigma margin", 0.0, 0.0),
 ]
@@ -48,24 +49,33 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=20, help="noise seeds per variant (default 20)")
     ap.add_argument("--scenario-dir", default="config/scenarios")
     ap.add_argument("--part", choices=("all", "estimator", "margin"), default="all", help="which table (default both)")
+    ap.add_argument("--rows", default="", help="comma-separated row numbers of the estimator table to fly (default all)")
     args = ap.parse_args(argv)
     if not 1 <= args.seeds <= 10000:
         print(f"sweep_estimator: --seeds {args.seeds}: must be in [1, 10000]", file=sys.stderr)
         return 2
     folder = Path(args.scenario_dir)
     noisy = load_scenario(folder / "paper_noisy.yaml")
+    try:
+        rows = [int(r) for r in args.rows.split(",") if r] or list(range(len(ESTIMATOR_VARIANTS)))
+    except ValueError:
+        rows = [-1]
+    if any(not 0 <= r < len(ESTIMATOR_VARIANTS) for r in rows):
+        print(f"sweep_estimator: --rows {args.rows!r}: must be numbers in 0..{len(ESTIMATOR_VARIANTS) - 1}",
+              file=sys.stderr)
+        return 2
     if args.part in ("all", "estimator"):
-        _estimator_table(noisy, args.seeds)
+        _estimator_table(noisy, args.seeds, rows)
     if args.part in ("all", "margin"):
         _margin_table(load_scenario(folder / "four_followers.yaml"), noisy, args.seeds)
     return 0
 
 
-def _estimator_table(noisy: Scenario, seeds: int) -> None:
+def _estimator_table(noisy: Scenario, seeds: int, rows: list[int]) -> None:
     print(f"paper_noisy.yaml, nmpcf-m, seeds 0-{seeds - 1}; terminal |rho - rho_d| pooled over missions and followers\n")
     print("| variant | p50 (m) | p90 (m) | max (m) | min separation (m) | solves at cap |")
     print("|---|---|---|---|---|---|")
-    for label, change in ESTIMATOR_VARIANTS:
+    for label, change in (ESTIMATOR_VARIANTS[r] for r in rows):
         sc = _estimator(noisy, change)
         term: list[float] = []
         seps, cap, solves = [], 0, 0
@@ -90,11 +100,11 @@ def _margin_table(four: Scenario, noisy: Scenario, seeds: int) -> None:
         sc = dataclasses.replace(four, controller=dataclasses.replace(four.controller, collision_buffer=buffer))
         sc = _estimator(sc, {"margin_sigmas": sigmas})
         cells = []
-        for mode, sensors, seeds in (("nmpcf", None, [0]), ("nmpcf-m", None, [0]),
-                                     ("nmpcf-m", noisy.sensors, list(range(min(seeds, 5))))):
+        for mode, sensors, seed_list in (("nmpcf", None, [0]), ("nmpcf-m", None, [0]),
+                                         ("nmpcf-m", noisy.sensors, list(range(min(seeds, 5))))):
             run = sc if sensors is None else dataclasses.replace(sc, sensors=sensors)
             sep = min(min(m["team_min_distance_m"] for m in mission_metrics(run, s.states, s.commands))
-                      for s in (run_scenario(run, mode, seed=k) for k in seeds))
+                      for s in (run_scenario(run, mode, seed=k) for k in seed_list))
             cells.append(f"{sep:.1f}")
         print(f"| {label} | " + " | ".join(cells) + " |", flush=True)
 

@@ -341,7 +341,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         horizon=cn.get("horizon_steps", _int, "an integer in [1, 1000]", 50, lambda v: 1 <= v <= 1000),
         u_max=u_max, p0_diag=p0,  # type: ignore[arg-type]
         collision_radius=cn.get("collision_radius_m", _num, f"a number in [0, {MAX_COLLISION_RADIUS_M:g}] (m)", 30.0, lambda v: 0 <= v <= MAX_COLLISION_RADIUS_M),
-        collision_buffer=cn.get("collision_buffer_m", _num, "a number in [0, 100] (m)", 3.0, lambda v: 0 <= v <= 100),
+        collision_buffer=cn.get("collision_buffer_m", _num, "a number in [0, 100] (m)", 5.0, lambda v: 0 <= v <= 100),
         mu=cn.get("mu", _num, f"a number in [0, {MAX_WEIGHT:g}]", 1.0e4, lambda v: 0 <= v <= MAX_WEIGHT),
         speed_min=cn.get("speed_min_mps", _num, f"a number in [0, {MAX_SPEED_MPS:g}) (m/s)", 15.0, lambda v: 0 <= v < MAX_SPEED_MPS),
         speed_max=cn.get("speed_max_mps", _num, f"a number in (0, {MAX_SPEED_MPS:g}] (m/s)", 60.0, lambda v: 0 < v <= MAX_SPEED_MPS),

@@ -33,7 +33,7 @@ class SolverSettings:
     """Terminal weight P0 = rho_d * diag(p0_diag) (Table 3)."""
     collision_radius: float = 30.0
     """R_c [m] (Eq. 18): the closed loop must never come closer than this."""
-    collision_buffer: float = 3.0
+    collision_buffer: float = 5.0
     """Extra radius the penalty acts at beyond R_c [m] (ours): the penalty is soft, so a vehicle pressed by
     it settles a little inside the radius it penalises; the buffer keeps that inside the buffer, not R_c."""
     mu: float = 1.0e4
