@@ -24,6 +24,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from ..core.errors import FormationError, MeasurementError
+from ..core.hold import STRAIGHT, CommandHold
 from ..core.world import TeamTruth
 from . import convert, qos, topics
 from .common import ERROR, OK, WARN, diagnostic, fatal, is_ready_status, status, wall
@@ -53,7 +54,7 @@ class SimulatorNode(Node):
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
         self.pending: dict[str, dict[int, np.ndarray]] = {n: {} for n in self.names}
-        self.last: dict[str, tuple[int, np.ndarray]] = {}
+        self.hold = {n: CommandHold(self.dt, p.command_hold_s) for n in self.names}
         self.silent: set[str] = set()
         self.rejected = 0
         self.ready_seen: set[str] = set()
@@ -142,13 +143,15 @@ class SimulatorNode(Node):
         """Command applied to ``vehicle`` at step k and its source: 0 fresh, 1 held last one, 2 straight.
 
         Lockstep takes the command made for step k; realtime the newest that arrived since the last step.
+        The hold (core ``CommandHold``) counts ``command_hold_s`` from the step the last fresh command was
+        applied at, whatever its stamp says.
         """
         pend = self.pending[vehicle]
+        hold = self.hold[vehicle]
         fresh_k = None
         if pend:
             fresh_k = (k if k in pend else None) if self.lockstep else max(pend)
-            if fresh_k is not None:
-                self.last[vehicle] = (fresh_k, pend[fresh_k])
+            cmd = None if fresh_k is None else pend[fresh_k]
             upto = k if fresh_k is None else max(k, fresh_k)
             for kk in [kk for kk in pend if kk <= upto]:
                 del pend[kk]
@@ -156,16 +159,13 @@ class SimulatorNode(Node):
             if not self.lockstep and vehicle in self.silent:
                 self.silent.discard(vehicle)
                 self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
-            return self.last[vehicle][1], 0
-        if vehicle in self.last:
-            kk, cmd = self.last[vehicle]
-            if (k - kk) * self.dt <= self.p.command_hold_s + 1e-9:
-                return cmd, 1
-        if not self.lockstep and vehicle not in self.silent:
+            return hold.fresh(k, cmd)
+        cmd, source = hold.without(k)
+        if source == STRAIGHT and not self.lockstep and vehicle not in self.silent:
             self.silent.add(vehicle)
             self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
                                       f"{self.p.command_hold_s:g} s; flying it straight")
-        return np.zeros(2), 2
+        return cmd, source
 
     def _advance(self) -> None:
         k = self.truth.k
