@@ -11,7 +11,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
 from . import convert
 
-__all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt"]
+__all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number"]
 
 READY_KEY = "ready"
 """Key of the DiagnosticStatus value that says a node has all its connections (the lockstep start)."""
@@ -22,6 +22,16 @@ OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.E
 def wall() -> float:
     """Monotonic wall time [s] (timeouts, latency)."""
     return time.monotonic()
+
+
+def sequence_number(info: Any) -> int | None:
+    """The writer's publication sequence number in an rclpy MessageInfo (a dict), or None when the rmw gives none.
+
+    (rmw's RMW_MESSAGE_INFO_SEQUENCE_NUMBER_UNSUPPORTED is UINT64_MAX; 0 is never a sample's number.)"""
+    seq = info.get("publication_sequence_number") if isinstance(info, Mapping) else None
+    if not isinstance(seq, int) or isinstance(seq, bool) or seq <= 0 or seq >= 2**64 - 1:
+        return None
+    return seq
 
 
 def fmt(value: Any) -> str:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -39,12 +40,18 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import check_polar, describe_row, wrap_angle
 from ..core.simulator import make_followers
+from ..core.step_clock import StepClock
 from ..core.warmup import warm_up
 from . import convert, qos, topics
-from .common import ERROR, OK, WARN, diagnostic, fatal, status, wall
+from .common import ERROR, OK, WARN, diagnostic, fatal, sequence_number, status, wall
 from .params import read_follower
 
 __all__ = ["FollowerNode", "SimWallMap", "FollowerStats", "ACTIVE_MODE", "main"]
+
+EARLY_STEPS = 20
+"""How far past /clock (steps) a sensor or intent is kept until /clock gets there (2 s at dt = 0.1 s)."""
+EARLY_PER_STEP = 8
+"""Messages kept per early step (a step brings nav, polar and one intent per sender)."""
 
 ACTIVE_MODE = {"intent": "nmpcf", "estimate": "nmpcf-m", "zero": "nmpcf-zero"}
 """Mode in use, from where the leader's acceleration came this step."""
@@ -145,8 +152,9 @@ class FollowerNode(Node):
         self.reported = False
         self.last_sensor_wall = wall()
 
+        self.clock = StepClock("/clock")
         self.clock_k = -1
-        self.clock_candidate: int | None = None
+        self.early: dict[int, list[Callable[[], None]]] = {}  # step -> messages waiting for its /clock
         self.horizon = sc.controller.horizon
         sensor_qos = qos.sensor(self.lockstep)
         me = p.name
@@ -175,6 +183,20 @@ class FollowerNode(Node):
         self.get_logger().warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}",
                                   throttle_duration_sec=5.0)
 
+    def _early(self, k: int, retry: Callable[[], None]) -> bool:
+        """A message of step k that came before the /clock of step k-1 (True: kept, ``retry`` runs once /clock
+        gets there). /clock and the sensors come from different writers, and the executor takes one message per
+        topic in turn: a /clock queue filled by another writer used to delay the true /clock behind the sensors,
+        which were refused as "more than one step past /clock" and the lockstep follower stalled for good.
+        Bounded: at most EARLY_STEPS steps ahead, EARLY_PER_STEP messages per step; beyond, _check_step refuses."""
+        if k <= self.clock_k + 1 or k > self.clock_k + 1 + EARLY_STEPS:
+            return False
+        kept = self.early.setdefault(k, [])
+        if len(kept) >= EARLY_PER_STEP:
+            return False
+        kept.append(retry)
+        return True
+
     def _check_step(self, k: int, what: str, sensor: bool) -> None:
         """Contextual checks: a sensor of a step already solved, anything more than one step past /clock."""
         if sensor and k <= self.last_done:
@@ -187,6 +209,8 @@ class FollowerNode(Node):
     def _on_nav(self, msg: Odometry) -> None:
         try:
             k, own = convert.nav_from_msg(msg, self.p.name, self.dt)
+            if self._early(k, lambda: self._on_nav(msg)):
+                return
             self._check_step(k, "nav", True)
             if abs(own[0]) > self.p.max_speed_mps:
                 err = f"nav speed {own[0]:.6g} m/s: beyond max_speed_mps = {self.p.max_speed_mps:g}"
@@ -201,6 +225,8 @@ class FollowerNode(Node):
     def _on_polar(self, msg: JointState) -> None:
         try:
             k, polar = convert.polar_rows_from_msg(msg, self.p.name, self.others, self.dt)
+            if self._early(k, lambda: self._on_polar(msg)):
+                return
             self._check_step(k, "polar", True)
         except MeasurementError as exc:
             self._reject("polar", exc)
@@ -224,6 +250,8 @@ class FollowerNode(Node):
     def _on_intent(self, sender: str, data: bytes) -> None:
         try:
             k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit)
+            if self._early(k, lambda: self._on_intent(sender, data)):
+                return
             self._check_step(k, f"intent of {sender}", False)
             if intent.accel.shape[0] != self.horizon:
                 err = f"intent of {sender}: {intent.accel.shape[0]} points: must be the horizon, {self.horizon}"
@@ -239,24 +267,19 @@ class FollowerNode(Node):
             buf[k] = intent
         self._try_step()
 
-    def _on_clock(self, msg: Clock) -> None:
+    def _on_clock(self, msg: Clock, info: Any) -> None:
+        """A /clock step is believed by the core StepClock rule: from the writer that has been publishing it."""
         try:
             k = convert.step_of(msg.clock, self.dt, "/clock")
-            if k < self.clock_k:
-                err = f"/clock went back from step {self.clock_k} to {k}"
-                raise MeasurementError(err)
-            if self.clock_k >= 0 and k > self.clock_k + 1:
-                # a jump ahead is believed only when the next /clock confirms it (one step later)
-                confirmed = self.clock_candidate is not None and k == self.clock_candidate + 1
-                self.clock_candidate = None if confirmed else k
-                if not confirmed:
-                    err = f"/clock jumped ahead from step {self.clock_k} to {k}"
-                    raise MeasurementError(err)
+            self.clock.offer(k, sequence_number(info))
         except MeasurementError as exc:
             self._reject("clock", exc)
             return
         self.clock_k = k
         self.wallmap.update(k * self.dt, wall())
+        for kk in sorted(kk for kk in self.early if kk <= k + 1):
+            for retry in self.early.pop(kk):
+                retry()
 
     def _due(self, k: int) -> None:
         """A sensor of step k is in (lockstep): the others of the step are due within sensor_grace_s from now.

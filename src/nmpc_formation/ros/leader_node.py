@@ -9,6 +9,8 @@ radio failure) and whenever the std_srvs/SetBool service topics.LEADER_INTENT_SW
 
 from __future__ import annotations
 
+from typing import Any
+
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
@@ -19,9 +21,10 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import FormationError, MeasurementError
+from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from . import convert, qos, topics
-from .common import OK, WARN, diagnostic, fatal, status
+from .common import OK, WARN, diagnostic, fatal, sequence_number, status
 from .params import read_leader
 
 __all__ = ["LeaderNode", "main"]
@@ -36,8 +39,10 @@ class LeaderNode(Node):
         self.vehicle = sc.leader.name
         self.guidance = LeaderGuidance(sc.leader_profile, self.dt, sc.controller.horizon)
         self.enabled = p.intent_enabled
+        self.clock = StepClock("/clock")
         self.clock_k = -1
         self.done_k = -1
+        self.rejected = 0
         self.intents_sent = 0
         self.intent_state = None  # last state logged: True on air, False off
         self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(self.vehicle), qos.COMMAND)
@@ -57,13 +62,16 @@ class LeaderNode(Node):
         self.get_logger().info(f"t = {max(self.clock_k, 0) * self.dt:.1f} s: {resp.message} (service)")
         return resp
 
-    def _on_clock(self, msg: Clock) -> None:
+    def _on_clock(self, msg: Clock, info: Any) -> None:
+        """Fly each /clock step the core StepClock believes (from the writer that has been publishing /clock)."""
         try:
             k = convert.step_of(msg.clock, self.dt, "/clock")
+            self.clock.offer(k, sequence_number(info))
         except MeasurementError as exc:
-            self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
+            self.rejected += 1
+            self.get_logger().warning(f"rejected ({self.rejected} so far): {exc}", throttle_duration_sec=5.0)
             return
-        self.clock_k = max(self.clock_k, k)
+        self.clock_k = k
         if k > self.done_k:
             self._fly(k)
 
@@ -89,7 +97,8 @@ class LeaderNode(Node):
 
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.done_k, "intent_enabled": self.enabled,
-                "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent}
+                "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent,
+                "rejected_inputs": self.rejected}
         self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
             self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
             "intent on air" if self.intent_state else "no intent", vals)]))
