@@ -9,13 +9,18 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["STATE", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor"]
+__all__ = ["STATE", "STATE_READER", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor"]
 
 _DEPTH = 10
 
 STATE = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                    durability=DurabilityPolicy.VOLATILE)
 """Truth odometry: every step, reliable."""
+
+STATE_READER = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=500, reliability=ReliabilityPolicy.RELIABLE,
+                          durability=DurabilityPolicy.VOLATILE)
+"""The sensor emulator's truth subscriptions: the queue is shared by every writer of the topic, so it is deep
+enough that a flood of forged truth (500 messages) does not push the simulator's out before they are read."""
 
 COMMAND = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.VOLATILE)

@@ -7,6 +7,8 @@ its truth message (heading); the polar message the ranges and LOS angles of ever
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
@@ -16,12 +18,16 @@ from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from ..core.errors import FormationError, MeasurementError
+from ..core.step_clock import StepClock
 from ..core.world import SensorEmulator
 from . import convert, qos, topics
-from .common import OK, WARN, diagnostic, fatal, status
+from .common import OK, WARN, diagnostic, fatal, sequence_number, status
 from .params import read_sensor_emulator
 
-__all__ = ["SensorEmulatorNode", "main"]
+__all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
+
+MAX_BUFFERED_STEPS = 20
+"""Incomplete steps kept while waiting for the truth of every vehicle (lockstep needs 2, realtime a few)."""
 
 
 class SensorEmulatorNode(Node):
@@ -43,32 +49,42 @@ class SensorEmulatorNode(Node):
         self.pub_nav = {f: self.create_publisher(Odometry, topics.nav(f), sensor_qos) for f in self.followers}
         self.pub_polar = {f: self.create_publisher(JointState, topics.polar(f), sensor_qos) for f in self.followers}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, n=n: self._on_truth(n, m), qos.STATE)
-                     for n in self.names]
+        self.clocks = {n: StepClock(f"truth of {n}") for n in self.names}
+        self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, i, n=n: self._on_truth(n, m, i),
+                                              qos.STATE_READER) for n in self.names]
         self.timer = self.create_timer(0.1, self._publish_diag)
 
     def _ready(self) -> bool:
         return (all(s.get_publisher_count() > 0 for s in self.subs)
                 and all(p.get_subscription_count() > 0 for p in (*self.pub_nav.values(), *self.pub_polar.values())))
 
-    def _on_truth(self, vehicle: str, msg: Odometry) -> None:
+    def _on_truth(self, vehicle: str, msg: Odometry, info: Any) -> None:
+        """Truth of a step the core StepClock of that vehicle's topic believes (from the simulator's writer)."""
         try:
             k, state = convert.truth_from_msg(msg, vehicle, self.dt)
+            self.clocks[vehicle].offer(k, sequence_number(info))
         except MeasurementError as exc:
             self.rejected += 1
-            self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
+            self.get_logger().warning(f"rejected ({self.rejected} so far): {exc}", throttle_duration_sec=5.0)
             return
         if k < self.next_k:
             return
         o = msg.pose.pose.orientation
         self.buffer.setdefault(k, {})[vehicle] = (state, (o.x, o.y, o.z, o.w))
+        while len(self.buffer) > MAX_BUFFERED_STEPS:  # bounded whatever the stamps: the oldest step goes
+            del self.buffer[min(self.buffer)]
         complete = [kk for kk, got in self.buffer.items() if len(got) == len(self.names)]
         if not complete:
             return
         if self.lockstep:
-            if self.next_k not in complete:
-                return
-            self._measure(self.next_k)
+            if self.next_k in complete:
+                self._measure(self.next_k)
+            elif min(complete) > self.next_k:  # a truth of next_k was lost: catch up, never stall the run
+                kk = min(complete)
+                self.skipped += kk - self.next_k
+                self.get_logger().warning(f"t = {kk * self.dt:.1f} s: truth of steps {self.next_k}..{kk - 1} "
+                                          f"incomplete; measuring step {kk}", throttle_duration_sec=5.0)
+                self._measure(kk)
         else:  # realtime: the newest complete step; older incomplete ones are dropped
             kk = max(complete)
             self.skipped += kk - self.next_k
@@ -88,7 +104,8 @@ class SensorEmulatorNode(Node):
 
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
-                "skipped_steps": self.skipped, "rejected_inputs": self.rejected, "seed": self.p.seed}
+                "skipped_steps": self.skipped, "rejected_inputs": self.rejected, "buffered_steps": len(self.buffer),
+                "seed": self.p.seed}
         level = OK if not (self.rejected or self.skipped) else WARN
         self.pub_diag.publish(diagnostic(self.next_k - 1, self.dt, [status(
             self.get_fully_qualified_name(), "sensor_emulator", level, "measuring", vals)]))
