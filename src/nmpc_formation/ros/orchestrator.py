@@ -33,11 +33,12 @@ from typing import Any, IO
 import numpy as np
 import yaml
 
-from ..core.errors import FormationError
+from ..core.errors import FormationError, MeasurementError
 from ..core.follower import MODES
 from ..core.metrics import format_table, outages
 from ..core.scenario import MAX_COLLISION_RADIUS_M, MAX_DURATION_S, Scenario, load_scenario, read_yaml
 from ..core.simulator import Series
+from ..core.step_clock import StepClock
 from .supervisor import Supervisor, parse_kill
 
 __all__ = ["main", "reserve_domain", "truncate_scenario", "node_commands", "NodeProcess", "stop_all", "ros_env"]
@@ -126,15 +127,21 @@ class NodeProcess:
         self.started = time.monotonic()
         self.proc = subprocess.Popen(self.argv, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
                                      env=env, cwd=str(ROOT), start_new_session=True, preexec_fn=_die_with_parent)
+        if _reaper is not None:
+            _reaper.watch(self.proc.pid)
 
     @property
     def returncode(self) -> int | None:
         return None if self.proc is None else self.proc.poll()
 
     def signal(self, sig: int) -> None:
+        """``sig`` to the process group; SIGINT and SIGTERM are followed by SIGCONT: they stay pending on a
+        stopped process (SIGSTOP), which then never ends (SIGKILL needs no SIGCONT)."""
         if self.proc is not None and self.proc.poll() is None:
             try:
                 os.killpg(self.proc.pid, sig)
+                if sig in (signal.SIGINT, signal.SIGTERM):
+                    os.killpg(self.proc.pid, signal.SIGCONT)
             except ProcessLookupError:
                 pass
 
@@ -146,8 +153,44 @@ class NodeProcess:
         return "\n".join("    " + x for x in lines[-n:])
 
 
+class _Reaper:
+    """``python -m nmpc_formation.ros.reaper`` in its own session: told every group the launcher starts, it stops
+    them if the launcher dies without saying ``done`` (even by SIGKILL, even a stopped node)."""
+
+    def __init__(self) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-m", "nmpc_formation.ros.reaper"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=str(ROOT),
+                                     start_new_session=True)
+
+    def _say(self, line: str) -> None:
+        try:
+            assert self.proc.stdin is not None
+            self.proc.stdin.write(f"{line}\n".encode())
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError):
+            pass
+
+    def watch(self, pgid: int) -> None:
+        self._say(str(pgid))
+
+    def done(self) -> None:
+        """Every group was stopped by the launcher itself: the reaper ends without touching any."""
+        self._say("done")
+        try:
+            assert self.proc.stdin is not None
+            self.proc.stdin.close()
+            self.proc.wait(5.0)
+        except (OSError, subprocess.TimeoutExpired):
+            self.proc.kill()
+
+
+_reaper: _Reaper | None = None
+"""The running launcher's reaper (None in tools and tests that use NodeProcess directly)."""
+
+
 def stop_all(procs: list[NodeProcess], timeout: float = 5.0) -> None:
-    """SIGINT every process group, then SIGTERM, then SIGKILL, waiting for each; none is left behind."""
+    """SIGINT every process group, then SIGTERM, then SIGKILL, waiting for each (each SIGINT and SIGTERM
+    followed by SIGCONT, for a stopped process); none is left behind."""
     for sig, wait in ((signal.SIGINT, timeout), (signal.SIGTERM, 2.0), (signal.SIGKILL, 2.0)):
         alive = [p for p in procs if p.returncode is None]
         if not alive:
@@ -219,15 +262,17 @@ class _Monitor:
         from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock
 
-        from . import qos, topics
-        from .common import is_ready_status
+        from . import convert, qos, topics
+        from .common import is_ready_status, sequence_number
 
         self._rclpy = rclpy
+        self._convert, self._seq = convert, sequence_number
         self._is_ready = is_ready_status
         from rclpy.signals import SignalHandlerOptions
 
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our handler stops the run
         self.node = rclpy.create_node("run_formation")
+        self.clock = StepClock("/clock")
         self.dt = dt
         self.t = -1.0
         self.ready: dict[str, float] = {}
@@ -236,8 +281,15 @@ class _Monitor:
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
 
-    def _on_clock(self, msg: Any) -> None:
-        self.t = max(self.t, msg.clock.sec + msg.clock.nanosec * 1e-9)
+    def _on_clock(self, msg: Any, info: Any) -> None:
+        """Progress and --kill times from the /clock steps the core StepClock believes, as every node does
+        (a forged stamp printed "t = 149.9 s / 40 s" and would have fired a kill early)."""
+        try:
+            k = self._convert.step_of(msg.clock, self.dt, "/clock")
+            self.clock.offer(k, self._seq(info))
+        except MeasurementError:
+            return
+        self.t = k * self.dt
 
     def _on_diag(self, msg: Any) -> None:
         for st in msg.status:
@@ -444,6 +496,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
         stop["sig"] = signum
 
     old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    global _reaper
+    _reaper = _Reaper()
     procs: list[NodeProcess] = []
     recorder: NodeProcess | None = None
     monitor: _Monitor | None = None
@@ -496,6 +550,13 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
                           f"{p.tail()}", file=sys.stderr)
                 code = EXIT_NODE
                 break
+            down = supervisor.down()
+            if all(supervisor.node_of(v) in down for v in sc.names):
+                print(f"run_formation: every vehicle's node is dead ({', '.join(sorted(down))}) and none is "
+                      f"restarting: nothing is left to fly, ending the run at t = {max(monitor.t, 0.0):.1f} s "
+                      f"(the simulator would fly them straight, one step per command_timeout_s)", file=sys.stderr)
+                code = EXIT_NODE
+                break
             if sim.returncode is not None:
                 if sim.returncode != 0:
                     print(f"run_formation: simulator exited with {sim.returncode}; its log {sim.log_path}:\n"
@@ -521,6 +582,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
             except subprocess.TimeoutExpired:
                 pass
             stop_all([recorder])
+        _reaper.done()
+        _reaper = None
         for s, h in old.items():
             signal.signal(s, h)
         if lock is not None:
