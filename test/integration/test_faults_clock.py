@@ -132,3 +132,33 @@ def test_forged_clock_and_truth_hold_nothing_in_realtime(tmp_path: Path, domain:
         assert max(held_runs, default=0) <= HOLD_STEPS, (v, held_runs)
     for f in ("F1", "F2"):
         assert rep.followers[f]["iterations"][steps - 1] >= 0  # the last step was solved, by the true sensors
+
+
+def test_the_launcher_kills_and_reports_by_the_true_clock(tmp_path: Path, domain: Domain) -> None:
+    """run_formation.sh --kill F2@8 --keep-going with a forger sending /clock 119 and 120 at t = 2 s: the launcher
+    took the largest stamp it saw, printed "t = 11.9 s / 12 s" and killed F2 at t = 2 s; now it believes the
+    simulator's steps only, as every node does."""
+    import subprocess
+    import sys
+
+    sc_path = truncate_scenario(PAPER, 12.0, tmp_path / "scenario.yaml")
+    forger = subprocess.Popen([sys.executable, "-m", "nmpc_formation.faults.forge", "--scenario", sc_path,
+                               "--after-step", "20", "--clock", "119", "120", "--matches", "4", "--wait-s", "90"],
+                              env=domain.env, stdout=subprocess.PIPE, text=True)
+    try:
+        res = subprocess.run([str(ROOT / "scripts" / "run_formation.sh"), "--scenario", sc_path, "--domain-id",
+                              str(domain.id), "--log-dir", str(tmp_path / "run"), "--kill", "F2@8", "--keep-going",
+                              "--json", str(tmp_path / "out.json")], env=domain.env, capture_output=True, text=True,
+                             timeout=240, cwd=str(ROOT))
+        out, _ = forger.communicate(timeout=60)
+    finally:
+        forger.kill()
+    print(res.stdout[-1500:], res.stderr[-800:], out)
+    assert json.loads(out.strip().splitlines()[-1])["clock_sent"] == 2
+    assert res.returncode == 0, res.stdout + res.stderr
+    progress = [float(line.split()[2]) for line in res.stdout.splitlines() if line.startswith("  t = ")
+                and " s / 12 s" in line]
+    assert progress == sorted(progress) and len(progress) >= 3 and max(progress) <= 12.0
+    events = json.loads((tmp_path / "out.json").read_text())["ros"]["node_events"]
+    assert [(e["node"], e["event"]) for e in events] == [("follower F2", "killed"), ("follower F2", "died")]
+    assert events[0]["t_s"] >= 8.0

@@ -249,6 +249,56 @@ def test_keep_going_flies_on_without_a_killed_follower(domain: int, tmp_path: Pa
     assert _leftovers(str(tmp_path)) == []
 
 
+def _wait_gone(marker: str, timeout: float) -> list[str]:
+    """Poll until no process mentions ``marker`` (bounded); what is left then."""
+    end = time.monotonic() + timeout
+    while _leftovers(marker) and time.monotonic() < end:
+        time.sleep(0.2)
+    return _leftovers(marker)
+
+
+def _ready(proc: subprocess.Popen[str]) -> None:
+    assert proc.stdout is not None
+    line = ""
+    while "every node ready" not in line:
+        line = proc.stdout.readline()
+        assert line, "run_formation.sh ended before every node was ready"
+
+
+@pytest.mark.parametrize("how", ["SIGKILL to the launcher", "SIGTERM to the launcher"])
+def test_a_stopped_follower_does_not_outlive_its_launcher(domain: int, tmp_path: Path, how: str) -> None:
+    """Issue 10 item 6: F1 frozen with SIGSTOP, then the launcher killed. Its SIGTERM (and the kernel's
+    parent-death SIGTERM) stayed pending on the stopped process, which outlived the launcher for good; now the
+    launcher follows each SIGINT/SIGTERM with SIGCONT and its reaper stops every group if it dies by SIGKILL."""
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path), "--duration", "60"],
+                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=str(ROOT))
+    try:
+        _ready(proc)
+        victims = _pids(str(tmp_path), "follower_node", "follower_F1.json")
+        assert len(victims) == 1
+        os.kill(victims[0], signal.SIGSTOP)
+        proc.send_signal(signal.SIGKILL if how.startswith("SIGKILL") else signal.SIGTERM)
+        proc.communicate(timeout=60)
+        left = _wait_gone(str(tmp_path), 30.0)
+    finally:
+        for pid in _pids(str(tmp_path)):  # never leave a stopped process behind, whatever the outcome
+            os.kill(pid, signal.SIGKILL)
+    assert left == []
+
+
+def test_keep_going_with_every_vehicle_dead_ends_the_run(domain: int, tmp_path: Path) -> None:
+    """Issue 10 item 6: --keep-going and every vehicle's node killed: the lockstep simulator advanced one step per
+    command_timeout_s (5 s; the 40 s scenario would take 32 min); now the launcher says so and ends (exit 1)."""
+    res = _run(["--duration", "40", "--keep-going", "--kill", "leader@2", "--kill", "F1@2", "--kill", "F2@2"],
+               domain, tmp_path, timeout=120.0)
+    assert res.returncode == 1, res.stdout + res.stderr
+    assert ("every vehicle's node is dead (follower F1, follower F2, leader) and none is restarting: "
+            "nothing is left to fly, ending the run at t = ") in res.stderr
+    assert res.stderr.count("died at t = ") == 3
+    assert _leftovers(str(tmp_path)) == []
+
+
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path, sig: int) -> None:
     proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path)], env=_env(domain),
