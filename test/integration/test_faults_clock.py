@@ -158,7 +158,10 @@ def test_the_launcher_kills_and_reports_by_the_true_clock(tmp_path: Path, domain
     assert res.returncode == 0, res.stdout + res.stderr
     progress = [float(line.split()[2]) for line in res.stdout.splitlines() if line.startswith("  t = ")
                 and " s / 12 s" in line]
-    assert progress == sorted(progress) and len(progress) >= 3 and max(progress) <= 12.0
+    assert len(progress) == 4 and progress[0] < 6.0, progress  # before: 11.9, 11.9, 11.9, 12.0
     events = json.loads((tmp_path / "out.json").read_text())["ros"]["node_events"]
     assert [(e["node"], e["event"]) for e in events] == [("follower F2", "killed"), ("follower F2", "died")]
     assert events[0]["t_s"] >= 8.0
+    src = np.load(tmp_path / "run" / "simulator.npz")["command_source"]
+    assert (src[:, 0] == 0).all()  # the leader commanded every step (before: none after t = 2.1 s)
+    assert (src[:80, 2] == 0).all()  # F2 was not killed before t = 8 s (before: at t = 2.1 s)
