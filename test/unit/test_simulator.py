@@ -78,15 +78,15 @@ def test_four_followers_fly_without_collision(root) -> None:
     for mode in ("nmpcf", "nmpcf-m"):
         s = run_scenario(sc, mode)
         ms = mission_metrics(sc, s.states, s.commands)
-        assert min(m["team_min_distance_m"] for m in ms) >= 31.0  # R_c = 30 m, penalised from 33 m
+        assert min(m["team_min_distance_m"] for m in ms) >= 31.0  # R_c = 30 m, penalised from 35 m
         assert max(e["terminal_range_error_m"] for m in ms for e in m["followers"].values()) < 3.0
         assert s.states[:, 1:, 2].min() > 15.0 - 1.0  # the speed envelope holds (soft, so a little slack)
 
 
 def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intents(root) -> None:
-    """The collision penalty acts at R_c + collision_buffer (3 m): the swap keeps >= 31 m whether the other
-    followers are predicted on their intents alone or also on their estimates (measured 33.3 m both, where
-    without the buffer it was 30.3-30.4 m on one CPU and 30.4-33.1 m on another: last-bit chaos)."""
+    """The collision penalty acts at R_c + collision_buffer (5 m): the swap keeps >= 31 m whether the other
+    followers are predicted on their intents alone or also on their estimates (measured 35.3 m; without
+    the buffer it was 30.3-30.4 m on one CPU and 30.4-33.1 m on another: last-bit chaos)."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     sc = dataclasses.replace(sc, duration=110.0)  # the swap is at 100-110 s
     for robust in (False, True):
