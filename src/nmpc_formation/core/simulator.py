@@ -10,11 +10,12 @@ from typing import Callable
 import numpy as np
 from numpy.typing import NDArray
 
-from .follower import MODES, FollowerConfig, FollowerController, Intent
+from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
+from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .scenario import Scenario
 from .world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
 
-__all__ = ["Series", "run_scenario", "make_followers"]
+__all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "screen"]
 
 
 @dataclass
@@ -67,6 +68,33 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
     return out
 
 
+def plausibility_limits(sc: Scenario, max_speed: float = 200.0, max_range: float | None = None) -> PlausibilityLimits:
+    """The physical plausibility limits of the scenario's followers (``max_speed`` / ``max_range``: the follower
+    node's ``max_speed_mps`` / ``max_range_m``, whose defaults these are)."""
+    return PlausibilityLimits(max_speed=max_speed, u_max=sc.controller.u_max,
+                              max_range=10000.0 if max_range is None else max_range,
+                              sigma_range=sc.sensors.range_noise, sigma_los=sc.sensors.los_noise)
+
+
+def screen(gate: MeasurementGate, meas: Measurement, last: FollowerOutput | None) -> tuple[Measurement, str, list[str]]:
+    """``meas`` as a follower may use it: implausible rows unmeasured; an implausible own state replaced by
+    the last solution's prediction for this step (as the follower node flies a nav dropout). Commits what
+    it returns to the gate. Returns (measurement, nav refusal code or '', refused row codes)."""
+    own: NDArray[np.float64] | None = meas.own
+    nav = gate.check_nav(meas.t, meas.own)
+    if nav and last is not None:
+        own = last.result.own_states[min(1, last.result.own_states.shape[0] - 1)].copy()
+        own[1] = float(wrap_angle(own[1]))
+    check = gate.check_rows(meas.t, meas.polar)
+    polar = meas.polar
+    if check.refused:
+        polar = meas.polar.copy()
+        polar[~check.valid] = np.nan
+    out = Measurement(t=meas.t, own=meas.own if own is None else own, polar=polar, valid=check.valid & meas.valid)
+    gate.commit(meas.t, None if nav else meas.own, out.polar, out.valid)
+    return out, nav, [check.reasons[j] for j in check.refused]
+
+
 def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                  progress: Callable[[int, int], None] | None = None, **follower_options: object) -> Series:
     """Fly the scenario in lockstep with every follower in ``mode``; returns the full time series.
@@ -81,6 +109,9 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
     sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed)
     followers = make_followers(sc, mode, **follower_options)
+    limits = plausibility_limits(sc)
+    gates = [MeasurementGate(limits, len(c.config.others)) for c in followers]
+    last: list[FollowerOutput | None] = [None] * len(followers)
     v = len(sc.names)
     nf = v - 1
     states = np.empty((n_steps + 1, v, 4))
@@ -106,7 +137,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = mission.slots[ctl.config.name]
             mine = {n: it for n, it in intents.items() if n != ctl.config.name}
-            out = ctl.step(meas, rho_d, theta_d, mine)
+            meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
+            out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
             cmd[i + 1] = out.command
             new_intents[ctl.config.name] = out.intent
             iters[k, i] = out.result.iterations
