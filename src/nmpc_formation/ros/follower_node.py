@@ -9,7 +9,8 @@ and the other followers' intents of step k-1, as ``core.simulator.run_scenario``
 intent that has not come ``intent_grace_s`` of wall time after the sensors marks that link lost;
 a lost link is not waited for again (it is used again as soon as its intent of the step is there).
 Sensors are checked row by row (core ``measurement_check``): an implausible row of a polar message is
-refused alone, the other rows are used. Sensors of step k that have not come (or only with refused
+refused alone, the other rows are used; a physically impossible own state or row (core ``MeasurementGate``:
+against the last measurement used, the elapsed time, V_max and u_max) is refused the same way. Sensors of step k that have not come (or only with refused
 rows) ``sensor_grace_s`` of wall time after the first sensor message of step k make that step a dropout: the follower flies on its prediction (no polar: every row unmeasured; no nav: its
 own predicted speed and heading) and commands at once, so the simulator never waits for it.
 Realtime: a step is solved as soon as its sensors are in (``trigger: arrival``; or on a wall timer at dt,
@@ -37,8 +38,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
-from ..core.measurement_check import check_polar, describe_row, wrap_angle
-from ..core.simulator import make_followers
+from ..core.measurement_check import MeasurementGate, wrap_angle
+from ..core.simulator import make_followers, plausibility_limits
 from ..core.warmup import warm_up
 from . import convert, qos, topics
 from .common import ERROR, OK, WARN, diagnostic, fatal, status, wall
@@ -75,6 +76,7 @@ class FollowerStats:
         self.solver_failures = 0
         self.rejected: dict[str, int] = {}
         self.refused_rows: dict[str, int] = {}
+        self.refused_nav: dict[str, int] = {}
         self.sensor_dropouts = 0
         self.switches: list[dict[str, Any]] = []
 
@@ -83,6 +85,9 @@ class FollowerStats:
 
     def refuse_row(self, reason: str) -> None:
         self.refused_rows[reason] = self.refused_rows.get(reason, 0) + 1
+
+    def refuse_nav(self, reason: str) -> None:
+        self.refused_nav[reason] = self.refused_nav.get(reason, 0) + 1
 
     @property
     def rejected_total(self) -> int:
@@ -107,6 +112,7 @@ class FollowerStats:
             "rejected_inputs": self.rejected_total,
             "rejected_by_input": dict(self.rejected),
             "refused_rows_by_reason": dict(self.refused_rows),
+            "refused_nav_by_reason": dict(self.refused_nav),
             "sensor_dropout_steps": self.sensor_dropouts,
             "switches": list(self.switches),
             "iterations": self.iterations.tolist(),
@@ -127,6 +133,8 @@ class FollowerNode(Node):
         self.others = self.ctl.config.others
         self.leader = self.others[0]
         self.accel_limit = self.ctl.config.accel_limit
+        self.gate = MeasurementGate(plausibility_limits(sc, p.max_speed_mps, p.max_range_m), len(self.others))
+        self.nav_predicted: set[int] = set()  # steps whose own state is the prediction (a nav dropout)
         listen = p.communication and p.mode in ("nmpcf", "auto")
         self.senders: tuple[str, ...] = self.others if listen else ()
         self.link = {s: True for s in self.senders}
@@ -188,9 +196,10 @@ class FollowerNode(Node):
         try:
             k, own = convert.nav_from_msg(msg, self.p.name, self.dt)
             self._check_step(k, "nav", True)
-            if abs(own[0]) > self.p.max_speed_mps:
-                err = f"nav speed {own[0]:.6g} m/s: beyond max_speed_mps = {self.p.max_speed_mps:g}"
-                raise MeasurementError(err)
+            reason = self.gate.check_nav(k * self.dt, own)
+            if reason:
+                self.stats.refuse_nav(reason)
+                raise MeasurementError(f"nav of step {k}: {self.gate.describe_nav(k * self.dt, own, reason)}")
         except MeasurementError as exc:
             self._reject("nav", exc)
             return
@@ -205,13 +214,13 @@ class FollowerNode(Node):
         except MeasurementError as exc:
             self._reject("polar", exc)
             return
-        check = check_polar(polar, self.p.max_range_m)
+        check = self.gate.check_rows(k * self.dt, polar)
         clean = not check.refused
         if not clean:  # the message counts once as a rejected input; each refused row by its reason
             for j in check.refused:
                 self.stats.refuse_row(check.reasons[j])
             j = check.refused[0]
-            what = describe_row(polar, j, check.reasons[j], self.others[j], self.p.max_range_m)
+            what = self.gate.describe(polar, j, check.reasons[j], self.others[j])
             self._reject("polar", MeasurementError(
                 f"polar of step {k}: {what}; {len(check.refused)} of {len(self.others)} rows refused, the others used"))
         polar[~check.valid] = np.nan
@@ -316,6 +325,7 @@ class FollowerNode(Node):
             own = out.result.own_states[min(k - self.last_done, out.result.own_states.shape[0] - 1)].copy()
             own[1] = float(wrap_angle(own[1]))
             self.nav[k] = own
+            self.nav_predicted.add(k)
             missing.append("nav")
         if k not in self.polar:
             m = len(self.others)
@@ -359,6 +369,8 @@ class FollowerNode(Node):
         own = self.nav.pop(k)
         polar, valid, _ = self.polar.pop(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
+        self.gate.commit(t, None if k in self.nav_predicted else own, polar, valid)
+        self.nav_predicted = {kk for kk in self.nav_predicted if kk > k}
         rho_d, theta_d = self.sc.mission_at(t).slots[self.p.slot]
         try:
             out = self.ctl.step(meas, rho_d, theta_d, intents)
@@ -435,6 +447,8 @@ class FollowerNode(Node):
             **{f"rejected_{kind.replace(':', '_')}": n for kind, n in sorted(self.stats.rejected.items())},
             "refused_rows": sum(self.stats.refused_rows.values()),
             **{f"refused_rows_{reason}": n for reason, n in sorted(self.stats.refused_rows.items())},
+            "refused_nav": sum(self.stats.refused_nav.values()),
+            **{f"refused_nav_{reason}": n for reason, n in sorted(self.stats.refused_nav.items())},
             "sensor_dropout_steps": self.stats.sensor_dropouts,
         }
         if out is not None:
