@@ -3,12 +3,15 @@
 Lockstep (default): step k is published, then the truth advances to k+1 only when the command of
 step k of every vehicle arrived (or, for a silent vehicle, after ``command_timeout_s`` of wall time).
 Realtime: a wall timer at dt applies whatever each vehicle commanded last. Either way a vehicle whose
-commands stop keeps its last one for ``command_hold_s`` of simulated time, then flies straight.
+commands stop keeps its last one for ``command_hold_s`` of simulated time, then flies straight. Which
+command is taken and which is refused (beyond u_max per axis, not finite, stamped for another step, a
+second one for a step) is core ``command_check.CommandInbox``'s rule; refusals are counted per vehicle.
 At the end it writes the report (states, applied commands) and exits 0.
 """
 
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -23,6 +26,7 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from ..core.command_check import CommandInbox
 from ..core.errors import FormationError, MeasurementError
 from ..core.world import TeamTruth
 from . import convert, qos, topics
@@ -52,10 +56,9 @@ class SimulatorNode(Node):
         self.states = np.empty((self.steps + 1, v, 4))
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
-        self.pending: dict[str, dict[int, np.ndarray]] = {n: {} for n in self.names}
-        self.last: dict[str, tuple[int, np.ndarray]] = {}
+        self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
+        self.pending = self.inbox.pending
         self.silent: set[str] = set()
-        self.rejected = 0
         self.ready_seen: set[str] = set()
         self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
         self.phase = "waiting"
@@ -117,50 +120,50 @@ class SimulatorNode(Node):
             self._advance()
 
     # --- commands ------------------------------------------------------------------------------------
+    @property
+    def rejected(self) -> int:
+        return self.inbox.refused_total
+
     def _on_cmd(self, vehicle: str, msg: AccelStamped) -> None:
         try:
             k, cmd = convert.accel_from_msg(msg, vehicle, self.dt)
         except MeasurementError as exc:
-            self.rejected += 1
-            self.get_logger().warning(f"rejected: {exc}", throttle_duration_sec=5.0)
+            self.inbox.refuse(vehicle, "malformed")
+            self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}",
+                                      throttle_duration_sec=5.0)
             return
-        if self.lockstep and k < self.truth.k:
-            return  # late for its step: the hold already applied
-        self.pending[vehicle][k] = cmd
+        why = self.inbox.offer(vehicle, k, cmd, self.truth.k)
+        if why:
+            if why != "past_step" or not self.lockstep:  # lockstep: a late command after the hold, as ever
+                self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
+                                          f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}",
+                                          throttle_duration_sec=5.0)
+            return
         if vehicle in self.silent:
             self.silent.discard(vehicle)
             self.get_logger().info(f"commands from {vehicle} are back")
         if self.phase == "running" and self.lockstep:
             self._try_advance()
 
+    def _refused_of(self, vehicle: str) -> int:
+        return sum(self.inbox.refused[vehicle].values())
+
     def _try_advance(self) -> None:
         k = self.truth.k
-        if all(k in self.pending[n] or n in self.silent for n in self.names):
+        if all(self.inbox.has(n, k) or n in self.silent for n in self.names):
             self._advance()
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
-        """Command applied to ``vehicle`` at step k and its source: 0 fresh, 1 held last one, 2 straight.
-
-        Lockstep takes the command made for step k; realtime the newest that arrived since the last step.
-        """
-        pend = self.pending[vehicle]
-        fresh_k = None
-        if pend:
-            fresh_k = (k if k in pend else None) if self.lockstep else max(pend)
-            if fresh_k is not None:
-                self.last[vehicle] = (fresh_k, pend[fresh_k])
-            upto = k if fresh_k is None else max(k, fresh_k)
-            for kk in [kk for kk in pend if kk <= upto]:
-                del pend[kk]
-        if fresh_k is not None:
+        """Command applied to ``vehicle`` at step k and its source: 0 fresh, 1 held last one, 2 straight
+        (core ``CommandInbox.take``; lockstep the command made for step k, realtime the newest accepted)."""
+        cmd, source = self.inbox.take(vehicle, k)
+        if source == 0:
             if not self.lockstep and vehicle in self.silent:
                 self.silent.discard(vehicle)
                 self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
-            return self.last[vehicle][1], 0
-        if vehicle in self.last:
-            kk, cmd = self.last[vehicle]
-            if (k - kk) * self.dt <= self.p.command_hold_s + 1e-9:
-                return cmd, 1
+            return cmd, 0
+        if source == 1:
+            return cmd, 1
         if not self.lockstep and vehicle not in self.silent:
             self.silent.add(vehicle)
             self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
@@ -202,7 +205,9 @@ class SimulatorNode(Node):
         straight = int((self.cmd_source[:k] == 2).sum())
         vals = {"ready": self._connected(), "step": k, "t_s": k * self.dt, "timing": self.p.timing,
                 "held_commands": held, "straight_commands": straight, "rejected_inputs": self.rejected,
-                "silent_vehicles": ",".join(sorted(self.silent))}
+                "silent_vehicles": ",".join(sorted(self.silent)),
+                **{f"refused_commands_{n}": sum(r.values()) for n, r in self.inbox.refused.items() if r},
+                **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())}}
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), "simulator",
                                                              level if not straight else ERROR, message, vals)]))
 
@@ -215,7 +220,8 @@ class SimulatorNode(Node):
             tmp = path.with_name(path.name + ".tmp.npz")
             np.savez(tmp, names=np.array(self.names), dt=self.dt, states=self.states, commands=self.commands,
                      command_source=self.cmd_source, wall_time_s=run_wall, timing=self.p.timing,
-                     scenario=self.sc.name, rejected=self.rejected)
+                     scenario=self.sc.name, rejected=self.rejected,
+                     refused_commands=json.dumps({n: r for n, r in self.inbox.refused.items() if r}))
             tmp.replace(path)
         if self.rt_timer is not None:
             self.rt_timer.cancel()

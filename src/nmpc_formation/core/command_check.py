@@ -1,0 +1,118 @@
+"""Which command drives a vehicle's truth at step k: the simulator's accept / refuse rule and the hold rule.
+
+The simulator stands in for the aircraft, so it takes only commands an aircraft could fly and only the one
+made for the step it waits for (issue 10, item 3). A command is refused when it is not finite, when
+abs(a_T) or abs(a_N) is beyond u_max (per axis: Eq. 17 of the paper, abs(u_1), abs(u_2) <= u_max, which is
+what the solver's projection enforces), when it is stamped for a step not yet reached (a burst pre-stamped
+for future steps), for a step already flown, or when the step already has one (a second writer on the
+topic). Each refusal is counted per vehicle and reason.
+
+The hold rule: the fresh command of step k (lockstep: the one stamped k; realtime: the newest accepted
+since the last step); else the vehicle's last fresh command for ``hold_s`` of simulated time (held); then
+zero acceleration (straight flight).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox"]
+
+COMMAND_REASONS: dict[str, str] = {
+    "malformed": "not a readable command (frame, stamp off the step grid, a value not finite)",
+    "not_finite": "a value not finite",
+    "beyond_u_max": "abs(a_T) or abs(a_N) beyond u_max (per axis, Eq. 17)",
+    "future_step": "stamped for a step the simulator has not reached",
+    "past_step": "stamped for a step already flown",
+    "second_for_step": "a second command for a step that already has one",
+}
+"""Why a command is refused: code -> a few words (the code is what /diagnostics and the report count)."""
+
+FRESH, HELD, STRAIGHT = 0, 1, 2
+"""Source of an applied command."""
+
+
+class CommandInbox:
+    """Commands of every vehicle between their arrival and the step that applies them."""
+
+    def __init__(self, names: Sequence[str], u_max: float, dt: float, hold_s: float, lockstep: bool) -> None:
+        if not (u_max > 0 and math.isfinite(u_max)):
+            msg = f"u_max = {u_max}: must be finite and > 0 m/s^2"
+            raise ValueError(msg)
+        self.names = tuple(names)
+        self.u_max, self.dt, self.hold_s, self.lockstep = float(u_max), float(dt), float(hold_s), lockstep
+        self.pending: dict[str, dict[int, NDArray[np.float64]]] = {n: {} for n in self.names}
+        """Accepted commands not applied yet, per vehicle by step."""
+        self.last: dict[str, tuple[int, NDArray[np.float64]]] = {}
+        """Per vehicle the last fresh command applied and its step."""
+        self.refused: dict[str, dict[str, int]] = {n: {} for n in self.names}
+        """Per vehicle, per COMMAND_REASONS code, how many were refused."""
+
+    @property
+    def refused_total(self) -> int:
+        return sum(sum(r.values()) for r in self.refused.values())
+
+    def refuse(self, vehicle: str, reason: str) -> None:
+        """Count a refusal made elsewhere (a message that could not be read: 'malformed')."""
+        per = self.refused[vehicle]
+        per[reason] = per.get(reason, 0) + 1
+
+    def offer(self, vehicle: str, k: int, cmd: NDArray[np.float64], step: int) -> str:
+        """Offer ``vehicle``'s command [a_T, a_N] (m/s^2) stamped for step k while the simulator is at ``step``
+        (lockstep: the step it waits for; realtime: the next step it applies). '' when accepted (pending),
+        else the COMMAND_REASONS code it was refused for (and counted)."""
+        c = np.asarray(cmd, dtype=np.float64)
+        reason = ""
+        if not np.all(np.isfinite(c)):
+            reason = "not_finite"
+        elif np.any(np.abs(c) > self.u_max * (1.0 + 1e-12)):
+            reason = "beyond_u_max"
+        elif k > step:
+            reason = "future_step"
+        elif k < step and (self.lockstep or k <= self.last.get(vehicle, (-1, None))[0]):
+            reason = "past_step"
+        elif k in self.pending[vehicle]:
+            reason = "second_for_step"
+        if reason:
+            self.refuse(vehicle, reason)
+            return reason
+        self.pending[vehicle][k] = c
+        return ""
+
+    def describe(self, vehicle: str, k: int, cmd: NDArray[np.float64], step: int, reason: str) -> str:
+        """One line: which command was refused and why."""
+        a_t, a_n = (float(x) for x in np.asarray(cmd, dtype=np.float64))
+        what = f"cmd_accel of {vehicle} for step {k} (a_T {a_t:.6g}, a_N {a_n:.6g} m/s^2)"
+        if reason == "beyond_u_max":
+            return f"{what}: beyond u_max = {self.u_max:.4g} m/s^2 per axis"
+        if reason in ("future_step", "past_step"):
+            return f"{what}: the simulator {'waits for' if self.lockstep else 'is at'} step {step}"
+        return f"{what}: {COMMAND_REASONS.get(reason, reason)}"
+
+    def has(self, vehicle: str, k: int) -> bool:
+        """Whether the command of step k of ``vehicle`` is in (lockstep waits for it)."""
+        return k in self.pending[vehicle]
+
+    def take(self, vehicle: str, k: int) -> tuple[NDArray[np.float64], int]:
+        """Command applied to ``vehicle`` at step k and its source: FRESH, HELD (its last one, within hold_s)
+        or STRAIGHT (zero). Lockstep takes the command made for step k; realtime the newest accepted."""
+        pend = self.pending[vehicle]
+        fresh_k = None
+        if pend:
+            fresh_k = (k if k in pend else None) if self.lockstep else max(pend)
+            if fresh_k is not None:
+                self.last[vehicle] = (fresh_k, pend[fresh_k])
+            upto = k if fresh_k is None else max(k, fresh_k)
+            for kk in [kk for kk in pend if kk <= upto]:
+                del pend[kk]
+        if fresh_k is not None:
+            return self.last[vehicle][1], FRESH
+        if vehicle in self.last:
+            kk, cmd = self.last[vehicle]
+            if (k - kk) * self.dt <= self.hold_s + 1e-9:
+                return cmd, HELD
+        return np.zeros(2), STRAIGHT

@@ -1,0 +1,101 @@
+"""The simulator's command rule (issue 10, item 3), core ``CommandInbox``: commands beyond u_max (per axis,
+Eq. 17), not finite, stamped for another step than the one the simulator waits for, or a second one for a
+step are refused and counted per vehicle; the fresh / held / straight hold rule is what the simulator had."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.command_check import COMMAND_REASONS, FRESH, HELD, STRAIGHT, CommandInbox
+
+U = 2 * 9.81
+
+
+def _inbox(lockstep: bool = True) -> CommandInbox:
+    return CommandInbox(("leader", "F1", "F2"), U, 0.1, 0.5, lockstep)
+
+
+@pytest.mark.parametrize(("k", "cmd", "reason"), [
+    (7, [1e300, 0.0], "beyond_u_max"),
+    (7, [0.0, -19.63], "beyond_u_max"),
+    (7, [math.nan, 0.0], "not_finite"),
+    (7, [0.0, math.inf], "not_finite"),
+    (8, [1.0, 1.0], "future_step"),  # one step ahead: the takeover of issue 10
+    (1007, [1.0, 1.0], "future_step"),
+    (6, [1.0, 1.0], "past_step"),
+])
+def test_impossible_or_misstamped_commands_are_refused_and_counted(k: int, cmd: list[float], reason: str) -> None:
+    box = _inbox()
+    assert box.offer("F1", k, np.array(cmd), 7) == reason
+    assert box.refused == {"leader": {}, "F1": {reason: 1}, "F2": {}}
+    assert box.refused_total == 1 and not box.has("F1", k)
+    assert reason in COMMAND_REASONS
+    line = box.describe("F1", k, np.array(cmd), 7, reason)
+    assert line.startswith(f"cmd_accel of F1 for step {k}") and "\n" not in line
+
+
+def test_u_max_is_per_axis_as_in_eq_17() -> None:
+    """abs(a_T), abs(a_N) <= u_max each: (u_max, u_max) is a command the solver's projection can give."""
+    box = _inbox()
+    assert box.offer("F1", 7, np.array([U, -U]), 7) == ""
+    assert box.has("F1", 7)
+    cmd, src = box.take("F1", 7)
+    assert src == FRESH and cmd.tolist() == [U, -U]
+
+
+def test_the_first_command_of_a_step_is_kept_and_a_second_is_refused() -> None:
+    box = _inbox()
+    assert box.offer("F1", 7, np.array([1.0, 2.0]), 7) == ""
+    assert box.offer("F1", 7, np.array([-19.0, 19.0]), 7) == "second_for_step"
+    assert box.take("F1", 7)[0].tolist() == [1.0, 2.0]
+    assert box.refused["F1"] == {"second_for_step": 1}
+
+
+def test_a_burst_stamped_for_future_steps_is_never_applied() -> None:
+    box = _inbox()
+    for k in range(11, 31):
+        box.offer("F1", k, np.array([19.0, 19.0]), 10)
+    assert box.refused["F1"] == {"future_step": 20}
+    assert box.offer("F1", 10, np.array([1.0, 0.0]), 10) == ""
+    assert box.take("F1", 10) [1] == FRESH
+    cmd, src = box.take("F1", 11)  # step 11 comes: no fresh command of it, the true last one is held
+    assert src == HELD and cmd.tolist() == [1.0, 0.0]
+
+
+def test_hold_rule_fresh_then_held_for_hold_s_then_straight() -> None:
+    box = _inbox()
+    box.offer("F2", 0, np.array([3.0, -4.0]), 0)
+    sources = []
+    for k in range(8):
+        cmd, src = box.take("F2", k)
+        sources.append(src)
+        assert cmd.tolist() == ([3.0, -4.0] if src != STRAIGHT else [0.0, 0.0])
+    assert sources == [FRESH, HELD, HELD, HELD, HELD, HELD, STRAIGHT, STRAIGHT]  # 0.5 s = 5 steps held
+    assert box.take("leader", 0) == (pytest.approx(np.zeros(2)), STRAIGHT)  # never commanded
+
+
+def test_realtime_takes_the_newest_and_refuses_only_what_is_older_than_the_last_applied() -> None:
+    box = _inbox(lockstep=False)
+    assert box.offer("F1", 4, np.array([1.0, 0.0]), 5) == ""  # late but newer than anything applied
+    assert box.offer("F1", 5, np.array([2.0, 0.0]), 5) == ""
+    assert box.offer("F1", 6, np.array([3.0, 0.0]), 5) == "future_step"
+    cmd, src = box.take("F1", 5)
+    assert src == FRESH and cmd.tolist() == [2.0, 0.0]
+    assert box.offer("F1", 5, np.array([9.0, 0.0]), 6) == "past_step"  # step 5 was applied
+    assert box.offer("F1", 4, np.array([9.0, 0.0]), 6) == "past_step"
+    assert box.refused["F1"] == {"future_step": 1, "past_step": 2}
+
+
+def test_malformed_messages_are_counted_with_the_rest() -> None:
+    box = _inbox()
+    box.refuse("leader", "malformed")
+    box.offer("leader", 0, np.array([50.0, 0.0]), 0)
+    assert box.refused["leader"] == {"malformed": 1, "beyond_u_max": 1} and box.refused_total == 2
+
+
+def test_a_bad_u_max_is_a_clear_error() -> None:
+    with pytest.raises(ValueError, match=r"u_max = nan: must be finite and > 0"):
+        CommandInbox(("leader",), math.nan, 0.1, 0.5, True)
