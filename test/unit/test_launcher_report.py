@@ -65,3 +65,38 @@ def test_complete_reports_still_exit_ok(tmp_path: Path, capsys) -> None:  # noqa
     assert _report(sc, run_dir) == EXIT_OK
     out = capsys.readouterr()
     assert "F1: 10 steps" in out.out and out.err == ""
+
+
+def test_the_report_lists_every_refusal_of_every_node(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    """Issue 10, item 3: the simulator's refused commands per vehicle and reason, each follower's refused
+    inputs, rows and nav states per reason, and the other nodes' counters from /diagnostics."""
+    sc, run_dir = _run_dir(tmp_path, None)
+    f1 = {**json.loads((run_dir / "follower_F2.json").read_text()), "rejected_inputs": 7,
+          "rejected_by_input": {"nav": 3, "polar": 4}, "refused_nav_by_reason": {"speed_below_min": 3},
+          "refused_rows_by_reason": {"range_jump": 5, "rate_beyond_speeds": 1}}
+    (run_dir / "follower_F1.json").write_text(json.dumps(f1))
+    rep = dict(np.load(run_dir / "simulator.npz"))
+    rep["refused_commands"] = json.dumps({"F1": {"future_step": 40, "beyond_u_max": 20}, "leader": {"malformed": 1}})
+    np.savez(run_dir / "simulator.npz", **rep)
+    args = argparse.Namespace(mode="auto", no_intent=False, json=str(run_dir / "out.json"))
+    live = {"/sensor_emulator": {"rejected_inputs": "2"}, "/F1/follower": {"rejected_inputs": "6"}}
+    assert orchestrator._report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, [], live) == EXIT_OK  # noqa: SLF001
+    out = capsys.readouterr().out.splitlines()
+    lines = [ln for ln in out if ln.startswith("  refused")]
+    assert lines == ["  refused by simulator: commands of F1: beyond_u_max 20, future_step 40",
+                     "  refused by simulator: commands of leader: malformed 1",
+                     "  refused by F1: inputs: nav 3, polar 4",
+                     "  refused by F1: polar rows: range_jump 5, rate_beyond_speeds 1",
+                     "  refused by F1: nav states: speed_below_min 3",
+                     "  refused by sensor_emulator: counters: rejected_inputs 2"]
+    doc = json.loads((run_dir / "out.json").read_text())
+    assert doc["ros"]["refusals"]["simulator"] == {"commands": {"F1": {"future_step": 40, "beyond_u_max": 20},
+                                                                "leader": {"malformed": 1}}}
+    assert doc["ros"]["refusals"]["sensor_emulator"] == {"diagnostics": {"rejected_inputs": "2"}}
+
+
+def test_a_run_without_refusals_says_so(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    sc, run_dir = _run_dir(tmp_path, None)
+    (run_dir / "follower_F1.json").write_text((run_dir / "follower_F2.json").read_text())
+    assert _report(sc, run_dir) == EXIT_OK
+    assert "  refused: nothing (no node refused an input)" in capsys.readouterr().out.splitlines()

@@ -3,6 +3,7 @@
     python -m nmpc_formation.faults.rogue --vehicle leader --mode wild --count 300 --rate 50 --scenario S.yaml
     python -m nmpc_formation.faults.rogue --vehicle leader --mode plausible --count 300 ...
     python -m nmpc_formation.faults.rogue --vehicle leader --mode listen --seconds 8 ...
+    python -m nmpc_formation.faults.rogue --vehicle F1 --mode command --count 200 --stamp-offset 50 ...
 
 ``wild``: intents broken by the ``faults.mutate`` intent mutations (NaN, > 3 g, wrong frame or joint,
 uneven times, off-grid stamps), stamped at the step /clock last announced. ``plausible``: well-formed
@@ -10,6 +11,9 @@ intents of that step that lie (a constant 1 g turn), which no validation can tel
 Senders wait for --matches subscribers first; "matched" is the most they saw while sending. They write
 with KEEP_ALL history: a KEEP_LAST writer (depth 10) sending at 100 Hz on a loaded machine overwrites
 samples not yet acknowledged, so "sent" would not be what the victim got.
+``command``: a second writer on the vehicle's cmd_accel (what the simulator applies), cycling through a
+command stamped --stamp-offset + (0..29) steps ahead of /clock (a pre-stamped burst; 2 g left turn), one
+of 1e300 m/s^2 and one with a NaN (both for the step /clock announced); "sent_by_kind" counts each.
 ``listen``: count the intents that arrive (what a victim would see). Waits up to --wait-s for a matched
 subscriber (or publisher), sends, waits for acknowledgements, then prints one JSON line and exits:
 {"mode", "sent", "received", "matched", "acked"} ("acked": every sample acknowledged within 10 s).
@@ -24,6 +28,7 @@ import time
 
 import numpy as np
 import rclpy
+from geometry_msgs.msg import AccelStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
@@ -44,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="faults.rogue", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", required=True)
     ap.add_argument("--vehicle", default="leader")
-    ap.add_argument("--mode", choices=("wild", "plausible", "listen"), default="wild")
+    ap.add_argument("--mode", choices=("wild", "plausible", "listen", "command"), default="wild")
     ap.add_argument("--count", type=int, default=100)
     ap.add_argument("--rate", type=float, default=50.0, help="messages per second (wall)")
     ap.add_argument("--seconds", type=float, default=5.0, help="listen: how long")
@@ -78,6 +83,34 @@ def main(argv: list[str] | None = None) -> int:
             while time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.05)
                 out["matched"] = max(out["matched"], sub.get_publisher_count())
+        elif a.mode == "command":
+            cmd_writer = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=qos.COMMAND.reliability,
+                                    durability=qos.COMMAND.durability)
+            pub = node.create_publisher(AccelStamped, topics.cmd_accel(a.vehicle), cmd_writer)
+            while pub.get_subscription_count() < a.matches and time.monotonic() < end_wait:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            out["matched"] = pub.get_subscription_count()
+            while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            kinds = {"future": 0, "huge": 0, "nan": 0}
+            if out["matched"]:
+                for i in range(a.count):
+                    rclpy.spin_once(node, timeout_sec=0.0)
+                    k = clock["k"]
+                    kind = ("future", "huge", "nan")[i % 3]
+                    if kind == "future":
+                        msg = convert.accel_to_msg(a.vehicle, k + a.stamp_offset + (i // 3) % 30, dt,
+                                                   np.array([0.0, sc.controller.u_max]))
+                    else:
+                        msg = convert.accel_to_msg(a.vehicle, k, dt, np.array([1e300 if kind == "huge" else 0.0, 0.0]))
+                        if kind == "nan":
+                            msg.accel.linear.y = float("nan")
+                    pub.publish(msg)
+                    kinds[kind] += 1
+                    out["sent"] += 1
+                    time.sleep(1.0 / a.rate)
+                out["acked"] = bool(pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0)))
+            out["sent_by_kind"] = kinds
         else:
             pub = node.create_publisher(MultiDOFJointTrajectory, topics.intent(a.vehicle), _WRITER)
             while pub.get_subscription_count() < a.matches and time.monotonic() < end_wait:

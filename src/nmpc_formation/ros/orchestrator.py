@@ -233,6 +233,8 @@ class _Monitor:
         self.ready: dict[str, float] = {}
         self.modes: dict[str, str] = {}
         self.events: list[str] = []
+        self.refusals: dict[str, dict[str, str]] = {}
+        """Per node status name, its latest refusal counters (keys rejected_* / refused_*) other than 0."""
         self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
 
@@ -244,6 +246,9 @@ class _Monitor:
             if st.name not in self.ready and self._is_ready(st):
                 self.ready[st.name] = time.monotonic()
             vals = {kv.key: kv.value for kv in st.values}
+            counts = {k: v for k, v in vals.items() if k.startswith(("rejected", "refused")) and v not in ("0", "")}
+            if counts:
+                self.refusals[st.name] = counts
             mode = vals.get("active_mode")
             if mode:
                 prev = self.modes.get(st.name)
@@ -528,7 +533,8 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     if code != EXIT_OK:
         return code
     assert supervisor is not None
-    return _report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0, supervisor.events)
+    return _report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0, supervisor.events,
+                   dict(monitor.refusals) if monitor is not None else {})
 
 
 def _proc_name(diag_name: str) -> str:
@@ -540,7 +546,8 @@ def _proc_name(diag_name: str) -> str:
 
 
 def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fail: float | None,
-            timing: str, wall_s: float, node_events: list[dict[str, Any]]) -> int:
+            timing: str, wall_s: float, node_events: list[dict[str, Any]],
+            node_refusals: dict[str, dict[str, str]] | None = None) -> int:
     from ..cli.sim import results_json
 
     series, summaries = _series_from_reports(sc, run_dir, args.mode)
@@ -553,6 +560,8 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
                   "held_commands": int((src == 1).sum()), "straight_commands": int((src == 2).sum()),
                   "run_wall_time_s": wall_s, "followers": summaries, "node_events": node_events,
                   "outages": spells}
+    refusals = _refusals(run_dir, summaries, node_refusals or {})
+    doc["ros"]["refusals"] = refusals
     ref = _paper_mode(sc, args.mode, not args.no_intent and fail is None)
     table = format_table(sc, doc["missions"], ref).splitlines()
     if ref != args.mode:
@@ -578,6 +587,8 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
         for e in s.get("switches", []):
             if "mode_to" in e:
                 print(f"    t = {e['t_s']:.1f} s (step {e['step']}): {f} {e['mode_from']} -> {e['mode_to']}")
+    for line in _refusal_lines(refusals):
+        print(line)
     for e in node_events:
         extra = f" (exit {e['exit']})" if "exit" in e else ""
         print(f"  t = {e['t_s']:.1f} s: node '{e['node']}' {e['event']}{extra}")
@@ -602,6 +613,53 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
     if broken:
         return EXIT_NODE
     return EXIT_COLLISION if team_min < r_c or not math.isfinite(team_min) else EXIT_OK
+
+
+def _refusals(run_dir: Path, summaries: dict[str, Any], live: dict[str, dict[str, str]]) -> dict[str, Any]:
+    """Every refusal of every node: the simulator's commands per vehicle and reason (its report), each
+    follower's inputs, polar rows and nav states per reason (its report), and the other nodes' counters
+    from their last /diagnostics (``live``: sensor emulator, leader)."""
+    out: dict[str, Any] = {}
+    try:
+        rep = np.load(run_dir / "simulator.npz")
+        if "refused_commands" in rep.files:
+            cmds = json.loads(str(rep["refused_commands"]))
+            if cmds:
+                out["simulator"] = {"commands": cmds}
+        elif int(rep["rejected"]):
+            out["simulator"] = {"commands": {"?": {"rejected": int(rep["rejected"])}}}
+    except (OSError, ValueError, KeyError):
+        pass
+    for f, s in summaries.items():
+        mine = {k: s[k] for k in ("rejected_by_input", "refused_rows_by_reason", "refused_nav_by_reason")
+                if isinstance(s.get(k), dict) and s[k]}
+        if mine:
+            out[f] = mine
+    for name, counts in sorted(live.items()):
+        if name.endswith("/follower") or name.strip("/") == "simulator":
+            continue  # their reports above are complete; /diagnostics is the latest status only
+        out[name.strip("/")] = {"diagnostics": counts}
+    return out
+
+
+def _refusal_lines(refusals: dict[str, Any]) -> list[str]:
+    """The refusals, one line per node and kind: '  refused by simulator: commands of F1: future_step 40, ...'."""
+    def counts(d: dict[str, Any]) -> str:
+        return ", ".join(f"{k} {v}" for k, v in sorted(d.items()))
+
+    lines = []
+    for vehicle, per in sorted(refusals.get("simulator", {}).get("commands", {}).items()):
+        lines.append(f"  refused by simulator: commands of {vehicle}: {counts(per)}")
+    for name, kinds in sorted(refusals.items()):
+        if name == "simulator":
+            continue
+        for kind, per in kinds.items():
+            what = {"rejected_by_input": "inputs", "refused_rows_by_reason": "polar rows",
+                    "refused_nav_by_reason": "nav states", "diagnostics": "counters"}.get(kind, kind)
+            lines.append(f"  refused by {name}: {what}: {counts(per)}")
+    if not lines:
+        lines.append("  refused: nothing (no node refused an input)")
+    return lines
 
 
 def _ms(v: Any) -> str:
