@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import struct
 
 import numpy as np
 import pytest
@@ -215,3 +216,37 @@ def test_truncated_serialized_intent_is_refused() -> None:
     for cut in (3, 10, len(data) // 2, len(data) - 5):
         with pytest.raises(MeasurementError, match="not a valid serialized"):
             convert.intent_from_cdr(data[:cut], "leader", DT, 30.0)
+
+
+def test_oversize_intent_is_refused_from_its_size_before_decoding(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Issue 10, item 4: a 100,000-point intent (7.2 MB) used to be decoded whole (321 ms) before its length
+    was checked. With the horizon given, its byte count alone refuses it: the parser is never called."""
+    from rclpy.serialization import serialize_message
+    data = serialize_message(convert.intent_to_msg("leader", 3, DT, np.zeros((100_000, 2))))
+    assert len(data) > 7_000_000
+
+    def parser_called(*_a, **_k):  # noqa: ANN002, ANN003, ANN202
+        raise AssertionError("decoded")
+
+    monkeypatch.setattr(convert, "_parse_intent_cdr", parser_called)
+    with pytest.raises(MeasurementError, match=r"^intent of leader: \d+ bytes: more than a 50-point intent takes "
+                                               r"\(13824 bytes at most\); not decoded$"):
+        convert.intent_from_cdr(data, "leader", DT, 30.0, 50)
+
+
+def test_intent_point_count_is_refused_from_the_cdr_header() -> None:
+    """A point count other than the horizon is refused from the header: a message whose header claims
+    100,000 points but carries 50 is refused for its count, not read as truncated."""
+    from rclpy.serialization import serialize_message
+    good = serialize_message(convert.intent_to_msg("leader", 3, DT, np.zeros((50, 2))))
+    k, it = convert.intent_from_cdr(good, "leader", DT, 30.0, 50)
+    assert k == 3 and it.accel.shape == (50, 2)
+    with pytest.raises(MeasurementError, match=r"^intent of leader: 51 points: must be the horizon, 50; not decoded$"):
+        convert.intent_from_cdr(serialize_message(convert.intent_to_msg("leader", 3, DT, np.zeros((51, 2)))),
+                                "leader", DT, 30.0, 50)
+    count_at = good.index(struct.pack("<I", 50), 4 + 8)  # after the stamp, frame and joint name
+    lying = good[:count_at] + struct.pack("<I", 100_000) + good[count_at + 4:]
+    with pytest.raises(MeasurementError, match=r"100000 points: must be the horizon, 50; not decoded"):
+        convert.intent_from_cdr(lying, "leader", DT, 30.0, 50)
+    with pytest.raises(MeasurementError, match="not a valid serialized"):  # without the horizon: read, truncated
+        convert.intent_from_cdr(lying, "leader", DT, 30.0)

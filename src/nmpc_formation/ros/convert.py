@@ -27,7 +27,8 @@ from . import topics
 
 __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg", "accel_from_msg",
-           "intent_to_msg", "intent_from_msg", "intent_from_cdr", "measurement_from", "STAMP_TOLERANCE_NS"]
+           "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit", "measurement_from",
+           "STAMP_TOLERANCE_NS"]
 
 STAMP_TOLERANCE_NS = 1_000_000
 """A stamp more than this [ns] off the step grid k dt is refused (1 ms)."""
@@ -277,21 +278,46 @@ def intent_from_msg(msg: MultiDOFJointTrajectory, vehicle: str, dt: float,
                            accel_limit)
 
 
-def intent_from_cdr(data: bytes, vehicle: str, dt: float, accel_limit: float) -> tuple[int, Intent]:
+def intent_cdr_limit(points: int) -> int:
+    """The most bytes a serialized intent of ``points`` points may take [B]: a header with names of up to 256
+    bytes and, per point, one transform, one velocity and one acceleration (ours fill accelerations only:
+    about 72 B a point)."""
+    return 1024 + 256 * points
+
+
+def intent_from_cdr(data: bytes, vehicle: str, dt: float, accel_limit: float,
+                    points: int | None = None) -> tuple[int, Intent]:
     """``intent_from_msg`` on the serialized message (a raw subscription), about 25x cheaper than rclpy's
-    deserialization of a 50-point MultiDOFJointTrajectory; the same checks, the same floats."""
+    deserialization of a 50-point MultiDOFJointTrajectory; the same checks, the same floats.
+
+    With ``points`` (the horizon) the size is checked before anything is decoded: more bytes than
+    ``intent_cdr_limit(points)``, or a point count in the CDR header other than ``points``, is refused at once
+    (a 100,000-point intent of 7.2 MB cost 321 ms to decode before its length was checked)."""
     what = f"intent of {vehicle}"
+    if points is not None and len(data) > intent_cdr_limit(points):
+        msg = (f"{what}: {len(data)} bytes: more than a {points}-point intent takes "
+               f"({intent_cdr_limit(points)} bytes at most); not decoded")
+        raise MeasurementError(msg)
     try:
-        stamp, frame, joints, points = _parse_intent_cdr(bytes(data))
+        stamp, frame, joints, points_ = _parse_intent_cdr(bytes(data), points)
     except (struct.error, UnicodeDecodeError, ValueError) as exc:
         msg = f"{what}: not a valid serialized MultiDOFJointTrajectory ({exc})"
         raise MeasurementError(msg) from None
-    return _intent_checked(frame, joints, stamp, points, vehicle, dt, accel_limit)
+    except _PointCount as exc:
+        msg = f"{what}: {exc.args[0]} points: must be the horizon, {points}; not decoded"
+        raise MeasurementError(msg) from None
+    return _intent_checked(frame, joints, stamp, points_, vehicle, dt, accel_limit)
 
 
-def _parse_intent_cdr(b: bytes) -> tuple[Time, str, list[str], list[tuple[int, tuple[float, float] | None]]]:
+class _PointCount(Exception):
+    """The CDR header's point count is not the one wanted (args[0]: the count)."""
+
+
+def _parse_intent_cdr(b: bytes, want_points: int | None = None) -> tuple[Time, str, list[str],
+                                                                         list[tuple[int, tuple[float, float] | None]]]:
     """Walk the CDR (XCDR1) bytes of a MultiDOFJointTrajectory: header, joint_names, per point
-    time_from_start and accelerations[0].linear.x/y; transforms and velocities are skipped."""
+    time_from_start and accelerations[0].linear.x/y; transforms and velocities are skipped. With
+    ``want_points``, a point count other than that raises ``_PointCount`` before any point is read."""
     if len(b) < 4 or b[1] not in (0, 1):
         msg = "unknown encapsulation"
         raise ValueError(msg)
@@ -321,6 +347,8 @@ def _parse_intent_cdr(b: bytes) -> tuple[Time, str, list[str], list[tuple[int, t
         name, off = string(off)
         joints.append(name)
     npts, off = u32(off)
+    if want_points is not None and npts != want_points:
+        raise _PointCount(npts)
     if npts > len(b):
         msg = "bad point count"
         raise ValueError(msg)

@@ -232,7 +232,7 @@ class FollowerNode(Node):
 
     def _on_intent(self, sender: str, data: bytes) -> None:
         try:
-            k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit)
+            k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
             self._check_step(k, f"intent of {sender}", False)
             if intent.accel.shape[0] != self.horizon:
                 err = f"intent of {sender}: {intent.accel.shape[0]} points: must be the horizon, {self.horizon}"
