@@ -80,3 +80,49 @@ def test_impossible_sensor_values_are_refused_and_change_nothing(tmp_path: Path,
     assert last["refused_nav"] == "335" and last["refused_rows"] == "670" and last["rejected_inputs"] == "670"
     assert rep["sensor_dropout_steps"] == 0 and rep["solver_failures"] == 0
     np.testing.assert_array_equal(res.commands, ref.commands)
+
+
+def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domain: Domain) -> None:
+    """The attack of issue 10 item 1 on the whole team in realtime: a rogue per follower sends 1000 random
+    finite, in-range sensor messages at 100 Hz (10 s, from t = 5 s; ranges down to 1e-300 m, rates up to
+    1e308, own speeds 0 or -1 m/s). Before: a collision in 2 of 2 runs (28.1 m, 24.9 m; R_c 30 m). What must
+    hold whatever the timing: no collision, every applied command finite and within u_max per axis."""
+    import json
+    import subprocess
+
+    from nmpc_formation.faults.system import FormationRun, python_module
+    sc_path = truncate_scenario(PAPER, 30.0, tmp_path / "scenario.yaml")
+    sc = load_scenario(sc_path)
+    run = FormationRun(sc_path, tmp_path, domain.env, timing="realtime")
+    rogues: list[subprocess.Popen[str]] = []
+    try:
+        run.start()
+        for i, f in enumerate(("F1", "F2")):
+            rogues.append(subprocess.Popen(
+                python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, "--vehicle", f, "--mode", "sensors",
+                              "--count", "1000", "--rate", "100", "--after-step", "50", "--wait-s", "60",
+                              "--seed", str(i + 1)),
+                env=domain.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT)))
+        code = run.wait(150.0)
+        outs = [json.loads(p.communicate(timeout=60.0)[0].strip().splitlines()[-1]) for p in rogues]
+        run.wait_reports()
+    finally:
+        for p in rogues:
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        run.stop()
+    assert code == 0, run.logs()
+    rep = run.report()
+    pos = rep.states[:, :, :2]
+    sep = min(float(np.hypot(*(pos[:, i] - pos[:, j]).T).min()) for i in range(3) for j in range(i + 1, 3))
+    for f, o in zip(("F1", "F2"), outs):
+        r = rep.followers[f]
+        print(f, "sent", o["sent"], "received", r["received_by_input"], "refused", r["rejected_by_input"],
+              r["refused_nav_by_reason"], r["refused_rows_by_reason"], "solved", r["steps_solved"],
+              "missed", r["missed_deadlines"])
+    print("min separation", sep, "held", int((rep.source == 1).sum()), "straight", int((rep.source == 2).sum()),
+          "max |u|", float(np.abs(rep.commands).max()))
+    assert [o["sent"] for o in outs] == [1000, 1000]
+    assert sep >= sc.controller.collision_radius
+    assert np.all(np.isfinite(rep.commands)) and np.abs(rep.commands).max() <= sc.controller.u_max

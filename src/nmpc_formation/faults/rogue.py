@@ -4,6 +4,7 @@
     python -m nmpc_formation.faults.rogue --vehicle leader --mode plausible --count 300 ...
     python -m nmpc_formation.faults.rogue --vehicle leader --mode listen --seconds 8 ...
     python -m nmpc_formation.faults.rogue --vehicle F1 --mode command --count 200 --stamp-offset 50 ...
+    python -m nmpc_formation.faults.rogue --vehicle F1 --mode sensors --count 1000 --rate 100 ...
 
 ``wild``: intents broken by the ``faults.mutate`` intent mutations (NaN, > 3 g, wrong frame or joint,
 uneven times, off-grid stamps), stamped at the step /clock last announced. ``plausible``: well-formed
@@ -14,6 +15,9 @@ samples not yet acknowledged, so "sent" would not be what the victim got.
 ``command``: a second writer on the vehicle's cmd_accel (what the simulator applies), cycling through a
 command stamped --stamp-offset + (0..29) steps ahead of /clock (a pre-stamped burst; 2 g left turn), one
 of 1e300 m/s^2 and one with a NaN (both for the step /clock announced); "sent_by_kind" counts each.
+``sensors``: plausible garbage on a follower's own sensor topics, nav and polar in turn, stamped at the step
+/clock announced: finite values that every per-message check lets pass (ranges log-uniform in 1e-300..10 km,
+LOS in (-pi, pi], rates up to +-1e308, own speed in [-1, 200] m/s, 0 among them, any heading).
 ``listen``: count the intents that arrive (what a victim would see). Waits up to --wait-s for a matched
 subscriber (or publisher), sends, waits for acknowledgements, then prints one JSON line and exits:
 {"mode", "sent", "received", "matched", "acked"} ("acked": every sample acknowledged within 10 s).
@@ -31,10 +35,13 @@ import rclpy
 from geometry_msgs.msg import AccelStamped
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
+from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.scenario import load_scenario
+from ..core.world import yaw_to_quaternion
 from ..ros import convert, qos, topics
 from .mutate import MALFORMED, Fuzzer
 
@@ -49,7 +56,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="faults.rogue", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", required=True)
     ap.add_argument("--vehicle", default="leader")
-    ap.add_argument("--mode", choices=("wild", "plausible", "listen", "command"), default="wild")
+    ap.add_argument("--mode", choices=("wild", "plausible", "listen", "command", "sensors"), default="wild")
+    ap.add_argument("--timing", choices=("lockstep", "realtime"), default="realtime", help="sensors: their QoS")
     ap.add_argument("--count", type=int, default=100)
     ap.add_argument("--rate", type=float, default=50.0, help="messages per second (wall)")
     ap.add_argument("--seconds", type=float, default=5.0, help="listen: how long")
@@ -83,6 +91,34 @@ def main(argv: list[str] | None = None) -> int:
             while time.monotonic() < end:
                 rclpy.spin_once(node, timeout_sec=0.05)
                 out["matched"] = max(out["matched"], sub.get_publisher_count())
+        elif a.mode == "sensors":
+            others = tuple(v for v in sc.names if v != a.vehicle)
+            pub_nav = node.create_publisher(Odometry, topics.nav(a.vehicle), qos.sensor(a.timing == "lockstep"))
+            pub_polar = node.create_publisher(JointState, topics.polar(a.vehicle), qos.sensor(a.timing == "lockstep"))
+            while min(pub_nav.get_subscription_count(), pub_polar.get_subscription_count()) < a.matches \
+                    and time.monotonic() < end_wait:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            out["matched"] = min(pub_nav.get_subscription_count(), pub_polar.get_subscription_count())
+            while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
+                rclpy.spin_once(node, timeout_sec=0.05)
+            rng = np.random.default_rng(a.seed)
+            if out["matched"]:
+                for i in range(a.count):
+                    rclpy.spin_once(node, timeout_sec=0.0)
+                    k = clock["k"]
+                    if i % 2 == 0:
+                        v = float(rng.choice([0.0, -1.0, float(rng.uniform(-1.0, 200.0))]))
+                        pub_nav.publish(convert.nav_to_msg(a.vehicle, k, dt, v,
+                                                           yaw_to_quaternion(float(rng.uniform(-np.pi, np.pi)))))
+                    else:
+                        m = len(others)
+                        polar = np.empty((m, 4))
+                        polar[:, 0] = 10.0 ** rng.uniform(-300.0, 4.0, m)
+                        polar[:, 1] = rng.uniform(-np.pi, np.pi, m)
+                        polar[:, 2:] = rng.choice([-1.0, 1.0], (m, 2)) * 10.0 ** rng.uniform(-3.0, 308.0, (m, 2))
+                        pub_polar.publish(convert.polar_to_msg(k, dt, others, polar))
+                    out["sent"] += 1
+                    time.sleep(1.0 / a.rate)
         elif a.mode == "command":
             cmd_writer = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=qos.COMMAND.reliability,
                                     durability=qos.COMMAND.durability)

@@ -75,10 +75,14 @@ class FollowerStats:
         self.skipped_steps = 0
         self.solver_failures = 0
         self.rejected: dict[str, int] = {}
+        self.received: dict[str, int] = {}
         self.refused_rows: dict[str, int] = {}
         self.refused_nav: dict[str, int] = {}
         self.sensor_dropouts = 0
         self.switches: list[dict[str, Any]] = []
+
+    def receive(self, kind: str) -> None:
+        self.received[kind] = self.received.get(kind, 0) + 1
 
     def reject(self, kind: str) -> None:
         self.rejected[kind] = self.rejected.get(kind, 0) + 1
@@ -111,6 +115,7 @@ class FollowerStats:
             "solver_failures": self.solver_failures,
             "rejected_inputs": self.rejected_total,
             "rejected_by_input": dict(self.rejected),
+            "received_by_input": dict(self.received),
             "refused_rows_by_reason": dict(self.refused_rows),
             "refused_nav_by_reason": dict(self.refused_nav),
             "sensor_dropout_steps": self.sensor_dropouts,
@@ -193,6 +198,7 @@ class FollowerNode(Node):
             raise MeasurementError(msg)
 
     def _on_nav(self, msg: Odometry) -> None:
+        self.stats.receive("nav")
         try:
             k, own = convert.nav_from_msg(msg, self.p.name, self.dt)
             self._check_step(k, "nav", True)
@@ -208,6 +214,7 @@ class FollowerNode(Node):
         self._try_step()
 
     def _on_polar(self, msg: JointState) -> None:
+        self.stats.receive("polar")
         try:
             k, polar = convert.polar_rows_from_msg(msg, self.p.name, self.others, self.dt)
             self._check_step(k, "polar", True)
@@ -231,6 +238,7 @@ class FollowerNode(Node):
         self._try_step()
 
     def _on_intent(self, sender: str, data: bytes) -> None:
+        self.stats.receive(f"intent:{sender}")
         try:
             k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
             self._check_step(k, f"intent of {sender}", False)
