@@ -27,8 +27,8 @@ pytestmark = pytest.mark.ros
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
-PER_STEP = 5
-"""Garbage nav and polar messages per step (each topic; the reader is 10 deep): 50 Hz per topic in 10 Hz steps."""
+STEPS = 67
+"""Steps 3..69 of the 80 get garbage; the last 10 are clean so that every bad message is counted before the report."""
 
 
 @pytest.fixture()
@@ -39,7 +39,10 @@ def domain():
     d.close()
 
 
-def test_impossible_sensor_values_are_refused_and_change_nothing(tmp_path: Path, domain: Domain) -> None:
+@pytest.mark.parametrize("per_step", [5, 20])
+def test_impossible_sensor_values_are_refused_and_change_nothing(tmp_path: Path, domain: Domain, per_step: int) -> None:
+    """``per_step`` garbage nav and polar messages per step: 5, and 20 (a flood of 20x the sensor rate, which the
+    sensor readers, 100 deep, must hold with the true sample of the step; they were 10 deep)."""
     sc_path = truncate_scenario(PAPER, 8.0, tmp_path / "scenario.yaml")
     sc = load_scenario(sc_path)
     dt = sc.controller.dt
@@ -56,7 +59,7 @@ def test_impossible_sensor_values_are_refused_and_change_nothing(tmp_path: Path,
             return
         st = canonical_states(ref.states[k])
         true_polar = relative_polar(st[1], st[[0, 2]])
-        for _ in range(PER_STEP):
+        for _ in range(per_step):
             v, g, why = impossible_nav(rng, float(st[1, 2]), float(st[1, 3]))
             h.pub_nav.publish(convert.nav_to_msg("F1", k, dt, v, yaw_to_quaternion(g)))
             nav_kinds[why] += 1
@@ -72,21 +75,24 @@ def test_impossible_sensor_values_are_refused_and_change_nothing(tmp_path: Path,
     print("sent", dict(sent), "nav", dict(nav_kinds), "rows", dict(row_kinds))
     print("refused", rep["rejected_by_input"], rep.get("refused_nav_by_reason"), rep["refused_rows_by_reason"])
     print("max |du|", float(np.abs(res.commands - ref.commands).max()), "max |u| F1", float(np.abs(res.commands[:, 1]).max()))
-    assert sent == Counter({"nav": 335, "polar": 335})  # steps 3..69
+    n = STEPS * per_step
+    assert sent == Counter({"nav": n, "polar": n})  # steps 3..69
     assert rep["rejected_by_input"] == dict(sent)
+    assert rep["received_by_input"]["nav"] == n + sc.steps and rep["received_by_input"]["polar"] == n + sc.steps
     assert rep["refused_nav_by_reason"] == dict(nav_kinds)
     assert rep["refused_rows_by_reason"] == dict(row_kinds)
     last = res.diag[sc.steps - 1]
-    assert last["refused_nav"] == "335" and last["refused_rows"] == "670" and last["rejected_inputs"] == "670"
+    assert last["refused_nav"] == str(n) and last["refused_rows"] == str(2 * n) and last["rejected_inputs"] == str(2 * n)
     assert rep["sensor_dropout_steps"] == 0 and rep["solver_failures"] == 0
     np.testing.assert_array_equal(res.commands, ref.commands)
 
 
 def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domain: Domain) -> None:
-    """The attack of issue 10 item 1 on the whole team in realtime: a rogue per follower sends 1000 random
-    finite, in-range sensor messages at 100 Hz (10 s, from t = 5 s; ranges down to 1e-300 m, rates up to
-    1e308, own speeds 0 or -1 m/s). Before: a collision in 2 of 2 runs (28.1 m, 24.9 m; R_c 30 m). What must
-    hold whatever the timing: no collision, every applied command finite and within u_max per axis."""
+    """The attack of issue 10 item 1 on the whole team in realtime: a rogue per follower sends 2000 random
+    finite, in-range sensor messages at 200 Hz (nav and polar in turn: 10x each topic's rate, for 10 s from
+    t = 5 s; ranges down to 1e-300 m, rates up to 1e308, own speeds 0 or -1 m/s). Before: a collision in 2 of 2
+    runs at 100 Hz (28.1 m, 24.9 m; R_c 30 m). What must hold whatever the timing: no collision, every applied
+    command finite and within u_max per axis (steps solved and what was received are printed)."""
     import json
     import subprocess
 
@@ -100,7 +106,7 @@ def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domai
         for i, f in enumerate(("F1", "F2")):
             rogues.append(subprocess.Popen(
                 python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, "--vehicle", f, "--mode", "sensors",
-                              "--count", "1000", "--rate", "100", "--after-step", "50", "--wait-s", "60",
+                              "--count", "2000", "--rate", "200", "--after-step", "50", "--wait-s", "60",
                               "--seed", str(i + 1)),
                 env=domain.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT)))
         code = run.wait(150.0)
@@ -123,6 +129,6 @@ def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domai
               "missed", r["missed_deadlines"])
     print("min separation", sep, "held", int((rep.source == 1).sum()), "straight", int((rep.source == 2).sum()),
           "max |u|", float(np.abs(rep.commands).max()))
-    assert [o["sent"] for o in outs] == [1000, 1000]
+    assert [o["sent"] for o in outs] == [2000, 2000]
     assert sep >= sc.controller.collision_radius
     assert np.all(np.isfinite(rep.commands)) and np.abs(rep.commands).max() <= sc.controller.u_max

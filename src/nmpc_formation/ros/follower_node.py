@@ -161,7 +161,7 @@ class FollowerNode(Node):
         self.clock_k = -1
         self.clock_candidate: int | None = None
         self.horizon = sc.controller.horizon
-        sensor_qos = qos.sensor(self.lockstep)
+        sensor_qos = qos.sensor_reader(self.lockstep)  # deep: a flood from another writer must not evict
         me = p.name
         # /clock first: when it and a sensor are both waiting, the executor takes it first
         self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
@@ -348,7 +348,8 @@ class FollowerNode(Node):
         return True
 
     def _try_realtime(self) -> None:
-        ready = [k for k in self.nav if k in self.polar and k > self.last_done]
+        # a polar with refused rows is not a step's sensors: another writer's garbage would take the step
+        ready = [k for k in self.nav if k in self.polar and self.polar[k][2] and k > self.last_done]
         if not ready:
             return
         k = max(ready)

@@ -9,7 +9,8 @@ from __future__ import annotations
 
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
-__all__ = ["STATE", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor"]
+__all__ = ["STATE", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor",
+           "sensor_reader", "SENSOR_READER_DEPTH"]
 
 _DEPTH = 10
 
@@ -41,6 +42,19 @@ SCENARIO = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=Reli
 DIAGNOSTICS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 """/diagnostics: reliable, deep enough for one status per step of every follower."""
+
+
+SENSOR_READER_DEPTH = 100
+"""A follower's sensor readers keep this many samples: the queue is shared by every writer of the topic, so a
+flood from another writer (10x the sensor rate and more) must not push the true sample of a step out before
+the executor reads it; the follower itself keeps only what it needs (the newest step in realtime)."""
+
+
+def sensor_reader(lockstep: bool) -> QoSProfile:
+    """A follower's subscription to its sensors: ``sensor(lockstep)``'s reliability, SENSOR_READER_DEPTH deep."""
+    w = sensor(lockstep)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=SENSOR_READER_DEPTH, reliability=w.reliability,
+                      durability=w.durability)
 
 
 def sensor(lockstep: bool) -> QoSProfile:
