@@ -7,9 +7,9 @@ what the solver's projection enforces), when it is stamped for a step not yet re
 for future steps), for a step already flown, or when the step already has one (a second writer on the
 topic). Each refusal is counted per vehicle and reason.
 
-The hold rule: the fresh command of step k (lockstep: the one stamped k; realtime: the newest accepted
-since the last step); else the vehicle's last fresh command for ``hold_s`` of simulated time (held); then
-zero acceleration (straight flight).
+Which command is fresh at step k: lockstep the one stamped k, realtime the newest accepted since the last
+step; without one, core ``hold.CommandHold`` says what is flown (the last fresh command for ``hold_s`` from
+the step it was applied at, then zero acceleration).
 """
 
 from __future__ import annotations
@@ -19,6 +19,8 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .hold import FRESH, HELD, STRAIGHT, CommandHold
 
 __all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox"]
 
@@ -32,8 +34,6 @@ COMMAND_REASONS: dict[str, str] = {
 }
 """Why a command is refused: code -> a few words (the code is what /diagnostics and the report count)."""
 
-FRESH, HELD, STRAIGHT = 0, 1, 2
-"""Source of an applied command."""
 
 
 class CommandInbox:
@@ -47,8 +47,10 @@ class CommandInbox:
         self.u_max, self.dt, self.hold_s, self.lockstep = float(u_max), float(dt), float(hold_s), lockstep
         self.pending: dict[str, dict[int, NDArray[np.float64]]] = {n: {} for n in self.names}
         """Accepted commands not applied yet, per vehicle by step."""
-        self.last: dict[str, tuple[int, NDArray[np.float64]]] = {}
-        """Per vehicle the last fresh command applied and its step."""
+        self.hold = {n: CommandHold(dt, hold_s) for n in self.names}
+        """Per vehicle what is flown without a fresh command."""
+        self.last_stamp: dict[str, int] = {}
+        """Per vehicle the stamp of the last fresh command applied (realtime: older ones are past)."""
         self.refused: dict[str, dict[str, int]] = {n: {} for n in self.names}
         """Per vehicle, per COMMAND_REASONS code, how many were refused."""
 
@@ -73,7 +75,7 @@ class CommandInbox:
             reason = "beyond_u_max"
         elif k > step:
             reason = "future_step"
-        elif k < step and (self.lockstep or k <= self.last.get(vehicle, (-1, None))[0]):
+        elif k < step and (self.lockstep or k <= self.last_stamp.get(vehicle, -1)):
             reason = "past_step"
         elif k in self.pending[vehicle]:
             reason = "second_for_step"
@@ -98,21 +100,19 @@ class CommandInbox:
         return k in self.pending[vehicle]
 
     def take(self, vehicle: str, k: int) -> tuple[NDArray[np.float64], int]:
-        """Command applied to ``vehicle`` at step k and its source: FRESH, HELD (its last one, within hold_s)
-        or STRAIGHT (zero). Lockstep takes the command made for step k; realtime the newest accepted."""
+        """Command applied to ``vehicle`` at step k and its source: FRESH, HELD (its last one, within hold_s of
+        the step it was applied at) or STRAIGHT (zero). Lockstep takes the command made for step k; realtime
+        the newest accepted."""
         pend = self.pending[vehicle]
         fresh_k = None
+        cmd = None
         if pend:
             fresh_k = (k if k in pend else None) if self.lockstep else max(pend)
-            if fresh_k is not None:
-                self.last[vehicle] = (fresh_k, pend[fresh_k])
+            cmd = None if fresh_k is None else pend[fresh_k]
             upto = k if fresh_k is None else max(k, fresh_k)
             for kk in [kk for kk in pend if kk <= upto]:
                 del pend[kk]
-        if fresh_k is not None:
-            return self.last[vehicle][1], FRESH
-        if vehicle in self.last:
-            kk, cmd = self.last[vehicle]
-            if (k - kk) * self.dt <= self.hold_s + 1e-9:
-                return cmd, HELD
-        return np.zeros(2), STRAIGHT
+        if fresh_k is not None and cmd is not None:
+            self.last_stamp[vehicle] = fresh_k
+            return self.hold[vehicle].fresh(k, cmd)
+        return self.hold[vehicle].without(k)

@@ -28,6 +28,7 @@ from std_msgs.msg import String
 
 from ..core.command_check import CommandInbox
 from ..core.errors import FormationError, MeasurementError
+from ..core.hold import FRESH, HELD
 from ..core.world import TeamTruth
 from . import convert, qos, topics
 from .common import ERROR, OK, WARN, diagnostic, fatal, is_ready_status, status, wall
@@ -155,20 +156,21 @@ class SimulatorNode(Node):
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
         """Command applied to ``vehicle`` at step k and its source: 0 fresh, 1 held last one, 2 straight
-        (core ``CommandInbox.take``; lockstep the command made for step k, realtime the newest accepted)."""
+        (core ``CommandInbox.take``: lockstep the command made for step k, realtime the newest accepted; the
+        hold, core ``CommandHold``, counts ``command_hold_s`` from the step the last fresh one was applied at)."""
         cmd, source = self.inbox.take(vehicle, k)
-        if source == 0:
+        if source == FRESH:
             if not self.lockstep and vehicle in self.silent:
                 self.silent.discard(vehicle)
                 self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
-            return cmd, 0
-        if source == 1:
-            return cmd, 1
+            return cmd, source
+        if source == HELD:
+            return cmd, source
         if not self.lockstep and vehicle not in self.silent:
             self.silent.add(vehicle)
             self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
                                       f"{self.p.command_hold_s:g} s; flying it straight")
-        return np.zeros(2), 2
+        return cmd, source
 
     def _advance(self) -> None:
         k = self.truth.k
