@@ -183,7 +183,8 @@ class FollowerController:
         used = tr.update(polar, valid)
         self._last_seen[used] = meas.t
         lost = meas.t - self._last_seen > self.config.lost_timeout + 1e-9
-        tr.drop(lost)
+        if lost.any():
+            tr.drop(lost)
         est = tr.polar()
         ok = tr.active
         motion = other_motion_from_polar(float(meas.own[0]), float(meas.own[1]), np.where(ok[:, None], est, 1.0))

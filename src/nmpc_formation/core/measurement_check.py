@@ -71,6 +71,32 @@ def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
     return np.where(np.abs(a) <= math.pi, a, w)
 
 
+def _row_reason(rho: float, lam: float, rd: float, ld: float, max_range: float, min_range: float,
+                max_closing: float) -> str:
+    """The first rule of ``check_polar`` one row breaks, '' if none (scalar: M is small, numpy per rule was
+    most of a step's cost)."""
+    nan_rho, nan_lam = math.isnan(rho), math.isnan(lam)
+    if nan_rho and nan_lam:
+        return ""
+    if nan_rho != nan_lam:
+        return "half_measured"
+    if math.isinf(rho) or math.isinf(lam):
+        return "not_finite"
+    if math.isinf(rd) or math.isinf(ld):
+        return "rate_not_finite"
+    if rho <= 0.0:
+        return "range_not_positive"
+    if rho > max_range:
+        return "range_beyond_max"
+    if abs(lam) > math.pi:
+        return "los_beyond_pi"
+    if rho < min_range:
+        return "range_below_floor"
+    if abs(rd) > max_closing or abs(rho * ld) > max_closing:  # NaN rates compare False: not measured
+        return "rate_beyond_speeds"
+    return ""
+
+
 def check_polar(polar: NDArray[np.float64], max_range: float = math.inf, min_range: float = 0.0,
                 max_closing: float = math.inf) -> RowCheck:
     """Which rows of ``polar`` (M, 4) are usable; ``max_range`` [m] is the largest plausible range.
@@ -84,25 +110,9 @@ def check_polar(polar: NDArray[np.float64], max_range: float = math.inf, min_ran
     if p.ndim != 2 or p.shape[1] != 4:
         msg = f"polar measurements of shape {p.shape}: must be (M, 4) [rho, lambda, rho_dot, lambda_dot]"
         raise ValueError(msg)
-    rho, lam = p[:, 0], p[:, 1]
-    nan_rho, nan_lam = np.isnan(rho), np.isnan(lam)
-    with np.errstate(invalid="ignore", over="ignore"):
-        rules = [
-            ("half_measured", nan_rho != nan_lam),
-            ("not_finite", np.isinf(rho) | np.isinf(lam)),
-            ("rate_not_finite", np.isinf(p[:, 2:]).any(axis=1)),
-            ("range_not_positive", rho <= 0.0),
-            ("range_beyond_max", rho > max_range),
-            ("los_beyond_pi", np.abs(lam) > math.pi),
-            ("range_below_floor", rho < min_range),
-            ("rate_beyond_speeds", (np.abs(p[:, 2]) > max_closing) | (np.abs(rho * p[:, 3]) > max_closing)),
-        ]
-    reasons = [""] * p.shape[0]
-    for code, broken in rules:
-        for j in np.flatnonzero(broken):
-            if not reasons[j]:
-                reasons[j] = code
-    valid = ~(nan_rho & nan_lam) & np.array([not r for r in reasons], dtype=bool)
+    reasons = [_row_reason(*row, max_range, min_range, max_closing) for row in p.tolist()]
+    valid = np.array([not r and not (math.isnan(row[0]) and math.isnan(row[1])) for r, row in zip(reasons, p.tolist())],
+                     dtype=bool)
     return RowCheck(valid=valid, reasons=tuple(reasons))
 
 
@@ -182,8 +192,14 @@ class PlausibilityLimits:
 
 
 def _angle_diff(a: float, b: float) -> float:
-    """abs(a - b) wrapped into [0, pi] [rad]."""
-    return abs(float(wrap_angle(np.array(a - b))))
+    """abs(a - b) wrapped into [0, pi] [rad] (``wrap_angle`` in scalar arithmetic: it runs per row per step)."""
+    d = a - b
+    if abs(d) <= math.pi:
+        return abs(d)
+    w = math.pi - (math.pi - d) % (2.0 * math.pi)
+    if w <= -math.pi:
+        w += 2.0 * math.pi
+    return abs(w)
 
 
 class MeasurementGate:

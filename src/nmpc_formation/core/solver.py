@@ -104,7 +104,7 @@ class Problem:
         if self.margin is None:
             return np.full(m, base)
         margin = np.asarray(self.margin, dtype=np.float64)
-        if margin.shape != (m,) or not np.all(np.isfinite(margin)) or np.any(margin < 0):
+        if margin.shape != (m,) or not ((margin >= 0.0) & (margin < np.inf)).all():  # NaN fails both
             msg = f"problem margin {margin!r} must be (M={m},) finite values >= 0 m"
             raise ValueError(msg)
         return base + margin
