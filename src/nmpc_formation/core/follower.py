@@ -76,9 +76,9 @@ class FollowerConfig:
     solver: SolverSettings = field(default_factory=SolverSettings)
     rates: Literal["measured", "estimated"] = "measured"
     sigma_range: float = 1.0
-    """Range noise the rate filter assumes [m] (rates='estimated')."""
+    """1-sigma range noise the filters assume [m]: the sensor's (0 for an ideal one, which the EKF then trusts)."""
     sigma_los: float = math.radians(0.5)
-    """LOS noise the rate filter assumes [rad] (rates='estimated')."""
+    """1-sigma LOS noise the filters assume [rad]."""
     estimator: Estimator = "ekf"
     """'ekf': the tracking filter (core.tracker); 'paper': Eq. 29-31 as printed, with the rate filter
     ``RateEstimator`` when rates are not measured."""
