@@ -145,7 +145,8 @@ class FollowerController:
                 dt=s.dt, sigma_range=config.sigma_range, sigma_los=config.sigma_los, rates_measured=measured,
                 jerk_psd=config.jerk_psd, v_min=s.v_min, rho_min=s.rho_min))
         self.estimator = AccelEstimator(m, s.dt, config.accel_limit, config.estimator_gain)
-        self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if config.rates == "estimated" else None
+        paper_rates = config.rates == "estimated" and config.estimator == "paper"  # the EKF estimates its own rates
+        self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if paper_rates else None
         self._last_pred = np.tile(_FAR_AWAY, (m, 1))  # (M, 6) dead-reckoned states for step k+1
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
