@@ -50,4 +50,4 @@ controller:
   mu: 10000.0
   tolerance: 1.0e-7
   max_iterations: 200
-  method: bb
+  method: lbfgs

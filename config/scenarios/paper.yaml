@@ -27,7 +27,7 @@ controller:
   mu: 10000.0              # not in the paper
   tolerance: 1.0e-7
   max_iterations: 200
-  method: bb
+  method: lbfgs
 sensors:
   range_noise_m: 0.0
   los_noise_deg: 0.0

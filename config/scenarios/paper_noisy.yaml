@@ -30,7 +30,7 @@ controller:
   mu: 10000.0              # not in the paper
   tolerance: 1.0e-7
   max_iterations: 200
-  method: bb
+  method: lbfgs
 sensors:
   range_noise_m: 1.0          # 1 sigma
   los_noise_deg: 0.5          # 1 sigma

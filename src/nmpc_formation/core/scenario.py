@@ -334,8 +334,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     u_max = cn.get("u_max_g", _num, "a number in (0, 10] (multiples of g = 9.81 m/s^2)", 2.0, lambda v: 0 < v <= 10) * G
     p0 = cn.get("p0_diag", lambda v: tuple(_num(x) for x in v), f"two numbers in [0, {MAX_WEIGHT:g}] [rho weight, theta weight]",
                 (1.0, 5000.0), lambda v: len(v) == 2 and all(0 <= x <= MAX_WEIGHT for x in v))
-    method = cn.get("method", str, "'gradient' (the paper's) or 'bb' (Barzilai-Borwein)", "bb",
-                    lambda v: v in ("gradient", "bb"))
+    method = cn.get("method", str, "'gradient' (the paper's), 'bb' (Barzilai-Borwein) or 'lbfgs'", "lbfgs",
+                    lambda v: v in ("gradient", "bb", "lbfgs"))
     controller = _controller(
         cn, dt=cn.get("dt_s", _num, "a number in [0.001, 1] (s)", 0.1, lambda v: 1e-3 <= v <= 1),
         horizon=cn.get("horizon_steps", _int, "an integer in [1, 1000]", 50, lambda v: 1 <= v <= 1000),

@@ -10,13 +10,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import kernels as K
+from .lbfgs import solve_lbfgs
 
 __all__ = ["SolverSettings", "Problem", "SolveResult", "NmpcSolver", "STATUS_NAMES"]
 
-Method = Literal["gradient", "bb"]
+Method = Literal["gradient", "bb", "lbfgs"]
 STATUS_NAMES = {K.STATUS_CONVERGED: "converged", K.STATUS_MAX_ITER: "max_iterations",
                 K.STATUS_STEP_TOO_SMALL: "step_too_small"}
-_METHODS = {"gradient": K.METHOD_GRADIENT, "bb": K.METHOD_BB}
+METHOD_LBFGS = 2
+_METHODS = {"gradient": K.METHOD_GRADIENT, "bb": K.METHOD_BB, "lbfgs": METHOD_LBFGS}
 
 
 @dataclass(frozen=True)
@@ -42,8 +44,9 @@ class SolverSettings:
     """Stop when the accepted decrease dJ <= tol * (1 + |J|)."""
     max_iter: int = 200
     """Iteration cap (accepted steps) per solve."""
-    method: Method = "bb"
-    """'gradient': the paper's plain gradient iteration; 'bb': Barzilai-Borwein step size."""
+    method: Method = "lbfgs"
+    """'gradient': the paper's plain gradient iteration; 'bb': Barzilai-Borwein step size; 'lbfgs': projected
+    L-BFGS on the same adjoint gradient (``lbfgs.py``)."""
     speed_min: float = 15.0
     """Lower end of the follower's speed envelope [m/s] (not in the paper: a fixed wing cannot hover)."""
     speed_max: float = 60.0
@@ -173,6 +176,18 @@ class NmpcSolver:
         w = self._warm
         return np.vstack([w[1:], w[-1:]])
 
+    def _run(self, own: NDArray[np.float64], oth: NDArray[np.float64], acc: NDArray[np.float64],
+             u: NDArray[np.float64], params: NDArray[np.float64], rc: NDArray[np.float64], step0: float,
+             own_tr: NDArray[np.float64], oth_tr: NDArray[np.float64]) -> tuple[float, int, int]:
+        """One kernel solve of the configured method from u (in place): (J, iterations, status code)."""
+        s = self.settings
+        if s.method == "lbfgs":
+            j, it, st, _ = solve_lbfgs(own, oth, acc, u, params, rc, s.tol, s.max_iter, step0, own_tr, oth_tr)
+        else:
+            j, it, st, _ = K.solve_kernel(own, oth, acc, u, params, rc, _METHODS[s.method], s.tol, s.max_iter,
+                                          step0, own_tr, oth_tr)
+        return float(j), int(it), int(st)
+
     def solve(self, problem: Problem, u0: NDArray[np.float64] | None = None) -> SolveResult:
         """Solve NMPCF/NMPCF-M for ``problem`` from ``u0`` (default: the shifted warm start)."""
         s = self.settings
@@ -196,15 +211,13 @@ class NmpcSolver:
         oth_tr = np.empty((n + 1, oth.shape[0], 6))
         step0 = 1.0 / max(params[K.P_R1], params[K.P_R2], 1e-9)
         t0 = time.perf_counter()
-        j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, rc, _METHODS[s.method], s.tol,
-                                             s.max_iter, step0, own_tr, oth_tr)
+        j, iters, status = self._run(own, oth, acc, u, params, rc, step0, own_tr, oth_tr)
         if status == K.STATUS_MAX_ITER and u0 is None and self._warm is not None:
             # A warm start can sit in a poor local minimum after a slot change (seen: 5.4x IPOPT's cost
             # at t = 40 s); one cold solve from u = 0, keeping the better of the two, gets out of it.
             u_cold = np.zeros((n, 2))
             own_c, oth_c = np.empty_like(own_tr), np.empty_like(oth_tr)
-            j_c, it_c, st_c, _ = K.solve_kernel(own, oth, acc, u_cold, params, rc, _METHODS[s.method], s.tol,
-                                                s.max_iter, step0, own_c, oth_c)
+            j_c, it_c, st_c = self._run(own, oth, acc, u_cold, params, rc, step0, own_c, oth_c)
             iters += it_c
             if j_c < j:
                 j, status, u, own_tr, oth_tr = j_c, st_c, u_cold, own_c, oth_c
