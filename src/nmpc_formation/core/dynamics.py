@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 __all__ = ["vehicle_rate", "rk4_step", "state_from_velocity", "relative_polar", "other_motion_from_polar",
@@ -29,8 +30,36 @@ def vehicle_rate(s: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.f
     return np.stack([x_dot, y_dot, v_dot, g_dot], axis=-1)
 
 
+@njit(cache=True)
+def _rk4_team(s, a, dt, substeps):  # pragma: no cover - compiled
+    """``rk4_step`` for states (V, 4) and inputs (V, 2), in scalar arithmetic in numpy's order of operations."""
+    out = s.copy()
+    h = dt / substeps
+    half = 0.5 * h
+    sixth = h / 6.0
+    for _ in range(substeps):
+        for v in range(out.shape[0]):
+            x, y, sp, g = out[v, 0], out[v, 1], out[v, 2], out[v, 3]
+            a0, a1 = a[v, 0], a[v, 1]
+            k1x, k1y, k1g = sp * math.cos(g), sp * math.sin(g), a1 / max(sp, V_FLOOR)
+            s2v, s2g = sp + half * a0, g + half * k1g
+            k2x, k2y, k2g = s2v * math.cos(s2g), s2v * math.sin(s2g), a1 / max(s2v, V_FLOOR)
+            s3v, s3g = sp + half * a0, g + half * k2g
+            k3x, k3y, k3g = s3v * math.cos(s3g), s3v * math.sin(s3g), a1 / max(s3v, V_FLOOR)
+            s4v, s4g = sp + h * a0, g + h * k3g
+            k4x, k4y, k4g = s4v * math.cos(s4g), s4v * math.sin(s4g), a1 / max(s4v, V_FLOOR)
+            out[v, 0] = x + sixth * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
+            out[v, 1] = y + sixth * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
+            out[v, 2] = sp + sixth * (a0 + 2.0 * a0 + 2.0 * a0 + a0)
+            out[v, 3] = g + sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g)
+    return out
+
+
 def rk4_step(s: NDArray[np.float64], a: NDArray[np.float64], dt: float, substeps: int = 1) -> NDArray[np.float64]:
     """Advance vehicle states (..., 4) by dt [s] with inputs (..., 2) held constant (zero-order hold), RK4."""
+    if s.ndim == 2 and a.shape == (s.shape[0], 2):  # the team: compiled, the same arithmetic
+        return _rk4_team(np.ascontiguousarray(s, dtype=np.float64), np.ascontiguousarray(a, dtype=np.float64),
+                         float(dt), int(substeps))
     h = dt / substeps
     for _ in range(substeps):
         k1 = vehicle_rate(s, a)
@@ -46,8 +75,43 @@ def state_from_velocity(vx: float, vy: float, x: float, y: float) -> NDArray[np.
     return np.array([x, y, math.hypot(vx, vy), math.atan2(vy, vx)])
 
 
+@njit(cache=True)
+def _relative_polar_rows(own, other):  # pragma: no cover - compiled
+    """``relative_polar`` for ``other`` (M, 4), in scalar arithmetic in numpy's order of operations."""
+    out = np.empty((other.shape[0], 4))
+    vx0 = own[2] * math.cos(own[3])
+    vy0 = own[2] * math.sin(own[3])
+    for m in range(other.shape[0]):
+        dx = other[m, 0] - own[0]
+        dy = other[m, 1] - own[1]
+        dvx = other[m, 2] * math.cos(other[m, 3]) - vx0
+        dvy = other[m, 2] * math.sin(other[m, 3]) - vy0
+        rho = math.hypot(dx, dy)
+        out[m, 0] = rho
+        out[m, 1] = math.atan2(dy, dx)
+        out[m, 2] = (dx * dvx + dy * dvy) / rho
+        out[m, 3] = (dx * dvy - dy * dvx) / (rho * rho)
+    return out
+
+
+@njit(cache=True)
+def _motion_rows(v_f, gamma_f, polar):  # pragma: no cover - compiled
+    """``other_motion_from_polar`` for ``polar`` (M, 4), in scalar arithmetic in numpy's order of operations."""
+    out = np.empty((polar.shape[0], 2))
+    for m in range(polar.shape[0]):
+        rho, lam, rho_dot, lam_dot = polar[m, 0], polar[m, 1], polar[m, 2], polar[m, 3]
+        c = rho_dot + v_f * math.cos(gamma_f - lam)
+        s = rho * lam_dot + v_f * math.sin(gamma_f - lam)
+        out[m, 0] = math.hypot(c, s)
+        out[m, 1] = math.atan2(s, c) + lam
+    return out
+
+
 def relative_polar(own: NDArray[np.float64], other: NDArray[np.float64]) -> NDArray[np.float64]:
     """[rho, lambda, rho_dot, lambda_dot] of ``other`` (..., 4) seen from ``own`` (4,), Eq. 1-4."""
+    if other.ndim == 2 and own.shape == (4,):  # compiled, the same arithmetic
+        return _relative_polar_rows(np.ascontiguousarray(own, dtype=np.float64),
+                                    np.ascontiguousarray(other, dtype=np.float64))
     dx = other[..., 0] - own[0]
     dy = other[..., 1] - own[1]
     dvx = other[..., 2] * np.cos(other[..., 3]) - own[2] * math.cos(own[3])
@@ -66,6 +130,8 @@ def other_motion_from_polar(v_f: float, gamma_f: float, polar: NDArray[np.float6
     are used: V_m cos(theta) = rho_dot + V_F cos(gamma_F - lambda), V_m sin(theta) = rho lambda_dot +
     V_F sin(gamma_F - lambda), theta = gamma_m - lambda.
     """
+    if polar.ndim == 2:  # compiled, the same arithmetic
+        return _motion_rows(float(v_f), float(gamma_f), np.ascontiguousarray(polar, dtype=np.float64))
     rho, lam, rho_dot, lam_dot = (polar[..., i] for i in range(4))
     c = rho_dot + v_f * np.cos(gamma_f - lam)
     s = rho * lam_dot + v_f * np.sin(gamma_f - lam)

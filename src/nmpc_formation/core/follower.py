@@ -186,12 +186,8 @@ class FollowerController:
         lost = meas.t - self._last_seen > self.config.lost_timeout + 1e-9
         if lost.any():
             tr.drop(lost)
-        est = tr.polar()
-        ok = tr.active
-        motion = other_motion_from_polar(float(meas.own[0]), float(meas.own[1]), np.where(ok[:, None], est, 1.0))
-        init = np.where(ok[:, None], np.concatenate([np.where(ok[:, None], est, 1.0), motion], axis=1), _FAR_AWAY)
-        sigma = np.where(ok, tr.position_sigma(), 0.0)
-        return init, used, ~ok, tr.accel(), sigma
+        init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
+        return init, used, ~tr.active, accel, sigma
 
     def step(self, meas: Measurement, rho_d: float, theta_d: float,
              intents: dict[str, Intent] | None = None) -> FollowerOutput:

@@ -66,6 +66,8 @@ class RowCheck(NamedTuple):
 def wrap_angle(a: NDArray[np.float64]) -> NDArray[np.float64]:
     """Angles [rad] wrapped into (-pi, pi]; a value already inside is returned bit for bit."""
     a = np.asarray(a, dtype=np.float64)
+    if a.ndim == 1 and all(abs(x) <= math.pi for x in a.tolist()):  # the common case, without numpy's overhead
+        return a.copy()
     w = math.pi - np.mod(math.pi - a, 2.0 * math.pi)
     w = np.where(w <= -math.pi, w + 2.0 * math.pi, w)  # np.mod may round up to 2 pi
     return np.where(np.abs(a) <= math.pi, a, w)

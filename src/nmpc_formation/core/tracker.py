@@ -297,6 +297,28 @@ def _update(x, p, active, z, valid, d, r, gate_chi2, reinit_after, init_sigma, s
         used[i] = True
 
 
+@njit(cache=True)
+def _snapshot(x, p, active, v_f, gamma_f, far, init, accel, sigma):
+    """Prediction initial states (M, 6) (Eq. 7 for V_m, gamma_m; ``far`` for an inactive track), acceleration
+    estimates (M, 2) (0 inactive) and position sigma (M,) [m] (0 inactive), into init, accel, sigma."""
+    for m in range(x.shape[0]):
+        if not active[m]:
+            init[m, :] = far
+            accel[m, 0] = 0.0
+            accel[m, 1] = 0.0
+            sigma[m] = 0.0
+            continue
+        rho, lam, rd, ld = x[m, 0], x[m, 1], x[m, 2], x[m, 3]
+        c = rd + v_f * math.cos(gamma_f - lam)
+        s = rho * ld + v_f * math.sin(gamma_f - lam)
+        init[m, 0], init[m, 1], init[m, 2], init[m, 3] = rho, lam, rd, ld
+        init[m, 4] = math.hypot(c, s)
+        init[m, 5] = math.atan2(s, c) + lam
+        accel[m, 0] = x[m, 4]
+        accel[m, 1] = x[m, 5]
+        sigma[m] = math.sqrt(max(p[m, 0, 0] + rho * rho * p[m, 1, 1], 0.0))
+
+
 def process(x: NDArray[np.float64], v_f: float, gamma_f: float, u: NDArray[np.float64], dt: float,
             v_min: float = 1.0, rho_min: float = 1.0) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``process_row`` for M tracks x (M, 6): (x_next (M, 6), Jacobian (M, 6, 6))."""
@@ -323,6 +345,11 @@ class PolarTracker:
         self._streak = np.zeros(n_others, dtype=np.int64)
         s = settings
         self._r_floor = (max(s.sigma_range, 1e-4), max(s.sigma_los, 1e-7))
+        sr, sl = self._r_floor
+        self._prm = np.array([s.dt, s.v_min, s.rho_min, s.model_sigma_range, s.model_sigma_rate, s.jerk_psd])
+        self._r = np.array([sr * sr, sl * sl, max(s.sigma_rho_dot, 1e-6) ** 2, max(s.sigma_lambda_dot, 1e-9) ** 2])
+        self._init_sigma = np.array([s.speed_sigma0, s.accel_sigma0, s.rho_min])
+        self._gate = GATE_CHI2[self.dim_z] if s.gate else 0.0
 
     @property
     def dim_z(self) -> int:
@@ -336,22 +363,27 @@ class PolarTracker:
 
     def predict(self, v_f: float, gamma_f: float, u: NDArray[np.float64], steps: int = 1) -> None:
         """Propagate every active track over ``steps`` sampling times with own state and command held."""
-        s = self.settings
-        prm = np.array([s.dt, s.v_min, s.rho_min, s.model_sigma_range, s.model_sigma_rate, s.jerk_psd])
-        _predict(self.x, self.p, self.active, float(v_f), float(gamma_f), float(u[0]), float(u[1]), int(steps), prm)
+        _predict(self.x, self.p, self.active, float(v_f), float(gamma_f), float(u[0]), float(u[1]), int(steps),
+                 self._prm)
 
     def update(self, z: NDArray[np.float64], valid: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """Correct with measurements z (M, 4) [rho, lambda, rho_dot, lambda_dot] (rates used only when
         measured) in the ``valid`` rows; returns which rows were used (not refused by the gate)."""
-        s = self.settings
-        sr, sl = self._r_floor
-        r = np.array([sr * sr, sl * sl, max(s.sigma_rho_dot, 1e-6) ** 2, max(s.sigma_lambda_dot, 1e-9) ** 2])
         used = np.zeros(self.x.shape[0], dtype=bool)
         z = np.ascontiguousarray(z, dtype=np.float64)
-        _update(self.x, self.p, self.active, z, np.asarray(valid, dtype=bool), self.dim_z, r,
-                GATE_CHI2[self.dim_z] if s.gate else 0.0, s.reinit_after,
-                np.array([s.speed_sigma0, s.accel_sigma0, s.rho_min]), self._streak, self.refused, self.restarts, used)
+        _update(self.x, self.p, self.active, z, np.asarray(valid, dtype=bool), self.dim_z, self._r, self._gate,
+                self.settings.reinit_after, self._init_sigma, self._streak, self.refused, self.restarts, used)
         return used
+
+    def snapshot(self, v_f: float, gamma_f: float, far: NDArray[np.float64]) -> tuple[
+            NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        """What the solver needs, in one compiled pass: initial states (M, 6) [rho, lambda, rho_dot, lambda_dot,
+        V_m, gamma_m] seen from own speed ``v_f`` [m/s] and heading ``gamma_f`` [rad] (``far`` (6,) for a vehicle
+        not tracked), acceleration estimates (M, 2) [m/s^2] (0 untracked), position sigma (M,) [m] (0 untracked)."""
+        m = self.x.shape[0]
+        init, accel, sigma = np.empty((m, 6)), np.empty((m, 2)), np.empty(m)
+        _snapshot(self.x, self.p, self.active, float(v_f), float(gamma_f), far, init, accel, sigma)
+        return init, accel, sigma
 
     def polar(self) -> NDArray[np.float64]:
         """(M, 4) estimated [rho, lambda, rho_dot, lambda_dot]; NaN rows for vehicles never tracked."""
