@@ -200,12 +200,15 @@ class FollowerController:
         else:
             init, valid, lost = self._initial_states(meas)
             estimate = self.estimator.update(init[:, :4], valid)
-        accel = np.zeros((n, len(cfg.others), 2))
+        m = len(cfg.others)
+        accel = np.zeros((n, m, 2))
         sources = []
         intents = intents or {}
+        use_intents = cfg.mode in ("nmpcf", "auto")
+        lost_rows = lost.tolist()
         for j, name in enumerate(cfg.others):
-            intent = intents.get(name)
-            if cfg.mode in ("nmpcf", "auto") and intent is not None:
+            intent = intents.get(name) if use_intents else None
+            if intent is not None:
                 accel[:, j] = align_intent(intent, meas.t, n)
                 sources.append("intent")
             elif cfg.mode in ("nmpcf", "nmpcf-zero"):  # NMPCF without its intent assumes zero (Sec. 4.1)
@@ -213,27 +216,29 @@ class FollowerController:
             else:
                 accel[:, j] = estimate[j] * self._decay
                 sources.append("estimate")
+            if lost_rows[j]:
+                accel[:, j] = 0.0
         own = np.asarray(meas.own, dtype=np.float64)
-        accel[:, lost] = 0.0
-        m = len(cfg.others)
-        shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost[j]]
+        shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
         others, acc_all = init, accel
         margin = np.zeros(m) if sigma is None else cfg.margin_sigmas * sigma
+        margin_all = margin
         if shadow:  # the same follower once more, flying on as its estimate says: robust to its replanning
             others = np.concatenate([init, init[shadow]])
             acc_all = np.concatenate([accel, estimate[shadow][None] * self._decay[:, :, None]], axis=1)
+            margin_all = np.concatenate([margin, margin[shadow]])
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
-                                           track=not bool(lost[0]),
-                                           margin=np.concatenate([margin, margin[shadow]])))
+                                           track=not lost_rows[0], margin=margin_all))
         pred_next = result.other_states[1, :m]
         if self.tracker is None:
             self.estimator.record_prediction(init, pred_next, accel[0], valid)
             self._last_pred = np.where(lost[:, None], _FAR_AWAY, pred_next)
         cmd = result.inputs[0].copy()
         self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
-        g = float(own[1])
-        self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
-                                      cmd[0] * math.sin(g) + cmd[1] * math.cos(g)])
+        if self.rates is not None:  # only the paper's rate filter uses the command in x, y
+            g = float(own[1])
+            self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
+                                          cmd[0] * math.sin(g) + cmd[1] * math.cos(g)])
         return FollowerOutput(command=cmd, intent=Intent(meas.t, cfg.solver.dt, result.inputs.copy()),
                               result=result, accel_used=accel[0].copy(), sources=tuple(sources),
                               estimate=estimate.copy(),

@@ -112,8 +112,9 @@ def check_polar(polar: NDArray[np.float64], max_range: float = math.inf, min_ran
     if p.ndim != 2 or p.shape[1] != 4:
         msg = f"polar measurements of shape {p.shape}: must be (M, 4) [rho, lambda, rho_dot, lambda_dot]"
         raise ValueError(msg)
-    reasons = [_row_reason(*row, max_range, min_range, max_closing) for row in p.tolist()]
-    valid = np.array([not r and not (math.isnan(row[0]) and math.isnan(row[1])) for r, row in zip(reasons, p.tolist())],
+    rows = p.tolist()
+    reasons = [_row_reason(*row, max_range, min_range, max_closing) for row in rows]
+    valid = np.array([not r and not (math.isnan(row[0]) and math.isnan(row[1])) for r, row in zip(reasons, rows)],
                      dtype=bool)
     return RowCheck(valid=valid, reasons=tuple(reasons))
 
@@ -263,9 +264,9 @@ class MeasurementGate:
             raise ValueError(msg)
         reasons = list(base.reasons)
         valid = base.valid.copy()
-        for j in np.flatnonzero(valid):
+        for j, ok in enumerate(valid.tolist()):
             prev = self._rows[j]
-            if prev is None or not t > prev[0]:
+            if not ok or prev is None or not t > prev[0]:
                 continue
             t0, r0, l0 = prev
             el = t - t0

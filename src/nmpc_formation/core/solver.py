@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Literal
@@ -107,7 +108,7 @@ class Problem:
         if self.margin is None:
             return np.full(m, base)
         margin = np.asarray(self.margin, dtype=np.float64)
-        if margin.shape != (m,) or not ((margin >= 0.0) & (margin < np.inf)).all():  # NaN fails both
+        if margin.shape != (m,) or not all(0.0 <= x < math.inf for x in margin.tolist()):  # NaN fails both
             msg = f"problem margin {margin!r} must be (M={m},) finite values >= 0 m"
             raise ValueError(msg)
         return base + margin
@@ -174,7 +175,10 @@ class NmpcSolver:
         if self._warm is None:
             return np.zeros((n, 2))
         w = self._warm
-        return np.vstack([w[1:], w[-1:]])
+        out = np.empty_like(w)
+        out[:-1] = w[1:]
+        out[-1] = w[-1]
+        return out
 
     def _run(self, own: NDArray[np.float64], oth: NDArray[np.float64], acc: NDArray[np.float64],
              u: NDArray[np.float64], params: NDArray[np.float64], rc: NDArray[np.float64], step0: float,
@@ -201,7 +205,7 @@ class NmpcSolver:
         if acc.shape != (n, oth.shape[0], 2):
             msg = f"problem accel shape {acc.shape} must be (N={n}, M={oth.shape[0]}, 2)"
             raise ValueError(msg)
-        u = np.array(self.warm_start() if u0 is None else u0, dtype=np.float64, order="C")
+        u = self.warm_start() if u0 is None else np.array(u0, dtype=np.float64, order="C")
         if u.shape != (n, 2):
             msg = f"initial input sequence shape {u.shape} must be ({n}, 2)"
             raise ValueError(msg)
