@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -63,7 +65,7 @@ def test_collision_penalty_keeps_prediction_outside_rc() -> None:
     assert safe.other_states[:, 1, 0].min() > free.other_states[:, 1, 0].min() + 10.0
 
 
-@pytest.mark.parametrize("method", ["gradient", "bb"])
+@pytest.mark.parametrize("method", ["gradient", "bb", "lbfgs"])
 def test_each_accepted_iteration_lowers_the_cost(method: str) -> None:
     prob = _slow_problem()
     costs = []
@@ -79,6 +81,40 @@ def test_both_methods_reach_the_same_optimum() -> None:
     gr = NmpcSolver(SolverSettings(horizon=30, method="gradient", max_iter=20000, tol=1e-12)).solve(prob)
     assert bb.cost == pytest.approx(gr.cost, rel=1e-4)
     assert bb.iterations < gr.iterations
+
+
+def test_lbfgs_reaches_the_same_optimum_in_fewer_iterations() -> None:
+    prob = _slow_problem()
+    bb = NmpcSolver(SolverSettings(horizon=30, method="bb", max_iter=2000, tol=1e-12)).solve(prob)
+    lb = NmpcSolver(SolverSettings(horizon=30, method="lbfgs", max_iter=2000, tol=1e-12)).solve(prob)
+    assert lb.cost == pytest.approx(bb.cost, rel=1e-6)
+    assert lb.iterations < bb.iterations
+    assert lb.status == "converged"
+
+
+def _capped_swap() -> tuple[Problem, np.ndarray]:
+    """A solve recorded in the four-follower swap on 2x-noisy sensors (four_followers, auto@20, seed 32, code
+    2ad874f), with the warm start of that step: four other vehicles, the slot 140 m behind the leader, the
+    follower braking onto the speed envelope's lower end (a penalty term of the collision terms' form)."""
+    d = np.load(Path(__file__).parent / "data" / "capped_swap_problem.npz")
+    return Problem(d["own"], d["others"], d["accel"], rho_d=float(d["rho_d"]), theta_d=float(d["theta_d"]),
+                   margin=d["margin"]), d["warm"]
+
+
+def test_lbfgs_solves_the_collision_problem_that_caps_bb() -> None:
+    """The ill-conditioned case L-BFGS was chosen for (stiff penalty terms active): 'bb' stops at its
+    200-iteration cap 77 % above the minimum (and needs 645 iterations to get within 0.1 %); L-BFGS
+    converges in about 50."""
+    prob, warm = _capped_swap()
+    bb = NmpcSolver(SolverSettings(method="bb")).solve(prob, u0=warm)
+    bb_long = NmpcSolver(SolverSettings(method="bb", max_iter=5000)).solve(prob, u0=warm)
+    lb = NmpcSolver(SolverSettings(method="lbfgs")).solve(prob, u0=warm)
+    assert bb.status == "max_iterations"
+    assert lb.status == "converged" and lb.iterations < 100
+    assert lb.cost < 0.7 * bb.cost
+    assert lb.cost <= bb_long.cost * (1 + 1e-3)
+    assert np.abs(lb.inputs).max() <= SolverSettings().u_max
+    assert lb.own_states[1:, 0].min() < SolverSettings().speed_min  # the envelope penalty is active
 
 
 def test_warm_start_is_the_shifted_previous_solution() -> None:
