@@ -5,4 +5,4 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
-exec "$root/.venv/bin/python" -m nmpc_formation.ros.player_node "$@"
+exec "$root/.venv/bin/python" -m nmpc_formation.bag.player_node "$@"

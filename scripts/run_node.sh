@@ -10,4 +10,5 @@ if [[ $# -lt 1 || " $nodes " != *" $1 "* ]]; then
 fi
 node="$1"; shift
 "$root/scripts/setup_env.sh"
-exec "$root/.venv/bin/python" -m "nmpc_formation.ros.${node}_node" "$@"
+pkg=ros; if [[ "$node" == recorder || "$node" == player ]]; then pkg=bag; fi  # the bag nodes live in bag/
+exec "$root/.venv/bin/python" -m "nmpc_formation.${pkg}.${node}_node" "$@"

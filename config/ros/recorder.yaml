@@ -1,4 +1,4 @@
-# Recorder node (src/nmpc_formation/ros/recorder_node.py); see docs/bags.md.
+# Recorder node (src/nmpc_formation/bag/recorder_node.py); see docs/bags.md.
 recorder:
   ros__parameters:
     path: ""                 # the new bag's folder; set it: -p path:=runs/NAME

@@ -93,7 +93,7 @@ TYPES = {"/scenario": "std_msgs/msg/String", "/t/truth/odom": "nav_msgs/msg/Odom
 
 
 def start_recorder(env, path, *params):
-    args = [PY, "-m", "nmpc_formation.ros.recorder_node", "--ros-args", "-p", f"path:={path}"]
+    args = [PY, "-m", "nmpc_formation.bag.recorder_node", "--ros-args", "-p", f"path:={path}"]
     for p in params:
         args += ["-p", p]
     return subprocess.Popen(args, env=env, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)

@@ -31,11 +31,11 @@ ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
 
 NODES = {  # config file -> (module, class, required extra parameters, exception type main() turns into one line)
-    "simulator": ("simulator_node", "SimulatorNode", []),
-    "leader": ("leader_node", "LeaderNode", []),
-    "follower": ("follower_node", "FollowerNode", ["name:=F1"]),
-    "sensor_emulator": ("sensor_emulator_node", "SensorEmulatorNode", []),
-    "recorder": ("recorder_node", "RecorderNode", []),
+    "simulator": ("ros.simulator_node", "SimulatorNode", []),
+    "leader": ("ros.leader_node", "LeaderNode", []),
+    "follower": ("ros.follower_node", "FollowerNode", ["name:=F1"]),
+    "sensor_emulator": ("ros.sensor_emulator_node", "SensorEmulatorNode", []),
+    "recorder": ("bag.recorder_node", "RecorderNode", []),
 }
 
 BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refused
@@ -124,7 +124,7 @@ def test_bad_node_parameter_refused_in_one_line(node: str, key: str, value: str 
         if not e.startswith(f"{key}:="):
             args += ["-p", e]
     args += ["-p", f"{key}:={value}"]
-    mod = importlib.import_module(f"nmpc_formation.ros.{module}")
+    mod = importlib.import_module(f"nmpc_formation.{module}")
     rclpy.init(args=["node", *args])
     built = None
     try:
@@ -163,7 +163,7 @@ def test_one_real_process_per_node_exits_2_with_one_line(node: str, ros_context:
     """The constructor's error becomes a non-zero exit and one line on stderr (one key per node)."""
     module, _, extra = NODES[node]
     key = {"recorder": "storage"}.get(node, "timing")
-    argv = [sys.executable, "-m", f"nmpc_formation.ros.{module}", "--ros-args", "--params-file",
+    argv = [sys.executable, "-m", f"nmpc_formation.{module}", "--ros-args", "--params-file",
             str(ROOT / "config" / "ros" / f"{node}.yaml"), "-p", f"{key}:=sometimes", "-p", "path:=/tmp/x"]
     for e in extra:
         argv += ["-p", e]

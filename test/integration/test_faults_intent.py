@@ -25,7 +25,8 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import ROOT, Domain, python_module
-from nmpc_formation.ros import convert, qos, topics
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import convert, qos
 from nmpc_formation.ros.orchestrator import truncate_scenario
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 

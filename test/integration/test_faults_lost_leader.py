@@ -16,7 +16,7 @@ from nmpc_formation.faults.blanking import BlankingSensors, parse_blank
 from nmpc_formation.faults.observer import Observer
 from nmpc_formation.faults.relay import raw_topic
 from nmpc_formation.faults.system import Domain, FormationRun, python_module
-from nmpc_formation.ros import topics
+from nmpc_formation.interfaces import topics
 from nmpc_formation.ros.orchestrator import truncate_scenario
 
 pytestmark = pytest.mark.ros

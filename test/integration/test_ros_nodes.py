@@ -113,7 +113,8 @@ def test_follower_rejects_malformed_inputs_and_still_flies(domain: int, tmp_path
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
 
-    from nmpc_formation.ros import convert, qos, topics
+    from nmpc_formation.interfaces import topics
+    from nmpc_formation.ros import convert, qos
 
     sc = load_scenario(PAPER)
     cmd = [sys.executable, "-m", "nmpc_formation.ros.follower_node", "--ros-args", "--params-file",
@@ -181,7 +182,8 @@ def test_simulator_holds_a_stopped_command_then_flies_straight(domain: int, tmp_
     from geometry_msgs.msg import AccelStamped
     from nav_msgs.msg import Odometry
 
-    from nmpc_formation.ros import convert, qos, topics
+    from nmpc_formation.interfaces import topics
+    from nmpc_formation.ros import convert, qos
     from nmpc_formation.ros.common import status
 
     path = truncate_scenario(PAPER, 2.0, tmp_path / "short.yaml")

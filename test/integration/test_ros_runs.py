@@ -101,7 +101,8 @@ class _DiagListener:
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.executors import SingleThreadedExecutor
 
-        from nmpc_formation.ros import qos, topics
+        from nmpc_formation.interfaces import topics
+        from nmpc_formation.ros import qos
 
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.ctx = rclpy.Context()
@@ -323,7 +324,7 @@ def test_leader_intent_switch_service_off_then_on(domain: int, tmp_path: Path) -
     import rclpy
     from std_srvs.srv import SetBool
 
-    from nmpc_formation.ros import topics
+    from nmpc_formation.interfaces import topics
 
     listener = _DiagListener(domain)
     proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path), "--duration", "60"],

@@ -13,7 +13,7 @@ from nmpc_formation.bag.series import MODE_KEY
 from nmpc_formation.core.metrics import format_table, mission_metrics
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.ros import topics
+from nmpc_formation.interfaces import topics
 
 ROOT = Path(__file__).resolve().parents[2]
 

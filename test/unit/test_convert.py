@@ -13,7 +13,8 @@ pytest.importorskip("rclpy")
 from nmpc_formation.core.errors import MeasurementError  # noqa: E402
 from nmpc_formation.core.follower import align_intent  # noqa: E402
 from nmpc_formation.core.world import canonical_states  # noqa: E402
-from nmpc_formation.ros import convert, topics  # noqa: E402
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import convert  # noqa: E402
 
 DT = 0.1
 OTHERS = ("leader", "F2")
@@ -228,7 +229,8 @@ def test_oversize_intent_is_refused_from_its_size_before_decoding(monkeypatch: p
     def parser_called(*_a, **_k):  # noqa: ANN002, ANN003, ANN202
         raise AssertionError("decoded")
 
-    monkeypatch.setattr(convert, "_parse_intent_cdr", parser_called)
+    from nmpc_formation.interfaces import intent_cdr
+    monkeypatch.setattr(intent_cdr, "_parse_intent_cdr", parser_called)
     with pytest.raises(MeasurementError, match=r"^intent of leader: \d+ bytes: more than a 50-point intent takes "
                                                r"\(13824 bytes at most\); not decoded$"):
         convert.intent_from_cdr(data, "leader", DT, 30.0, 50)

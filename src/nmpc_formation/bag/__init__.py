@@ -1,4 +1,5 @@
-"""Record, replay and analyse rosbag2 bags of formation runs (rosbags; rclpy only in rosqos and replay_follower)."""
+"""Record, replay and analyse rosbag2 bags of formation runs (rosbags; rclpy only in the recorder and player
+nodes and replay_follower). Messages are read and written by ``interfaces.codec``; nothing here imports ``ros``."""
 
 from __future__ import annotations
 

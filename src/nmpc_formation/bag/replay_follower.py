@@ -24,7 +24,7 @@ from pathlib import Path
 from typing import Any
 
 
-from ..ros import topics
+from ..interfaces import topics
 from .errors import BagContentError, BagError
 from .reader import BagReader
 from .series import guess_mode, stamp_ns
@@ -151,9 +151,10 @@ def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: 
     from rclpy.executors import SingleThreadedExecutor
 
     from ..core.scenario import load_scenario
-    from ..ros import qos as ros_qos
-    from ..ros.orchestrator import NodeProcess, node_commands, ros_env, stop_all
-    from ..ros.player_node import PlayerNode, PlayOptions
+    from ..interfaces import qos
+    from ..interfaces.rclpy_adapter import qos_profile
+    from ..ros.orchestrator import NodeProcess, node_commands, ros_env, stop_all  # issue 11: moves to launch/
+    from .player_node import PlayerNode, PlayOptions
 
     sc = load_scenario(sc_path)
     dt_ns = int(round(sc.controller.dt * 1e9))
@@ -178,7 +179,7 @@ def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: 
     try:
         opts = PlayOptions(bag=str(reader.path), topics=list(rec.inputs), clock=topics.CLOCK in rec.inputs)
         node = PlayerNode(reader, opts, name="replay_follower")
-        node.create_subscription(AccelStamped, topics.cmd_accel(rec.name), on_cmd, ros_qos.COMMAND)
+        node.create_subscription(AccelStamped, topics.cmd_accel(rec.name), on_cmd, qos_profile(qos.COMMAND))
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         spin = threading.Thread(target=executor.spin, daemon=True)
@@ -245,7 +246,7 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if not a.tolerance >= 0:
         ap.error(f"--tolerance {a.tolerance}: must be >= 0")
-    from ..ros.orchestrator import reserve_domain
+    from ..ros.orchestrator import reserve_domain  # issue 11: moves to launch/
 
     try:
         with BagReader(a.bag) as reader:

@@ -1,14 +1,14 @@
 """A run as arrays from a bag (truth, commands, scenario), and a core ``Series`` written as a bag.
 
-The topics and types are those of ``nmpc_formation.ros.topics``: truth ``nav_msgs/Odometry`` per
-vehicle (position, yaw = gamma, twist.linear = speed along the body x axis), ``cmd_accel``
-``geometry_msgs/AccelStamped`` (linear.x = a_T, linear.y = a_N), ``/scenario`` ``std_msgs/String``
-(the scenario YAML). Step k of a run is the message whose header stamp is k * dt [s] of sim time.
+The topics are those of ``interfaces.topics`` and every message is read and written by the codecs of
+``interfaces.codec``, the ones the nodes use: truth ``nav_msgs/Odometry`` per vehicle (position,
+yaw = gamma, twist.linear.x = V with its sign), ``cmd_accel`` ``geometry_msgs/AccelStamped``
+(linear.x = a_T, linear.y = a_N), ``/scenario`` ``std_msgs/String`` (the scenario YAML). Step k of a
+run is the message whose header stamp is k * dt [s] of sim time.
 """
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -22,11 +22,13 @@ from rosbags.rosbag2 import StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 
 from ..core.dynamics import relative_polar
-from ..core.errors import ScenarioError
+from ..core.errors import MeasurementError, ScenarioError
 from ..core.scenario import Scenario, parse_scenario
 from ..core.simulator import Series
-from ..core.world import LeaderGuidance, quaternion_to_yaw, yaw_to_quaternion
-from ..ros import topics
+from ..core.world import LeaderGuidance, yaw_to_quaternion
+from ..interfaces import codec, topics
+from ..interfaces.codec import dt_ns
+from ..interfaces.rosbags_adapter import TypestoreFactory
 from .errors import BagContentError, BagError
 from .reader import BagInfo, BagReader, jazzy_typestore
 
@@ -80,14 +82,12 @@ class BagRun:
     """Messages per topic in the bag."""
     missing: dict[str, int] = field(default_factory=dict)
     """Topic -> steps without a message (within the recorded span)."""
+    refused: dict[str, int] = field(default_factory=dict)
+    """Topic -> messages the codec refused (another frame, a stamp off the grid, non-finite values): not used."""
 
     @property
     def names(self) -> tuple[str, ...]:
         return self.scenario.names
-
-
-def _yaw(q: Any) -> float:
-    return quaternion_to_yaw(q.x, q.y, q.z, q.w)
 
 
 def _scenario(reader: BagReader) -> tuple[Scenario, str]:
@@ -141,17 +141,23 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
             raise BagContentError(msg)
         diag_mode = None if info.custom_data.get(MODE_KEY) else _diagnostics_mode(reader, sc)
         last = -1
+        refused: dict[str, int] = {}
         for conn, _, raw in reader.messages(list(truth_topic) + list(cmd_topic)):
             m = reader.decode(raw, conn.msgtype)
-            k = int(round(stamp_ns(m.header.stamp) * 1e-9 / dt))
-            if conn.topic in truth_topic:
-                if 0 <= k <= k_max:
-                    pose, tw = m.pose.pose, m.twist.twist.linear
-                    states[k, truth_topic[conn.topic]] = (pose.position.x, pose.position.y,
-                                                          math.hypot(tw.x, tw.y), _yaw(pose.orientation))
-                    last = max(last, k)
-            elif 0 <= k < k_max:
-                commands[k, cmd_topic[conn.topic]] = (m.accel.linear.x, m.accel.linear.y)
+            try:
+                if conn.topic in truth_topic:
+                    i = truth_topic[conn.topic]
+                    k, state = codec.truth_from_msg(m, sc.names[i], dt)
+                    if k <= k_max:
+                        states[k, i] = state
+                        last = max(last, k)
+                else:
+                    i = cmd_topic[conn.topic]
+                    k, command = codec.accel_from_msg(m, sc.names[i], dt)
+                    if k < k_max:
+                        commands[k, i] = command
+            except MeasurementError:
+                refused[conn.topic] = refused.get(conn.topic, 0) + 1
     if last < 1:
         msg = f"bag {p}: fewer than two steps of truth on {have[0]}"
         raise BagContentError(msg)
@@ -168,17 +174,8 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
             commands[k, i] = commands[k - 1, i] if k > 0 else 0.0
     counts = {name: s.count for name, s in info.topics.items()}
     return BagRun(path=p, scenario=sc, scenario_text=text, mode=mode or diag_mode or guess_mode(p, info),
-                  t=dt * np.arange(last + 1), states=states, commands=commands, counts=counts, missing=missing)
-
-
-def _time(ts: Any, t: float) -> Any:
-    ns = int(round(t * 1e9))
-    return ts.types["builtin_interfaces/msg/Time"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
-
-
-def _duration(ts: Any, t: float) -> Any:
-    ns = int(round(t * 1e9))
-    return ts.types["builtin_interfaces/msg/Duration"](sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+                  t=dt * np.arange(last + 1), states=states, commands=commands, counts=counts, missing=missing,
+                  refused=refused)
 
 
 def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: str | Path, *,
@@ -194,9 +191,7 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
         msg = f"bag {p}: storage {storage!r}: must be 'mcap' or 'sqlite3'"
         raise BagError(msg)
     ts = jazzy_typestore()
-    T = ts.types
-    header = T["std_msgs/msg/Header"]
-    vec = T["geometry_msgs/msg/Vector3"]
+    new = TypestoreFactory(ts)
     names = series.names
     dt = series.dt
     leader = LeaderGuidance(scenario.leader_profile, dt, scenario.controller.horizon)
@@ -213,8 +208,8 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
         return writer.add_connection(topic, msgtype, typestore=ts,
                                      offered_qos_profiles=[reliable_qos(latched, 1 if latched else 10)])
 
-    def put(c: Any, t: float, msg: Any) -> None:
-        writer.write(c, int(round(t * 1e9)), ts.serialize_cdr(msg, c.msgtype))
+    def put(c: Any, k: int, msg: Any) -> None:  # receive time = sim time t_k, exact in ns
+        writer.write(c, k * dt_ns(dt), ts.serialize_cdr(msg, c.msgtype))
 
     c_clock = conn(topics.CLOCK, "rosgraph_msgs/msg/Clock")
     c_sc = conn(topics.SCENARIO, "std_msgs/msg/String", latched=True)
@@ -223,60 +218,26 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
     c_int = conn(topics.intent(names[0]), "trajectory_msgs/msg/MultiDOFJointTrajectory")
     c_nav = [conn(topics.nav(n), "nav_msgs/msg/Odometry") for n in names[1:]] if sensors else []
     c_pol = [conn(topics.polar(n), "sensor_msgs/msg/JointState") for n in names[1:]] if sensors else []
-    zeros36 = np.zeros(36)
-    quat = T["geometry_msgs/msg/Quaternion"]
-    point = T["geometry_msgs/msg/Point"]
-
-    def odom(t: float, i: int, s: NDArray[np.float64], own_only: bool) -> Any:
-        x, y = (0.0, 0.0) if own_only else (float(s[0]), float(s[1]))
-        pose = T["geometry_msgs/msg/PoseWithCovariance"](
-            pose=T["geometry_msgs/msg/Pose"](position=point(x=x, y=y, z=0.0),
-                                            orientation=quat(*yaw_to_quaternion(float(s[3])))),
-            covariance=zeros36)
-        twist = T["geometry_msgs/msg/TwistWithCovariance"](
-            twist=T["geometry_msgs/msg/Twist"](linear=vec(x=float(s[2]), y=0.0, z=0.0),
-                                              angular=vec(x=0.0, y=0.0, z=0.0)), covariance=zeros36)
-        return T["nav_msgs/msg/Odometry"](header=header(stamp=_time(ts, t), frame_id=topics.WORLD_FRAME),
-                                          child_frame_id=topics.body_frame(names[i]), pose=pose, twist=twist)
 
     try:
-        put(c_sc, 0.0, T["std_msgs/msg/String"](data=scenario_text))
+        put(c_sc, 0, codec.scenario_to_msg(new, scenario_text))
         k_end = series.states.shape[0] - 1
         for k in range(k_end + 1):
-            t = float(series.t[k])
-            put(c_clock, t, T["rosgraph_msgs/msg/Clock"](clock=_time(ts, t)))
+            put(c_clock, k, codec.clock_to_msg(new, k, dt))
             for i in range(len(names)):
-                put(c_truth[i], t, odom(t, i, series.states[k, i], False))
+                put(c_truth[i], k, codec.truth_to_msg(new, names[i], k, dt, series.states[k, i]))
             for f in range(1, len(names)) if sensors else ():
-                put(c_nav[f - 1], t, odom(t, f, series.states[k, f], True))
+                s = series.states[k, f]
+                put(c_nav[f - 1], k, codec.nav_to_msg(new, names[f], k, dt, float(s[2]),
+                                                      yaw_to_quaternion(float(s[3]))))
                 others = [j for j in range(len(names)) if j != f]
-                pol = relative_polar(series.states[k, f], series.states[k, others])
-                jn = [f"{names[j]}/{q}" for j in others for q in ("range", "los")]
-                put(c_pol[f - 1], t, T["sensor_msgs/msg/JointState"](
-                    header=header(stamp=_time(ts, t), frame_id=topics.WORLD_FRAME), name=jn,
-                    position=pol[:, :2].reshape(-1).astype(np.float64),
-                    velocity=pol[:, 2:].reshape(-1).astype(np.float64), effort=np.zeros(0)))
+                pol = relative_polar(s, series.states[k, others])
+                put(c_pol[f - 1], k, codec.polar_to_msg(new, k, dt, [names[j] for j in others], pol))
             if k == k_end:
                 break
-            it = leader.intent(t)
-            pts = [T["trajectory_msgs/msg/MultiDOFJointTrajectoryPoint"](
-                transforms=[T["geometry_msgs/msg/Transform"](translation=vec(x=0.0, y=0.0, z=0.0),
-                                                            rotation=quat(x=0.0, y=0.0, z=0.0, w=1.0))],
-                velocities=[T["geometry_msgs/msg/Twist"](linear=vec(x=0.0, y=0.0, z=0.0),
-                                                        angular=vec(x=0.0, y=0.0, z=0.0))],
-                accelerations=[T["geometry_msgs/msg/Twist"](linear=vec(x=float(a[0]), y=float(a[1]), z=0.0),
-                                                           angular=vec(x=0.0, y=0.0, z=0.0))],
-                time_from_start=_duration(ts, j * dt))
-                for j, a in enumerate(it.accel)]
-            put(c_int, t, T["trajectory_msgs/msg/MultiDOFJointTrajectory"](
-                header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[0])),
-                joint_names=[names[0]], points=pts))
+            put(c_int, k, codec.intent_to_msg(new, names[0], k, dt, leader.intent(float(series.t[k])).accel))
             for i in range(len(names)):
-                c = series.commands[k, i]
-                acc = T["geometry_msgs/msg/Accel"](linear=vec(x=float(c[0]), y=float(c[1]), z=0.0),
-                                                   angular=vec(x=0.0, y=0.0, z=0.0))
-                put(c_cmd[i], t, T["geometry_msgs/msg/AccelStamped"](
-                    header=header(stamp=_time(ts, t), frame_id=topics.body_frame(names[i])), accel=acc))
+                put(c_cmd[i], k, codec.accel_to_msg(new, names[i], k, dt, series.commands[k, i]))
         writer.close()
     except BaseException:
         writer.abort()

@@ -28,7 +28,8 @@ from rosgraph_msgs.msg import Clock
 
 from ..core.scenario import load_scenario
 from ..core.world import TeamTruth
-from ..ros import convert, qos, topics
+from ..interfaces import topics
+from ..ros import convert, qos
 
 __all__ = ["main"]
 

@@ -30,7 +30,8 @@ from ..core.follower import Intent
 from ..core.scenario import load_scenario
 from ..core.simulator import make_followers
 from ..core.world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
-from ..ros import convert, qos, topics
+from ..interfaces import topics
+from ..ros import convert, qos
 from ..ros.orchestrator import ROOT, NodeProcess, stop_all
 from .system import python_module
 

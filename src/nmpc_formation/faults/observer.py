@@ -11,7 +11,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from ..ros import qos, topics
+from ..interfaces import topics
+from ..ros import qos
 
 __all__ = ["Observer"]
 

@@ -19,7 +19,8 @@ from sensor_msgs.msg import JointState
 
 from ..core.errors import FormationError
 from ..core.scenario import load_scenario
-from ..ros import convert, qos, topics
+from ..interfaces import topics
+from ..ros import convert, qos
 from .blanking import Blank, blank_polar_msg, parse_blank
 
 __all__ = ["BlankRelay", "main", "raw_topic"]

@@ -42,7 +42,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.scenario import load_scenario
 from ..core.world import yaw_to_quaternion
-from ..ros import convert, qos, topics
+from ..interfaces import topics
+from ..ros import convert, qos
 from .mutate import MALFORMED, Fuzzer
 
 __all__ = ["main"]

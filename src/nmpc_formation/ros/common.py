@@ -7,14 +7,13 @@ import time
 from collections.abc import Mapping
 from typing import Any
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 
-from . import convert
+from ..interfaces import codec
+from ..interfaces.codec import READY_KEY, fmt, is_ready_status
+from ..interfaces.rclpy_adapter import RCLPY
 
 __all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number"]
-
-READY_KEY = "ready"
-"""Key of the DiagnosticStatus value that says a node has all its connections (the lockstep start)."""
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -34,35 +33,16 @@ def sequence_number(info: Any) -> int | None:
     return seq
 
 
-def fmt(value: Any) -> str:
-    """A diagnostic value as text: floats with 6 significant digits, bools lower case."""
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, float):
-        return f"{value:.6g}"
-    return str(value)
-
-
 def status(name: str, hardware_id: str, level: bytes, message: str, values: Mapping[str, Any]) -> DiagnosticStatus:
-    st = DiagnosticStatus()
-    st.level = level
-    st.name = name
-    st.hardware_id = hardware_id
-    st.message = message
-    st.values = [KeyValue(key=k, value=fmt(v)) for k, v in values.items()]
+    """DiagnosticStatus of rclpy (``codec.status``)."""
+    st: DiagnosticStatus = codec.status(RCLPY, name, hardware_id, level, message, values)
     return st
 
 
 def diagnostic(k: int, dt: float, statuses: list[DiagnosticStatus]) -> DiagnosticArray:
-    """DiagnosticArray stamped with the simulated time t_k (k < 0: zero)."""
-    arr = DiagnosticArray()
-    arr.header.stamp = convert.stamp_of(max(k, 0), dt)
-    arr.status = statuses
+    """DiagnosticArray stamped with the simulated time t_k (k < 0: zero) (``codec.diagnostic``)."""
+    arr: DiagnosticArray = codec.diagnostic(RCLPY, k, dt, statuses)
     return arr
-
-
-def is_ready_status(st: DiagnosticStatus) -> bool:
-    return any(kv.key == READY_KEY and kv.value == "true" for kv in st.values)
 
 
 def fatal(prog: str, exc: BaseException) -> None:

@@ -43,7 +43,8 @@ from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
 from ..core.step_clock import StepClock
 from ..core.warmup import warm_up
-from . import convert, qos, topics
+from ..interfaces import topics
+from . import convert, qos
 from .common import ERROR, OK, WARN, diagnostic, fatal, sequence_number, status, wall
 from .params import read_follower
 

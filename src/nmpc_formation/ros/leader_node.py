@@ -23,7 +23,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
-from . import convert, qos, topics
+from ..interfaces import topics
+from . import convert, qos
 from .common import OK, WARN, diagnostic, fatal, sequence_number, status
 from .params import read_leader
 

@@ -262,7 +262,8 @@ class _Monitor:
         from diagnostic_msgs.msg import DiagnosticArray
         from rosgraph_msgs.msg import Clock
 
-        from . import convert, qos, topics
+        from ..interfaces import topics
+        from . import convert, qos
         from .common import is_ready_status, sequence_number
 
         self._rclpy = rclpy

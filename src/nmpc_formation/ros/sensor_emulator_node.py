@@ -20,7 +20,8 @@ from sensor_msgs.msg import JointState
 from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import SensorEmulator
-from . import convert, qos, topics
+from ..interfaces import topics
+from . import convert, qos
 from .common import OK, WARN, diagnostic, fatal, sequence_number, status
 from .params import read_sensor_emulator
 

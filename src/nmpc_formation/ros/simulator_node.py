@@ -30,7 +30,8 @@ from ..core.command_check import CommandInbox
 from ..core.errors import FormationError, MeasurementError
 from ..core.hold import FRESH, HELD
 from ..core.world import TeamTruth
-from . import convert, qos, topics
+from ..interfaces import topics
+from . import convert, qos
 from .common import ERROR, OK, WARN, diagnostic, fatal, is_ready_status, status, wall
 from .params import read_simulator
 

@@ -14,7 +14,6 @@ so that a lockstep start can wait for it).
 
 from __future__ import annotations
 
-import importlib
 import signal
 import sys
 import time
@@ -22,26 +21,22 @@ from dataclasses import dataclass
 from typing import Any
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ..bag.errors import BagError
-from ..bag.rosqos import subscription_qos, to_bag_qos
-from ..bag.sink import STORAGES, BagSink
-from . import qos, topics
-from .common import OK, READY_KEY, diagnostic, status
+from ..interfaces import codec, qos, topics
+from ..interfaces.codec import READY_KEY
+from ..interfaces.qos import subscription_spec
+from ..interfaces.rclpy_adapter import RCLPY, message_class, qos_profile, qos_spec
+from ..interfaces.rosbags_adapter import bag_qos
+from .errors import BagError
+from .sink import STORAGES, BagSink
 
-__all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main", "message_class"]
+__all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main"]
 
-
-
-def message_class(msgtype: str) -> Any:
-    """The rclpy message class of 'pkg/msg/Name' (ImportError/AttributeError when not installed)."""
-    pkg, kind, name = msgtype.split("/")
-    return getattr(importlib.import_module(f"{pkg}.{kind}"), name)
 
 
 def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
@@ -152,7 +147,7 @@ class RecorderNode(Node):
         self._gids: dict[str, set[Any]] = {}
         self._warned: set[str] = set()
         self._expected: tuple[str, ...] = ()  # from /scenario: topics every formation run has
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos_profile(qos.DIAGNOSTICS))
         self.discover()
         self.timer = self.create_timer(period, self.discover)
         self.diag_timer = self.create_timer(0.5, self.publish_status)
@@ -182,7 +177,7 @@ class RecorderNode(Node):
                     gid = bytes(p.endpoint_gid)
                     if gid not in self._gids[topic]:
                         self._gids[topic].add(gid)
-                        self.sink.add_offered_qos(topic, to_bag_qos(p.qos_profile))
+                        self.sink.add_offered_qos(topic, bag_qos(qos_spec(p.qos_profile)))
                 continue
             msgtype = types[0]
             if len(types) > 1:
@@ -192,13 +187,13 @@ class RecorderNode(Node):
             except (ImportError, AttributeError, ValueError):
                 self._warn_once(topic, f"topic {topic}: type {msgtype} is not installed here: not recorded")
                 continue
-            offered = [to_bag_qos(p.qos_profile) for p in pubs if p.topic_type == msgtype]
+            offered = [qos_spec(p.qos_profile) for p in pubs if p.topic_type == msgtype]
             rihs = str(pubs[0].topic_type_hash) if pubs[0].topic_type_hash is not None else ""
-            self.sink.add_topic(topic, msgtype, offered, rihs)
+            self.sink.add_topic(topic, msgtype, [bag_qos(q) for q in offered], rihs)
             self._gids[topic] = {bytes(p.endpoint_gid) for p in pubs}
             self._subs[topic] = self.create_subscription(
                 cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),
-                subscription_qos(offered, self.depth), raw=True)
+                qos_profile(subscription_spec(offered, self.depth)), raw=True)
             self.get_logger().debug(f"recording {topic} [{msgtype}]")
 
     def ready(self) -> bool:
@@ -220,9 +215,11 @@ class RecorderNode(Node):
     def publish_status(self) -> None:
         """/diagnostics status '<fqn>' with ready, topics and messages (the run launcher may wait for it)."""
         n = sum(self.sink.counts.values())
-        st = status(self.get_fully_qualified_name(), "recorder", OK, f"recording {len(self._subs)} topics",
-                    {self._ready_key: self.ready(), "topics": len(self._subs), "messages": n, "path": str(self.sink.path)})
-        self.pub_diag.publish(diagnostic(-1, 1.0, [st]))
+        st = codec.status(RCLPY, self.get_fully_qualified_name(), "recorder", DiagnosticStatus.OK,
+                          f"recording {len(self._subs)} topics",
+                          {self._ready_key: self.ready(), "topics": len(self._subs), "messages": n,
+                           "path": str(self.sink.path)})
+        self.pub_diag.publish(codec.diagnostic(RCLPY, -1, 1.0, [st]))
 
     def _on_message(self, topic: str, data: bytes, info: dict[str, int]) -> None:
         """Bag time = when the middleware received the sample (or when it was published), not when the

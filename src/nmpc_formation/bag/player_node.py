@@ -24,11 +24,12 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Connection, QosDurability
 
-from ..bag.errors import BagError
-from ..bag.reader import BagReader
-from ..bag.rosqos import replay_qos
-from . import topics
-from .recorder_node import message_class
+from ..interfaces import topics
+from ..interfaces.qos import replay_spec
+from ..interfaces.rclpy_adapter import message_class, qos_profile
+from ..interfaces.rosbags_adapter import qos_spec
+from .errors import BagError
+from .reader import BagReader
 
 __all__ = ["PlayOptions", "PlayerNode", "parse_args", "main"]
 
@@ -133,7 +134,8 @@ class PlayerNode(Node):
                     msg = f"bag {reader.path}: topic {c.topic}: type {c.msgtype} is not installed here"
                     raise BagError(msg) from None
                 qos_list = list(getattr(c.ext, "offered_qos_profiles", []) or [])
-                by_topic[out] = self.create_publisher(cls, out, replay_qos(qos_list, opts.depth))
+                by_topic[out] = self.create_publisher(
+                    cls, out, qos_profile(replay_spec([qos_spec(q) for q in qos_list], opts.depth)))
             self.pubs[c.id] = by_topic[out]
             qos_list = list(getattr(c.ext, "offered_qos_profiles", []) or [])
             if qos_list and qos_list[0].durability == QosDurability.TRANSIENT_LOCAL:
@@ -143,9 +145,9 @@ class PlayerNode(Node):
         if self.synth_clock:
             from rosgraph_msgs.msg import Clock
 
-            from .qos import CLOCK as CLOCK_QOS
+            from ..interfaces.qos import CLOCK as CLOCK_QOS
 
-            self.clock_pub = self.create_publisher(Clock, topics.CLOCK, CLOCK_QOS)
+            self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos_profile(CLOCK_QOS))
         self.published = 0
 
     def wait_for_subscribers(self, timeout: float, stop: Callable[[], bool]) -> list[str]:

@@ -1,0 +1,135 @@
+"""QoS profiles of every topic as plain data, and the rules that derive a profile from offered ones.
+
+State, commands and the radio link are RELIABLE. Sensor data is BEST_EFFORT in realtime (a late
+sample is worth nothing) and RELIABLE in lockstep (every step must arrive; a best-effort reader
+still matches it). Intents and /clock are TRANSIENT_LOCAL so that a late joiner gets the latest one.
+
+The enum values are rmw's (and therefore rclpy's and rosbags'): the adapters convert by value
+(``rclpy_adapter.qos_profile``, ``rosbags_adapter.bag_qos``). Times are integer nanoseconds, 0 = rmw's
+default (no deadline, no lifespan, the default lease).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from enum import IntEnum
+
+__all__ = ["History", "Reliability", "Durability", "Liveliness", "QosSpec", "STATE", "STATE_READER", "COMMAND",
+           "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "SENSOR_READER_DEPTH", "sensor",
+           "sensor_reader", "subscription_spec", "replay_spec"]
+
+
+class History(IntEnum):
+    SYSTEM_DEFAULT = 0
+    KEEP_LAST = 1
+    KEEP_ALL = 2
+    UNKNOWN = 3
+
+
+class Reliability(IntEnum):
+    SYSTEM_DEFAULT = 0
+    RELIABLE = 1
+    BEST_EFFORT = 2
+    UNKNOWN = 3
+    BEST_AVAILABLE = 4
+
+
+class Durability(IntEnum):
+    SYSTEM_DEFAULT = 0
+    TRANSIENT_LOCAL = 1
+    VOLATILE = 2
+    UNKNOWN = 3
+    BEST_AVAILABLE = 4
+
+
+class Liveliness(IntEnum):
+    SYSTEM_DEFAULT = 0
+    AUTOMATIC = 1
+    MANUAL_BY_NODE = 2
+    MANUAL_BY_TOPIC = 3
+    UNKNOWN = 4
+    BEST_AVAILABLE = 5
+
+
+@dataclass(frozen=True)
+class QosSpec:
+    """One QoS profile, library-neutral (the fields of rmw_qos_profile_t)."""
+
+    history: History
+    depth: int
+    reliability: Reliability
+    durability: Durability
+    deadline_ns: int = 0
+    lifespan_ns: int = 0
+    liveliness: Liveliness = Liveliness.SYSTEM_DEFAULT
+    liveliness_lease_ns: int = 0
+    avoid_ros_namespace_conventions: bool = False
+
+
+def _keep_last(depth: int, reliability: Reliability, durability: Durability) -> QosSpec:
+    return QosSpec(History.KEEP_LAST, depth, reliability, durability)
+
+
+_DEPTH = 10
+_R, _BE = Reliability.RELIABLE, Reliability.BEST_EFFORT
+_VOL, _TL = Durability.VOLATILE, Durability.TRANSIENT_LOCAL
+
+STATE = _keep_last(_DEPTH, _R, _VOL)
+"""Truth odometry: every step, reliable."""
+
+STATE_READER = _keep_last(500, _R, _VOL)
+"""The sensor emulator's truth subscriptions: the queue is shared by every writer of the topic, so it is deep
+enough that a flood of forged truth (500 messages) does not push the simulator's out before they are read."""
+
+COMMAND = _keep_last(_DEPTH, _R, _VOL)
+"""cmd_accel: reliable (the simulator holds the last one when they stop)."""
+
+INTENT = _keep_last(_DEPTH, _R, _TL)
+"""Horizon intents (the radio link): reliable, transient local (a late subscriber gets the latest)."""
+
+INTENT_READER = _keep_last(500, _R, _TL)
+"""A follower's intent subscriptions: the queue is shared by every writer of the topic, so it is deep
+enough that a flood of bad intents from a rogue writer does not push the true ones out before they are read."""
+
+CLOCK = _keep_last(_DEPTH, _R, _TL)
+"""/clock as published; rclpy's own time source subscribes best effort, which matches it."""
+
+SCENARIO = _keep_last(1, _R, _TL)
+"""The scenario YAML text, latched for recorders and report tools."""
+
+DIAGNOSTICS = _keep_last(50, _R, _VOL)
+"""/diagnostics: reliable, deep enough for one status per step of every follower."""
+
+SENSOR_READER_DEPTH = 100
+"""A follower's sensor readers keep this many samples: the queue is shared by every writer of the topic, so a
+flood from another writer (10x the sensor rate and more) must not push the true sample of a step out before
+the executor reads it; the follower itself keeps only what it needs (the newest step in realtime)."""
+
+
+def sensor(lockstep: bool) -> QosSpec:
+    """Sensor topics (nav, polar): RELIABLE in lockstep, BEST_EFFORT depth 1 in realtime."""
+    return _keep_last(_DEPTH, _R, _VOL) if lockstep else _keep_last(1, _BE, _VOL)
+
+
+def sensor_reader(lockstep: bool) -> QosSpec:
+    """A follower's subscription to its sensors: ``sensor(lockstep)``'s reliability, SENSOR_READER_DEPTH deep."""
+    return replace(sensor(lockstep), depth=SENSOR_READER_DEPTH)
+
+
+def subscription_spec(offered: Sequence[QosSpec], depth: int) -> QosSpec:
+    """A profile that matches every offered one and loses nothing they can deliver: RELIABLE when all
+    publishers are, TRANSIENT_LOCAL when all are (to get their history), KEEP_LAST ``depth``."""
+    reliable = bool(offered) and all(q.reliability == _R for q in offered)
+    latched = bool(offered) and all(q.durability == _TL for q in offered)
+    return _keep_last(depth, _R if reliable else _BE, _TL if latched else _VOL)
+
+
+def replay_spec(offered: Sequence[QosSpec], depth: int) -> QosSpec:
+    """Publisher profile for replaying a topic: the recorded reliability and durability; a latched
+    topic keeps its recorded depth (late joiners get what they would have got), others ``depth``."""
+    q = offered[0] if offered else None
+    best_effort = q is not None and q.reliability == _BE
+    latched = q is not None and q.durability == _TL
+    d = max(int(q.depth), 1) if (latched and q is not None and q.history == History.KEEP_LAST) else depth
+    return _keep_last(d, _BE if best_effort else _R, _TL if latched else _VOL)
