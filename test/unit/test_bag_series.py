@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import numpy as np
@@ -75,3 +76,16 @@ def test_mode_from_folder_name_when_metadata_has_none(tmp_path, run_nmpcf):
         series.meta["mode"] = "nmpcf"
     assert load_run(bag).mode == "nmpcf-m"
     assert load_run(bag, mode="nmpcf-zero").mode == "nmpcf-zero"
+
+
+def test_a_bag_keeps_the_sign_of_v_and_counts_refused_truth(tmp_path, run_nmpcf):
+    """bag/series used to read V as hypot(twist.x, twist.y): a vehicle flying backwards came back forwards.
+    Now the nodes' codec reads it, sign and all; a truth message the codec refuses is counted, not used."""
+    text, sc, series = run_nmpcf
+    back = copy.deepcopy(series)
+    back.states[:, 1, 2] *= -1.0  # F1 flies backwards (the core point mass allows V < 0)
+    bag = series_to_bag(back, sc, text, tmp_path / "back")
+    run = load_run(bag)
+    assert (run.states[:, 1, 2] < 0).all()
+    np.testing.assert_array_equal(run.states[..., :3], back.states[..., :3])
+    assert run.refused == {}
