@@ -25,8 +25,9 @@ def intent_cdr_limit(points: int) -> int:
 
 def intent_from_cdr(data: bytes, vehicle: str, dt: float, accel_limit: float,
                     points: int | None = None) -> tuple[int, Intent]:
-    """``intent_from_msg`` on the serialized message (a raw subscription), about 25x cheaper than rclpy's
-    deserialization of a 50-point MultiDOFJointTrajectory; the same checks, the same floats.
+    """``intent_from_msg`` on the serialized message (a raw subscription), 2x faster than rosbags'
+    and 4.7-6.3x faster than rclpy's deserialization of a 50-point intent (BENCHMARKS.md); the same checks, the
+    same floats.
 
     With ``points`` (the horizon) the size is checked before anything is decoded: more bytes than
     ``intent_cdr_limit(points)``, or a point count in the CDR header other than ``points``, is refused at once
