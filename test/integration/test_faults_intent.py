@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
@@ -28,7 +29,6 @@ from nmpc_formation.faults.system import ROOT, Domain, python_module
 from nmpc_formation.interfaces import topics
 from nmpc_formation.ros import convert, qos
 from nmpc_formation.ros.orchestrator import truncate_scenario
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 pytestmark = pytest.mark.ros
 

@@ -8,8 +8,9 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,8 +18,14 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import make_followers
 from nmpc_formation.core.world import SensorEmulator, TeamTruth, canonical_states
-from nmpc_formation.ros.orchestrator import NodeProcess, node_commands, reserve_domain, ros_env, stop_all, \
-    truncate_scenario
+from nmpc_formation.ros.orchestrator import (
+    NodeProcess,
+    node_commands,
+    reserve_domain,
+    ros_env,
+    stop_all,
+    truncate_scenario,
+)
 
 pytestmark = pytest.mark.ros
 

@@ -6,14 +6,13 @@ import math
 
 import pytest
 import yaml
+from test_bag_series import short_text
 
 from nmpc_formation.bag import BagContentError, open_bag, series_to_bag
 from nmpc_formation.bag.replay_follower import _step_order, compare, recorded_follower
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.interfaces import topics
-
-from test_bag_series import short_text
 
 
 @pytest.fixture(scope="module")

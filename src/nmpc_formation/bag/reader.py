@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -98,10 +99,8 @@ class BagReader:
         if not self._is_open:
             return
         self._is_open = False
-        try:
+        with contextlib.suppress(Exception):  # closing a half-open reader must not hide the first error
             self._reader.close()
-        except Exception:  # closing a half-open reader must not hide the first error
-            pass
 
     def __enter__(self) -> BagReader:
         return self.open()

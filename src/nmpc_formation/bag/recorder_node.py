@@ -22,8 +22,8 @@ from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
@@ -45,7 +45,8 @@ def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
     import yaml
 
     try:
-        doc = yaml.safe_load(sink.typestore.deserialize_cdr(data, "std_msgs/msg/String").data)
+        msg: Any = sink.typestore.deserialize_cdr(data, "std_msgs/msg/String")
+        doc = yaml.safe_load(msg.data)
         leader = str(doc.get("leader", {}).get("name", "leader"))
         followers = [str(f) for f in doc.get("followers", {})]
     except Exception:  # not our scenario format: readiness stays generic

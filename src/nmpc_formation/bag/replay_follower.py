@@ -23,7 +23,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-
 from ..interfaces import topics
 from .errors import BagContentError, BagError
 from .reader import BagReader
@@ -94,8 +93,8 @@ def recorded_follower(reader: BagReader, follower: str) -> RecordedFollower:
         if need not in info.topics:
             msg = f"bag {reader.path}: no topic {need}: the follower's sensors were not recorded"
             raise BagContentError(msg)
-    return RecordedFollower(follower, sc.leader.name, mode, timing or "lockstep", topics.intent(follower) in info.topics, text,
-                            commands, inputs)
+    radio = topics.intent(follower) in info.topics
+    return RecordedFollower(follower, sc.leader.name, mode, timing or "lockstep", radio, text, commands, inputs)
 
 
 def compare(recorded: dict[int, tuple[float, float]],
@@ -206,8 +205,11 @@ def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: 
                     last_key = key
                     prev = (key - 1) * dt_ns
                     if prev in rec.commands:
+                        def answered(k: int = prev) -> bool:
+                            return k in got or proc.returncode is not None
+
                         with cond:
-                            ok = cond.wait_for(lambda: prev in got or proc.returncode is not None, answer_timeout)
+                            ok = cond.wait_for(answered, answer_timeout)
                         if proc.returncode is not None:
                             msg = f"follower {rec.name} exited with {proc.returncode} at t = {prev * 1e-9:g} s"
                             raise BagError(msg)

@@ -101,7 +101,8 @@ def _per_follower(plt: Any, runs: Sequence[BagRun], labels: list[str], series: l
             axes[r0 * nq + q, c].set_visible(False)
     handles, labs = axes[0, 0].get_legend_handles_labels()
     top = 1 - 0.12 / fig.get_figheight()
-    fig.legend(handles, labs, loc="upper right", ncol=min(len(labs), 4), frameon=False, bbox_to_anchor=(0.995, top + 0.01))
+    fig.legend(handles, labs, loc="upper right", ncol=min(len(labs), 4), frameon=False,
+               bbox_to_anchor=(0.995, top + 0.01))
     fig.suptitle(title, x=0.01, y=top, ha="left", va="top", fontsize=11)
     fig.tight_layout(rect=(0, 0, 1, 1 - 0.32 / fig.get_figheight()))
     fig.savefig(path, dpi=110)

@@ -170,12 +170,12 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
         if n := int(np.isnan(commands[:, i, 0]).sum()):
             missing[t] = n
     for i in range(v):  # a step without a command: the simulator holds the last one (zero-order hold)
-        for k in np.flatnonzero(np.isnan(commands[:, i, 0])):
-            commands[k, i] = commands[k - 1, i] if k > 0 else 0.0
+        for j in np.flatnonzero(np.isnan(commands[:, i, 0])):
+            commands[j, i] = commands[j - 1, i] if j > 0 else 0.0
     counts = {name: s.count for name, s in info.topics.items()}
     return BagRun(path=p, scenario=sc, scenario_text=text, mode=mode or diag_mode or guess_mode(p, info),
-                  t=dt * np.arange(last + 1), states=states, commands=commands, counts=counts, missing=missing,
-                  refused=refused)
+                  t=dt * np.arange(last + 1, dtype=np.float64), states=states, commands=commands, counts=counts,
+                  missing=missing, refused=refused)
 
 
 def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: str | Path, *,

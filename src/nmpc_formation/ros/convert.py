@@ -12,9 +12,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..interfaces import codec
-from ..interfaces.codec import (STAMP_TOLERANCE_NS, accel_from_msg, dt_ns, intent_from_msg, measurement_from,
-                                nav_from_msg, polar_from_msg, polar_names, polar_rows_from_msg, step_of, time_ns,
-                                truth_from_msg)
+from ..interfaces.codec import (
+    STAMP_TOLERANCE_NS,
+    accel_from_msg,
+    dt_ns,
+    intent_from_msg,
+    measurement_from,
+    nav_from_msg,
+    polar_from_msg,
+    polar_names,
+    polar_rows_from_msg,
+    step_of,
+    time_ns,
+    truth_from_msg,
+)
 from ..interfaces.intent_cdr import intent_cdr_limit, intent_from_cdr
 from ..interfaces.rclpy_adapter import RCLPY
 
