@@ -8,8 +8,9 @@ import os
 import subprocess
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,8 +18,14 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import make_followers
 from nmpc_formation.core.world import SensorEmulator, TeamTruth, canonical_states
-from nmpc_formation.ros.orchestrator import NodeProcess, node_commands, reserve_domain, ros_env, stop_all, \
-    truncate_scenario
+from nmpc_formation.ros.orchestrator import (
+    NodeProcess,
+    node_commands,
+    reserve_domain,
+    ros_env,
+    stop_all,
+    truncate_scenario,
+)
 
 pytestmark = pytest.mark.ros
 
@@ -113,7 +120,8 @@ def test_follower_rejects_malformed_inputs_and_still_flies(domain: int, tmp_path
     from nav_msgs.msg import Odometry
     from sensor_msgs.msg import JointState
 
-    from nmpc_formation.ros import convert, qos, topics
+    from nmpc_formation.interfaces import topics
+    from nmpc_formation.ros import convert, qos
 
     sc = load_scenario(PAPER)
     cmd = [sys.executable, "-m", "nmpc_formation.ros.follower_node", "--ros-args", "--params-file",
@@ -181,7 +189,8 @@ def test_simulator_holds_a_stopped_command_then_flies_straight(domain: int, tmp_
     from geometry_msgs.msg import AccelStamped
     from nav_msgs.msg import Odometry
 
-    from nmpc_formation.ros import convert, qos, topics
+    from nmpc_formation.interfaces import topics
+    from nmpc_formation.ros import convert, qos
     from nmpc_formation.ros.common import status
 
     path = truncate_scenario(PAPER, 2.0, tmp_path / "short.yaml")

@@ -33,16 +33,17 @@ import time
 import numpy as np
 import rclpy
 from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
-from nav_msgs.msg import Odometry
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.scenario import load_scenario
 from ..core.world import yaw_to_quaternion
-from ..ros import convert, qos, topics
+from ..interfaces import topics
+from ..ros import convert, qos
 from .mutate import MALFORMED, Fuzzer
 
 __all__ = ["main"]
