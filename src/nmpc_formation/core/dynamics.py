@@ -31,7 +31,7 @@ def vehicle_rate(s: NDArray[np.float64], a: NDArray[np.float64]) -> NDArray[np.f
 
 
 @njit(cache=True)
-def _rk4_team(s, a, dt, substeps):  # pragma: no cover - compiled
+def _rk4_team(s: NDArray[np.float64], a: NDArray[np.float64], dt: float, substeps: int) -> NDArray[np.float64]:
     """``rk4_step`` for states (V, 4) and inputs (V, 2), in scalar arithmetic in numpy's order of operations."""
     out = s.copy()
     h = dt / substeps
@@ -76,7 +76,7 @@ def state_from_velocity(vx: float, vy: float, x: float, y: float) -> NDArray[np.
 
 
 @njit(cache=True)
-def _relative_polar_rows(own, other):  # pragma: no cover - compiled
+def _relative_polar_rows(own: NDArray[np.float64], other: NDArray[np.float64]) -> NDArray[np.float64]:
     """``relative_polar`` for ``other`` (M, 4), in scalar arithmetic in numpy's order of operations."""
     out = np.empty((other.shape[0], 4))
     vx0 = own[2] * math.cos(own[3])
@@ -95,7 +95,7 @@ def _relative_polar_rows(own, other):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _motion_rows(v_f, gamma_f, polar):  # pragma: no cover - compiled
+def _motion_rows(v_f: float, gamma_f: float, polar: NDArray[np.float64]) -> NDArray[np.float64]:
     """``other_motion_from_polar`` for ``polar`` (M, 4), in scalar arithmetic in numpy's order of operations."""
     out = np.empty((polar.shape[0], 2))
     for m in range(polar.shape[0]):

@@ -16,10 +16,13 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
 from . import kernels as K
 
 __all__ = ["LBFGS_MEMORY", "solve_lbfgs"]
+
+Arr = NDArray[np.float64]
 
 LBFGS_MEMORY = 10
 """Curvature pairs kept (a 100-variable problem; 5-20 are the usual range)."""
@@ -34,7 +37,8 @@ def _held(u: float, g: float, umax: float) -> bool:
 
 
 @njit(cache=K._CACHE)
-def _direction(u, g, s_hist, y_hist, rho_h, alpha, count, head, gamma, umax, d):
+def _direction(u: Arr, g: Arr, s_hist: Arr, y_hist: Arr, rho_h: Arr, alpha: Arr, count: int, head: int,
+               gamma: float, umax: float, d: Arr) -> float:
     """d (2N,) = -H g by the two-loop recursion over the last ``count`` pairs; returns g . d."""
     n = u.shape[0]
     mem = s_hist.shape[0]
@@ -71,7 +75,8 @@ def _direction(u, g, s_hist, y_hist, rho_h, alpha, count, head, gamma, umax, d):
 
 
 @njit(cache=K._CACHE)
-def solve_lbfgs(own0, oth0, acc, u, params, rc, tol, max_iter, step0, own_tr, oth_tr):
+def solve_lbfgs(own0: Arr, oth0: Arr, acc: Arr, u: Arr, params: Arr, rc: Arr, tol: float, max_iter: int,
+                step0: float, own_tr: Arr, oth_tr: Arr) -> tuple[float, int, int, float]:
     """Minimise J over u (N,2) in place from the warm start u; returns (J, iterations, status, last step).
 
     Stops as ``kernels.solve_kernel`` does: when an accepted step decreases J by <= tol * (1 + |J|)
