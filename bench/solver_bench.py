@@ -11,9 +11,10 @@ What it does (BENCHMARKS.md gives the method and the results):
    the controller used, and the kernel parameter vector.
 2. Picks instances evenly in time in every (mode, follower, mission) stratum, plus steps where the
    collision penalty is active in the warm start or the solution, if any.
-3. Solves each from the same warm start with our kernel, method 'bb' and 'gradient' (the kernel call
-   only is timed, after a compile), and with IPOPT on the identical problem (an ``nlpsol`` built
-   once with the instance data as parameters ``p``; the solve call only is timed).
+3. Solves each from the same warm start with our kernels, methods 'lbfgs' (the default), 'bb' and
+   'gradient' (the kernel call only is timed, after a compile), and with IPOPT on the identical
+   problem (an ``nlpsol`` built once with the instance data as parameters ``p``; the solve call only
+   is timed).
 4. Reports solve times, the cost gap (J_ours - J_ipopt) / |J_ipopt|, a tolerance / iteration-cap
    sweep of 'bb', and the whole-scenario wall time.
 """
@@ -37,6 +38,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from nmpc_formation.core import kernels as K
+from nmpc_formation.core.lbfgs import solve_lbfgs
 from nmpc_formation.core.scenario import Scenario, load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.solver import NmpcSolver, Problem, SolverSettings
@@ -166,10 +168,13 @@ def solve_ours(inst: Instance, method: str, tol: float, max_iter: int
     params = inst.params
     step0 = 1.0 / max(params[K.P_R1], params[K.P_R2], 1e-9)  # as NmpcSolver.solve
     code = K.METHOD_BB if method == "bb" else K.METHOD_GRADIENT
+    rc = np.full(oth.shape[0], params[K.P_RC])  # the benchmark instances carry no track margins
     c0 = time.process_time()
     t0 = time.perf_counter()
-    rc = np.full(oth.shape[0], params[K.P_RC])  # the benchmark instances carry no track margins
-    j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, rc, code, tol, max_iter, step0, own_tr, oth_tr)
+    if method == "lbfgs":
+        j, iters, status, _ = solve_lbfgs(own, oth, acc, u, params, rc, tol, max_iter, step0, own_tr, oth_tr)
+    else:
+        j, iters, status, _ = K.solve_kernel(own, oth, acc, u, params, rc, code, tol, max_iter, step0, own_tr, oth_tr)
     elapsed = time.perf_counter() - t0
     cpu = time.process_time() - c0
     return float(j), int(iters), int(status), elapsed, u, cpu
@@ -420,7 +425,7 @@ def main(argv: list[str] | None = None) -> int:
             refs[m].solve(x)  # first-call overheads out of the timings
     m_counts = np.unique([x.problem.others.shape[0] for x in insts], return_counts=True)
 
-    keys = ("bb", "gradient", "ipopt")
+    keys = ("lbfgs", "bb", "gradient", "ipopt")
     fields = ("J", "t", "cpu", "it", "st", "v_guard", "vm_guard", "rho_guard", "env")
     rec: dict[str, dict[str, list[Any]]] = {k: {f: [] for f in fields} for k in keys + ("warm",)}
     check_err = 0.0
@@ -429,7 +434,8 @@ def main(argv: list[str] | None = None) -> int:
         best = dict.fromkeys(keys, math.inf)
         best_cpu = dict.fromkeys(keys, math.inf)
         for _ in range(args.repeats):  # interleaved, so that a busy moment hits every solver alike
-            outs = {"bb": solve_ours(inst, "bb", s.tol, s.max_iter),
+            outs = {"lbfgs": solve_ours(inst, "lbfgs", s.tol, s.max_iter),
+                    "bb": solve_ours(inst, "bb", s.tol, s.max_iter),
                     "gradient": solve_ours(inst, "gradient", s.tol, s.max_iter),
                     "ipopt": refs[inst.problem.others.shape[0]].solve(inst)}
             for key in keys:
@@ -451,7 +457,7 @@ def main(argv: list[str] | None = None) -> int:
 
     arr = {k: {f: np.array(rec[k][f]) for f in ("J", "t", "cpu", "it")} for k in keys}
     j_ip = arr["ipopt"]["J"]
-    gaps = {k: (arr[k]["J"] - j_ip) / np.abs(j_ip) for k in ("bb", "gradient")}
+    gaps = {k: (arr[k]["J"] - j_ip) / np.abs(j_ip) for k in ("lbfgs", "bb", "gradient")}
 
     sweep_rows = []
     if not args.no_sweep:
@@ -525,7 +531,8 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["", f"## Solve time per instance [ms] (fastest of {args.repeats}; ours: kernel call; IPOPT: nlpsol call)",
               "", "| solver | median | p99 | max | mean | CPU median | CPU p99 | mean iterations |",
               "|---|---|---|---|---|---|---|---|"]
-    for key, label in (("bb", f"ours 'bb' (tol {s.tol:g}, max_iter {s.max_iter})"),
+    for key, label in (("lbfgs", f"ours 'lbfgs' (tol {s.tol:g}, max_iter {s.max_iter})"),
+                       ("bb", f"ours 'bb' (tol {s.tol:g}, max_iter {s.max_iter})"),
                        ("gradient", f"ours 'gradient' (tol {s.tol:g}, max_iter {s.max_iter})"),
                        ("ipopt", f"IPOPT (tol {IPOPT_TOL:g})")):
         t, c = arr[key]["t"], arr[key]["cpu"]
@@ -534,7 +541,10 @@ def main(argv: list[str] | None = None) -> int:
                      f"| {arr[key]['it'].mean():.1f} |")
     med = {k: float(np.median(arr[k]["t"])) for k in keys}
     p99 = {k: _pct(arr[k]["t"], 99) for k in keys}
-    lines += ["", f"- ratio of medians IPOPT / bb: {med['ipopt'] / med['bb']:.0f}; IPOPT / gradient: "
+    lines += ["", f"- ratio of medians IPOPT / lbfgs: {med['ipopt'] / med['lbfgs']:.0f}; bb / lbfgs: "
+              f"{med['bb'] / med['lbfgs']:.2f}; CPU IPOPT / lbfgs: "
+              f"{float(np.median(arr['ipopt']['cpu'])) / float(np.median(arr['lbfgs']['cpu'])):.0f}",
+              f"- ratio of medians IPOPT / bb: {med['ipopt'] / med['bb']:.0f}; IPOPT / gradient: "
               f"{med['ipopt'] / med['gradient']:.0f}; gradient / bb: {med['gradient'] / med['bb']:.2f} "
               f"(p99: {p99['ipopt'] / p99['bb']:.0f}, {p99['ipopt'] / p99['gradient']:.0f}, "
               f"{p99['gradient'] / p99['bb']:.2f})"]
@@ -548,9 +558,10 @@ def main(argv: list[str] | None = None) -> int:
                      f"status {_status_counts(codes)}")
     lines += ["", "## Cost gap (J_ours - J_ipopt) / |J_ipopt| (positive: ours worse)", "",
               "| solver | median | p99 | max | min | within 1 % |", "|---|---|---|---|---|---|"]
+    lines.append(_gap_row("ours 'lbfgs'", gaps["lbfgs"]))
     lines.append(_gap_row("ours 'bb'", gaps["bb"]))
     lines.append(_gap_row("ours 'gradient'", gaps["gradient"]))
-    for key in ("bb", "gradient"):
+    for key in ("lbfgs", "bb", "gradient"):
         bad = np.where(gaps[key] > 0.01)[0]
         lines.append(f"- {key} beyond 1 %: {len(bad)}" + (": " if len(bad) else "") + "; ".join(
             f"{insts[w].mode} {insts[w].follower} t={insts[w].t:.1f} s ({insts[w].mission}) gap {gaps[key][w]:+.2f}, "

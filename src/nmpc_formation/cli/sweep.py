@@ -18,13 +18,14 @@ from ..core.scenario import load_scenario
 from ..core.simulator import run_scenario
 
 VARIANTS: list[tuple[str, dict]] = [
-    ("reference: dt 0.1 s, N 50 (5 s), mu 1e4, bb", {}),
+    ("reference: dt 0.1 s, N 50 (5 s), mu 1e4, lbfgs", {}),
     ("horizon 3 s (N 30)", {"horizon": 30}),
     ("horizon 8 s (N 80)", {"horizon": 80}),
     ("dt 0.05 s, horizon 5 s (N 100)", {"dt": 0.05, "horizon": 100}),
     ("dt 0.2 s, horizon 5 s (N 25)", {"dt": 0.2, "horizon": 25}),
     ("mu 1e3", {"mu": 1e3}),
     ("mu 1e5", {"mu": 1e5}),
+    ("Barzilai-Borwein step (bb)", {"method": "bb"}),
     ("paper's gradient iteration", {"method": "gradient"}),
 ]
 
