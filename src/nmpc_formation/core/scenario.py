@@ -342,6 +342,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         u_max=u_max, p0_diag=p0,  # type: ignore[arg-type]
         collision_radius=cn.get("collision_radius_m", _num, f"a number in [0, {MAX_COLLISION_RADIUS_M:g}] (m)", 30.0, lambda v: 0 <= v <= MAX_COLLISION_RADIUS_M),
         collision_buffer=cn.get("collision_buffer_m", _num, "a number in [0, 100] (m)", 5.0, lambda v: 0 <= v <= 100),
+        closing_margin=cn.get("closing_margin_s", _num, "a number in [0, 10] (s)", 0.3, lambda v: 0 <= v <= 10),
         mu=cn.get("mu", _num, f"a number in [0, {MAX_WEIGHT:g}]", 1.0e4, lambda v: 0 <= v <= MAX_WEIGHT),
         speed_min=cn.get("speed_min_mps", _num, f"a number in [0, {MAX_SPEED_MPS:g}) (m/s)", 15.0, lambda v: 0 <= v < MAX_SPEED_MPS),
         speed_max=cn.get("speed_max_mps", _num, f"a number in (0, {MAX_SPEED_MPS:g}] (m/s)", 60.0, lambda v: 0 < v <= MAX_SPEED_MPS),
@@ -349,8 +350,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         tol=cn.get("tolerance", _num, "a number > 0", 1.0e-7, lambda v: 0 < v < 1),
         max_iter=cn.get("max_iterations", _int, "an integer in [1, 1000]", 200, lambda v: 1 <= v <= 1000),
         method=method)
-    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "collision_buffer_m", "mu",
-             "speed_min_mps", "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method"))
+    cn.done(("dt_s", "horizon_steps", "u_max_g", "p0_diag", "collision_radius_m", "collision_buffer_m",
+             "closing_margin_s", "mu", "speed_min_mps", "speed_max_mps", "mu_speed", "tolerance", "max_iterations", "method"))
     en = top.child("estimator", {})
     estimator = EstimatorModel(
         kind=en.get("type", str, "'ekf' (tracking filter) or 'paper' (Eq. 29-31)", "ekf", lambda v: v in ("ekf", "paper")),

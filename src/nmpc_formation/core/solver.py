@@ -39,6 +39,10 @@ class SolverSettings:
     collision_buffer: float = 5.0
     """Extra radius the penalty acts at beyond R_c [m] (ours): the penalty is soft, so a vehicle pressed by
     it settles a little inside the radius it penalises; the buffer keeps that inside the buffer, not R_c."""
+    closing_margin: float = 0.3
+    """Reaction time [s] (ours): the radius around another vehicle grows by this times its closing speed
+    max(0, -rho_dot) [m/s]. Each follower predicts the others' estimated accelerations, not how they will
+    react; in a head-on swap two followers that both saw the other braking reacted only at 35 m, 2 g late."""
     mu: float = 1.0e4
     """Collision penalty weight mu_j (Eq. 19), the same for every vehicle [1/m^2 cost units]."""
     tol: float = 1.0e-7
@@ -68,6 +72,7 @@ class SolverSettings:
              "two weights >= 0"),
             (self.collision_radius >= 0, "collision_radius", self.collision_radius, ">= 0 m"),
             (self.collision_buffer >= 0, "collision_buffer", self.collision_buffer, ">= 0 m"),
+            (0 <= self.closing_margin < math.inf, "closing_margin", self.closing_margin, "finite, >= 0 s"),
             (self.mu >= 0, "mu", self.mu, ">= 0"),
             (0 <= self.speed_min < self.speed_max, "speed_min/speed_max", (self.speed_min, self.speed_max),
              "0 <= speed_min < speed_max (m/s)"),
@@ -102,11 +107,13 @@ class Problem:
     """(M,) extra collision radius per other vehicle [m] (its track's uncertainty), on top of R_c + buffer."""
 
     def radii(self, settings: SolverSettings) -> NDArray[np.float64]:
-        """(M,) radius the collision penalty acts at for each other vehicle [m]."""
-        base = settings.collision_radius + settings.collision_buffer
+        """(M,) radius the collision penalty acts at for each other vehicle [m]: R_c + buffer + closing margin
+        (reaction time x closing speed) + the track's own margin."""
         m = self.others.shape[0]
+        base = settings.collision_radius + settings.collision_buffer + settings.closing_margin * np.maximum(
+            -np.asarray(self.others, dtype=np.float64)[:, 2], 0.0)
         if self.margin is None:
-            return np.full(m, base)
+            return base
         margin = np.asarray(self.margin, dtype=np.float64)
         if margin.shape != (m,) or not all(0.0 <= x < math.inf for x in margin.tolist()):  # NaN fails both
             msg = f"problem margin {margin!r} must be (M={m},) finite values >= 0 m"
