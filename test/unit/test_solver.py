@@ -53,6 +53,21 @@ def test_collision_penalty_is_mu_times_violation_squared_only_inside_rc() -> Non
     assert K.cost_of(u, tr, p, rc) == pytest.approx(7.0 * 4 * 2.0 ** 2)  # states 1..4
 
 
+def test_the_radius_grows_with_closing_speed_only() -> None:
+    """R_c + buffer + closing_margin * max(0, -rho_dot) + the track's margin, per vehicle."""
+    s = SolverSettings(collision_radius=30.0, collision_buffer=5.0, closing_margin=0.3)
+    oth = np.array([[100.0, 0.0, -20.0, 0.0, 30.0, 0.0],   # closing at 20 m/s: +6 m
+                    [100.0, 1.0, 15.0, 0.0, 30.0, 0.0],    # opening: nothing
+                    [100.0, 2.0, 0.0, 0.1, 30.0, 0.0]])    # crossing at constant range: nothing
+    prob = Problem(np.array([30.0, 0.0]), oth, np.zeros((50, 3, 2)), rho_d=70.0, theta_d=0.0)
+    np.testing.assert_allclose(prob.radii(s), [41.0, 35.0, 35.0])
+    prob.margin = np.array([1.0, 2.0, 0.0])
+    np.testing.assert_allclose(prob.radii(s), [42.0, 37.0, 35.0])
+    np.testing.assert_allclose(prob.radii(SolverSettings(closing_margin=0.0)), [36.0, 37.0, 35.0])
+    with pytest.raises(ValueError, match="closing_margin"):
+        SolverSettings(closing_margin=-1.0)
+
+
 def test_collision_penalty_keeps_prediction_outside_rc() -> None:
     """Another vehicle heading straight at the follower: with the penalty the plan keeps away."""
     n = 50
