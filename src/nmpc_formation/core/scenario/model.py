@@ -1,0 +1,100 @@
+"""What a scenario is, once read: vehicles, missions, sensor and estimator models, the scenario itself."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..profiles import AccelProfile
+from ..solver import SolverSettings
+
+__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "G"]
+
+G = 9.81
+"""Gravity [m/s^2], as the paper gives it."""
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    name: str
+    initial: NDArray[np.float64] = field(compare=False)
+    """(4,) [X (m), Y (m), V (m/s), gamma (rad)]."""
+
+
+@dataclass(frozen=True)
+class Mission:
+    name: str
+    start: float
+    end: float
+    slots: dict[str, tuple[float, float]]
+    """follower -> (rho_d [m], theta_d [rad]) in the leader frame (Table 1)."""
+
+
+@dataclass(frozen=True)
+class SensorModel:
+    range_noise: float = 0.0
+    """1-sigma range noise [m]."""
+    los_noise: float = 0.0
+    """1-sigma LOS angle noise [rad]."""
+    dropout: float = 0.0
+    """Probability that one measurement (one follower, one other vehicle, one step) is lost."""
+    rates: str = "measured"
+    """'measured': rho_dot, lambda_dot come from the sensor (ideal); 'estimated': onboard filter."""
+    max_range: float = 10000.0
+    """Sensor range [m]: a vehicle measured beyond it is not measured at all (a dropout)."""
+
+
+@dataclass(frozen=True)
+class EstimatorModel:
+    """How every follower estimates the other vehicles (``estimator:`` block of a scenario)."""
+
+    kind: str = "ekf"
+    """'ekf': the tracking filter of core.tracker (the default); 'paper': Eq. 29-31 as printed."""
+    gain: float = 1.0
+    """'paper' only: share of Eq. 30's correction taken per step (1: as printed; < 1 low-pass)."""
+    jerk_psd: float = 1.0
+    """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5]."""
+    maneuver_tau: float = 10.0
+    """Decay time constant of an estimated acceleration over the horizon [s] (inf: held, Eq. 32)."""
+    margin_sigmas: float = 3.0
+    """'ekf': collision radius grows by this many sigma of each track's position estimate."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    duration: float
+    leader: Vehicle
+    leader_profile: AccelProfile
+    followers: tuple[Vehicle, ...]
+    missions: tuple[Mission, ...]
+    controller: SolverSettings
+    sensors: SensorModel
+    seed: int = 0
+    comm_failure_at: float | None = None
+    """Time [s] from which no intent is delivered (None: never)."""
+    truth_substeps: int = 1
+    estimator: EstimatorModel = field(default_factory=EstimatorModel)
+    """How the followers estimate the others (NMPCF-M), see EstimatorModel."""
+    reference: dict[str, Any] = field(default_factory=dict, compare=False)
+    """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
+    source: str = "<memory>"
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """All vehicle names, leader first."""
+        return (self.leader.name,) + tuple(f.name for f in self.followers)
+
+    @property
+    def steps(self) -> int:
+        return int(round(self.duration / self.controller.dt))
+
+    def mission_at(self, t: float) -> Mission:
+        """The mission active at time t [s] (the last one stays active past its end)."""
+        for m in self.missions:
+            if m.start <= t < m.end:
+                return m
+        return self.missions[-1] if t >= self.missions[-1].end else self.missions[0]

@@ -1,0 +1,185 @@
+"""A scenario mapping (as read from YAML) into a ``Scenario``: the structure here, every leaf through ``schema``.
+
+What the table cannot say lives here: checks across keys (missions back to back from 0 to duration_s, a slot
+for every follower, speed_min below speed_max, duration a whole number of steps within the step budget).
+"""
+
+from __future__ import annotations
+
+import operator
+from functools import partial
+from typing import Any
+
+from ..dynamics import state_from_velocity
+from ..errors import ScenarioError
+from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, PiecewiseConstant
+from ..solver import SolverSettings
+from . import schema as S
+from .model import EstimatorModel, Mission, Scenario, SensorModel, Vehicle
+from .reader import Node, is_name
+
+__all__ = ["parse_scenario"]
+
+_REF_METRICS = S.names(S.METRICS)
+
+
+def _controller(cn: Node) -> SolverSettings:
+    """SolverSettings from the controller keys; their joint conditions refused like a single key."""
+    kw = cn.read_all(S.CONTROLLER)
+    if not kw["speed_min"] < kw["speed_max"]:
+        cn.fail(cn.key("speed_min_mps"), kw["speed_min"],
+                f"below controller.speed_max_mps ({kw['speed_max']:g} m/s)")
+    try:
+        return SolverSettings(**kw)
+    except ValueError as exc:
+        msg = f"scenario {cn.src}: key '{cn.path}': {exc}"
+        raise ScenarioError(msg) from None
+
+
+def _reference(node: Node, missions: tuple[str, ...], followers: set[str]) -> dict[str, Any]:
+    """The published values: mode -> mission -> follower -> {terminal_distance_m, min_distance_m} (m)."""
+    out: dict[str, Any] = {}
+    for mode in list(node.data):
+        if mode not in S.REF_MODES:
+            node.fail(node.key(str(mode)), mode, f"a mode, one of {', '.join(S.REF_MODES)}")
+        mn = node.child(mode)
+        out[mode] = {}
+        for mission in list(mn.data):
+            if str(mission) not in missions:
+                mn.fail(mn.key(str(mission)), mission, f"a mission name, one of {', '.join(missions)}")
+            fn = mn.child(mission)
+            out[mode][str(mission)] = {}
+            for f in list(fn.data):
+                if f not in followers:
+                    fn.fail(fn.key(str(f)), f, f"a follower name, one of {', '.join(sorted(followers))}")
+                vn = fn.child(f)
+                vals = {k.name: vn.read(k) for k in S.METRICS}
+                vn.done(_REF_METRICS)
+                out[mode][str(mission)][f] = {k: v for k, v in vals.items() if v is not None}
+    return out
+
+
+def _axis(node: Node) -> AxisProfile:
+    kind = node.read(S.AXIS[0])
+    prof: AxisProfile
+    if kind == "constant":
+        (value,) = S.PROFILES[kind]
+        prof = Constant(node.read(value))
+    elif kind == "damped_sine":
+        c, amplitude, tau, omega, phi = S.PROFILES[kind]
+        prof = DampedSine(c=node.read(c), amplitude=node.read(amplitude), tau=node.read(tau),
+                          omega=node.read(omega), phi=node.read(phi))
+    else:
+        times_key, values_key = S.PROFILES[kind]
+        times = node.read(times_key)
+        prof = PiecewiseConstant(times, node.read(values_key, check=lambda v: len(v) == len(times)))
+    node.done(S.names(S.AXIS + S.PROFILES[kind]))
+    return prof
+
+
+def _top(name: str) -> S.Key:
+    return next(k for k in S.TOP if k.name == name)
+
+
+def _vehicle(node: Node, name: str, initial: S.Key) -> Vehicle:
+    return Vehicle(name, state_from_velocity(*node.read(initial)))
+
+
+def _duration(top: Node, duration: float, dt: float, followers: int) -> None:
+    """duration_s against the controller's dt: whole steps, at least one, within the step budgets."""
+    if abs(duration / dt - round(duration / dt)) > 1e-6:
+        top.fail("duration_s", duration, f"a whole number of sampling times (controller.dt_s = {dt})")
+    steps = round(duration / dt)
+    if steps < 1:
+        top.fail("duration_s", duration, f"at least one sampling time (controller.dt_s = {dt} s)")
+    if steps > S.MAX_STEPS:
+        top.fail("duration_s", duration, f"at most {S.MAX_STEPS} sampling times (controller.dt_s = {dt} s)"
+                 f": this is {steps}")
+    if steps * followers > S.MAX_FOLLOWER_STEPS:
+        top.fail("duration_s", duration, f"at most {S.MAX_FOLLOWER_STEPS} steps x followers: {steps} steps "
+                 f"(controller.dt_s = {dt} s) x {followers} followers is {steps * followers}")
+
+
+def _after(start: float, end: float, v: float) -> bool:
+    return start < v <= end
+
+
+def _missions(top: Node, source: str, duration: float, fnames: set[str]) -> tuple[Mission, ...]:
+    """missions[]: back to back from 0 to duration_s, each with a slot for every follower."""
+    raws = top.read(_top("missions"), check=lambda v: isinstance(v, list) and 1 <= len(v) <= S.MAX_LIST,
+                    allowed=f"a list of 1 to {S.MAX_LIST} missions")
+    name_key, start_key, end_key, _ = S.MISSION
+    missions = []
+    prev_end = 0.0
+    for i, raw in enumerate(raws):
+        m = Node(raw, f"missions[{i}]", source)
+        mname = m.read(name_key)
+        start: float = m.read(start_key, check=partial(operator.eq, prev_end),
+                              allowed=f"the previous mission's end ({prev_end} s)")
+        end: float = m.read(end_key, check=partial(_after, start, duration + 1e-9),
+                            allowed=f"a time > start_s and <= duration_s ({duration} s)")
+        sl = m.child("slots")
+        slots = {}
+        for fname in list(sl.data):
+            if fname not in fnames:
+                sl.fail(sl.key(str(fname)), fname, f"one of the followers {sorted(fnames)}")
+            s = sl.child(fname)
+            rho, theta = (s.read(k) for k in S.SLOT)
+            slots[str(fname)] = (rho, theta)
+            s.done(S.names(S.SLOT))
+        for fname in sorted(fnames - set(slots)):
+            sl.fail(sl.key(fname), None, "a slot {rho_d_m, theta_d_deg}: every follower needs one in every mission")
+        m.done(S.names(S.MISSION))
+        missions.append(Mission(f"M{i + 1}" if mname is None else mname, start, end, slots))
+        prev_end = end
+    if abs(prev_end - duration) > 1e-9:
+        top.fail(f"missions[{len(raws) - 1}].end_s", prev_end, f"equal to duration_s ({duration} s)")
+    return tuple(missions)
+
+
+def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
+    """Validate a scenario mapping (as loaded from YAML) into a ``Scenario``."""
+    top = Node(data, "", source)
+    name = top.read(_top("name"))
+    top.read(_top("description"))
+    duration = top.read(_top("duration_s"))
+    seed = top.read(_top("seed"))
+
+    ln = top.child("leader")
+    leader_name = ln.read(S.LEADER[0])
+    leader = _vehicle(ln, leader_name, S.LEADER[1])
+    an = ln.child("acceleration")
+    profile = AccelProfile(_axis(an.child("tangential")), _axis(an.child("normal")))
+    an.done(("tangential", "normal"))
+    ln.done(S.names(S.LEADER))
+
+    fn = top.child("followers")
+    if not fn.data or len(fn.data) > S.MAX_FOLLOWERS:
+        fn.fail("followers", f"{len(fn.data)} followers",
+                f"a mapping of 1 to {S.MAX_FOLLOWERS} follower names to their settings")
+    followers = []
+    for fname in list(fn.data):
+        if not is_name(fname):
+            fn.fail(fn.key(str(fname)), fname, f"a follower name that is {S.NAME_RULE}")
+        f = fn.child(fname)
+        if fname == leader_name:
+            f.fail(f.path, fname, "a name different from the leader's")
+        followers.append(_vehicle(f, str(fname), S.FOLLOWER[0]))
+        f.done(S.names(S.FOLLOWER))
+    fnames = {f.name for f in followers}
+
+    controller = _controller(top.child("controller", {}))
+    estimator = EstimatorModel(**top.child("estimator", {}).read_all(S.ESTIMATOR))
+    _duration(top, duration, controller.dt, len(followers))
+    sensors = SensorModel(**top.child("sensors", {}).read_all(S.SENSORS))
+    (failure,) = top.child("communication", {}).read_all(S.COMMUNICATION).values()
+    missions = _missions(top, source, duration, fnames)
+    substeps = top.read(_top("truth_substeps"))
+    reference = top.read(_top("reference"), check=lambda v: isinstance(v, dict),
+                         allowed="a mapping mode -> mission -> follower -> metrics") if "reference" in top.data else {}
+    reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
+    top.done(S.names(S.TOP))
+    return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
+                    missions=missions, controller=controller, sensors=sensors, seed=seed,
+                    comm_failure_at=failure, truth_substeps=substeps, estimator=estimator,
+                    reference=reference, source=source)
