@@ -14,3 +14,5 @@
     deadline_s: 0.0           # realtime: command later than this after its measurement is a missed deadline [s]; 0 = dt
     trigger: arrival          # realtime: solve when the sensors of a step are in (arrival) or on a wall timer at dt (timer)
     report_path: ""           # final JSON summary; "" for none
+    max_range_m: 10000.0      # a range measurement beyond this [m] is refused (that row only); >= the scenario's sensors.max_range_m
+    max_speed_mps: 200.0      # an own speed |V| beyond this [m/s] is refused

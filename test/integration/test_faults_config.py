@@ -70,6 +70,8 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "deadline_s": ["-1.0", "abc"],
         "report_path": ["42"],
         "trigger": ["sometimes", "1"],
+        "max_range_m": ["0.0", "5000.0", "abc"],  # 5000 m: below the scenario's sensors.max_range_m
+        "max_speed_mps": ["0.0", "-1.0", ".inf"],
     },
     "sensor_emulator": {
         "scenario": ["/nonexistent/paper.yaml"],

@@ -1,6 +1,7 @@
 """Node parameters, declared once and read into frozen dataclasses; every bad value is one clear line.
 
-The defaults live in ``config/ros/<node>.yaml``; the values below only apply without a params file.
+Each parameter's default, description and bounds are in ``core/node_params.py``; ``config/ros/<node>.yaml``
+gives the same defaults (test/unit/test_node_params.py keeps them equal).
 ``ParamError`` names the parameter, the value and what is allowed; the nodes print it and exit 2.
 """
 
@@ -10,20 +11,17 @@ import math
 import os
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any, NoReturn
 
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from ..core.errors import FormationError
-from ..core.follower import MODES
+from ..core.node_params import FOLLOWER, LEADER, SENSOR_EMULATOR, SIMULATOR, TIMINGS, Param, table
 from ..core.scenario import Scenario, load_scenario
 
 __all__ = ["ParamError", "TIMINGS", "SimulatorParams", "LeaderParams", "FollowerParams", "SensorEmulatorParams",
            "read_simulator", "read_leader", "read_follower", "read_sensor_emulator", "comm_failure_time"]
-
-TIMINGS = ("lockstep", "realtime")
-
 
 class ParamError(FormationError, ValueError):
     """A node parameter is invalid; the message names the parameter, its value and what is allowed."""
@@ -34,52 +32,67 @@ _RCLPY_OWN = ("use_sim_time", "start_type_description_service")
 
 
 class _Reader:
-    """Declares parameters with dynamic typing and converts them, refusing bad ones with one line."""
+    """Declares one node's parameters (``core.node_params``) with dynamic typing, refusing bad ones in one line."""
 
-    def __init__(self, node: Node) -> None:
+    def __init__(self, node: Node, params: tuple[Param, ...]) -> None:
         self.node = node
+        self.params = table(params)
+        self.declared: list[str] = []
 
-    def _raw(self, name: str, default: Any, doc: str) -> Any:
-        desc = ParameterDescriptor(description=doc, dynamic_typing=True)
-        return self.node.declare_parameter(name, default, desc).value
+    def _raw(self, p: Param) -> Any:
+        desc = ParameterDescriptor(description=p.doc, dynamic_typing=True)
+        self.declared.append(p.name)
+        return self.node.declare_parameter(p.name, p.default, desc).value
 
     @staticmethod
-    def fail(name: str, value: Any, allowed: str) -> None:
+    def fail(name: str, value: Any, allowed: str) -> NoReturn:
         msg = f"parameter '{name}' = {value!r}: must be {allowed}"
         raise ParamError(msg)
 
-    def string(self, name: str, default: str, doc: str, choices: tuple[str, ...] | None = None,
-               required: bool = False) -> str:
-        v = self._raw(name, default, doc)
+    def string(self, name: str, choices: tuple[str, ...] | None = None) -> str:
+        """A string parameter; choices, when given, replace the table's (names known from the scenario)."""
+        p = self.params[name]
+        choices = p.choices if choices is None else choices
+        v = self._raw(p)
         if not isinstance(v, str):
             self.fail(name, v, "a string" + (f" in {', '.join(choices)}" if choices else ""))
-        if required and not v:
-            self.fail(name, v, "set (" + doc + ")")
+        if p.required and not v:
+            self.fail(name, v, "set (" + p.doc + ")")
         if choices is not None and v not in choices:
             self.fail(name, v, f"one of {', '.join(choices)}")
         return v
 
-    def number(self, name: str, default: float, doc: str, check: Callable[[float], bool], allowed: str) -> float:
-        v = self._raw(name, default, doc)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(float(v)) or not check(float(v)):
-            self.fail(name, v, allowed)
+    def number(self, name: str) -> float:
+        p = self.params[name]
+        v = self._raw(p)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or math.isnan(float(v)) or (
+                p.check is not None and not p.check(float(v))):
+            self.fail(name, v, p.allowed)
         return float(v)
 
-    def integer(self, name: str, default: int, doc: str, check: Callable[[int], bool], allowed: str) -> int:
-        v = self._raw(name, default, doc)
-        if isinstance(v, bool) or not isinstance(v, int) or not check(v):
-            self.fail(name, v, allowed)
+    def integer(self, name: str) -> int:
+        p = self.params[name]
+        v = self._raw(p)
+        if isinstance(v, bool) or not isinstance(v, int) or (p.check is not None and not p.check(v)):
+            self.fail(name, v, p.allowed)
         return int(v)
 
-    def boolean(self, name: str, default: bool, doc: str) -> bool:
-        v = self._raw(name, default, doc)
+    def boolean(self, name: str) -> bool:
+        v = self._raw(self.params[name])
         if not isinstance(v, bool):
             self.fail(name, v, "true or false")
         return bool(v)
 
-    def report_path(self, name: str, doc: str) -> str:
+    def names(self, name: str) -> tuple[str, ...]:
+        """A list of node names; the empty ones are dropped ([''] is ROS's way to give an empty list)."""
+        v = self._raw(self.params[name])
+        if not isinstance(v, list) or not all(isinstance(x, str) for x in v):
+            self.fail(name, v, "a list of node names")
+        return tuple(x for x in v if x)
+
+    def report_path(self, name: str) -> str:
         """A path this node will write at the end: refused now if its folder cannot be made or written."""
-        v = self.string(name, "", doc)
+        v = self.string(name)
         if v:
             parent = Path(v).resolve().parent
             try:
@@ -92,15 +105,19 @@ class _Reader:
 
     def finish(self) -> None:
         """Refuse a parameter given to the node (-p, params file) that it does not declare (a typo)."""
-        declared = set(self.node._parameters)  # noqa: SLF001 - rclpy keeps them there
-        extra = sorted(set(self.node._parameter_overrides) - declared)  # noqa: SLF001
+        undeclared = self.params.keys() - set(self.declared)
+        if undeclared:  # a parameter of the table that read_<node> forgot: a bug here, not in the input
+            msg = f"parameters {sorted(undeclared)} of {self.node.get_name()} were never read"
+            raise AssertionError(msg)
+        given = self.node._parameter_overrides  # noqa: SLF001 - rclpy has no public view of the overrides
+        extra = sorted(n for n in given if not self.node.has_parameter(n))
         if extra:
             msg = (f"parameter '{extra[0]}' is unknown to {self.node.get_name()}: the parameters are "
-                   f"{', '.join(sorted(n for n in declared if n not in _RCLPY_OWN))}")
+                   f"{', '.join(sorted(self.declared))}")
             raise ParamError(msg)
 
     def scenario(self) -> tuple[str, Scenario]:
-        path = self.string("scenario", "", "path of the scenario YAML file", required=True)
+        path = self.string("scenario")
         return path, load_scenario(path)
 
 
@@ -109,11 +126,6 @@ def comm_failure_time(sc: Scenario, value: float) -> float | None:
     if value < 0:
         return sc.comm_failure_at
     return None if math.isinf(value) else value
-
-
-_POS = (lambda v: 0 < v < math.inf, "a number > 0")
-_NONNEG = (lambda v: 0 <= v < math.inf, "a number >= 0")
-_FAIL = (lambda v: v >= 0 or v == -1.0, "a time >= 0 s, .inf (never) or -1 (the scenario's)")
 
 
 @dataclass(frozen=True)
@@ -139,22 +151,14 @@ class SimulatorParams:
 
 
 def read_simulator(node: Node) -> SimulatorParams:
-    r = _Reader(node)
+    r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
-    wait_raw = r._raw("wait_for", [""], "node names to wait for; [''] for the default set")
-    if not isinstance(wait_raw, list) or not all(isinstance(x, str) for x in wait_raw):
-        r.fail("wait_for", wait_raw, "a list of node names")
-    wait = tuple(x for x in wait_raw if x)
+    wait = r.names("wait_for")
     out = SimulatorParams(
-        scenario_path=path, scenario=sc,
-        timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
-        command_hold_s=r.number("command_hold_s", 0.5, "hold time of a stopped command [s]", *_NONNEG),
-        command_timeout_s=r.number("command_timeout_s", 5.0, "lockstep wall wait for a command [s]", *_POS),
-        ready_timeout_s=r.number("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]", *_POS),
-        settle_s=r.number("settle_s", 3.0, "wall pause after all ready [s]", *_NONNEG),
-        report_path=r.report_path("report_path", "final report .npz path"),
-        wait_for=wait,
-        realtime_factor=r.number("realtime_factor", 1.0, "simulated s per wall s", *_POS))
+        scenario_path=path, scenario=sc, timing=r.string("timing"),
+        command_hold_s=r.number("command_hold_s"), command_timeout_s=r.number("command_timeout_s"),
+        ready_timeout_s=r.number("ready_timeout_s"), settle_s=r.number("settle_s"),
+        report_path=r.report_path("report_path"), wait_for=wait, realtime_factor=r.number("realtime_factor"))
     r.finish()
     return out
 
@@ -171,13 +175,11 @@ class LeaderParams:
 
 
 def read_leader(node: Node) -> LeaderParams:
-    r = _Reader(node)
+    r = _Reader(node, LEADER)
     path, sc = r.scenario()
     out = LeaderParams(
-        scenario_path=path, scenario=sc,
-        timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
-        intent_enabled=r.boolean("intent_enabled", True, "publish the intent"),
-        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)))
+        scenario_path=path, scenario=sc, timing=r.string("timing"), intent_enabled=r.boolean("intent_enabled"),
+        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")))
     r.finish()
     return out
 
@@ -216,27 +218,20 @@ class FollowerParams:
 
 
 def read_follower(node: Node) -> FollowerParams:
-    r = _Reader(node)
+    r = _Reader(node, FOLLOWER)
     path, sc = r.scenario()
     names = tuple(f.name for f in sc.followers)
-    name = r.string("name", "", "follower vehicle name", names, required=True)
-    slot = r.string("slot", "", "follower whose slots to fly ('' = name)", ("",) + names) or name
-    mode = r.string("mode", "auto", "information mode", MODES)
-    deadline = r.number("deadline_s", 0.0, "realtime deadline [s] (0 = dt)", *_NONNEG)
+    name = r.string("name", names)
+    slot = r.string("slot", ("",) + names) or name
+    mode = r.string("mode")
+    deadline = r.number("deadline_s")
     out = FollowerParams(
-        scenario_path=path, scenario=sc,
-        timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
-        name=name, slot=slot, mode=mode,
-        communication=r.boolean("communication", True, "use the radio link"),
-        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)),
-        intent_timeout_s=r.number("intent_timeout_s", 0.35, "realtime intent staleness [s]", *_POS),
-        intent_grace_s=r.number("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]", *_POS),
-        sensor_grace_s=r.number("sensor_grace_s", 1.0, "lockstep wall wait for a step's sensors [s]", *_POS),
-        deadline_s=deadline if deadline > 0 else sc.controller.dt,
-        trigger=r.string("trigger", "arrival", "realtime solve trigger", ("arrival", "timer")),
-        report_path=r.report_path("report_path", "final JSON report path"),
-        max_range_m=r.number("max_range_m", 10000.0, "sensor range limit [m]", *_POS),
-        max_speed_mps=r.number("max_speed_mps", 200.0, "own speed limit [m/s]", *_POS))
+        scenario_path=path, scenario=sc, timing=r.string("timing"), name=name, slot=slot, mode=mode,
+        communication=r.boolean("communication"), comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")),
+        intent_timeout_s=r.number("intent_timeout_s"), intent_grace_s=r.number("intent_grace_s"),
+        sensor_grace_s=r.number("sensor_grace_s"), deadline_s=deadline if deadline > 0 else sc.controller.dt,
+        trigger=r.string("trigger"), report_path=r.report_path("report_path"),
+        max_range_m=r.number("max_range_m"), max_speed_mps=r.number("max_speed_mps"))
     if out.max_range_m < sc.sensors.max_range:
         r.fail("max_range_m", out.max_range_m, f">= the scenario's sensors.max_range_m ({sc.sensors.max_range:g} m), "
                "or the follower refuses what its sensor measures")
@@ -254,11 +249,10 @@ class SensorEmulatorParams:
 
 
 def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
-    r = _Reader(node)
+    r = _Reader(node, SENSOR_EMULATOR)
     path, sc = r.scenario()
-    seed = r.integer("seed", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1")
-    out = SensorEmulatorParams(scenario_path=path, scenario=sc,
-                               timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
+    seed = r.integer("seed")
+    out = SensorEmulatorParams(scenario_path=path, scenario=sc, timing=r.string("timing"),
                                seed=sc.seed if seed < 0 else seed)
     r.finish()
     return out

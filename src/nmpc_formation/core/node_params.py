@@ -1,0 +1,102 @@
+"""The node parameters: each one's default, description and allowed values, written once (no rclpy).
+
+``ros/params.py`` declares and checks every parameter through this table; ``config/ros/<node>.yaml`` gives
+the same defaults (a unit test keeps them equal), so a node started with or without its params file flies
+the same. A required parameter has no usable default: the node refuses to start without it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+from .follower import MODES
+
+__all__ = ["Param", "TIMINGS", "TRIGGERS", "SIMULATOR", "LEADER", "FOLLOWER", "SENSOR_EMULATOR", "NODES", "table"]
+
+TIMINGS = ("lockstep", "realtime")
+TRIGGERS = ("arrival", "timer")
+
+ParamKind = Literal["string", "number", "integer", "boolean", "path", "names"]
+
+
+@dataclass(frozen=True)
+class Param:
+    """One parameter of a node: its ROS default, what it means, and what it must be."""
+
+    name: str
+    kind: ParamKind
+    default: Any
+    doc: str
+    check: Callable[[Any], bool] | None = None
+    """numbers and integers: True when allowed."""
+    allowed: str = ""
+    """What the error message says the value must be (numbers and integers)."""
+    choices: tuple[str, ...] | None = None
+    """strings: the values allowed (None: any; the vehicle names are known only with the scenario)."""
+    required: bool = False
+    """True: the default (empty) is refused; the params file or -p must set it."""
+
+
+def _pos(name: str, default: float, doc: str) -> Param:
+    return Param(name, "number", default, doc, lambda v: 0 < v < math.inf, "a number > 0")
+
+
+def _nonneg(name: str, default: float, doc: str) -> Param:
+    return Param(name, "number", default, doc, lambda v: 0 <= v < math.inf, "a number >= 0")
+
+
+_SCENARIO = Param("scenario", "string", "", "path of the scenario YAML file", required=True)
+_TIMING = Param("timing", "string", "lockstep", "lockstep or realtime", choices=TIMINGS)
+_COMM_FAILURE = Param("comm_failure_at_s", "number", -1.0, "radio failure time [s]", lambda v: v >= 0 or v == -1.0,
+                      "a time >= 0 s, .inf (never) or -1 (the scenario's)")
+
+SIMULATOR = (
+    _SCENARIO,
+    Param("wait_for", "names", [""], "node names to wait for; [''] for the default set"),
+    _TIMING,
+    _nonneg("command_hold_s", 0.5, "hold time of a stopped command [s]"),
+    _pos("command_timeout_s", 5.0, "lockstep wall wait for a command [s]"),
+    _pos("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]"),
+    _nonneg("settle_s", 3.0, "wall pause after all ready [s]"),
+    Param("report_path", "path", "", "final report .npz path"),
+    _pos("realtime_factor", 1.0, "simulated s per wall s"),
+)
+LEADER = (
+    _SCENARIO,
+    _TIMING,
+    Param("intent_enabled", "boolean", True, "publish the intent"),
+    _COMM_FAILURE,
+)
+FOLLOWER = (
+    _SCENARIO,
+    Param("name", "string", "", "follower vehicle name", required=True),
+    Param("slot", "string", "", "follower whose slots to fly ('' = name)"),
+    Param("mode", "string", "auto", "information mode", choices=MODES),
+    _nonneg("deadline_s", 0.0, "realtime deadline [s] (0 = dt)"),
+    _TIMING,
+    Param("communication", "boolean", True, "use the radio link"),
+    _COMM_FAILURE,
+    _pos("intent_timeout_s", 0.35, "realtime intent staleness [s]"),
+    _pos("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]"),
+    _pos("sensor_grace_s", 1.0, "lockstep wall wait for a step's sensors [s]"),
+    Param("trigger", "string", "arrival", "realtime solve trigger", choices=TRIGGERS),
+    Param("report_path", "path", "", "final JSON report path"),
+    _pos("max_range_m", 10000.0, "sensor range limit [m]"),
+    _pos("max_speed_mps", 200.0, "own speed limit [m/s]"),
+)
+SENSOR_EMULATOR = (
+    _SCENARIO,
+    Param("seed", "integer", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1"),
+    _TIMING,
+)
+NODES: dict[str, tuple[Param, ...]] = {"simulator": SIMULATOR, "leader": LEADER, "follower": FOLLOWER,
+                                       "sensor_emulator": SENSOR_EMULATOR}
+"""node name (as in config/ros/<node>.yaml) -> its parameters, in the order they are declared."""
+
+
+def table(params: tuple[Param, ...]) -> dict[str, Param]:
+    """name -> Param."""
+    return {p.name: p for p in params}
