@@ -75,3 +75,9 @@ def test_every_number_says_what_is_allowed_and_every_parameter_what_it_is() -> N
         for p in params:
             assert p.doc, p.name
             assert (p.kind in ("number", "integer")) == bool(p.allowed), p.name
+
+
+def test_recorder_storages_are_the_sinks() -> None:
+    from nmpc_formation.bag.sink import STORAGES
+
+    assert table(NODES["recorder"])["storage"].choices == tuple(STORAGES)

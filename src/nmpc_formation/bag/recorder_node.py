@@ -27,6 +27,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from ..core.node_params import RECORDER, table
 from ..interfaces import codec, qos, topics
 from ..interfaces.codec import READY_KEY
 from ..interfaces.qos import subscription_spec
@@ -84,11 +85,15 @@ def _bad(name: str, value: Any, allowed: str) -> BagError:
 
 def read_recorder_params(node: Node) -> RecorderParams:
     """Declare and check every parameter; a bad one is a BagError of one line (name, value, what is allowed)."""
-    def raw(name: str, default: Any) -> Any:
-        return node.declare_parameter(name, default, ParameterDescriptor(dynamic_typing=True)).value
+    params = table(RECORDER)
+
+    def raw(name: str) -> Any:
+        p = params[name]
+        return node.declare_parameter(name, p.default, ParameterDescriptor(description=p.doc,
+                                                                          dynamic_typing=True)).value
 
     def topic_list(name: str) -> tuple[str, ...]:
-        v = raw(name, [""])
+        v = raw(name)
         if v is None:
             return ()
         if not isinstance(v, (list, tuple)) or not all(isinstance(t, str) for t in v):
@@ -99,28 +104,28 @@ def read_recorder_params(node: Node) -> RecorderParams:
         return tuple(t for t in v if t)
 
     def flag(name: str) -> bool:
-        v = raw(name, False)
+        v = raw(name)
         if not isinstance(v, bool):
             raise _bad(name, v, "true or false")
         return v
 
-    path = raw("path", "")
+    path = raw("path")
     if not isinstance(path, str):
         raise _bad("path", path, "a folder path (string)")
     if not path:
         raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
-    storage = raw("storage", "mcap")
+    storage = raw("storage")
     if storage not in STORAGES:
         raise _bad("storage", storage, f"one of {', '.join(STORAGES)}")
     selected, exclude = topic_list("topics"), topic_list("exclude")
     overwrite = flag("overwrite")
-    depth = raw("depth", 1000)
+    depth = raw("depth")
     if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= 1_000_000:
         raise _bad("depth", depth, "an integer in 1..1000000")
-    stamp = raw("timestamp", "receive")
+    stamp = raw("timestamp")
     if stamp not in ("receive", "publish"):
         raise _bad("timestamp", stamp, "receive or publish")
-    period = raw("discovery_period_s", 0.1)
+    period = raw("discovery_period_s")
     if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < float(period) <= 60:
         raise _bad("discovery_period_s", period, "a number of seconds in (0, 60]")
     return RecorderParams(path, storage, selected, exclude, overwrite, int(depth), stamp, float(period),

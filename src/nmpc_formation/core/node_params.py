@@ -14,7 +14,8 @@ from typing import Any, Literal
 
 from .follower import MODES
 
-__all__ = ["Param", "TIMINGS", "TRIGGERS", "SIMULATOR", "LEADER", "FOLLOWER", "SENSOR_EMULATOR", "NODES", "table"]
+__all__ = ["Param", "TIMINGS", "TRIGGERS", "SIMULATOR", "LEADER", "FOLLOWER", "SENSOR_EMULATOR", "RECORDER", "NODES",
+           "table"]
 
 TIMINGS = ("lockstep", "realtime")
 TRIGGERS = ("arrival", "timer")
@@ -92,8 +93,23 @@ SENSOR_EMULATOR = (
     Param("seed", "integer", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1"),
     _TIMING,
 )
+RECORDER = (
+    Param("path", "string", "", "the new bag's folder", required=True),
+    Param("storage", "string", "mcap", "mcap or sqlite3", choices=("mcap", "sqlite3")),
+    Param("topics", "names", [""], "these topics only; [''] or empty: every topic, discovered while recording"),
+    Param("exclude", "names", [""], "topics left out when recording every topic ([''] none)"),
+    Param("overwrite", "boolean", False, "replace an existing bag at path"),
+    Param("depth", "integer", 1000, "KEEP_LAST depth of each subscription", lambda v: 1 <= v <= 1_000_000,
+          "an integer in 1..1000000"),
+    Param("timestamp", "string", "receive", "bag time: receive (middleware reception) or publish (source time)",
+          choices=("receive", "publish")),
+    Param("discovery_period_s", "number", 0.1, "how often new topics are looked for [s]", lambda v: 0 < v <= 60,
+          "a number of seconds in (0, 60]"),
+    Param("announce_ready", "boolean", False, "report ready=true on /diagnostics once subscribed"),
+)
+"""bag/recorder_node.py: it keeps its own checks and messages (BagError, exit 1); defaults and docs are these."""
 NODES: dict[str, tuple[Param, ...]] = {"simulator": SIMULATOR, "leader": LEADER, "follower": FOLLOWER,
-                                       "sensor_emulator": SENSOR_EMULATOR}
+                                       "sensor_emulator": SENSOR_EMULATOR, "recorder": RECORDER}
 """node name (as in config/ros/<node>.yaml) -> its parameters, in the order they are declared."""
 
 
