@@ -4,3 +4,4 @@ sensor_emulator:
     scenario: config/scenarios/paper.yaml
     timing: lockstep          # lockstep | realtime
     seed: -1                  # noise seed; -1 = the scenario's
+    report_path: ""           # final counts (JSON: what it refused, per input and reason), written at exit; "" for none

@@ -55,6 +55,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "timing": ["sometimes"],
         "intent_enabled": ["maybe", "1"],
         "comm_failure_at_s": ["-5.0", "abc", ".nan"],
+        "report_path": ["42"],
     },
     "follower": {
         "scenario": ["/nonexistent/paper.yaml"],
@@ -75,6 +76,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "scenario": ["/nonexistent/paper.yaml"],
         "timing": ["sometimes"],
         "seed": ["1.5", "-2", "abc"],
+        "report_path": ["42"],
     },
     "recorder": {
         "path": ["''", "/proc/nonexistent_dir/bag"],

@@ -1,17 +1,23 @@
-"""Helpers every node shares: /diagnostics statuses, the ready report, one-line fatal errors, wall time."""
+"""Helpers every node shares: /diagnostics statuses, the ready report, one-line fatal errors, wall time,
+the refusal counts per input and reason and the JSON file a node leaves them in at exit."""
 
 from __future__ import annotations
 
+import json
 import sys
 import time
 from collections.abc import Mapping
+from pathlib import Path
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
+from ..core.errors import MeasurementError
+from ..core.step_clock import StepClock
 from . import convert
 
-__all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number"]
+__all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number",
+           "Refusals", "StepRefused", "offer_step", "write_json"]
 
 READY_KEY = "ready"
 """Key of the DiagnosticStatus value that says a node has all its connections (the lockstep start)."""
@@ -69,3 +75,59 @@ def fatal(prog: str, exc: BaseException) -> None:
     """Print one line for a human and exit 2 (bad parameter, unreadable scenario)."""
     print(f"{prog}: {exc}", file=sys.stderr, flush=True)
     raise SystemExit(2)
+
+
+class Refusals:
+    """What a node refused, per input (``clock``, ``truth:F1``, ...) and reason code: for /diagnostics and its
+    final report (the launcher lists every refusal of every node from these reports)."""
+
+    def __init__(self) -> None:
+        self.by_input: dict[str, dict[str, int]] = {}
+
+    def count(self, what: str, reason: str) -> int:
+        """Count one refusal; returns the total so far (for the log line)."""
+        per = self.by_input.setdefault(what, {})
+        per[reason] = per.get(reason, 0) + 1
+        return self.total
+
+    @property
+    def total(self) -> int:
+        return sum(sum(per.values()) for per in self.by_input.values())
+
+    def as_dict(self) -> dict[str, dict[str, int]]:
+        return {k: dict(sorted(v.items())) for k, v in sorted(self.by_input.items())}
+
+    def diagnostic_values(self) -> dict[str, int]:
+        """``refused_<input>_<reason>`` keys (':' as '_'), one per nonzero count."""
+        return {f"refused_{what.replace(':', '_')}_{why}": n for what, per in sorted(self.by_input.items())
+                for why, n in sorted(per.items())}
+
+
+def offer_step(clock: StepClock, k: int, seq: int | None) -> None:
+    """``clock.offer(k, seq)``; a message it does not believe raises ``StepRefused`` (the StepClock's sentence,
+    and the code the node counts it under: ``went_back``, ``not_the_source`` or ``unconfirmed_jump``)."""
+    before = (clock.stats.refused_back, clock.stats.refused_source, clock.stats.refused_jump)
+    try:
+        clock.offer(k, seq)
+    except MeasurementError as exc:
+        after = (clock.stats.refused_back, clock.stats.refused_source, clock.stats.refused_jump)
+        reason = next((r for r, b, a in zip(("went_back", "not_the_source", "unconfirmed_jump"), before, after)
+                       if a > b), "refused")
+        raise StepRefused(reason, str(exc)) from exc
+
+
+class StepRefused(MeasurementError):
+    """A step stamp the StepClock did not believe; ``reason`` is the code the node counts."""
+
+    def __init__(self, reason: str, text: str) -> None:
+        super().__init__(text)
+        self.reason = reason
+
+
+def write_json(path: str | Path, data: Mapping[str, Any]) -> None:
+    """Write ``data`` as JSON to ``path`` atomically (a reader never sees half a file)."""
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    tmp = p.with_name(p.name + ".tmp")
+    tmp.write_text(json.dumps(data), encoding="utf-8")
+    tmp.replace(p)

@@ -24,7 +24,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from . import convert, qos, topics
-from .common import OK, WARN, diagnostic, fatal, sequence_number, status
+from .common import OK, WARN, Refusals, StepRefused, diagnostic, fatal, offer_step, sequence_number, status, write_json
 from .params import read_leader
 
 __all__ = ["LeaderNode", "main"]
@@ -42,7 +42,7 @@ class LeaderNode(Node):
         self.clock = StepClock("/clock")
         self.clock_k = -1
         self.done_k = -1
-        self.rejected = 0
+        self.refusals = Refusals()
         self.intents_sent = 0
         self.intent_state = None  # last state logged: True on air, False off
         self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(self.vehicle), qos.COMMAND)
@@ -66,10 +66,10 @@ class LeaderNode(Node):
         """Fly each /clock step the core StepClock believes (from the writer that has been publishing /clock)."""
         try:
             k = convert.step_of(msg.clock, self.dt, "/clock")
-            self.clock.offer(k, sequence_number(info))
+            offer_step(self.clock, k, sequence_number(info))
         except MeasurementError as exc:
-            self.rejected += 1
-            self.get_logger().warning(f"rejected ({self.rejected} so far): {exc}", throttle_duration_sec=5.0)
+            n = self.refusals.count("clock", exc.reason if isinstance(exc, StepRefused) else "malformed")
+            self.get_logger().warning(f"rejected ({n} so far): {exc}", throttle_duration_sec=5.0)
             return
         self.clock_k = k
         if k > self.done_k:
@@ -98,10 +98,17 @@ class LeaderNode(Node):
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.done_k, "intent_enabled": self.enabled,
                 "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent,
-                "rejected_inputs": self.rejected}
+                "rejected_inputs": self.refusals.total, **self.refusals.diagnostic_values()}
         self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
             self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
             "intent on air" if self.intent_state else "no intent", vals)]))
+
+    def write_report(self) -> None:
+        """The final counts (``report_path``, JSON): what the launcher's report lists as refused by the leader."""
+        if self.p.report_path:
+            write_json(self.p.report_path, {"node": "leader", "step": self.done_k, "intents_sent": self.intents_sent,
+                                            "rejected_inputs": self.refusals.total,
+                                            "refused_by_input": self.refusals.as_dict()})
 
 
 def main(args: list[str] | None = None) -> None:
@@ -119,6 +126,7 @@ def main(args: list[str] | None = None) -> None:
             raise
     finally:
         if node is not None:
+            node.write_report()
             node.destroy_node()
         rclpy.try_shutdown()
 

@@ -56,6 +56,11 @@ _DOMAIN_PORT_BASE = 27000
 (the same ports the bag tests bind, so the two never share a domain)."""
 
 
+NODE_REPORTS = {"leader": "leader.json", "sensor_emulator": "sensor_emulator.json"}
+"""The final counts each of these nodes writes into the run's folder at exit (what they refused, per input and
+reason): the report reads them after every node has stopped, not the last /diagnostics the monitor happened to get."""
+
+
 def reserve_domain(preferred: int | None = None) -> tuple[int, socket.socket]:
     """A ROS_DOMAIN_ID in 1..100 no other run on this machine holds, and the socket that holds it.
 
@@ -234,9 +239,11 @@ def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_inte
     timing = "realtime" if realtime else "lockstep"
     common: dict[str, Any] = {"scenario": sc_path, "timing": timing}
     fail: dict[str, Any] = {} if comm_failure_at is None else {"comm_failure_at_s": comm_failure_at}
-    out = [("sensor_emulator", _python_node("sensor_emulator_node", "sensor_emulator.yaml", common)),
+    out = [("sensor_emulator", _python_node("sensor_emulator_node", "sensor_emulator.yaml",
+                                            {**common, "report_path": str(run_dir / NODE_REPORTS["sensor_emulator"])})),
            ("leader", _python_node("leader_node", "leader.yaml",
-                                   {**common, "intent_enabled": not no_intent, **fail}))]
+                                   {**common, "intent_enabled": not no_intent, **fail,
+                                    "report_path": str(run_dir / NODE_REPORTS["leader"])}))]
     for f in sc.followers:
         out.append((f"follower {f.name}", _python_node(
             "follower_node", "follower.yaml",
@@ -305,7 +312,7 @@ class _Monitor:
             if mode:
                 prev = self.modes.get(st.name)
                 if prev is not None and prev != mode:
-                    self.events.append(f"t = {float(vals.get('t_s', 'nan')):.1f} s: {st.name} {prev} -> {mode}"
+                    self.events.append(f"t = {_float_text(vals.get('t_s', ''))} s: {st.name} {prev} -> {mode}"
                                        f" (link {vals.get('link', '?')})")
                 self.modes[st.name] = mode
 
@@ -315,6 +322,16 @@ class _Monitor:
     def close(self) -> None:
         self.node.destroy_node()
         self._rclpy.try_shutdown()
+
+
+def _float_text(text: str) -> str:
+    """A /diagnostics value shown as a time with one decimal; '?' when it is not a number (anyone can publish
+    on /diagnostics: a forged status must not end the launcher with a ValueError)."""
+    try:
+        t = float(text)
+    except ValueError:
+        return "?"
+    return f"{t:.1f}" if 0.0 <= t <= MAX_DURATION_S else "?"
 
 
 def _series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series, dict[str, Any]]:
@@ -492,7 +509,7 @@ def main(argv: list[str] | None = None) -> int:  # noqa: C901 - one linear launc
     print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles, {sc.duration:g} s), mode {args.mode}, "
           f"{timing}, intents {'off' if args.no_intent else 'on'}"
           f"{'' if fail is None else f', radio failure at {fail:g} s'}, ROS_DOMAIN_ID={domain}", flush=True)
-    for stale in ("simulator.npz", *(f"follower_{f.name}.json" for f in sc.followers)):
+    for stale in ("simulator.npz", *NODE_REPORTS.values(), *(f"follower_{f.name}.json" for f in sc.followers)):
         (run_dir / stale).unlink(missing_ok=True)
 
     stop = {"sig": 0}
@@ -680,8 +697,10 @@ def _report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, f
 
 def _refusals(run_dir: Path, summaries: dict[str, Any], live: dict[str, dict[str, str]]) -> dict[str, Any]:
     """Every refusal of every node: the simulator's commands per vehicle and reason (its report), each
-    follower's inputs, polar rows and nav states per reason (its report), and the other nodes' counters
-    from their last /diagnostics (``live``: sensor emulator, leader)."""
+    follower's inputs, polar rows and nav states per reason (its report), the leader's and the sensor
+    emulator's inputs per reason (the counts they write at exit, ``NODE_REPORTS``); only for a node that left
+    no such file (killed) the counters of its last /diagnostics (``live``)."""
+    live = dict(live)
     out: dict[str, Any] = {}
     try:
         rep = np.load(run_dir / "simulator.npz")
@@ -698,6 +717,16 @@ def _refusals(run_dir: Path, summaries: dict[str, Any], live: dict[str, dict[str
                 if isinstance(s.get(k), dict) and s[k]}
         if mine:
             out[f] = mine
+    for node, file in NODE_REPORTS.items():
+        try:
+            doc = json.loads((run_dir / file).read_text(encoding="utf-8"))
+            per = doc["refused_by_input"]
+        except (OSError, ValueError, KeyError, TypeError):
+            continue
+        if isinstance(per, dict):
+            if per:
+                out[node] = {"refused_by_input": per}
+            live.pop(f"/{node}", None)  # its own final counts say it all
     for name, counts in sorted(live.items()):
         if name.endswith("/follower") or name.strip("/") == "simulator":
             continue  # their reports above are complete; /diagnostics is the latest status only
@@ -717,6 +746,10 @@ def _refusal_lines(refusals: dict[str, Any]) -> list[str]:
         if name == "simulator":
             continue
         for kind, per in kinds.items():
+            if kind == "refused_by_input":  # per input and reason: one line per input
+                for what, why in sorted(per.items()):
+                    lines.append(f"  refused by {name}: {what}: {counts(why)}")
+                continue
             what = {"rejected_by_input": "inputs", "refused_rows_by_reason": "polar rows",
                     "refused_nav_by_reason": "nav states", "diagnostics": "counters"}.get(kind, kind)
             lines.append(f"  refused by {name}: {what}: {counts(per)}")

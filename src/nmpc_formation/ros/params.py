@@ -168,6 +168,8 @@ class LeaderParams:
     """Publish the intent at all (False: --no-intent). Switchable at runtime by the SetBool service."""
     comm_failure_at: float | None
     """From this simulated time [s] on, no intent is sent (None: never)."""
+    report_path: str = ""
+    """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
 
 
 def read_leader(node: Node) -> LeaderParams:
@@ -177,7 +179,8 @@ def read_leader(node: Node) -> LeaderParams:
         scenario_path=path, scenario=sc,
         timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
         intent_enabled=r.boolean("intent_enabled", True, "publish the intent"),
-        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)))
+        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s", -1.0, "radio failure time [s]", *_FAIL)),
+        report_path=r.report_path("report_path", "final counts JSON path"))
     r.finish()
     return out
 
@@ -251,6 +254,8 @@ class SensorEmulatorParams:
     timing: str
     seed: int
     """Noise seed; the scenario's when -1."""
+    report_path: str = ""
+    """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
 
 
 def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
@@ -259,6 +264,7 @@ def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
     seed = r.integer("seed", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1")
     out = SensorEmulatorParams(scenario_path=path, scenario=sc,
                                timing=r.string("timing", "lockstep", "lockstep or realtime", TIMINGS),
-                               seed=sc.seed if seed < 0 else seed)
+                               seed=sc.seed if seed < 0 else seed,
+                               report_path=r.report_path("report_path", "final counts JSON path"))
     r.finish()
     return out

@@ -21,7 +21,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import SensorEmulator
 from . import convert, qos, topics
-from .common import OK, WARN, diagnostic, fatal, sequence_number, status
+from .common import OK, WARN, Refusals, StepRefused, diagnostic, fatal, offer_step, sequence_number, status, write_json
 from .params import read_sensor_emulator
 
 __all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
@@ -44,7 +44,7 @@ class SensorEmulatorNode(Node):
         self.next_k = 0
         self.measured = 0
         self.skipped = 0
-        self.rejected = 0
+        self.refusals = Refusals()
         sensor_qos = qos.sensor(self.lockstep)
         self.pub_nav = {f: self.create_publisher(Odometry, topics.nav(f), sensor_qos) for f in self.followers}
         self.pub_polar = {f: self.create_publisher(JointState, topics.polar(f), sensor_qos) for f in self.followers}
@@ -62,10 +62,10 @@ class SensorEmulatorNode(Node):
         """Truth of a step the core StepClock of that vehicle's topic believes (from the simulator's writer)."""
         try:
             k, state = convert.truth_from_msg(msg, vehicle, self.dt)
-            self.clocks[vehicle].offer(k, sequence_number(info))
+            offer_step(self.clocks[vehicle], k, sequence_number(info))
         except MeasurementError as exc:
-            self.rejected += 1
-            self.get_logger().warning(f"rejected ({self.rejected} so far): {exc}", throttle_duration_sec=5.0)
+            n = self.refusals.count(f"truth:{vehicle}", exc.reason if isinstance(exc, StepRefused) else "malformed")
+            self.get_logger().warning(f"rejected ({n} so far): {exc}", throttle_duration_sec=5.0)
             return
         if k < self.next_k:
             return
@@ -104,11 +104,19 @@ class SensorEmulatorNode(Node):
 
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
-                "skipped_steps": self.skipped, "rejected_inputs": self.rejected, "buffered_steps": len(self.buffer),
-                "seed": self.p.seed}
-        level = OK if not (self.rejected or self.skipped) else WARN
+                "skipped_steps": self.skipped, "rejected_inputs": self.refusals.total, "buffered_steps": len(self.buffer),
+                "seed": self.p.seed, **self.refusals.diagnostic_values()}
+        level = OK if not (self.refusals.total or self.skipped) else WARN
         self.pub_diag.publish(diagnostic(self.next_k - 1, self.dt, [status(
             self.get_fully_qualified_name(), "sensor_emulator", level, "measuring", vals)]))
+
+    def write_report(self) -> None:
+        """The final counts (``report_path``, JSON): what the launcher's report lists as refused by the emulator."""
+        if self.p.report_path:
+            write_json(self.p.report_path, {"node": "sensor_emulator", "step": self.next_k - 1,
+                                            "measured_steps": self.measured, "skipped_steps": self.skipped,
+                                            "rejected_inputs": self.refusals.total,
+                                            "refused_by_input": self.refusals.as_dict()})
 
 
 def main(args: list[str] | None = None) -> None:
@@ -126,6 +134,7 @@ def main(args: list[str] | None = None) -> None:
             raise
     finally:
         if node is not None:
+            node.write_report()
             node.destroy_node()
         rclpy.try_shutdown()
 
