@@ -1,0 +1,447 @@
+"""Hostile publishers on every topic the nodes read, in one process: the soak's attacker (issue 10).
+
+    python -m nmpc_formation.faults.hostile --scenario S.yaml --timing lockstep \\
+        --attack 'nav:F1:malformed:5:1:30' --attack 'clock:*:forged_clock:2:5:6' --attack 'polar:F2:flood:10:8:18'
+
+Each ``--attack TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S`` sends from simulated time FROM_S to TO_S (the true
+/clock, believed by the core StepClock rule as every node does, so the attacker's own forgeries do not
+move its schedule). TOPIC is one of ``TOPICS`` (VEHICLE ``*`` for /clock and /diagnostics); RATE is in
+messages per wall second, or with a trailing ``x`` a multiple of the topic's own rate (the true /clock's
+steps per wall second, measured over the last second: realtime 10 Hz, lockstep what the run does):
+``flood`` at ``10x`` is the issue's "10x its own message rate", at ``1000`` a 1 kHz flood. KIND:
+
+* ``malformed``: a valid message of the current step broken by 1-3 ``faults.mutate`` MALFORMED mutations
+  (for truth and cmd_accel the ones below): refusable from the message alone;
+* ``contextual``: a ``mutate`` CONTEXTUAL mutation (stamps out of order or from the future, absurd but
+  finite values, intents of the wrong length; commands beyond u_max or for another step);
+* ``plausible``: garbage every per-message check lets pass (``faults.garbage`` from the true flight, and
+  ``rogue --mode sensors``'s random in-range values); for truth: a state 50-500 m off stamped for the next
+  step; for /clock and the others: as ``contextual``;
+* ``forged_clock``: /clock (or a vehicle's truth) of a later step and its "confirmation" (k+j, k+j+1), j random;
+* ``future``: stamped 2..1000 steps ahead of the true step;
+* ``flood``: the four kinds above in turn, at RATE times the topic's own rate.
+
+Plausible lies within the gates (a command or intent of the current step within u_max, a range drifting by
+less than V_max dt) are not sent: nothing but authentication stops them (docs/security.md), and the soak
+asserts what the gates do stop. Nor is the one known way past the core StepClock (RELIABILITY.md section 8):
+a writer of /clock or a truth that has sent MORE messages than the simulator may claim a step up to its lead.
+So on /clock and each truth topic this tool writes with two writers: one for what can never be believed
+whatever its count (malformed, a step back or repeated; any rate, floods included), and one for every claim
+of a later step (forged_clock, future, plausible truth), which sends only while its own count stays below half
+the simulator's (``capped`` counts what it held back). Runs until every attack is over, /clock has been silent for --idle-s after
+it started, --max-wall-s, or SIGINT / SIGTERM; prints one JSON line: {"sent": {topic: {kind: n}},
+"matched": {topic: n}, "flood_rate_hz": {...}, "capped": n, "errors": n} and exits 0.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import signal
+import sys
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import rclpy
+from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import AccelStamped
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import HistoryPolicy, QoSProfile
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from ..core.errors import MeasurementError
+from ..core.scenario import load_scenario
+from ..core.step_clock import StepClock
+from ..core.world import SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
+from ..ros import convert, qos, topics
+from ..ros.common import sequence_number
+from .garbage import impossible_nav, impossible_polar
+from .mutate import CONTEXTUAL, MALFORMED, Fuzzer, template_clock
+
+__all__ = ["TOPICS", "KINDS", "Attack", "parse_attack", "main"]
+
+TOPICS = ("clock", "truth", "cmd_accel", "intent", "nav", "polar", "diagnostics")
+"""Every topic a node of the system reads (ros/topics.py): /clock (every node, the launcher), the truth (the
+sensor emulator), cmd_accel (the simulator), intents and sensors (the followers), /diagnostics (the simulator
+before step 0, the launcher)."""
+KINDS = ("malformed", "contextual", "plausible", "forged_clock", "future", "flood")
+_FLOOD_MIX = ("malformed", "contextual", "plausible", "future")
+AHEAD = "#ahead"
+"""Suffix of the key of the capped writer of a topic (/clock, a truth): claims of a later step only."""
+_AHEAD_KINDS = {"clock": ("forged_clock", "future"), "truth": ("forged_clock", "future", "plausible")}
+
+
+@dataclass
+class Attack:
+    topic: str
+    vehicle: str
+    kind: str
+    rate: float
+    from_s: float
+    to_s: float
+    relative: bool = False
+    """RATE is a multiple of the topic's own rate (the true steps per wall second), not Hz."""
+    next_wall: float = 0.0
+    sent: int = 0
+
+    @property
+    def key(self) -> str:
+        """The topic's name as it is counted: ``/clock``, ``/F1/sensors/nav``, ..."""
+        return _topic_name(self.topic, self.vehicle)
+
+
+def _topic_name(topic: str, vehicle: str) -> str:
+    return {"clock": topics.CLOCK, "diagnostics": topics.DIAGNOSTICS, "truth": topics.truth(vehicle),
+            "cmd_accel": topics.cmd_accel(vehicle), "intent": topics.intent(vehicle), "nav": topics.nav(vehicle),
+            "polar": topics.polar(vehicle)}[topic]
+
+
+def parse_attack(text: str, vehicles: tuple[str, ...], followers: tuple[str, ...]) -> Attack:
+    """``TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S`` -> Attack; ValueError naming what is wrong."""
+    parts = text.split(":")
+    if len(parts) != 6:
+        msg = f"--attack {text!r}: must be TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S"
+        raise ValueError(msg)
+    topic, vehicle, kind = parts[:3]
+    if topic not in TOPICS:
+        msg = f"--attack {text!r}: topic {topic!r} must be one of {', '.join(TOPICS)}"
+        raise ValueError(msg)
+    if kind not in KINDS:
+        msg = f"--attack {text!r}: kind {kind!r} must be one of {', '.join(KINDS)}"
+        raise ValueError(msg)
+    allowed = ("*",) if topic in ("clock", "diagnostics") else followers if topic in ("nav", "polar") else vehicles
+    if vehicle not in allowed:
+        msg = f"--attack {text!r}: vehicle {vehicle!r} must be one of {', '.join(allowed)} for {topic}"
+        raise ValueError(msg)
+    relative = parts[3].endswith("x")
+    try:
+        rate, from_s, to_s = float(parts[3].rstrip("x")), float(parts[4]), float(parts[5])
+    except ValueError:
+        rate = from_s = to_s = math.nan
+    if not (0 < rate <= 5000 and 0 <= from_s <= to_s < math.inf):
+        msg = (f"--attack {text!r}: RATE must be in (0, 5000] Hz or a multiple of the own rate ('10x'), "
+               "0 <= FROM_S <= TO_S (s, simulated)")
+        raise ValueError(msg)
+    return Attack(topic, vehicle, kind, rate, from_s, to_s, relative=relative)
+
+
+def _keep_all(profile: QoSProfile) -> QoSProfile:
+    """The topic's QoS with every sample kept until acknowledged (what is sent is what the victims get)."""
+    return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=profile.reliability, durability=profile.durability)
+
+
+def _stamp_ns(ns: int) -> Time:
+    return Time(sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000)
+
+
+class Hostile:
+    """The writers, the true flight as far as the attacker can see it, and one message builder per topic and kind."""
+
+    def __init__(self, node: Node, scenario_path: str, lockstep: bool, seed: int) -> None:
+        self.sc = sc = load_scenario(scenario_path)
+        self.dt, self.n = sc.controller.dt, sc.controller.horizon
+        self.u_max = sc.controller.u_max
+        self.names = sc.names
+        self.followers = tuple(f.name for f in sc.followers)
+        self.rng = np.random.default_rng(seed)
+        self.fuzz = Fuzzer({**MALFORMED}, seed)
+        self.ctx = Fuzzer({**CONTEXTUAL}, seed + 1)
+        self.states = np.array(TeamTruth.from_scenario(sc).states, dtype=np.float64)
+        self.emulator = SensorEmulator(sc.sensors, seed)
+        self._meas_k = -2
+        self._meas: list[Any] = []
+        self.clock = StepClock("/clock")
+        self.truth_clock = {v: StepClock(f"truth of {v}") for v in self.names}
+        self.k = -1
+        self.clock_walls: list[float] = []
+        self.last_clock_wall = 0.0
+        self.node = node
+        node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        for v in self.names:
+            node.create_subscription(Odometry, topics.truth(v), lambda m, i, v=v: self._on_truth(v, m, i), qos.STATE)
+        sensor = qos.sensor(lockstep)
+        self.pubs: dict[str, Any] = {topics.CLOCK: node.create_publisher(Clock, topics.CLOCK, _keep_all(qos.CLOCK)),
+                                     topics.DIAGNOSTICS: node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS,
+                                                                               _keep_all(qos.DIAGNOSTICS))}
+        # the capped writers of step claims on /clock and the truth (see the module doc): key "<topic>#ahead"
+        self.pubs[topics.CLOCK + AHEAD] = node.create_publisher(Clock, topics.CLOCK, _keep_all(qos.CLOCK))
+        self.ahead_sent: dict[str, int] = {}
+        self.capped = 0
+        for v in self.names:
+            self.pubs[topics.truth(v)] = node.create_publisher(Odometry, topics.truth(v), _keep_all(qos.STATE))
+            self.pubs[topics.truth(v) + AHEAD] = node.create_publisher(Odometry, topics.truth(v), _keep_all(qos.STATE))
+            self.pubs[topics.cmd_accel(v)] = node.create_publisher(AccelStamped, topics.cmd_accel(v),
+                                                                   _keep_all(qos.COMMAND))
+            self.pubs[topics.intent(v)] = node.create_publisher(MultiDOFJointTrajectory, topics.intent(v),
+                                                                _keep_all(qos.INTENT))
+        for f in self.followers:  # best effort in realtime: KEEP_ALL has no meaning there, the topic's own QoS
+            self.pubs[topics.nav(f)] = node.create_publisher(Odometry, topics.nav(f), sensor)
+            self.pubs[topics.polar(f)] = node.create_publisher(JointState, topics.polar(f), sensor)
+
+    # --- the true flight, as the attacker sees it ------------------------------------------------------
+    def _on_clock(self, msg: Clock, info: Any) -> None:
+        try:
+            k = convert.step_of(msg.clock, self.dt, "/clock")
+            self.clock.offer(k, sequence_number(info))
+        except MeasurementError:
+            return
+        now = time.monotonic()
+        self.k = k
+        self.last_clock_wall = now
+        self.clock_walls.append(now)
+        while self.clock_walls and self.clock_walls[0] < now - 1.0:
+            self.clock_walls.pop(0)
+
+    def _on_truth(self, vehicle: str, msg: Odometry, info: Any) -> None:
+        try:
+            k, state = convert.truth_from_msg(msg, vehicle, self.dt)
+            self.truth_clock[vehicle].offer(k, sequence_number(info))
+        except MeasurementError:
+            return
+        self.states[self.names.index(vehicle)] = state
+
+    def own_rate(self) -> float:
+        """True /clock messages per wall second over the last second (at least 1 Hz)."""
+        return max(1.0, float(len(self.clock_walls)))
+
+    # --- messages --------------------------------------------------------------------------------------
+    def writer(self, a: Attack, kind: str, count: int) -> Any | None:
+        """The writer for ``count`` messages of ``kind`` on ``a``'s topic; None when the capped writer of step
+        claims would reach half the simulator's count (the messages are then not sent: ``capped``)."""
+        if kind not in _AHEAD_KINDS.get(a.topic, ()):
+            return self.pubs[a.key]
+        key = a.key + AHEAD
+        n = self.ahead_sent.get(key, 0)
+        if 2 * (n + count) >= self.k + 1:  # the simulator's writer has sent k + 1 (steps 0..k)
+            self.capped += count
+            return None
+        self.ahead_sent[key] = n + count
+        return self.pubs[key]
+
+    def _measurement(self, follower: str) -> tuple[float, float, np.ndarray]:
+        """The follower's own speed and heading and its polar array, from the truth last seen (once per step)."""
+        k = max(self.k, 0)
+        if self._meas_k != k:
+            self._meas = self.emulator.measure_all(k * self.dt, canonical_states(self.states))
+            self._meas_k = k
+        i = self.names.index(follower)
+        return float(self.states[i, 2]), float(self.states[i, 3]), np.array(self._meas[i - 1].polar, dtype=np.float64)
+
+    def build(self, a: Attack, kind: str) -> list[Any]:
+        """The message(s) of one shot of attack ``a`` with ``kind`` (forged_clock: two)."""
+        k, dt = max(self.k, 0), self.dt
+        far = k + int(self.rng.integers(2, 1000))
+        t, v = a.topic, a.vehicle
+        if t == "clock":
+            if kind == "malformed":
+                return [self.fuzz.break_("clock", lambda: template_clock(k, dt), k, dt)]
+            if kind in ("contextual", "plausible"):  # a step back or repeated (the future ones: 'future')
+                return [template_clock(max(0, k - int(self.rng.integers(0, 50))), dt)]
+            if kind == "forged_clock":
+                j = k + int(self.rng.integers(2, 200))
+                return [template_clock(j, dt), template_clock(j + 1, dt)]
+            return [template_clock(far, dt)]
+        if t == "diagnostics":
+            return [self._diagnostics(k, kind)]
+        if t == "truth":
+            return self._truth(v, k, far, kind)
+        if t == "cmd_accel":
+            return [self._command(v, k, far, kind)]
+        if t == "intent":
+            good = convert.intent_to_msg(v, k, dt, np.zeros((self.n, 2)))
+            if kind == "malformed":
+                return [self.fuzz.break_("intent", lambda: convert.intent_to_msg(v, k, dt, np.zeros((self.n, 2))), k, dt)]
+            if kind in ("contextual", "plausible"):
+                return [self.ctx.break_("intent", lambda: convert.intent_to_msg(v, k, dt, np.zeros((self.n, 2))), k, dt)]
+            good.header.stamp = convert.stamp_of(far, dt)
+            return [good]
+        speed, heading, polar = self._measurement(v)
+        others = tuple(n for n in self.names if n != v)
+        if t == "nav":
+            make = lambda: convert.nav_to_msg(v, k, dt, speed, yaw_to_quaternion(heading))  # noqa: E731
+            if kind == "malformed":
+                return [self.fuzz.break_("nav", make, k, dt)]
+            if kind == "contextual":
+                return [self.ctx.break_("nav", make, k, dt)]
+            if kind == "plausible":
+                if self.rng.random() < 0.5:
+                    vv, gg, _ = impossible_nav(self.rng, speed, heading)
+                else:  # rogue --mode sensors: anything in range, 0 and -1 among the speeds
+                    vv = float(self.rng.choice([0.0, -1.0, float(self.rng.uniform(-1.0, 200.0))]))
+                    gg = float(self.rng.uniform(-math.pi, math.pi))
+                return [convert.nav_to_msg(v, k, dt, vv, yaw_to_quaternion(gg))]
+            msg = make()
+            msg.header.stamp = convert.stamp_of(far, dt)
+            return [msg]
+        make = lambda: convert.polar_to_msg(k, dt, others, polar)  # noqa: E731
+        if kind == "malformed":
+            return [self.fuzz.break_("polar", make, k, dt)]
+        if kind == "contextual":
+            return [self.ctx.break_("polar", make, k, dt)]
+        if kind == "plausible":
+            if self.rng.random() < 0.5 and np.all(np.isfinite(polar[:, 0])) and np.all(polar[:, 0] >= 50.0):
+                bad, _ = impossible_polar(self.rng, polar)
+            else:
+                m = len(others)
+                bad = np.empty((m, 4))
+                bad[:, 0] = 10.0 ** self.rng.uniform(-300.0, 4.0, m)
+                bad[:, 1] = self.rng.uniform(-np.pi, np.pi, m)
+                bad[:, 2:] = self.rng.choice([-1.0, 1.0], (m, 2)) * 10.0 ** self.rng.uniform(-3.0, 308.0, (m, 2))
+            return [convert.polar_to_msg(k, dt, others, bad)]
+        return [convert.polar_to_msg(far, dt, others, polar)]
+
+    def _truth(self, v: str, k: int, far: int, kind: str) -> list[Odometry]:
+        i, dt = self.names.index(v), self.dt
+        state = self.states[i].copy()
+        if kind == "forged_clock":
+            j = k + int(self.rng.integers(2, 200))
+            return [convert.truth_to_msg(v, j, dt, state), convert.truth_to_msg(v, j + 1, dt, state)]
+        if kind == "future":
+            return [convert.truth_to_msg(v, far, dt, state)]
+        if kind == "plausible":  # the next step, 50-500 m off: what a forger of the truth would want measured
+            off = self.rng.uniform(50.0, 500.0) * np.array([math.cos(state[3] + 1.0), math.sin(state[3] + 1.0)])
+            state[:2] += off
+            return [convert.truth_to_msg(v, k + 1, dt, state)]
+        msg = convert.truth_to_msg(v, k, dt, state)
+        if kind == "contextual":  # a step back, a repeat, far ahead
+            msg.header.stamp = convert.stamp_of(max(0, k - int(self.rng.integers(0, 20))), dt)
+            return [msg]
+        choice = int(self.rng.integers(0, 5))  # malformed
+        if choice == 0:
+            msg.pose.pose.position.x = float(self.rng.choice([math.nan, math.inf, -math.inf]))
+        elif choice == 1:
+            msg.header.frame_id = str(self.rng.choice(["map", "", "odom "]))
+        elif choice == 2:
+            msg.header.stamp = _stamp_ns(convert.dt_ns(dt) * k + int(self.rng.integers(5, 45)) * 1_000_000)
+        elif choice == 3:
+            msg.header.stamp = Time(sec=-int(self.rng.integers(1, 1000)), nanosec=0)
+        else:
+            o = msg.pose.pose.orientation
+            o.x, o.y, o.z, o.w = 0.0, 0.0, 0.0, float(self.rng.choice([0.0, 2.0]))
+        return [msg]
+
+    def _command(self, v: str, k: int, far: int, kind: str) -> AccelStamped:
+        dt, u = self.dt, self.u_max
+        if kind in ("future", "forged_clock"):
+            return convert.accel_to_msg(v, far if kind == "future" else k + 1, dt, np.array([0.0, u]))
+        if kind in ("contextual", "plausible"):
+            choice = int(self.rng.integers(0, 3))
+            if choice == 0:  # beyond u_max on one axis, for the current step
+                cmd = np.array([0.0, 0.0])
+                cmd[int(self.rng.integers(0, 2))] = float(self.rng.choice([-1.0, 1.0])) * float(
+                    self.rng.choice([u * 1.01, 1e3, 1e300]))
+                return convert.accel_to_msg(v, k, dt, cmd)
+            if choice == 1:  # a step already flown
+                return convert.accel_to_msg(v, max(0, k - int(self.rng.integers(1, 20))), dt, np.array([0.0, u]))
+            return convert.accel_to_msg(v, k + int(self.rng.integers(1, 30)), dt, np.array([0.0, -u]))
+        msg = convert.accel_to_msg(v, k, dt, np.zeros(2))
+        choice = int(self.rng.integers(0, 4))  # malformed
+        if choice == 0:
+            msg.accel.linear.x = float(self.rng.choice([math.nan, math.inf, -math.inf]))
+        elif choice == 1:
+            msg.header.frame_id = str(self.rng.choice(["map", "", "F9/base_link"]))
+        elif choice == 2:
+            msg.header.stamp = _stamp_ns(convert.dt_ns(dt) * k + int(self.rng.integers(5, 45)) * 1_000_000)
+        else:
+            msg.header.stamp = Time(sec=-int(self.rng.integers(1, 1000)), nanosec=0)
+        return msg
+
+    def _diagnostics(self, k: int, kind: str) -> DiagnosticArray:
+        """A forged status in a node's name: ready, absurd counters, a mode switch, a time that is no number."""
+        name = str(self.rng.choice(["/leader", "/sensor_emulator", "/simulator",
+                                    *(f"/{f}/follower" for f in self.followers)]))
+        vals = {"ready": "true", "step": str(k if kind != "future" else k + 1000),
+                "t_s": str(self.rng.choice(["abc", "nan", "1e308", ""])),
+                "active_mode": str(self.rng.choice(["nmpcf", "nmpcf-m", "evil"])),
+                "rejected_inputs": str(self.rng.choice(["999999", "-1", "x"])), "refused_commands_F1": "7"}
+        if kind == "malformed":
+            vals = {str(self.rng.integers(0, 1000)): "\x00" * int(self.rng.integers(0, 5)), "step": "x"}
+        st = DiagnosticStatus(level=bytes([int(self.rng.integers(0, 4))]), name=name, hardware_id="forged",
+                              message="forged", values=[KeyValue(key=a, value=b) for a, b in vals.items()])
+        arr = DiagnosticArray()
+        arr.header.stamp = convert.stamp_of(k, self.dt)
+        arr.status = [st]
+        return arr
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="faults.hostile", description=__doc__.splitlines()[0])
+    ap.add_argument("--scenario", required=True)
+    ap.add_argument("--timing", choices=("lockstep", "realtime"), default="lockstep")
+    ap.add_argument("--attack", action="append", default=[], metavar="TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--idle-s", type=float, default=5.0, help="end when /clock was silent this long after it started")
+    ap.add_argument("--max-wall-s", type=float, default=600.0)
+    a = ap.parse_args(argv)
+    sc = load_scenario(a.scenario)
+    try:
+        attacks = [parse_attack(x, sc.names, tuple(f.name for f in sc.followers)) for x in a.attack]
+    except ValueError as exc:
+        print(f"faults.hostile: {exc}", file=sys.stderr)
+        return 2
+    stop = {"sig": 0}
+
+    def on_signal(signum: int, _frame: Any) -> None:
+        stop["sig"] = signum
+
+    rclpy.init(args=[], signal_handler_options=rclpy.signals.SignalHandlerOptions.NO)
+    for s in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(s, on_signal)
+    node = Node("hostile")
+    h = Hostile(node, a.scenario, a.timing == "lockstep", a.seed)
+    sent: dict[str, dict[str, int]] = {}
+    matched: dict[str, int] = {}
+    rates: list[float] = []
+    errors = 0
+    t0 = time.monotonic()
+    try:
+        while not stop["sig"] and time.monotonic() - t0 < a.max_wall_s:
+            rclpy.spin_once(node, timeout_sec=0.0 if h.k >= 0 else 0.05)
+            now = time.monotonic()
+            if h.k >= 0 and now - h.last_clock_wall > a.idle_s:
+                break  # the run is over
+            t = h.k * h.dt
+            if h.k >= 0 and all(t > x.to_s for x in attacks):
+                break
+            soonest = math.inf
+            for x in attacks:
+                if h.k < 0 or not x.from_s <= t <= x.to_s:
+                    continue
+                rate = x.rate * h.own_rate() if x.relative else x.rate
+                if x.next_wall <= now:
+                    kind = _FLOOD_MIX[x.sent % len(_FLOOD_MIX)] if x.kind == "flood" else x.kind
+                    try:
+                        msgs = h.build(x, kind)
+                        pub = h.writer(x, kind, len(msgs))
+                        for msg in msgs if pub is not None else []:
+                            pub.publish(msg)
+                            per = sent.setdefault(x.key, {})
+                            per[x.kind] = per.get(x.kind, 0) + 1
+                    except Exception:  # noqa: BLE001 - an attacker's own bug is counted, never ends the soak
+                        errors += 1
+                    x.sent += 1
+                    x.next_wall = max(x.next_wall + 1.0 / rate, now - 0.1)
+                    matched[x.key] = max(matched.get(x.key, 0), h.pubs[x.key].get_subscription_count())
+                    if x.kind == "flood":
+                        rates.append(rate)
+                soonest = min(soonest, x.next_wall)
+            if math.isfinite(soonest) and soonest > time.monotonic():
+                rclpy.spin_once(node, timeout_sec=min(0.01, soonest - time.monotonic()))
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    out = {"sent": sent, "matched": matched, "errors": errors, "true_step": h.k, "capped": h.capped,
+           "flood_rate_hz": {"min": min(rates), "max": max(rates), "mean": float(np.mean(rates))} if rates else None}
+    print(json.dumps(out), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
