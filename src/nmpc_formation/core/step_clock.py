@@ -14,10 +14,21 @@ only if
 
 Every other writer (a forger) starts its own count at 1, so while it has written fewer messages than
 the source it is refused, whatever step it claims, and a forged jump can never be "confirmed" by two
-forged messages. What this cannot stop: a writer that first writes more messages than the source has
-(they reach us and are refused and counted, or are written before it matches us and are not seen at
-all) and then claims a step no further ahead than its lead; it then becomes the source and the true
-one is refused from then on. Only authentication (DDS Security) stops that (docs/security.md).
+forged messages. Since the 1 kHz flood of issue 10 item 4 the advance must also look like one writer's:
+the sequence number advanced exactly as much as the step (the source's next message, or after lost ones),
+or, for the next step only, by at most ``MAX_PER_STEP`` (the source's own writer with a few extra messages:
+the fault harness). A flood writer that has out-counted the source (1000 messages a second do within a
+second) used to be believed at once for the next step, became the source, and the true /clock was refused
+for good (the leader and the followers stopped commanding for the rest of the run); its sequence numbers now
+run away from any step it claims. And should a writer still have taken over, the true one comes back: a
+line of refused messages whose sequence number minus step stays constant (one writer, one message per step)
+and equals that of a FORMER source (the writer believed before the takeover) becomes the source again once
+it was seen on ``RECOVER_STEPS`` steps past the step believed while nothing at all was believed (counted in
+``ClockStats.recovered``). Only a former source: a forger's burst of one message per step (500 future truths
+in a millisecond) is such a line too, but with its own offset. What this cannot stop: a writer that first writes more messages
+than the source has and then claims the step exactly its lead ahead (and goes on one message per step),
+or the next step within MAX_PER_STEP of the source's number; it then becomes the source and the true one
+is refused while the forger keeps writing. Only authentication (DDS Security) stops that (docs/security.md).
 
 Without sequence numbers (``seq`` None: an rmw that does not give them) the old, weaker rule holds: a
 jump of more than one step is believed only when the next message continues it by one step.
@@ -29,7 +40,16 @@ from dataclasses import dataclass
 
 from .errors import MeasurementError
 
-__all__ = ["StepClock", "ClockStats"]
+__all__ = ["StepClock", "ClockStats", "MAX_PER_STEP", "RECOVER_STEPS"]
+
+MAX_PER_STEP = 8
+"""For the next step, the source's sequence number may have advanced by up to this many (its writer also wrote
+a few other messages: the fault harness writes 2-3 per step); any further advance must equal the step's."""
+RECOVER_STEPS = 5
+"""Refused messages of one steady writer over this many steps past the step believed, with nothing believed
+meanwhile, make that writer the source again (the true writer, after a flood writer took over)."""
+_LINES = 32
+"""Steady-writer candidates (sequence number minus step) kept among the refused messages."""
 
 
 @dataclass
@@ -44,10 +64,16 @@ class ClockStats:
     faster than the source's sequence numbers."""
     refused_jump: int = 0
     """Without sequence numbers: a jump not (yet) continued by the next message."""
+    recovered: int = 0
+    """Times a steady writer among the refused messages became the source again (see RECOVER_STEPS)."""
 
     @property
     def refused(self) -> int:
         return self.refused_back + self.refused_source + self.refused_jump
+
+
+class _Recovered(Exception):  # noqa: N818 - control flow inside offer(): the message was believed after all
+    pass
 
 
 class StepClock:
@@ -66,9 +92,17 @@ class StepClock:
         """Publication sequence number of the last message believed (None: not known)."""
         self.stats = ClockStats()
         self._candidate: int | None = None  # without sequence numbers: the step of an unconfirmed jump
+        self._lines: dict[int, list[int]] = {}  # seq - k of refused messages -> [last k, steps seen, accepted then]
+        self._former: list[int] = []  # seq - k of the sources believed before the current one (newest last)
 
     def offer(self, k: int, seq: int | None = None) -> None:
         """Believe step ``k`` of a message with publication sequence number ``seq``, or raise MeasurementError."""
+        try:
+            self._offer(k, seq)
+        except _Recovered:
+            return
+
+    def _offer(self, k: int, seq: int | None) -> None:
         if self.k < 0:
             self._accept(k, seq)
             return
@@ -79,14 +113,20 @@ class StepClock:
             raise MeasurementError(msg)
         if seq is not None and self.seq is not None:
             if seq <= self.seq:
-                self.stats.refused_source += 1
+                self._refuse_source(k, seq)
                 msg = (f"{self.topic} of step {k}: publication sequence number {seq} does not continue the "
                        f"source's ({self.seq}, step {self.k}): another writer")
                 raise MeasurementError(msg)
-            if k - self.k > seq - self.seq:
-                self.stats.refused_source += 1
-                msg = (f"{self.topic} of step {k}: {k - self.k} steps ahead of step {self.k} in {seq - self.seq} "
+            dk, dseq = k - self.k, seq - self.seq
+            if dk > dseq:
+                self._refuse_source(k, seq)
+                msg = (f"{self.topic} of step {k}: {dk} steps ahead of step {self.k} in {dseq} "
                        f"message(s) of the writer; the source sends one per step: another writer")
+                raise MeasurementError(msg)
+            if dseq != dk and not (dk == 1 and dseq <= MAX_PER_STEP):
+                self._refuse_source(k, seq)
+                msg = (f"{self.topic} of step {k}: {dseq} messages of the writer for {dk} step(s) since step "
+                       f"{self.k}; the source sends one per step: another writer")
                 raise MeasurementError(msg)
             self._accept(k, seq)
             return
@@ -99,9 +139,32 @@ class StepClock:
                 raise MeasurementError(msg)
         self._accept(k, seq)
 
+    def _refuse_source(self, k: int, seq: int) -> None:
+        """Count a message refused as not the source's; make its writer the source when it is a steady one
+        (the same seq - k over RECOVER_STEPS steps past the step believed) and nothing was believed meanwhile
+        (then nothing is raised: the message is believed)."""
+        self.stats.refused_source += 1
+        d = seq - k
+        line = self._lines.get(d)
+        if line is None or k <= line[0]:
+            if line is None and len(self._lines) >= _LINES:
+                del self._lines[next(iter(self._lines))]  # the oldest candidate
+            self._lines[d] = [k, 1, self.stats.accepted]
+            return
+        line[0], line[1] = k, line[1] + 1
+        if line[1] >= RECOVER_STEPS and line[2] == self.stats.accepted and k > self.k and d in self._former:
+            self.stats.refused_source -= 1
+            self.stats.recovered += 1
+            self._accept(k, seq)
+            raise _Recovered
+
     def _accept(self, k: int, seq: int | None) -> None:
+        if seq is not None and self.seq is not None and seq - k != self.seq - self.k:  # a new offset: keep the old
+            old = self.seq - self.k
+            self._former = [x for x in self._former if x != old][-3:] + [old]
         self.k = k
         self.seq = seq
         self._candidate = None
+        self._lines.clear()
         self.stats.accepted += 1
 
