@@ -4,6 +4,7 @@ the refusal counts per input and reason and the JSON file a node leaves them in 
 from __future__ import annotations
 
 import json
+import math
 import sys
 import time
 from collections.abc import Mapping
@@ -17,7 +18,7 @@ from ..core.step_clock import StepClock
 from . import convert
 
 __all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number",
-           "Refusals", "StepRefused", "offer_step", "write_json"]
+           "Refusals", "StepRefused", "offer_step", "write_json", "LogThrottle"]
 
 READY_KEY = "ready"
 """Key of the DiagnosticStatus value that says a node has all its connections (the lockstep start)."""
@@ -131,3 +132,22 @@ def write_json(path: str | Path, data: Mapping[str, Any]) -> None:
     tmp = p.with_name(p.name + ".tmp")
     tmp.write_text(json.dumps(data), encoding="utf-8")
     tmp.replace(p)
+
+
+class LogThrottle:
+    """At most one log line per key per ``period_s`` of wall time, decided before anything is formatted.
+
+    rclpy's ``throttle_duration_sec`` costs about 0.4 ms a call on this machine even when it prints nothing (it
+    looks up the caller's frame every time): with one such call per refused message, a flood of 1000 messages a
+    second took 40 % of a core per topic in logging alone (issue 10 item 4)."""
+
+    def __init__(self, period_s: float = 5.0) -> None:
+        self.period_s = period_s
+        self._next: dict[str, float] = {}
+
+    def due(self, key: str) -> bool:
+        now = time.monotonic()
+        if now < self._next.get(key, -math.inf):
+            return False
+        self._next[key] = now + self.period_s
+        return True

@@ -44,7 +44,7 @@ from ..core.simulator import make_followers, plausibility_limits
 from ..core.step_clock import StepClock
 from ..core.warmup import warm_up
 from . import convert, qos, topics
-from .common import ERROR, OK, WARN, diagnostic, fatal, sequence_number, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, diagnostic, fatal, sequence_number, status, wall
 from .params import read_follower
 
 __all__ = ["FollowerNode", "SimWallMap", "FollowerStats", "ACTIVE_MODE", "main"]
@@ -167,6 +167,7 @@ class FollowerNode(Node):
 
         self.clock = StepClock("/clock")
         self.clock_k = -1
+        self.log_throttle = LogThrottle(5.0)
         self.early: dict[int, list[Callable[[], None]]] = {}  # step -> messages waiting for its /clock
         self.horizon = sc.controller.horizon
         sensor_qos = qos.sensor_reader(self.lockstep)  # deep: a flood from another writer must not evict
@@ -193,8 +194,8 @@ class FollowerNode(Node):
     # --- inputs --------------------------------------------------------------------------------------
     def _reject(self, kind: str, exc: Exception) -> None:
         self.stats.reject(kind)
-        self.get_logger().warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}",
-                                  throttle_duration_sec=5.0)
+        if self.log_throttle.due(kind):
+            self.get_logger().warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}")
 
     def _early(self, k: int, retry: Callable[[], None]) -> bool:
         """A message of step k that came before the /clock of step k-1 (True: kept, ``retry`` runs once /clock
@@ -464,8 +465,8 @@ class FollowerNode(Node):
         if not self.lockstep and self.p.trigger == "timer":
             self._try_realtime()
         if not self.lockstep and 0 <= self.last_done < self.steps - 1 and wall() - self.last_sensor_wall > 2 * self.dt:
-            self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s",
-                                      throttle_duration_sec=5.0)
+            if self.log_throttle.due("no sensors"):
+                self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
     def _ready(self) -> bool:
         subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents]

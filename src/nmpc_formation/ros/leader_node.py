@@ -24,7 +24,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from . import convert, qos, topics
-from .common import OK, WARN, Refusals, StepRefused, diagnostic, fatal, offer_step, sequence_number, status, write_json
+from .common import OK, WARN, LogThrottle, Refusals, StepRefused, diagnostic, fatal, offer_step, sequence_number, status, write_json
 from .params import read_leader
 
 __all__ = ["LeaderNode", "main"]
@@ -43,6 +43,7 @@ class LeaderNode(Node):
         self.clock_k = -1
         self.done_k = -1
         self.refusals = Refusals()
+        self.log_throttle = LogThrottle(5.0)
         self.intents_sent = 0
         self.intent_state = None  # last state logged: True on air, False off
         self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(self.vehicle), qos.COMMAND)
@@ -69,7 +70,8 @@ class LeaderNode(Node):
             offer_step(self.clock, k, sequence_number(info))
         except MeasurementError as exc:
             n = self.refusals.count("clock", exc.reason if isinstance(exc, StepRefused) else "malformed")
-            self.get_logger().warning(f"rejected ({n} so far): {exc}", throttle_duration_sec=5.0)
+            if self.log_throttle.due("clock"):
+                self.get_logger().warning(f"rejected ({n} so far): {exc}")
             return
         self.clock_k = k
         if k > self.done_k:

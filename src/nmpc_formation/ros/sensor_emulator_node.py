@@ -21,7 +21,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import SensorEmulator
 from . import convert, qos, topics
-from .common import OK, WARN, Refusals, StepRefused, diagnostic, fatal, offer_step, sequence_number, status, write_json
+from .common import OK, WARN, LogThrottle, Refusals, StepRefused, diagnostic, fatal, offer_step, sequence_number, status, write_json
 from .params import read_sensor_emulator
 
 __all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
@@ -45,6 +45,7 @@ class SensorEmulatorNode(Node):
         self.measured = 0
         self.skipped = 0
         self.refusals = Refusals()
+        self.log_throttle = LogThrottle(5.0)
         sensor_qos = qos.sensor(self.lockstep)
         self.pub_nav = {f: self.create_publisher(Odometry, topics.nav(f), sensor_qos) for f in self.followers}
         self.pub_polar = {f: self.create_publisher(JointState, topics.polar(f), sensor_qos) for f in self.followers}
@@ -65,7 +66,8 @@ class SensorEmulatorNode(Node):
             offer_step(self.clocks[vehicle], k, sequence_number(info))
         except MeasurementError as exc:
             n = self.refusals.count(f"truth:{vehicle}", exc.reason if isinstance(exc, StepRefused) else "malformed")
-            self.get_logger().warning(f"rejected ({n} so far): {exc}", throttle_duration_sec=5.0)
+            if self.log_throttle.due("truth"):
+                self.get_logger().warning(f"rejected ({n} so far): {exc}")
             return
         if k < self.next_k:
             return

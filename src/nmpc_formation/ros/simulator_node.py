@@ -31,7 +31,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.hold import FRESH, HELD
 from ..core.world import TeamTruth
 from . import convert, qos, topics
-from .common import ERROR, OK, WARN, diagnostic, fatal, is_ready_status, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, diagnostic, fatal, is_ready_status, status, wall
 from .params import read_simulator
 
 __all__ = ["SimulatorNode", "main", "default_wait_set"]
@@ -60,6 +60,7 @@ class SimulatorNode(Node):
         self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
         self.pending = self.inbox.pending
         self.silent: set[str] = set()
+        self.log_throttle = LogThrottle(5.0)
         self.ready_seen: set[str] = set()
         self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
         self.phase = "waiting"
@@ -130,15 +131,15 @@ class SimulatorNode(Node):
             k, cmd = convert.accel_from_msg(msg, vehicle, self.dt)
         except MeasurementError as exc:
             self.inbox.refuse(vehicle, "malformed")
-            self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}",
-                                      throttle_duration_sec=5.0)
+            if self.log_throttle.due(f"{vehicle}:malformed"):
+                self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}")
             return
         why = self.inbox.offer(vehicle, k, cmd, self.truth.k)
         if why:
-            if why != "past_step" or not self.lockstep:  # lockstep: a late command after the hold, as ever
+            # lockstep: a late command after the hold, as ever
+            if (why != "past_step" or not self.lockstep) and self.log_throttle.due(f"{vehicle}:refused"):
                 self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
-                                          f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}",
-                                          throttle_duration_sec=5.0)
+                                          f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}")
             return
         if vehicle in self.silent:
             self.silent.discard(vehicle)
