@@ -41,7 +41,7 @@ import math
 import signal
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -52,6 +52,7 @@ from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -90,6 +91,8 @@ class Attack:
     """RATE is a multiple of the topic's own rate (the true steps per wall second), not Hz."""
     next_wall: float = 0.0
     sent: int = 0
+    pool: dict[str, list[list[bytes]]] = field(default_factory=dict)
+    pool_k: int = -1
 
     @property
     def key(self) -> str:
@@ -371,6 +374,22 @@ class Hostile:
         return arr
 
 
+_POOL = 4
+"""Variants per kind and step a flood re-sends (serialized once): what lets one process flood at 1 kHz a topic."""
+
+
+def _pooled(h: Hostile, x: Attack, kind: str) -> list[Any]:
+    """A flood's message(s) of ``kind``: built and serialized for the first _POOL shots of each step, then the
+    same bytes again (the victims must read and refuse each copy alike)."""
+    if x.pool_k != h.k:
+        x.pool, x.pool_k = {}, h.k
+    pool = x.pool.setdefault(kind, [])
+    if len(pool) < _POOL:
+        pool.append([serialize_message(m) for m in h.build(x, kind)])
+        return pool[-1]
+    return pool[x.sent % _POOL]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="faults.hostile", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", required=True)
@@ -401,10 +420,17 @@ def main(argv: list[str] | None = None) -> int:
     rates: list[float] = []
     errors = 0
     t0 = time.monotonic()
+    last_spin = 0.0
     try:
         while not stop["sig"] and time.monotonic() - t0 < a.max_wall_s:
-            rclpy.spin_once(node, timeout_sec=0.0 if h.k >= 0 else 0.05)
             now = time.monotonic()
+            if h.k < 0 or now - last_spin > 0.005:  # the true /clock and truth, at least every 5 ms
+                for _ in range(20):
+                    before = (h.k, h.last_clock_wall)
+                    rclpy.spin_once(node, timeout_sec=0.0 if h.k >= 0 else 0.05)
+                    if (h.k, h.last_clock_wall) == before:
+                        break
+                last_spin = now = time.monotonic()
             if h.k >= 0 and now - h.last_clock_wall > a.idle_s:
                 break  # the run is over
             t = h.k * h.dt
@@ -415,10 +441,12 @@ def main(argv: list[str] | None = None) -> int:
                 if h.k < 0 or not x.from_s <= t <= x.to_s:
                     continue
                 rate = x.rate * h.own_rate() if x.relative else x.rate
-                if x.next_wall <= now:
+                burst = 0
+                while x.next_wall <= now and burst < 50:  # catch up on what is due, in bursts
+                    burst += 1
                     kind = _FLOOD_MIX[x.sent % len(_FLOOD_MIX)] if x.kind == "flood" else x.kind
                     try:
-                        msgs = h.build(x, kind)
+                        msgs = _pooled(h, x, kind) if x.kind == "flood" else h.build(x, kind)
                         pub = h.writer(x, kind, len(msgs))
                         for msg in msgs if pub is not None else []:
                             pub.publish(msg)
@@ -428,12 +456,14 @@ def main(argv: list[str] | None = None) -> int:
                         errors += 1
                     x.sent += 1
                     x.next_wall = max(x.next_wall + 1.0 / rate, now - 0.1)
-                    matched[x.key] = max(matched.get(x.key, 0), h.pubs[x.key].get_subscription_count())
                     if x.kind == "flood":
                         rates.append(rate)
+                if burst:
+                    matched[x.key] = max(matched.get(x.key, 0), h.pubs[x.key].get_subscription_count())
                 soonest = min(soonest, x.next_wall)
             if math.isfinite(soonest) and soonest > time.monotonic():
-                rclpy.spin_once(node, timeout_sec=min(0.01, soonest - time.monotonic()))
+                rclpy.spin_once(node, timeout_sec=min(0.005, soonest - time.monotonic()))
+                last_spin = time.monotonic()
     finally:
         node.destroy_node()
         rclpy.try_shutdown()

@@ -1,0 +1,80 @@
+"""A 1 kHz flood on every follower input for 10 s (issue 10, item 4, its last sentences).
+
+Four ``faults.hostile`` processes send, for 8 s of simulated time, 1000 messages per second asked on each input
+of each follower: /clock, both followers' nav and polar, the leader's and both followers'
+intents (the mix of malformed, contextual, plausible garbage and future stamps; the /clock claims of later
+steps capped, see faults/hostile.py; the four reach 800-1100 messages a second per topic here). The issue
+measured at ea36c66: realtime followers flew straight for 9 s; in lockstep both were marked silent and never
+came back. Measured on this branch before its fixes, the same: a flood writer out-counts the simulator's
+/clock within a second, its next-step stamp was believed, and the leader and the followers refused the true
+/clock for the rest of the run (lockstep: both followers straight from step 59 to the end, terminal slot errors
+97 m and 271 m against 4.8 m and 3.1 m). Required: the system keeps flying its real inputs, the excess is
+dropped and counted (sent minus received_by_input: what DDS dropped; the rest refused, per reason).
+Lockstep, asserted: every command fresh, each follower's terminal slot error within 1 m of the fault-free run.
+Realtime, where the followers (~300 messages a second each on this loaded 2-core machine) cannot read 4000
+a second, asserted: no unsafe command, no separation below R_c, and every vehicle commanding again after the
+flood (before: never). Figures: RELIABILITY.md section 11.
+
+    scripts/test.sh test/integration/test_faults_flood_inputs.py -s
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from nmpc_formation.faults.soak import fly
+from nmpc_formation.faults.system import ROOT
+from nmpc_formation.ros.orchestrator import reserve_domain
+
+pytestmark = pytest.mark.ros
+
+PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
+FOLLOWERS = ("F1", "F2")
+def _flood(start: float, end: float) -> list[str]:
+    return [f"{t}:{f}:flood:1000:{start}:{end}" for f in FOLLOWERS for t in ("nav", "polar")] + [
+        f"intent:{v}:flood:1000:{start}:{end}" for v in ("leader", *FOLLOWERS)] + [f"clock:*:flood:1000:{start}:{end}"]
+
+
+FLOOD = _flood(5.0, 15.0)
+"""The measurement of RELIABILITY.md section 11: a 20 s flight, the flood from 5 s to 15 s."""
+
+
+def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str]) -> dict:
+    domain, lock = reserve_domain()
+    try:
+        f = fly(0, PAPER, duration, timing, "1kHz", tmp_path, domain, seed=5, attacks=attacks, hostiles=4)
+    finally:
+        lock.close()
+    print(timing, {k: f.get(k) for k in ("sent_by_topic", "sent_total", "refused_total", "commands_unsafe",
+                                        "max_abs_command", "min_separation_m", "fresh_by_vehicle", "held",
+                                        "straight", "terminal_slot_error_m", "terminal_slot_error_fault_free_m",
+                                        "wall_s", "followers")})
+    assert f["launcher_exit"] == 0 and not f["hang"] and f["crashes"] == 0, f["tracebacks"]
+    assert f["leftover_processes"] == [] and f["attacker_errors"] == 0
+    assert f["commands_unsafe"] == 0 and f["min_separation_m"] >= f["r_c_m"]
+    assert len(f["sent_by_topic"]) == 8 and min(f["sent_by_topic"].values()) >= 1000  # a flood on every input
+    for fo in FOLLOWERS:  # what was refused is counted, per input; the rest DDS dropped (sent - received)
+        got = f["followers"][fo]["received_by_input"]
+        assert got["nav"] < f["sent_by_topic"][f"/{fo}/sensors/nav"]
+        assert f["refusals"][fo]["rejected_by_input"]["nav"] >= 0.5 * got["nav"]
+    return f
+
+
+def test_lockstep_flies_its_real_inputs_through_a_1khz_flood_on_every_follower_input(tmp_path: Path) -> None:
+    f = _fly(tmp_path, "lockstep", 15.0, _flood(4.0, 11.0))
+    assert f["held"] + f["straight"] <= 3  # before: 272 straight, both followers from step 59 to the end
+    for fo in FOLLOWERS:
+        assert f["followers"][fo]["steps_solved"] >= 148
+        assert abs(f["terminal_slot_error_m"][fo] - f["terminal_slot_error_fault_free_m"][fo]) <= 1.0
+
+
+def test_realtime_commands_again_after_a_1khz_flood_on_every_follower_input(tmp_path: Path) -> None:
+    import numpy as np
+
+    f = _fly(tmp_path, "realtime", 20.0, _flood(4.0, 12.0))
+    src = np.load(tmp_path / "run" / "simulator.npz")["command_source"]
+    fresh_last_2s = (src[-20:] == 0).sum(axis=0)
+    print("fresh commands in the last 2 s per vehicle", fresh_last_2s)
+    assert (fresh_last_2s >= 10).all()  # before: the followers never commanded again (0 of 20)
