@@ -11,7 +11,7 @@ from __future__ import annotations
 import pytest
 
 from nmpc_formation.core.errors import MeasurementError
-from nmpc_formation.core.step_clock import MAX_PER_STEP, RECOVER_STEPS, StepClock
+from nmpc_formation.core.step_clock import MAX_PER_STEP, StepClock
 
 
 def _flood(c: StepClock, seqs: range, k_of) -> int:  # type: ignore[no-untyped-def]
@@ -47,10 +47,9 @@ def test_the_source_with_a_few_extra_messages_is_believed_for_the_next_step_only
     assert c.k == 5
 
 
-def test_the_true_writer_comes_back_after_a_takeover() -> None:
+def test_the_true_writer_comes_back_at_its_next_step_after_a_takeover() -> None:
     """A writer that took over through the window that stays (the next step, its number within MAX_PER_STEP of
-    the source's) and then fell silent or ran away: the true writer's messages, one per step, become the source
-    again once they were seen on RECOVER_STEPS steps past the step believed."""
+    the source's): the former source's next message for a later step is believed at once."""
     c = StepClock("/clock")
     for k in range(0, 20):  # step 19, seq 20
         c.offer(k, k + 1)
@@ -58,13 +57,12 @@ def test_the_true_writer_comes_back_after_a_takeover() -> None:
     assert c.k == 20
     with pytest.raises(MeasurementError, match="repeats step 20"):
         c.offer(20, 21)  # the true writer's step 20
-    for k in range(21, 20 + RECOVER_STEPS):  # steps 21..24: refused, lower numbers than the forger's
-        with pytest.raises(MeasurementError, match="another writer"):
-            c.offer(k, k + 1)
-    c.offer(20 + RECOVER_STEPS, 21 + RECOVER_STEPS)  # the 5th step of the same writer past step 20: believed
-    assert (c.k, c.seq, c.stats.recovered) == (20 + RECOVER_STEPS, 21 + RECOVER_STEPS, 1)
-    c.offer(21 + RECOVER_STEPS, 22 + RECOVER_STEPS)  # and it is the source again
-    assert (c.k, c.stats.recovered) == (21 + RECOVER_STEPS, 1)
+    c.offer(21, 22)  # its step 21: the former source's offset, a later step
+    assert (c.k, c.seq, c.stats.recovered) == (21, 22, 1)
+    with pytest.raises(MeasurementError, match="another writer"):
+        c.offer(22, 60)  # the flood writer's next: its numbers ran away, refused
+    c.offer(22, 23)
+    assert (c.k, c.stats.recovered) == (22, 1)
 
 
 def test_a_steady_forger_cannot_take_over_while_the_source_is_believed() -> None:

@@ -20,12 +20,11 @@ or, for the next step only, by at most ``MAX_PER_STEP`` (the source's own writer
 the fault harness). A flood writer that has out-counted the source (1000 messages a second do within a
 second) used to be believed at once for the next step, became the source, and the true /clock was refused
 for good (the leader and the followers stopped commanding for the rest of the run); its sequence numbers now
-run away from any step it claims. And should a writer still have taken over, the true one comes back: a
-line of refused messages whose sequence number minus step stays constant (one writer, one message per step)
-and equals that of a FORMER source (the writer believed before the takeover) becomes the source again once
-it was seen on ``RECOVER_STEPS`` steps past the step believed while nothing at all was believed (counted in
-``ClockStats.recovered``). Only a former source: a forger's burst of one message per step (500 future truths
-in a millisecond) is such a line too, but with its own offset. What this cannot stop: a writer that first writes more messages
+run away from any step it claims. And should a writer still have taken over (the window for the next
+step), the true one comes back at its next step: a message whose sequence number minus step equals that of a
+FORMER source (one writer, one message per step, keeps that offset) and whose step is later than the one
+believed is believed at once (counted in ``ClockStats.recovered``). Only a former source: a forger's burst of
+one message per step (500 future truths in a millisecond) keeps an offset too, but its own. What this cannot stop: a writer that first writes more messages
 than the source has and then claims the step exactly its lead ahead (and goes on one message per step),
 or the next step within MAX_PER_STEP of the source's number; it then becomes the source and the true one
 is refused while the forger keeps writing. Only authentication (DDS Security) stops that (docs/security.md).
@@ -40,16 +39,13 @@ from dataclasses import dataclass
 
 from .errors import MeasurementError
 
-__all__ = ["StepClock", "ClockStats", "MAX_PER_STEP", "RECOVER_STEPS"]
+__all__ = ["StepClock", "ClockStats", "MAX_PER_STEP"]
 
 MAX_PER_STEP = 8
 """For the next step, the source's sequence number may have advanced by up to this many (its writer also wrote
 a few other messages: the fault harness writes 2-3 per step); any further advance must equal the step's."""
-RECOVER_STEPS = 5
-"""Refused messages of one steady writer over this many steps past the step believed, with nothing believed
-meanwhile, make that writer the source again (the true writer, after a flood writer took over)."""
-_LINES = 32
-"""Steady-writer candidates (sequence number minus step) kept among the refused messages."""
+_FORMER = 4
+"""Offsets (sequence number minus step) of former sources kept."""
 
 
 @dataclass
@@ -65,7 +61,7 @@ class ClockStats:
     refused_jump: int = 0
     """Without sequence numbers: a jump not (yet) continued by the next message."""
     recovered: int = 0
-    """Times a steady writer among the refused messages became the source again (see RECOVER_STEPS)."""
+    """Times a former source's message was believed again after another writer had taken over."""
 
     @property
     def refused(self) -> int:
@@ -92,7 +88,6 @@ class StepClock:
         """Publication sequence number of the last message believed (None: not known)."""
         self.stats = ClockStats()
         self._candidate: int | None = None  # without sequence numbers: the step of an unconfirmed jump
-        self._lines: dict[int, list[int]] = {}  # seq - k of refused messages -> [last k, steps seen, accepted then]
         self._former: list[int] = []  # seq - k of the sources believed before the current one (newest last)
 
     def offer(self, k: int, seq: int | None = None) -> None:
@@ -140,31 +135,22 @@ class StepClock:
         self._accept(k, seq)
 
     def _refuse_source(self, k: int, seq: int) -> None:
-        """Count a message refused as not the source's; make its writer the source when it is a steady one
-        (the same seq - k over RECOVER_STEPS steps past the step believed) and nothing was believed meanwhile
-        (then nothing is raised: the message is believed)."""
-        self.stats.refused_source += 1
-        d = seq - k
-        line = self._lines.get(d)
-        if line is None or k <= line[0]:
-            if line is None and len(self._lines) >= _LINES:
-                del self._lines[next(iter(self._lines))]  # the oldest candidate
-            self._lines[d] = [k, 1, self.stats.accepted]
-            return
-        line[0], line[1] = k, line[1] + 1
-        if line[1] >= RECOVER_STEPS and line[2] == self.stats.accepted and k > self.k and d in self._former:
-            self.stats.refused_source -= 1
+        """Count a message refused as not the source's, unless it is a former source's for a later step: then it
+        is believed (the source again) and nothing is raised."""
+        if seq - k in self._former and k > self.k:
             self.stats.recovered += 1
+            self._former.remove(seq - k)
+            self.seq = None  # the writer that took over is not remembered as a former source
             self._accept(k, seq)
             raise _Recovered
+        self.stats.refused_source += 1
 
     def _accept(self, k: int, seq: int | None) -> None:
         if seq is not None and self.seq is not None and seq - k != self.seq - self.k:  # a new offset: keep the old
             old = self.seq - self.k
-            self._former = [x for x in self._former if x != old][-3:] + [old]
+            self._former = [x for x in self._former if x != old][-(_FORMER - 1):] + [old]
         self.k = k
         self.seq = seq
         self._candidate = None
-        self._lines.clear()
         self.stats.accepted += 1
 
