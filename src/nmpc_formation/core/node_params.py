@@ -70,6 +70,7 @@ LEADER = (
     _TIMING,
     Param("intent_enabled", "boolean", True, "publish the intent"),
     _COMM_FAILURE,
+    Param("report_path", "path", "", "final counts JSON path"),
 )
 FOLLOWER = (
     _SCENARIO,
@@ -92,6 +93,7 @@ SENSOR_EMULATOR = (
     _SCENARIO,
     Param("seed", "integer", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1"),
     _TIMING,
+    Param("report_path", "path", "", "final counts JSON path"),
 )
 RECORDER = (
     Param("path", "string", "", "the new bag's folder", required=True),

@@ -172,6 +172,8 @@ class LeaderParams:
     """Publish the intent at all (False: --no-intent). Switchable at runtime by the SetBool service."""
     comm_failure_at: float | None
     """From this simulated time [s] on, no intent is sent (None: never)."""
+    report_path: str = ""
+    """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
 
 
 def read_leader(node: Node) -> LeaderParams:
@@ -179,7 +181,7 @@ def read_leader(node: Node) -> LeaderParams:
     path, sc = r.scenario()
     out = LeaderParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"), intent_enabled=r.boolean("intent_enabled"),
-        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")))
+        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"))
     r.finish()
     return out
 
@@ -246,6 +248,8 @@ class SensorEmulatorParams:
     timing: str
     seed: int
     """Noise seed; the scenario's when -1."""
+    report_path: str = ""
+    """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
 
 
 def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
@@ -253,6 +257,6 @@ def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
     path, sc = r.scenario()
     seed = r.integer("seed")
     out = SensorEmulatorParams(scenario_path=path, scenario=sc, timing=r.string("timing"),
-                               seed=sc.seed if seed < 0 else seed)
+                               seed=sc.seed if seed < 0 else seed, report_path=r.report_path("report_path"))
     r.finish()
     return out
