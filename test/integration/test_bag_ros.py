@@ -9,7 +9,6 @@ import socket
 import subprocess
 import sys
 import textwrap
-import time
 from pathlib import Path
 
 import pytest
@@ -227,19 +226,19 @@ def test_replay_with_remap_offset_and_rate(tmp_path, ros_env):
     offset = (t[100] - start) * 1e-9 - 1e-4  # the 101st odometry message on
     sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/moved/odom", "20", "100"], env=ros_env, stdout=subprocess.PIPE,
                            text=True)
-    t0 = time.monotonic()
     res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--remap", "/t/truth/odom:=/moved/odom",
                           "--start-offset", f"{offset:.6f}", "--rate", "4", "--topics", "/t/truth/odom", "/scenario",
                           "--wait-subscribers", "10"], env=ros_env, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     assert "published" in res.stderr
-    wall = time.monotonic() - t0
     out, _ = sub.communicate(timeout=30)
     got = json.loads(out.strip().splitlines()[-1])
     assert got["odom"] == [float(i) for i in range(100, 200)]
     assert got["scenario"] == ["name: test"]  # latched, recorded before the offset, still delivered
     assert got["clock"] == 0  # no --clock: no clock
-    assert wall < 10  # no waiting out the subscriber timeout: every played topic had its subscriber
+    # no waiting out the subscriber timeout: every played topic had its subscriber (the player says so when it
+    # gives up waiting; asserted on that line, not on wall time, which a loaded or fresh machine stretches)
+    assert "no subscriber after" not in res.stderr, res.stderr
     # --clock on a bag without /clock: a clock from the bag times; --duration cuts the bag short
     span = (t[-1] - t[0]) * 1e-9
     sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/t/truth/odom", "20", "50"], env=ros_env, stdout=subprocess.PIPE,

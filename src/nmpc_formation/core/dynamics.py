@@ -15,7 +15,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 __all__ = ["vehicle_rate", "rk4_step", "state_from_velocity", "relative_polar", "other_motion_from_polar",
-           "slot_position", "V_FLOOR"]
+           "slot_position", "warm_up_geometry", "V_FLOOR"]
 
 V_FLOOR = 1.0
 """Speed below which the truth stops turning [m/s]: a point mass with V -> 0 has gamma_dot -> inf."""
@@ -142,3 +142,11 @@ def slot_position(leader: NDArray[np.float64], rho_d: float, theta_d: float) -> 
     """Inertial position (2,) [m] of the slot (rho_d, theta_d) in the leader frame, theta = gamma_L - lambda."""
     lam = leader[3] - theta_d
     return np.array([leader[0] - rho_d * math.cos(lam), leader[1] - rho_d * math.sin(lam)])
+
+
+def warm_up_geometry() -> None:
+    """Load the compiled kernels of this module (the truth's RK4, the relative polar state, Eq. 7) from the
+    on-disk cache: a node that calls this at start is ready for its first step, not a few steps late."""
+    team = np.array([[0.0, 0.0, 30.0, 0.0], [-50.0, 60.0, 30.0, 0.1], [-50.0, -60.0, 30.0, -0.1]])
+    rk4_step(team, np.zeros((3, 2)), 0.1)
+    other_motion_from_polar(30.0, 0.1, relative_polar(team[1], team[[0, 2]]))

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .dynamics import warm_up_geometry
 from .follower import FollowerConfig, FollowerController, Measurement
 from .solver import NmpcSolver, Problem, SolverSettings
 
@@ -11,6 +12,7 @@ from .solver import NmpcSolver, Problem, SolverSettings
 def warm_up() -> None:
     """Solve one tiny NMPCF instance with each method, and run the tracking filter with and without
     measured rates, which compiles and caches every numba kernel (a node then starts without compiling)."""
+    warm_up_geometry()
     for method in ("lbfgs", "bb", "gradient"):
         solver = NmpcSolver(SolverSettings(horizon=5, method=method, max_iter=3))
         others = np.array([[200.0, 0.5, -1.0, 0.01, 30.0, 0.0], [150.0, 1.0, 0.0, 0.0, 30.0, 0.0]])

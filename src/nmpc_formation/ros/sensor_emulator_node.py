@@ -17,6 +17,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
+from ..core.dynamics import warm_up_geometry
 from ..core.errors import FormationError, MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import SensorEmulator
@@ -53,6 +54,7 @@ class SensorEmulatorNode(Node):
         self.followers = tuple(f.name for f in sc.followers)
         self.lockstep = p.timing == "lockstep"
         self.emulator = SensorEmulator(sc.sensors, p.seed)
+        warm_up_geometry()  # the compiled geometry loaded now, not in the first step
         self.buffer: dict[int, dict[str, tuple[np.ndarray, tuple[float, float, float, float]]]] = {}
         self.next_k = 0
         self.measured = 0

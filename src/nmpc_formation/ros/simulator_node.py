@@ -27,6 +27,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from ..core.command_check import CommandInbox
+from ..core.dynamics import warm_up_geometry
 from ..core.errors import FormationError, MeasurementError
 from ..core.hold import FRESH, HELD
 from ..core.world import TeamTruth
@@ -51,6 +52,7 @@ class SimulatorNode(Node):
         self.dt = sc.controller.dt
         self.names = sc.names
         self.truth = TeamTruth.from_scenario(sc)
+        warm_up_geometry()  # the compiled RK4 loaded now, not in the first step
         self.steps = sc.steps
         self.lockstep = p.timing == "lockstep"
         self.done: Future = Future()
