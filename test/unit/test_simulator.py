@@ -98,7 +98,7 @@ def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intent
 def test_the_closing_margin_keeps_a_noisy_swap_well_clear(root) -> None:
     """four_followers on noisy sensors (range 1 m, LOS 0.5 deg, 10 % dropout, rates estimated), no radio,
     noise seed 18: F2 and F4 each predicted the other braking, reacted at 35 m and passed 31.3 m apart
-    (R_c 30 m). With the radius grown by 0.3 s of closing speed (the default) they pass 41.9 m apart;
+    (R_c 30 m). With the radius grown by 0.3 s of closing speed (an option, off by default) they pass 41.9 m apart;
     without it the same flight still comes within 33 m (a margin wide against the last-bit spread)."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     sensors = SensorModel(range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, rates="estimated")

@@ -39,10 +39,11 @@ class SolverSettings:
     collision_buffer: float = 5.0
     """Extra radius the penalty acts at beyond R_c [m] (ours): the penalty is soft, so a vehicle pressed by
     it settles a little inside the radius it penalises; the buffer keeps that inside the buffer, not R_c."""
-    closing_margin: float = 0.3
-    """Reaction time [s] (ours): the radius around another vehicle grows by this times its closing speed
-    max(0, -rho_dot) [m/s]. Each follower predicts the others' estimated accelerations, not how they will
-    react; in a head-on swap two followers that both saw the other braking reacted only at 35 m, 2 g late."""
+    closing_margin: float = 0.0
+    """Reaction time [s] (ours, off by default): the radius around another vehicle grows by this times its
+    closing speed max(0, -rho_dot) [m/s]. 0.3 s kept a noisy head-on pair 10 m further apart, but over 76
+    seeds of the four-follower scenario it let 3 runs below R_c where the squeeze of three followers left no
+    room (ROBUSTNESS.md), so it is not the default."""
     mu: float = 1.0e4
     """Collision penalty weight mu_j (Eq. 19), the same for every vehicle [1/m^2 cost units]."""
     tol: float = 1.0e-7
