@@ -32,9 +32,10 @@ print(json.dumps({"wall": time.perf_counter() - w0, "cpu": time.process_time() -
 
 
 def fly(src: Path, scenario: str, mode: str) -> dict[str, float]:
-    """One flight in a fresh process with ``src`` first on the path: {"wall": s, "cpu": s}."""
+    """One flight in a fresh process with ``src`` first on the path and its own scenario file (each side flies
+    its own defaults, e.g. the reference's solver): {"wall": s, "cpu": s}."""
     env = {"PYTHONPATH": str(src / "src"), "PATH": "/usr/bin:/bin"}
-    out = subprocess.run([sys.executable, "-c", CHILD, str(ROOT / "config" / "scenarios" / f"{scenario}.yaml"), mode],
+    out = subprocess.run([sys.executable, "-c", CHILD, str(src / "config" / "scenarios" / f"{scenario}.yaml"), mode],
                          capture_output=True, text=True, env=env, check=True)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
