@@ -6,6 +6,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import os
+import re
 import signal
 import subprocess
 import threading
@@ -236,7 +237,10 @@ def test_keep_going_flies_on_without_a_killed_follower(domain: int, tmp_path: Pa
     out_json = tmp_path / "metrics.json"
     res = _run(["--duration", "12", "--kill", "F2@5", "--keep-going", "--json", str(out_json)], domain, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
-    assert "node 'follower F2' died at t = 5.0 s (exit -9) (--kill); the run goes on" in res.stderr
+    # the launcher notices the death on its next poll of /clock: 5.0 or 5.1 s (seen both on a clean clone), as the
+    # outage's start below may be anywhere in 5.0-5.2 s
+    assert re.search(r"node 'follower F2' died at t = 5\.[0-2] s \(exit -9\) \(--kill\); the run goes on",
+                     res.stderr), res.stderr
     assert "F2: no report" in res.stdout
     ros = json.loads(out_json.read_text())["ros"]
     assert [(e["node"], e["event"]) for e in ros["node_events"]] == [("follower F2", "killed"),
