@@ -37,8 +37,36 @@ def test_constant_leader_acceleration_is_recovered_exactly_after_one_step(estima
     np.testing.assert_allclose(out1.accel_used, a_true, atol=tol)  # the first horizon step uses it whole
 
 
+@pytest.mark.parametrize("robust", [True, False])
+def test_without_intents_another_follower_is_also_predicted_straight_on(robust: bool) -> None:
+    """NMPCF-M: the other follower, seen turning (a_N = 2.5 m/s^2), is predicted in the collision terms twice - by
+    its estimate and straight on at its estimated velocity (a follower seen turning away may stop turning); the
+    leader once. ``robust_estimates=False`` keeps the single row."""
+    settings = SolverSettings(horizon=20)
+    ctl = FollowerController(FollowerConfig("F1", ("leader", "F2"), mode="nmpcf-m", solver=settings,
+                                            sigma_range=0.0, sigma_los=0.0, robust_estimates=robust))
+    a_true = np.array([[0.0, 0.0], [0.0, 2.5]])
+    own = np.array([30.0, 0.1])
+    polar = np.array([[210.0, 1.2, -3.0, 0.02], [380.0, 1.5, -1.0, 0.01]])
+    oth = np.concatenate([polar, other_motion_from_polar(own[0], own[1], polar)], axis=1)
+    out0 = ctl.step(Measurement(0.0, own, oth[:, :4], np.ones(2, bool)), 70.0, math.radians(-45))
+    params = NmpcSolver(settings).params_for(Problem(own, oth, np.zeros((1, 2, 2)), 70.0, 0.0))
+    own_tr, oth_tr = np.empty((2, 2)), np.empty((2, 2, 6))
+    K.rollout(own, oth, a_true[None], out0.command[None], params, own_tr, oth_tr)
+    out1 = ctl.step(Measurement(0.1, own_tr[1], oth_tr[1, :, :4], np.ones(2, bool)), 70.0, math.radians(-45))
+    rows = out1.result.other_states  # (N + 1, rows, 6) [.., V_m, gamma_m]
+    assert rows.shape[1] == (3 if robust else 2)
+    turn = rows[-1, 1, 5] - rows[0, 1, 5]  # F2 by its estimate: turns
+    assert turn == pytest.approx(2.5 / oth_tr[1, 1, 4] * 2.0, rel=0.2)  # a_N / V over 2 s, fading a little
+    if robust:
+        np.testing.assert_allclose(rows[:, 2, 4:], np.broadcast_to(rows[0, 2, 4:], rows[:, 2, 4:].shape), atol=1e-9)
+        np.testing.assert_array_equal(rows[0, 2], rows[0, 1])  # the same vehicle, the same initial state
+
+
 @pytest.mark.parametrize("estimator", ["paper", "ekf"])
 def test_estimate_is_held_through_a_dropout(estimator: str) -> None:
+    """A random-walk acceleration is predicted unchanged; the IMM re-mixes its two models' (equal) estimates, so
+    'unchanged' is to rounding there (1e-12)."""
     settings = SolverSettings(horizon=10)
     ctl = FollowerController(FollowerConfig("F1", ("leader",), mode="nmpcf-m", solver=settings, estimator=estimator))
     own = np.array([30.0, 0.0])
@@ -46,7 +74,7 @@ def test_estimate_is_held_through_a_dropout(estimator: str) -> None:
     ctl.step(Measurement(0.0, own, oth[:, :4], np.array([True])), 70.0, 0.0)
     est_before = ctl.step(Measurement(0.1, own, oth[:, :4], np.array([True])), 70.0, 0.0).estimate
     out = ctl.step(Measurement(0.2, own, np.full((1, 4), np.nan), np.array([False])), 70.0, 0.0)
-    np.testing.assert_array_equal(out.estimate, est_before)
+    np.testing.assert_allclose(out.estimate, est_before, rtol=1e-12, atol=0.0)
     assert np.all(np.isfinite(out.command))
 
 

@@ -46,7 +46,7 @@ def test_with_ideal_sensors_the_filter_gives_the_papers_estimate(paper: Scenario
         cmd = [leader.command(t)]
         for c, ref, meas in zip(ctls, refs, sensors.measure_all(t, canonical_states(truth.states))):
             out = c.step(meas, *paper.mission_at(t).slots[c.config.name])
-            init = np.concatenate([meas.polar, out.result.other_states[0, :, 4:]], axis=1)
+            init = np.concatenate([meas.polar, out.result.other_states[0, :len(c.config.others), 4:]], axis=1)
             paper_estimate = ref.update(init[:, :4], meas.valid)
             if k >= 1:
                 worst = max(worst, float(np.abs(out.estimate - paper_estimate).max()))
@@ -101,3 +101,74 @@ def test_a_dropout_is_bridged_by_prediction_and_widens_the_position_sigma() -> N
         tr.update(np.full((1, 4), np.nan), np.array([False]))
     assert tr.position_sigma()[0] > 1.5 * sigma0
     assert tr.x[0, 0] == pytest.approx(rho0 - 1.0, abs=0.5)  # closing at 2 m/s, dead reckoned
+
+
+def _evasion(tracker: PolarTracker, seed: int = 0) -> tuple[float, float, int]:
+    """A vehicle 150 m ahead of a straight-flying follower (both 30 m/s) starts a 2 g turn at t = 5 s and holds
+    it 1.5 s; range 2 m, LOS 1 deg noise. Returns the largest position error [m] and range-rate error [m/s]
+    from the turn's start to 2 s after its end, and the refusals."""
+    rng = np.random.default_rng(seed)
+    dt, v = 0.1, 30.0
+    own = np.array([0.0, 0.0])
+    other, heading = np.array([150.0, 0.0]), 0.0
+    worst = worst_rate = 0.0
+    prev_rho = math.hypot(*(other - own))
+    for k in range(86):
+        t = k * dt
+        if k:
+            tracker.predict(v, 0.0, np.zeros(2))
+        rel = other - own
+        z = np.array([[math.hypot(*rel) + rng.normal(0.0, 2.0),
+                       math.atan2(rel[1], rel[0]) + rng.normal(0.0, math.radians(1.0)), np.nan, np.nan]])
+        tracker.update(z, np.array([True]))
+        if t >= 5.0:
+            est = tracker.x[0, 0] * np.array([math.cos(tracker.x[0, 1]), math.sin(tracker.x[0, 1])])
+            worst = max(worst, float(np.linalg.norm(est - rel)))
+        turn = 2 * 9.81 / v if 5.0 <= t < 6.5 else 0.0  # [rad/s]
+        own = own + dt * np.array([v, 0.0])
+        other = other + dt * v * np.array([math.cos(heading + 0.5 * turn * dt), math.sin(heading + 0.5 * turn * dt)])
+        heading += turn * dt
+        rho = math.hypot(*(other - own))
+        if t >= 5.0:  # the true range rate over the coming step against the track's
+            worst_rate = max(worst_rate, abs((rho - prev_rho) / dt - float(tracker.x[0, 2])))
+        prev_rho = rho
+    return worst, worst_rate, int(tracker.refused[0])
+
+
+def test_the_imm_keeps_closer_to_a_2g_evasion_than_the_quiet_filter() -> None:
+    """A 2 g turn of a vehicle 150 m away, 2x noise, five noise seeds: the single quiet filter (jerk density 1)
+    falls 5.8-6.4 m behind, the two-model IMM 4.2-4.7 m (it shifts weight to its manoeuvring model)."""
+    sr, sl = 2.0, math.radians(1.0)
+    for seed in range(5):
+        single = PolarTracker(1, TrackerSettings(dt=0.1, sigma_range=sr, sigma_los=sl, maneuver_jerk_psd=0.0))
+        imm = PolarTracker(1, TrackerSettings(dt=0.1, sigma_range=sr, sigma_los=sl))
+        assert (single.models, imm.models) == (1, 2)
+        err_single, _, _ = _evasion(single, seed)
+        err_imm, _, refused = _evasion(imm, seed)
+        print(f"seed {seed}: single {err_single:.1f} m, IMM {err_imm:.1f} m")
+        assert refused == 0
+        assert err_imm < 0.85 * err_single, (seed, err_imm, err_single)
+
+
+def test_the_imm_stays_quiet_in_straight_flight() -> None:
+    """No manoeuvre (2x noise): the quiet model keeps most of the probability; the price of the IMM is an
+    acceleration estimate about 1.5x as noisy as the single filter's (0.86 against 0.58 m/s^2 rms), which the
+    estimate's fading over the horizon and the closed loop absorb (ROBUSTNESS.md: terminal errors)."""
+    sr, sl = 2.0, math.radians(1.0)
+    rng = np.random.default_rng(3)
+    trs = [PolarTracker(1, TrackerSettings(dt=0.1, sigma_range=sr, sigma_los=sl, maneuver_jerk_psd=q))
+           for q in (0.0, 30.0)]
+    acc = [[], []]
+    for k in range(300):
+        z = np.array([[150.0 + rng.normal(0.0, sr), 0.1 + rng.normal(0.0, sl), np.nan, np.nan]])
+        for i, tr in enumerate(trs):
+            if k:
+                tr.predict(30.0, 0.0, np.zeros(2))
+            tr.update(z, np.array([True]))
+            if k >= 100:
+                acc[i].append(tr.accel()[0].copy())
+    print(f"quiet model probability {trs[1].mu[0, 0]:.2f}")
+    assert trs[1].mu[0, 0] > 0.8
+    rms = [float(np.sqrt(np.mean(np.square(a)))) for a in acc]
+    print(f"acceleration rms single {rms[0]:.3f}, IMM {rms[1]:.3f} m/s^2")
+    assert rms[1] < 1.7 * rms[0]

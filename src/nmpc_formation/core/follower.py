@@ -86,6 +86,8 @@ class FollowerConfig:
     """Gain of the 'paper' estimate (1: Eq. 30; < 1 low-pass for noisy sensors)."""
     jerk_psd: float = 1.0
     """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5]."""
+    maneuver_jerk_psd: float = 30.0
+    """'ekf': jerk density of the IMM's manoeuvring model [m^2/s^5] (0: a single filter, core.tracker)."""
     maneuver_tau: float = 10.0
     """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32)."""
     margin_sigmas: float = 3.0
@@ -95,6 +97,9 @@ class FollowerConfig:
     robust_intents: bool = True
     """In the collision terms, predict every other follower flown by its intent AND by its estimated
     acceleration (two rows), so that simultaneous replanning cannot make both expect the other to give way."""
+    robust_estimates: bool = True
+    """Without intents, predict every other follower flown by its estimated acceleration AND straight on at
+    its estimated velocity (two rows): a follower seen turning away may stop turning."""
     lost_timeout: float = 1.0
     """A vehicle unmeasured for longer than this [s] is lost: dropped from the prediction; a lost leader
     puts the follower in its safe behaviour (no formation term: hold speed and heading, avoid the rest)."""
@@ -143,7 +148,7 @@ class FollowerController:
             measured = config.rates == "measured"
             self.tracker = PolarTracker(m, TrackerSettings(
                 dt=s.dt, sigma_range=config.sigma_range, sigma_los=config.sigma_los, rates_measured=measured,
-                jerk_psd=config.jerk_psd, v_min=s.v_min, rho_min=s.rho_min))
+                jerk_psd=config.jerk_psd, maneuver_jerk_psd=config.maneuver_jerk_psd, v_min=s.v_min, rho_min=s.rho_min))
         self.estimator = AccelEstimator(m, s.dt, config.accel_limit, config.estimator_gain)
         paper_rates = config.rates == "estimated" and config.estimator == "paper"  # the EKF estimates its own rates
         self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if paper_rates else None
@@ -220,13 +225,19 @@ class FollowerController:
                 accel[:, j] = 0.0
         own = np.asarray(meas.own, dtype=np.float64)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
+        steady = [j for j in range(1, m) if sources[j] == "estimate" and cfg.robust_estimates and not lost_rows[j]]
         others, acc_all = init, accel
         margin = np.zeros(m) if sigma is None else cfg.margin_sigmas * sigma
         margin_all = margin
-        if shadow:  # the same follower once more, flying on as its estimate says: robust to its replanning
-            others = np.concatenate([init, init[shadow]])
-            acc_all = np.concatenate([accel, estimate[shadow][None] * self._decay[:, :, None]], axis=1)
-            margin_all = np.concatenate([margin, margin[shadow]])
+        if shadow or steady:  # the same follower once more: flying on as its estimate says (robust to its
+            # replanning) or, for an estimated one, straight on (robust to a manoeuvre that stops)
+            extra = shadow + steady
+            others = np.concatenate([init, init[extra]])
+            acc_extra = np.zeros((n, len(extra), 2))
+            if shadow:
+                acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
+            acc_all = np.concatenate([accel, acc_extra], axis=1)
+            margin_all = np.concatenate([margin, margin[extra]])
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
                                            track=not lost_rows[0], margin=margin_all))
         pred_next = result.other_states[1, :m]

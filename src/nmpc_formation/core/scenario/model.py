@@ -56,7 +56,9 @@ class EstimatorModel:
     gain: float = 1.0
     """'paper' only: share of Eq. 30's correction taken per step (1: as printed; < 1 low-pass)."""
     jerk_psd: float = 1.0
-    """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5]."""
+    """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5] (the quiet model)."""
+    maneuver_jerk_psd: float = 30.0
+    """'ekf': jerk density of the manoeuvring model of the two-model IMM [m^2/s^5]; 0: one filter."""
     maneuver_tau: float = 10.0
     """Decay time constant of an estimated acceleration over the horizon [s] (inf: held, Eq. 32)."""
     margin_sigmas: float = 3.0

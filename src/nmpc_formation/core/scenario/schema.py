@@ -211,6 +211,8 @@ ESTIMATOR = (
         default=_default(EstimatorModel, "gain")),
     Key("jerk_psd_m2ps5", "number", 0.0, 1e4, lo_open=True, unit="m^2/s^5", attr="jerk_psd",
         default=_default(EstimatorModel, "jerk_psd")),
+    Key("maneuver_jerk_psd_m2ps5", "number", 0.0, 1e4, unit="m^2/s^5, 0: a single filter", attr="maneuver_jerk_psd",
+        default=_default(EstimatorModel, "maneuver_jerk_psd")),
     Key("maneuver_tau_s", "number", 0.0, lo_open=True, text="a number > 0 (s), .inf to hold the estimate (Eq. 32)",
         attr="maneuver_tau", default=_default(EstimatorModel, "maneuver_tau")),
     Key("margin_sigmas", "number", 0.0, 10.0, attr="margin_sigmas", default=_default(EstimatorModel, "margin_sigmas")),
