@@ -31,7 +31,9 @@
   <!-- pip: numba, rosbags, mcap. No rosdep key resolves them on Jazzy's Ubuntu 24.04 (noble):
        python3-numba has rules for Debian and Ubuntu bionic/focal only; there is no key for
        rosbags nor for the mcap Python library (the ros-jazzy-mcap-vendor package is the C++ one).
-       Install them with pip at the versions of requirements.txt, see docs/packaging.md. -->
+       Install them with pip at the versions of requirements.txt, see docs/packaging.md.
+       pip as well: dask, distributed, pyarrow - formation-campaign only (Monte Carlo on Dask, Parquet
+       rows); no node imports them, and the pinned versions are newer than any distribution's. -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -3,6 +3,7 @@
     core        <- nothing else of the package
     interfaces  <- core
     ros, bag    <- core, interfaces (not each other)
+    campaign    <- core
     faults, cli, launch <- anything below them
 """
 
@@ -22,7 +23,8 @@ ALLOWED = {
     "ros": {"core", "interfaces", "ros"},
     "bag": {"core", "interfaces", "bag"},
     "faults": {"core", "interfaces", "ros", "bag", "faults"},
-    "cli": {"core", "interfaces", "ros", "bag", "faults", "cli"},
+    "campaign": {"core", "campaign"},
+    "cli": {"core", "interfaces", "ros", "bag", "faults", "campaign", "cli"},
     "launch": {"core", "interfaces", "ros", "bag", "launch"},
 }
 

@@ -48,6 +48,9 @@ PIP_ONLY = {
     "numba": "numba",  # python3-numba: Debian and Ubuntu bionic/focal only
     "rosbags": "rosbags",
     "mcap": "mcap",
+    "dask": "dask",  # formation-campaign only
+    "distributed": "distributed",
+    "pyarrow": "pyarrow",
 }
 REQUIRED_EXEC = {"rclpy", "nav_msgs", "geometry_msgs", "sensor_msgs", "trajectory_msgs", "rosgraph_msgs",
                  "diagnostic_msgs", "std_msgs", "std_srvs", "python3-numpy", "python3-yaml"}

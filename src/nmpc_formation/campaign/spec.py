@@ -1,0 +1,267 @@
+"""A campaign file (YAML): a base scenario and the axes to vary, expanded into one run per flight.
+
+Every run is a plain JSON-able mapping (the scenario document with the axes applied, mode, seed and the
+axis values), keyed by a hash of all of it: a rerun of the same campaign finds its finished runs by key.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core.errors import FormationError
+from ..core.follower import MODES
+from ..core.scenario import read_yaml
+
+__all__ = ["CampaignError", "Campaign", "Run", "load_campaign", "parse_campaign", "run_key", "MAX_RUNS"]
+
+MAX_RUNS = 1_000_000
+"""More flights than any campaign needs (10^6 x 1 s is 12 core-days); a typo in a range stops here."""
+
+_TOP = {"name", "description", "scenario", "duration_s", "modes", "seeds", "noise", "comm_failure_at_s",
+        "collision_radius_m", "followers", "initial_perturbation", "sampling"}
+_NOISE = {"name", "range_noise_m", "los_noise_deg", "dropout_probability", "rates"}
+_PERTURB = {"position_sigma_m", "heading_sigma_deg"}
+
+
+class CampaignError(FormationError, ValueError):
+    """A campaign file is invalid; the message names the file, the key, the value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class Run:
+    """One flight of a campaign."""
+
+    key: str
+    """Hash of ``config`` (16 hex digits): the run's identity across reruns."""
+    config: dict[str, Any]
+    """scenario (the document flown), mode, seed and one value per axis (the cell)."""
+
+
+@dataclass(frozen=True)
+class Campaign:
+    name: str
+    source: str
+    runs: tuple[Run, ...]
+    axes: tuple[str, ...]
+    """The axis columns of a run (its cell without the seed), in the order the summary groups by."""
+
+
+def run_key(config: dict[str, Any]) -> str:
+    """16 hex digits of SHA-256 over the canonical JSON of a run's configuration."""
+    text = json.dumps(config, sort_keys=True, separators=(",", ":"), allow_nan=False)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+class _Where:
+    def __init__(self, source: str) -> None:
+        self.source = source
+
+    def fail(self, key: str, value: Any, allowed: str) -> CampaignError:
+        shown = repr(value)
+        shown = shown if len(shown) <= 60 else shown[:57] + "..."
+        return CampaignError(f"campaign {self.source}: '{key}' = {shown}: must be {allowed}")
+
+    def number(self, key: str, value: Any, lo: float, hi: float, unit: str = "") -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not lo <= float(value) <= hi:
+            raise self.fail(key, value, f"a number in [{lo:g}, {hi:g}]{' ' + unit if unit else ''}")
+        return float(value)
+
+    def items(self, key: str, value: Any, what: str) -> list[Any]:
+        if not isinstance(value, list) or not value or len(value) > 1000:
+            raise self.fail(key, value, f"a list of 1 to 1000 {what}")
+        return value
+
+    def mapping(self, key: str, value: Any, allowed: set[str]) -> dict[str, Any]:
+        if not isinstance(value, dict):
+            raise self.fail(key, value, f"a mapping with keys {', '.join(sorted(allowed))}")
+        extra = sorted(str(k) for k in value if k not in allowed)
+        if extra:
+            raise self.fail(f"{key}.{extra[0]}" if key else extra[0], value[extra[0]],
+                            f"one of the known keys ({', '.join(sorted(allowed))})")
+        return value
+
+
+def load_campaign(path: str | Path) -> Campaign:
+    """Read, validate and expand a campaign file; raises CampaignError (or ScenarioError) with one line."""
+    p = Path(path)
+    try:
+        data = read_yaml(p)
+    except FormationError as exc:
+        raise CampaignError(str(exc).replace("scenario ", "campaign ", 1)) from None
+    return parse_campaign(data, str(p), base_dir=p.parent)
+
+
+def parse_campaign(data: Any, source: str = "<memory>", base_dir: Path | None = None) -> Campaign:
+    """Validate a campaign mapping and expand it into runs (``scenario`` is relative to ``base_dir``)."""
+    w = _Where(source)
+    top = w.mapping("", data, _TOP)
+    name = top.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise w.fail("name", name, "a non-empty string")
+    scen = top.get("scenario")
+    paths = scen if isinstance(scen, list) else [scen]
+    documents = []
+    for i, one in enumerate(paths):
+        key = f"scenario[{i}]" if isinstance(scen, list) else "scenario"
+        if not isinstance(one, str) or not one or len(paths) > 100:
+            raise w.fail(key, one, "the path of a scenario file relative to the campaign file (or a list of 1-100)")
+        try:
+            doc = read_yaml((base_dir or Path.cwd()) / one)
+        except FormationError as exc:
+            raise CampaignError(f"campaign {source}: '{key}': {exc}") from None
+        if not isinstance(doc, dict) or not isinstance(doc.get("followers"), dict):
+            raise w.fail(key, one, "a scenario file (with a followers mapping)")
+        documents.append(doc)
+    duration = top.get("duration_s")
+    if duration is not None:
+        longest = min(float(d.get("duration_s", 0.0)) for d in documents)
+        duration = w.number("duration_s", duration, 0.1, longest, "s (at most the shortest scenario's)")
+    modes = [str(m) for m in w.items("modes", top.get("modes", ["nmpcf-m"]), "modes")]
+    for i, m in enumerate(modes):
+        mode, _, at = m.partition("@")
+        if mode not in MODES:
+            raise w.fail(f"modes[{i}]", m, f"one of {', '.join(MODES)}, optionally @T (radio lost at T s)")
+        if at:
+            try:
+                w.number(f"modes[{i}]", float(at), 0.0, 1e6, "s after the @")
+            except ValueError:
+                raise w.fail(f"modes[{i}]", m, "MODE@T with T a number of seconds (e.g. auto@20)") from None
+    seeds = _seeds(w, top.get("seeds", [0]))
+    noise = [_noise(w, i, n) for i, n in enumerate(w.items("noise", top.get("noise", [{"name": "ideal"}]),
+                                                             "noise levels"))]
+    names = [n["name"] for n in noise]
+    if len(set(names)) != len(names):
+        raise w.fail("noise", names, "levels with distinct names")
+    fails = [None if v is None else w.number(f"comm_failure_at_s[{i}]", v, 0.0, 1e6, "s")
+             for i, v in enumerate(w.items("comm_failure_at_s", top.get("comm_failure_at_s", [None]), "times"))]
+    radii = [None if v is None else w.number(f"collision_radius_m[{i}]", v, 0.0, 1e4, "m")
+             for i, v in enumerate(w.items("collision_radius_m", top.get("collision_radius_m", [None]), "radii"))]
+    n_fol = min(len(d["followers"]) for d in documents)
+    followers = [None if v is None else int(w.number(f"followers[{i}]", v, 1, n_fol, f"(the scenario has {n_fol})"))
+                 for i, v in enumerate(w.items("followers", top.get("followers", [None]), "counts"))]
+    perturb = [_perturb(w, i, v) for i, v in enumerate(w.items(
+        "initial_perturbation", top.get("initial_perturbation", [{}]), "perturbations"))]
+    axes_values: dict[str, list[Any]] = {
+        "scenario": documents, "noise": noise, "comm_failure_at_s": fails, "collision_radius_m": radii,
+        "followers": followers, "initial_perturbation": perturb, "mode": modes}
+    cells: list[tuple[Any, ...]] = list(itertools.product(*axes_values.values()))
+    combos = _sample(w, top.get("sampling", "grid"), cells, seeds)
+    runs = []
+    for cell, seed in combos:
+        values = dict(zip(axes_values, cell))
+        mode, _, at = values["mode"].partition("@")
+        if at:  # this mode's own radio loss replaces the comm_failure_at_s axis
+            values.update(mode=mode, comm_failure_at_s=float(at))
+        config = {"campaign": name, "duration_s": duration, "seed": seed, **values}
+        runs.append(Run(run_key(config), config))
+    return Campaign(name=name, source=source, runs=tuple(runs), axes=tuple(axes_values))
+
+
+def _seeds(w: _Where, value: Any) -> list[int]:
+    if isinstance(value, dict):
+        w.mapping("seeds", value, {"start", "stop"})
+        start = int(w.number("seeds.start", value.get("start", 0), 0, 2**31 - 1))
+        stop = int(w.number("seeds.stop", value.get("stop"), start + 1, 2**31))
+        return list(range(start, stop))
+    seeds = w.items("seeds", value, "integer seeds (or {start, stop})")
+    for i, s in enumerate(seeds):
+        if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**31:
+            raise w.fail(f"seeds[{i}]", s, "an integer in [0, 2^31)")
+    return [int(s) for s in seeds]
+
+
+def _noise(w: _Where, i: int, value: Any) -> dict[str, Any]:
+    key = f"noise[{i}]"
+    n = w.mapping(key, value, _NOISE)
+    name = n.get("name")
+    if not isinstance(name, str) or not name:
+        raise w.fail(f"{key}.name", name, "a non-empty string (the level's label)")
+    out = {"name": name, "range_noise_m": w.number(f"{key}.range_noise_m", n.get("range_noise_m", 0.0), 0, 1000, "m"),
+           "los_noise_deg": w.number(f"{key}.los_noise_deg", n.get("los_noise_deg", 0.0), 0, 30, "deg"),
+           "dropout_probability": w.number(f"{key}.dropout_probability", n.get("dropout_probability", 0.0), 0, 0.99)}
+    noisy = any(out[k] for k in ("range_noise_m", "los_noise_deg", "dropout_probability"))
+    rates = n.get("rates", "estimated" if noisy else "scenario")
+    if rates not in ("measured", "estimated", "scenario"):
+        raise w.fail(f"{key}.rates", rates, "'measured', 'estimated' or 'scenario' (keep the scenario's sensors)")
+    if rates == "scenario" and noisy:
+        raise w.fail(f"{key}.rates", rates, "'measured' or 'estimated' for a level with noise or dropout")
+    return {**out, "rates": rates}
+
+
+def _perturb(w: _Where, i: int, value: Any) -> dict[str, float]:
+    key = f"initial_perturbation[{i}]"
+    p = w.mapping(key, value, _PERTURB)
+    return {"position_sigma_m": w.number(f"{key}.position_sigma_m", p.get("position_sigma_m", 0.0), 0, 1e4, "m"),
+            "heading_sigma_deg": w.number(f"{key}.heading_sigma_deg", p.get("heading_sigma_deg", 0.0), 0, 180, "deg")}
+
+
+def _sample(w: _Where, value: Any, cells: list[tuple[Any, ...]], seeds: list[int]) -> list[tuple[tuple[Any, ...], int]]:
+    """Grid: every cell with every seed (seed outermost, so a campaign cut short has every cell at nearly the
+    same count). Random: ``samples`` draws of a cell and a seed with the sampler's own seed."""
+    if value == "grid":
+        total = len(cells) * len(seeds)
+        if total > MAX_RUNS:
+            raise w.fail("sampling", value, f"a grid of at most {MAX_RUNS} runs (this one has {total})")
+        return [(c, s) for s in seeds for c in cells]
+    spec = w.mapping("sampling", value, {"random"}) if isinstance(value, dict) else None
+    if spec is None:
+        raise w.fail("sampling", value, "'grid' or {random: {samples: N, seed: S}}")
+    r = w.mapping("sampling.random", spec.get("random"), {"samples", "seed"})
+    n = int(w.number("sampling.random.samples", r.get("samples"), 1, MAX_RUNS))
+    rng = np.random.default_rng(int(w.number("sampling.random.seed", r.get("seed", 0), 0, 2**31 - 1)))
+    picks = rng.integers(0, len(cells), size=n)
+    draws = rng.integers(0, len(seeds), size=n)
+    return [(cells[int(c)], seeds[int(s)]) for c, s in zip(picks, draws)]
+
+
+def apply_axes(config: dict[str, Any]) -> dict[str, Any]:
+    """The scenario document of a run: the base scenario with its axes applied (still to be validated)."""
+    doc: dict[str, Any] = json.loads(json.dumps(config["scenario"]))
+    if config.get("duration_s") is not None:
+        _truncate(doc, float(config["duration_s"]))
+    nz = config["noise"]
+    if nz["rates"] != "scenario":  # 'scenario': a level without noise that keeps the scenario's own sensors
+        sensors = doc.setdefault("sensors", {})
+        sensors.update({k: nz[k] for k in ("range_noise_m", "los_noise_deg", "dropout_probability", "rates")})
+    doc.setdefault("communication", {})["failure_at_s"] = config["comm_failure_at_s"]
+    if config["collision_radius_m"] is not None:
+        doc.setdefault("controller", {})["collision_radius_m"] = config["collision_radius_m"]
+    if config["followers"] is not None:
+        keep = list(doc["followers"])[: int(config["followers"])]
+        doc["followers"] = {k: doc["followers"][k] for k in keep}
+        for m in doc.get("missions", []):
+            m["slots"] = {k: v for k, v in (m.get("slots") or {}).items() if k in keep}
+        doc.pop("reference", None)  # the published values are for the whole team
+    _perturb_initial(doc, config["initial_perturbation"], int(config["seed"]))
+    return doc
+
+
+def _truncate(doc: dict[str, Any], duration: float) -> None:
+    doc["duration_s"] = duration
+    missions = [m for m in doc.get("missions", []) if float(m.get("start_s", 0.0)) < duration]
+    if missions:
+        missions[-1]["end_s"] = duration
+    doc["missions"] = missions
+    doc.pop("reference", None)
+
+
+def _perturb_initial(doc: dict[str, Any], p: dict[str, float], seed: int) -> None:
+    """Each follower's start moved by N(0, position_sigma) in X and Y and its velocity turned by
+    N(0, heading_sigma), drawn from the run's seed (the same seed always starts the same way)."""
+    if not p["position_sigma_m"] and not p["heading_sigma_deg"]:
+        return
+    rng = np.random.default_rng([seed, 0x1517])
+    for f in doc["followers"].values():
+        vx, vy, x, y = (float(v) for v in f["initial"])
+        turn = math.radians(p["heading_sigma_deg"]) * rng.standard_normal()
+        c, s = math.cos(turn), math.sin(turn)
+        dx, dy = p["position_sigma_m"] * rng.standard_normal(2)
+        f["initial"] = [vx * c - vy * s, vx * s + vy * c, x + float(dx), y + float(dy)]

@@ -1,0 +1,124 @@
+"""A campaign's rows summarised per cell (p50 / p90 / p99 / max, runs below R_c) and plotted."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["CELL_COLUMNS", "summarise", "markdown", "plot"]
+
+CELL_COLUMNS = ("scenario", "noise", "mode", "comm_failure_at_s", "collision_radius_m_axis", "followers_axis",
+                "position_sigma_m", "heading_sigma_deg", "duration_s")
+"""What makes a cell: every axis of a run but its seed."""
+
+
+def _cell(row: dict[str, Any]) -> tuple[Any, ...]:
+    return tuple(row[c] for c in CELL_COLUMNS)
+
+
+def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """One entry per cell, in first-seen order: runs, failed, terminal range error p50/p90/p99/max [m] pooled
+    over missions and followers, the smallest separation [m], runs below R_c, share of solves at the cap."""
+    cells: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
+    for r in rows:
+        cells.setdefault(_cell(r), []).append(r)
+    out = []
+    for key, cell in cells.items():
+        ok = [r for r in cell if r["status"] == "ok"]
+        entry: dict[str, Any] = dict(zip(CELL_COLUMNS, key))
+        entry.update(runs=len(cell), failed=len(cell) - len(ok))
+        if ok:
+            term = np.concatenate([np.asarray(r["terminal_range_m"], dtype=float) for r in ok])
+            entry.update(p50=float(np.median(term)), p90=float(np.percentile(term, 90)),
+                         p99=float(np.percentile(term, 99)), max=float(term.max()),
+                         min_sep=min(r["min_separation_m"] for r in ok),
+                         below_rc=sum(r["min_separation_m"] < r["collision_radius_m"] for r in ok),
+                         cap_share=sum(r["at_cap"] for r in ok) / max(sum(r["solves"] for r in ok), 1),
+                         solve_p99_ms=float(np.median([r["solve_ms_p99"] for r in ok])))
+        out.append(entry)
+    return out
+
+
+def markdown(summary: list[dict[str, Any]]) -> str:
+    """The summary as a markdown table; axis columns that never vary are left out."""
+    varying = [c for c in CELL_COLUMNS if len({str(s[c]) for s in summary}) > 1 or c in ("noise", "mode")]
+    head = varying + ["runs", "failed", "terminal p50 (m)", "p90", "p99", "max", "min separation (m)",
+                      "runs below R_c", "solves at cap", "solve p99 (ms, median)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for s in summary:
+        cells = [str(s[c]) for c in varying] + [str(s["runs"]), str(s["failed"])]
+        if "p50" in s:
+            cells += [f"{s['p50']:.2f}", f"{s['p90']:.2f}", f"{s['p99']:.2f}", f"{s['max']:.2f}", f"{s['min_sep']:.1f}",
+                      str(s["below_rc"]), f"{100 * s['cap_share']:.2f} %", f"{s['solve_p99_ms']:.2f}"]
+        else:
+            cells += ["-"] * 8
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def plot(rows: list[dict[str, Any]], folder: Path, worst_run: Any = None) -> list[Path]:
+    """PNGs into ``folder``: CDF of the minimum separation per mode, terminal error p90 against range noise per
+    mode, and (given ``worst_run``, a campaign Run) the map of the run with the smallest separation."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ok = [r for r in rows if r["status"] == "ok"]
+    if not ok:
+        return []
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    modes = sorted({r["mode"] for r in ok})
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for m in modes:
+        sep = np.sort([r["min_separation_m"] for r in ok if r["mode"] == m])
+        ax.step(sep, np.arange(1, sep.size + 1) / sep.size, where="post", label=m)
+    ax.axvline(min(r["collision_radius_m"] for r in ok), color="k", ls="--", lw=1, label="R_c")
+    ax.set(xlabel="minimum separation in a flight (m)", ylabel="share of flights", title="Minimum separation")
+    ax.legend()
+    paths.append(_save(fig, folder / "min_separation_cdf.png"))
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for m in modes:
+        levels = sorted({r["range_noise_m"] for r in ok if r["mode"] == m})
+        p90 = [np.percentile(np.concatenate([r["terminal_range_m"] for r in ok
+                                             if r["mode"] == m and r["range_noise_m"] == lv]), 90) for lv in levels]
+        ax.plot(levels, p90, "o-", label=m)
+    ax.set(xlabel="range noise, 1 sigma (m)", ylabel="terminal abs(rho - rho_d), p90 (m)",
+           title="Terminal error against noise")
+    ax.legend()
+    paths.append(_save(fig, folder / "terminal_error_vs_noise.png"))
+    if worst_run is not None:
+        paths.append(_worst_map(worst_run, folder / "worst_run_map.png", plt))
+    return paths
+
+
+def _worst_map(run: Any, path: Path, plt: Any) -> Path:
+    from ..core.metrics import min_pair_distance
+    from ..core.scenario import parse_scenario
+    from ..core.simulator import run_scenario
+    from .spec import apply_axes
+
+    sc = parse_scenario(apply_axes(run.config), f"worst run {run.key}")
+    s = run_scenario(sc, run.config["mode"], seed=int(run.config["seed"]))
+    k = int(np.argmin(min_pair_distance(s.states).min(axis=1)))
+    fig, ax = plt.subplots(figsize=(7, 6))
+    for v, name in enumerate(s.names):
+        ax.plot(s.states[:, v, 0], s.states[:, v, 1], lw=1, label=name)
+        ax.plot(*s.states[k, v, :2], "kx")
+    d = min_pair_distance(s.states)[k].min()
+    ax.set(aspect="equal", xlabel="X (m)", ylabel="Y (m)",
+           title=f"worst run {run.key}: {d:.1f} m at t = {k * sc.controller.dt:.1f} s (x)")
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
+def _save(fig: Any, path: Path) -> Path:
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path

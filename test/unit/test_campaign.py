@@ -1,0 +1,119 @@
+"""Campaign files, their expansion into keyed runs, one flight's row, and the Parquet store (no Dask here)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import pytest
+import yaml
+
+from nmpc_formation.campaign import CampaignError, ResultStore, fly, load_campaign, parse_campaign
+from nmpc_formation.campaign.spec import apply_axes
+from nmpc_formation.cli import robustness
+
+
+def _campaign(root: Path, **over: object):
+    base = {"name": "t", "scenario": "config/scenarios/paper.yaml", "duration_s": 5.0, "modes": ["nmpcf-m"],
+            "seeds": [0]}
+    return parse_campaign({**base, **over}, "t.yaml", base_dir=root)
+
+
+def test_the_shipped_campaigns_expand_into_distinct_runs(root: Path) -> None:
+    smoke = load_campaign(root / "config" / "campaigns" / "smoke.yaml")
+    big = load_campaign(root / "config" / "campaigns" / "robustness.yaml")
+    assert len(smoke.runs) == 16 and len(big.runs) == 1800  # 2 noise x 2 modes x 4 seeds; 3 x 2 x 3 x 100
+    assert len({r.key for r in big.runs}) == 1800
+    assert {(r.config["mode"], r.config["comm_failure_at_s"]) for r in big.runs} == {
+        ("nmpcf", None), ("nmpcf-m", None), ("auto", 20.0)}
+    again = load_campaign(root / "config" / "campaigns" / "smoke.yaml")
+    assert [r.key for r in again.runs] == [r.key for r in smoke.runs]  # a key is a function of the run
+
+
+def test_a_key_changes_with_any_value_of_the_run(root: Path) -> None:
+    a = _campaign(root).runs[0]
+    for over in ({"seeds": [1]}, {"duration_s": 6.0}, {"collision_radius_m": [31.0]}, {"modes": ["auto@3"]},
+                 {"noise": [{"name": "n", "range_noise_m": 0.5}]}):
+        assert _campaign(root, **over).runs[0].key != a.key, over
+
+
+@pytest.mark.parametrize(("over", "needle"), [
+    ({"modes": ["nmpc"]}, "'modes[0]' = 'nmpc': must be one of nmpcf"),
+    ({"modes": ["auto@soon"]}, "'modes[0]' = 'auto@soon'"),
+    ({"seeds": {"start": 5, "stop": 5}}, "'seeds.stop' = 5"),
+    ({"noise": [{"name": "x", "los_noise_deg": 45}]}, "'noise[0].los_noise_deg' = 45: must be a number in [0, 30] deg"),
+    ({"noise": [{"name": "x", "range_noise_m": 1.0, "rates": "scenario"}]}, "'noise[0].rates'"),
+    ({"followers": [3]}, "'followers[0]' = 3: must be a number in [1, 2] (the scenario has 2)"),
+    ({"sampling": "lhs"}, "'sampling' = 'lhs'"),
+    ({"speed": 3}, "'speed' = 3: must be one of the known keys"),
+    ({"scenario": "config/scenarios/nowhere.yaml"}, "'scenario': scenario"),
+    ({"duration_s": 1e9}, "'duration_s' = 1000000000.0"),
+])
+def test_a_bad_campaign_gets_one_line_naming_the_key(root: Path, over: dict, needle: str) -> None:
+    with pytest.raises(CampaignError) as err:
+        _campaign(root, **over)
+    assert needle in str(err.value) and "\n" not in str(err.value)
+    assert str(err.value).startswith("campaign t.yaml: ")
+
+
+def test_random_sampling_draws_n_runs_reproducibly(root: Path) -> None:
+    over = {"sampling": {"random": {"samples": 7, "seed": 3}}, "seeds": {"start": 0, "stop": 1000},
+            "modes": ["nmpcf", "nmpcf-m"]}
+    a, b = _campaign(root, **over), _campaign(root, **over)
+    assert len(a.runs) == 7 and [r.key for r in a.runs] == [r.key for r in b.runs]
+    c = _campaign(root, **{**over, "sampling": {"random": {"samples": 7, "seed": 4}}})
+    assert [r.key for r in c.runs] != [r.key for r in a.runs]
+
+
+def test_axes_are_applied_to_the_scenario_document(root: Path) -> None:
+    run = _campaign(root, modes=["auto@3"], followers=[1], collision_radius_m=[33.0],
+                    noise=[{"name": "n", "range_noise_m": 2.0, "los_noise_deg": 1.0, "dropout_probability": 0.1}],
+                    initial_perturbation=[{"position_sigma_m": 10.0, "heading_sigma_deg": 5.0}]).runs[0]
+    doc = apply_axes(run.config)
+    assert doc["duration_s"] == 5.0 and doc["missions"][-1]["end_s"] == 5.0
+    assert doc["communication"]["failure_at_s"] == 3.0 and run.config["mode"] == "auto"
+    assert list(doc["followers"]) == ["F1"] and all(set(m["slots"]) == {"F1"} for m in doc["missions"])
+    assert doc["controller"]["collision_radius_m"] == 33.0
+    assert doc["sensors"]["range_noise_m"] == 2.0 and doc["sensors"]["rates"] == "estimated"
+    base = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text())
+    moved = [a - b for a, b in zip(doc["followers"]["F1"]["initial"], base["followers"]["F1"]["initial"])]
+    assert any(abs(m) > 1e-6 for m in moved[2:])  # perturbed position
+    assert apply_axes(run.config) == doc  # the same seed perturbs the same way
+    ideal = apply_axes(_campaign(root).runs[0].config)
+    assert ideal.get("sensors") == base.get("sensors")  # a level without noise keeps the scenario's sensors
+
+
+def test_a_campaign_flight_is_the_robustness_tools_flight(root: Path) -> None:
+    """The same flight two ways: the robustness campaign file through campaign.fly, and cli.robustness."""
+    big = load_campaign(root / "config" / "campaigns" / "robustness.yaml")
+    run = next(r for r in big.runs if r.config["scenario"]["name"] == "paper" and r.config["noise"]["name"] == "2x"
+               and r.config["mode"] == "auto" and r.config["seed"] == 3)
+    row = fly(run)
+    ref = robustness.fly((str(root / "config" / "scenarios"), "paper", "2x", "auto@20", 3))
+    assert row["status"] == "ok", row["error"]
+    assert row["min_separation_m"] == ref["min_sep_m"] and row["terminal_range_m"] == ref["terminal_m"]
+    assert row["at_cap"] == ref["at_cap"] and row["max_abs_u_mps2"] == ref["max_abs_u"]
+
+
+def test_a_flight_that_cannot_start_is_a_failed_row_not_an_exception(root: Path) -> None:
+    run = _campaign(root, collision_radius_m=[300.0]).runs[0]  # the paper's vehicles start ~210 m apart
+    row = fly(run)
+    assert row["status"] == "failed" and "inside R_c = 300 m" in row["error"] and row["run_key"] == run.key
+    broken = dataclasses.replace(run, config={**run.config, "scenario": {"name": "x"}})
+    row = fly(broken)
+    assert row["status"] == "failed" and row["error"].startswith("ScenarioError: ")
+
+
+def test_the_store_keeps_one_row_per_run_and_prefers_a_success(tmp_path: Path) -> None:
+    store = ResultStore(tmp_path / "runs")
+    assert store.rows() == [] and store.write([]) is None
+    base = {"run_key": "a", "campaign": "t", "mode": "nmpcf", "seed": 0, "status": "failed", "error": "boom",
+            "terminal_range_m": None}
+    store.write([base, {**base, "run_key": "b", "status": "ok", "error": "", "terminal_range_m": [1.0, 2.0]}])
+    store.write([{**base, "status": "ok", "error": "", "terminal_range_m": [0.5]}, {**base, "run_key": "b"}])
+    rows = {r["run_key"]: r for r in store.rows()}
+    assert len(store.rows()) == 2 and rows["a"]["terminal_range_m"] == [0.5] and rows["b"]["status"] == "ok"
+    assert store.keys() == {"a", "b"} and not list((tmp_path / "runs").glob(".*.tmp"))
+    (tmp_path / "runs" / "part-999999-broken.parquet").write_bytes(b"PAR1 not really")
+    with pytest.raises(OSError, match="part-999999-broken.parquet: not a readable Parquet part"):
+        store.rows()
