@@ -97,9 +97,9 @@ def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intent
 
 def test_the_closing_margin_keeps_a_noisy_swap_well_clear(root) -> None:
     """four_followers on noisy sensors (range 1 m, LOS 0.5 deg, 10 % dropout, rates estimated), no radio,
-    noise seed 18: F2 and F4 each predicted the other braking, reacted at 35 m and passed 31.3 m apart
-    (R_c 30 m). With the radius grown by 0.3 s of closing speed (an option, off by default) they pass 41.9 m apart;
-    without it the same flight still comes within 33 m (a margin wide against the last-bit spread)."""
+    noise seed 18: with the single filter F2 and F4 each predicted the other braking, reacted at 35 m and passed
+    31.3 m apart (R_c 30 m). With the IMM and the straight-on rows (the defaults since) they pass 33.7 m apart, and
+    with the radius grown by 0.3 s of closing speed (an option, off by default) 37.1 m."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     sensors = SensorModel(range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, rates="estimated")
     sc = dataclasses.replace(sc, sensors=sensors, duration=110.0)  # the swap is at 100-110 s
@@ -108,7 +108,7 @@ def test_the_closing_margin_keeps_a_noisy_swap_well_clear(root) -> None:
         flown = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, closing_margin=closing))
         s = run_scenario(flown, "nmpcf-m", seed=18)
         seps[closing] = min(m["team_min_distance_m"] for m in mission_metrics(flown, s.states, s.commands))
-    assert seps[0.0] < 33.0 and seps[0.3] > 38.0, seps
+    assert seps[0.0] > 31.0 and seps[0.3] > seps[0.0] + 1.5, seps
 
 
 @pytest.mark.parametrize("r_c", [34.0, 40.0, 50.0])
