@@ -1,6 +1,6 @@
 # The nodes of scripts/run_formation.sh, one container each, on the paper's scenario (leader L,
 # followers F1 and F2). Each runs the executable and the config/ros/<node>.yaml params file that
-# the launcher (src/nmpc_formation/ros/orchestrator.py) gives it; test/unit/test_packaging.py
+# the launcher (src/nmpc_formation/launch/commands.py) gives it; test/unit/test_packaging.py
 # checks this. Commands and switches: docs/packaging.md. From the repository root:
 #   mkdir -p out/bags && docker compose -f docker/compose.yaml build
 #   docker compose -f docker/compose.yaml up --abort-on-container-exit --exit-code-from simulator

@@ -6,4 +6,4 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
 cd "$root"
-exec "$root/.venv/bin/python" -m nmpc_formation.bag.replay_follower "$@"
+exec "$root/.venv/bin/python" -m nmpc_formation.launch.replay_follower "$@"

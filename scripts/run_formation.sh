@@ -7,4 +7,4 @@
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
-exec "$root/.venv/bin/python" -m nmpc_formation.ros.orchestrator "$@"
+exec "$root/.venv/bin/python" -m nmpc_formation.launch "$@"

@@ -27,7 +27,7 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.observer import Observer
 from nmpc_formation.faults.system import ROOT, Domain, FormationRun, python_module
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros.sensor_emulator_node import MAX_BUFFERED_STEPS
 
 pytestmark = pytest.mark.ros

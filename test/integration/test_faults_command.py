@@ -17,7 +17,7 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.system import ROOT, Domain, FormationRun, python_module
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 
 pytestmark = pytest.mark.ros
 

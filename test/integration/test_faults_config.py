@@ -272,10 +272,10 @@ def test_formation_sim_process_exits_2_with_one_line(tmp_path: Path) -> None:
 ], ids=lambda x: " ".join(x) if isinstance(x, list) else "")
 def test_launcher_fault_options_refused_with_the_option_and_what_is_allowed(
         argv: list[str], names: str, capsys: pytest.CaptureFixture[str]) -> None:
-    from nmpc_formation.ros import orchestrator
+    from nmpc_formation.launch import run
 
     try:
-        code = orchestrator.main(["--scenario", str(ROOT / "config" / "scenarios" / "paper.yaml"), *argv])
+        code = run.main(["--scenario", str(ROOT / "config" / "scenarios" / "paper.yaml"), *argv])
     except SystemExit as exc:  # argparse's own refusals
         code = exc.code
     last = capsys.readouterr().err.strip().splitlines()[-1]
@@ -311,7 +311,7 @@ def _bad_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
 def test_bad_scenario_files_exit_2_with_one_line_in_both_tools(case: str, tmp_path: Path, ros_context: Domain) -> None:
     f, says = _bad_files(tmp_path)[case]
     for argv in ([str(ROOT / ".venv" / "bin" / "formation-sim"), "--scenario", str(f)],
-                 [sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--scenario", str(f)]):
+                 [sys.executable, "-m", "nmpc_formation.launch", "--scenario", str(f)]):
         res = subprocess.run(argv, capture_output=True, text=True, timeout=60, env=ros_context.env, cwd=str(ROOT))
         lines = [x for x in res.stderr.splitlines() if x.strip()]
         assert res.returncode == 2, res.stderr
@@ -343,10 +343,10 @@ def test_formation_sim_refuses_a_negative_seed_naming_the_option(capsys: pytest.
 
 
 def _launch(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str]:
-    from nmpc_formation.ros import orchestrator
+    from nmpc_formation.launch import run
 
     try:
-        code = orchestrator.main(["--scenario", str(PAPER), *argv])
+        code = run.main(["--scenario", str(PAPER), *argv])
     except SystemExit as exc:  # argparse's own refusals
         code = exc.code
     return code, capsys.readouterr().err.strip().splitlines()[-1]
@@ -392,7 +392,7 @@ def test_launcher_refuses_a_bad_ros_domain_id_in_the_environment(value: str, ros
 
 def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(ros_context: Domain) -> None:
     env = {**ros_context.env, "ROS_DOMAIN_ID": "abc"}
-    res = subprocess.run([sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--duration", "0.1"], env=env,
+    res = subprocess.run([sys.executable, "-m", "nmpc_formation.launch", "--duration", "0.1"], env=env,
                          capture_output=True, text=True, timeout=60, cwd=str(ROOT))
     assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
     assert res.stderr.strip().splitlines() == [
@@ -404,7 +404,7 @@ def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(r
 def test_launcher_duration_copy_keeps_the_reference_of_its_missions(duration: float, kept: list[str],
                                                                     tmp_path: Path) -> None:
     from nmpc_formation.core.scenario import load_scenario
-    from nmpc_formation.ros.orchestrator import truncate_scenario
+    from nmpc_formation.launch import truncate_scenario
 
     sc = load_scenario(truncate_scenario(str(PAPER), duration, tmp_path / "short.yaml"))
     assert [m.name for m in sc.missions] == kept

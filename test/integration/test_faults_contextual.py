@@ -21,8 +21,8 @@ from nmpc_formation.core.world import yaw_to_quaternion
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.mutate import CONTEXTUAL, Fuzzer, template_clock
 from nmpc_formation.faults.system import Domain
+from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
-from nmpc_formation.ros.orchestrator import truncate_scenario
 
 pytestmark = pytest.mark.ros
 

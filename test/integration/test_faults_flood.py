@@ -21,7 +21,7 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import ROOT, Domain, python_module
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 
 
 def test_flood_of_wild_intents_does_not_change_the_flight(tmp_path: Path) -> None:

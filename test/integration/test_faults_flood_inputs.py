@@ -28,7 +28,7 @@ import pytest
 
 from nmpc_formation.faults.soak import fly
 from nmpc_formation.faults.system import ROOT
-from nmpc_formation.ros.orchestrator import reserve_domain
+from nmpc_formation.launch import reserve_domain
 
 pytestmark = [
     pytest.mark.ros,

@@ -20,8 +20,8 @@ from nmpc_formation.core.world import canonical_states, yaw_to_quaternion
 from nmpc_formation.faults.garbage import impossible_nav, impossible_polar
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import Domain
+from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
-from nmpc_formation.ros.orchestrator import truncate_scenario
 
 pytestmark = pytest.mark.ros
 

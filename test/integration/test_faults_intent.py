@@ -27,8 +27,8 @@ from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import ROOT, Domain, python_module
 from nmpc_formation.interfaces import topics
+from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert, qos
-from nmpc_formation.ros.orchestrator import truncate_scenario
 
 pytestmark = pytest.mark.ros
 

@@ -17,7 +17,7 @@ from nmpc_formation.faults.observer import Observer
 from nmpc_formation.faults.relay import raw_topic
 from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.interfaces import topics
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 
 pytestmark = pytest.mark.ros
 

@@ -14,7 +14,7 @@ from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.system import Domain, FormationRun
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
 NOISY = ROOT / "config" / "scenarios" / "paper_noisy.yaml"

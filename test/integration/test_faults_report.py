@@ -22,7 +22,7 @@ from pathlib import Path
 import pytest
 
 from nmpc_formation.faults.system import ROOT, Domain, python_module
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 
 pytestmark = pytest.mark.ros
 
@@ -42,7 +42,7 @@ def test_the_final_report_names_every_refusal_of_the_leader_and_the_simulator(tm
             "nmpc_formation.faults.rogue", "--scenario", sc_path, "--vehicle", "F1", "--mode", "command", "--count",
             "30", "--rate", "100", "--stamp-offset", "50", "--after-step", "10", "--wait-s", "90"),
             env=d.env, stdout=subprocess.PIPE, text=True, cwd=str(ROOT)))
-        res = subprocess.run([sys.executable, "-m", "nmpc_formation.ros.orchestrator", "--scenario", sc_path,
+        res = subprocess.run([sys.executable, "-m", "nmpc_formation.launch", "--scenario", sc_path,
                               "--domain-id", str(d.id), "--log-dir", str(tmp_path / "run"),
                               "--json", str(tmp_path / "out.json")],
                              env=d.env, capture_output=True, text=True, timeout=180, cwd=str(ROOT))

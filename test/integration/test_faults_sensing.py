@@ -18,7 +18,7 @@ from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.world import SensorEmulator
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import Domain, FormationRun
-from nmpc_formation.ros.orchestrator import truncate_scenario
+from nmpc_formation.launch import truncate_scenario
 
 pytestmark = pytest.mark.ros
 

@@ -18,7 +18,7 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import make_followers
 from nmpc_formation.core.world import SensorEmulator, TeamTruth, canonical_states
-from nmpc_formation.ros.orchestrator import (
+from nmpc_formation.launch import (
     NodeProcess,
     node_commands,
     reserve_domain,

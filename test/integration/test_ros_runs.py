@@ -20,7 +20,7 @@ import pytest
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.ros.orchestrator import reserve_domain, truncate_scenario
+from nmpc_formation.launch import reserve_domain, truncate_scenario
 
 pytestmark = pytest.mark.ros
 

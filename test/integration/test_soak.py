@@ -17,7 +17,7 @@ import pytest
 from nmpc_formation.faults.soak import flight_attacks, fly, leftover_processes
 from nmpc_formation.faults.system import ROOT
 from nmpc_formation.interfaces import topics
-from nmpc_formation.ros.orchestrator import reserve_domain
+from nmpc_formation.launch import reserve_domain
 
 pytestmark = pytest.mark.ros
 

@@ -9,7 +9,7 @@ import yaml
 from test_bag_series import short_text
 
 from nmpc_formation.bag import BagContentError, open_bag, series_to_bag
-from nmpc_formation.bag.replay_follower import _step_order, compare, recorded_follower
+from nmpc_formation.bag.replay_follower import compare, recorded_follower, step_order
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.interfaces import topics
@@ -39,7 +39,7 @@ def test_inputs_go_out_step_by_step_sensors_last(bag):
     _, path = bag
     with open_bag(path) as r:
         rec = recorded_follower(r, "F1")
-        order = _step_order(r, rec, 100_000_000)
+        order = step_order(r, rec, 100_000_000)
         by_id = {c.id: c.topic for c in r.connections}
     assert by_id[order[0][3]] == topics.SCENARIO
     steps = [(k, by_id[cid]) for k, _, _, cid, _ in order[1:]]

@@ -3,7 +3,8 @@
     core        <- nothing else of the package
     interfaces  <- core
     ros, bag    <- core, interfaces (not each other)
-    faults, cli, launch <- anything below them
+    launch      <- core, interfaces, ros, bag (process supervision, node commands, the launcher)
+    faults, cli <- anything below them (nothing imports cli: only entry points run it)
 """
 
 from __future__ import annotations
@@ -21,16 +22,12 @@ ALLOWED = {
     "interfaces": {"core", "interfaces"},
     "ros": {"core", "interfaces", "ros"},
     "bag": {"core", "interfaces", "bag"},
-    "faults": {"core", "interfaces", "ros", "bag", "faults"},
-    "cli": {"core", "interfaces", "ros", "bag", "faults", "cli"},
+    "faults": {"core", "interfaces", "ros", "bag", "launch", "faults"},
+    "cli": {"core", "interfaces", "ros", "bag", "launch", "faults", "cli"},
     "launch": {"core", "interfaces", "ros", "bag", "launch"},
 }
 
-KNOWN_DEBT = {
-    # issue 11: the launcher is also the process library; these go when it moves to launch/
-    ("ros.orchestrator", "cli.sim"): "the launcher reuses cli.sim's unwritable() and results_json()",
-    ("bag.replay_follower", "ros.orchestrator"): "replay_follower starts a follower with the launcher's process code",
-}
+KNOWN_DEBT: dict[tuple[str, str], str] = {}
 """(importing module, imported module) pairs that break the layering today, each with why; keep it short."""
 
 

@@ -1,4 +1,4 @@
-"""The launcher's report of a finished run (ros/orchestrator.py ``_report``) when a follower's report is
+"""The launcher's report of a finished run (``launch.report.report``) when a follower's report is
 not what a full run leaves: one line naming the follower and a non-zero exit, never a traceback."""
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import pytest
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.ros import orchestrator
-from nmpc_formation.ros.orchestrator import EXIT_NODE, EXIT_OK, truncate_scenario
+from nmpc_formation.launch import truncate_scenario
+from nmpc_formation.launch.report import EXIT_NODE, EXIT_OK, report
 
 ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
@@ -36,7 +36,7 @@ def _run_dir(tmp_path: Path, f1: dict | str | None) -> tuple[object, Path]:
 
 def _report(sc, run_dir: Path) -> int:  # type: ignore[no-untyped-def]
     args = argparse.Namespace(mode="auto", no_intent=False, json=None)
-    return orchestrator._report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, [])  # noqa: SLF001
+    return report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, [])
 
 
 NEVER_SOLVED = {"steps_solved": 0, "iterations_mean": None, "solve_time_p50_ms": None, "solve_time_p99_ms": None,
@@ -80,7 +80,7 @@ def test_the_report_lists_every_refusal_of_every_node(tmp_path: Path, capsys) ->
     np.savez(run_dir / "simulator.npz", **rep)
     args = argparse.Namespace(mode="auto", no_intent=False, json=str(run_dir / "out.json"))
     live = {"/sensor_emulator": {"rejected_inputs": "2"}, "/F1/follower": {"rejected_inputs": "6"}}
-    assert orchestrator._report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, [], live) == EXIT_OK  # noqa: SLF001
+    assert report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, [], live) == EXIT_OK
     out = capsys.readouterr().out.splitlines()
     lines = [ln for ln in out if ln.startswith("  refused")]
     assert lines == ["  refused by simulator: commands of F1: beyond_u_max 20, future_step 40",

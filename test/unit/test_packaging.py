@@ -335,7 +335,7 @@ def test_compose_services_share_the_image_of_docker_dockerfile_and_ros_environme
 
 
 def test_compose_ros_environment_defaults_agree_with_the_launcher(monkeypatch: pytest.MonkeyPatch) -> None:
-    from nmpc_formation.ros.orchestrator import ros_env
+    from nmpc_formation.launch import ros_env
 
     monkeypatch.delenv("ROS_AUTOMATIC_DISCOVERY_RANGE", raising=False)
     launcher = ros_env(1)
@@ -359,7 +359,7 @@ SWITCHES = [
 def test_compose_commands_equal_the_launchers_for_the_same_switches(tmp_path: Path, env: dict[str, str],
                                                                     launch: dict[str, Any]) -> None:
     from nmpc_formation.core.scenario import load_scenario
-    from nmpc_formation.ros.orchestrator import node_commands
+    from nmpc_formation.launch import node_commands
 
     sc_file = "config/scenarios/paper.yaml"
     # compose always records: the launcher's --record, whose simulator also waits for the recorder

@@ -31,8 +31,8 @@ from ..core.scenario import load_scenario
 from ..core.simulator import make_followers
 from ..core.world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
 from ..interfaces import topics
+from ..launch import NodeProcess, params_file, stop_all
 from ..ros import convert, qos
-from ..ros.orchestrator import ROOT, NodeProcess, stop_all
 from .system import python_module
 
 __all__ = ["FollowerHarness", "HarnessResult"]
@@ -69,7 +69,7 @@ class FollowerHarness:
         self.others_of = {f.name: tuple(n for n in self.names if n != f.name) for f in self.sc.followers}
         self.report_path = run_dir / f"follower_{name}.json"
         argv = python_module("nmpc_formation.ros.follower_node", "--ros-args", "--params-file",
-                             str(ROOT / "config" / "ros" / "follower.yaml"), "-r", f"__ns:=/{name}",
+                             str(params_file("follower.yaml")), "-r", f"__ns:=/{name}",
                              "-p", f"scenario:={scenario_path}", "-p", f"name:={name}", "-p", f"mode:={mode}",
                              "-p", f"report_path:={self.report_path}")
         for k, v in (params or {}).items():

@@ -37,8 +37,8 @@ import numpy as np
 from ..core.metrics import slot_errors
 from ..core.scenario import load_scenario
 from ..core.simulator import run_scenario
-from ..ros.orchestrator import ROOT, reserve_domain, ros_env, truncate_scenario
-from .system import python_module
+from ..launch import reserve_domain, ros_env, truncate_scenario
+from .system import ROOT, python_module
 
 __all__ = ["FLOOD_GROUPS", "flight_attacks", "leftover_processes", "fly", "main"]
 

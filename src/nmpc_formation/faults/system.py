@@ -1,7 +1,7 @@
 """Start a whole formation (every node its own process) the way scripts/run_formation.sh does, with hooks
 for faults: extra ROS arguments per node, a command prefix per node (network namespaces), extra processes.
 
-It reuses the launcher's own pieces (``orchestrator.node_commands``, ``NodeProcess``, ``stop_all``,
+It reuses the launcher's own pieces (``launch.node_commands``, ``NodeProcess``, ``stop_all``,
 ``reserve_domain``), so what is tested is what ``run_formation.sh`` starts.
 """
 
@@ -20,9 +20,12 @@ from typing import Any
 import numpy as np
 
 from ..core.scenario import Scenario, load_scenario
-from ..ros.orchestrator import ROOT, NodeProcess, node_commands, reserve_domain, ros_env, stop_all
+from ..launch import NodeProcess, node_commands, reserve_domain, ros_env, stop_all
 
 __all__ = ["ROOT", "Domain", "FormationRun", "RunReport", "python_module"]
+
+ROOT = Path(__file__).resolve().parents[3]
+"""The checkout these test tools run from (they start scripts/*.sh; the launcher itself needs no checkout)."""
 
 
 def python_module(module: str, *args: str) -> list[str]:

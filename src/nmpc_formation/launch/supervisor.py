@@ -2,9 +2,9 @@
 
 Default: a dead node ends the run (exit 1). With ``--keep-going`` a dead leader or follower does not:
 the simulator holds its last command for ``command_hold_s`` and then flies its vehicle straight, the
-others fly on; with ``--restart-after S`` the node is started again S s (wall) after the death by
-``scripts/run_node.sh`` with the same parameters, at most ``MAX_RESTARTS`` times per node. ``--kill VEHICLE@T`` sends SIGKILL to a vehicle's node
-once /clock reached T s (the fault of RELIABILITY.md item 4, flown by the launcher itself). The
+others fly on; with ``--restart-after S`` the node is started again S s (wall) after the death with
+the same command line, at most ``MAX_RESTARTS`` times per node. ``--kill VEHICLE@T`` sends SIGKILL to a
+vehicle's node once /clock reached T s (the fault of RELIABILITY.md item 4, flown by the launcher itself). The
 simulator, the sensor emulator and the recorder are never optional: their death ends the run.
 """
 
@@ -14,13 +14,10 @@ import signal
 import sys
 import time
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 from ..core.scenario import Scenario
-
-if TYPE_CHECKING:
-    from .orchestrator import NodeProcess
+from .process import NodeProcess
 
 __all__ = ["Kill", "parse_kill", "Supervisor", "MAX_RESTARTS"]
 
@@ -64,10 +61,8 @@ class Supervisor:
     """Watches the node processes of a run (``procs``, changed in place when a node is restarted)."""
 
     def __init__(self, sc: Scenario, procs: list[NodeProcess], keep_going: bool, restart_after: float | None,
-                 kills: list[Kill], run_node: Path) -> None:
+                 kills: list[Kill]) -> None:
         self.sc = sc
-        self.run_node = run_node
-        """scripts/run_node.sh: what restarts a node."""
         self.procs = procs
         self.keep_going = keep_going or restart_after is not None
         self.restart_after = restart_after
@@ -130,9 +125,7 @@ class Supervisor:
         assert old is not None
         n = self._restarts[name] = self._restarts.get(name, 0) + 1
         log = old.log_path.with_name(f"{name.replace(' ', '_')}_restart{n}.log")
-        kind = "leader" if name == "leader" else "follower"
-        argv = [str(self.run_node), kind, *old.argv[old.argv.index("--ros-args"):]]
-        new = type(old)(name, argv, log)
+        new = old.again(log)
         new.start(env)
         self.procs[self.procs.index(old)] = new
         self.retired.append(old)

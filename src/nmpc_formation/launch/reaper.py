@@ -1,6 +1,6 @@
 """The launcher's reaper: stops every process group the launcher started once the launcher is gone, however it died.
 
-    python -m nmpc_formation.ros.reaper        (started by the launcher, its own session, stdin a pipe)
+    python -m nmpc_formation.launch.reaper        (started by the launcher, its own session, stdin a pipe)
 
 The launcher writes the process-group id of every node it starts, one per line, and ``done`` once it
 has stopped them itself. When stdin ends without ``done`` (the launcher died, even by SIGKILL) the
@@ -11,6 +11,7 @@ stopped follower outlived its launcher for good.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import sys
@@ -31,18 +32,14 @@ def stop_groups(pgids: list[int], grace_s: float = 3.0) -> None:
     """SIGTERM + SIGCONT to every group (a stopped process then handles the SIGTERM), SIGKILL after ``grace_s``."""
     for g in pgids:
         for sig in (signal.SIGTERM, signal.SIGCONT):
-            try:
+            with contextlib.suppress(ProcessLookupError, PermissionError):
                 os.killpg(g, sig)
-            except (ProcessLookupError, PermissionError):
-                pass
     end = time.monotonic() + grace_s
     while time.monotonic() < end and any(_alive(g) for g in pgids):
         time.sleep(0.05)
     for g in pgids:
-        try:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
             os.killpg(g, signal.SIGKILL)
-        except (ProcessLookupError, PermissionError):
-            pass
 
 
 def main() -> int:

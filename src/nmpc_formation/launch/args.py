@@ -1,0 +1,87 @@
+"""The launcher's command line (scripts/run_formation.sh --help) and the checks made before any node starts."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+from pathlib import Path
+
+from ..core.follower import MODES
+from ..core.results import unwritable
+from ..core.scenario import MAX_COLLISION_RADIUS_M, MAX_DURATION_S
+from .domain import MAX_DOMAIN_ID
+
+__all__ = ["MAX_REALTIME_FACTOR", "MAX_RESTART_AFTER_S", "parse_args", "check_outputs"]
+
+MAX_REALTIME_FACTOR = 1000.0
+MAX_RESTART_AFTER_S = 3600.0
+
+
+def parse_args(argv: list[str] | None) -> argparse.Namespace:
+    """The launcher's options; exits 2 with a usage line naming a refused value (argparse)."""
+    ap = argparse.ArgumentParser(prog="run_formation.sh", description="Fly a scenario with every node in its own "
+                                 "ROS 2 process and print the per-mission table beside the paper's values.")
+    ap.add_argument("--scenario", default=None, help="scenario YAML file (default: config/scenarios/paper.yaml "
+                    "under the working directory, else the installed one)")
+    ap.add_argument("--mode", default="auto", choices=MODES, help="information mode of every follower")
+    ap.add_argument("--no-intent", action="store_true", help="no radio: no vehicle sends or uses intents")
+    ap.add_argument("--comm-failure-at", type=float, default=None, metavar="T",
+                    help="radio failure at T s (default: the scenario's communication.failure_at_s)")
+    ap.add_argument("--realtime", action="store_true", help="wall-clock timers at dt instead of lockstep")
+    ap.add_argument("--trigger", default="arrival", choices=("arrival", "timer"),
+                    help="realtime: followers solve when their sensors arrive, or on a wall timer at dt")
+    ap.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS_DOMAIN_ID (default: a free one)")
+    ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (the recorder node)")
+    ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
+    ap.add_argument("--collision-radius", type=float, default=None, metavar="M",
+                    help="separation below which the run fails (default: the scenario's R_c)")
+    ap.add_argument("--duration", type=float, default=None, metavar="S",
+                    help="fly only the first S seconds (a truncated copy of the scenario)")
+    ap.add_argument("--log-dir", default=None, metavar="DIR", help="node logs and reports (default: a temp dir)")
+    ap.add_argument("--realtime-factor", type=float, default=None, metavar="F",
+                    help="realtime: simulated s per wall s (default: config/ros/simulator.yaml, 1)")
+    ap.add_argument("--keep-going", action="store_true",
+                    help="a leader or follower node that dies does not end the run (its vehicle holds, then "
+                         "flies straight)")
+    ap.add_argument("--restart-after", type=float, default=None, metavar="S",
+                    help="restart a dead leader or follower node S s (wall) after it died (implies --keep-going)")
+    ap.add_argument("--kill", action="append", default=[], metavar="VEHICLE@T",
+                    help="fault injection: SIGKILL the node of VEHICLE once simulated time reaches T s "
+                         "(repeatable; add --keep-going or --restart-after to fly on)")
+    ap.add_argument("--config-dir", default=None, metavar="DIR",
+                    help="the folder with ros/*.yaml params files and scenarios/ (default: $NMPC_FORMATION_CONFIG, "
+                         "else the checkout's config/, else the installed share/nmpc_formation/config)")
+    args = ap.parse_args(argv)
+    if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
+        ap.error(f"--domain-id {args.domain_id}: must be in 0..{MAX_DOMAIN_ID}")
+    if args.duration is not None and not 0 < args.duration <= MAX_DURATION_S:
+        ap.error(f"--duration {args.duration}: must be in (0, {MAX_DURATION_S:g}] s")
+    if args.comm_failure_at is not None and not (0 <= args.comm_failure_at <= MAX_DURATION_S
+                                                 or args.comm_failure_at == math.inf):
+        ap.error(f"--comm-failure-at {args.comm_failure_at}: must be a time in [0, {MAX_DURATION_S:g}] s or inf")
+    if args.realtime_factor is not None and not (args.realtime and 0 < args.realtime_factor <= MAX_REALTIME_FACTOR):
+        ap.error(f"--realtime-factor {args.realtime_factor}: must be > 0 and <= {MAX_REALTIME_FACTOR:g}, "
+                 "with --realtime")
+    if args.restart_after is not None and not 0 <= args.restart_after <= MAX_RESTART_AFTER_S:
+        ap.error(f"--restart-after {args.restart_after}: must be a wall time in [0, {MAX_RESTART_AFTER_S:g}] s")
+    if args.collision_radius is not None and not 0 <= args.collision_radius <= MAX_COLLISION_RADIUS_M:
+        ap.error(f"--collision-radius {args.collision_radius}: must be a distance in [0, {MAX_COLLISION_RADIUS_M:g}] m")
+    return args
+
+
+def check_outputs(args: argparse.Namespace) -> str | None:
+    """Why --log-dir or --json cannot be written (checked before the flight, not after it), or None."""
+    if args.log_dir:
+        d = Path(args.log_dir)
+        try:
+            d.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            return f"--log-dir {d}: cannot be created ({exc.strerror or exc}): must be a writable folder"
+        if not os.access(d, os.W_OK | os.X_OK):
+            return f"--log-dir {d}: is not writable: must be a writable folder"
+    if args.json:
+        why = unwritable(Path(args.json))
+        if why is not None:
+            return f"--json {args.json}: {why}: must be a writable file path"
+    return None

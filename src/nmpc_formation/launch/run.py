@@ -1,0 +1,236 @@
+"""The launcher of scripts/run_formation.sh: every node in its own process, the run to its end, the table.
+
+It starts simulator, sensor emulator, leader and one follower per scenario follower (plus the
+recorder with --record), watches them, prints the per-mission table (core ``format_table``) from the
+simulator's final report, writes the JSON of ``formation-sim`` (plus a "ros" section) and stops every
+process it started, also on Ctrl-C / SIGTERM.
+
+A node that dies ends the run, unless it guides a vehicle and --keep-going / --restart-after say
+otherwise (``supervisor``); --kill VEHICLE@T injects that fault. Spells without fresh commands and the
+time back in the slot are printed after the table (core ``outages``).
+
+Exit status: 0 ok; 1 a node died or the run did not finish; 2 bad arguments; 3 collision (two vehicles
+closer than the collision radius R_c, the scenario's controller.collision_radius_m unless
+--collision-radius); 130 / 143 interrupted.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..core.errors import FormationError
+from ..core.scenario import Scenario, load_scenario
+from .args import check_outputs, parse_args
+from .commands import NODE_REPORTS, node_commands, recorder_command, truncate_scenario
+from .domain import env_domain, reserve_domain, ros_env
+from .monitor import Monitor, proc_name
+from .paths import ConfigNotFoundError, config_dir, default_scenario
+from .process import NodeProcess, Reaper, stop_all
+from .report import EXIT_NODE, EXIT_OK, EXIT_USAGE, report
+from .supervisor import Kill, Supervisor, parse_kill
+
+__all__ = ["main"]
+
+
+def _say(msg: str) -> None:
+    print(f"run_formation: {msg}", file=sys.stderr)
+
+
+@dataclass
+class _Plan:
+    """What the checks before the flight settled: the scenario (file and parsed), the run folder, the kills."""
+
+    sc: Scenario
+    sc_path: str
+    run_dir: Path
+    config: Path
+    kills: list[Kill]
+
+
+def _plan(args: argparse.Namespace) -> _Plan | str:
+    """The run's plan, or why it cannot be flown (one line, exit 2), before any node or folder is made."""
+    try:
+        config = config_dir(None if args.config_dir is None else Path(args.config_dir))
+    except ConfigNotFoundError as exc:
+        return str(exc)
+    scenario = args.scenario if args.scenario is not None else str(default_scenario(config))
+    try:
+        sc = load_scenario(scenario)
+    except FormationError as exc:
+        return str(exc)
+    if args.duration is not None and args.duration < sc.duration:
+        steps = args.duration / sc.controller.dt
+        if round(steps) < 1 or abs(steps - round(steps)) > 1e-6:
+            return (f"--duration {args.duration:g}: must be a whole number >= 1 of sampling times "
+                    f"(controller.dt_s = {sc.controller.dt:g} s)")
+    why = check_outputs(args)
+    if why is not None:
+        return why
+    try:
+        kills = [parse_kill(k, sc.names) for k in args.kill]
+    except ValueError as exc:
+        return str(exc)
+    run_dir = Path(args.log_dir) if args.log_dir else Path(tempfile.mkdtemp(prefix="run_formation_"))
+    run_dir = run_dir.resolve()
+    run_dir.mkdir(parents=True, exist_ok=True)
+    sc_path = str(Path(scenario).resolve())
+    if args.duration is not None and args.duration < sc.duration:
+        try:
+            sc_path = truncate_scenario(sc_path, args.duration, run_dir / "scenario.yaml")
+            sc = load_scenario(sc_path)
+        except FormationError as exc:
+            return f"--duration {args.duration:g}: {exc}"
+    return _Plan(sc, sc_path, run_dir, config, kills)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Fly one run (``scripts/run_formation.sh ARGS``); the exit status of the module docstring."""
+    args = parse_args(argv)
+    t0 = time.monotonic()
+    try:
+        dom_env = env_domain()
+    except ValueError as exc:
+        _say(str(exc))
+        return EXIT_USAGE
+    plan = _plan(args)
+    if isinstance(plan, str):
+        _say(plan)
+        return EXIT_USAGE
+    sc, run_dir = plan.sc, plan.run_dir
+    lock = None
+    if args.domain_id is not None:
+        domain = args.domain_id
+    elif dom_env is not None:
+        domain = dom_env
+    else:
+        domain, lock = reserve_domain()
+    os.environ.update({"ROS_DOMAIN_ID": str(domain)})
+    os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    env = ros_env(domain)
+    r_c = sc.controller.collision_radius if args.collision_radius is None else args.collision_radius
+    fail = args.comm_failure_at if args.comm_failure_at is not None else sc.comm_failure_at
+    timing = "realtime" if args.realtime else "lockstep"
+    print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles, {sc.duration:g} s), mode {args.mode}, "
+          f"{timing}, intents {'off' if args.no_intent else 'on'}"
+          f"{'' if fail is None else f', radio failure at {fail:g} s'}, ROS_DOMAIN_ID={domain}", flush=True)
+    for stale in ("simulator.npz", *NODE_REPORTS.values(), *(f"follower_{f.name}.json" for f in sc.followers)):
+        (run_dir / stale).unlink(missing_ok=True)
+    try:
+        code, supervisor, monitor = _fly(args, plan, env, t0)
+    finally:
+        if lock is not None:
+            lock.close()
+    if code != EXIT_OK:
+        return code
+    assert supervisor is not None and monitor is not None  # (both made before a run can end well)
+    return report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0, supervisor.events,
+                  dict(monitor.refusals))
+
+
+def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
+         t0: float) -> tuple[int, Supervisor | None, Monitor | None]:
+    """Start every node, watch the run to its end (or a death, or a signal), stop every process it started."""
+    sc, run_dir = plan.sc, plan.run_dir
+    stop = {"sig": 0}
+
+    def _on_signal(signum: int, _frame: Any) -> None:
+        stop["sig"] = signum
+
+    old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    reaper = Reaper()
+    procs: list[NodeProcess] = []
+    recorder: NodeProcess | None = None
+    monitor: Monitor | None = None
+    supervisor: Supervisor | None = None
+    code = EXIT_OK
+    try:
+        if args.record:
+            recorder = NodeProcess("recorder", recorder_command(Path(args.record).resolve()),
+                                   run_dir / "recorder.log", reaper)
+            recorder.start(env)
+        for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
+                                       args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
+                                       args.trigger, plan.config):
+            if name == "simulator" and args.realtime_factor is not None:
+                cmd = [*cmd, "-p", f"realtime_factor:={args.realtime_factor!r}"]
+            p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log", reaper)
+            p.start(env)
+            procs.append(p)
+        supervisor = Supervisor(sc, procs, args.keep_going, args.restart_after, plan.kills)
+        monitor = Monitor(sc.controller.dt)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, _on_signal)
+        code = _watch(sc, procs, recorder, supervisor, monitor, env, stop, t0)
+        if code == EXIT_OK:  # followers write their report when they solved the last step
+            end = time.monotonic() + 5.0
+            down = supervisor.down()
+            want = [run_dir / f"follower_{f.name}.json" for f in sc.followers if f"follower {f.name}" not in down]
+            while time.monotonic() < end and not all(w.exists() for w in want):
+                monitor.spin(0.05)
+    finally:
+        if monitor is not None:
+            monitor.close()
+        if recorder is not None:
+            recorder.signal(signal.SIGINT)
+        stop_all(procs + (supervisor.retired if supervisor else []))
+        if recorder is not None:
+            try:
+                assert recorder.proc is not None
+                recorder.proc.wait(10.0)
+            except subprocess.TimeoutExpired:
+                pass
+            stop_all([recorder])
+        reaper.done()
+        for s, h in old.items():
+            signal.signal(s, h)
+    return code, supervisor, monitor
+
+
+def _watch(sc: Scenario, procs: list[NodeProcess], recorder: NodeProcess | None, supervisor: Supervisor,
+           monitor: Monitor, env: dict[str, str], stop: dict[str, int], t0: float) -> int:
+    """The main loop: progress lines, kills, deaths and restarts, until the simulator exits; the exit status."""
+    sim = procs[-1]
+    announced = False
+    next_progress = 0.25
+    while True:
+        monitor.spin(0.1)
+        for e in monitor.events:
+            print(f"  {e}", flush=True)
+        monitor.events.clear()
+        if stop["sig"]:
+            _say(f"interrupted (signal {stop['sig']}), stopping every node")
+            return 128 + stop["sig"]
+        if not announced and (len(monitor.ready) >= len(procs) - 1 + (recorder is not None) or monitor.t >= 0):
+            announced = True  # (the simulator steps only when every node is ready)
+            started = {p.name: p.started for p in procs + ([recorder] if recorder else [])}
+            seen = [monitor.ready[n] - started[proc_name(n)] for n in monitor.ready if proc_name(n) in started]
+            worst = f", slowest {max(seen):.2f} s after its start" if len(seen) == len(started) else ""
+            print(f"  every node ready ({len(started)} processes{worst})", flush=True)
+        if monitor.t >= next_progress * sc.duration:
+            print(f"  t = {monitor.t:.1f} s / {sc.duration:g} s  ({time.monotonic() - t0:.1f} s wall)", flush=True)
+            next_progress += 0.25
+        dead = supervisor.tick(monitor.t, env) + ([recorder] if recorder and recorder.returncode is not None else [])
+        if dead:
+            for p in dead:
+                _say(f"node '{p.name}' died (exit {p.returncode}); its log {p.log_path}:\n{p.tail()}")
+            return EXIT_NODE
+        down = supervisor.down()
+        if all(supervisor.node_of(v) in down for v in sc.names):
+            _say(f"every vehicle's node is dead ({', '.join(sorted(down))}) and none is "
+                 f"restarting: nothing is left to fly, ending the run at t = {max(monitor.t, 0.0):.1f} s "
+                 f"(the simulator would fly them straight, one step per command_timeout_s)")
+            return EXIT_NODE
+        if sim.returncode is not None:
+            if sim.returncode != 0:
+                _say(f"simulator exited with {sim.returncode}; its log {sim.log_path}:\n{sim.tail()}")
+                return EXIT_NODE
+            return EXIT_OK
