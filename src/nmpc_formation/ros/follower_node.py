@@ -27,11 +27,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -45,8 +43,9 @@ from ..core.step_clock import StepClock
 from ..core.warmup import warm_up
 from ..interfaces import topics
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, diagnostic, fatal, sequence_number, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, diagnostic, sequence_number, status, wall
 from .params import read_follower
+from .run import run_node
 
 __all__ = ["FollowerNode", "SimWallMap", "FollowerStats", "ACTIVE_MODE", "main"]
 
@@ -533,23 +532,7 @@ class FollowerNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = FollowerNode()
-        rclpy.spin(node)
-    except FormationError as exc:
-        fatal("follower", exc)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.write_report()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("follower", FollowerNode, args, at_exit=FollowerNode.write_report)
 
 
 if __name__ == "__main__":

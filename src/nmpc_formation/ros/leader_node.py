@@ -11,16 +11,14 @@ from __future__ import annotations
 
 from typing import Any
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from ..core.errors import FormationError, MeasurementError
+from ..core.errors import MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from ..interfaces import topics
@@ -32,13 +30,13 @@ from .common import (
     Refusals,
     StepRefused,
     diagnostic,
-    fatal,
     offer_step,
     sequence_number,
     status,
     write_json,
 )
 from .params import read_leader
+from .run import run_node
 
 __all__ = ["LeaderNode", "main"]
 
@@ -127,23 +125,7 @@ class LeaderNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = LeaderNode()
-        rclpy.spin(node)
-    except FormationError as exc:
-        fatal("leader", exc)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.write_report()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("leader", LeaderNode, args, at_exit=LeaderNode.write_report)
 
 
 if __name__ == "__main__":

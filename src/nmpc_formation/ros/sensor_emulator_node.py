@@ -10,15 +10,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
 from ..core.dynamics import warm_up_geometry
-from ..core.errors import FormationError, MeasurementError
+from ..core.errors import MeasurementError
 from ..core.step_clock import StepClock
 from ..core.world import SensorEmulator
 from ..interfaces import topics
@@ -30,13 +28,13 @@ from .common import (
     Refusals,
     StepRefused,
     diagnostic,
-    fatal,
     offer_step,
     sequence_number,
     status,
     write_json,
 )
 from .params import read_sensor_emulator
+from .run import run_node
 
 __all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
 
@@ -138,23 +136,7 @@ class SensorEmulatorNode(Node):
 
 
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SensorEmulatorNode()
-        rclpy.spin(node)
-    except FormationError as exc:
-        fatal("sensor_emulator", exc)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.write_report()
-            node.destroy_node()
-        rclpy.try_shutdown()
+    run_node("sensor_emulator", SensorEmulatorNode, args, at_exit=SensorEmulatorNode.write_report)
 
 
 if __name__ == "__main__":

@@ -12,7 +12,6 @@ At the end it writes the report (states, applied commands) and exits 0.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,6 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
@@ -28,13 +26,14 @@ from std_msgs.msg import String
 
 from ..core.command_check import CommandInbox
 from ..core.dynamics import warm_up_geometry
-from ..core.errors import FormationError, MeasurementError
+from ..core.errors import MeasurementError
 from ..core.hold import FRESH, HELD
 from ..core.world import TeamTruth
 from ..interfaces import topics
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, diagnostic, fatal, is_ready_status, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall
 from .params import read_simulator
+from .run import run_node
 
 __all__ = ["SimulatorNode", "main", "default_wait_set"]
 
@@ -235,26 +234,14 @@ class SimulatorNode(Node):
         self.create_timer(0.5, lambda: None if self.done.done() else self.done.set_result(0))
 
 
+def _fly(node: SimulatorNode) -> int:
+    """Spin until the run is over; the simulator's exit status (non-zero: the run failed)."""
+    rclpy.spin_until_future_complete(node, node.done)
+    return int(node.done.result() or 0) if node.done.done() else 0
+
+
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = SimulatorNode()
-        rclpy.spin_until_future_complete(node, node.done)
-        code = int(node.done.result() or 0) if node.done.done() else 0
-    except FormationError as exc:
-        fatal("simulator", exc)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)
+    run_node("simulator", SimulatorNode, args, spin=_fly)
 
 
 if __name__ == "__main__":

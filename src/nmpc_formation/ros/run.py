@@ -1,0 +1,62 @@
+"""``run_node()``: the one Jazzy ``main()`` of every node (ros2/demos' talker form), with the project's two additions:
+a FormationError (bad parameter, unreadable scenario) is one line and exit 2, and rclpy's RuntimeError from a
+subscription taken while SIGINT shuts the context down is not a traceback."""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from typing import Any, Protocol, TypeVar
+
+import rclpy
+from rclpy.executors import ExternalShutdownException
+
+from ..core.errors import FormationError
+from .common import fatal
+
+__all__ = ["run_node"]
+
+
+
+class _Node(Protocol):
+    def destroy_node(self) -> Any: ...
+
+
+N = TypeVar("N", bound=_Node)
+
+
+def _spin(node: Any) -> int:
+    rclpy.spin(node)
+    return 0
+
+
+def run_node(prog: str, make: Callable[[], N], args: list[str] | None = None, *,
+             spin: Callable[[N], int] = _spin, at_exit: Callable[[N], None] | None = None) -> None:
+    """Init rclpy with ``args``, build the node with ``make``, ``spin`` it, then ``at_exit`` (e.g. the node's final
+    report, also after Ctrl-C), destroy the node and shut rclpy down.
+
+    ``spin`` returns the exit status (a non-zero one ends the process with it: the simulator's verdict). A
+    FormationError from ``make`` or ``spin`` prints ``prog: <error>`` and exits 2; Ctrl-C and an external shutdown
+    end quietly; a RuntimeError is re-raised unless rclpy is already shutting down.
+    """
+    rclpy.init(args=args)
+    node: N | None = None
+    code = 0
+    try:
+        node = make()
+        code = spin(node)
+    except FormationError as exc:
+        fatal(prog, exc)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
+        if rclpy.ok():
+            raise
+    finally:
+        if node is not None:
+            if at_exit is not None:
+                at_exit(node)
+            node.destroy_node()
+        rclpy.try_shutdown()
+    if code:
+        sys.exit(code)
