@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from ..core.step_inputs import step_using
 from ..interfaces import topics
 from .errors import BagContentError
 from .reader import BagReader
@@ -131,6 +132,6 @@ def step_order(reader: BagReader, rec: RecordedFollower, dt_ns: int) -> list[tup
         elif c.topic == nav:
             out.append((k, 3, seq, c.id, raw))
         else:  # an intent: the leader's is used at its own step, a follower's at the next one
-            out.append((k if c.topic == leader else k + 1, 1, seq, c.id, raw))
+            out.append((step_using(k, c.topic == leader), 1, seq, c.id, raw))
     out.sort(key=lambda x: (x[0], x[1], x[2]))
     return out

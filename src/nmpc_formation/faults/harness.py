@@ -29,6 +29,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.follower import Intent
 from ..core.scenario import load_scenario
 from ..core.simulator import make_followers
+from ..core.step_inputs import intent_step
 from ..core.world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
 from ..interfaces import topics
 from ..launch import NodeProcess, params_file, stop_all
@@ -173,10 +174,10 @@ class FollowerHarness:
                 before(self, k)
             if comm:
                 self.pub_intent[self.names[0]].publish(
-                    convert.intent_to_msg(self.names[0], k, dt, leader_intent.accel))
+                    convert.intent_to_msg(self.names[0], intent_step(k, True), dt, leader_intent.accel))
                 for o, it in prev.items():
                     if o != self.name and o in self.pub_intent:
-                        self.pub_intent[o].publish(convert.intent_to_msg(o, k - 1, dt, it.accel))
+                        self.pub_intent[o].publish(convert.intent_to_msg(o, intent_step(k, False), dt, it.accel))
             clock = Clock()
             clock.clock = convert.stamp_of(k, dt)
             self.pub_clock.publish(clock)

@@ -26,6 +26,7 @@ from ..bag.errors import BagError
 from ..bag.reader import BagReader
 from ..bag.replay_follower import RecordedFollower, compare, recorded_follower, step_order
 from ..bag.series import stamp_ns
+from ..core.step_inputs import listens
 from ..interfaces import topics
 from .commands import node_commands
 from .domain import reserve_domain, ros_env
@@ -76,8 +77,8 @@ def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: 
         spin = threading.Thread(target=executor.spin, daemon=True)
         spin.start()
         proc.start(env)
-        listens = rec.communication and rec.mode in ("nmpcf", "auto")  # as the follower node decides
-        need = [t for t in rec.inputs if t != topics.SCENARIO and (listens or not t.endswith("/intent"))]
+        radio = listens(rec.communication, rec.mode)  # as the follower node decides
+        need = [t for t in rec.inputs if t != topics.SCENARIO and (radio or not t.endswith("/intent"))]
         end = time.monotonic() + ready_timeout
         pubs = {p.topic_name: p for p in node.pubs.values()}
         while any(pubs[t].get_subscription_count() == 0 for t in need if t in pubs):

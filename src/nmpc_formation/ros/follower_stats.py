@@ -1,0 +1,99 @@
+"""The follower node's bookkeeping that is not ROS: per-step solver figures, refusals, switches and their JSON
+summary (the node's report), and the wall time at which the simulator published a step (realtime latency)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+__all__ = ["FollowerStats", "SimWallMap"]
+
+
+class SimWallMap:
+    """Wall time at which the simulator published step t: the smallest (wall - t) seen on /clock."""
+
+    def __init__(self) -> None:
+        self.offset = math.inf
+
+    def update(self, t: float, wall_now: float) -> None:
+        self.offset = min(self.offset, wall_now - t)
+
+    def wall_of(self, t: float) -> float:
+        return t + self.offset
+
+
+class FollowerStats:
+    """Per-step bookkeeping of a follower run, and its JSON summary."""
+
+    def __init__(self, steps: int) -> None:
+        self.iterations = np.full(steps, -1, dtype=np.int64)
+        self.solve_time = np.full(steps, np.nan)
+        self.latency: list[float] = []
+        self.missed_deadlines = 0
+        self.skipped_steps = 0
+        self.solver_failures = 0
+        self.rejected: dict[str, int] = {}
+        self.received: dict[str, int] = {}
+        self.refused_rows: dict[str, int] = {}
+        self.refused_nav: dict[str, int] = {}
+        self.sensor_dropouts = 0
+        self.switches: list[dict[str, Any]] = []
+
+    def receive(self, kind: str) -> None:
+        self.received[kind] = self.received.get(kind, 0) + 1
+
+    def reject(self, kind: str) -> None:
+        self.rejected[kind] = self.rejected.get(kind, 0) + 1
+
+    def refuse_row(self, reason: str) -> None:
+        self.refused_rows[reason] = self.refused_rows.get(reason, 0) + 1
+
+    def refuse_nav(self, reason: str) -> None:
+        self.refused_nav[reason] = self.refused_nav.get(reason, 0) + 1
+
+    @property
+    def rejected_total(self) -> int:
+        return sum(self.rejected.values())
+
+    def diag_values(self) -> dict[str, Any]:
+        """The counters of the node's /diagnostics status: rejected inputs, refused rows and nav states (in all
+        and per input or reason), solver failures, dropout steps."""
+        return {
+            "rejected_inputs": self.rejected_total, "solver_failures": self.solver_failures,
+            **{f"rejected_{kind.replace(':', '_')}": n for kind, n in sorted(self.rejected.items())},
+            "refused_rows": sum(self.refused_rows.values()),
+            **{f"refused_rows_{reason}": n for reason, n in sorted(self.refused_rows.items())},
+            "refused_nav": sum(self.refused_nav.values()),
+            **{f"refused_nav_{reason}": n for reason, n in sorted(self.refused_nav.items())},
+            "sensor_dropout_steps": self.sensor_dropouts,
+        }
+
+    def summary(self) -> dict[str, Any]:
+        done = self.iterations >= 0
+        st = self.solve_time[done] * 1e3
+        lat = np.array(self.latency) * 1e3
+        out: dict[str, Any] = {
+            "steps_solved": int(done.sum()),
+            "iterations_mean": float(self.iterations[done].mean()) if done.any() else None,
+            "iterations_max": int(self.iterations[done].max()) if done.any() else None,
+            "solve_time_p50_ms": float(np.percentile(st, 50)) if st.size else None,
+            "solve_time_p99_ms": float(np.percentile(st, 99)) if st.size else None,
+            "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
+            "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
+            "latency_max_ms": float(lat.max()) if lat.size else None,
+            "missed_deadlines": self.missed_deadlines,
+            "skipped_steps": self.skipped_steps,
+            "solver_failures": self.solver_failures,
+            "rejected_inputs": self.rejected_total,
+            "rejected_by_input": dict(self.rejected),
+            "received_by_input": dict(self.received),
+            "refused_rows_by_reason": dict(self.refused_rows),
+            "refused_nav_by_reason": dict(self.refused_nav),
+            "sensor_dropout_steps": self.sensor_dropouts,
+            "switches": list(self.switches),
+            "iterations": self.iterations.tolist(),
+            "solve_time_s": [None if math.isnan(x) else float(x) for x in self.solve_time],
+        }
+        return out
