@@ -3,23 +3,8 @@
     python -m nmpc_formation.faults.hostile --scenario S.yaml --timing lockstep \\
         --attack 'nav:F1:malformed:5:1:30' --attack 'clock:*:forged_clock:2:5:6' --attack 'polar:F2:flood:10:8:18'
 
-Each ``--attack TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S`` sends from simulated time FROM_S to TO_S (the true
-/clock, believed by the core StepClock rule as every node does, so the attacker's own forgeries do not
-move its schedule). TOPIC is one of ``TOPICS`` (VEHICLE ``*`` for /clock and /diagnostics); RATE is in
-messages per wall second, or with a trailing ``x`` a multiple of the topic's own rate (the true /clock's
-steps per wall second, measured over the last second: realtime 10 Hz, lockstep what the run does):
-``flood`` at ``10x`` is the issue's "10x its own message rate", at ``1000`` a 1 kHz flood. KIND:
-
-* ``malformed``: a valid message of the current step broken by 1-3 ``faults.mutate`` MALFORMED mutations
-  (for truth and cmd_accel the ones below): refusable from the message alone;
-* ``contextual``: a ``mutate`` CONTEXTUAL mutation (stamps out of order or from the future, absurd but
-  finite values, intents of the wrong length; commands beyond u_max or for another step);
-* ``plausible``: garbage every per-message check lets pass (``faults.garbage`` from the true flight, and
-  ``rogue --mode sensors``'s random in-range values); for truth: a state 50-500 m off stamped for the next
-  step; for /clock and the others: as ``contextual``;
-* ``forged_clock``: /clock (or a vehicle's truth) of a later step and its "confirmation" (k+j, k+j+1), j random;
-* ``future``: stamped 2..1000 steps ahead of the true step;
-* ``flood``: the four kinds above in turn, at RATE times the topic's own rate.
+Each ``--attack TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S`` (``faults.attacks``: the topics, kinds and rates) sends
+from simulated time FROM_S to TO_S.
 
 Plausible lies within the gates (a command or intent of the current step within u_max, a range drifting by
 less than V_max dt) are not sent: nothing but authentication stops them (docs/security.md), and the soak
@@ -42,7 +27,6 @@ import math
 import signal
 import sys
 import time
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -65,77 +49,11 @@ from ..core.world import SensorEmulator, TeamTruth, canonical_states, yaw_to_qua
 from ..interfaces import topics
 from ..ros import convert, qos
 from ..ros.common import sequence_number
+from .attacks import AHEAD, AHEAD_KINDS, FLOOD_MIX, Attack, parse_attack
 from .garbage import impossible_nav, impossible_polar
 from .mutate import CONTEXTUAL, MALFORMED, Fuzzer, template_clock
 
-__all__ = ["TOPICS", "KINDS", "Attack", "parse_attack", "main"]
-
-TOPICS = ("clock", "truth", "cmd_accel", "intent", "nav", "polar", "diagnostics")
-"""Every topic a node of the system reads (ros/topics.py): /clock (every node, the launcher), the truth (the
-sensor emulator), cmd_accel (the simulator), intents and sensors (the followers), /diagnostics (the simulator
-before step 0, the launcher)."""
-KINDS = ("malformed", "contextual", "plausible", "forged_clock", "future", "flood")
-_FLOOD_MIX = ("malformed", "contextual", "plausible", "future")
-AHEAD = "#ahead"
-"""Suffix of the key of the capped writer of a topic (/clock, a truth): claims of a later step only."""
-_AHEAD_KINDS = {"clock": ("forged_clock", "future"), "truth": ("forged_clock", "future", "plausible")}
-
-
-@dataclass
-class Attack:
-    topic: str
-    vehicle: str
-    kind: str
-    rate: float
-    from_s: float
-    to_s: float
-    relative: bool = False
-    """RATE is a multiple of the topic's own rate (the true steps per wall second), not Hz."""
-    next_wall: float = 0.0
-    sent: int = 0
-    pool: dict[str, list[list[bytes]]] = field(default_factory=dict)
-    pool_k: int = -1
-
-    @property
-    def key(self) -> str:
-        """The topic's name as it is counted: ``/clock``, ``/F1/sensors/nav``, ..."""
-        return _topic_name(self.topic, self.vehicle)
-
-
-def _topic_name(topic: str, vehicle: str) -> str:
-    return {"clock": topics.CLOCK, "diagnostics": topics.DIAGNOSTICS, "truth": topics.truth(vehicle),
-            "cmd_accel": topics.cmd_accel(vehicle), "intent": topics.intent(vehicle), "nav": topics.nav(vehicle),
-            "polar": topics.polar(vehicle)}[topic]
-
-
-def parse_attack(text: str, vehicles: tuple[str, ...], followers: tuple[str, ...]) -> Attack:
-    """``TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S`` -> Attack; ValueError naming what is wrong."""
-    parts = text.split(":")
-    if len(parts) != 6:
-        msg = f"--attack {text!r}: must be TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S"
-        raise ValueError(msg)
-    topic, vehicle, kind = parts[:3]
-    if topic not in TOPICS:
-        msg = f"--attack {text!r}: topic {topic!r} must be one of {', '.join(TOPICS)}"
-        raise ValueError(msg)
-    if kind not in KINDS:
-        msg = f"--attack {text!r}: kind {kind!r} must be one of {', '.join(KINDS)}"
-        raise ValueError(msg)
-    allowed = ("*",) if topic in ("clock", "diagnostics") else followers if topic in ("nav", "polar") else vehicles
-    if vehicle not in allowed:
-        msg = f"--attack {text!r}: vehicle {vehicle!r} must be one of {', '.join(allowed)} for {topic}"
-        raise ValueError(msg)
-    relative = parts[3].endswith("x")
-    try:
-        rate, from_s, to_s = float(parts[3].rstrip("x")), float(parts[4]), float(parts[5])
-    except ValueError:
-        rate = from_s = to_s = math.nan
-    if not (0 < rate <= 5000 and 0 <= from_s <= to_s < math.inf):
-        msg = (f"--attack {text!r}: RATE must be in (0, 5000] Hz or a multiple of the own rate ('10x'), "
-               "0 <= FROM_S <= TO_S (s, simulated)")
-        raise ValueError(msg)
-    return Attack(topic, vehicle, kind, rate, from_s, to_s, relative=relative)
-
+__all__ = ["Hostile", "main"]
 
 def _keep_all(profile: QoSProfile) -> QoSProfile:
     """The topic's QoS with every sample kept until acknowledged (what is sent is what the victims get)."""
@@ -220,7 +138,7 @@ class Hostile:
     def writer(self, a: Attack, kind: str, count: int) -> Any | None:
         """The writer for ``count`` messages of ``kind`` on ``a``'s topic; None when the capped writer of step
         claims would reach half the simulator's count (the messages are then not sent: ``capped``)."""
-        if kind not in _AHEAD_KINDS.get(a.topic, ()):
+        if kind not in AHEAD_KINDS.get(a.topic, ()):
             return self.pubs[a.key]
         key = a.key + AHEAD
         n = self.ahead_sent.get(key, 0)
@@ -448,7 +366,7 @@ def main(argv: list[str] | None = None) -> int:
                 burst = 0
                 while x.next_wall <= now and burst < 50:  # catch up on what is due, in bursts
                     burst += 1
-                    kind = _FLOOD_MIX[x.sent % len(_FLOOD_MIX)] if x.kind == "flood" else x.kind
+                    kind = FLOOD_MIX[x.sent % len(FLOOD_MIX)] if x.kind == "flood" else x.kind
                     try:
                         msgs = _pooled(h, x, kind) if x.kind == "flood" else h.build(x, kind)
                         pub = h.writer(x, kind, len(msgs))
