@@ -1,4 +1,4 @@
-"""Shared fixtures: the repository root and the paper scenario."""
+"""Shared fixtures: the repository root and the paper scenario (paths: ``support.paths``)."""
 
 from __future__ import annotations
 
@@ -7,8 +7,7 @@ from pathlib import Path
 import pytest
 
 from nmpc_formation.core.scenario import Scenario, load_scenario
-
-ROOT = Path(__file__).resolve().parents[1]
+from support.paths import PAPER, ROOT
 
 
 @pytest.fixture(scope="session")
@@ -18,4 +17,4 @@ def root() -> Path:
 
 @pytest.fixture(scope="session")
 def paper() -> Scenario:
-    return load_scenario(ROOT / "config" / "scenarios" / "paper.yaml")
+    return load_scenario(PAPER)

@@ -3,9 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
 import signal
-import socket
 import subprocess
 import sys
 import textwrap
@@ -14,32 +12,19 @@ from pathlib import Path
 import pytest
 
 from nmpc_formation.bag import BagError, open_bag
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PY = sys.executable
 
 
 @pytest.fixture(scope="module")
-def ros_env():
-    """A ROS_DOMAIN_ID of our own for this run (a bound port reserves it), localhost discovery only."""
-    base = 30 + os.getpid() % 150
-    for i in range(200):
-        dom = 1 + (base + i) % 200
-        s = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-        try:
-            s.bind(("127.0.0.1", 27000 + dom))
-        except OSError:
-            s.close()
-            continue
-        env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST",
-                   PYTHONUNBUFFERED="1")
-        env.pop("ROS_STATIC_PEERS", None)
-        yield env
-        s.close()
-        return
-    pytest.skip("no free ROS_DOMAIN_ID")
+def ros_env(module_domain):
+    """The environment of the module's reserved domain (localhost discovery only, no static peers)."""
+    env = dict(module_domain.env)
+    env.pop("ROS_STATIC_PEERS", None)
+    return env
 
 
 PUBLISHER = textwrap.dedent('''

@@ -26,9 +26,10 @@ import yaml
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.observer import Observer
-from nmpc_formation.faults.system import ROOT, Domain, FormationRun, python_module
+from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros.sensor_emulator_node import MAX_BUFFERED_STEPS
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
@@ -38,13 +39,6 @@ FLOOD = 500
 HOLD_STEPS = round(float(yaml.safe_load((ROOT / "config" / "ros" / "simulator.yaml").read_text())["simulator"]
                          ["ros__parameters"]["command_hold_s"]) / 0.1)
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 def _forger(sc_path: str, last: int) -> tuple[str, list[str]]:

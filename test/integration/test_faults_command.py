@@ -16,20 +16,14 @@ import pytest
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.faults.system import ROOT, Domain, FormationRun, python_module
+from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 def test_rogue_commands_are_refused_counted_and_change_nothing(tmp_path: Path, domain: Domain) -> None:

@@ -24,10 +24,10 @@ import yaml
 
 from nmpc_formation.cli import sim
 from nmpc_formation.faults.system import Domain
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
 
 NODES = {  # config file -> (module, class, required extra parameters, exception type main() turns into one line)
@@ -103,13 +103,6 @@ def _keys(node: str) -> list[str]:
 CASES = [(node, key, value) for node in NODES for key in _keys(node) for value in BAD[node].get(key, [None])]
 
 
-@pytest.fixture(scope="module")
-def ros_context():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
-
 
 def _unquote(value: str) -> str:
     return value.strip("'")
@@ -117,7 +110,7 @@ def _unquote(value: str) -> str:
 
 @pytest.mark.parametrize(("node", "key", "value"), CASES, ids=[f"{n}.{k}={v}" for n, k, v in CASES])
 def test_bad_node_parameter_refused_in_one_line(node: str, key: str, value: str | None, tmp_path: Path,
-                                                ros_context: Domain, monkeypatch: pytest.MonkeyPatch) -> None:
+                                                module_domain: Domain, monkeypatch: pytest.MonkeyPatch) -> None:
     assert value is not None, f"no bad value listed for parameter '{key}' of {node}: add one to BAD"
     module, cls, extra = NODES[node]
     monkeypatch.chdir(ROOT)
@@ -163,7 +156,7 @@ def _handled_by_main(node: str) -> tuple[type[BaseException], ...]:
 
 
 @pytest.mark.parametrize("node", list(NODES))
-def test_one_real_process_per_node_exits_2_with_one_line(node: str, ros_context: Domain) -> None:
+def test_one_real_process_per_node_exits_2_with_one_line(node: str, module_domain: Domain) -> None:
     """The constructor's error becomes a non-zero exit and one line on stderr (one key per node)."""
     module, _, extra = NODES[node]
     key = {"recorder": "storage"}.get(node, "timing")
@@ -171,7 +164,7 @@ def test_one_real_process_per_node_exits_2_with_one_line(node: str, ros_context:
             str(ROOT / "config" / "ros" / f"{node}.yaml"), "-p", f"{key}:=sometimes", "-p", "path:=/tmp/x"]
     for e in extra:
         argv += ["-p", e]
-    res = subprocess.run(argv, env=ros_context.env, capture_output=True, text=True, timeout=60, cwd=str(ROOT))
+    res = subprocess.run(argv, env=module_domain.env, capture_output=True, text=True, timeout=60, cwd=str(ROOT))
     lines = [x for x in res.stderr.splitlines() if x.strip()]
     assert res.returncode == (1 if node == "recorder" else 2), res.stderr  # the recorder's usage error is 1
     assert len(lines) == 1 and f"'{key}'" in lines[0] and "'sometimes'" in lines[0], res.stderr
@@ -308,11 +301,11 @@ def _bad_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
 
 
 @pytest.mark.parametrize("case", ["latin-1", "deep", "duplicate", "speed"])
-def test_bad_scenario_files_exit_2_with_one_line_in_both_tools(case: str, tmp_path: Path, ros_context: Domain) -> None:
+def test_bad_scenario_files_exit_2_with_one_line_in_both_tools(case: str, tmp_path: Path, module_domain: Domain) -> None:
     f, says = _bad_files(tmp_path)[case]
     for argv in ([str(ROOT / ".venv" / "bin" / "formation-sim"), "--scenario", str(f)],
                  [sys.executable, "-m", "nmpc_formation.launch", "--scenario", str(f)]):
-        res = subprocess.run(argv, capture_output=True, text=True, timeout=60, env=ros_context.env, cwd=str(ROOT))
+        res = subprocess.run(argv, capture_output=True, text=True, timeout=60, env=module_domain.env, cwd=str(ROOT))
         lines = [x for x in res.stderr.splitlines() if x.strip()]
         assert res.returncode == 2, res.stderr
         assert "Traceback" not in res.stderr and len(lines) == 1, res.stderr
@@ -372,7 +365,7 @@ def _launch(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
     (["--restart-after", "1e9"], "--restart-after 1000000000.0: must be a wall time in [0, 3600] s"),
     (["--realtime", "--realtime-factor", "1e9"], "--realtime-factor 1000000000.0: must be > 0 and <= 1000, with --realtime"),
 ], ids=lambda x: " ".join(x) if isinstance(x, list) else "")
-def test_launcher_arguments_refused_before_the_flight(argv: list[str], last: str, ros_context: Domain,
+def test_launcher_arguments_refused_before_the_flight(argv: list[str], last: str, module_domain: Domain,
                                                       capsys: pytest.CaptureFixture[str]) -> None:
     code, line = _launch(argv, capsys)
     assert code == 2
@@ -380,7 +373,7 @@ def test_launcher_arguments_refused_before_the_flight(argv: list[str], last: str
 
 
 @pytest.mark.parametrize("value", ["abc", "999", "-1"])
-def test_launcher_refuses_a_bad_ros_domain_id_in_the_environment(value: str, ros_context: Domain,
+def test_launcher_refuses_a_bad_ros_domain_id_in_the_environment(value: str, module_domain: Domain,
                                                                  monkeypatch: pytest.MonkeyPatch,
                                                                  capsys: pytest.CaptureFixture[str]) -> None:
     monkeypatch.setenv("ROS_DOMAIN_ID", value)
@@ -390,8 +383,8 @@ def test_launcher_refuses_a_bad_ros_domain_id_in_the_environment(value: str, ros
                     "(or unset: the launcher reserves a free one)"), line
 
 
-def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(ros_context: Domain) -> None:
-    env = {**ros_context.env, "ROS_DOMAIN_ID": "abc"}
+def test_launcher_process_with_a_bad_ros_domain_id_exits_2_without_a_traceback(module_domain: Domain) -> None:
+    env = {**module_domain.env, "ROS_DOMAIN_ID": "abc"}
     res = subprocess.run([sys.executable, "-m", "nmpc_formation.launch", "--duration", "0.1"], env=env,
                          capture_output=True, text=True, timeout=60, cwd=str(ROOT))
     assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr

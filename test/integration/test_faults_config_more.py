@@ -10,30 +10,21 @@ Run: .venv/bin/python -m pytest -q -p no:cacheprovider test/integration/test_fau
 from __future__ import annotations
 
 import importlib
-from pathlib import Path
 
 import pytest
 import rclpy
 
-from nmpc_formation.faults.system import Domain
+from support.paths import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 GAPS = [
     ("simulator", "simulator_node", "SimulatorNode", "report_path", "/proc/nonexistent_dir/report.npz"),
     ("follower", "follower_node", "FollowerNode", "report_path", "/proc/nonexistent_dir/F1.json"),
 ]
 
 
-@pytest.fixture(scope="module")
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
-
 
 @pytest.mark.parametrize(("node", "module", "cls", "key", "value"), GAPS)
-def test_refused_in_one_line(node, module, cls, key, value, domain, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+def test_refused_in_one_line(node, module, cls, key, value, module_domain, tmp_path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     from nmpc_formation.bag.errors import BagError
     from nmpc_formation.core.errors import FormationError
     monkeypatch.chdir(ROOT)

@@ -23,19 +23,12 @@ from nmpc_formation.faults.mutate import CONTEXTUAL, Fuzzer, template_clock
 from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 @pytest.mark.parametrize("kind", ["nav", "polar", "intent:leader", "intent:F2", "clock"])

@@ -20,8 +20,9 @@ import numpy as np
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.system import ROOT, Domain, python_module
+from nmpc_formation.faults.system import Domain, python_module
 from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
 
 def test_flood_of_wild_intents_does_not_change_the_flight(tmp_path: Path) -> None:

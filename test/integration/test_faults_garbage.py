@@ -22,21 +22,14 @@ from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 STEPS = 67
 """Steps 3..69 of the 80 get garbage; the last 10 are clean so that every bad message is counted before the report."""
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 @pytest.mark.parametrize("per_step", [5, 20])

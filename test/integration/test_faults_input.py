@@ -22,10 +22,10 @@ from nmpc_formation.faults.mutate import MALFORMED, Fuzzer, template_clock
 from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 DURATION_S = 12.0
 FUZZ_STEPS = 110
@@ -35,13 +35,6 @@ PER_STEP = 27
 /clock, which the follower reads but does not wait for, so its queue may hold two steps' worth."""
 CAP = np.array([7, 7, 7, 7, 3])
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 def test_fuzz_every_input_topic_refused_counted_and_flown_through(tmp_path: Path, domain: Domain) -> None:

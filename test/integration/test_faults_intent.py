@@ -25,23 +25,17 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.system import ROOT, Domain, python_module
+from nmpc_formation.faults.system import Domain, python_module
 from nmpc_formation.interfaces import topics
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert, qos
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 NETNS = str(ROOT / "scripts" / "netns_hosts.sh")
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 def _rogue(sc_path: str, env: dict[str, str], *args: str) -> subprocess.Popen[str]:

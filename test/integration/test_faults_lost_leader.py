@@ -18,21 +18,14 @@ from nmpc_formation.faults.relay import raw_topic
 from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.interfaces import topics
 from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 BLANK = "F1:leader:15:18"
 """F1 measures no leader from t = 15 s to 18 s: 3 s, three times the lost timeout (1 s)."""
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 def in_process(sc_path: str, blank: str, monkeypatch: pytest.MonkeyPatch) -> simulator.Series:

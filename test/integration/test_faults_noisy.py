@@ -15,8 +15,8 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.faults.system import Domain, FormationRun
 from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 NOISY = ROOT / "config" / "scenarios" / "paper_noisy.yaml"
 PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
 SEEDS = (0, 1, 2)

@@ -21,8 +21,9 @@ from pathlib import Path
 
 import pytest
 
-from nmpc_formation.faults.system import ROOT, Domain, python_module
+from nmpc_formation.faults.system import Domain, python_module
 from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 

@@ -19,19 +19,12 @@ from nmpc_formation.core.world import SensorEmulator
 from nmpc_formation.faults.harness import FollowerHarness
 from nmpc_formation.faults.system import Domain, FormationRun
 from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
 
-
-@pytest.fixture()
-def domain():
-    d = Domain()
-    d.apply()
-    yield d
-    d.close()
 
 
 def test_a_vehicle_beyond_sensor_range_leaves_the_follower_flying_on_the_others(tmp_path: Path,

@@ -21,23 +21,16 @@ from nmpc_formation.core.world import SensorEmulator, TeamTruth, canonical_state
 from nmpc_formation.launch import (
     NodeProcess,
     node_commands,
-    reserve_domain,
     ros_env,
     stop_all,
     truncate_scenario,
 )
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 
-
-@pytest.fixture()
-def domain():
-    dom, lock = reserve_domain()
-    yield dom
-    lock.close()
 
 
 class Probe:
@@ -80,11 +73,11 @@ def _start(cmds: list[tuple[str, list[str]]], dom: int, log_dir: Path) -> list[N
 
 
 @pytest.mark.parametrize("intents", [True, False], ids=["radio", "no-intent"])
-def test_followers_subscribe_only_to_their_sensors_intents_and_clock(domain: int, tmp_path: Path,
+def test_followers_subscribe_only_to_their_sensors_intents_and_clock(domain_id: int, tmp_path: Path,
                                                                      intents: bool) -> None:
     sc = load_scenario(PAPER)
-    procs = _start(node_commands(PAPER, sc, "auto", False, not intents, None, tmp_path), domain, tmp_path)
-    probe = Probe(domain)
+    procs = _start(node_commands(PAPER, sc, "auto", False, not intents, None, tmp_path), domain_id, tmp_path)
+    probe = Probe(domain_id)
     try:
         for f, other in (("F1", "F2"), ("F2", "F1")):
             want = {f"/{f}/sensors/nav": "nav_msgs/msg/Odometry", f"/{f}/sensors/polar": "sensor_msgs/msg/JointState",
@@ -114,7 +107,7 @@ def test_followers_subscribe_only_to_their_sensors_intents_and_clock(domain: int
     assert all(p.returncode is not None for p in procs)
 
 
-def test_follower_rejects_malformed_inputs_and_still_flies(domain: int, tmp_path: Path) -> None:
+def test_follower_rejects_malformed_inputs_and_still_flies(domain_id: int, tmp_path: Path) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import AccelStamped
     from nav_msgs.msg import Odometry
@@ -127,8 +120,8 @@ def test_follower_rejects_malformed_inputs_and_still_flies(domain: int, tmp_path
     cmd = [sys.executable, "-m", "nmpc_formation.ros.follower_node", "--ros-args", "--params-file",
            str(ROOT / "config" / "ros" / "follower.yaml"), "-r", "__ns:=/F1", "-p", f"scenario:={PAPER}",
            "-p", "name:=F1", "-p", "mode:=nmpcf-m", "-p", "communication:=false"]
-    procs = _start([("follower F1", cmd)], domain, tmp_path)
-    probe = Probe(domain)
+    procs = _start([("follower F1", cmd)], domain_id, tmp_path)
+    probe = Probe(domain_id)
     try:
         n = probe.node
         pub_nav = n.create_publisher(Odometry, topics.nav("F1"), qos.sensor(True))
@@ -184,7 +177,7 @@ def test_follower_rejects_malformed_inputs_and_still_flies(domain: int, tmp_path
         stop_all(procs)
 
 
-def test_simulator_holds_a_stopped_command_then_flies_straight(domain: int, tmp_path: Path) -> None:
+def test_simulator_holds_a_stopped_command_then_flies_straight(domain_id: int, tmp_path: Path) -> None:
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import AccelStamped
     from nav_msgs.msg import Odometry
@@ -201,8 +194,8 @@ def test_simulator_holds_a_stopped_command_then_flies_straight(domain: int, tmp_
            str(ROOT / "config" / "ros" / "simulator.yaml"), "-p", f"scenario:={path}",
            "-p", "wait_for:=['/test_driver']", "-p", "command_timeout_s:=0.5", "-p", "command_hold_s:=0.3",
            "-p", "settle_s:=0.1", "-p", f"report_path:={report}"]
-    procs = _start([("simulator", cmd)], domain, tmp_path)
-    probe = Probe(domain, "test_driver")
+    procs = _start([("simulator", cmd)], domain_id, tmp_path)
+    probe = Probe(domain_id, "test_driver")
     try:
         n = probe.node
         pubs = {v: n.create_publisher(AccelStamped, topics.cmd_accel(v), qos.COMMAND) for v in sc.names}
@@ -252,11 +245,11 @@ def test_simulator_holds_a_stopped_command_then_flies_straight(domain: int, tmp_
     ("simulator_node", ["command_hold_s:=abc"], "command_hold_s"),
     ("sensor_emulator_node", ["seed:=1.5"], "seed"),
 ])
-def test_bad_parameter_is_one_line_and_exit_2(domain: int, node: str, params: list[str], name: str) -> None:
+def test_bad_parameter_is_one_line_and_exit_2(domain_id: int, node: str, params: list[str], name: str) -> None:
     argv = [sys.executable, "-m", f"nmpc_formation.ros.{node}", "--ros-args", "-p", f"scenario:={PAPER}"]
     for p in params:
         argv += ["-p", p]
-    res = subprocess.run(argv, env=ros_env(domain), capture_output=True, text=True, timeout=60)
+    res = subprocess.run(argv, env=ros_env(domain_id), capture_output=True, text=True, timeout=60)
     assert res.returncode == 2
     lines = [x for x in res.stderr.splitlines() if x.strip()]
     assert len(lines) == 1, res.stderr
@@ -264,9 +257,9 @@ def test_bad_parameter_is_one_line_and_exit_2(domain: int, node: str, params: li
     assert "Traceback" not in res.stderr + res.stdout
 
 
-def test_unreadable_scenario_is_one_line(domain: int) -> None:
+def test_unreadable_scenario_is_one_line(domain_id: int) -> None:
     res = subprocess.run([sys.executable, "-m", "nmpc_formation.ros.leader_node", "--ros-args", "-p",
-                          "scenario:=/nonexistent.yaml"], env=ros_env(domain), capture_output=True, text=True,
+                          "scenario:=/nonexistent.yaml"], env=ros_env(domain_id), capture_output=True, text=True,
                          timeout=60)
     assert res.returncode == 2
     assert res.stderr.strip() == "leader: scenario /nonexistent.yaml: cannot be read (No such file or directory)"

@@ -20,20 +20,14 @@ import pytest
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.launch import reserve_domain, truncate_scenario
+from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
 
-ROOT = Path(__file__).resolve().parents[2]
 RUN = str(ROOT / "scripts" / "run_formation.sh")
 POSITION_KEYS = ("terminal_range_error_m", "terminal_slot_error_m", "min_distance_m", "max_abs_u_mps2")
 
-
-@pytest.fixture()
-def domain():
-    dom, lock = reserve_domain()
-    yield dom
-    lock.close()
 
 
 def _env(dom: int) -> dict[str, str]:
@@ -69,9 +63,9 @@ def _assert_same_metrics(ros: list[dict[str, Any]], ref: list[dict[str, Any]]) -
                 assert a["followers"][f][key] == pytest.approx(e[key], abs=1e-6), (a["name"], f, key)
 
 
-def test_lockstep_paper_equals_in_process_and_leaves_no_process(domain: int, tmp_path: Path) -> None:
+def test_lockstep_paper_equals_in_process_and_leaves_no_process(domain_id: int, tmp_path: Path) -> None:
     out_json = tmp_path / "metrics.json"
-    res = _run(["--json", str(out_json)], domain, tmp_path)
+    res = _run(["--json", str(out_json)], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     lines = res.stdout.splitlines()
     assert lines[0].startswith("run_formation: scenario paper")
@@ -136,11 +130,11 @@ class _DiagListener:
         rclpy.try_shutdown(context=self.ctx)
 
 
-def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain: int, tmp_path: Path) -> None:
-    listener = _DiagListener(domain)
+def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain_id: int, tmp_path: Path) -> None:
+    listener = _DiagListener(domain_id)
     try:
         out_json = tmp_path / "metrics.json"
-        res = _run(["--comm-failure-at", "20", "--duration", "40", "--json", str(out_json)], domain, tmp_path)
+        res = _run(["--comm-failure-at", "20", "--duration", "40", "--json", str(out_json)], domain_id, tmp_path)
     finally:
         listener.close()
     assert res.returncode == 0, res.stdout + res.stderr
@@ -165,10 +159,10 @@ def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain: int, tm
     _assert_same_metrics(doc["missions"], mission_metrics(sc, ref.states, ref.commands))
 
 
-def test_four_followers_fly_without_collision(domain: int, tmp_path: Path) -> None:
+def test_four_followers_fly_without_collision(domain_id: int, tmp_path: Path) -> None:
     out_json = tmp_path / "metrics.json"
     res = _run(["--scenario", str(ROOT / "config" / "scenarios" / "four_followers.yaml"), "--duration", "100",
-                "--json", str(out_json)], domain, tmp_path)
+                "--json", str(out_json)], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     doc = json.loads(out_json.read_text())
     assert set(doc["missions"][0]["followers"]) == {"F1", "F2", "F3", "F4"}
@@ -177,9 +171,9 @@ def test_four_followers_fly_without_collision(domain: int, tmp_path: Path) -> No
     assert _leftovers(str(tmp_path)) == []
 
 
-def test_realtime_reports_latency_and_deadlines(domain: int, tmp_path: Path) -> None:
+def test_realtime_reports_latency_and_deadlines(domain_id: int, tmp_path: Path) -> None:
     out_json = tmp_path / "metrics.json"
-    res = _run(["--realtime", "--duration", "6", "--json", str(out_json)], domain, tmp_path)
+    res = _run(["--realtime", "--duration", "6", "--json", str(out_json)], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "latency p50" in res.stdout
     doc = json.loads(out_json.read_text())
@@ -191,10 +185,10 @@ def test_realtime_reports_latency_and_deadlines(domain: int, tmp_path: Path) -> 
     assert _leftovers(str(tmp_path)) == []
 
 
-def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain: int, tmp_path: Path) -> None:
+def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain_id: int, tmp_path: Path) -> None:
     """The leader flies each step /clock announces: at realtime_factor 2 a wall timer at dt flew only about
     half of them (98 of 200 leader commands held before the fix)."""
-    res = _run(["--realtime", "--realtime-factor", "2", "--duration", "10"], domain, tmp_path)
+    res = _run(["--realtime", "--realtime-factor", "2", "--duration", "10"], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     src = np.load(tmp_path / "simulator.npz")["command_source"]
     assert src.shape == (100, 3)
@@ -214,8 +208,8 @@ def _pids(marker: str, *words: str) -> list[int]:
     return out
 
 
-def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain: int, tmp_path: Path) -> None:
-    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path)], env=_env(domain),
+def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain_id: int, tmp_path: Path) -> None:
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path)], env=_env(domain_id),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
     assert proc.stdout is not None
     line = ""
@@ -231,11 +225,11 @@ def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain: int, tmp
     assert _leftovers(str(tmp_path)) == []
 
 
-def test_keep_going_flies_on_without_a_killed_follower(domain: int, tmp_path: Path) -> None:
+def test_keep_going_flies_on_without_a_killed_follower(domain_id: int, tmp_path: Path) -> None:
     """Lockstep, --kill F2@5 --keep-going: the simulator waits command_timeout_s for F2, then holds, then
     flies it straight to the end; F1 and the leader fly on; the launcher reports the outage, exit 0."""
     out_json = tmp_path / "metrics.json"
-    res = _run(["--duration", "12", "--kill", "F2@5", "--keep-going", "--json", str(out_json)], domain, tmp_path)
+    res = _run(["--duration", "12", "--kill", "F2@5", "--keep-going", "--json", str(out_json)], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     # the launcher notices the death on its next poll of /clock: 5.0 or 5.1 s (seen both on a clean clone), as the
     # outage's start below may be anywhere in 5.0-5.2 s
@@ -271,12 +265,12 @@ def _ready(proc: subprocess.Popen[str]) -> None:
 
 
 @pytest.mark.parametrize("how", ["SIGKILL to the launcher", "SIGTERM to the launcher"])
-def test_a_stopped_follower_does_not_outlive_its_launcher(domain: int, tmp_path: Path, how: str) -> None:
+def test_a_stopped_follower_does_not_outlive_its_launcher(domain_id: int, tmp_path: Path, how: str) -> None:
     """Issue 10 item 6: F1 frozen with SIGSTOP, then the launcher killed. Its SIGTERM (and the kernel's
     parent-death SIGTERM) stayed pending on the stopped process, which outlived the launcher for good; now the
     launcher follows each SIGINT/SIGTERM with SIGCONT and its reaper stops every group if it dies by SIGKILL."""
-    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path), "--duration", "60"],
-                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path), "--duration", "60"],
+                            env=_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=str(ROOT))
     try:
         _ready(proc)
@@ -292,11 +286,11 @@ def test_a_stopped_follower_does_not_outlive_its_launcher(domain: int, tmp_path:
     assert left == []
 
 
-def test_keep_going_with_every_vehicle_dead_ends_the_run(domain: int, tmp_path: Path) -> None:
+def test_keep_going_with_every_vehicle_dead_ends_the_run(domain_id: int, tmp_path: Path) -> None:
     """Issue 10 item 6: --keep-going and every vehicle's node killed: the lockstep simulator advanced one step per
     command_timeout_s (5 s; the 40 s scenario would take 32 min); now the launcher says so and ends (exit 1)."""
     res = _run(["--duration", "40", "--keep-going", "--kill", "leader@2", "--kill", "F1@2", "--kill", "F2@2"],
-               domain, tmp_path, timeout=120.0)
+               domain_id, tmp_path, timeout=120.0)
     assert res.returncode == 1, res.stdout + res.stderr
     assert ("every vehicle's node is dead (follower F1, follower F2, leader) and none is restarting: "
             "nothing is left to fly, ending the run at t = ") in res.stderr
@@ -305,8 +299,8 @@ def test_keep_going_with_every_vehicle_dead_ends_the_run(domain: int, tmp_path: 
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
-def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path, sig: int) -> None:
-    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path)], env=_env(domain),
+def test_ctrl_c_stops_every_process(domain_id: int, tmp_path: Path, sig: int) -> None:
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path)], env=_env(domain_id),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
     assert proc.stdout is not None
     first = proc.stdout.readline()
@@ -323,16 +317,16 @@ def test_ctrl_c_stops_every_process(domain: int, tmp_path: Path, sig: int) -> No
     assert _leftovers(str(tmp_path)) == []
 
 
-def test_leader_intent_switch_service_off_then_on(domain: int, tmp_path: Path) -> None:
+def test_leader_intent_switch_service_off_then_on(domain_id: int, tmp_path: Path) -> None:
     """auto: the leader's intent switched off at runtime -> NMPCF-M; switched on again -> NMPCF."""
     import rclpy
     from std_srvs.srv import SetBool
 
     from nmpc_formation.interfaces import topics
 
-    listener = _DiagListener(domain)
-    proc = subprocess.Popen([RUN, "--domain-id", str(domain), "--log-dir", str(tmp_path), "--duration", "60"],
-                            env=_env(domain), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    listener = _DiagListener(domain_id)
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path), "--duration", "60"],
+                            env=_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=str(ROOT))
     node = rclpy.create_node("test_switch", context=listener.ctx)
     client = node.create_client(SetBool, topics.LEADER_INTENT_SWITCH)
@@ -377,10 +371,10 @@ def test_leader_intent_switch_service_off_then_on(domain: int, tmp_path: Path) -
     assert k_on >= k_off + 100
 
 
-def test_lockstep_with_noise_dropout_and_estimated_rates_equals_in_process(domain: int, tmp_path: Path) -> None:
+def test_lockstep_with_noise_dropout_and_estimated_rates_equals_in_process(domain_id: int, tmp_path: Path) -> None:
     """Same random numbers in the same order (sensor emulator), dropouts as NaN, the rate filter onboard."""
     res = _run(["--scenario", str(ROOT / "config" / "scenarios" / "paper_noisy.yaml"), "--duration", "30",
-                "--mode", "nmpcf-m"], domain, tmp_path)
+                "--mode", "nmpcf-m"], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
     sc = load_scenario(tmp_path / "scenario.yaml")
     assert sc.sensors.dropout > 0 and sc.sensors.rates == "estimated"

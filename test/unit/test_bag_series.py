@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import copy
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,7 @@ from nmpc_formation.core.metrics import format_table, mission_metrics
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.interfaces import topics
-
-ROOT = Path(__file__).resolve().parents[2]
+from support.paths import ROOT
 
 
 def short_text() -> str:

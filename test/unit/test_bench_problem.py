@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import importlib.util
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
+
+from support.paths import ROOT
 
 ca = pytest.importorskip("casadi", reason="casadi is a benchmark extra: scripts/setup_env.sh --bench")
 
 from nmpc_formation.core import kernels as K  # noqa: E402
 from nmpc_formation.core.solver import NmpcSolver, Problem, SolverSettings  # noqa: E402
 
-_BENCH = Path(__file__).resolve().parents[2] / "bench" / "solver_bench.py"
+_BENCH = ROOT / "bench" / "solver_bench.py"
 
 
 def _bench_module():

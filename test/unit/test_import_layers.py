@@ -14,7 +14,9 @@ from pathlib import Path
 
 import pytest
 
-PKG = Path(__file__).resolve().parents[2] / "src" / "nmpc_formation"
+from support.paths import ROOT
+
+PKG = ROOT / "src" / "nmpc_formation"
 NAME = "nmpc_formation"
 
 ALLOWED = {

@@ -11,8 +11,7 @@ import pytest
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.launch import CONFIG_ENV, ConfigNotFoundError, config_dir, find_config, node_commands
-
-ROOT = Path(__file__).resolve().parents[2]
+from support.paths import ROOT
 
 
 def _config(at: Path) -> Path:

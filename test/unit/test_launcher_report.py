@@ -14,8 +14,8 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.launch.report import EXIT_NODE, EXIT_OK, report
+from support.paths import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 
 

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,8 +14,8 @@ import pytest
 from nmpc_formation.core import simulator
 from nmpc_formation.core.measurement_check import NAV_REASONS, REASONS, MeasurementGate, PlausibilityLimits
 from nmpc_formation.core.scenario import load_scenario
+from support.paths import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 G = 9.81
 LIM = PlausibilityLimits(max_speed=200.0, u_max=2 * G, max_range=10000.0, sigma_range=1.0,
                          sigma_los=math.radians(0.5))

@@ -12,8 +12,9 @@ import yaml
 
 from nmpc_formation.core.errors import ScenarioError
 from nmpc_formation.core.scenario import Scenario, load_scenario, parse_scenario
+from support.paths import ROOT
 
-PAPER = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "paper.yaml"
+PAPER = ROOT / "config" / "scenarios" / "paper.yaml"
 
 
 def test_paper_yaml_holds_tables_1_to_3_and_eq_37(paper: Scenario) -> None:

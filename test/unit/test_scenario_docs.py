@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from pathlib import Path
 from typing import Any
 
 import yaml
 
 from nmpc_formation.core.scenario.schema import REQUIRED, Key, documented_keys
+from support.paths import ROOT
 
-README = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "README.md"
+README = ROOT / "config" / "scenarios" / "README.md"
 HEADER = "| key | meaning | default |"
 
 

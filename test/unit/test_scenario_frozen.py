@@ -19,8 +19,8 @@ import pytest
 import yaml
 
 from nmpc_formation.core.scenario import load_scenario, parse_scenario
+from support.paths import ROOT
 
-ROOT = Path(__file__).resolve().parents[2]
 FROZEN = Path(__file__).resolve().parent / "data" / "scenarios_loaded.json"
 FILES = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
 

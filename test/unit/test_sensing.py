@@ -3,6 +3,8 @@ beyond the sensor's range is not measured, and a follower refuses one implausibl
 
 from __future__ import annotations
 
+from support.paths import ROOT
+
 import copy
 import math
 
@@ -95,8 +97,7 @@ def test_a_vehicle_beyond_the_sensor_range_is_not_measured_the_others_are() -> N
 
 def _raw(paper_path: str = "config/scenarios/paper.yaml") -> dict:
     import yaml
-    from pathlib import Path
-    root = Path(__file__).resolve().parents[2]
+    root = ROOT
     return yaml.safe_load((root / paper_path).read_text(encoding="utf-8"))
 
 
@@ -119,8 +120,7 @@ def test_sensor_range_key_refused_naming_key_value_and_allowed(value: object) ->
 
 
 def test_paper_noisy_keeps_the_default_range() -> None:
-    from pathlib import Path
-    sc = load_scenario(Path(__file__).resolve().parents[2] / "config" / "scenarios" / "paper_noisy.yaml")
+    sc = load_scenario(ROOT / "config" / "scenarios" / "paper_noisy.yaml")
     assert sc.sensors.max_range == 10000.0
 
 
