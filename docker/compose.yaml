@@ -35,7 +35,7 @@ x-node: &node
 services:
   recorder:
     <<: *node
-    command: [recorder, --ros-args, --params-file, config/ros/recorder.yaml,
+    command: [nmpc-formation-recorder, --ros-args, --params-file, config/ros/recorder.yaml,
               -p, "path:=/bags/${BAG_NAME:-formation}", -p, "overwrite:=${BAG_OVERWRITE:-false}",
               -p, "announce_ready:=true"]  # as with --record: the simulator waits for it before step 0
     volumes:
@@ -44,25 +44,25 @@ services:
 
   sensor_emulator:
     <<: *node
-    command: [sensor_emulator, --ros-args, --params-file, config/ros/sensor_emulator.yaml,
+    command: [nmpc-formation-sensor-emulator, --ros-args, --params-file, config/ros/sensor_emulator.yaml,
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}"]
 
   leader:
     <<: *node
-    command: [leader, --ros-args, --params-file, config/ros/leader.yaml,
+    command: [nmpc-formation-leader, --ros-args, --params-file, config/ros/leader.yaml,
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
               -p, "intent_enabled:=${INTENTS:-true}", -p, "comm_failure_at_s:=${COMM_FAILURE_AT:--1.0}"]
 
   follower_f1:
     <<: *node
-    command: [follower, --ros-args, --params-file, config/ros/follower.yaml, -r, "__ns:=/F1",
+    command: [nmpc-formation-follower, --ros-args, --params-file, config/ros/follower.yaml, -r, "__ns:=/F1",
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
               -p, "name:=F1", -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
               -p, "comm_failure_at_s:=${COMM_FAILURE_AT:--1.0}"]
 
   follower_f2:
     <<: *node
-    command: [follower, --ros-args, --params-file, config/ros/follower.yaml, -r, "__ns:=/F2",
+    command: [nmpc-formation-follower, --ros-args, --params-file, config/ros/follower.yaml, -r, "__ns:=/F2",
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
               -p, "name:=F2", -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
               -p, "comm_failure_at_s:=${COMM_FAILURE_AT:--1.0}"]
@@ -72,7 +72,7 @@ services:
   # then stops the others.
   simulator:
     <<: *node
-    command: [simulator, --ros-args, --params-file, config/ros/simulator.yaml,
+    command: [nmpc-formation-simulator, --ros-args, --params-file, config/ros/simulator.yaml,
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
               -p, "wait_for:=['/leader','/sensor_emulator','/F1/follower','/F2/follower','/recorder']"]
     depends_on: [recorder, sensor_emulator, leader, follower_f1, follower_f2]
