@@ -1,5 +1,6 @@
 """Record, replay and analyse rosbag2 bags of formation runs (rosbags; rclpy only in the recorder and player
-nodes and replay_follower). Messages are read and written by ``interfaces.codec``; nothing here imports ``ros``."""
+nodes). Messages are read and written by ``interfaces.codec``; nothing here imports ``ros`` or ``launch``
+(re-flying a follower from a bag, which starts a process, is ``launch.replay_follower``)."""
 
 from __future__ import annotations
 
