@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from nmpc_formation.core.command_check import COMMAND_REASONS, FRESH, HELD, STRAIGHT, CommandInbox
+from nmpc_formation.core.command_check import COMMAND_REASONS, FRESH, HELD, STRAIGHT, CommandInbox, Silence
 
 U = 2 * 9.81
 
@@ -99,3 +99,27 @@ def test_malformed_messages_are_counted_with_the_rest() -> None:
 def test_a_bad_u_max_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match=r"u_max = nan: must be finite and > 0"):
         CommandInbox(("leader",), math.nan, 0.1, 0.5, True)
+
+
+def test_lockstep_waits_for_every_vehicle_until_a_timeout_silences_the_missing_ones() -> None:
+    box, quiet = _inbox(), Silence()
+    for n in ("leader", "F1"):
+        assert box.offer(n, 3, np.array([1.0, 0.0]), 3) == ""
+    assert not quiet.lockstep_ready(box, 3)
+    assert quiet.timed_out(box, 3) == ["F2"]  # command_timeout_s over: F2 is not waited for
+    assert quiet.lockstep_ready(box, 3)
+    for n in ("leader", "F1"):
+        box.take(n, 3)
+    assert quiet.timed_out(box, 4) == ["leader", "F1"]  # F2 was silent already: not reported again
+    assert quiet.heard("leader")  # its command came: waited for again
+    assert quiet.heard("F2") and not quiet.heard("F2")
+    assert quiet.vehicles == {"F1"}
+
+
+def test_realtime_a_vehicle_flown_straight_is_silent_until_it_is_fresh_again() -> None:
+    quiet = Silence()
+    assert quiet.applied("F1", HELD) == ""
+    assert quiet.applied("F1", STRAIGHT) == "straight" and quiet.vehicles == {"F1"}
+    assert quiet.applied("F1", STRAIGHT) == ""  # said once
+    assert quiet.applied("F1", FRESH) == "back" and quiet.vehicles == set()
+    assert quiet.applied("F1", FRESH) == ""

@@ -10,6 +10,11 @@ topic). Each refusal is counted per vehicle and reason.
 Which command is fresh at step k: lockstep the one stamped k, realtime the newest accepted since the last
 step; without one, core ``hold.CommandHold`` says what is flown (the last fresh command for ``hold_s`` from
 the step it was applied at, then zero acceleration).
+
+Which vehicles are silent (``Silence``): lockstep, a vehicle with no command of the step ``command_timeout_s`` after
+the step was published is no longer waited for, until its next command comes; realtime, a vehicle flown straight
+is silent until a fresh command is applied again. Lockstep advances once every vehicle has its command of the step
+or is silent.
 """
 
 from __future__ import annotations
@@ -22,7 +27,7 @@ from numpy.typing import NDArray
 
 from .hold import FRESH, HELD, STRAIGHT, CommandHold
 
-__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox"]
+__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox", "Silence"]
 
 COMMAND_REASONS: dict[str, str] = {
     "malformed": "not a readable command (frame, stamp off the step grid, a value not finite)",
@@ -116,3 +121,38 @@ class CommandInbox:
             self.last_stamp[vehicle] = fresh_k
             return self.hold[vehicle].fresh(k, cmd)
         return self.hold[vehicle].without(k)
+
+
+class Silence:
+    """The vehicles whose commands stopped: not waited for in lockstep, reported until they command again."""
+
+    def __init__(self) -> None:
+        self.vehicles: set[str] = set()
+
+    def lockstep_ready(self, inbox: CommandInbox, k: int) -> bool:
+        """Every vehicle has its command of step ``k`` in ``inbox`` or is silent: the step can be flown."""
+        return all(inbox.has(n, k) or n in self.vehicles for n in inbox.names)
+
+    def timed_out(self, inbox: CommandInbox, k: int) -> list[str]:
+        """Lockstep, ``command_timeout_s`` after step ``k`` was published: the vehicles without a command of step k
+        that were not silent yet, now silent (the step is flown without waiting for them)."""
+        new = [n for n in inbox.names if not inbox.has(n, k) and n not in self.vehicles]
+        self.vehicles.update(new)
+        return new
+
+    def heard(self, vehicle: str) -> bool:
+        """A command of ``vehicle`` was accepted: True if it was silent (it is not any more)."""
+        was = vehicle in self.vehicles
+        self.vehicles.discard(vehicle)
+        return was
+
+    def applied(self, vehicle: str, source: int) -> str:
+        """Realtime, the command applied to ``vehicle`` came from ``source``: 'back' when a silent vehicle is
+        FRESH again, 'straight' when a vehicle not yet silent is flown STRAIGHT (now silent), else ''."""
+        if source == FRESH and vehicle in self.vehicles:
+            self.vehicles.discard(vehicle)
+            return "back"
+        if source == STRAIGHT and vehicle not in self.vehicles:
+            self.vehicles.add(vehicle)
+            return "straight"
+        return ""

@@ -24,10 +24,9 @@ from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
-from ..core.command_check import CommandInbox
+from ..core.command_check import CommandInbox, Silence
 from ..core.dynamics import warm_up_geometry
 from ..core.errors import MeasurementError
-from ..core.hold import FRESH, HELD
 from ..core.world import TeamTruth
 from ..interfaces import topics
 from . import convert, qos
@@ -60,8 +59,7 @@ class SimulatorNode(Node):
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
         self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
-        self.pending = self.inbox.pending
-        self.silent: set[str] = set()
+        self.silence = Silence()  # vehicles whose commands stopped (core rule)
         self.log_throttle = LogThrottle(5.0)
         self.ready_seen: set[str] = set()
         self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
@@ -116,11 +114,10 @@ class SimulatorNode(Node):
                 self.rt_timer = self.create_timer(self.dt / self.p.realtime_factor, self._advance_realtime)
         elif self.phase == "running" and self.lockstep and now - self.t_step > self.p.command_timeout_s:
             k = self.truth.k
-            missing = [n for n in self.names if k not in self.pending[n] and n not in self.silent]
+            missing = self.silence.timed_out(self.inbox, k)
             if missing:
                 self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
                                           f"{self.p.command_timeout_s} s; holding their last one")
-                self.silent.update(missing)
             self._advance()
 
     # --- commands ------------------------------------------------------------------------------------
@@ -143,8 +140,7 @@ class SimulatorNode(Node):
                 self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
                                           f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}")
             return
-        if vehicle in self.silent:
-            self.silent.discard(vehicle)
+        if self.silence.heard(vehicle):
             self.get_logger().info(f"commands from {vehicle} are back")
         if self.phase == "running" and self.lockstep:
             self._try_advance()
@@ -154,7 +150,7 @@ class SimulatorNode(Node):
 
     def _try_advance(self) -> None:
         k = self.truth.k
-        if all(self.inbox.has(n, k) or n in self.silent for n in self.names):
+        if self.silence.lockstep_ready(self.inbox, k):
             self._advance()
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
@@ -162,15 +158,10 @@ class SimulatorNode(Node):
         (core ``CommandInbox.take``: lockstep the command made for step k, realtime the newest accepted; the
         hold, core ``CommandHold``, counts ``command_hold_s`` from the step the last fresh one was applied at)."""
         cmd, source = self.inbox.take(vehicle, k)
-        if source == FRESH:
-            if not self.lockstep and vehicle in self.silent:
-                self.silent.discard(vehicle)
-                self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
-            return cmd, source
-        if source == HELD:
-            return cmd, source
-        if not self.lockstep and vehicle not in self.silent:
-            self.silent.add(vehicle)
+        change = "" if self.lockstep else self.silence.applied(vehicle, source)
+        if change == "back":
+            self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
+        elif change == "straight":
             self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
                                       f"{self.p.command_hold_s:g} s; flying it straight")
         return cmd, source
@@ -200,7 +191,7 @@ class SimulatorNode(Node):
         for i, n in enumerate(self.names):
             self.pub_truth[n].publish(convert.truth_to_msg(n, k, self.dt, self.truth.states[i]))
         if k % 10 == 0 or k == self.steps:
-            self._publish_diag(OK if not self.silent else WARN, "running" if k < self.steps else "done")
+            self._publish_diag(OK if not self.silence.vehicles else WARN, "running" if k < self.steps else "done")
         if k >= self.steps:
             self._finish()
 
@@ -210,7 +201,7 @@ class SimulatorNode(Node):
         straight = int((self.cmd_source[:k] == 2).sum())
         vals = {"ready": self._connected(), "step": k, "t_s": k * self.dt, "timing": self.p.timing,
                 "held_commands": held, "straight_commands": straight, "rejected_inputs": self.rejected,
-                "silent_vehicles": ",".join(sorted(self.silent)),
+                "silent_vehicles": ",".join(sorted(self.silence.vehicles)),
                 **{f"refused_commands_{n}": sum(r.values()) for n, r in self.inbox.refused.items() if r},
                 **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())}}
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), "simulator",
