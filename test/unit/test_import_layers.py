@@ -3,8 +3,9 @@
     core        <- nothing else of the package
     interfaces  <- core
     ros, bag    <- core, interfaces (not each other)
-    campaign    <- core
-    faults, cli, launch <- anything below them
+    launch      <- core, interfaces, ros, bag (process supervision, node commands, the launcher)
+    campaign    <- core (Monte Carlo on Dask)
+    faults, cli <- anything below them (nothing imports cli: only entry points run it)
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ from pathlib import Path
 
 import pytest
 
-PKG = Path(__file__).resolve().parents[2] / "src" / "nmpc_formation"
+from support.paths import ROOT
+
+PKG = ROOT / "src" / "nmpc_formation"
 NAME = "nmpc_formation"
 
 ALLOWED = {
@@ -22,17 +25,13 @@ ALLOWED = {
     "interfaces": {"core", "interfaces"},
     "ros": {"core", "interfaces", "ros"},
     "bag": {"core", "interfaces", "bag"},
-    "faults": {"core", "interfaces", "ros", "bag", "faults"},
+    "faults": {"core", "interfaces", "ros", "bag", "launch", "faults"},
     "campaign": {"core", "campaign"},
-    "cli": {"core", "interfaces", "ros", "bag", "faults", "campaign", "cli"},
+    "cli": {"core", "interfaces", "ros", "bag", "launch", "faults", "campaign", "cli"},
     "launch": {"core", "interfaces", "ros", "bag", "launch"},
 }
 
-KNOWN_DEBT = {
-    # issue 11: the launcher is also the process library; these go when it moves to launch/
-    ("ros.orchestrator", "cli.sim"): "the launcher reuses cli.sim's unwritable() and results_json()",
-    ("bag.replay_follower", "ros.orchestrator"): "replay_follower starts a follower with the launcher's process code",
-}
+KNOWN_DEBT: dict[tuple[str, str], str] = {}
 """(importing module, imported module) pairs that break the layering today, each with why; keep it short."""
 
 

@@ -12,7 +12,6 @@ At the end it writes the report (states, applied commands) and exits 0.
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,21 +19,20 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
-from ..core.command_check import CommandInbox
+from ..core.command_check import CommandInbox, Silence
 from ..core.dynamics import warm_up_geometry
-from ..core.errors import FormationError, MeasurementError
-from ..core.hold import FRESH, HELD
+from ..core.errors import MeasurementError
 from ..core.world import TeamTruth
 from ..interfaces import topics
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, diagnostic, fatal, is_ready_status, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall
 from .params import read_simulator
+from .run import run_node
 
 __all__ = ["SimulatorNode", "main", "default_wait_set"]
 
@@ -61,8 +59,7 @@ class SimulatorNode(Node):
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
         self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
-        self.pending = self.inbox.pending
-        self.silent: set[str] = set()
+        self.silence = Silence()  # vehicles whose commands stopped (core rule)
         self.log_throttle = LogThrottle(5.0)
         self.ready_seen: set[str] = set()
         self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
@@ -117,11 +114,10 @@ class SimulatorNode(Node):
                 self.rt_timer = self.create_timer(self.dt / self.p.realtime_factor, self._advance_realtime)
         elif self.phase == "running" and self.lockstep and now - self.t_step > self.p.command_timeout_s:
             k = self.truth.k
-            missing = [n for n in self.names if k not in self.pending[n] and n not in self.silent]
+            missing = self.silence.timed_out(self.inbox, k)
             if missing:
                 self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
                                           f"{self.p.command_timeout_s} s; holding their last one")
-                self.silent.update(missing)
             self._advance()
 
     # --- commands ------------------------------------------------------------------------------------
@@ -144,8 +140,7 @@ class SimulatorNode(Node):
                 self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
                                           f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}")
             return
-        if vehicle in self.silent:
-            self.silent.discard(vehicle)
+        if self.silence.heard(vehicle):
             self.get_logger().info(f"commands from {vehicle} are back")
         if self.phase == "running" and self.lockstep:
             self._try_advance()
@@ -155,7 +150,7 @@ class SimulatorNode(Node):
 
     def _try_advance(self) -> None:
         k = self.truth.k
-        if all(self.inbox.has(n, k) or n in self.silent for n in self.names):
+        if self.silence.lockstep_ready(self.inbox, k):
             self._advance()
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
@@ -163,15 +158,10 @@ class SimulatorNode(Node):
         (core ``CommandInbox.take``: lockstep the command made for step k, realtime the newest accepted; the
         hold, core ``CommandHold``, counts ``command_hold_s`` from the step the last fresh one was applied at)."""
         cmd, source = self.inbox.take(vehicle, k)
-        if source == FRESH:
-            if not self.lockstep and vehicle in self.silent:
-                self.silent.discard(vehicle)
-                self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
-            return cmd, source
-        if source == HELD:
-            return cmd, source
-        if not self.lockstep and vehicle not in self.silent:
-            self.silent.add(vehicle)
+        change = "" if self.lockstep else self.silence.applied(vehicle, source)
+        if change == "back":
+            self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
+        elif change == "straight":
             self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
                                       f"{self.p.command_hold_s:g} s; flying it straight")
         return cmd, source
@@ -201,7 +191,7 @@ class SimulatorNode(Node):
         for i, n in enumerate(self.names):
             self.pub_truth[n].publish(convert.truth_to_msg(n, k, self.dt, self.truth.states[i]))
         if k % 10 == 0 or k == self.steps:
-            self._publish_diag(OK if not self.silent else WARN, "running" if k < self.steps else "done")
+            self._publish_diag(OK if not self.silence.vehicles else WARN, "running" if k < self.steps else "done")
         if k >= self.steps:
             self._finish()
 
@@ -211,7 +201,7 @@ class SimulatorNode(Node):
         straight = int((self.cmd_source[:k] == 2).sum())
         vals = {"ready": self._connected(), "step": k, "t_s": k * self.dt, "timing": self.p.timing,
                 "held_commands": held, "straight_commands": straight, "rejected_inputs": self.rejected,
-                "silent_vehicles": ",".join(sorted(self.silent)),
+                "silent_vehicles": ",".join(sorted(self.silence.vehicles)),
                 **{f"refused_commands_{n}": sum(r.values()) for n, r in self.inbox.refused.items() if r},
                 **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())}}
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), "simulator",
@@ -235,26 +225,14 @@ class SimulatorNode(Node):
         self.create_timer(0.5, lambda: None if self.done.done() else self.done.set_result(0))
 
 
+def _fly(node: SimulatorNode) -> int:
+    """Spin until the run is over; the simulator's exit status (non-zero: the run failed)."""
+    rclpy.spin_until_future_complete(node, node.done)
+    return int(node.done.result() or 0) if node.done.done() else 0
+
+
 def main(args: list[str] | None = None) -> None:
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = SimulatorNode()
-        rclpy.spin_until_future_complete(node, node.done)
-        code = int(node.done.result() or 0) if node.done.done() else 0
-    except FormationError as exc:
-        fatal("simulator", exc)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
-        if rclpy.ok():
-            raise
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    sys.exit(code)
+    run_node("simulator", SimulatorNode, args, spin=_fly)
 
 
 if __name__ == "__main__":
