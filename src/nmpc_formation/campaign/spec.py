@@ -18,7 +18,7 @@ import numpy as np
 
 from ..core.errors import FormationError
 from ..core.follower import MODES
-from ..core.scenario import read_yaml
+from ..core.scenario import read_yaml, truncate_document
 
 __all__ = ["CampaignError", "Campaign", "Run", "load_campaign", "parse_campaign", "run_key", "MAX_RUNS"]
 
@@ -226,7 +226,7 @@ def apply_axes(config: dict[str, Any]) -> dict[str, Any]:
     """The scenario document of a run: the base scenario with its axes applied (still to be validated)."""
     doc: dict[str, Any] = json.loads(json.dumps(config["scenario"]))
     if config.get("duration_s") is not None:
-        _truncate(doc, float(config["duration_s"]))
+        truncate_document(doc, float(config["duration_s"]))
     nz = config["noise"]
     if nz["rates"] != "scenario":  # 'scenario': a level without noise that keeps the scenario's own sensors
         sensors = doc.setdefault("sensors", {})
@@ -242,15 +242,6 @@ def apply_axes(config: dict[str, Any]) -> dict[str, Any]:
         doc.pop("reference", None)  # the published values are for the whole team
     _perturb_initial(doc, config["initial_perturbation"], int(config["seed"]))
     return doc
-
-
-def _truncate(doc: dict[str, Any], duration: float) -> None:
-    doc["duration_s"] = duration
-    missions = [m for m in doc.get("missions", []) if float(m.get("start_s", 0.0)) < duration]
-    if missions:
-        missions[-1]["end_s"] = duration
-    doc["missions"] = missions
-    doc.pop("reference", None)
 
 
 def _perturb_initial(doc: dict[str, Any], p: dict[str, float], seed: int) -> None:

@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from ..campaign import CampaignError, Outcome, ResultStore, load_campaign, markdown, plot, run_campaign, summarise
+from ..campaign.execute import pending
 from ..core.errors import FormationError
 
 
@@ -52,11 +53,10 @@ def main(argv: list[str] | None = None) -> int:
         campaign = load_campaign(args.campaign)
         args.out.mkdir(parents=True, exist_ok=True)
         store = ResultStore(args.out / "runs")
-        store.rows()  # a broken part is reported before any flight
+        todo = len(pending(campaign, store, args.retry_failed)[0])  # a broken part is reported before any flight
     except (CampaignError, FormationError, OSError) as exc:
         print(f"formation-campaign: {exc}", file=sys.stderr)
         return 2
-    todo = len({r.key for r in campaign.runs} - store.keys(status="ok" if args.retry_failed else None))
     print(f"campaign {campaign.name}: {len(campaign.runs)} runs, {todo} to fly, results in {store.folder}",
           file=sys.stderr)
     try:

@@ -10,7 +10,7 @@ from typing import Any
 
 import yaml
 
-from ..core.scenario import Scenario, read_yaml
+from ..core.scenario import Scenario, read_yaml, truncate_document
 
 __all__ = ["NODE_REPORTS", "node_commands", "python_node", "recorder_command", "truncate_scenario"]
 
@@ -22,15 +22,7 @@ reason): the report reads them after every node has stopped, not the last /diagn
 def truncate_scenario(src: str, duration: float, dst: Path) -> str:
     """Write the first ``duration`` seconds of a scenario file to ``dst`` (missions cut there); returns dst."""
     data = read_yaml(src)
-    data["duration_s"] = float(duration)
-    missions = [m for m in data.get("missions", []) if float(m.get("start_s", 0.0)) < duration]
-    if missions:
-        missions[-1]["end_s"] = float(duration)
-    data["missions"] = missions
-    kept = {str(m.get("name")) for m in missions}
-    if isinstance(data.get("reference"), dict):  # the published values of the missions that are left
-        data["reference"] = {mode: {k: v for k, v in per.items() if str(k) in kept}
-                             for mode, per in data["reference"].items() if isinstance(per, dict)}
+    truncate_document(data, duration)
     dst.parent.mkdir(parents=True, exist_ok=True)
     dst.write_text(yaml.safe_dump(data, sort_keys=False), encoding="utf-8")
     return str(dst)
