@@ -7,7 +7,7 @@ steps ahead. Before the core StepClock: the followers believed the forged jump, 
 measured the forged last step and ignored all true truth after it, the followers solved it and refused
 every true sensor as "already solved", the realtime simulator held their commands for 31.7 s and the
 leader, told that the last step had come, stopped commanding; in lockstep the run fell silent (one step
-per 5 s). Asserted here: every forged message refused and counted, exactly, by every node that reads it;
+per 5 s). Asserted here: every forged message that arrived refused and counted, exactly, by every node that reads it;
 in lockstep the flight equals the in-process run bit for bit; in realtime nobody's hold outlasts its limit
 and the leader and followers command on.
 
@@ -86,7 +86,14 @@ def _assert_refused(run: FormationRun, last: dict[str, dict]) -> None:
     print("leader", {k: last["/leader"][k] for k in ("rejected_inputs", "step")},
           "sensor_emulator", {k: last["/sensor_emulator"][k] for k in ("rejected_inputs", "buffered_steps", "step")})
     assert int(last["/leader"]["rejected_inputs"]) == 2
-    assert int(last["/sensor_emulator"]["rejected_inputs"]) == 3 + FLOOD
+    emu = {k: int(last["/sensor_emulator"][k]) for k in ("rejected_inputs", "received_truth", "believed_truth")}
+    # The forger's writer keeps the simulator's depth (10), so DDS may drop part of its 500-message burst (8 to
+    # 20 lost in runs): the exact count is of what arrived. Every message that arrived was believed or refused,
+    # the simulator's own (one per vehicle and step 0..steps) were all believed, so every forged one that arrived was refused; and enough arrived to test the
+    # buffer bound.
+    assert emu["received_truth"] == emu["rejected_inputs"] + emu["believed_truth"], emu
+    assert emu["believed_truth"] == 3 * (run.scenario.steps + 1), emu
+    assert 3 + MAX_BUFFERED_STEPS < emu["rejected_inputs"] <= 3 + FLOOD, emu
     assert int(last["/sensor_emulator"]["buffered_steps"]) <= MAX_BUFFERED_STEPS
 
 

@@ -58,6 +58,8 @@ class SensorEmulatorNode(Node):
         self.measured = 0
         self.skipped = 0
         self.refusals = Refusals()
+        self.received = 0  # truth messages delivered to the callbacks, forged or not: = refused + believed
+        self.believed = 0  # truth messages the StepClocks believed (late ones, of a step measured, included)
         self.log_throttle = LogThrottle(5.0)
         sensor_qos = qos.sensor(self.lockstep)
         self.pub_nav = {f: self.create_publisher(Odometry, topics.nav(f), sensor_qos) for f in self.followers}
@@ -74,6 +76,7 @@ class SensorEmulatorNode(Node):
 
     def _on_truth(self, vehicle: str, msg: Odometry, info: Any) -> None:
         """Truth of a step the core StepClock of that vehicle's topic believes (from the simulator's writer)."""
+        self.received += 1
         try:
             k, state = convert.truth_from_msg(msg, vehicle, self.dt)
             offer_step(self.clocks[vehicle], k, sequence_number(info))
@@ -82,6 +85,7 @@ class SensorEmulatorNode(Node):
             if self.log_throttle.due("truth"):
                 self.get_logger().warning(f"rejected ({n} so far): {exc}")
             return
+        self.believed += 1
         if k < self.next_k:
             return
         o = msg.pose.pose.orientation
@@ -120,7 +124,7 @@ class SensorEmulatorNode(Node):
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
                 "skipped_steps": self.skipped, "rejected_inputs": self.refusals.total,
-                "buffered_steps": len(self.buffer),
+                "received_truth": self.received, "believed_truth": self.believed, "buffered_steps": len(self.buffer),
                 "seed": self.p.seed, **self.refusals.diagnostic_values()}
         level = OK if not (self.refusals.total or self.skipped) else WARN
         self.pub_diag.publish(diagnostic(self.next_k - 1, self.dt, [status(
@@ -131,6 +135,7 @@ class SensorEmulatorNode(Node):
         if self.p.report_path:
             write_json(self.p.report_path, {"node": "sensor_emulator", "step": self.next_k - 1,
                                             "measured_steps": self.measured, "skipped_steps": self.skipped,
+                                            "received_truth": self.received, "believed_truth": self.believed,
                                             "rejected_inputs": self.refusals.total,
                                             "refused_by_input": self.refusals.as_dict()})
 
