@@ -5,6 +5,7 @@ simulator:
     timing: lockstep          # lockstep | realtime
     command_hold_s: 0.5       # a vehicle whose commands stop keeps its last one this long [s sim], then flies straight
     command_timeout_s: 5.0    # lockstep: wall wait for a missing command before holding the last one [s] (> a follower's sensor_grace_s + intent_grace_s)
+    silent_wait_s: 0.5        # lockstep: wall wait per step for a silent vehicle that still sends commands (late ones) within command_timeout_s [s]; a dead one is not waited for
     ready_timeout_s: 30.0     # wall wait for every node to report ready [s]
     settle_s: 3.0             # wall pause between all-ready and step 0 [s]: one DDS participant-announcement
                               # period, so observers that joined late (monitors, test listeners) are matched

@@ -89,8 +89,8 @@ def _assert_refused(run: FormationRun, last: dict[str, dict]) -> None:
     emu = {k: int(last["/sensor_emulator"][k]) for k in ("rejected_inputs", "received_truth", "believed_truth")}
     # The forger's writer keeps the simulator's depth (10), so DDS may drop part of its 500-message burst (8 to
     # 20 lost in runs): the exact count is of what arrived. Every message that arrived was believed or refused,
-    # the simulator's own (one per vehicle and step 0..steps) were all believed, so every forged one that arrived was refused; and enough arrived to test the
-    # buffer bound.
+    # the simulator's own (one per vehicle and step 0..steps) were all believed, so every forged one that
+    # arrived was refused; and enough arrived to test the buffer bound.
     assert emu["received_truth"] == emu["rejected_inputs"] + emu["believed_truth"], emu
     assert emu["believed_truth"] == 3 * (run.scenario.steps + 1), emu
     assert 3 + MAX_BUFFERED_STEPS < emu["rejected_inputs"] <= 3 + FLOOD, emu

@@ -11,9 +11,11 @@ came back. Measured on this branch before its fixes, the same: a flood writer ou
 97 m and 271 m against 4.8 m and 3.1 m). Required: the system keeps flying its real inputs, the excess is
 dropped and counted (sent minus received_by_input: what DDS dropped; the rest refused, per reason).
 Lockstep, asserted: every vehicle commanding at the end, each follower's terminal slot error within 80 m
-(measured 3-65 m: in 1 of 3 runs every command fresh and the fault-free errors to 0.01 m, in 2 one follower lost
-37-70 steps to a stall). Realtime, where the followers (~300 messages a second each on this loaded 2-core
-machine) cannot read 4000 a second, asserted: no unsafe command, no separation below R_c, and every vehicle
+(measured 3-65 m and 2 of 4 runs failing while a silent follower was never waited for again: it answered every
+step late, refused as past_step; with the simulator's silent_wait_s for a vehicle that shows signs of life,
+5 of 5 runs passed at load 5-8, terminal 2.2-11.6 m against 4.6 m and 3.1 m fault-free). Realtime, where the
+followers (~300 messages a second each on this loaded 2-core machine) cannot read 4000 a second, asserted: no
+unsafe command, no separation below R_c, and every vehicle
 commanding again after the flood (before: never). Figures: RELIABILITY.md section 11.
 
     scripts/test.sh test/integration/test_faults_flood_inputs.py -s
@@ -21,7 +23,6 @@ commanding again after the flood (before: never). Figures: RELIABILITY.md sectio
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -30,13 +31,7 @@ from nmpc_formation.faults.soak import fly
 from nmpc_formation.launch import reserve_domain
 from support.paths import ROOT
 
-pytestmark = [
-    pytest.mark.ros,
-    pytest.mark.skipif(os.environ.get("NMPC_FLOOD_TESTS") != "1",
-                       reason="1 kHz floods depend on the machine's load: on the shared 2-core VM the lockstep test "
-                              "failed 2 of 3 runs (2026-12-17; once both followers never came back, once the "
-                              "attackers reached only 710 messages/s), issue 10 open; NMPC_FLOOD_TESTS=1 runs them"),
-]
+pytestmark = pytest.mark.ros
 
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 FOLLOWERS = ("F1", "F2")

@@ -116,6 +116,29 @@ def test_lockstep_waits_for_every_vehicle_until_a_timeout_silences_the_missing_o
     assert quiet.vehicles == {"F1"}
 
 
+def test_lockstep_waits_briefly_for_a_silent_vehicle_that_is_alive_and_not_for_a_dead_one() -> None:
+    """A follower one step behind (its sensors of a step lost in a flood) answers every step late: each answer is
+    refused as past_step. Before, once silent it was never waited for again, the simulator raced ahead on the
+    leader's commands and the follower never came back (issue 10, lockstep 1 kHz flood). Now a sign of life
+    buys it wait_s per step, enough for its answer of the step to be accepted; a dead one costs nothing."""
+    box, quiet = _inbox(), Silence(wait_s=0.5, alive_s=5.0)
+    box.offer("leader", 3, np.array([1.0, 0.0]), 3)
+    box.offer("F1", 3, np.array([1.0, 0.0]), 3)
+    quiet.timed_out(box, 3)
+    assert quiet.vehicles == {"F2"}
+    assert quiet.lockstep_ready(box, 3, now=100.0, step_wall=99.9)  # F2 never showed life: not waited for
+    assert box.offer("F2", 2, np.array([1.0, 0.0]), 3) == "past_step"  # late, but alive
+    quiet.sign_of_life("F2", 100.0)
+    assert not quiet.lockstep_ready(box, 3, now=100.1, step_wall=99.9)  # waited for: 0.2 s of its 0.5 s
+    assert quiet.lockstep_ready(box, 3, now=100.4, step_wall=99.9)  # its wait of this step is over
+    assert not quiet.lockstep_ready(box, 3, now=100.6, step_wall=100.5)  # the next step: waited for again
+    assert quiet.lockstep_ready(box, 3, now=105.2, step_wall=105.1)  # no sign for 5.2 s > alive_s: dead
+    assert box.offer("F2", 3, np.array([1.0, 0.0]), 3) == ""  # its answer of the step in time: back
+    assert quiet.heard("F2") and quiet.vehicles == set()
+    with pytest.raises(ValueError, match=r"finite and >= 0 s"):
+        Silence(wait_s=-1.0)
+
+
 def test_realtime_a_vehicle_flown_straight_is_silent_until_it_is_fresh_again() -> None:
     quiet = Silence()
     assert quiet.applied("F1", HELD) == ""

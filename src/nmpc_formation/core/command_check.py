@@ -12,9 +12,12 @@ step; without one, core ``hold.CommandHold`` says what is flown (the last fresh 
 the step it was applied at, then zero acceleration).
 
 Which vehicles are silent (``Silence``): lockstep, a vehicle with no command of the step ``command_timeout_s`` after
-the step was published is no longer waited for, until its next command comes; realtime, a vehicle flown straight
-is silent until a fresh command is applied again. Lockstep advances once every vehicle has its command of the step
-or is silent.
+the step was published is no longer waited for the full timeout, until its next command is accepted; realtime, a
+vehicle flown straight is silent until a fresh command is applied again. Lockstep advances once every vehicle has
+its command of the step or is silent, but a silent vehicle that still shows signs of life (any command on its
+topic, accepted or not, within ``alive_s``) is waited for ``wait_s`` per step: a follower that fell one step
+behind (its sensors of a step lost in a flood) answers late, every answer refused as ``past_step``, and without
+that short wait the simulator would race ahead of it for ever. A dead vehicle (no sign of life) costs nothing.
 """
 
 from __future__ import annotations
@@ -124,14 +127,34 @@ class CommandInbox:
 
 
 class Silence:
-    """The vehicles whose commands stopped: not waited for in lockstep, reported until they command again."""
+    """The vehicles whose commands stopped: waited for in lockstep only ``wait_s`` per step while they show signs
+    of life (a command on their topic within ``alive_s``), not at all when dead; reported until they command
+    again. Times are wall seconds, given by the caller."""
 
-    def __init__(self) -> None:
+    def __init__(self, wait_s: float = 0.0, alive_s: float = 0.0) -> None:
+        if not (0.0 <= wait_s < math.inf and 0.0 <= alive_s < math.inf):
+            msg = f"Silence(wait_s={wait_s}, alive_s={alive_s}): both must be finite and >= 0 s"
+            raise ValueError(msg)
         self.vehicles: set[str] = set()
+        self.wait_s, self.alive_s = float(wait_s), float(alive_s)
+        self.last_sign: dict[str, float] = {}
+        """Per vehicle the wall time of its last command message, accepted or refused."""
 
-    def lockstep_ready(self, inbox: CommandInbox, k: int) -> bool:
-        """Every vehicle has its command of step ``k`` in ``inbox`` or is silent: the step can be flown."""
-        return all(inbox.has(n, k) or n in self.vehicles for n in inbox.names)
+    def sign_of_life(self, vehicle: str, now: float) -> None:
+        """A command message of ``vehicle`` arrived at wall time ``now`` (whatever became of it)."""
+        self.last_sign[vehicle] = now
+
+    def waited_for(self, vehicle: str, now: float, step_wall: float) -> bool:
+        """Whether silent ``vehicle`` is still waited for at ``now``, the step published at ``step_wall``: it
+        showed life within ``alive_s`` and the step's ``wait_s`` is not over."""
+        sign = self.last_sign.get(vehicle)
+        return (sign is not None and now - sign <= self.alive_s and now - step_wall < self.wait_s)
+
+    def lockstep_ready(self, inbox: CommandInbox, k: int, now: float = 0.0, step_wall: float = -math.inf) -> bool:
+        """Every vehicle has its command of step ``k`` in ``inbox`` or is silent and no longer waited for (the
+        step published at wall ``step_wall``, now ``now``): the step can be flown."""
+        return all(inbox.has(n, k) or (n in self.vehicles and not self.waited_for(n, now, step_wall))
+                   for n in inbox.names)
 
     def timed_out(self, inbox: CommandInbox, k: int) -> list[str]:
         """Lockstep, ``command_timeout_s`` after step ``k`` was published: the vehicles without a command of step k

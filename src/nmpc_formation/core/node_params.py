@@ -60,6 +60,7 @@ SIMULATOR = (
     _TIMING,
     _nonneg("command_hold_s", 0.5, "hold time of a stopped command [s]"),
     _pos("command_timeout_s", 5.0, "lockstep wall wait for a command [s]"),
+    _nonneg("silent_wait_s", 0.5, "lockstep wall wait per step for a silent vehicle still alive [s]"),
     _pos("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]"),
     _nonneg("settle_s", 3.0, "wall pause after all ready [s]"),
     Param("report_path", "path", "", "final report .npz path"),

@@ -138,6 +138,8 @@ class SimulatorParams:
     """A vehicle whose commands stop keeps its last one this long [s, simulated], then flies straight."""
     command_timeout_s: float
     """Lockstep: wall time [s] to wait for a missing command before holding the last one."""
+    silent_wait_s: float
+    """Lockstep: wall time [s] per step to wait for a silent vehicle that still sends (late) commands."""
     ready_timeout_s: float
     """Wall time [s] to wait for every node to report ready before giving up (exit 1)."""
     settle_s: float
@@ -157,7 +159,8 @@ def read_simulator(node: Node) -> SimulatorParams:
     out = SimulatorParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"),
         command_hold_s=r.number("command_hold_s"), command_timeout_s=r.number("command_timeout_s"),
-        ready_timeout_s=r.number("ready_timeout_s"), settle_s=r.number("settle_s"),
+        silent_wait_s=r.number("silent_wait_s"), ready_timeout_s=r.number("ready_timeout_s"),
+        settle_s=r.number("settle_s"),
         report_path=r.report_path("report_path"), wait_for=wait, realtime_factor=r.number("realtime_factor"))
     r.finish()
     return out

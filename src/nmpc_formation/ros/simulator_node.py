@@ -59,7 +59,8 @@ class SimulatorNode(Node):
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
         self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
-        self.silence = Silence()  # vehicles whose commands stopped (core rule)
+        # vehicles whose commands stopped (core rule); alive ones are waited for silent_wait_s per step
+        self.silence = Silence(p.silent_wait_s if self.lockstep else 0.0, p.command_timeout_s)
         self.log_throttle = LogThrottle(5.0)
         self.ready_seen: set[str] = set()
         self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
@@ -119,6 +120,8 @@ class SimulatorNode(Node):
                 self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
                                           f"{self.p.command_timeout_s} s; holding their last one")
             self._advance()
+        elif self.phase == "running" and self.lockstep and self.silence.vehicles:
+            self._try_advance()  # a silent vehicle's wait of this step may be over
 
     # --- commands ------------------------------------------------------------------------------------
     @property
@@ -126,6 +129,7 @@ class SimulatorNode(Node):
         return self.inbox.refused_total
 
     def _on_cmd(self, vehicle: str, msg: AccelStamped) -> None:
+        self.silence.sign_of_life(vehicle, wall())
         try:
             k, cmd = convert.accel_from_msg(msg, vehicle, self.dt)
         except MeasurementError as exc:
@@ -150,7 +154,7 @@ class SimulatorNode(Node):
 
     def _try_advance(self) -> None:
         k = self.truth.k
-        if self.silence.lockstep_ready(self.inbox, k):
+        if self.silence.lockstep_ready(self.inbox, k, wall(), self.t_step):
             self._advance()
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
