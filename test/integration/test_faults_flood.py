@@ -31,7 +31,10 @@ def test_flood_of_wild_intents_does_not_change_the_flight(tmp_path: Path) -> Non
     try:
         sc_path = truncate_scenario(str(ROOT / "config" / "scenarios" / "paper.yaml"), 12.0, tmp_path / "s.yaml")
         sc = load_scenario(sc_path)
-        with FollowerHarness(sc_path, "F1", tmp_path, d.env) as h:
+        # The flood costs wall time, not the rule under test: on a loaded CI machine (four attacker processes
+        # beside it) the follower's 1 s intent grace fired once at step 77. An evicted intent never comes, so a
+        # 5 s grace still loses the link and fails the comparison; it only stops the machine's load doing it.
+        with FollowerHarness(sc_path, "F1", tmp_path, d.env, params={"intent_grace_s": "5.0"}) as h:
             rogue = subprocess.Popen(python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, "--mode",
                                                    "wild", "--count", "4000", "--rate", "2000"),
                                      env=d.env, stdout=subprocess.PIPE, text=True)
