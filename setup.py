@@ -27,10 +27,12 @@ def console_scripts(project: dict) -> list[str]:
 
 
 def data_files(root: Path) -> list[tuple[str, list[str]]]:
-    """Files for share/: the ament index marker, package.xml and config/**/*.yaml (paths relative to root)."""
+    """Files for share/: the ament index marker, package.xml, launch/*.launch.py and config/**/*.yaml (paths
+    relative to root)."""
     files = [
         ("share/ament_index/resource_index/packages", [f"resource/{NAME}"]),
         (f"share/{NAME}", ["package.xml"]),
+        (f"share/{NAME}/launch", [p.relative_to(root).as_posix() for p in sorted((root / "launch").glob("*.launch.py"))]),
     ]
     folders: dict[str, list[str]] = {}
     for path in sorted((root / "config").rglob("*.yaml")):

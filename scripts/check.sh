@@ -5,5 +5,5 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
 cd "$root"
-"$root/.venv/bin/ruff" check src test bench
+"$root/.venv/bin/ruff" check src test bench launch
 "$root/.venv/bin/mypy"

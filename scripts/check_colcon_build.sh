@@ -28,7 +28,7 @@ for mode in plain symlink; do
   (cd "$ws" && "$tools/bin/colcon" build "${flags[@]}" > "$ws/build.log" 2>&1) || { tail -30 "$ws/build.log"; fail "colcon build ($mode) failed"; }
   if grep -q "doesn't explicitly install" "$ws/build.log"; then fail "$mode: colcon installed the marker or package.xml implicitly"; fi
   prefix="$ws/install/$pkg"
-  for f in share/ament_index/resource_index/packages/$pkg share/$pkg/package.xml; do
+  for f in share/ament_index/resource_index/packages/$pkg share/$pkg/package.xml share/$pkg/launch/formation.launch.py; do
     [[ -e "$prefix/$f" ]] || fail "$mode: $f missing in the install space"
   done
   for f in "$root"/config/ros/*.yaml "$root"/config/scenarios/*.yaml; do

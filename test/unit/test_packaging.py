@@ -202,6 +202,7 @@ def test_setup_py_installs_index_marker_manifest_and_every_config_file(monkeypat
     installed = {(dest, src) for dest, srcs in kw["data_files"] for src in srcs}
     assert ("share/ament_index/resource_index/packages", f"resource/{NAME}") in installed
     assert (f"share/{NAME}", "package.xml") in installed
+    assert (f"share/{NAME}/launch", "launch/formation.launch.py") in installed  # ros2 launch nmpc_formation ...
     for path in (ROOT / "config").rglob("*.yaml"):
         rel = path.relative_to(ROOT)
         assert (f"share/{NAME}/{rel.parent.as_posix()}", rel.as_posix()) in installed

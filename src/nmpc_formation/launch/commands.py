@@ -1,10 +1,12 @@
-"""The command line of every node of a run (what scripts/run_formation.sh starts), and the truncated scenario of
+"""Every node of a run (``NodeSpec``: what scripts/run_formation.sh starts and what the ROS 2 launch description
+``launch/formation.launch.py`` declares, from one list), their command lines, and the truncated scenario of
 ``--duration``."""
 
 from __future__ import annotations
 
 import math
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +14,8 @@ import yaml
 
 from ..core.scenario import Scenario, read_yaml, truncate_document
 
-__all__ = ["NODE_REPORTS", "node_commands", "python_node", "recorder_command", "truncate_scenario"]
+__all__ = ["NODE_REPORTS", "NodeSpec", "node_commands", "node_specs", "python_node", "recorder_command",
+           "truncate_scenario"]
 
 NODE_REPORTS = {"leader": "leader.json", "sensor_emulator": "sensor_emulator.json"}
 """The final counts each of these nodes writes into the run's folder at exit (what they refused, per input and
@@ -29,12 +32,39 @@ def truncate_scenario(src: str, duration: float, dst: Path) -> str:
 
 
 def _param_text(v: Any) -> str:
-    """A parameter value as ``-p name:=VALUE`` spells it (YAML: true/false, .inf, repr of a float)."""
+    """A parameter value as ``-p name:=VALUE`` spells it (YAML: true/false, .inf, repr of a float, ['a','b'])."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, float):
         return (".inf" if v > 0 else "-.inf") if math.isinf(v) else repr(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ",".join(f"'{x}'" for x in v) + "]"
     return str(v)
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of a run, as both launchers start it: our process launcher (``argv``) and the ROS 2 launch
+    description ``launch/formation.launch.py`` (``launch_ros.actions.Node`` of package, executable, namespace,
+    parameters = [params_file, parameters])."""
+
+    label: str
+    """The launcher's name of the node ('simulator', 'follower F1', ...)."""
+    module: str
+    """Its module under nmpc_formation ('ros.follower_node'): ``python -m`` target."""
+    executable: str
+    """Its console script ([project.scripts]; colcon: ``ros2 run nmpc_formation <executable>``)."""
+    params_file: Path
+    """config/ros/<node>.yaml."""
+    parameters: dict[str, Any]
+    """Overrides of the params file (native values: bool, float, str, list of str)."""
+    namespace: str = ""
+    """ROS namespace ('' = root; a follower runs in /<name>)."""
+
+    def argv(self, extra: list[str] | None = None) -> list[str]:
+        """``python -m nmpc_formation.<module> --ros-args --params-file F [-r __ns:=NS] [extra] -p k:=v ...``."""
+        ns = ["-r", f"__ns:={self.namespace}"] if self.namespace else []
+        return python_node(self.module, self.params_file, self.parameters, ns + list(extra or []))
 
 
 def python_node(module: str, params_file: Path, overrides: dict[str, Any], extra: list[str] | None = None) -> list[str]:
@@ -54,36 +84,46 @@ def recorder_command(bag_path: Path) -> list[str]:
             "-p", "announce_ready:=true"]
 
 
-def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
-                  comm_failure_at: float | None, run_dir: Path,
-                  also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
-                  config: Path | None = None) -> list[tuple[str, list[str]]]:
-    """(name, argv) of every node of a run, simulator last (it waits for the others and ``also_wait_for``).
+def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
+               comm_failure_at: float | None, run_dir: Path | None,
+               also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
+               config: Path | None = None) -> list[NodeSpec]:
+    """Every node of a run, simulator last (it waits for the others and ``also_wait_for``).
 
+    ``run_dir``: where the nodes write their final reports (None: no reports, as under ``ros2 launch``).
     ``config``: the config folder whose ros/*.yaml params files the nodes get (default ``paths.config_dir()``)."""
     from .paths import config_dir
 
     ros = (config or config_dir()) / "ros"
-    timing = "realtime" if realtime else "lockstep"
-    common: dict[str, Any] = {"scenario": sc_path, "timing": timing}
+
+    def report(name: str) -> dict[str, Any]:
+        return {} if run_dir is None else {"report_path": str(run_dir / name)}
+
+    common: dict[str, Any] = {"scenario": sc_path, "timing": "realtime" if realtime else "lockstep"}
     fail: dict[str, Any] = {} if comm_failure_at is None else {"comm_failure_at_s": comm_failure_at}
-    out = [("sensor_emulator", python_node("ros.sensor_emulator_node", ros / "sensor_emulator.yaml",
-                                           {**common, "report_path": str(run_dir / NODE_REPORTS["sensor_emulator"])})),
-           ("leader", python_node("ros.leader_node", ros / "leader.yaml",
-                                  {**common, "intent_enabled": not no_intent, **fail,
-                                   "report_path": str(run_dir / NODE_REPORTS["leader"])}))]
+    out = [NodeSpec("sensor_emulator", "ros.sensor_emulator_node", "nmpc-formation-sensor-emulator",
+                    ros / "sensor_emulator.yaml", {**common, **report(NODE_REPORTS["sensor_emulator"])}),
+           NodeSpec("leader", "ros.leader_node", "nmpc-formation-leader", ros / "leader.yaml",
+                    {**common, "intent_enabled": not no_intent, **fail, **report(NODE_REPORTS["leader"])})]
     for f in sc.followers:
-        out.append((f"follower {f.name}", python_node(
-            "ros.follower_node", ros / "follower.yaml",
+        out.append(NodeSpec(
+            f"follower {f.name}", "ros.follower_node", "nmpc-formation-follower", ros / "follower.yaml",
             {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail,
              **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
-             "report_path": str(run_dir / f"follower_{f.name}.json")},
-            ["-r", f"__ns:=/{f.name}"])))
-    sim: dict[str, Any] = {**common, "report_path": str(run_dir / "simulator.npz")}
+             **report(f"follower_{f.name}.json")}, namespace=f"/{f.name}"))
+    sim: dict[str, Any] = {**common, **report("simulator.npz")}
     if also_wait_for:
         from ..ros.simulator_node import default_wait_set  # (rclpy: only when needed)
 
-        names = default_wait_set(tuple(f.name for f in sc.followers)) + tuple(also_wait_for)
-        sim["wait_for"] = "[" + ",".join(f"'{n}'" for n in names) + "]"
-    out.append(("simulator", python_node("ros.simulator_node", ros / "simulator.yaml", sim)))
+        sim["wait_for"] = list(default_wait_set(tuple(f.name for f in sc.followers)) + tuple(also_wait_for))
+    out.append(NodeSpec("simulator", "ros.simulator_node", "nmpc-formation-simulator", ros / "simulator.yaml", sim))
     return out
+
+
+def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
+                  comm_failure_at: float | None, run_dir: Path,
+                  also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
+                  config: Path | None = None) -> list[tuple[str, list[str]]]:
+    """(label, argv) of every node of a run (``node_specs``), simulator last."""
+    return [(n.label, n.argv()) for n in node_specs(sc_path, sc, mode, realtime, no_intent, comm_failure_at, run_dir,
+                                                   also_wait_for, trigger, config)]
