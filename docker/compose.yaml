@@ -57,14 +57,14 @@ services:
     <<: *node
     command: [nmpc-formation-follower, --ros-args, --params-file, config/ros/follower.yaml, -r, "__ns:=/F1",
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
-              -p, "name:=F1", -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
+              -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
               -p, "comm_failure_at_s:=${COMM_FAILURE_AT:--1.0}"]
 
   follower_f2:
     <<: *node
     command: [nmpc-formation-follower, --ros-args, --params-file, config/ros/follower.yaml, -r, "__ns:=/F2",
               -p, "scenario:=${SCENARIO:-config/scenarios/paper.yaml}", -p, "timing:=${TIMING:-lockstep}",
-              -p, "name:=F2", -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
+              -p, "mode:=${MODE:-auto}", -p, "communication:=${INTENTS:-true}",
               -p, "comm_failure_at_s:=${COMM_FAILURE_AT:--1.0}"]
 
   # Started last, as by the launcher; it waits for leader, sensor_emulator, F1, F2 and the recorder

@@ -44,6 +44,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "timing": ["sometimes", "3"],
         "command_hold_s": ["-1.0", "abc", ".nan"],
         "command_timeout_s": ["0.0", "-2.0", ".inf"],
+        "silent_wait_s": ["-1.0", "abc", ".nan"],
         "ready_timeout_s": ["0.0", "abc"],
         "settle_s": ["-0.1", "[1.0]"],
         "realtime_factor": ["0.0", ".inf", "-1.0"],

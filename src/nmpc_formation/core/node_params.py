@@ -75,7 +75,7 @@ LEADER = (
 )
 FOLLOWER = (
     _SCENARIO,
-    Param("name", "string", "", "follower vehicle name", required=True),
+    Param("name", "string", "", "follower vehicle name ('' = the last part of the node's namespace)"),
     Param("slot", "string", "", "follower whose slots to fly ('' = name)"),
     Param("mode", "string", "auto", "information mode", choices=MODES),
     _nonneg("deadline_s", 0.0, "realtime deadline [s] (0 = dt)"),

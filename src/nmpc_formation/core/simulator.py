@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .scenario import Scenario
+from .step_inputs import intent_step, step_using
 from .world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
 
 __all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "screen"]
@@ -123,31 +124,40 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     est = np.empty((n_steps, nf, nf, 2))
     used = np.zeros((n_steps, nf), dtype=bool)
     states[0] = truth.states
-    prev_intents: dict[str, Intent] = {}
+    on_air: dict[tuple[str, int], Intent] = {}  # (sender, step) -> its intent of that step, as the radio carries it
+    lead = sc.leader.name
+
+    def on_air_at(k: int) -> bool:  # the radio still carries what is sent for use at step k (as the nodes send it)
+        return sc.comm_failure_at is None or k * ctrl.dt < sc.comm_failure_at
+
     wall0 = time.perf_counter()
     for k in range(n_steps):
         t = truth.t
-        comm = sc.comm_failure_at is None or t < sc.comm_failure_at
         cmd = np.empty((v, 2))
         cmd[0] = leader.command(t)
-        intents = dict(prev_intents) if comm else {}
-        if comm:
-            intents[sc.leader.name] = leader.intent(t)
-        new_intents: dict[str, Intent] = {}
+        if on_air_at(k):
+            on_air[(lead, k)] = leader.intent(t)
         mission = sc.mission_at(t)
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = mission.slots[ctl.config.name]
-            mine = {n: it for n, it in intents.items() if n != ctl.config.name}
+            # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
+            mine: dict[str, Intent] = {}
+            for s in ctl.config.others:
+                key = (s, intent_step(k, from_leader=s == lead))
+                if key in on_air:
+                    mine[s] = on_air[key]
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
             out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
             cmd[i + 1] = out.command
-            new_intents[ctl.config.name] = out.intent
+            if on_air_at(step_using(k, from_leader=False)):
+                on_air[(ctl.config.name, k)] = out.intent
             iters[k, i] = out.result.iterations
             solve_t[k, i] = out.result.solve_time_s
             cost[k, i] = out.result.cost
             est[k, i] = out.estimate
             used[k, i] = out.sources[0] == "intent"
-        prev_intents = new_intents
+        for key in [key for key in on_air if key[1] < k]:  # nothing uses them any more
+            del on_air[key]
         commands[k] = cmd
         truth.step(cmd)
         states[k + 1] = truth.states

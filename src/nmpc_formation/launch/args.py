@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 from pathlib import Path
 
 from ..core.follower import MODES
@@ -14,6 +15,8 @@ from .domain import MAX_DOMAIN_ID
 
 __all__ = ["MAX_REALTIME_FACTOR", "MAX_RESTART_AFTER_S", "parse_args", "check_outputs"]
 
+NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
+"""A ROS 2 absolute namespace (rcl's rules: tokens of alphanumerics and '_', none starting with a digit)."""
 MAX_REALTIME_FACTOR = 1000.0
 MAX_RESTART_AFTER_S = 3600.0
 
@@ -49,10 +52,17 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--kill", action="append", default=[], metavar="VEHICLE@T",
                     help="fault injection: SIGKILL the node of VEHICLE once simulated time reaches T s "
                          "(repeatable; add --keep-going or --restart-after to fly on)")
+    ap.add_argument("--namespace", default="", metavar="NS",
+                    help="fly the team in this ROS namespace (/team2: its topics /team2/clock, /team2/F1/cmd_accel, "
+                         "...), so that two teams can share a domain (default: the root namespace)")
     ap.add_argument("--config-dir", default=None, metavar="DIR",
                     help="the folder with ros/*.yaml params files and scenarios/ (default: $NMPC_FORMATION_CONFIG, "
                          "else the checkout's config/, else the installed share/nmpc_formation/config)")
     args = ap.parse_args(argv)
+    if args.namespace and not NAMESPACE.fullmatch(args.namespace):
+        ap.error(f"--namespace {args.namespace!r}: must be a ROS namespace such as /team2 ('/' then names of letters, "
+                 "digits and '_', not starting with a digit, joined by '/')")
+    args.namespace = args.namespace.rstrip("/") if args.namespace != "/" else ""
     if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
         ap.error(f"--domain-id {args.domain_id}: must be in 0..{MAX_DOMAIN_ID}")
     if args.duration is not None and not 0 < args.duration <= MAX_DURATION_S:

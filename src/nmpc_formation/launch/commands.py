@@ -87,9 +87,11 @@ def recorder_command(bag_path: Path) -> list[str]:
 def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                comm_failure_at: float | None, run_dir: Path | None,
                also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
-               config: Path | None = None) -> list[NodeSpec]:
+               config: Path | None = None, team: str = "") -> list[NodeSpec]:
     """Every node of a run, simulator last (it waits for the others and ``also_wait_for``).
 
+    ``team``: the namespace the run flies in ('' = root; a follower runs in ``<team>/<name>``), so that two
+    teams can share a ROS domain.
     ``run_dir``: where the nodes write their final reports (None: no reports, as under ``ros2 launch``).
     ``config``: the config folder whose ros/*.yaml params files the nodes get (default ``paths.config_dir()``)."""
     from .paths import config_dir
@@ -99,31 +101,33 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
     def report(name: str) -> dict[str, Any]:
         return {} if run_dir is None else {"report_path": str(run_dir / name)}
 
+    team = team.rstrip("/")
     common: dict[str, Any] = {"scenario": sc_path, "timing": "realtime" if realtime else "lockstep"}
     fail: dict[str, Any] = {} if comm_failure_at is None else {"comm_failure_at_s": comm_failure_at}
     out = [NodeSpec("sensor_emulator", "ros.sensor_emulator_node", "nmpc-formation-sensor-emulator",
-                    ros / "sensor_emulator.yaml", {**common, **report(NODE_REPORTS["sensor_emulator"])}),
+                    ros / "sensor_emulator.yaml", {**common, **report(NODE_REPORTS["sensor_emulator"])}, team),
            NodeSpec("leader", "ros.leader_node", "nmpc-formation-leader", ros / "leader.yaml",
-                    {**common, "intent_enabled": not no_intent, **fail, **report(NODE_REPORTS["leader"])})]
+                    {**common, "intent_enabled": not no_intent, **fail, **report(NODE_REPORTS["leader"])}, team)]
     for f in sc.followers:
         out.append(NodeSpec(
             f"follower {f.name}", "ros.follower_node", "nmpc-formation-follower", ros / "follower.yaml",
-            {**common, "name": f.name, "mode": mode, "communication": not no_intent, **fail,
+            {**common, "mode": mode, "communication": not no_intent, **fail,
              **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
-             **report(f"follower_{f.name}.json")}, namespace=f"/{f.name}"))
+             **report(f"follower_{f.name}.json")}, namespace=f"{team}/{f.name}"))  # its name: the namespace
     sim: dict[str, Any] = {**common, **report("simulator.npz")}
     if also_wait_for:
         from ..ros.simulator_node import default_wait_set  # (rclpy: only when needed)
 
-        sim["wait_for"] = list(default_wait_set(tuple(f.name for f in sc.followers)) + tuple(also_wait_for))
-    out.append(NodeSpec("simulator", "ros.simulator_node", "nmpc-formation-simulator", ros / "simulator.yaml", sim))
+        sim["wait_for"] = list(default_wait_set(tuple(f.name for f in sc.followers), team) + tuple(also_wait_for))
+    out.append(NodeSpec("simulator", "ros.simulator_node", "nmpc-formation-simulator", ros / "simulator.yaml", sim,
+                        team))
     return out
 
 
 def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                   comm_failure_at: float | None, run_dir: Path,
                   also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
-                  config: Path | None = None) -> list[tuple[str, list[str]]]:
+                  config: Path | None = None, team: str = "") -> list[tuple[str, list[str]]]:
     """(label, argv) of every node of a run (``node_specs``), simulator last."""
     return [(n.label, n.argv()) for n in node_specs(sc_path, sc, mode, realtime, no_intent, comm_failure_at, run_dir,
-                                                   also_wait_for, trigger, config)]
+                                                   also_wait_for, trigger, config, team)]

@@ -10,13 +10,15 @@ from ..core.errors import MeasurementError
 from ..core.scenario import MAX_DURATION_S
 from ..core.step_clock import StepClock
 
-__all__ = ["Monitor", "float_text", "proc_name"]
+__all__ = ["Monitor", "float_text", "proc_name", "team_status"]
 
 
 class Monitor:
     """A small rclpy node of the launcher: progress from /clock, readiness and switches from /diagnostics."""
 
-    def __init__(self, dt: float) -> None:
+    def __init__(self, dt: float, team: str = "") -> None:
+        """``team``: the run's namespace ('' = root): its /clock, and only its nodes' statuses (another team may
+        fly in the same domain; /diagnostics is shared)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.signals import SignalHandlerOptions
@@ -30,8 +32,9 @@ class Monitor:
         self._convert, self._seq = convert, sequence_number
         self._is_ready = is_ready_status
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our handler stops the run
-        self.node = rclpy.create_node("run_formation")
-        self.clock = StepClock("/clock")
+        self.team = team.rstrip("/")
+        self.node = rclpy.create_node("run_formation", namespace=self.team or None)
+        self.clock = StepClock(topics.in_team(self.team, topics.CLOCK))
         self.dt = dt
         self.t = -1.0
         self.ready: dict[str, float] = {}
@@ -39,7 +42,7 @@ class Monitor:
         self.events: list[str] = []
         self.refusals: dict[str, dict[str, str]] = {}
         """Per node status name, its latest refusal counters (keys rejected_* / refused_*) other than 0."""
-        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        self.node.create_subscription(Clock, topics.in_team(self.team, topics.CLOCK), self._on_clock, qos.CLOCK)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
 
     def _on_clock(self, msg: Any, info: Any) -> None:
@@ -54,6 +57,8 @@ class Monitor:
 
     def _on_diag(self, msg: Any) -> None:
         for st in msg.status:
+            if not team_status(st.name, self.team):
+                continue
             if st.name not in self.ready and self._is_ready(st):
                 self.ready[st.name] = time.monotonic()
             vals = {kv.key: kv.value for kv in st.values}
@@ -77,6 +82,16 @@ class Monitor:
         self._rclpy.try_shutdown()
 
 
+def team_status(name: str, team: str) -> bool:
+    """Whether diagnostic status ``name`` is of a node of the team in namespace ``team`` ('' = root):
+    <team>/<node> or <team>/<F>/follower, not a node of another team (another namespace) in the same domain."""
+    t = team.rstrip("/")
+    if not name.startswith(t + "/"):
+        return False
+    parts = name[len(t) + 1:].split("/")
+    return len(parts) == 1 or (len(parts) == 2 and parts[1] == "follower")
+
+
 def float_text(text: str) -> str:
     """A /diagnostics value shown as a time with one decimal; '?' when it is not a number (anyone can publish
     on /diagnostics: a forged status must not end the launcher with a ValueError)."""
@@ -87,9 +102,10 @@ def float_text(text: str) -> str:
     return f"{t:.1f}" if 0.0 <= t <= MAX_DURATION_S else "?"
 
 
-def proc_name(diag_name: str) -> str:
-    """Launcher name of the process behind a node's diagnostic status name."""
-    parts = diag_name.strip("/").split("/")
+def proc_name(diag_name: str, team: str = "") -> str:
+    """Launcher name of the process behind a node's diagnostic status name (of namespace ``team``)."""
+    t = team.rstrip("/")
+    parts = (diag_name[len(t):] if t and diag_name.startswith(t + "/") else diag_name).strip("/").split("/")
     if len(parts) == 2 and parts[1] == "follower":
         return f"follower {parts[0]}"
     return parts[0]

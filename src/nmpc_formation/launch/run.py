@@ -159,14 +159,14 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
             recorder.start(env)
         for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
                                        args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
-                                       args.trigger, plan.config):
+                                       args.trigger, plan.config, args.namespace):
             if name == "simulator" and args.realtime_factor is not None:
                 cmd = [*cmd, "-p", f"realtime_factor:={args.realtime_factor!r}"]
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log", reaper)
             p.start(env)
             procs.append(p)
         supervisor = Supervisor(sc, procs, args.keep_going, args.restart_after, plan.kills)
-        monitor = Monitor(sc.controller.dt)
+        monitor = Monitor(sc.controller.dt, args.namespace)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _on_signal)
         code = _watch(sc, procs, recorder, supervisor, monitor, env, stop, t0)
@@ -212,7 +212,8 @@ def _watch(sc: Scenario, procs: list[NodeProcess], recorder: NodeProcess | None,
         if not announced and (len(monitor.ready) >= len(procs) - 1 + (recorder is not None) or monitor.t >= 0):
             announced = True  # (the simulator steps only when every node is ready)
             started = {p.name: p.started for p in procs + ([recorder] if recorder else [])}
-            seen = [monitor.ready[n] - started[proc_name(n)] for n in monitor.ready if proc_name(n) in started]
+            seen = [monitor.ready[n] - started[proc_name(n, monitor.team)] for n in monitor.ready
+                    if proc_name(n, monitor.team) in started]
             worst = f", slowest {max(seen):.2f} s after its start" if len(seen) == len(started) else ""
             print(f"  every node ready ({len(started)} processes{worst})", flush=True)
         if monitor.t >= next_progress * sc.duration:

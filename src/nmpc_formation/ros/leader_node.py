@@ -57,11 +57,12 @@ class LeaderNode(Node):
         self.log_throttle = LogThrottle(5.0)
         self.intents_sent = 0
         self.intent_state = None  # last state logged: True on air, False off
-        self.pub_cmd = self.create_publisher(AccelStamped, topics.cmd_accel(self.vehicle), qos.COMMAND)
-        self.pub_intent = self.create_publisher(MultiDOFJointTrajectory, topics.intent(self.vehicle), qos.INTENT)
+        rel = topics.relative  # the team's topics, relative to the node's namespace (root by default)
+        self.pub_cmd = self.create_publisher(AccelStamped, rel(topics.cmd_accel(self.vehicle)), qos.COMMAND)
+        self.pub_intent = self.create_publisher(MultiDOFJointTrajectory, rel(topics.intent(self.vehicle)), qos.INTENT)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.sub_clock = self.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
-        self.srv = self.create_service(SetBool, topics.LEADER_INTENT_SWITCH, self._on_switch)
+        self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK)
+        self.srv = self.create_service(SetBool, rel(topics.LEADER_INTENT_SWITCH), self._on_switch)
         self.diag_timer = self.create_timer(0.1, self._publish_diag)
 
     def _ready(self) -> bool:

@@ -19,6 +19,7 @@ from rclpy.node import Node
 from ..core.errors import FormationError
 from ..core.node_params import FOLLOWER, LEADER, SENSOR_EMULATOR, SIMULATOR, TIMINGS, Param, table
 from ..core.scenario import Scenario, load_scenario
+from ..interfaces import topics
 
 __all__ = ["ParamError", "TIMINGS", "SimulatorParams", "LeaderParams", "FollowerParams", "SensorEmulatorParams",
            "read_simulator", "read_leader", "read_follower", "read_sensor_emulator", "comm_failure_time"]
@@ -195,7 +196,9 @@ class FollowerParams:
     scenario: Scenario
     timing: str
     name: str
-    """Vehicle this process flies (its sensor and command topics)."""
+    """Vehicle this process flies (its sensor and command topics): parameter 'name' or its namespace's last part."""
+    team: str
+    """The team's namespace ('' = root): where the other vehicles' topics and /clock are."""
     slot: str
     """Follower whose formation slots (scenario missions) it flies; normally its own name."""
     mode: str
@@ -226,12 +229,17 @@ def read_follower(node: Node) -> FollowerParams:
     r = _Reader(node, FOLLOWER)
     path, sc = r.scenario()
     names = tuple(f.name for f in sc.followers)
-    name = r.string("name", names)
+    try:
+        name, team = topics.follower_identity(node.get_namespace(), r.string("name"))
+    except ValueError as exc:
+        raise ParamError(str(exc)) from None
+    if name not in names:
+        r.fail("name", name, f"one of {', '.join(names)} (the scenario's followers)")
     slot = r.string("slot", ("",) + names) or name
     mode = r.string("mode")
     deadline = r.number("deadline_s")
     out = FollowerParams(
-        scenario_path=path, scenario=sc, timing=r.string("timing"), name=name, slot=slot, mode=mode,
+        scenario_path=path, scenario=sc, timing=r.string("timing"), name=name, team=team, slot=slot, mode=mode,
         communication=r.boolean("communication"), comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")),
         intent_timeout_s=r.number("intent_timeout_s"), intent_grace_s=r.number("intent_grace_s"),
         sensor_grace_s=r.number("sensor_grace_s"), deadline_s=deadline if deadline > 0 else sc.controller.dt,

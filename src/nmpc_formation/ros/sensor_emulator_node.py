@@ -62,11 +62,13 @@ class SensorEmulatorNode(Node):
         self.believed = 0  # truth messages the StepClocks believed (late ones, of a step measured, included)
         self.log_throttle = LogThrottle(5.0)
         sensor_qos = qos.sensor(self.lockstep)
-        self.pub_nav = {f: self.create_publisher(Odometry, topics.nav(f), sensor_qos) for f in self.followers}
-        self.pub_polar = {f: self.create_publisher(JointState, topics.polar(f), sensor_qos) for f in self.followers}
+        rel = topics.relative  # the team's topics, relative to the node's namespace (root by default)
+        self.pub_nav = {f: self.create_publisher(Odometry, rel(topics.nav(f)), sensor_qos) for f in self.followers}
+        self.pub_polar = {f: self.create_publisher(JointState, rel(topics.polar(f)), sensor_qos)
+                          for f in self.followers}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.clocks = {n: StepClock(f"truth of {n}") for n in self.names}
-        self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, i, n=n: self._on_truth(n, m, i),
+        self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)), lambda m, i, n=n: self._on_truth(n, m, i),
                                               qos.STATE_READER) for n in self.names]
         self.timer = self.create_timer(0.1, self._publish_diag)
 

@@ -37,9 +37,11 @@ from .run import run_node
 __all__ = ["SimulatorNode", "main", "default_wait_set"]
 
 
-def default_wait_set(follower_names: tuple[str, ...]) -> tuple[str, ...]:
-    """Fully qualified names of the nodes a lockstep run waits for: leader, sensor emulator, followers."""
-    return ("/leader", "/sensor_emulator") + tuple(f"/{f}/follower" for f in follower_names)
+def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
+    """Fully qualified names of the nodes a run waits for: leader, sensor emulator, followers (of namespace
+    ``team``, '' = root)."""
+    t = team.rstrip("/")
+    return (f"{t}/leader", f"{t}/sensor_emulator") + tuple(f"{t}/{f}/follower" for f in follower_names)
 
 
 class SimulatorNode(Node):
@@ -63,18 +65,19 @@ class SimulatorNode(Node):
         self.silence = Silence(p.silent_wait_s if self.lockstep else 0.0, p.command_timeout_s)
         self.log_throttle = LogThrottle(5.0)
         self.ready_seen: set[str] = set()
-        self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers)))
+        self.wait_set = set(p.wait_for or default_wait_set(tuple(f.name for f in sc.followers), self.get_namespace()))
         self.phase = "waiting"
         self.t_start = wall()
         self.t_ready = 0.0
         self.t_step = 0.0
         self.run_wall = 0.0
 
-        self.pub_truth = {n: self.create_publisher(Odometry, topics.truth(n), qos.STATE) for n in self.names}
-        self.pub_clock = self.create_publisher(Clock, topics.CLOCK, qos.CLOCK)
-        self.pub_scenario = self.create_publisher(String, topics.SCENARIO, qos.SCENARIO)
+        rel = topics.relative  # the team's topics, relative to the node's namespace (root by default)
+        self.pub_truth = {n: self.create_publisher(Odometry, rel(topics.truth(n)), qos.STATE) for n in self.names}
+        self.pub_clock = self.create_publisher(Clock, rel(topics.CLOCK), qos.CLOCK)
+        self.pub_scenario = self.create_publisher(String, rel(topics.SCENARIO), qos.SCENARIO)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.subs = [self.create_subscription(AccelStamped, topics.cmd_accel(n),
+        self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
                                               lambda m, n=n: self._on_cmd(n, m), qos.COMMAND) for n in self.names]
         self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag,
                                                  qos.DIAGNOSTICS)
