@@ -43,11 +43,22 @@ def test_folder_that_is_not_a_bag(tmp_path):
     one_line(e, str(tmp_path), "not a rosbag2 bag")
 
 
-def test_bare_mcap_file_is_refused_with_a_hint(bag_dir):
+def test_bare_mcap_file_opens_on_its_own(bag_dir):
+    """As ros2 bag does: one .mcap without metadata.yaml is a bag (its summary says what metadata.yaml would)."""
     f = next(bag_dir.glob("*.mcap"))
+    with open_bag(bag_dir) as whole, open_bag(f) as bare:
+        assert bare.info.storage == "mcap" and bare.info.files == (f,)
+        assert {t: s.count for t, s in bare.info.topics.items()} == {t: s.count for t, s in whole.info.topics.items()}
+        assert [ts for _, ts, _ in bare.messages()] == [ts for _, ts, _ in whole.messages()]
+
+
+def test_bare_file_cut_short_names_reindex(tmp_path, bag_dir):
+    data = next(bag_dir.glob("*.mcap")).read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: len(data) // 2])
     with pytest.raises(BagError) as e:
-        open_bag(f)
-    one_line(e, str(f), "bag folder")
+        open_bag(cut)
+    one_line(e, str(cut), "formation-bag reindex")
 
 
 def test_recording_never_closed(tmp_path, bag_dir):
@@ -58,7 +69,7 @@ def test_recording_never_closed(tmp_path, bag_dir):
     (cut / "cut_0.mcap").write_bytes(data[: len(data) // 2])
     with pytest.raises(BagError) as e:
         open_bag(cut)
-    one_line(e, str(cut), "truncated", "no metadata.yaml")
+    one_line(e, str(cut), "truncated", "no metadata.yaml", f"formation-bag reindex {cut}")
 
 
 def test_data_file_cut_short_under_complete_metadata(tmp_path, bag_dir):

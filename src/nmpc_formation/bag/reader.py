@@ -1,4 +1,5 @@
-"""Open a rosbag2 bag (MCAP or sqlite3) with one clear error when it is missing, truncated or foreign."""
+"""Open a rosbag2 bag (a folder, or one bare .mcap / .db3 file) with one clear error when it is missing, truncated or
+foreign."""
 
 from __future__ import annotations
 
@@ -16,7 +17,7 @@ from rosbags.typesys.store import Typestore
 
 from .errors import BagError
 
-__all__ = ["TopicSummary", "BagInfo", "BagReader", "open_bag", "jazzy_typestore"]
+__all__ = ["TopicSummary", "BagInfo", "BagReader", "open_bag", "jazzy_typestore", "data_files"]
 
 _STORAGE_SUFFIX = {".mcap": "mcap", ".db3": "sqlite3"}
 
@@ -44,10 +45,36 @@ class BagInfo:
     message_count: int
     topics: dict[str, TopicSummary]
     custom_data: dict[str, str]
+    files: tuple[Path, ...] = ()
+    """The data files, in the order metadata.yaml lists them (a bare file: itself)."""
+    compression: str = ""
+    """'' (none), 'zstd chunks' (MCAP) or 'zstd message' (rosbag2's per-message compression)."""
 
     @property
     def duration_s(self) -> float:
         return max(0, self.end_ns - self.start_ns) * 1e-9
+
+
+def data_files(path: Path) -> list[Path]:
+    """The data files of a bag: those metadata.yaml lists (else every .mcap / .db3 in the folder, in split
+    order ``<bag>_<i>``); a bare data file is its own list."""
+    if not path.is_dir():
+        return [path]
+    meta = path / "metadata.yaml"
+    if meta.is_file():
+        import yaml
+
+        try:
+            doc = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+            return [path / Path(str(x)).name for x in doc["relative_file_paths"]]
+        except Exception:  # the reader says what is wrong with it
+            pass
+    return sorted((p for p in path.iterdir() if p.suffix in _STORAGE_SUFFIX), key=_split_index)
+
+
+def _split_index(p: Path) -> tuple[int, str]:
+    stem = p.stem.rsplit("_", 1)
+    return (int(stem[1]) if len(stem) == 2 and stem[1].isdigit() else -1, p.name)
 
 
 def _diagnose(path: Path) -> str | None:
@@ -56,13 +83,13 @@ def _diagnose(path: Path) -> str | None:
         return "does not exist"
     if not path.is_dir():
         if path.suffix in _STORAGE_SUFFIX:
-            return f"is a bare {path.suffix} file: give the bag folder that holds it and metadata.yaml"
-        return "is not a rosbag2 bag (a bag is a folder with metadata.yaml)"
+            return None  # a bare data file: read on its own (its summary / tables hold what metadata.yaml would)
+        return "is not a rosbag2 bag (a bag is a folder with metadata.yaml, or one .mcap or .db3 file)"
     if not (path / "metadata.yaml").is_file():
         data = sorted(p.name for p in path.iterdir() if p.suffix in _STORAGE_SUFFIX)
         if data:
             return (f"is truncated: {data[0]} has no metadata.yaml beside it (the recording was not closed;"
-                    " stop the recorder with SIGINT)")
+                    f" run formation-bag reindex {path} to make it readable)")
         return "is not a rosbag2 bag (no metadata.yaml and no .mcap or .db3 file in it)"
     return None
 
@@ -82,7 +109,8 @@ class BagReader:
 
     def _fail(self, exc: BaseException) -> BagError:
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        msg = f"bag {self.path}: unreadable, truncated or not a rosbag2 bag ({text})"
+        msg = (f"bag {self.path}: unreadable, truncated or not a rosbag2 bag ({text}); if a recording was "
+               f"killed, formation-bag reindex {self.path} makes it readable")
         return BagError(msg)
 
     def open(self) -> BagReader:
@@ -122,14 +150,22 @@ class BagReader:
             qos = tuple(getattr(c.ext, "offered_qos_profiles", ()) or ())
             count = c.msgcount + (prev.count if prev else 0)
             topics[c.topic] = TopicSummary(c.topic, c.msgtype, count, qos if prev is None else prev.offered_qos)
-        storage = "mcap"
-        files = list(self.path.iterdir())
-        if any(p.suffix == ".db3" for p in files):
-            storage = "sqlite3"
+        files = data_files(self.path)
+        storage = _STORAGE_SUFFIX.get(files[0].suffix, "mcap") if files else "mcap"
         meta = getattr(getattr(r, "storage", None), "metadata", None)
         custom = dict(getattr(meta, "custom", None) or {})
+        compression = " ".join(x for x in (r.compression_format or "", r.compression_mode or "") if x)
+        if storage == "mcap" and not compression and self._mcap_zstd(files):
+            compression = "zstd chunks"
         return BagInfo(self.path, storage, r.start_time if r.message_count else 0,
-                       r.end_time if r.message_count else 0, r.message_count, topics, custom)
+                       r.end_time if r.message_count else 0, r.message_count, topics, custom,
+                       tuple(files), compression)
+
+    def _mcap_zstd(self, files: list[Path]) -> bool:
+        """Whether the MCAP chunks are zstd-compressed (storage-side compression, not in metadata.yaml)."""
+        chunks = [c for s in getattr(self._reader.storage, "storages", [self._reader.storage])
+                  for c in getattr(s, "chunks", [])]
+        return bool(files) and any(c.compression == "zstd" for c in chunks)
 
     def messages(self, topics: Iterable[str] | None = None, start_ns: int | None = None,
                  stop_ns: int | None = None) -> Iterator[tuple[Connection, int, bytes]]:

@@ -6,10 +6,13 @@ history; the offered QoS of every publisher goes into metadata.yaml. SIGINT or S
 taking new samples only after the queues are drained, then closes the bag so that it is readable.
 Every 0.5 s it reports on /diagnostics (status '/recorder', key 'subscribed' = every wanted topic
 that has a publisher is subscribed and matched; key 'ready' instead with -p announce_ready:=true,
-so that a lockstep start can wait for it).
+so that a lockstep start can wait for it). Every flush_period_s (0.5 s) what was written is flushed, so
+a SIGKILL loses at most that (``formation-bag reindex`` makes the rest readable); max_bag_duration_s /
+max_bag_size_mib split the bag into several data files; compression:=zstd compresses it (``bag.sink``).
 
     scripts/run_node.sh recorder --ros-args -p path:=runs/paper_nmpcf [-p storage:=sqlite3]
-        [-p topics:="['/leader/truth/odom', '/clock']"] [-p overwrite:=true]
+        [-p topics:="['/leader/truth/odom', '/clock']"] [-p overwrite:=true] [-p compression:=zstd]
+        [-p max_bag_duration_s:=60.0] [-p max_bag_size_mib:=100.0] [-p flush_period_s:=0.5]
 """
 
 from __future__ import annotations
@@ -17,28 +20,24 @@ from __future__ import annotations
 import signal
 import sys
 import time
-from dataclasses import dataclass
 from typing import Any
 
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
-from ..core.node_params import RECORDER, table
 from ..interfaces import codec, qos, topics
 from ..interfaces.codec import READY_KEY
 from ..interfaces.qos import subscription_spec
 from ..interfaces.rclpy_adapter import RCLPY, message_class, qos_profile, qos_spec
 from ..interfaces.rosbags_adapter import bag_qos
 from .errors import BagError
-from .sink import STORAGES, BagSink
+from .recorder_params import RecorderParams, read_recorder_params
+from .sink import BagSink
 
 __all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main"]
-
-
 
 def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
     """Truth and commands of every vehicle, sensors of every follower, of the scenario in a /scenario
@@ -57,81 +56,6 @@ def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
     return tuple(out)
 
 
-@dataclass(frozen=True)
-class RecorderParams:
-    path: str
-    """Folder of the new bag."""
-    storage: str
-    """'mcap' or 'sqlite3'."""
-    topics: tuple[str, ...]
-    """Only these topics (empty: every topic, discovered while recording)."""
-    exclude: tuple[str, ...]
-    """Topics left out when recording every topic."""
-    overwrite: bool
-    """Replace an existing bag at path."""
-    depth: int
-    """KEEP_LAST depth of every subscription."""
-    timestamp: str
-    """Bag time: 'receive' (middleware reception) or 'publish' (source time)."""
-    discovery_period_s: float
-    """How often new topics are looked for [s]."""
-    announce_ready: bool
-    """Report 'ready' (not 'subscribed') on /diagnostics, for the simulator's wait_for."""
-
-
-def _bad(name: str, value: Any, allowed: str) -> BagError:
-    return BagError(f"recorder: parameter '{name}' = {value!r}: must be {allowed}")
-
-
-def read_recorder_params(node: Node) -> RecorderParams:
-    """Declare and check every parameter; a bad one is a BagError of one line (name, value, what is allowed)."""
-    params = table(RECORDER)
-
-    def raw(name: str) -> Any:
-        p = params[name]
-        return node.declare_parameter(name, p.default, ParameterDescriptor(description=p.doc,
-                                                                          dynamic_typing=True)).value
-
-    def topic_list(name: str) -> tuple[str, ...]:
-        v = raw(name)
-        if v is None:
-            return ()
-        if not isinstance(v, (list, tuple)) or not all(isinstance(t, str) for t in v):
-            raise _bad(name, v, "a list of topic names, e.g. \"['/clock', '/leader/truth/odom']\"")
-        bad = [t for t in v if t and not t.startswith("/")]
-        if bad:
-            raise _bad(name, list(v), f"absolute topic names (starting with /), not {bad[0]!r}")
-        return tuple(t for t in v if t)
-
-    def flag(name: str) -> bool:
-        v = raw(name)
-        if not isinstance(v, bool):
-            raise _bad(name, v, "true or false")
-        return v
-
-    path = raw("path")
-    if not isinstance(path, str):
-        raise _bad("path", path, "a folder path (string)")
-    if not path:
-        raise BagError("recorder: parameter 'path' is empty: give -p path:=FOLDER for the new bag")
-    storage = raw("storage")
-    if storage not in STORAGES:
-        raise _bad("storage", storage, f"one of {', '.join(STORAGES)}")
-    selected, exclude = topic_list("topics"), topic_list("exclude")
-    overwrite = flag("overwrite")
-    depth = raw("depth")
-    if isinstance(depth, bool) or not isinstance(depth, int) or not 1 <= depth <= 1_000_000:
-        raise _bad("depth", depth, "an integer in 1..1000000")
-    stamp = raw("timestamp")
-    if stamp not in ("receive", "publish"):
-        raise _bad("timestamp", stamp, "receive or publish")
-    period = raw("discovery_period_s")
-    if isinstance(period, bool) or not isinstance(period, (int, float)) or not 0 < float(period) <= 60:
-        raise _bad("discovery_period_s", period, "a number of seconds in (0, 60]")
-    return RecorderParams(path, storage, selected, exclude, overwrite, int(depth), stamp, float(period),
-                          flag("announce_ready"))
-
-
 class RecorderNode(Node):
     """Subscribes to the selected topics as they appear and writes what arrives to a ``BagSink``."""
 
@@ -145,7 +69,7 @@ class RecorderNode(Node):
         # (simulator wait_for); off by default, where launchers count every ready status as one of theirs
         self._ready_key = READY_KEY if p.announce_ready else "subscribed"
         try:
-            self.sink = BagSink(path, storage, overwrite)
+            self.sink = BagSink(path, storage, overwrite, options=p.writing)
         except BagError as exc:  # name the parameter: "recorder: parameter 'path' = '...': exists already; ..."
             why = str(exc).split(": ", 1)[1] if str(exc).startswith("bag ") else str(exc)
             raise BagError(f"recorder: parameter 'path' = {path!r}: {why}") from None
@@ -157,6 +81,9 @@ class RecorderNode(Node):
         self.discover()
         self.timer = self.create_timer(period, self.discover)
         self.diag_timer = self.create_timer(0.5, self.publish_status)
+        # bounded loss: the sink flushes on writes when due; this timer covers a quiet spell after the last write
+        if p.writing.flush_period_s > 0:
+            self.flush_timer = self.create_timer(p.writing.flush_period_s, self.sink.flush)
         what = ", ".join(self.selected) if self.selected else "all topics"
         self.get_logger().info(f"recording {what} to {path} ({storage})")
 
@@ -183,7 +110,10 @@ class RecorderNode(Node):
                     gid = bytes(p.endpoint_gid)
                     if gid not in self._gids[topic]:
                         self._gids[topic].add(gid)
-                        self.sink.add_offered_qos(topic, bag_qos(qos_spec(p.qos_profile)))
+                        if not self.sink.offers(topic, bag_qos(qos_spec(p.qos_profile))):
+                            self._warn_once(f"qos {topic}", f"topic {topic}: a later publisher offers another QoS "
+                                            "than the bag records (offered_qos_profiles are those of the "
+                                            "publishers when the topic was first recorded, as rosbag2 does)")
                 continue
             msgtype = types[0]
             if len(types) > 1:
@@ -238,7 +168,8 @@ class RecorderNode(Node):
     def close(self) -> None:
         self.sink.close()
         n = sum(self.sink.counts.values())
-        self.get_logger().info(f"wrote {n} messages on {len(self.sink.counts)} topics to {self.sink.path}")
+        self.get_logger().info(f"wrote {n} messages on {len(self.sink.counts)} topics to {self.sink.path} "
+                               f"({len(self.sink.files)} data file{'s' if len(self.sink.files) != 1 else ''})")
 
 
 def main(args: list[str] | None = None) -> None:
