@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Publish a recorded bag with its original timing (see docs/bags.md).
+# BAG: a bag folder or one bare .mcap / .db3 file.
 # Usage: scripts/replay.sh BAG [--rate R] [--start-offset S] [--duration D] [--loop] [--topics T ...]
-#                              [--exclude T ...] [--remap FROM:=TO ...] [--clock] [--wait-subscribers SECONDS]
+#                              [--exclude T ...] [--remap FROM:=TO ...] [--clock] [--clock-from bag|header]
+#                              [--wait-subscribers SECONDS]
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"

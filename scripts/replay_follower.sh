@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Replay one follower's recorded inputs into a fresh follower node and compare its commands with the bag's.
-# Usage: scripts/replay_follower.sh BAG FOLLOWER [--tolerance X] [--mode MODE] [--keep DIR]
+# Usage: scripts/replay_follower.sh BAG FOLLOWER [--tolerance X] [--mode MODE] [--domain-id N] [--keep DIR]
 # Exit: 0 within tolerance (lockstep: identical), 1 above it or commands missing, 2 bad bag or arguments.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

@@ -249,7 +249,7 @@ def test_replay_of_a_bad_bag_is_one_line(tmp_path, ros_env, bad):
         (p / "rec_0.mcap").write_bytes(b"\x89MCAP0\r\n" + b"\x00" * 100)
     res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(p)], env=ros_env, capture_output=True, text=True,
                          timeout=60)
-    assert res.returncode == 1
+    assert res.returncode == 2
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and str(p) in lines[0] and "Traceback" not in res.stderr
 

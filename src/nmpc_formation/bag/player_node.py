@@ -1,12 +1,15 @@
 """Player node: publishes a bag's messages (serialized bytes as recorded) with the recorded timing.
 
     scripts/replay.sh BAG [--rate R] [--start-offset S] [--duration D] [--loop] [--topics T ...]
-                          [--remap FROM:=TO ...] [--clock] [--wait-subscribers SECONDS]
+                          [--remap FROM:=TO ...] [--clock] [--clock-from bag|header] [--wait-subscribers SECONDS]
 
-/clock is played only with --clock (the recorded one; a bag without it gets one made from the
-receive times), so that nodes on sim time follow the bag and not a live simulator. /rosout and
-/parameter_events are played only when --topics names them. Latched (TRANSIENT_LOCAL) topics keep
-their last message from before --start-offset, as a late joiner would have got it.
+BAG is a bag folder or one bare .mcap / .db3 file. /clock is played only with --clock (the recorded
+one; a bag without it gets one made from the play times), so that nodes on sim time follow the bag
+and not a live simulator. /rosout and /parameter_events are played only when --topics names them.
+Latched (TRANSIENT_LOCAL) topics keep their last message from before --start-offset, as a late joiner
+would have got it, and their live depth (``qos.replay_spec``). ``--clock-from header`` times the
+messages by their own sim-time stamps (``bag.simtime``), so that --rate 1 is the flight's own speed and
+--start-offset / --duration count flight seconds; the default, ``bag``, uses the bag (receive) times.
 """
 
 from __future__ import annotations
@@ -24,12 +27,13 @@ from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 from rosbags.interfaces import Connection, QosDurability
 
-from ..interfaces import topics
-from ..interfaces.qos import replay_spec
+from ..interfaces import qos, topics
+from ..interfaces.qos import QosSpec, replay_spec
 from ..interfaces.rclpy_adapter import message_class, qos_profile
 from ..interfaces.rosbags_adapter import qos_spec
 from .errors import BagError
 from .reader import BagReader
+from .simtime import first_sim_time, stamped_types, with_sim_time
 
 __all__ = ["PlayOptions", "PlayerNode", "parse_args", "main"]
 
@@ -50,6 +54,19 @@ class PlayOptions:
     wait_subscribers: float = 0.0
     settle: float = 0.3
     depth: int = 1000
+    clock_from: str = "bag"
+    """'bag': play by the bag (receive) times; 'header': by the messages' sim-time stamps."""
+
+
+def live_spec(topic: str) -> QosSpec | None:
+    """The QoS our nodes publish a latched topic with (None: not one of ours)."""
+    if topic == topics.CLOCK:
+        return qos.CLOCK
+    if topic == topics.SCENARIO:
+        return qos.SCENARIO
+    if topic.endswith("/intent"):
+        return qos.INTENT
+    return None
 
 
 def _remap(text: str) -> tuple[str, str]:
@@ -81,10 +98,15 @@ def _nonneg(text: str) -> float:
 
 def parse_args(argv: Sequence[str]) -> PlayOptions:
     ap = argparse.ArgumentParser(prog="replay.sh", description="Publish a rosbag2 bag with its recorded timing.")
-    ap.add_argument("bag", help="bag folder")
+    ap.add_argument("bag", help="bag folder, or one bare .mcap / .db3 file")
     ap.add_argument("--rate", type=_positive, default=1.0, help="playback speed factor (2 = twice as fast)")
-    ap.add_argument("--start-offset", type=_nonneg, default=0.0, help="skip the first S seconds of the bag")
-    ap.add_argument("--duration", type=_positive, default=None, help="play D seconds of the bag, then stop")
+    ap.add_argument("--start-offset", type=_nonneg, default=0.0,
+                    help="skip the first S seconds (bag time, or flight time with --clock-from header)")
+    ap.add_argument("--duration", type=_positive, default=None,
+                    help="play D seconds (bag time, or flight time with --clock-from header), then stop")
+    ap.add_argument("--clock-from", choices=("bag", "header"), default="bag",
+                    help="time the messages by the bag (receive) times, or by their own sim-time header stamps: "
+                         "a lockstep run then plays at the flight's own speed")
     ap.add_argument("--loop", action="store_true", help="start again at the end, until SIGINT")
     ap.add_argument("--topics", nargs="+", default=[], metavar="TOPIC", help="play only these topics")
     ap.add_argument("--exclude", nargs="+", default=[], metavar="TOPIC", help="do not play these topics")
@@ -96,7 +118,7 @@ def parse_args(argv: Sequence[str]) -> PlayOptions:
     a = ap.parse_args(list(argv))
     return PlayOptions(bag=a.bag, rate=a.rate, start_offset=a.start_offset, duration=a.duration, loop=a.loop,
                        topics=a.topics, exclude=a.exclude, remap=dict(a.remap), clock=a.clock,
-                       wait_subscribers=a.wait_subscribers)
+                       wait_subscribers=a.wait_subscribers, clock_from=a.clock_from)
 
 
 class PlayerNode(Node):
@@ -134,8 +156,8 @@ class PlayerNode(Node):
                     msg = f"bag {reader.path}: topic {c.topic}: type {c.msgtype} is not installed here"
                     raise BagError(msg) from None
                 qos_list = list(getattr(c.ext, "offered_qos_profiles", []) or [])
-                by_topic[out] = self.create_publisher(
-                    cls, out, qos_profile(replay_spec([qos_spec(q) for q in qos_list], opts.depth)))
+                spec = replay_spec([qos_spec(q) for q in qos_list], opts.depth, live_spec(c.topic))
+                by_topic[out] = self.create_publisher(cls, out, qos_profile(spec))
             self.pubs[c.id] = by_topic[out]
             qos_list = list(getattr(c.ext, "offered_qos_profiles", []) or [])
             if qos_list and qos_list[0].durability == QosDurability.TRANSIENT_LOCAL:
@@ -149,6 +171,16 @@ class PlayerNode(Node):
 
             self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos_profile(CLOCK_QOS))
         self.published = 0
+        self.stamped: set[str] = set()
+        self.sim_first = 0
+        if opts.clock_from == "header":
+            self.stamped = stamped_types(reader.typestore(), {c.msgtype for c in reader.connections})
+            first = first_sim_time(reader.messages([c.topic for c in reader.connections
+                                                    if c.msgtype in self.stamped]), self.stamped)
+            if first is None:
+                msg = f"bag {reader.path}: no message with a header stamp: --clock-from header has no time to go by"
+                raise BagError(msg)
+            self.sim_first = first
 
     def wait_for_subscribers(self, timeout: float, stop: Callable[[], bool]) -> list[str]:
         """Wait until every publisher has a subscriber (or timeout); returns the topics still without one."""
@@ -161,7 +193,8 @@ class PlayerNode(Node):
             time.sleep(0.05)
 
     def _window(self) -> tuple[int, int | None]:
-        start = self.info.start_ns + int(round(self.opts.start_offset * 1e9))
+        origin = self.sim_first if self.opts.clock_from == "header" else self.info.start_ns
+        start = origin + int(round(self.opts.start_offset * 1e9))
         stop = None if self.opts.duration is None else start + int(round(self.opts.duration * 1e9))
         return start, stop
 
@@ -175,20 +208,51 @@ class PlayerNode(Node):
                 last[c.id] = (c, ts, raw)
         return iter(sorted(last.values(), key=lambda x: x[1]))
 
+    def _by_bag_time(self, start: int, end: int | None) -> Iterator[tuple[Connection, bytes, int | None]]:
+        """(connection, bytes, play time [ns]; None: a latched message from before the window, sent first)."""
+        for c, _, raw in self._latched_before(start):
+            yield c, raw, None
+        for c, ts, raw in self.reader.messages([c.topic for c in self.conns], start_ns=start, stop_ns=end):
+            yield c, raw, ts
+
+    def _by_sim_time(self, start: int, end: int | None) -> Iterator[tuple[Connection, bytes, int | None]]:
+        """As ``_by_bag_time``, timed by the messages' sim-time stamps (the whole bag is read in bag order)."""
+        ids = {c.id for c in self.conns}
+        names = sorted({c.topic for c in self.reader.connections if c.id in ids or c.msgtype in self.stamped})
+        held: dict[int, tuple[int, Connection, bytes]] = {}
+        started = False
+        for seq, (c, _, raw, t) in enumerate(with_sim_time(self.reader.messages(names), self.stamped,
+                                                           self.sim_first)):
+            if c.id not in ids:
+                continue  # (a stamped topic not played: only its time counts)
+            if t < start:
+                if c.id in self.latched:
+                    held[c.id] = (seq, c, raw)
+                continue
+            if end is not None and t >= end:
+                return
+            if not started:
+                started = True
+                for _, hc, hraw in sorted(held.values(), key=lambda x: x[0]):
+                    yield hc, hraw, None
+            yield c, raw, t
+
     def play(self, stop: Callable[[], bool]) -> int:
         """Publish once (or until stop() with --loop); returns the number of messages published."""
         from builtin_interfaces.msg import Time
         from rosgraph_msgs.msg import Clock
 
         start, end = self._window()
-        names = [c.topic for c in self.conns]
+        timeline = self._by_sim_time if self.opts.clock_from == "header" else self._by_bag_time
         while True:
-            for c, _, raw in self._latched_before(start):
-                self.pubs[c.id].publish(raw)
-                self.published += 1
             wall0 = time.monotonic()
             last_clock = -1
-            for c, ts, raw in self.reader.messages(names, start_ns=start, stop_ns=end):
+            for c, raw, ts in timeline(start, end):
+                if ts is None:
+                    self.pubs[c.id].publish(raw)
+                    self.published += 1
+                    wall0 = time.monotonic()
+                    continue
                 due = wall0 + (ts - start) * 1e-9 / self.opts.rate
                 while (delay := due - time.monotonic()) > 0:
                     if stop():
@@ -239,7 +303,7 @@ def main(args: list[str] | None = None) -> None:
         time.sleep(0.2)  # let reliable writers hand the last samples over before the node goes
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
-        code = 1
+        code = 2
     finally:
         if node is not None:
             node.destroy_node()

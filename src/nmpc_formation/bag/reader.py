@@ -17,9 +17,10 @@ from rosbags.typesys.store import Typestore
 
 from .errors import BagError
 
-__all__ = ["TopicSummary", "BagInfo", "BagReader", "open_bag", "jazzy_typestore", "data_files"]
+__all__ = ["TopicSummary", "BagInfo", "BagReader", "open_bag", "jazzy_typestore", "data_files", "split_order",
+           "STORAGE_SUFFIX"]
 
-_STORAGE_SUFFIX = {".mcap": "mcap", ".db3": "sqlite3"}
+STORAGE_SUFFIX = {".mcap": "mcap", ".db3": "sqlite3"}
 
 
 def jazzy_typestore() -> Typestore:
@@ -33,6 +34,7 @@ class TopicSummary:
     msgtype: str
     count: int
     offered_qos: tuple[Qos, ...] = field(default=(), compare=False)
+    serialization_format: str = field(default="cdr", compare=False)
 
 
 @dataclass(frozen=True)
@@ -69,10 +71,11 @@ def data_files(path: Path) -> list[Path]:
             return [path / Path(str(x)).name for x in doc["relative_file_paths"]]
         except Exception:  # the reader says what is wrong with it
             pass
-    return sorted((p for p in path.iterdir() if p.suffix in _STORAGE_SUFFIX), key=_split_index)
+    return sorted((p for p in path.iterdir() if p.suffix in STORAGE_SUFFIX), key=split_order)
 
 
-def _split_index(p: Path) -> tuple[int, str]:
+def split_order(p: Path) -> tuple[int, str]:
+    """Sort key of a data file name ``<bag>_<i>.<ext>``: i, then the name."""
     stem = p.stem.rsplit("_", 1)
     return (int(stem[1]) if len(stem) == 2 and stem[1].isdigit() else -1, p.name)
 
@@ -82,11 +85,11 @@ def _diagnose(path: Path) -> str | None:
     if not path.exists():
         return "does not exist"
     if not path.is_dir():
-        if path.suffix in _STORAGE_SUFFIX:
+        if path.suffix in STORAGE_SUFFIX:
             return None  # a bare data file: read on its own (its summary / tables hold what metadata.yaml would)
         return "is not a rosbag2 bag (a bag is a folder with metadata.yaml, or one .mcap or .db3 file)"
     if not (path / "metadata.yaml").is_file():
-        data = sorted(p.name for p in path.iterdir() if p.suffix in _STORAGE_SUFFIX)
+        data = sorted(p.name for p in path.iterdir() if p.suffix in STORAGE_SUFFIX)
         if data:
             return (f"is truncated: {data[0]} has no metadata.yaml beside it (the recording was not closed;"
                     f" run formation-bag reindex {path} to make it readable)")
@@ -149,9 +152,10 @@ class BagReader:
             prev = topics.get(c.topic)
             qos = tuple(getattr(c.ext, "offered_qos_profiles", ()) or ())
             count = c.msgcount + (prev.count if prev else 0)
-            topics[c.topic] = TopicSummary(c.topic, c.msgtype, count, qos if prev is None else prev.offered_qos)
+            topics[c.topic] = TopicSummary(c.topic, c.msgtype, count, qos if prev is None else prev.offered_qos,
+                                           str(getattr(c.ext, "serialization_format", "cdr")))
         files = data_files(self.path)
-        storage = _STORAGE_SUFFIX.get(files[0].suffix, "mcap") if files else "mcap"
+        storage = STORAGE_SUFFIX.get(files[0].suffix, "mcap") if files else "mcap"
         meta = getattr(getattr(r, "storage", None), "metadata", None)
         custom = dict(getattr(meta, "custom", None) or {})
         compression = " ".join(x for x in (r.compression_format or "", r.compression_mode or "") if x)

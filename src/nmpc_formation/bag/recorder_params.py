@@ -21,7 +21,7 @@ from .sink import COMPRESSIONS, STORAGES, SinkOptions
 __all__ = ["RECORDER_WRITING", "RecorderParams", "read_recorder_params"]
 
 RECORDER_WRITING = (
-    Param("compression", "string", "none", "none or zstd (MCAP: chunks; sqlite3: each message)",
+    Param("compression", "string", "none", "none or zstd (MCAP chunks; not with sqlite3)",
           choices=COMPRESSIONS),
     Param("flush_period_s", "number", 0.5, "wall time between flushes, the most a SIGKILL loses [s] (0: off)",
           lambda v: 0 <= v <= 60, "a number of seconds in [0, 60]"),
@@ -115,6 +115,8 @@ def read_recorder_params(node: Any) -> RecorderParams:
     compression = raw("compression")
     if compression not in COMPRESSIONS:
         raise _bad("compression", compression, f"one of {', '.join(COMPRESSIONS)}")
+    if compression != "none" and storage != "mcap":
+        raise _bad("compression", compression, f"none with storage {storage} (zstd compresses MCAP chunks)")
     writing = SinkOptions(compression, number("flush_period_s"), number("max_bag_duration_s"),
                           number("max_bag_size_mib"))
     return RecorderParams(path, storage, selected, exclude, overwrite, int(depth), stamp, float(period),

@@ -5,13 +5,13 @@ pending chunk is ended; sqlite3: the transaction is committed, WAL journal), so 
 loses at most that much (``formation-bag reindex`` makes what is left readable). Splitting, as rosbag2
 does: a new data file ``<bag>_<i>.<ext>`` once the current one spans ``max_bag_duration_s`` of bag time
 or holds ``max_bag_size_mib``; metadata.yaml (written at close) lists every file. ``compression='zstd'``
-compresses MCAP chunks (sqlite3: each message, rosbag2's ``compression_mode: message``).
+compresses MCAP chunks (rosbags' zstd; sqlite3 has no chunks and is refused with it).
 """
 
 from __future__ import annotations
 
+import os
 import shutil
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -26,12 +26,8 @@ from .metadata import VERSION, FileMeta, TopicMeta, inner_text, metadata_documen
 from .reader import jazzy_typestore
 from .storage import SUFFIX, StorageFile, open_storage
 
-if sys.version_info >= (3, 14):
-    from compression import zstd
-else:
-    from backports import zstd
-
-__all__ = ["BagSink", "SinkOptions", "STORAGES", "COMPRESSIONS", "prepare_path", "data_file_name"]
+__all__ = ["BagSink", "SinkOptions", "STORAGES", "COMPRESSIONS", "prepare_path", "bag_path_problem",
+           "data_file_name"]
 
 STORAGES = ("mcap", "sqlite3")
 COMPRESSIONS = ("none", "zstd")
@@ -42,7 +38,7 @@ class SinkOptions:
     """How a bag is written (the recorder's parameters of the same names)."""
 
     compression: str = "none"
-    """'none' or 'zstd' (MCAP chunks; sqlite3 per message)."""
+    """'none' or 'zstd' (MCAP chunks; not with sqlite3)."""
     flush_period_s: float = 0.5
     """Wall time between flushes [s]: the most a SIGKILL loses (0: only at close and split)."""
     max_bag_duration_s: float = 0.0
@@ -66,20 +62,31 @@ def data_file_name(bag: Path, index: int, storage: str) -> str:
     return f"{bag.name}_{index}{SUFFIX[storage]}"
 
 
+def bag_path_problem(path: Path, overwrite: bool, flag: str = "--overwrite") -> str | None:
+    """Why a new bag cannot be made at ``path`` (one clause), or None: it exists and ``overwrite`` is off, or it
+    exists and is not a bag (which is never removed), or its parent cannot be written."""
+    if path.exists() or path.is_symlink():
+        if not overwrite:
+            return f"exists already; not overwriting it (give {flag} to replace it)"
+        if not path.is_dir():
+            return "exists and is not a folder; not removing it"
+        entries = list(path.iterdir())
+        if entries and not any(p.name == "metadata.yaml" or p.suffix in (".mcap", ".db3") for p in entries):
+            return "exists and is not a bag (no metadata.yaml, .mcap or .db3); not removing it"
+        return None
+    parent = next((p for p in path.absolute().parents if p.exists()), None)
+    if parent is None or not os.access(parent, os.W_OK | os.X_OK):
+        return f"cannot be created ({parent} is not writable)"
+    return None
+
+
 def prepare_path(path: Path, overwrite: bool) -> None:
     """Refuse an existing path unless ``overwrite``; then remove it only if it is a bag (or empty)."""
     if not path.exists() and not path.is_symlink():
-        return
-    if not overwrite:
-        msg = f"bag {path}: exists already; not overwriting it (give overwrite:=true to replace it)"
-        raise BagError(msg)
-    if not path.is_dir():
-        msg = f"bag {path}: exists and is not a folder; not removing it"
-        raise BagError(msg)
-    entries = list(path.iterdir())
-    if entries and not any(p.name == "metadata.yaml" or p.suffix in (".mcap", ".db3") for p in entries):
-        msg = f"bag {path}: exists and is not a bag (no metadata.yaml, .mcap or .db3); not removing it"
-        raise BagError(msg)
+        return  # (an unwritable parent: the sink's mkdir says so)
+    why = bag_path_problem(path, overwrite, "overwrite:=true")
+    if why is not None:
+        raise BagError(f"bag {path}: {why}")
     shutil.rmtree(path)
 
 
@@ -95,6 +102,10 @@ class BagSink:
         self.options = options or SinkOptions()
         if (why := self.options.problem()) is not None:
             raise BagError(f"bag {self.path}: {why}")
+        if storage == "sqlite3" and self.options.compression != "none":
+            msg = (f"bag {self.path}: compression {self.options.compression!r} compresses MCAP chunks; sqlite3 has "
+                   "none: record with storage mcap to compress")
+            raise BagError(msg)
         prepare_path(self.path, overwrite)
         self.storage = storage
         self.custom_data = dict(custom_data or {})
@@ -104,7 +115,6 @@ class BagSink:
         self.counts: dict[str, int] = {}
         self.unknown_types: list[str] = []
         self.files: list[FileMeta] = []
-        self._message_zstd = storage == "sqlite3" and self.options.compression == "zstd"
         try:
             self.path.mkdir(parents=True)
         except OSError as exc:
@@ -197,7 +207,7 @@ class BagSink:
             self._close_file()
             self._open_file()
         assert self._file is not None
-        self._file.write(self._conns[topic], timestamp_ns, zstd.compress(data) if self._message_zstd else data)
+        self._file.write(self._conns[topic], timestamp_ns, data)
         if not self._fcount:
             self._fstart = self._fend = timestamp_ns
         self._fstart, self._fend = min(self._fstart, timestamp_ns), max(self._fend, timestamp_ns)
@@ -221,8 +231,7 @@ class BagSink:
         files = [*self.files]
         if self._file is not None:
             files.append(FileMeta(self._fname, self._fstart, self._fend, self._fcount))
-        mode, fmt = ("message", "zstd") if self._message_zstd else ("", "")
-        return metadata_document(self.storage, files, list(self._meta.values()), self.custom_data, fmt, mode)
+        return metadata_document(self.storage, files, list(self._meta.values()), self.custom_data)
 
     def close(self) -> None:
         """Finish the data file and write metadata.yaml: the bag is readable from here on."""

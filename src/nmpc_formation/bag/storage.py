@@ -120,8 +120,7 @@ class Sqlite3File(Sqlite3Writer):
 
 
 def open_storage(storage: str, path: Path, compress: bool = False) -> StorageFile:
-    """A new data file of ``storage`` ('mcap' or 'sqlite3') at ``path`` (sqlite3 compresses per message
-    in the sink, not here)."""
+    """A new data file of ``storage`` ('mcap' or 'sqlite3') at ``path`` (``compress``: zstd chunks, MCAP only)."""
     if storage == "mcap":
         return McapFile(path, compress)
     return Sqlite3File(path)

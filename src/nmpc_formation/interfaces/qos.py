@@ -125,11 +125,21 @@ def subscription_spec(offered: Sequence[QosSpec], depth: int) -> QosSpec:
     return _keep_last(depth, _R if reliable else _BE, _TL if latched else _VOL)
 
 
-def replay_spec(offered: Sequence[QosSpec], depth: int) -> QosSpec:
-    """Publisher profile for replaying a topic: the recorded reliability and durability; a latched
-    topic keeps its recorded depth (late joiners get what they would have got), others ``depth``."""
+def replay_spec(offered: Sequence[QosSpec], depth: int, live: QosSpec | None = None) -> QosSpec:
+    """Publisher profile for replaying a topic: the recorded reliability and durability; others ``depth``.
+
+    A latched (TRANSIENT_LOCAL) topic keeps the depth it had live, so that a late joiner gets what it
+    would have got live (10 samples of /clock, not the last 1000): the recorded depth when the recording
+    knows it (KEEP_LAST, depth > 0), else the live profile ``live`` of the topic when it is one of ours
+    (DDS discovery reports a remote publisher's history as UNKNOWN, depth 0, which is what a recorder
+    sees), else 1: the latest sample, what a latched topic means."""
     q = offered[0] if offered else None
     best_effort = q is not None and q.reliability == _BE
     latched = q is not None and q.durability == _TL
-    d = max(int(q.depth), 1) if (latched and q is not None and q.history == History.KEEP_LAST) else depth
+    d = depth
+    if latched and q is not None:
+        if q.history == History.KEEP_LAST and q.depth > 0:
+            d = int(q.depth)
+        else:
+            d = max(int(live.depth), 1) if live is not None else 1
     return _keep_last(d, _BE if best_effort else _R, _TL if latched else _VOL)

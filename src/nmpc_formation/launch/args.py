@@ -7,6 +7,7 @@ import math
 import os
 from pathlib import Path
 
+from ..bag.sink import bag_path_problem
 from ..core.follower import MODES
 from ..core.results import unwritable
 from ..core.scenario import MAX_COLLISION_RADIUS_M, MAX_DURATION_S
@@ -32,7 +33,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--trigger", default="arrival", choices=("arrival", "timer"),
                     help="realtime: followers solve when their sensors arrive, or on a wall timer at dt")
     ap.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS_DOMAIN_ID (default: a free one)")
-    ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (the recorder node)")
+    ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (the recorder node); its path "
+                    "is printed at the end")
+    ap.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="with --record: the bag's storage")
+    ap.add_argument("--overwrite", action="store_true",
+                    help="with --record: replace an existing bag at PATH (only a bag or an empty folder is removed)")
     ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
     ap.add_argument("--collision-radius", type=float, default=None, metavar="M",
                     help="separation below which the run fails (default: the scenario's R_c)")
@@ -65,13 +70,19 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                  "with --realtime")
     if args.restart_after is not None and not 0 <= args.restart_after <= MAX_RESTART_AFTER_S:
         ap.error(f"--restart-after {args.restart_after}: must be a wall time in [0, {MAX_RESTART_AFTER_S:g}] s")
+    if (args.overwrite or args.storage != "mcap") and not args.record:
+        ap.error(f"--{'overwrite' if args.overwrite else 'storage'}: only with --record PATH")
     if args.collision_radius is not None and not 0 <= args.collision_radius <= MAX_COLLISION_RADIUS_M:
         ap.error(f"--collision-radius {args.collision_radius}: must be a distance in [0, {MAX_COLLISION_RADIUS_M:g}] m")
     return args
 
 
 def check_outputs(args: argparse.Namespace) -> str | None:
-    """Why --log-dir or --json cannot be written (checked before the flight, not after it), or None."""
+    """Why --log-dir, --json or --record cannot be written (checked before the flight, not after it), or None."""
+    if args.record:
+        why = bag_path_problem(Path(args.record), args.overwrite)
+        if why is not None:
+            return f"--record {args.record}: {why}"
     if args.log_dir:
         d = Path(args.log_dir)
         try:

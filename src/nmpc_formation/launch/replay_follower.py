@@ -1,9 +1,10 @@
-"""``scripts/replay_follower.sh BAG FOLLOWER [--tolerance X]``: fly one recorded follower again from its bag.
+"""``scripts/replay_follower.sh BAG FOLLOWER [--tolerance X] [--domain-id N]``: fly one recorded follower again.
 
 A fresh follower node (the run's own command line, ``launch.node_commands``, with the scenario
 taken from the bag's /scenario and the mode and timing from the follower's /diagnostics) gets the
 recorded inputs of FOLLOWER: its nav and polar sensors, the others' intents, /clock and /scenario,
-in an isolated DDS domain. Its commands are compared with the recorded /FOLLOWER/cmd_accel by stamp
+in a DDS domain of its own (``--domain-id N``, else ROS_DOMAIN_ID, else a free one reserved on this
+machine, as run_formation.sh chooses). Its commands are compared with the recorded /FOLLOWER/cmd_accel by stamp
 (what the bag holds and the order: ``bag.replay_follower``).
 
 Lockstep recordings are replayed step by step like the simulator does: the sensors of step k+1 go
@@ -26,16 +27,17 @@ from ..bag.errors import BagError
 from ..bag.reader import BagReader
 from ..bag.replay_follower import RecordedFollower, compare, recorded_follower, step_order
 from ..bag.series import stamp_ns
+from ..core.follower import MODES
 from ..core.step_inputs import listens
 from ..interfaces import topics
 from .commands import node_commands
-from .domain import reserve_domain, ros_env
+from .domain import MAX_DOMAIN_ID, env_domain, reserve_domain, ros_env
 from .process import NodeProcess, stop_all
 
 __all__ = ["main"]
 
 
-def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: Path, run_dir: Path,
+def _replay(reader: BagReader, rec: RecordedFollower, domain_id: int, sc_path: Path, run_dir: Path,
             answer_timeout: float, ready_timeout: float) -> dict[int, tuple[float, float]]:
     import os
 
@@ -52,9 +54,9 @@ def _replay(reader: BagReader, rec: RecordedFollower, env_domain: int, sc_path: 
     dt_ns = int(round(sc.controller.dt * 1e9))
     cmds = [c for n, c in node_commands(str(sc_path), sc, rec.mode, rec.timing == "realtime", not rec.communication,
                                         None, run_dir) if n == f"follower {rec.name}"]
-    env = ros_env(env_domain)
+    env = ros_env(domain_id)
     proc = NodeProcess(f"follower {rec.name}", cmds[0], run_dir / f"follower_{rec.name}.log")
-    os.environ.update({"ROS_DOMAIN_ID": str(env_domain), "ROS_AUTOMATIC_DISCOVERY_RANGE":
+    os.environ.update({"ROS_DOMAIN_ID": str(domain_id), "ROS_AUTOMATIC_DISCOVERY_RANGE":
                        env["ROS_AUTOMATIC_DISCOVERY_RANGE"]})
     got: dict[int, tuple[float, float]] = {}
     cond = threading.Condition()
@@ -134,13 +136,25 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("bag", type=Path)
     ap.add_argument("follower", help="follower name, e.g. F1")
     ap.add_argument("--tolerance", type=float, default=0.0, help="largest allowed difference [m/s^2] (default 0)")
-    ap.add_argument("--mode", default=None, help="the follower's mode when the bag does not tell it")
+    ap.add_argument("--mode", default=None, choices=MODES,
+                    help="fly the fresh follower in this information mode instead of the recorded one (default: "
+                         "the mode its /diagnostics status in the bag reports, else the one in the bag's folder "
+                         "name); a mode other than the recorded one flies other commands, so expect differences")
+    ap.add_argument("--domain-id", type=int, default=None, metavar="N",
+                    help="ROS_DOMAIN_ID of the replay (default: $ROS_DOMAIN_ID, else a free one reserved on this "
+                         "machine); no live system may use it: the replay publishes the bag's topics there")
     ap.add_argument("--answer-timeout", type=float, default=10.0, help="wall wait for one command [s]")
     ap.add_argument("--ready-timeout", type=float, default=60.0, help="wall wait for the follower to subscribe [s]")
     ap.add_argument("--keep", type=Path, default=None, help="keep the follower's log and scenario in this folder")
     a = ap.parse_args(argv)
     if not a.tolerance >= 0:
         ap.error(f"--tolerance {a.tolerance}: must be >= 0")
+    if a.domain_id is not None and not 0 <= a.domain_id <= MAX_DOMAIN_ID:
+        ap.error(f"--domain-id {a.domain_id}: must be in 0..{MAX_DOMAIN_ID}")
+    try:
+        chosen = a.domain_id if a.domain_id is not None else env_domain()
+    except ValueError as exc:
+        ap.error(str(exc))
     try:
         with BagReader(a.bag) as reader:
             rec = recorded_follower(reader, a.follower)
@@ -151,12 +165,13 @@ def main(argv: list[str] | None = None) -> int:
             work.mkdir(parents=True, exist_ok=True)
             sc_path = work / "scenario.yaml"
             sc_path.write_text(rec.scenario_text, encoding="utf-8")
-            domain, lock = reserve_domain()
+            domain, lock = (chosen, None) if chosen is not None else reserve_domain()
             try:
                 t0 = time.monotonic()
                 got = _replay(reader, rec, domain, sc_path, work, a.answer_timeout, a.ready_timeout)
             finally:
-                lock.close()
+                if lock is not None:
+                    lock.close()
     except BagError as exc:
         print(f"replay_follower: {exc}", file=sys.stderr)
         return 2

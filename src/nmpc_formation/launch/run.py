@@ -129,11 +129,22 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if lock is not None:
             lock.close()
-    if code != EXIT_OK:
-        return code
-    assert supervisor is not None and monitor is not None  # (both made before a run can end well)
-    return report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0, supervisor.events,
-                  dict(monitor.refusals))
+    if code == EXIT_OK:
+        assert supervisor is not None and monitor is not None  # (both made before a run can end well)
+        code = report(sc, args, run_dir, r_c, fail, timing, time.monotonic() - t0, supervisor.events,
+                      dict(monitor.refusals))
+    if args.record:
+        _say_bag(Path(args.record).resolve(), args.storage)
+    return code
+
+
+def _say_bag(path: Path, storage: str) -> None:
+    """The recorded bag's path on stdout (and whether it is closed: a killed recorder leaves no metadata.yaml)."""
+    if (path / "metadata.yaml").is_file():
+        print(f"run_formation: bag {path} ({storage})", flush=True)
+    elif path.is_dir():
+        _say(f"bag {path} ({storage}) was not closed (the recorder died): formation-bag reindex {path} "
+             "makes it readable")
 
 
 def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
@@ -154,8 +165,8 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
     code = EXIT_OK
     try:
         if args.record:
-            recorder = NodeProcess("recorder", recorder_command(Path(args.record).resolve()),
-                                   run_dir / "recorder.log", reaper)
+            recorder = NodeProcess("recorder", recorder_command(Path(args.record).resolve(), args.storage,
+                                                                args.overwrite), run_dir / "recorder.log", reaper)
             recorder.start(env)
         for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
                                        args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),

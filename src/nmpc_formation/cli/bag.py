@@ -1,0 +1,85 @@
+"""``formation-bag``: the bag tools a ROS user reaches for, without the ros2 CLI (rosbags and mcap only).
+
+    formation-bag info BAG                 what ros2 bag info prints, plus the span of simulated time
+    formation-bag reindex BAG              make a bag whose recorder was killed readable again
+    formation-bag export BAG --csv DIR     one CSV per topic, and the derived series per follower
+
+BAG is a bag folder or one bare .mcap / .db3 file. Exit 0 done, 2 a bad bag or argument (one line
+naming it, no traceback).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from ..bag.errors import BagError
+from ..bag.export import export_csv
+from ..bag.info import format_info, sim_span
+from ..bag.reader import BagReader
+from ..bag.reindex import reindex
+
+__all__ = ["main"]
+
+EXIT_OK, EXIT_BAD = 0, 2
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="formation-bag", description="Inspect, repair and export rosbag2 bags "
+                                 "(MCAP or sqlite3) of formation runs.")
+    sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    p = sub.add_parser("info", help="files, size, storage, duration, start/end, messages, topics with type, "
+                       "count, serialization format and QoS")
+    p.add_argument("bag", help="bag folder or a bare .mcap / .db3 file")
+    p.add_argument("--no-sim-time", action="store_true", help="do not scan the stamps for the span of sim time")
+    p = sub.add_parser("reindex", help="rewrite the summary and index of killed data files and metadata.yaml")
+    p.add_argument("bag", help="bag folder (or a bare .mcap / .db3 file)")
+    p = sub.add_parser("export", help="one CSV per topic (flattened fields) and per follower (derived series)")
+    p.add_argument("bag", help="bag folder or a bare .mcap / .db3 file")
+    p.add_argument("--csv", required=True, metavar="DIR", help="output folder: DIR/topics/*.csv, DIR/derived/*.csv")
+    p.add_argument("--no-derived", action="store_true", help="only the topics, not the per-follower series")
+    return ap
+
+
+def _info(a: argparse.Namespace) -> int:
+    with BagReader(a.bag) as r:
+        print(format_info(r.info, None if a.no_sim_time else sim_span(r)))
+    return EXIT_OK
+
+
+def _reindex(a: argparse.Namespace) -> int:
+    reports, meta = reindex(a.bag)
+    for rep in reports:
+        what = f"repaired ({rep.note})" if rep.repaired else "complete, unchanged"
+        print(f"reindex: {rep.name}: {rep.messages} messages, {what}")
+    if meta is not None:
+        print(f"reindex: wrote {meta}")
+    return EXIT_OK
+
+
+def _export(a: argparse.Namespace) -> int:
+    per_topic, per_follower, why = export_csv(a.bag, a.csv, derived=not a.no_derived)
+    print(f"export: {sum(per_topic.values())} messages of {len(per_topic)} topics to {a.csv}/topics/")
+    if per_follower:
+        print(f"export: derived series of {', '.join(per_follower)} ({max(per_follower.values())} steps) to "
+              f"{a.csv}/derived/")
+    elif why:
+        print(f"export: no derived series: {why}", file=sys.stderr)
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point ``formation-bag``; the exit status of the module docstring."""
+    a = _parser().parse_args(None if argv is None else list(argv))
+    try:
+        return {"info": _info, "reindex": _reindex, "export": _export}[a.command](a)
+    except BagError as exc:
+        print(f"formation-bag {a.command}: {exc}", file=sys.stderr)
+        return EXIT_BAD
+    except BrokenPipeError:  # `formation-bag info BAG | head`
+        return EXIT_OK
+
+
+if __name__ == "__main__":
+    sys.exit(main())
