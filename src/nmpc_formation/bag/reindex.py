@@ -42,6 +42,7 @@ from .storage import TYPE_HASH_KEY, McapFile
 __all__ = ["FileReport", "reindex"]
 
 _ZSTD_MAGIC = b"\x28\xb5\x2f\xfd"
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass(frozen=True)
@@ -76,7 +77,7 @@ def _salvage(path: Path) -> tuple[dict[int, Schema], dict[int, Channel], list[Me
     size = path.stat().st_size
     good = 0
     with path.open("rb") as f:
-        reader = StreamReader(f, emit_chunks=True, record_size_limit=size)
+        reader = StreamReader(f, emit_chunks=True, record_size_limit=max(size, 1))
 
         def records() -> Iterator[Any]:
             for rec in reader.records:
@@ -107,10 +108,11 @@ def _channel_meta(ch: Channel) -> tuple[str, str]:
 
 
 def _repair_mcap(path: Path) -> FileReport:
-    schemas, channels, messages, compression, tail = _salvage(path)
-    if not channels and not messages:
-        msg = f"bag {path.parent}: {path.name}: no MCAP record could be read (not an MCAP file, or empty)"
+    head = path.read_bytes()[:8]
+    if not _MCAP_MAGIC.startswith(head) and not head.startswith(_MCAP_MAGIC):
+        msg = f"bag {path.parent}: {path.name}: not an MCAP file (its first bytes are not the MCAP magic)"
         raise BagError(msg)
+    schemas, channels, messages, compression, tail = _salvage(path)  # (a file cut before any record: empty)
     tmp = path.with_name(path.name + ".reindex")
     tmp.unlink(missing_ok=True)
     out = McapFile(tmp, compress=compression == "zstd")

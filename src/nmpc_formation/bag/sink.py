@@ -136,6 +136,7 @@ class BagSink:
         self._ftypes: set[str] = set()
         for conn in self._conns.values():  # every file is self-contained: all topics again (rosbag2 does too)
             self._register(conn)
+        self._file.flush()  # (its header on disk at once: a file killed before its first flush is not empty)
 
     def _register(self, conn: Connection) -> None:
         assert self._file is not None
