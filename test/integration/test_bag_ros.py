@@ -267,7 +267,7 @@ def short_scenario(path: Path) -> Path:
     return path
 
 
-def test_record_a_run_then_refly_a_follower_identically(tmp_path, ros_env):
+def test_record_a_run_then_refly_a_follower_identically(tmp_path, ros_env, domain_id):
     from nmpc_formation.bag import load_run
 
     sc = short_scenario(tmp_path / "short.yaml")
@@ -292,7 +292,11 @@ def test_record_a_run_then_refly_a_follower_identically(tmp_path, ros_env):
     table = format_table(b.scenario, mission_metrics(b.scenario, b.states, b.commands), "nmpcf")
     for line in table.splitlines()[2:]:
         assert line in run.stdout
-    res = subprocess.run([str(ROOT / "scripts/replay_follower.sh"), str(bag), "F2"], env=env, capture_output=True,
-                         text=True, timeout=180)
+    bad = subprocess.run([str(ROOT / "scripts/replay_follower.sh"), str(bag), "F2", "--domain-id", "999"], env=env,
+                         capture_output=True, text=True, timeout=60)
+    assert bad.returncode == 2 and "--domain-id 999: must be in 0..232" in bad.stderr.splitlines()[-1]
+    # the replay in a domain of our choosing (--domain-id; ROS_DOMAIN_ID would be used the same way)
+    res = subprocess.run([str(ROOT / "scripts/replay_follower.sh"), str(bag), "F2", "--domain-id", str(domain_id)],
+                         env=env, capture_output=True, text=True, timeout=180)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "60 of 60 recorded commands compared, largest difference 0 m/s^2" in res.stdout
