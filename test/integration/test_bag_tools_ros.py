@@ -248,3 +248,28 @@ def test_a_late_clock_subscriber_of_a_replay_gets_the_live_depth(tmp_path, domai
     finally:
         rclpy.try_shutdown()
     assert got == list(range(290, 300)), got  # the live /clock depth (10), the newest, not 300 stale ones
+
+
+@pytest.mark.parametrize(("params", "key", "shown"), [
+    (["compression:=lz4"], "compression", "'lz4'"), (["flush_period_s:=-1.0"], "flush_period_s", "-1.0"),
+    (["max_bag_duration_s:=abc"], "max_bag_duration_s", "'abc'"),
+    (["max_bag_size_mib:=-2.0"], "max_bag_size_mib", "-2.0"),
+    (["storage:=sqlite3", "compression:=zstd"], "compression", "'zstd'")])
+def test_bad_writing_parameter_of_the_recorder_is_one_line(tmp_path, domain, params, key, shown):
+    import rclpy
+
+    from nmpc_formation.bag.errors import BagError
+    from nmpc_formation.bag.recorder_node import RecorderNode
+
+    args = ["recorder", "--ros-args", "-p", f"path:={tmp_path / 'bag'}"]
+    for p in params:
+        args += ["-p", p]
+    rclpy.init(args=args)
+    try:
+        with pytest.raises(BagError) as e:
+            RecorderNode()
+    finally:
+        rclpy.try_shutdown()
+    line = str(e.value)
+    assert "\n" not in line and f"parameter '{key}' = {shown}: must be" in line, line
+    assert not (tmp_path / "bag").exists()
