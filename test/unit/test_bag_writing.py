@@ -169,3 +169,26 @@ def test_reindex_refuses_what_is_no_bag(tmp_path):
     with pytest.raises(BagError) as e:
         reindex(tmp_path / "foreign")
     assert "x_0.mcap" in str(e.value) and "\n" not in str(e.value)
+
+
+def test_reindex_keeps_custom_data_and_repairs_a_bare_file(tmp_path):
+    bag = tmp_path / "b"
+    sink = BagSink(bag, custom_data={"nmpc_formation.mode": "nmpcf"})
+    sink.add_topic("/chatter", "std_msgs/msg/String")
+    for i in range(50):
+        sink.write("/chatter", i * 10**7, string_msg(i))
+    sink.close()
+    before = (bag / "b_0.mcap").read_bytes()
+    reports, meta = reindex(bag)
+    assert [(r.name, r.messages, r.repaired) for r in reports] == [("b_0.mcap", 50, False)]
+    assert (bag / "b_0.mcap").read_bytes() == before
+    doc = yaml.safe_load(meta.read_text())["rosbag2_bagfile_information"]
+    assert doc["custom_data"] == {"nmpc_formation.mode": "nmpcf"} and doc["message_count"] == 50
+    bare = tmp_path / "cut.mcap"
+    bare.write_bytes(before[: len(before) * 2 // 3])  # cut inside the summary: every chunk is whole
+    with pytest.raises(BagError, match="reindex"):
+        open_bag(bare)
+    reports, meta = reindex(bare)
+    assert meta is None and reports[0].repaired and reports[0].messages == 50
+    with open_bag(bare) as r:
+        assert [d for _, _, d in r.messages()] == [string_msg(i) for i in range(50)]

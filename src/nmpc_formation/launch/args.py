@@ -36,6 +36,8 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (the recorder node); its path "
                     "is printed at the end")
     ap.add_argument("--storage", default="mcap", choices=("mcap", "sqlite3"), help="with --record: the bag's storage")
+    ap.add_argument("--compression", default="none", choices=("none", "zstd"),
+                    help="with --record (mcap): zstd-compressed chunks (a paper run: 25.8 -> 4.0 MiB)")
     ap.add_argument("--overwrite", action="store_true",
                     help="with --record: replace an existing bag at PATH (only a bag or an empty folder is removed)")
     ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
@@ -70,8 +72,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                  "with --realtime")
     if args.restart_after is not None and not 0 <= args.restart_after <= MAX_RESTART_AFTER_S:
         ap.error(f"--restart-after {args.restart_after}: must be a wall time in [0, {MAX_RESTART_AFTER_S:g}] s")
-    if (args.overwrite or args.storage != "mcap") and not args.record:
-        ap.error(f"--{'overwrite' if args.overwrite else 'storage'}: only with --record PATH")
+    given = [f for f, on in (("--storage", args.storage != "mcap"), ("--compression", args.compression != "none"),
+                             ("--overwrite", args.overwrite)) if on]
+    if given and not args.record:
+        ap.error(f"{given[0]}: only with --record PATH")
+    if args.compression != "none" and args.storage != "mcap":
+        ap.error(f"--compression {args.compression}: only with --storage mcap (sqlite3 has no chunks to compress)")
     if args.collision_radius is not None and not 0 <= args.collision_radius <= MAX_COLLISION_RADIUS_M:
         ap.error(f"--collision-radius {args.collision_radius}: must be a distance in [0, {MAX_COLLISION_RADIUS_M:g}] m")
     return args

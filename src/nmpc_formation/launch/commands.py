@@ -77,11 +77,13 @@ def python_node(module: str, params_file: Path, overrides: dict[str, Any], extra
     return argv
 
 
-def recorder_command(bag_path: Path, storage: str = "mcap", overwrite: bool = False) -> list[str]:
+def recorder_command(bag_path: Path, storage: str = "mcap", overwrite: bool = False,
+                     compression: str = "none") -> list[str]:
     """argv of the recorder of ``--record``: its defaults (no params file), ready on /diagnostics, writes
-    ``bag_path`` in ``storage`` (replacing a bag there with ``overwrite``)."""
+    ``bag_path`` in ``storage`` with ``compression`` (replacing a bag there with ``overwrite``)."""
     return [sys.executable, "-m", "nmpc_formation.bag.recorder_node", "--ros-args", "-p", f"path:={bag_path}",
-            "-p", f"storage:={storage}", "-p", f"overwrite:={_param_text(overwrite)}", "-p", "announce_ready:=true"]
+            "-p", f"storage:={storage}", "-p", f"compression:={compression}",
+            "-p", f"overwrite:={_param_text(overwrite)}", "-p", "announce_ready:=true"]
 
 
 def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,

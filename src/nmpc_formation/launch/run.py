@@ -166,7 +166,8 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
     try:
         if args.record:
             recorder = NodeProcess("recorder", recorder_command(Path(args.record).resolve(), args.storage,
-                                                                args.overwrite), run_dir / "recorder.log", reaper)
+                                                                args.overwrite, args.compression),
+                                   run_dir / "recorder.log", reaper)
             recorder.start(env)
         for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
                                        args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
