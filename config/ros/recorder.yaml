@@ -10,8 +10,7 @@ recorder:
     timestamp: receive       # bag time of a message: receive (middleware reception) | publish (source time)
     discovery_period_s: 0.1  # how often new topics are looked for [s]
     announce_ready: false    # true: its /diagnostics status says ready=true once subscribed (simulator wait_for)
-    # How the bag is written (bag/recorder_params.py RECORDER_WRITING; set with -p until core.node_params has them):
-    #   compression: none        # none | zstd (MCAP chunks; refused with sqlite3)
-    #   flush_period_s: 0.5      # wall s between flushes: the most a SIGKILL loses (0: only at split and close)
-    #   max_bag_duration_s: 0.0  # new data file <bag>_<i>.<ext> after this much bag time [s] (0: never)
-    #   max_bag_size_mib: 0.0    # new data file after this many MiB (0: never)
+    compression: none        # none | zstd (MCAP chunks; refused with sqlite3)
+    flush_period_s: 0.5      # wall s between flushes: the most a SIGKILL loses (0: only at split and close)
+    max_bag_duration_s: 0.0  # new data file <bag>_<i>.<ext> after this much bag time [s] (0: never)
+    max_bag_size_mib: 0.0    # new data file after this many MiB (0: never)

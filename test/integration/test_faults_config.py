@@ -91,6 +91,10 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "discovery_period_s": ["0.0", "abc"],
         "timestamp": ["never"],
         "announce_ready": ["maybe"],
+        "compression": ["gzip", "1"],
+        "flush_period_s": ["-1.0", "abc", "61.0"],
+        "max_bag_duration_s": ["-1.0", ".inf"],
+        "max_bag_size_mib": ["-1.0", "abc"],
     },
 }
 

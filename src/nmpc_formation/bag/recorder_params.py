@@ -1,36 +1,23 @@
 """The recorder's parameters: declared, checked, read into a frozen dataclass (a bad one: one BagError line).
 
-The parameters of ``core.node_params.RECORDER`` (defaults and docs of config/ros/recorder.yaml), plus
-``RECORDER_WRITING``: how the bag is written (compression, flush period, splitting). Those are kept here
-until ``core.node_params.RECORDER`` takes them (core is edited elsewhere); config/ros/recorder.yaml lists
-them in a comment, and ``-p name:=value`` sets them.
+The parameters are ``core.node_params.RECORDER`` (defaults and docs of config/ros/recorder.yaml, checked
+against it both ways); the last four say how the bag is written (``SinkOptions``).
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
 from rcl_interfaces.msg import ParameterDescriptor
 
-from ..core.node_params import RECORDER, Param, table
+from ..core.node_params import RECORDER, table
 from .errors import BagError
 from .sink import COMPRESSIONS, STORAGES, SinkOptions
 
-__all__ = ["RECORDER_WRITING", "RecorderParams", "read_recorder_params"]
+__all__ = ["RecorderParams", "read_recorder_params"]
 
-RECORDER_WRITING = (
-    Param("compression", "string", "none", "none or zstd (MCAP chunks; not with sqlite3)",
-          choices=COMPRESSIONS),
-    Param("flush_period_s", "number", 0.5, "wall time between flushes, the most a SIGKILL loses [s] (0: off)",
-          lambda v: 0 <= v <= 60, "a number of seconds in [0, 60]"),
-    Param("max_bag_duration_s", "number", 0.0, "new data file after this much bag time [s] (0: never)",
-          lambda v: 0 <= v < math.inf, "a number of seconds >= 0"),
-    Param("max_bag_size_mib", "number", 0.0, "new data file after this many MiB (0: never)",
-          lambda v: 0 <= v < math.inf, "a number of MiB >= 0"),
-)
-"""How the bag is written: ``SinkOptions``, parameter for parameter."""
+assert table(RECORDER)["compression"].choices == COMPRESSIONS  # the sink writes what the table allows
 
 
 @dataclass(frozen=True)
@@ -63,7 +50,7 @@ def _bad(name: str, value: Any, allowed: str) -> BagError:
 
 def read_recorder_params(node: Any) -> RecorderParams:
     """Declare and check every parameter; a bad one is a BagError of one line (name, value, what is allowed)."""
-    params = table(RECORDER + RECORDER_WRITING)
+    params = table(RECORDER)
 
     def raw(name: str) -> Any:
         p = params[name]

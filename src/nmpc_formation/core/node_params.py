@@ -109,8 +109,15 @@ RECORDER = (
     Param("discovery_period_s", "number", 0.1, "how often new topics are looked for [s]", lambda v: 0 < v <= 60,
           "a number of seconds in (0, 60]"),
     Param("announce_ready", "boolean", False, "report ready=true on /diagnostics once subscribed"),
+    Param("compression", "string", "none", "none or zstd (MCAP chunks; not with sqlite3)", choices=("none", "zstd")),
+    Param("flush_period_s", "number", 0.5, "wall time between flushes, the most a SIGKILL loses [s] (0: off)",
+          lambda v: 0 <= v <= 60, "a number of seconds in [0, 60]"),
+    Param("max_bag_duration_s", "number", 0.0, "new data file after this much bag time [s] (0: never)",
+          lambda v: 0 <= v < math.inf, "a number of seconds >= 0"),
+    Param("max_bag_size_mib", "number", 0.0, "new data file after this many MiB (0: never)",
+          lambda v: 0 <= v < math.inf, "a number of MiB >= 0"),
 )
-"""bag/recorder_node.py: it keeps its own checks and messages (BagError, exit 1); defaults and docs are these."""
+"""bag/recorder_params.py: it keeps its own checks and messages (BagError, exit 2); defaults and docs are these."""
 NODES: dict[str, tuple[Param, ...]] = {"simulator": SIMULATOR, "leader": LEADER, "follower": FOLLOWER,
                                        "sensor_emulator": SENSOR_EMULATOR, "recorder": RECORDER}
 """node name (as in config/ros/<node>.yaml) -> its parameters, in the order they are declared."""
