@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Soak (issue 10): the real launcher flown flight after flight for --minutes (default 10) with hostile
-# publishers on every topic the nodes read (python -m nmpc_formation.faults.soak --help).
+# publishers on every topic the nodes read (python -m support.faults.soak --help).
 # Usage: scripts/soak.sh [--minutes M] [--flight-s S] [--timing both|lockstep|realtime] [--out soak.json]
 #          [--log-dir DIR] [--rate HZ] [--flood-x X] [--seed N]
 # Prints and writes (JSON) attacks tried, messages sent per topic, refused per node and reason, unsafe commands,
@@ -9,4 +9,6 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
-exec "$root/.venv/bin/python" -m nmpc_formation.faults.soak "$@"
+# the attack tools are test support (test/support/faults), not part of the installed package
+export PYTHONPATH="$root/test${PYTHONPATH:+:$PYTHONPATH}"
+exec "$root/.venv/bin/python" -m support.faults.soak "$@"

@@ -7,8 +7,8 @@ from collections.abc import Iterator
 
 import pytest
 
-from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import reserve_domain
+from support.faults.system import Domain
 
 
 @pytest.fixture()

@@ -25,10 +25,10 @@ import yaml
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.faults.observer import Observer
-from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros.sensor_emulator_node import MAX_BUFFERED_STEPS
+from support.faults.observer import Observer
+from support.faults.system import Domain, FormationRun, python_module
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -43,7 +43,7 @@ HOLD_STEPS = round(float(yaml.safe_load((ROOT / "config" / "ros" / "simulator.ya
 
 def _forger(sc_path: str, last: int) -> tuple[str, list[str]]:
     # 5 subscribers of /clock: leader, F1, F2 (and the simulator's rclpy time source is off: not counted)
-    return ("forger", python_module("nmpc_formation.faults.forge", "--scenario", sc_path, "--after-step", str(AFTER),
+    return ("forger", python_module("support.faults.forge", "--scenario", sc_path, "--after-step", str(AFTER),
                                     "--clock", str(last - 1), str(last), "--truth", str(last),
                                     "--truth-flood", str(FLOOD), "--matches", "3", "--wait-s", "90"))
 
@@ -143,7 +143,7 @@ def test_the_launcher_kills_and_reports_by_the_true_clock(tmp_path: Path, domain
     import sys
 
     sc_path = truncate_scenario(PAPER, 12.0, tmp_path / "scenario.yaml")
-    forger = subprocess.Popen([sys.executable, "-m", "nmpc_formation.faults.forge", "--scenario", sc_path,
+    forger = subprocess.Popen([sys.executable, "-m", "support.faults.forge", "--scenario", sc_path,
                                "--after-step", "20", "--clock", "119", "120", "--matches", "4", "--wait-s", "90"],
                               env=domain.env, stdout=subprocess.PIPE, text=True)
     try:

@@ -16,8 +16,8 @@ import pytest
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.launch import truncate_scenario
+from support.faults.system import Domain, FormationRun, python_module
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -35,7 +35,7 @@ def test_rogue_commands_are_refused_counted_and_change_nothing(tmp_path: Path, d
         run.start()
         # 150 commands at 100 Hz from step 5 on: 50 stamped 50-79 steps ahead (a 2 g turn), 50 of 1e300 m/s^2,
         # 50 with a NaN, each for the step /clock announced
-        rogue = subprocess.Popen(python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, "--vehicle", "F1",
+        rogue = subprocess.Popen(python_module("support.faults.rogue", "--scenario", sc_path, "--vehicle", "F1",
                                                "--mode", "command", "--count", "150", "--rate", "100",
                                                "--stamp-offset", "50", "--after-step", "5", "--wait-s", "60"),
                                  env=domain.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,

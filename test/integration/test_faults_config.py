@@ -23,7 +23,7 @@ import rclpy
 import yaml
 
 from nmpc_formation.cli import sim
-from nmpc_formation.faults.system import Domain
+from support.faults.system import Domain
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

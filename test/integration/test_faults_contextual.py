@@ -18,11 +18,11 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.world import yaw_to_quaternion
-from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.mutate import CONTEXTUAL, Fuzzer, template_clock
-from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
+from support.faults.harness import FollowerHarness
+from support.faults.mutate import CONTEXTUAL, Fuzzer, template_clock
+from support.faults.system import Domain
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -70,10 +70,10 @@ def test_one_future_stamped_intent_does_not_cut_the_radio_link_realtime(tmp_path
     """Realtime: ONE well-formed leader intent stamped 1000 steps ahead, sent at t ~ 5 s by a rogue process.
     The follower keeps only intents not older than its newest (follower_node._on_intent), so every true
     intent after it is dropped: wanted, the link to the leader stays up."""
-    from nmpc_formation.faults.system import FormationRun, python_module
+    from support.faults.system import FormationRun, python_module
     sc_path = truncate_scenario(PAPER, 15.0, tmp_path / "scenario.yaml")
     run = FormationRun(sc_path, tmp_path, domain.env, timing="realtime",
-                       extra_procs=[("rogue", python_module("nmpc_formation.faults.rogue", "--scenario", sc_path,
+                       extra_procs=[("rogue", python_module("support.faults.rogue", "--scenario", sc_path,
                                                             "--mode", "plausible", "--count", "1", "--stamp-offset",
                                                             "1000", "--after-step", "50", "--wait-s", "60",
                                                             "--matches", "2"))])

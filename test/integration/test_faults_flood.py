@@ -19,9 +19,9 @@ import numpy as np
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.system import Domain, python_module
 from nmpc_formation.launch import truncate_scenario
+from support.faults.harness import FollowerHarness
+from support.faults.system import Domain, python_module
 from support.paths import ROOT
 
 
@@ -35,7 +35,7 @@ def test_flood_of_wild_intents_does_not_change_the_flight(tmp_path: Path) -> Non
         # beside it) the follower's 1 s intent grace fired once at step 77. An evicted intent never comes, so a
         # 5 s grace still loses the link and fails the comparison; it only stops the machine's load doing it.
         with FollowerHarness(sc_path, "F1", tmp_path, d.env, params={"intent_grace_s": "5.0"}) as h:
-            rogue = subprocess.Popen(python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, "--mode",
+            rogue = subprocess.Popen(python_module("support.faults.rogue", "--scenario", sc_path, "--mode",
                                                    "wild", "--count", "4000", "--rate", "2000"),
                                      env=d.env, stdout=subprocess.PIPE, text=True)
             res = h.run()

@@ -27,8 +27,8 @@ from pathlib import Path
 
 import pytest
 
-from nmpc_formation.faults.soak import fly
 from nmpc_formation.launch import reserve_domain
+from support.faults.soak import fly
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

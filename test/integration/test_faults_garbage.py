@@ -17,11 +17,11 @@ from nmpc_formation.core.dynamics import relative_polar
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.world import canonical_states, yaw_to_quaternion
-from nmpc_formation.faults.garbage import impossible_nav, impossible_polar
-from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
+from support.faults.garbage import impossible_nav, impossible_polar
+from support.faults.harness import FollowerHarness
+from support.faults.system import Domain
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -89,7 +89,7 @@ def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domai
     import json
     import subprocess
 
-    from nmpc_formation.faults.system import FormationRun, python_module
+    from support.faults.system import FormationRun, python_module
     sc_path = truncate_scenario(PAPER, 30.0, tmp_path / "scenario.yaml")
     sc = load_scenario(sc_path)
     run = FormationRun(sc_path, tmp_path, domain.env, timing="realtime")
@@ -98,7 +98,7 @@ def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domai
         run.start()
         for i, f in enumerate(("F1", "F2")):
             rogues.append(subprocess.Popen(
-                python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, "--vehicle", f, "--mode", "sensors",
+                python_module("support.faults.rogue", "--scenario", sc_path, "--vehicle", f, "--mode", "sensors",
                               "--count", "2000", "--rate", "200", "--after-step", "50", "--wait-s", "60",
                               "--seed", str(i + 1)),
                 env=domain.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT)))

@@ -1,6 +1,6 @@
 """Bad input on every topic a follower reads: thousands of invalid messages at a real follower process.
 
-The follower runs in the one-follower harness (``nmpc_formation.faults.harness``): the harness is the
+The follower runs in the one-follower harness (``support.faults.harness``): the harness is the
 rest of the team, in-process, publishing with the same publishers the fuzz uses. Every fuzzed message is
 invalid by construction (``faults.mutate.MALFORMED``), so the follower must refuse and count each one and
 fly exactly as without them: its commands are compared bit for bit with ``run_scenario``.
@@ -17,11 +17,11 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.world import yaw_to_quaternion
-from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.mutate import MALFORMED, Fuzzer, template_clock
-from nmpc_formation.faults.system import Domain
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert
+from support.faults.harness import FollowerHarness
+from support.faults.mutate import MALFORMED, Fuzzer, template_clock
+from support.faults.system import Domain
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

@@ -24,11 +24,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.system import Domain, python_module
 from nmpc_formation.interfaces import topics
 from nmpc_formation.launch import truncate_scenario
 from nmpc_formation.ros import convert, qos
+from support.faults.harness import FollowerHarness
+from support.faults.system import Domain, python_module
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -39,7 +39,7 @@ NETNS = str(ROOT / "scripts" / "netns_hosts.sh")
 
 
 def _rogue(sc_path: str, env: dict[str, str], *args: str) -> subprocess.Popen[str]:
-    return subprocess.Popen(python_module("nmpc_formation.faults.rogue", "--scenario", sc_path, *args), env=env,
+    return subprocess.Popen(python_module("support.faults.rogue", "--scenario", sc_path, *args), env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
 
 
@@ -121,7 +121,7 @@ def test_discovery_range_localhost_stops_a_rogue_on_another_host(tmp_path: Path,
 
     def on(host: int, rng: str, *args: str) -> subprocess.Popen[str]:
         env = dict(domain.env, ROS_AUTOMATIC_DISCOVERY_RANGE=rng)
-        return subprocess.Popen([NETNS, "exec", hosts, str(host), sys.executable, "-m", "nmpc_formation.faults.rogue",
+        return subprocess.Popen([NETNS, "exec", hosts, str(host), sys.executable, "-m", "support.faults.rogue",
                                  "--scenario", sc_path, *args], env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
     procs = []

@@ -25,8 +25,8 @@ import yaml
 
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
-from nmpc_formation.faults.observer import Observer
-from nmpc_formation.faults.system import Domain, RunReport
+from support.faults.observer import Observer
+from support.faults.system import Domain, RunReport
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

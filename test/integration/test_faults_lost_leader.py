@@ -12,12 +12,12 @@ import pytest
 import nmpc_formation.core.simulator as simulator
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
-from nmpc_formation.faults.blanking import BlankingSensors, parse_blank
-from nmpc_formation.faults.observer import Observer
-from nmpc_formation.faults.relay import raw_topic
-from nmpc_formation.faults.system import Domain, FormationRun, python_module
 from nmpc_formation.interfaces import topics
 from nmpc_formation.launch import truncate_scenario
+from support.faults.blanking import BlankingSensors, parse_blank
+from support.faults.observer import Observer
+from support.faults.relay import raw_topic
+from support.faults.system import Domain, FormationRun, python_module
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -49,7 +49,7 @@ def test_lost_leader_safe_behaviour_and_rejoin(tmp_path: Path, domain: Domain,
     b = parse_blank(BLANK, dt)
     run = FormationRun(sc_path, tmp_path, domain.env,
                        extra_args={"sensor_emulator": ["-r", f"{topics.polar('F1')}:={raw_topic('F1')}"]},
-                       extra_procs=[("relay", python_module("nmpc_formation.faults.relay", "--scenario", sc_path,
+                       extra_procs=[("relay", python_module("support.faults.relay", "--scenario", sc_path,
                                                             "--blank", BLANK))])
     obs = Observer(dt)
     try:

@@ -21,8 +21,8 @@ from pathlib import Path
 
 import pytest
 
-from nmpc_formation.faults.system import Domain, python_module
 from nmpc_formation.launch import truncate_scenario
+from support.faults.system import Domain, python_module
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros
@@ -37,10 +37,10 @@ def test_the_final_report_names_every_refusal_of_the_leader_and_the_simulator(tm
     try:
         # 4 matches: the leader, F1, F2 and the launcher's monitor read /clock
         procs.append(subprocess.Popen(python_module(
-            "nmpc_formation.faults.forge", "--scenario", sc_path, "--after-step", "20", "--clock", "98", "99",
+            "support.faults.forge", "--scenario", sc_path, "--after-step", "20", "--clock", "98", "99",
             "--matches", "4", "--wait-s", "90"), env=d.env, stdout=subprocess.PIPE, text=True, cwd=str(ROOT)))
         procs.append(subprocess.Popen(python_module(
-            "nmpc_formation.faults.rogue", "--scenario", sc_path, "--vehicle", "F1", "--mode", "command", "--count",
+            "support.faults.rogue", "--scenario", sc_path, "--vehicle", "F1", "--mode", "command", "--count",
             "30", "--rate", "100", "--stamp-offset", "50", "--after-step", "10", "--wait-s", "90"),
             env=d.env, stdout=subprocess.PIPE, text=True, cwd=str(ROOT)))
         res = subprocess.run([sys.executable, "-m", "nmpc_formation.launch", "--scenario", sc_path,

@@ -16,9 +16,9 @@ from nmpc_formation.core.measurement_check import check_polar
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.world import SensorEmulator
-from nmpc_formation.faults.harness import FollowerHarness
-from nmpc_formation.faults.system import Domain, FormationRun
 from nmpc_formation.launch import truncate_scenario
+from support.faults.harness import FollowerHarness
+from support.faults.system import Domain, FormationRun
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

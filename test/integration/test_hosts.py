@@ -22,8 +22,8 @@ import pytest
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
-from nmpc_formation.faults.system import Domain, FormationRun
 from nmpc_formation.launch import truncate_scenario
+from support.faults.system import Domain, FormationRun
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

@@ -14,9 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from nmpc_formation.faults.soak import flight_attacks, fly, leftover_processes
 from nmpc_formation.interfaces import topics
 from nmpc_formation.launch import reserve_domain
+from support.faults.soak import flight_attacks, fly, leftover_processes
 from support.paths import ROOT
 
 pytestmark = pytest.mark.ros

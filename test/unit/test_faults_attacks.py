@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from nmpc_formation.faults.attacks import parse_attack
+from support.faults.attacks import parse_attack
 
 VEHICLES, FOLLOWERS = ("L", "F1", "F2"), ("F1", "F2")
 

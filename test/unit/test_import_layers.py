@@ -5,7 +5,9 @@
     ros, bag    <- core, interfaces (not each other)
     launch      <- core, interfaces, ros, bag (process supervision, node commands, the launcher)
     campaign    <- core (Monte Carlo on Dask)
-    faults, cli <- anything below them (nothing imports cli: only entry points run it)
+    cli         <- anything below it (nothing imports cli: only entry points run it)
+
+The fault tools are test support (test/support/faults), outside the package.
 """
 
 from __future__ import annotations
@@ -25,9 +27,8 @@ ALLOWED = {
     "interfaces": {"core", "interfaces"},
     "ros": {"core", "interfaces", "ros"},
     "bag": {"core", "interfaces", "bag"},
-    "faults": {"core", "interfaces", "ros", "bag", "launch", "faults"},
     "campaign": {"core", "campaign"},
-    "cli": {"core", "interfaces", "ros", "bag", "launch", "faults", "campaign", "cli"},
+    "cli": {"core", "interfaces", "ros", "bag", "launch", "campaign", "cli"},
     "launch": {"core", "interfaces", "ros", "bag", "launch"},
 }
 

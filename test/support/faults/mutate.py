@@ -18,7 +18,7 @@ import numpy as np
 from builtin_interfaces.msg import Duration, Time
 from rosgraph_msgs.msg import Clock
 
-from ..ros import convert
+from nmpc_formation.ros import convert
 
 __all__ = ["Mutation", "MALFORMED", "CONTEXTUAL", "Fuzzer", "TOPIC_KINDS", "template_clock"]
 

@@ -1,6 +1,6 @@
 """Hostile publishers on every topic the nodes read, in one process: the soak's attacker (issue 10).
 
-    python -m nmpc_formation.faults.hostile --scenario S.yaml --timing lockstep \\
+    python -m support.faults.hostile --scenario S.yaml --timing lockstep \\
         --attack 'nav:F1:malformed:5:1:30' --attack 'clock:*:forged_clock:2:5:6' --attack 'polar:F2:flood:10:8:18'
 
 Each ``--attack TOPIC:VEHICLE:KIND:RATE:FROM_S:TO_S`` (``faults.attacks``: the topics, kinds and rates) sends
@@ -42,13 +42,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from ..core.errors import MeasurementError
-from ..core.scenario import load_scenario
-from ..core.step_clock import StepClock
-from ..core.world import SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
-from ..interfaces import topics
-from ..ros import convert, qos
-from ..ros.common import sequence_number
+from nmpc_formation.core.errors import MeasurementError
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.step_clock import StepClock
+from nmpc_formation.core.world import SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import convert, qos
+from nmpc_formation.ros.common import sequence_number
+
 from .attacks import AHEAD, AHEAD_KINDS, FLOOD_MIX, Attack, parse_attack
 from .garbage import impossible_nav, impossible_polar
 from .mutate import CONTEXTUAL, MALFORMED, Fuzzer, template_clock

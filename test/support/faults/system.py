@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
-from ..core.scenario import Scenario, load_scenario
-from ..launch import NodeProcess, node_commands, reserve_domain, ros_env, stop_all
+from nmpc_formation.core.scenario import Scenario, load_scenario
+from nmpc_formation.launch import NodeProcess, node_commands, reserve_domain, ros_env, stop_all
 
 __all__ = ["ROOT", "Domain", "FormationRun", "RunReport", "python_module"]
 

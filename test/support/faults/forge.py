@@ -1,7 +1,7 @@
 """A forger of the simulator's topics: /clock and truth stamps from a second writer (issue 10 item 2).
 
-    python -m nmpc_formation.faults.forge --scenario S.yaml --after-step 50 --clock 149 150 --truth 150
-    python -m nmpc_formation.faults.forge --scenario S.yaml --after-step 50 --clock-ahead 1000 --count 200
+    python -m support.faults.forge --scenario S.yaml --after-step 50 --clock 149 150 --truth 150
+    python -m support.faults.forge --scenario S.yaml --after-step 50 --clock-ahead 1000 --count 200
 
 Once the true /clock reached --after-step it sends, with its own rclpy writers and the simulator's QoS:
 ``--clock K ...`` one /clock per listed step (``149 150``: a forged jump and its "confirmation");
@@ -26,10 +26,10 @@ from rclpy.node import Node
 from rclpy.qos import HistoryPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 
-from ..core.scenario import load_scenario
-from ..core.world import TeamTruth
-from ..interfaces import topics
-from ..ros import convert, qos
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.world import TeamTruth
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import convert, qos
 
 __all__ = ["main"]
 

@@ -13,8 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 from sensor_msgs.msg import JointState
 
-from ..core.follower import Measurement
-from ..core.world import SensorEmulator
+from nmpc_formation.core.follower import Measurement
+from nmpc_formation.core.world import SensorEmulator
 
 __all__ = ["Blank", "BlankingSensors", "blank_polar_msg", "parse_blank"]
 

@@ -1,10 +1,10 @@
 """A rogue on the radio link: a second publisher on a vehicle's intent topic, or a listener on it.
 
-    python -m nmpc_formation.faults.rogue --vehicle leader --mode wild --count 300 --rate 50 --scenario S.yaml
-    python -m nmpc_formation.faults.rogue --vehicle leader --mode plausible --count 300 ...
-    python -m nmpc_formation.faults.rogue --vehicle leader --mode listen --seconds 8 ...
-    python -m nmpc_formation.faults.rogue --vehicle F1 --mode command --count 200 --stamp-offset 50 ...
-    python -m nmpc_formation.faults.rogue --vehicle F1 --mode sensors --count 1000 --rate 100 ...
+    python -m support.faults.rogue --vehicle leader --mode wild --count 300 --rate 50 --scenario S.yaml
+    python -m support.faults.rogue --vehicle leader --mode plausible --count 300 ...
+    python -m support.faults.rogue --vehicle leader --mode listen --seconds 8 ...
+    python -m support.faults.rogue --vehicle F1 --mode command --count 200 --stamp-offset 50 ...
+    python -m support.faults.rogue --vehicle F1 --mode sensors --count 1000 --rate 100 ...
 
 ``wild``: intents broken by the ``faults.mutate`` intent mutations (NaN, > 3 g, wrong frame or joint,
 uneven times, off-grid stamps), stamped at the step /clock last announced. ``plausible``: well-formed
@@ -40,10 +40,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from ..core.scenario import load_scenario
-from ..core.world import yaw_to_quaternion
-from ..interfaces import topics
-from ..ros import convert, qos
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.world import yaw_to_quaternion
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import convert, qos
+
 from .mutate import MALFORMED, Fuzzer
 
 __all__ = ["main"]

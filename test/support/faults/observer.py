@@ -11,8 +11,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from ..interfaces import topics
-from ..ros import qos
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import qos
 
 __all__ = ["Observer"]
 

@@ -4,7 +4,7 @@ Start the sensor emulator with ``-r /F1/sensors/polar:=/F1/sensors/polar_raw`` a
 ``--blank F1:leader:10:13``: F1 then gets every polar message, in order, with the leader's range and LOS
 "not measured" (NaN, as a dropout) from t = 10 s to 13 s; nav passes untouched (it is not relayed).
 
-    python -m nmpc_formation.faults.relay --scenario S.yaml --blank F1:leader:10:13 [--ros-args ...]
+    python -m support.faults.relay --scenario S.yaml --blank F1:leader:10:13 [--ros-args ...]
 """
 
 from __future__ import annotations
@@ -17,10 +17,11 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 
-from ..core.errors import FormationError
-from ..core.scenario import load_scenario
-from ..interfaces import topics
-from ..ros import convert, qos
+from nmpc_formation.core.errors import FormationError
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.interfaces import topics
+from nmpc_formation.ros import convert, qos
+
 from .blanking import Blank, blank_polar_msg, parse_blank
 
 __all__ = ["BlankRelay", "main", "raw_topic"]

@@ -26,14 +26,15 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from ..core.follower import Intent
-from ..core.scenario import load_scenario
-from ..core.simulator import make_followers
-from ..core.step_inputs import intent_step
-from ..core.world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
-from ..interfaces import topics
-from ..launch import NodeProcess, params_file, stop_all
-from ..ros import convert, qos
+from nmpc_formation.core.follower import Intent
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.simulator import make_followers
+from nmpc_formation.core.step_inputs import intent_step
+from nmpc_formation.core.world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states, yaw_to_quaternion
+from nmpc_formation.interfaces import topics
+from nmpc_formation.launch import NodeProcess, params_file, stop_all
+from nmpc_formation.ros import convert, qos
+
 from .system import python_module
 
 __all__ = ["FollowerHarness", "HarnessResult"]

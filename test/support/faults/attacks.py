@@ -24,7 +24,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from ..interfaces import topics
+from nmpc_formation.interfaces import topics
 
 __all__ = ["TOPICS", "KINDS", "FLOOD_MIX", "AHEAD", "AHEAD_KINDS", "Attack", "parse_attack", "topic_name"]
 

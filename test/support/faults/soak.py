@@ -1,7 +1,7 @@
 """The soak: the real launcher (scripts/run_formation.sh) flown again and again with hostile publishers on
 every topic the nodes read, and the figures that must hold (issue 10).
 
-    python -m nmpc_formation.faults.soak --minutes 10 --out soak.json       (scripts/soak.sh)
+    python -m support.faults.soak --minutes 10 --out soak.json       (scripts/soak.sh)
 
 Flight after flight (lockstep and realtime in turn, each ``--flight-s`` of the paper scenario) until
 ``--minutes`` of wall time are used, with one ``faults.hostile`` process per flight: malformed, contextual and
@@ -34,10 +34,11 @@ from typing import Any
 
 import numpy as np
 
-from ..core.metrics import slot_errors
-from ..core.scenario import load_scenario
-from ..core.simulator import run_scenario
-from ..launch import reserve_domain, ros_env, truncate_scenario
+from nmpc_formation.core.metrics import slot_errors
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.launch import reserve_domain, ros_env, truncate_scenario
+
 from .system import ROOT, python_module
 
 __all__ = ["FLOOD_GROUPS", "flight_attacks", "leftover_processes", "fly", "main"]
@@ -132,7 +133,7 @@ def fly(i: int, scenario: str, duration: float, timing: str, flood: str, run_dir
         attacks = flight_attacks(names, followers, duration, flood, rate, flood_x)
     env = ros_env(domain)
     env["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
-    hostile_argv = [python_module("nmpc_formation.faults.hostile", "--scenario", sc_path, "--timing", timing,
+    hostile_argv = [python_module("support.faults.hostile", "--scenario", sc_path, "--timing", timing,
                                   "--seed", str(seed + 1000 * j), "--max-wall-s", str(4 * duration + 300),
                                   *(x for a in attacks[j::hostiles] for x in ("--attack", a)))
                     for j in range(hostiles)]
