@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from typing import Any
 
 from ..core.metrics import mission_metrics
 from ..core.scenario import load_scenario
@@ -26,7 +27,7 @@ def main(argv: list[str] | None = None) -> int:
     print("| mode | follower | abs(rho-rho_d) I (m) | II | III | paper I | II | III | min dist I (m) | II | III "
           "| paper I | II | III | slot error I (m) | II | III |")
     print("|---|---|" + "---|" * 15)
-    rows: list[tuple[str, str, dict[str, object]]] = [
+    rows: list[tuple[str, str, dict[str, Any]]] = [  # FollowerConfig overrides
         ("nmpcf", "nmpcf", {}), ("nmpcf-m", "nmpcf-m", {}), ("nmpcf-m (Eq. 32)", "nmpcf-m", {"maneuver_tau": math.inf}),
         ("nmpcf-zero", "nmpcf-zero", {})]
     for label, mode, options in rows:

@@ -10,6 +10,7 @@ import argparse
 import dataclasses
 import sys
 import time
+from typing import Any
 
 import numpy as np
 
@@ -17,7 +18,7 @@ from ..core.metrics import mission_metrics
 from ..core.scenario import load_scenario
 from ..core.simulator import run_scenario
 
-VARIANTS: list[tuple[str, dict]] = [
+VARIANTS: list[tuple[str, dict[str, Any]]] = [  # SolverSettings overrides
     ("reference: dt 0.1 s, N 50 (5 s), mu 1e4, lbfgs", {}),
     ("horizon 3 s (N 30)", {"horizon": 30}),
     ("horizon 8 s (N 80)", {"horizon": 80}),

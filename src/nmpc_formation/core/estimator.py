@@ -42,6 +42,9 @@ class AccelEstimator:
         """
         if self._pred is None:
             return self.estimate
+        # set together by record_prediction
+        assert self._base is not None and self._rho_prev is not None and self._theta_prev is not None
+        assert self._valid_prev is not None
         ok = valid & self._valid_prev
         a1 = (polar[:, 2] - self._pred[:, 0]) / self.dt
         a2 = self._rho_prev * (polar[:, 3] - self._pred[:, 1]) / self.dt
@@ -104,7 +107,7 @@ class RateEstimator:
         lam = np.asarray(lam, dtype=np.float64)
         z = np.stack([rho * np.cos(lam), rho * np.sin(lam)], axis=-1)
         m = rho.shape[0]
-        if self._x is None:
+        if self._x is None or self._p is None:
             self._x = np.zeros((m, 4))
             self._p = np.zeros((m, 4, 4))
             self._seen = np.zeros(m, dtype=bool)

@@ -113,7 +113,7 @@ def check_polar(polar: NDArray[np.float64], max_range: float = math.inf, min_ran
         msg = f"polar measurements of shape {p.shape}: must be (M, 4) [rho, lambda, rho_dot, lambda_dot]"
         raise ValueError(msg)
     rows = p.tolist()
-    reasons = [_row_reason(*row, max_range, min_range, max_closing) for row in rows]
+    reasons = [_row_reason(rho, lam, rd, ld, max_range, min_range, max_closing) for rho, lam, rd, ld in rows]
     valid = np.array([not r and not (math.isnan(row[0]) and math.isnan(row[1])) for r, row in zip(reasons, rows)],
                      dtype=bool)
     return RowCheck(valid=valid, reasons=tuple(reasons))

@@ -18,7 +18,8 @@ def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
     d = np.linalg.norm(states[:, :, None, :2] - states[:, None, :, :2], axis=-1)
     v = states.shape[1]
     d[:, np.arange(v), np.arange(v)] = np.inf
-    return d.min(axis=2)
+    nearest: NDArray[np.float64] = d.min(axis=2)
+    return nearest
 
 
 def slot_errors(sc: Scenario, states: NDArray[np.float64]) -> NDArray[np.float64]:

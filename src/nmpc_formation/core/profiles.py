@@ -69,5 +69,5 @@ class AccelProfile:
 
     def horizon(self, t0: float, dt: float, n: int) -> NDArray[np.float64]:
         """(n, 2) accelerations at t0 + i dt, i = 0..n-1 (the intent over the horizon)."""
-        ts = t0 + dt * np.arange(n)
+        ts: NDArray[np.float64] = t0 + dt * np.arange(n, dtype=np.float64)
         return np.stack([self.tangential(ts), self.normal(ts)], axis=-1)

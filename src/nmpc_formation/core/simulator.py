@@ -163,7 +163,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         states[k + 1] = truth.states
         if progress is not None:
             progress(k + 1, n_steps)
-    t_axis = ctrl.dt * np.arange(n_steps + 1)
+    t_axis: NDArray[np.float64] = ctrl.dt * np.arange(n_steps + 1, dtype=np.float64)
     return Series(names=sc.names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
                   solve_time=solve_t, cost=cost, estimate=est, intent_used=used,
                   meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0,

@@ -20,7 +20,7 @@ def warm_up() -> None:
                              rho_d=70.0, theta_d=0.5))
     polar = np.array([[200.0, 0.5, -1.0, 0.01], [150.0, 1.0, 0.0, 0.0]])
     for rates in ("measured", "estimated"):
-        ctl = FollowerController(FollowerConfig("F1", ("leader", "F2"), rates=rates,  # type: ignore[arg-type]
+        ctl = FollowerController(FollowerConfig("F1", ("leader", "F2"), rates=rates,
                                                 solver=SolverSettings(horizon=5, max_iter=3)))
         for k in range(2):
             ctl.step(Measurement(0.1 * k, np.array([30.0, 0.0]), polar, np.ones(2, dtype=bool)), 70.0, 0.5)

@@ -56,7 +56,7 @@ class LeaderNode(Node):
         self.refusals = Refusals()
         self.log_throttle = LogThrottle(5.0)
         self.intents_sent = 0
-        self.intent_state = None  # last state logged: True on air, False off
+        self.intent_state: bool | None = None  # last state logged: True on air, False off
         rel = topics.relative  # the team's topics, relative to the node's namespace (root by default)
         self.pub_cmd = self.create_publisher(AccelStamped, rel(topics.cmd_accel(self.vehicle)), qos.COMMAND)
         self.pub_intent = self.create_publisher(MultiDOFJointTrajectory, rel(topics.intent(self.vehicle)), qos.INTENT)

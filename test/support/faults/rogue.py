@@ -29,6 +29,7 @@ import argparse
 import json
 import sys
 import time
+from typing import Any
 
 import numpy as np
 import rclpy
@@ -164,7 +165,10 @@ def main(argv: list[str] | None = None) -> int:
                     rclpy.spin_once(node, timeout_sec=0.0)
                     k = clock["k"] + a.stamp_offset
                     if a.mode == "wild":
-                        msg = fuzz.break_("intent", lambda k=k: convert.intent_to_msg(a.vehicle, k, dt, lie), k, dt)
+                        def valid(k: int = k) -> Any:
+                            return convert.intent_to_msg(a.vehicle, k, dt, lie)
+
+                        msg = fuzz.break_("intent", valid, k, dt)
                     else:
                         msg = convert.intent_to_msg(a.vehicle, k, dt, lie)
                     pub.publish(msg)
