@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Create .venv (Python 3.11) and install the project with its pinned requirements; a no-op when up to date.
-# Usage: scripts/setup_env.sh [--bench]    (--bench adds CasADi for scripts/bench_solver.sh)
+# Usage: scripts/setup_env.sh [--bench]    (--bench adds CasADi, acados and opengen for the solver benchmarks)
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 venv="$root/.venv"
@@ -25,7 +25,13 @@ echo "setup_env: installing into $venv (first run only)" >&2
 "$venv/bin/python" -m pip install -q --upgrade pip >/dev/null
 "$venv/bin/python" -m pip install -q -r "$root/requirements.txt"
 "$venv/bin/python" -m pip install -q --no-deps -e "$root"
-if [[ "${1:-}" == "--bench" ]]; then "$venv/bin/python" -m pip install -q -r "$root/requirements-bench.txt"; fi
+if [[ "${1:-}" == "--bench" ]]; then
+  "$venv/bin/python" -m pip install -q -r "$root/requirements-bench.txt"
+  # comma-deps-acados (the acados peer) vendors a slim casadi for CPython 3.12 into the same casadi/ folder,
+  # without IPOPT: put the pinned casadi back over it (acados_template only needs casadi's code generation)
+  casadi_pin="$(grep -E '^casadi==' "$root/requirements-bench.txt" || true)"
+  if [[ -n "$casadi_pin" ]]; then "$venv/bin/python" -m pip install -q --force-reinstall --no-deps "$casadi_pin"; fi
+fi
 # Compile and cache the numba kernels now, so that nodes start in well under 3 s later.
 "$venv/bin/python" -m nmpc_formation.core.warmup
 echo "$want" > "$stamp"
