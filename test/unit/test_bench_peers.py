@@ -64,6 +64,8 @@ def test_acados_sqp_reaches_ipopt_cost_within_the_box() -> None:
         assert np.abs(result.inputs).max() <= settings.u_max * (1 + 1e-9)
         saturated += int(np.abs(result.inputs).max() >= settings.u_max * (1 - 1e-6))
         j_acados = kernel_cost(inst, np.clip(result.inputs, -settings.u_max, settings.u_max))
+        j_own = float(peer.solver_for(2).get_cost())  # acados' model and cost are the kernels'
+        assert abs(j_own - j_acados) <= 1e-8 * abs(j_acados), (j_own, j_acados)
         j_ipopt = kernel_cost(inst, ipopt.solve(inst)[4])
         assert (j_acados - j_ipopt) / abs(j_ipopt) <= GAP_TOL, (j_acados, j_ipopt)
     assert saturated >= 1  # the bound was active somewhere: the box constraint was exercised
