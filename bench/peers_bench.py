@@ -46,6 +46,8 @@ from nmpc_formation.core.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 Solve = Any  # (Instance) -> (u (N, 2), iterations, status, wall s, cpu s)
+PHASES: dict[str, list[tuple[float, float, float]]] = {}
+"""acados' own (time_lin, time_qp, time_tot) of every instance solve, by label."""
 
 
 def _solvers(sc: Any, use_open: bool) -> tuple[dict[str, Solve], dict[str, Any], list[str]]:
@@ -77,9 +79,10 @@ def _solvers(sc: Any, use_open: bool) -> tuple[dict[str, Solve], dict[str, Any],
             peer = AcadosPeer(AcadosConfig(m=0, n=s.horizon, dt=s.dt, u_max=s.u_max, nlp=nlp))
             peers[label] = peer
 
-            def run(inst: Instance, peer: Any = peer) -> tuple[Any, ...]:
+            def run(inst: Instance, peer: Any = peer, label: str = label) -> tuple[Any, ...]:
                 rc = np.full(inst.problem.others.shape[0], inst.params[K.P_RC])
                 r = peer.solve(inst.problem, inst.params, rc, inst.u0)
+                PHASES.setdefault(label, []).append((r.lin_s, r.qp_s, r.acados_time_s))
                 return r.inputs, r.iterations, r.status, r.wall_s, r.cpu_s
 
             solvers[label] = run
@@ -94,7 +97,7 @@ def _solvers(sc: Any, use_open: bool) -> tuple[dict[str, Solve], dict[str, Any],
 
         def run_open(inst: Instance) -> tuple[Any, ...]:
             r = op.solve(inst.problem, inst.params, inst.u0)
-            return r.inputs, r.iterations, r.status, r.solve_s, r.solve_s
+            return r.inputs, r.iterations, r.status, r.solve_s, float("nan")  # its CPU time is the server's
 
         solvers["OpEn PANOC"] = run_open
     else:
@@ -185,6 +188,10 @@ def main(argv: list[str] | None = None) -> int:
                      f"| {1e3 * np.median(c):.3f} | {np.median(t) / med_ours:.1f} | {np.mean(r['it']):.1f} "
                      f"| {np.median(g):+.1e} | {_pct(g, 99):+.1e} | {g.max():+.1e} | {100 * np.mean(g <= 0.01):.1f} % "
                      f"| {max(r['viol']):+.1e} | " + ", ".join(f"{v}: {n}" for v, n in zip(vals, counts)) + " |")
+    for key, ph in PHASES.items():
+        a = 1e3 * np.median(np.array(ph), axis=0)
+        lines.append(f"- {key}, acados' own timers (median over all calls): linearisation {a[0]:.3f} ms, QP "
+                     f"(condensing + HPIPM) {a[1]:.3f} ms, total {a[2]:.3f} ms")
     flights: list[FlightResult] = []
     if not args.no_closed_loop:
         for mode in MODES:

@@ -37,6 +37,10 @@ class PeerResult:
     acados_time_s: float
     """acados' own ``time_tot`` of the call (CPU, inside the C solver)."""
     qp_iterations: int
+    lin_s: float
+    """acados' ``time_lin``: evaluating and linearising the model and cost (an RTI's preparation phase)."""
+    qp_s: float
+    """acados' ``time_qp``: condensing and the HPIPM solve (an RTI's feedback phase, about)."""
 
 
 def stage_parameters(problem: Problem, params: NDArray[np.float64], rc: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -107,4 +111,5 @@ class AcadosPeer:
         qp_it = solver.get_stats("qp_iter")
         return PeerResult(inputs=u, iterations=iters, status=STATUS.get(int(status), str(status)), wall_s=wall,
                           cpu_s=cpu, acados_time_s=float(solver.get_stats("time_tot")[0]),
-                          qp_iterations=int(np.sum(qp_it)))
+                          qp_iterations=int(np.sum(qp_it)), lin_s=float(solver.get_stats("time_lin")[0]),
+                          qp_s=float(solver.get_stats("time_qp")[0]))

@@ -62,7 +62,7 @@ def build(n: int, m: int, port: int) -> Path:
 
     name = _name(n, m)
     out = CACHE / "open"
-    if (out / name / f"tcp_iface_{name}" / "target" / "release").exists():
+    if (out / name / f"tcp_iface_{name}" / "target" / "release" / f"tcp_iface_{name}").exists():
         return out / name
     u = ca.SX.sym("u", 2 * n)
     p = ca.SX.sym("p", 2 + 6 * m + 2 * n * m + K.N_PARAMS)
