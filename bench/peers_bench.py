@@ -109,6 +109,10 @@ def _pct(x: NDArray[np.float64], q: float) -> float:
     return float(np.percentile(x, q)) if len(x) else float("nan")
 
 
+def _ms(seconds: float) -> str:
+    return f"{1e3 * seconds:.3f}" if np.isfinite(seconds) else "-"
+
+
 def _closed_loop_peer(label: str, peer: Any) -> Any:
     """The PeerSolve of fly_with for one peer."""
     if label.startswith("acados"):
@@ -185,7 +189,7 @@ def main(argv: list[str] | None = None) -> int:
         t, c, g = np.array(r["t"]), np.array(r["cpu"]), (np.array(r["J"]) - j_ip) / np.abs(j_ip)
         vals, counts = np.unique(np.array(r["st"]), return_counts=True)
         lines.append(f"| {key} | {1e3 * np.median(t):.3f} | {1e3 * _pct(t, 99):.3f} | {1e3 * t.max():.3f} "
-                     f"| {1e3 * np.median(c):.3f} | {np.median(t) / med_ours:.1f} | {np.mean(r['it']):.1f} "
+                     f"| {_ms(float(np.median(c)))} | {np.median(t) / med_ours:.1f} | {np.mean(r['it']):.1f} "
                      f"| {np.median(g):+.1e} | {_pct(g, 99):+.1e} | {g.max():+.1e} | {100 * np.mean(g <= 0.01):.1f} % "
                      f"| {max(r['viol']):+.1e} | " + ", ".join(f"{v}: {n}" for v, n in zip(vals, counts)) + " |")
     for key, ph in PHASES.items():
