@@ -17,7 +17,15 @@ from nmpc_formation.core import kernels as K
 from nmpc_formation.core.solver import NmpcSolver, Problem, SolverSettings
 from support.paths import ROOT
 
-MISSING = importlib.util.find_spec("casadi") is None or importlib.util.find_spec("acados") is None
+
+def _missing(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is None
+    except (ImportError, ValueError):  # a module set to None in sys.modules: blocked
+        return True
+
+
+MISSING = _missing("casadi") or _missing("acados")
 REASON = "acados and casadi are the bench extra: scripts/setup_env.sh --bench"
 
 N = 20
