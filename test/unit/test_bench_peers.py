@@ -1,7 +1,8 @@
 """acados SQP (bench/peers) solves the kernels' problem: IPOPT's cost within 1e-6, inside |u| <= u_max.
 
-Skipped unless the bench extra is installed (``scripts/setup_env.sh --bench``: casadi and the acados wheel).
-The first run generates and compiles the acados solver under ``.cache/peers/acados`` (about 10 s).
+The acados test is skipped, with its reason, unless the bench extra is installed (``scripts/setup_env.sh
+--bench``: casadi and the acados wheel); its first run generates and compiles the acados solver under
+``.cache/peers/acados`` (about 10 s). That no module of ``src/`` imports a peer is checked always.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ from support.paths import ROOT
 
 
 def _missing(name: str) -> bool:
+    """True if ``name`` cannot be imported here."""
     try:
         return importlib.util.find_spec(name) is None
     except (ImportError, ValueError):  # a module set to None in sys.modules: blocked
