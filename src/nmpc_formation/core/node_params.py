@@ -14,8 +14,8 @@ from typing import Any, Literal
 
 from .follower import MODES
 
-__all__ = ["Param", "TIMINGS", "TRIGGERS", "SIMULATOR", "LEADER", "FOLLOWER", "SENSOR_EMULATOR", "RECORDER", "NODES",
-           "table"]
+__all__ = ["Param", "TIMINGS", "TRIGGERS", "SIMULATOR", "LEADER", "FOLLOWER", "SENSOR_EMULATOR", "RECORDER", "VIZ",
+           "NODES", "table"]
 
 TIMINGS = ("lockstep", "realtime")
 TRIGGERS = ("arrival", "timer")
@@ -110,8 +110,22 @@ RECORDER = (
     Param("announce_ready", "boolean", False, "report ready=true on /diagnostics once subscribed"),
 )
 """bag/recorder_node.py: it keeps its own checks and messages (BagError, exit 1); defaults and docs are these."""
+VIZ = (
+    _SCENARIO,
+    _pos("rate_hz", 5.0, "publication rate of the scene [Hz, wall]"),
+    Param("trail_every", "integer", 5, "steps between two poses of a vehicle's Path", lambda v: 1 <= v <= 1000,
+          "an integer in 1..1000"),
+    Param("collision_radius_m", "number", -1.0, "radius of the R_c circles [m] (-1 = the scenario's)",
+          lambda v: v == -1.0 or 0 <= v < math.inf, "a distance >= 0 m or -1 (the scenario's)"),
+    Param("tf", "boolean", True, "publish /tf world -> <v>/base_link (needs tf2_msgs)"),
+    Param("foxglove", "boolean", False, "also serve the scene on the Foxglove WebSocket protocol"),
+    Param("foxglove_host", "string", "127.0.0.1", "address the Foxglove server binds to"),
+    Param("foxglove_port", "integer", 8765, "port of the Foxglove server (0 = any free port)",
+          lambda v: 0 <= v <= 65535, "a port in 0..65535"),
+)
+"""ros/viz_node.py: the live view (docs/live_view.md)."""
 NODES: dict[str, tuple[Param, ...]] = {"simulator": SIMULATOR, "leader": LEADER, "follower": FOLLOWER,
-                                       "sensor_emulator": SENSOR_EMULATOR, "recorder": RECORDER}
+                                       "sensor_emulator": SENSOR_EMULATOR, "recorder": RECORDER, "viz": VIZ}
 """node name (as in config/ros/<node>.yaml) -> its parameters, in the order they are declared."""
 
 

@@ -16,8 +16,8 @@ from dataclasses import dataclass, replace
 from enum import IntEnum
 
 __all__ = ["History", "Reliability", "Durability", "Liveliness", "QosSpec", "STATE", "STATE_READER", "COMMAND",
-           "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "SENSOR_READER_DEPTH", "sensor",
-           "sensor_reader", "subscription_spec", "replay_spec"]
+           "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "VIZ", "VIZ_READER", "TF",
+           "SENSOR_READER_DEPTH", "sensor", "sensor_reader", "subscription_spec", "replay_spec"]
 
 
 class History(IntEnum):
@@ -100,6 +100,17 @@ SCENARIO = _keep_last(1, _R, _TL)
 
 DIAGNOSTICS = _keep_last(50, _R, _VOL)
 """/diagnostics: reliable, deep enough for one status per step of every follower."""
+
+VIZ = _keep_last(1, _R, _VOL)
+"""The live view's markers, paths and series: reliable (RViz's and Foxglove's default readers match), depth 1
+(a late sample is replaced by the next)."""
+
+VIZ_READER = _keep_last(10, _BE, _VOL)
+"""The viz node's readers of truth, intents and /diagnostics: best effort, so the guidance nodes' writers never
+wait for its acknowledgements (it matches their reliable, and transient-local, writers)."""
+
+TF = _keep_last(100, _R, _VOL)
+"""/tf as tf2_ros' TransformBroadcaster offers it."""
 
 SENSOR_READER_DEPTH = 100
 """A follower's sensor readers keep this many samples: the queue is shared by every writer of the topic, so a

@@ -42,3 +42,22 @@ def polar(follower: str) -> str:
 
 
 LEADER_INTENT_SWITCH = "/leader/set_intent_enabled"  # std_srvs/SetBool, on the leader
+
+# --- the live view (ros/viz_node.py; docs/live_view.md) ------------------------------------------------
+VIZ_MARKERS = "/viz/markers"  # visualization_msgs/MarkerArray: vehicles, slots, R_c circles, plans, radio links
+TF = "/tf"  # tf2_msgs/TFMessage: world -> <v>/base_link (published when tf2_msgs is installed)
+
+
+def viz_path(vehicle: str) -> str:
+    """nav_msgs/Path, viz -> RViz / Foxglove: the vehicle's true trail in the world frame."""
+    return f"/viz/{vehicle}/path"
+
+
+def viz_output_error(follower: str) -> str:
+    """geometry_msgs/Vector3Stamped, viz: x = rho_d - rho [m], y = theta_d - theta [deg], z = slot error [m]."""
+    return f"/viz/{follower}/output_error"
+
+
+def viz_leader_estimate(follower: str) -> str:
+    """geometry_msgs/AccelStamped, viz: the follower's estimate of the leader's a_T, a_N [m/s^2] (from /diagnostics)."""
+    return f"/viz/{follower}/leader_accel_estimate"

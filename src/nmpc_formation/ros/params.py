@@ -17,11 +17,12 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from ..core.errors import FormationError
-from ..core.node_params import FOLLOWER, LEADER, SENSOR_EMULATOR, SIMULATOR, TIMINGS, Param, table
+from ..core.node_params import FOLLOWER, LEADER, SENSOR_EMULATOR, SIMULATOR, TIMINGS, VIZ, Param, table
 from ..core.scenario import Scenario, load_scenario
 
 __all__ = ["ParamError", "TIMINGS", "SimulatorParams", "LeaderParams", "FollowerParams", "SensorEmulatorParams",
-           "read_simulator", "read_leader", "read_follower", "read_sensor_emulator", "comm_failure_time"]
+           "read_simulator", "read_leader", "read_follower", "read_sensor_emulator", "comm_failure_time", "VizParams",
+           "read_viz"]
 
 class ParamError(FormationError, ValueError):
     """A node parameter is invalid; the message names the parameter, its value and what is allowed."""
@@ -258,5 +259,36 @@ def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
     seed = r.integer("seed")
     out = SensorEmulatorParams(scenario_path=path, scenario=sc, timing=r.string("timing"),
                                seed=sc.seed if seed < 0 else seed, report_path=r.report_path("report_path"))
+    r.finish()
+    return out
+
+
+@dataclass(frozen=True)
+class VizParams:
+    scenario_path: str
+    scenario: Scenario
+    rate_hz: float
+    """Scene publications per wall second."""
+    trail_every: int
+    """Steps between two poses of a vehicle's nav_msgs/Path."""
+    collision_radius_m: float
+    """Radius of the R_c circles [m] (the scenario's when the parameter is -1)."""
+    tf: bool
+    """Publish /tf (when tf2_msgs is importable)."""
+    foxglove: bool
+    """Also serve the scene on the Foxglove WebSocket protocol."""
+    foxglove_host: str
+    foxglove_port: int
+    """0: any free port."""
+
+
+def read_viz(node: Node) -> VizParams:
+    r = _Reader(node, VIZ)
+    path, sc = r.scenario()
+    radius = r.number("collision_radius_m")
+    out = VizParams(scenario_path=path, scenario=sc, rate_hz=r.number("rate_hz"), trail_every=r.integer("trail_every"),
+                    collision_radius_m=sc.controller.collision_radius if radius < 0 else radius, tf=r.boolean("tf"),
+                    foxglove=r.boolean("foxglove"), foxglove_host=r.string("foxglove_host"),
+                    foxglove_port=r.integer("foxglove_port"))
     r.finish()
     return out

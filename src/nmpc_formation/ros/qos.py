@@ -11,8 +11,8 @@ from ..interfaces import qos as _spec
 from ..interfaces.qos import SENSOR_READER_DEPTH
 from ..interfaces.rclpy_adapter import qos_profile
 
-__all__ = ["STATE", "STATE_READER", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "sensor",
-           "sensor_reader", "SENSOR_READER_DEPTH"]
+__all__ = ["STATE", "STATE_READER", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS",
+           "VIZ", "VIZ_READER", "TF", "sensor", "sensor_reader", "SENSOR_READER_DEPTH"]
 
 STATE = qos_profile(_spec.STATE)
 STATE_READER = qos_profile(_spec.STATE_READER)
@@ -22,6 +22,9 @@ INTENT_READER = qos_profile(_spec.INTENT_READER)
 CLOCK = qos_profile(_spec.CLOCK)
 SCENARIO = qos_profile(_spec.SCENARIO)
 DIAGNOSTICS = qos_profile(_spec.DIAGNOSTICS)
+VIZ = qos_profile(_spec.VIZ)
+VIZ_READER = qos_profile(_spec.VIZ_READER)
+TF = qos_profile(_spec.TF)
 
 
 def sensor(lockstep: bool) -> Any:

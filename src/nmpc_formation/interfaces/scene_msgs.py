@@ -1,0 +1,197 @@
+"""The live view's messages from a core ``Scene``: visualization_msgs/MarkerArray, nav_msgs/Path, tf2_msgs/TFMessage,
+and the per-follower series the Foxglove layout plots (rclpy and rosbags alike, through a ``MessageFactory``).
+
+Every marker is in the ``world`` frame (topics.WORLD_FRAME), stamped with the scene's simulated time t_k, and
+has a fixed (namespace, id), so each publication replaces the last (lifetime 0). Namespaces: ``vehicles`` (an
+arrow along the velocity), ``labels`` (name and active mode), ``slots`` and ``slot_labels`` (a sphere and
+"slot F1" per follower), ``collision_radius`` (R_c circle around every vehicle), ``predicted_paths`` (each
+follower's plan flown from its true state; DELETE when it has none) and ``links`` (one line per radio link,
+coloured by state: core ``scene.LINK_COLOURS``). Sizes are metres.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..core.scene import LINK_COLOURS, Scene, circle, vehicle_colour
+from ..core.world import yaw_to_quaternion
+from . import topics
+from .codec import MessageFactory, dt_ns
+
+__all__ = ["MARKER_ARRAY", "PATH", "TF_MESSAGE", "VECTOR3_STAMPED", "ACCEL_STAMPED", "ARROW", "SPHERE",
+           "LINE_STRIP", "LINE_LIST", "TEXT", "ADD", "DELETE", "NAMESPACES", "markers_to_msg", "path_to_msg",
+           "tf_to_msg", "output_error_to_msg", "estimate_to_msg", "time_of"]
+
+MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
+PATH = "nav_msgs/msg/Path"
+TF_MESSAGE = "tf2_msgs/msg/TFMessage"
+VECTOR3_STAMPED = "geometry_msgs/msg/Vector3Stamped"
+ACCEL_STAMPED = "geometry_msgs/msg/AccelStamped"
+
+ARROW, SPHERE, LINE_STRIP, LINE_LIST, TEXT = 0, 2, 4, 5, 9
+"""visualization_msgs/Marker types used (ARROW, SPHERE, LINE_STRIP, LINE_LIST, TEXT_VIEW_FACING)."""
+ADD, DELETE = 0, 2
+"""visualization_msgs/Marker actions."""
+
+NAMESPACES = ("vehicles", "labels", "slots", "slot_labels", "collision_radius", "predicted_paths", "links")
+
+_ARROW_M = (14.0, 4.0, 4.0)  # length, shaft and head width [m]
+_SLOT_M = 5.0
+_TEXT_M = 7.0
+_LINE_M = 0.6
+
+
+def time_of(new: MessageFactory, ns: int) -> Any:
+    """builtin_interfaces/Time of ``ns`` integer nanoseconds."""
+    t = new("builtin_interfaces/msg/Time")
+    t.sec, t.nanosec = ns // 1_000_000_000, ns % 1_000_000_000
+    return t
+
+
+def _point(new: MessageFactory, x: float, y: float, z: float = 0.0) -> Any:
+    p = new("geometry_msgs/msg/Point")
+    p.x, p.y, p.z = float(x), float(y), float(z)
+    return p
+
+
+def _colour(new: MessageFactory, rgba: Sequence[float]) -> Any:
+    c = new("std_msgs/msg/ColorRGBA")
+    c.r, c.g, c.b, c.a = (float(v) for v in rgba)
+    return c
+
+
+def _marker(new: MessageFactory, stamp: Any, ns: str, mid: int, kind: int, rgba: Sequence[float],
+            scale: Sequence[float], x: float = 0.0, y: float = 0.0, yaw: float = 0.0) -> Any:
+    m = new("visualization_msgs/msg/Marker")
+    m.header.stamp = stamp
+    m.header.frame_id = topics.WORLD_FRAME
+    m.ns, m.id, m.type, m.action = ns, int(mid), kind, ADD
+    m.pose.position.x, m.pose.position.y, m.pose.position.z = float(x), float(y), 0.0
+    o = m.pose.orientation
+    o.x, o.y, o.z, o.w = yaw_to_quaternion(yaw)
+    m.scale.x, m.scale.y, m.scale.z = (float(v) for v in scale)
+    m.color = _colour(new, rgba)
+    return m
+
+
+def _line(new: MessageFactory, stamp: Any, ns: str, mid: int, rgba: Sequence[float],
+          pts: NDArray[np.float64]) -> Any:
+    m = _marker(new, stamp, ns, mid, LINE_STRIP, rgba, (_LINE_M, 0.0, 0.0))
+    m.points = [_point(new, p[0], p[1]) for p in pts]
+    return m
+
+
+def markers_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:
+    """visualization_msgs/MarkerArray of a scene (namespaces and ids in the module docstring); dt [s] of the run."""
+    stamp = time_of(new, scene.k * dt_ns(dt))
+    index = {n: i for i, n in enumerate(scene.names)}
+    out = []
+    for i, name in enumerate(scene.names):
+        x, y, _, g = (float(v) for v in scene.states[i])
+        rgba = vehicle_colour(i)
+        out.append(_marker(new, stamp, "vehicles", i, ARROW, rgba, _ARROW_M, x, y, g))
+        label = _marker(new, stamp, "labels", i, TEXT, rgba, (0.0, 0.0, _TEXT_M), x, y + 12.0)
+        mode = scene.modes.get(name, "")
+        label.text = f"{name} ({mode})" if mode else name
+        out.append(label)
+        faded = (*rgba[:3], 0.45)
+        out.append(_line(new, stamp, "collision_radius", i, faded,
+                         circle(scene.states[i, :2], scene.collision_radius, scene.circle_points)))
+    for f, p in scene.slots.items():
+        i = index[f]
+        rgba = vehicle_colour(i)
+        out.append(_marker(new, stamp, "slots", i, SPHERE, (*rgba[:3], 0.6), (_SLOT_M,) * 3, p[0], p[1]))
+        text = _marker(new, stamp, "slot_labels", i, TEXT, rgba, (0.0, 0.0, _TEXT_M * 0.8), p[0], p[1] - 9.0)
+        text.text = f"slot {f}"
+        out.append(text)
+    for f in scene.slots:
+        i = index[f]
+        path = scene.paths.get(f)
+        if path is None:
+            gone = _marker(new, stamp, "predicted_paths", i, LINE_STRIP, vehicle_colour(i), (_LINE_M, 0.0, 0.0))
+            gone.action = DELETE
+            out.append(gone)
+        else:
+            out.append(_line(new, stamp, "predicted_paths", i, vehicle_colour(i), path))
+    by_follower: dict[str, list[Any]] = {}
+    for link in scene.links:
+        by_follower.setdefault(link.follower, []).append(link)
+    for f in scene.slots:
+        i = index[f]
+        m = _marker(new, stamp, "links", i, LINE_LIST, LINK_COLOURS["up"], (_LINE_M * 0.5, 0.0, 0.0))
+        links = by_follower.get(f, [])
+        if not links:
+            m.action = DELETE
+        pts, cols = [], []
+        for link in links:
+            a, b = scene.states[index[link.follower], :2], scene.states[index[link.other], :2]
+            pts += [_point(new, a[0], a[1]), _point(new, b[0], b[1])]
+            cols += [_colour(new, LINK_COLOURS[link.state])] * 2
+        m.points, m.colors = pts, cols
+        out.append(m)
+    arr = new(MARKER_ARRAY)
+    arr.markers = out
+    return arr
+
+
+def path_to_msg(new: MessageFactory, trail: NDArray[np.float64]) -> Any:
+    """nav_msgs/Path in the world frame of a vehicle's trail (n, 4) [t_ns, X (m), Y (m), gamma (rad)], oldest first:
+    one PoseStamped per row, stamped with its t; the header with the newest."""
+    msg = new(PATH)
+    msg.header.frame_id = topics.WORLD_FRAME
+    poses = []
+    for row in trail:
+        ps = new("geometry_msgs/msg/PoseStamped")
+        ps.header.stamp = time_of(new, int(row[0]))
+        ps.header.frame_id = topics.WORLD_FRAME
+        ps.pose.position.x, ps.pose.position.y = float(row[1]), float(row[2])
+        o = ps.pose.orientation
+        o.x, o.y, o.z, o.w = yaw_to_quaternion(float(row[3]))
+        poses.append(ps)
+    msg.poses = poses
+    msg.header.stamp = time_of(new, int(trail[-1, 0]) if len(trail) else 0)
+    return msg
+
+
+def tf_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:
+    """tf2_msgs/TFMessage: world -> <v>/base_link of every vehicle (x along its velocity), stamped t_k."""
+    stamp = time_of(new, scene.k * dt_ns(dt))
+    out = []
+    for i, name in enumerate(scene.names):
+        tr = new("geometry_msgs/msg/TransformStamped")
+        tr.header.stamp = stamp
+        tr.header.frame_id = topics.WORLD_FRAME
+        tr.child_frame_id = topics.body_frame(name)
+        tr.transform.translation.x = float(scene.states[i, 0])
+        tr.transform.translation.y = float(scene.states[i, 1])
+        q = tr.transform.rotation
+        q.x, q.y, q.z, q.w = yaw_to_quaternion(float(scene.states[i, 3]))
+        out.append(tr)
+    msg = new(TF_MESSAGE)
+    msg.transforms = out
+    return msg
+
+
+def output_error_to_msg(new: MessageFactory, k: int, dt: float, errors: NDArray[np.float64]) -> Any:
+    """geometry_msgs/Vector3Stamped of one follower's row of ``core.scene.output_errors`` at step k:
+    vector.x = rho_d - rho [m], vector.y = theta_d - theta [deg], vector.z = slot error [m]."""
+    msg = new(VECTOR3_STAMPED)
+    msg.header.stamp = time_of(new, k * dt_ns(dt))
+    msg.header.frame_id = topics.WORLD_FRAME
+    msg.vector.x, msg.vector.y, msg.vector.z = float(errors[0]), math.degrees(float(errors[1])), float(errors[2])
+    return msg
+
+
+def estimate_to_msg(new: MessageFactory, leader: str, k: int, dt: float, a_t: float, a_n: float) -> Any:
+    """geometry_msgs/AccelStamped of a follower's estimate of the leader's [a_T, a_N] (m/s^2) at step k: the fields
+    and frame of the leader's own ``cmd_accel`` (the truth), so that a plot puts one over the other."""
+    msg = new(ACCEL_STAMPED)
+    msg.header.stamp = time_of(new, k * dt_ns(dt))
+    msg.header.frame_id = topics.body_frame(leader)
+    msg.accel.linear.x, msg.accel.linear.y = float(a_t), float(a_n)
+    return msg

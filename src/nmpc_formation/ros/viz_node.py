@@ -1,0 +1,252 @@
+"""Viz node: the live view of a run for RViz and Foxglove (``run_formation.sh --viz``; docs/live_view.md).
+
+It only listens to what the system already publishes - every vehicle's truth, the followers' plans (their
+intents, read raw), ``/diagnostics`` - with best-effort readers, so that no guidance writer ever waits for
+it, and publishes:
+
+- per complete truth step k: ``/viz/<F>/output_error`` (rho_d - rho, theta_d - theta, slot error) and, per
+  follower status, ``/viz/<F>/leader_accel_estimate`` (what the follower estimates the leader's a_T, a_N to be);
+- at ``rate_hz`` (wall): ``/viz/markers`` (visualization_msgs/MarkerArray: vehicles, slots labelled with their
+  follower, R_c circles, predicted paths, radio links by colour), ``/viz/<v>/path`` (nav_msgs/Path: the
+  trail, one pose every ``trail_every`` steps) and ``/tf`` (world -> <v>/base_link; only where tf2_msgs is
+  installed: there is no PyPI wheel of it, so not in this project's .venv);
+- with ``foxglove: true``, the same scene on the Foxglove WebSocket protocol (``interfaces.foxglove_scene``).
+
+The scene is computed by core ``scene`` from arrays; messages are built by ``interfaces.scene_msgs``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+from typing import Any
+
+import numpy as np
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import AccelStamped, Vector3Stamped
+from nav_msgs.msg import Odometry, Path
+from numpy.typing import NDArray
+from rclpy.node import Node
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from visualization_msgs.msg import MarkerArray
+
+from ..core.errors import FormationError, MeasurementError
+from ..core.scene import build_scene, output_errors, parse_link
+from ..interfaces import scene_msgs, topics
+from ..interfaces.rclpy_adapter import RCLPY
+from . import convert, qos
+from .common import OK, WARN, LogThrottle, diagnostic, status
+from .params import read_viz
+from .run import run_node
+
+__all__ = ["VizNode", "main", "HISTORY_STEPS"]
+
+HISTORY_STEPS = 200
+"""Complete truth steps kept (a plan is drawn from its follower's true state at the plan's step)."""
+
+_DIAG_KEYS = ("active_mode", "link", "mode", "est_leader_a_T_mps2", "est_leader_a_N_mps2", "step")
+
+
+def _tf_class() -> Any | None:
+    """tf2_msgs/TFMessage's rclpy class, or None when tf2_msgs is not installed."""
+    try:
+        return importlib.import_module("tf2_msgs.msg").TFMessage
+    except ImportError:
+        return None
+
+
+class VizNode(Node):
+    def __init__(self) -> None:
+        super().__init__("viz")
+        p = self.p = read_viz(self)
+        sc = self.sc = p.scenario
+        self.dt = sc.controller.dt
+        self.names = sc.names
+        self.followers = tuple(f.name for f in sc.followers)
+        self.horizon = sc.controller.horizon
+        self.partial: dict[int, tuple[NDArray[np.float64], set[int]]] = {}
+        self.history: dict[int, NDArray[np.float64]] = {}
+        self.newest = -1
+        self.shown = -1
+        self.trails: list[list[tuple[int, float, float, float]]] = [[] for _ in self.names]
+        self.plans: dict[str, tuple[int, NDArray[np.float64]]] = {}
+        self.status: dict[str, dict[str, str]] = {}
+        self.scenes = 0
+        self.refused = 0
+        self.log_throttle = LogThrottle(5.0)
+        self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, i=i: self._on_truth(i, m),
+                                              qos.VIZ_READER) for i, n in enumerate(self.names)]
+        self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.intent(f),
+                                                     lambda m, f=f: self._on_intent(f, m), qos.VIZ_READER, raw=True)
+                            for f in self.followers]
+        self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.VIZ_READER)
+        self.pub_markers = self.create_publisher(MarkerArray, topics.VIZ_MARKERS, qos.VIZ)
+        self.pub_paths = [self.create_publisher(Path, topics.viz_path(n), qos.VIZ) for n in self.names]
+        self.pub_err = {f: self.create_publisher(Vector3Stamped, topics.viz_output_error(f), qos.VIZ)
+                        for f in self.followers}
+        self.pub_est = {f: self.create_publisher(AccelStamped, topics.viz_leader_estimate(f), qos.VIZ)
+                        for f in self.followers}
+        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        tf_cls = _tf_class() if p.tf else None
+        self.pub_tf = self.create_publisher(tf_cls, topics.TF, qos.TF) if tf_cls is not None else None
+        if p.tf and tf_cls is None:
+            self.get_logger().info("tf2_msgs is not installed (no ros-jazzy-tf2-msgs wheel on PyPI): /tf is not "
+                                   "published; every marker and path is in the 'world' frame")
+        self.fox = None
+        if p.foxglove:
+            self.fox = self._start_foxglove()
+            self.sub_lead = self.create_subscription(AccelStamped, topics.cmd_accel(self.names[0]), self._on_lead_cmd,
+                                                     qos.VIZ_READER)
+        self.timer = self.create_timer(1.0 / p.rate_hz, self._on_timer)
+        self.diag_timer = self.create_timer(0.5, self._publish_diag)
+
+    def _start_foxglove(self) -> Any:
+        try:
+            from ..interfaces.foxglove_scene import FoxgloveScene
+        except ImportError as exc:
+            msg = f"foxglove: the foxglove-sdk package is not installed ({exc}); pip install -r requirements.txt"
+            raise FormationError(msg) from None
+        try:
+            fox = FoxgloveScene(self.p.foxglove_host, self.p.foxglove_port, self.followers, self.names[0], self.dt)
+        except Exception as exc:  # the SDK raises its own error types (e.g. the port in use)
+            msg = (f"foxglove: cannot serve on {self.p.foxglove_host}:{self.p.foxglove_port} ({exc}); "
+                   "choose another -p foxglove_port:=N (0: any free port)")
+            raise FormationError(msg) from None
+        self.get_logger().info(f"Foxglove WebSocket server on ws://{self.p.foxglove_host}:{fox.port}")
+        return fox
+
+    # --- inputs --------------------------------------------------------------------------------------
+    def _refuse(self, what: str, exc: Exception) -> None:
+        self.refused += 1
+        if self.log_throttle.due(what):
+            self.get_logger().warning(f"refused {what} ({self.refused} so far): {exc}")
+
+    def _on_truth(self, i: int, msg: Odometry) -> None:
+        try:
+            k, state = convert.truth_from_msg(msg, self.names[i], self.dt)
+        except MeasurementError as exc:
+            self._refuse(f"truth of {self.names[i]}", exc)
+            return
+        if k <= self.newest:
+            return
+        states, seen = self.partial.setdefault(k, (np.full((len(self.names), 4), np.nan), set()))
+        states[i] = state
+        seen.add(i)
+        if len(seen) == len(self.names):
+            self._complete(k, states)
+
+    def _complete(self, k: int, states: NDArray[np.float64]) -> None:
+        """Every vehicle's truth of step k is in: keep it, extend the trails, publish the output errors."""
+        for old in [j for j in self.partial if j <= k]:
+            del self.partial[old]
+        self.newest = k
+        self.history[k] = states
+        for old in [j for j in self.history if j < k - HISTORY_STEPS]:
+            del self.history[old]
+        if k % self.p.trail_every == 0:
+            for i, trail in enumerate(self.trails):
+                trail.append((k * convert.dt_ns(self.dt), float(states[i, 0]), float(states[i, 1]),
+                              float(states[i, 3])))
+        slots = self.sc.mission_at(k * self.dt).slots
+        errors = output_errors(states, slots, self.followers)
+        for j, f in enumerate(self.followers):
+            self.pub_err[f].publish(scene_msgs.output_error_to_msg(RCLPY, k, self.dt, errors[j]))
+            if self.fox is not None:
+                self.fox.publish_output_error(f, k, errors[j])
+
+    def _on_intent(self, follower: str, data: bytes) -> None:
+        try:
+            k, intent = convert.intent_from_cdr(data, follower, self.dt, math.inf, self.horizon)
+        except MeasurementError as exc:
+            self._refuse(f"intent of {follower}", exc)
+            return
+        if k >= self.plans.get(follower, (-1, None))[0]:
+            self.plans[follower] = (k, intent.accel)
+
+    def _on_diag(self, msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            f = st.name.strip("/").split("/")[0]
+            if f not in self.followers or not st.name.endswith("/follower"):
+                continue
+            vals = {kv.key: kv.value for kv in st.values if kv.key in _DIAG_KEYS}
+            self.status[f] = vals
+            try:
+                k = int(vals.get("step", "-1"))
+                a_t, a_n = float(vals["est_leader_a_T_mps2"]), float(vals["est_leader_a_N_mps2"])
+            except (KeyError, ValueError):
+                continue  # no solve yet (step -1), or a status without the estimate
+            if k < 0:
+                continue
+            self.pub_est[f].publish(scene_msgs.estimate_to_msg(RCLPY, self.names[0], k, self.dt, a_t, a_n))
+            if self.fox is not None:
+                self.fox.publish_accel(topics.viz_leader_estimate(f), topics.body_frame(self.names[0]), k, a_t, a_n)
+                self.fox.publish_status(k, st.name, vals)
+
+    def _on_lead_cmd(self, msg: AccelStamped) -> None:
+        try:
+            k, a = convert.accel_from_msg(msg, self.names[0], self.dt)
+        except MeasurementError as exc:
+            self._refuse("leader cmd_accel", exc)
+            return
+        if self.fox is not None:
+            self.fox.publish_accel(topics.cmd_accel(self.names[0]), topics.body_frame(self.names[0]), k,
+                                   float(a[0]), float(a[1]))
+
+    # --- the scene -----------------------------------------------------------------------------------
+    def scene(self) -> Any:
+        """The core Scene of the newest complete step (None before the first)."""
+        k = self.newest
+        if k < 0:
+            return None
+        plans = {}
+        for f, (kp, accel) in self.plans.items():
+            start = self.history.get(kp)
+            if start is not None and kp >= k - HISTORY_STEPS:
+                plans[f] = (start[self.names.index(f)], accel)
+        links = {}
+        for f in self.followers:
+            link = self.status.get(f, {}).get("link")
+            if link is not None:
+                links[f] = parse_link(link, [n for n in self.names if n != f])
+        modes = {f: s.get("active_mode", "") for f, s in self.status.items()}
+        return build_scene(k, self.dt, self.names, self.history[k], self.sc.mission_at(k * self.dt).slots,
+                           self.p.collision_radius_m, plans=plans, links=links, modes=modes)
+
+    def _on_timer(self) -> None:
+        if self.newest <= self.shown:
+            return
+        scene = self.scene()
+        self.shown = scene.k
+        self.pub_markers.publish(scene_msgs.markers_to_msg(RCLPY, scene, self.dt))
+        for i, pub in enumerate(self.pub_paths):
+            if self.trails[i]:
+                pub.publish(scene_msgs.path_to_msg(RCLPY, np.array(self.trails[i], dtype=np.float64)))
+        if self.pub_tf is not None:
+            self.pub_tf.publish(scene_msgs.tf_to_msg(RCLPY, scene, self.dt))
+        if self.fox is not None:
+            self.fox.publish_scene(scene)
+        self.scenes += 1
+
+    def _publish_diag(self) -> None:
+        ready = all(s.get_publisher_count() > 0 for s in self.subs)
+        vals: dict[str, Any] = {"ready": ready, "step": self.newest, "scenes": self.scenes, "refused": self.refused,
+                                "tf": self.pub_tf is not None}
+        if self.fox is not None:
+            vals["foxglove_port"] = self.fox.port
+        self.pub_diag.publish(diagnostic(self.newest, self.dt, [status(
+            self.get_fully_qualified_name(), "viz", OK if ready else WARN,
+            f"step {self.newest}, {self.scenes} scenes", vals)]))
+
+    def close(self) -> None:
+        """Stop the Foxglove server (at exit)."""
+        if self.fox is not None:
+            self.fox.close()
+            self.fox = None
+
+
+def main(args: list[str] | None = None) -> None:
+    run_node("viz", VizNode, args, at_exit=VizNode.close)
+
+
+if __name__ == "__main__":
+    main()
