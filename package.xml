@@ -24,6 +24,8 @@
   <exec_depend>std_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>trajectory_msgs</exec_depend>
+  <exec_depend>visualization_msgs</exec_depend>
+  <exec_depend>tf2_msgs</exec_depend>
 
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
@@ -33,7 +35,9 @@
        rosbags nor for the mcap Python library (the ros-jazzy-mcap-vendor package is the C++ one).
        Install them with pip at the versions of requirements.txt, see docs/packaging.md.
        pip as well: dask, distributed, pyarrow - formation-campaign only (Monte Carlo on Dask, Parquet
-       rows); no node imports them, and the pinned versions are newer than any distribution's. -->
+       rows); no node imports them, and the pinned versions are newer than any distribution's.
+       pip as well: foxglove-sdk - the viz node's Foxglove WebSocket server (run_formation.sh with foxglove on),
+       Foxglove's own SDK, not packaged for Ubuntu. -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -40,6 +40,8 @@ ROSDEP_KEYS = {
     "std_msgs": "std_msgs",
     "std_srvs": "std_srvs",
     "trajectory_msgs": "trajectory_msgs",
+    "visualization_msgs": "visualization_msgs",
+    "tf2_msgs": "tf2_msgs",
     "numpy": "python3-numpy",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
@@ -52,6 +54,7 @@ PIP_ONLY = {
     "dask": "dask",  # formation-campaign only
     "distributed": "distributed",
     "pyarrow": "pyarrow",
+    "foxglove": "foxglove-sdk",  # the viz node's --foxglove only
 }
 REQUIRED_EXEC = {"rclpy", "nav_msgs", "geometry_msgs", "sensor_msgs", "trajectory_msgs", "rosgraph_msgs",
                  "diagnostic_msgs", "std_msgs", "std_srvs", "python3-numpy", "python3-yaml"}

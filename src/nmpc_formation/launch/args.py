@@ -33,6 +33,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="realtime: followers solve when their sensors arrive, or on a wall timer at dt")
     ap.add_argument("--domain-id", type=int, default=None, metavar="N", help="ROS_DOMAIN_ID (default: a free one)")
     ap.add_argument("--record", default=None, metavar="PATH", help="record a bag here (the recorder node)")
+    ap.add_argument("--viz", action="store_true",
+                    help="start the viz node: markers, paths and /tf for RViz and Foxglove (docs/live_view.md)")
+    ap.add_argument("--foxglove", action="store_true",
+                    help="--viz and serve its scene on the Foxglove WebSocket protocol, ws://localhost:8765")
+    ap.add_argument("--foxglove-port", type=int, default=None, metavar="N",
+                    help="--foxglove on this port (0: any free one; default: config/ros/viz.yaml, 8765)")
     ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
     ap.add_argument("--collision-radius", type=float, default=None, metavar="M",
                     help="separation below which the run fails (default: the scenario's R_c)")
@@ -53,6 +59,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="the folder with ros/*.yaml params files and scenarios/ (default: $NMPC_FORMATION_CONFIG, "
                          "else the checkout's config/, else the installed share/nmpc_formation/config)")
     args = ap.parse_args(argv)
+    if args.foxglove_port is not None and not (args.foxglove and 0 <= args.foxglove_port <= 65535):
+        ap.error(f"--foxglove-port {args.foxglove_port}: must be a port in 0..65535, with --foxglove")
+    args.viz = args.viz or args.foxglove
     if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
         ap.error(f"--domain-id {args.domain_id}: must be in 0..{MAX_DOMAIN_ID}")
     if args.duration is not None and not 0 < args.duration <= MAX_DURATION_S:

@@ -57,10 +57,13 @@ def recorder_command(bag_path: Path) -> list[str]:
 def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                   comm_failure_at: float | None, run_dir: Path,
                   also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
-                  config: Path | None = None) -> list[tuple[str, list[str]]]:
+                  config: Path | None = None, viz: bool = False,
+                  foxglove: bool = False, foxglove_port: int | None = None) -> list[tuple[str, list[str]]]:
     """(name, argv) of every node of a run, simulator last (it waits for the others and ``also_wait_for``).
 
-    ``config``: the config folder whose ros/*.yaml params files the nodes get (default ``paths.config_dir()``)."""
+    ``config``: the config folder whose ros/*.yaml params files the nodes get (default ``paths.config_dir()``);
+    ``viz``: also the viz node (``foxglove``: serving its scene on the Foxglove WebSocket protocol, on
+    ``foxglove_port`` when given, else viz.yaml's)."""
     from .paths import config_dir
 
     ros = (config or config_dir()) / "ros"
@@ -79,6 +82,11 @@ def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_inte
              **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
              "report_path": str(run_dir / f"follower_{f.name}.json")},
             ["-r", f"__ns:=/{f.name}"])))
+    if viz or foxglove:
+        fox: dict[str, Any] = {"foxglove": True} if foxglove else {}
+        if foxglove and foxglove_port is not None:
+            fox["foxglove_port"] = foxglove_port
+        out.append(("viz", python_node("ros.viz_node", ros / "viz.yaml", {"scenario": sc_path, **fox})))
     sim: dict[str, Any] = {**common, "report_path": str(run_dir / "simulator.npz")}
     if also_wait_for:
         from ..ros.simulator_node import default_wait_set  # (rclpy: only when needed)

@@ -159,7 +159,8 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
             recorder.start(env)
         for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
                                        args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
-                                       args.trigger, plan.config):
+                                       args.trigger, plan.config, args.viz, args.foxglove,
+                                       args.foxglove_port):
             if name == "simulator" and args.realtime_factor is not None:
                 cmd = [*cmd, "-p", f"realtime_factor:={args.realtime_factor!r}"]
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log", reaper)
