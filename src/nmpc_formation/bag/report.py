@@ -2,9 +2,12 @@
 
 Per bag: the per-mission table of ``core.metrics.format_table`` (with the paper's values beside) and
 ``core.metrics.mission_metrics`` as JSON, from the truth and cmd_accel topics and the /scenario text;
-PNGs: trajectories with the formation slots, the leader's acceleration (Fig. 2), the output errors
-rho_d - rho and theta_d - theta of every bag (Figs. 3-4), the followers' commands (Fig. 5) and the
-output difference NMPCF - NMPCF-M (Fig. 6) when both are given.
+PNGs: trajectories with the formation slots (each labelled with its follower), the leader's acceleration
+(Fig. 2), the output errors rho_d - rho and theta_d - theta of every bag with each mission's last 10 s zoomed
+beside the flight (Figs. 3-4), the followers' commands (Fig. 5), the output difference NMPCF - NMPCF-M (Fig. 6)
+when both are given, and the leader's acceleration as the followers estimated it against the truth (from the
+bags' /diagnostics; the NMPCF-M bag's when there is one). A truncated bag is said in red on every figure of
+terminal values (trajectories, output errors) and on stderr beside their names.
 """
 
 from __future__ import annotations
@@ -23,6 +26,14 @@ from numpy.typing import NDArray
 from ..core.dynamics import slot_position
 from ..core.metrics import format_table, mission_metrics
 from .errors import BagError
+from .report_figures import (
+    estimate_figure,
+    leader_estimates,
+    mission_labels,
+    output_errors_figure,
+    truncation,
+    warn_truncated,
+)
 from .series import BagRun, load_run
 
 __all__ = ["main", "outputs", "write_report", "MODE_LABELS"]
@@ -66,8 +77,7 @@ def _grid(n: int) -> tuple[int, int]:
 
 
 def _missions(ax: Any, run: BagRun) -> None:
-    for m in run.scenario.missions[1:]:
-        ax.axvline(m.start, color="0.6", lw=0.8, ls=(0, (2, 3)))
+    mission_labels(ax, run)
 
 
 def _per_follower(plt: Any, runs: Sequence[BagRun], labels: list[str], series: list[list[NDArray[np.float64]]],
@@ -128,6 +138,7 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
         axl.plot(xl, yl, color=f"C{i - 1}", lw=1.0, label=f.name)
         axl.plot(xl[0], yl[0], "o", color=f"C{i - 1}", ms=5)
     axl.plot(0.0, 0.0, marker=(3, 0, -90), color="k", ms=12, ls="none", label=sc.leader.name)
+    fixed: dict[tuple[str, int, float, float], list[str]] = {}
     for mi, m in enumerate(sc.missions):
         k = min(int(round(m.end / dt)), s.shape[0] - 1)
         lead = s[k, 0]
@@ -137,10 +148,16 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
             rho_d, theta_d = m.slots[f.name]
             slot = slot_position(lead, rho_d, theta_d)
             ax.plot(slot[0], slot[1], mk, mfc="none", mec="0.25", ms=11, mew=1.3, label=lab if i == 1 else None)
+            ax.annotate(f.name, (slot[0], slot[1]), xytext=(6, 4), textcoords="offset points", fontsize=7.5,
+                        color=f"C{i - 1}")
             ax.plot(s[k, i, 0], s[k, i, 1], ".", color=f"C{i - 1}", ms=6)
-            axl.plot(-rho_d * math.cos(theta_d), rho_d * math.sin(theta_d), mk, mfc="none", mec="0.25", ms=12,
-                     mew=1.3, label=lab if i == 1 else None)
-        ax.plot(lead[0], lead[1], mk, color="k", ms=5)
+            xs, ys = -rho_d * math.cos(theta_d), rho_d * math.sin(theta_d)
+            axl.plot(xs, ys, mk, mfc="none", mec="0.25", ms=12, mew=1.3, label=lab if i == 1 else None)
+            fixed.setdefault((f.name, i, round(xs, 3), round(ys, 3)), []).append(m.name)
+        ax.plot(lead[0], lead[1], mk, color="k", ms=5, label=f"{sc.leader.name} at the end of mission {m.name}")
+    for (name, i, xs, ys), ms in fixed.items():  # a slot flown in several missions is labelled once
+        axl.annotate(f"{name} ({', '.join(ms)})", (xs, ys), xytext=(7, 5), textcoords="offset points", fontsize=7.5,
+                     color=f"C{i - 1}")
     ax.set_xlabel("X (m)")
     ax.set_ylabel("Y (m)")
     ax.set_aspect("equal", adjustable="datalim")
@@ -155,10 +172,11 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
     h2, l2 = axl.get_legend_handles_labels()
     seen = dict(zip(l1, h1))
     seen.update({lb: h for h, lb in zip(h2, l2) if lb not in seen})
+    notes = warn_truncated(fig, [run])
     fig.legend(list(seen.values()), list(seen.keys()), loc="lower center", ncol=min(len(seen), 6), fontsize=8.5,
-               frameon=False)
+               frameon=False, bbox_to_anchor=(0.5, 0.035 * len(notes)))
     fig.suptitle(f"Trajectories, {label}", fontsize=11)
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.tight_layout(rect=(0, 0.07 + 0.03 * len(notes), 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -179,7 +197,9 @@ def _leader_accel(plt: Any, run: BagRun, path: Path) -> None:
 
 
 def _safe(label: str) -> str:
-    return "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label).strip("_").lower()
+    """A label as a file-name part: letters, digits, '-' and single '_' (never '__'), lower case."""
+    raw = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in label)
+    return "_".join(p for p in raw.split("_") if p).lower()
 
 
 def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
@@ -208,9 +228,8 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
     _leader_accel(plt, runs[0], out / "leader_accel.png")
     figures.append("leader_accel.png")
     outs = [outputs(r) for r in runs]
-    _per_follower(plt, runs, labels, [[o["rho_err"], np.degrees(o["theta_err"])] for o in outs],
-                  ("$\\rho_d - \\rho$ (m)", "$\\theta_d - \\theta$ (deg)"),
-                  "Output errors of the followers (Figs. 3-4)", out / "output_errors.png")
+    output_errors_figure(plt, runs, labels, outs, [_style(r, i) for i, r in enumerate(runs)],
+                         out / "output_errors.png")
     figures.append("output_errors.png")
     _per_follower(plt, runs, labels, [[r.commands[:, 1:, 0], r.commands[:, 1:, 1]] for r in runs],
                   ("$a_{FT}$ (m/s$^2$)", "$a_{FN}$ (m/s$^2$)"),
@@ -226,6 +245,11 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
                       ("$\\rho_{NMPCF} - \\rho_{NMPCF-M}$ (m)", "$\\theta_{NMPCF} - \\theta_{NMPCF-M}$ (deg)"),
                       "Output difference between NMPCF and NMPCF-M (Fig. 6)", out / "output_difference.png")
         figures.append("output_difference.png")
+    est_run = next((r for r in runs if r.mode == "nmpcf-m"), runs[0])
+    estimates = leader_estimates(est_run)
+    if estimates:
+        estimate_figure(plt, est_run, labels[list(runs).index(est_run)], estimates, out / "leader_accel_estimate.png")
+        figures.append("leader_accel_estimate.png")
     result_files = {"tables": "table.txt", "metrics": "metrics.json", "figures": figures}
     (out / "files.json").write_text(json.dumps(result_files, indent=2) + "\n", encoding="utf-8")
     return result
@@ -234,7 +258,9 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
 _CAPTIONS = {
     "leader_accel.png": "Leader's acceleration a_LT, a_LN (paper Fig. 2, Eq. 37).",
     "output_errors.png": "Output errors rho_d - rho and theta_d - theta of every follower, one line per mode "
-                         "(paper Figs. 3-4).",
+                         "(paper Figs. 3-4); right: the last 10 s of each mission.",
+    "leader_accel_estimate.png": "The leader's acceleration as each follower estimated it (its /diagnostics) "
+                                 "against the truth (the paper's NMPCF-M figure).",
     "follower_commands.png": "Followers' acceleration commands a_FT, a_FN (paper Fig. 5).",
     "output_difference.png": "Output difference NMPCF - NMPCF-M (paper Fig. 6): bounded, goes to zero.",
 }
@@ -298,9 +324,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:
         print(f"formation-report: {exc.filename or args.out}: {exc.strerror or exc}", file=sys.stderr)
         return 2
+    labels = _labels(runs)
     for r in runs:
         for topic, n in r.missing.items():
             print(f"formation-report: warning: bag {r.path}: {n} steps without {topic}", file=sys.stderr)
+        if warning := truncation(r):
+            terminal = ", ".join(["table.txt", "output_errors.png", f"trajectories_{_safe(labels[runs.index(r)])}.png"])
+            print(f"formation-report: warning: {warning} ({terminal})", file=sys.stderr)
     print((args.out / "table.txt").read_text(encoding="utf-8"), end="")
     print(f"formation-report: wrote {args.out}/table.txt, metrics.json and PNGs", file=sys.stderr)
     return 0
