@@ -120,9 +120,9 @@ def test_marker_array_has_every_namespace_with_values_and_serialises() -> None:
     slot = slot_points(STATES[0], SLOTS)["F2"]
     (s2,) = [m for m in _by(arr, "slots") if m.id == 2]
     assert (s2.pose.position.x, s2.pose.position.y) == pytest.approx(tuple(slot))
-    for m in _by(arr, "collision_radius"):
-        c = STATES[m.id, :2]
-        assert [math.hypot(p.x - c[0], p.y - c[1]) for p in m.points] == pytest.approx([30.0] * 49)
+    for m in _by(arr, "collision_radius"):  # points around the marker's pose, the vehicle's position
+        assert (m.pose.position.x, m.pose.position.y) == tuple(STATES[m.id, :2])
+        assert [math.hypot(p.x, p.y) for p in m.points] == pytest.approx([30.0] * 49)
     paths = {m.id: m for m in _by(arr, "predicted_paths")}
     assert paths[1].action == scene_msgs.ADD and len(paths[1].points) == 51
     assert paths[1].points[-1].x == pytest.approx(-100.0 + 5.0 * 30.0 * math.cos(0.1))  # 5 s straight at 30 m/s

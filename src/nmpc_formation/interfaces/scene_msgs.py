@@ -25,6 +25,7 @@ from .codec import MessageFactory, dt_ns
 
 __all__ = ["MARKER_ARRAY", "PATH", "TF_MESSAGE", "VECTOR3_STAMPED", "ACCEL_STAMPED", "ARROW", "SPHERE",
            "LINE_STRIP", "LINE_LIST", "TEXT", "ADD", "DELETE", "NAMESPACES", "markers_to_msg", "path_to_msg",
+           "path_of", "pose_stamped",
            "tf_to_msg", "output_error_to_msg", "estimate_to_msg", "time_of"]
 
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
@@ -86,6 +87,19 @@ def _line(new: MessageFactory, stamp: Any, ns: str, mid: int, rgba: Sequence[flo
     return m
 
 
+_RINGS: dict[tuple[int, float, int], list[Any]] = {}
+
+
+def _ring(new: MessageFactory, radius: float, n: int) -> list[Any]:
+    """The points of an R_c circle around the origin, made once per factory, radius and n (shared by every
+    message: do not modify them)."""
+    key = (id(new), float(radius), int(n))
+    pts = _RINGS.get(key)
+    if pts is None:
+        pts = _RINGS[key] = [_point(new, p[0], p[1]) for p in circle(np.zeros(2), radius, n)]
+    return pts
+
+
 def markers_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:
     """visualization_msgs/MarkerArray of a scene (namespaces and ids in the module docstring); dt [s] of the run."""
     stamp = time_of(new, scene.k * dt_ns(dt))
@@ -100,8 +114,9 @@ def markers_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:
         label.text = f"{name} ({mode})" if mode else name
         out.append(label)
         faded = (*rgba[:3], 0.45)
-        out.append(_line(new, stamp, "collision_radius", i, faded,
-                         circle(scene.states[i, :2], scene.collision_radius, scene.circle_points)))
+        ring = _marker(new, stamp, "collision_radius", i, LINE_STRIP, faded, (_LINE_M, 0.0, 0.0), x, y)
+        ring.points = _ring(new, scene.collision_radius, scene.circle_points)  # around the pose: built once
+        out.append(ring)
     for f, p in scene.slots.items():
         i = index[f]
         rgba = vehicle_colour(i)
@@ -139,23 +154,31 @@ def markers_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:
     return arr
 
 
+def pose_stamped(new: MessageFactory, t_ns: int, x: float, y: float, yaw: float) -> Any:
+    """geometry_msgs/PoseStamped in the world frame at t_ns [ns]: position X, Y [m], heading ``yaw`` [rad]."""
+    ps = new("geometry_msgs/msg/PoseStamped")
+    ps.header.stamp = time_of(new, int(t_ns))
+    ps.header.frame_id = topics.WORLD_FRAME
+    ps.pose.position.x, ps.pose.position.y = float(x), float(y)
+    o = ps.pose.orientation
+    o.x, o.y, o.z, o.w = yaw_to_quaternion(float(yaw))
+    return ps
+
+
+def path_of(new: MessageFactory, poses: list[Any]) -> Any:
+    """nav_msgs/Path in the world frame of PoseStamped messages (oldest first), stamped with the newest."""
+    msg = new(PATH)
+    msg.header.frame_id = topics.WORLD_FRAME
+    msg.poses = poses
+    if poses:
+        msg.header.stamp = poses[-1].header.stamp
+    return msg
+
+
 def path_to_msg(new: MessageFactory, trail: NDArray[np.float64]) -> Any:
     """nav_msgs/Path in the world frame of a vehicle's trail (n, 4) [t_ns, X (m), Y (m), gamma (rad)], oldest first:
     one PoseStamped per row, stamped with its t; the header with the newest."""
-    msg = new(PATH)
-    msg.header.frame_id = topics.WORLD_FRAME
-    poses = []
-    for row in trail:
-        ps = new("geometry_msgs/msg/PoseStamped")
-        ps.header.stamp = time_of(new, int(row[0]))
-        ps.header.frame_id = topics.WORLD_FRAME
-        ps.pose.position.x, ps.pose.position.y = float(row[1]), float(row[2])
-        o = ps.pose.orientation
-        o.x, o.y, o.z, o.w = yaw_to_quaternion(float(row[3]))
-        poses.append(ps)
-    msg.poses = poses
-    msg.header.stamp = time_of(new, int(trail[-1, 0]) if len(trail) else 0)
-    return msg
+    return path_of(new, [pose_stamped(new, int(r[0]), r[1], r[2], r[3]) for r in trail])
 
 
 def tf_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:

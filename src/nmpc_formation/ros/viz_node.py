@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import importlib
 import math
+import time
 from typing import Any
 
 import numpy as np
@@ -68,10 +69,11 @@ class VizNode(Node):
         self.history: dict[int, NDArray[np.float64]] = {}
         self.newest = -1
         self.shown = -1
-        self.trails: list[list[tuple[int, float, float, float]]] = [[] for _ in self.names]
+        self.trails: list[list[Any]] = [[] for _ in self.names]  # PoseStamped, built once each
         self.plans: dict[str, tuple[int, NDArray[np.float64]]] = {}
         self.status: dict[str, dict[str, str]] = {}
         self.scenes = 0
+        self.cpu0 = time.process_time()
         self.refused = 0
         self.log_throttle = LogThrottle(5.0)
         self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, i=i: self._on_truth(i, m),
@@ -145,8 +147,8 @@ class VizNode(Node):
             del self.history[old]
         if k % self.p.trail_every == 0:
             for i, trail in enumerate(self.trails):
-                trail.append((k * convert.dt_ns(self.dt), float(states[i, 0]), float(states[i, 1]),
-                              float(states[i, 3])))
+                trail.append(scene_msgs.pose_stamped(RCLPY, k * convert.dt_ns(self.dt), states[i, 0], states[i, 1],
+                                                     states[i, 3]))
         slots = self.sc.mission_at(k * self.dt).slots
         errors = output_errors(states, slots, self.followers)
         for j, f in enumerate(self.followers):
@@ -220,7 +222,7 @@ class VizNode(Node):
         self.pub_markers.publish(scene_msgs.markers_to_msg(RCLPY, scene, self.dt))
         for i, pub in enumerate(self.pub_paths):
             if self.trails[i]:
-                pub.publish(scene_msgs.path_to_msg(RCLPY, np.array(self.trails[i], dtype=np.float64)))
+                pub.publish(scene_msgs.path_of(RCLPY, self.trails[i]))
         if self.pub_tf is not None:
             self.pub_tf.publish(scene_msgs.tf_to_msg(RCLPY, scene, self.dt))
         if self.fox is not None:
@@ -230,7 +232,7 @@ class VizNode(Node):
     def _publish_diag(self) -> None:
         ready = all(s.get_publisher_count() > 0 for s in self.subs)
         vals: dict[str, Any] = {"ready": ready, "step": self.newest, "scenes": self.scenes, "refused": self.refused,
-                                "tf": self.pub_tf is not None}
+                                "tf": self.pub_tf is not None, "cpu_s": time.process_time() - self.cpu0}
         if self.fox is not None:
             vals["foxglove_port"] = self.fox.port
         self.pub_diag.publish(diagnostic(self.newest, self.dt, [status(
@@ -238,7 +240,9 @@ class VizNode(Node):
             f"step {self.newest}, {self.scenes} scenes", vals)]))
 
     def close(self) -> None:
-        """Stop the Foxglove server (at exit)."""
+        """Say what the view cost (CPU seconds of this process) and stop the Foxglove server (at exit)."""
+        self.get_logger().info(f"{self.scenes} scenes of {self.newest + 1} steps, "
+                               f"{time.process_time() - self.cpu0:.2f} s CPU")
         if self.fox is not None:
             self.fox.close()
             self.fox = None
