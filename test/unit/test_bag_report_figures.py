@@ -93,7 +93,9 @@ def test_a_truncated_bag_is_warned_beside_every_terminal_figure(tmp_path: Path,
     run = load_run(bag)
     assert truncation(run) == ("bag cut_nmpcf is truncated (ends at t = 4 s of 6 s): terminal values are not the "
                                "missions' ends")
-    assert main([str(bag), "--out", str(tmp_path / "rep")]) == 0
+    assert main([str(bag), "--out", str(tmp_path / "rep"), "--index", "cut"]) == 0
+    index = (tmp_path / "rep" / "index.md").read_text()
+    assert index.count("**Warning:** bag cut_nmpcf is truncated") == 2  # output errors and the trajectories
     err = capsys.readouterr().err
     line = next(x for x in err.splitlines() if "truncated" in x)
     assert line.startswith("formation-report: warning: bag cut_nmpcf is truncated")

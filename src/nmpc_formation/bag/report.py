@@ -138,7 +138,7 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
         axl.plot(xl, yl, color=f"C{i - 1}", lw=1.0, label=f.name)
         axl.plot(xl[0], yl[0], "o", color=f"C{i - 1}", ms=5)
     axl.plot(0.0, 0.0, marker=(3, 0, -90), color="k", ms=12, ls="none", label=sc.leader.name)
-    fixed: dict[tuple[str, int, float, float], list[str]] = {}
+    fixed: dict[tuple[float, float], dict[tuple[str, int], list[str]]] = {}
     for mi, m in enumerate(sc.missions):
         k = min(int(round(m.end / dt)), s.shape[0] - 1)
         lead = s[k, 0]
@@ -153,11 +153,12 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
             ax.plot(s[k, i, 0], s[k, i, 1], ".", color=f"C{i - 1}", ms=6)
             xs, ys = -rho_d * math.cos(theta_d), rho_d * math.sin(theta_d)
             axl.plot(xs, ys, mk, mfc="none", mec="0.25", ms=12, mew=1.3, label=lab if i == 1 else None)
-            fixed.setdefault((f.name, i, round(xs, 3), round(ys, 3)), []).append(m.name)
+            fixed.setdefault((round(xs, 3), round(ys, 3)), {}).setdefault((f.name, i), []).append(m.name)
         ax.plot(lead[0], lead[1], mk, color="k", ms=5, label=f"{sc.leader.name} at the end of mission {m.name}")
-    for (name, i, xs, ys), ms in fixed.items():  # a slot flown in several missions is labelled once
-        axl.annotate(f"{name} ({', '.join(ms)})", (xs, ys), xytext=(7, 5), textcoords="offset points", fontsize=7.5,
-                     color=f"C{i - 1}")
+    for (xs, ys), owners in fixed.items():  # one label per point: whose slot, in which missions
+        text = "; ".join(f"{name} ({', '.join(ms)})" for (name, _), ms in owners.items())
+        col = f"C{next(iter(owners))[1] - 1}" if len(owners) == 1 else "0.2"
+        axl.annotate(text, (xs, ys), xytext=(7, 5), textcoords="offset points", fontsize=7.5, color=col)
     ax.set_xlabel("X (m)")
     ax.set_ylabel("Y (m)")
     ax.set_aspect("equal", adjustable="datalim")
@@ -288,10 +289,14 @@ def write_index(runs: Sequence[BagRun], result: dict[str, Any], out: Path, title
             lines.append(f"| {label} | {f.name} | " + " | ".join(cells) + " |")
     lines += ["", "## Per-mission tables (`core.metrics.format_table`)", "", "```",
               (out / "table.txt").read_text(encoding="utf-8").rstrip(), "```", "", "## Figures", ""]
+    warnings = [w for w in (truncation(r) for r in runs) if w]
     for name in files:
         cap = _CAPTIONS.get(name, "Trajectories of every vehicle with the formation slots (I-frame and leader frame)."
                             if name.startswith("trajectories_") else name)
-        lines += [f"### {name[:-4]}", "", cap, "", f"![{name[:-4]}]({name})", ""]
+        lines += [f"### {name[:-4]}", "", cap, ""]
+        if name == "output_errors.png" or name.startswith("trajectories_"):  # terminal values
+            lines += [f"**Warning:** {w}." for w in warnings] + ([""] if warnings else [])
+        lines += [f"![{name[:-4]}]({name})", ""]
     path = out / "index.md"
     path.write_text("\n".join(lines), encoding="utf-8")
     return path

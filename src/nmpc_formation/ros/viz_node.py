@@ -110,7 +110,7 @@ class VizNode(Node):
             raise FormationError(msg) from None
         try:
             fox = FoxgloveScene(self.p.foxglove_host, self.p.foxglove_port, self.followers, self.names[0], self.dt)
-        except Exception as exc:  # the SDK raises its own error types (e.g. the port in use)
+        except RuntimeError as exc:  # the SDK's FoxgloveError, e.g. "Failed to bind port: Address already in use"
             msg = (f"foxglove: cannot serve on {self.p.foxglove_host}:{self.p.foxglove_port} ({exc}); "
                    "choose another -p foxglove_port:=N (0: any free port)")
             raise FormationError(msg) from None
