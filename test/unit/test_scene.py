@@ -158,3 +158,33 @@ def test_paper_scenario_scene_at_its_start() -> None:
     scene = build_scene(0, sc.controller.dt, sc.names, states, sc.mission_at(0.0).slots,
                         sc.controller.collision_radius)
     assert set(scene.slots) == {f.name for f in sc.followers} and scene.collision_radius == 30.0
+
+
+@pytest.mark.parametrize("n", [0, 1, 7])
+def test_raw_path_cdr_is_the_bytes_rosbags_serialises(n: int) -> None:
+    rng = np.random.default_rng(n)
+    trail = np.column_stack([np.arange(n) * 500_000_000 + 1_700_000_000_123, rng.normal(0, 500, (n, 2)),
+                             rng.uniform(-3, 3, n)])
+    poses = b"".join(scene_msgs.pose_cdr(int(r[0]), r[1], r[2], r[3]) for r in trail)
+    t_ns = int(trail[-1, 0]) if n else 0
+    raw = scene_msgs.path_cdr(t_ns, poses, n)
+    assert raw == bytes(TS.serialize_cdr(scene_msgs.path_to_msg(NEW, trail), scene_msgs.PATH))
+    back = TS.deserialize_cdr(raw, scene_msgs.PATH)
+    assert [(p.pose.position.x, p.pose.position.y) for p in back.poses] == [tuple(r[1:3]) for r in trail]
+
+
+def test_diagnostic_statuses_from_cdr_are_rosbags_values() -> None:
+    from nmpc_formation.interfaces import codec
+    from nmpc_formation.interfaces.diagnostics_cdr import statuses_from_cdr
+
+    sts = [codec.status(NEW, "/simulator", "sim", 0, "stepping", {"step": 10, "ready": True}),
+           codec.status(NEW, "/F1/follower", "F1", 1, "nmpcf-m, link lost (leader)",
+                        {"step": 7, "active_mode": "nmpcf-m", "link": "lost: leader", "est_leader_a_T_mps2": -0.25}),
+           codec.status(NEW, "/F2/follower", "F2", 0, "", {})]
+    raw = bytes(TS.serialize_cdr(codec.diagnostic(NEW, 7, 0.1, sts), codec.DIAGNOSTIC_ARRAY))
+    t, got = statuses_from_cdr(raw, {"/F1/follower", "/F2/follower"})
+    assert t == 700_000_000
+    assert got == [("/F1/follower", {"step": "7", "active_mode": "nmpcf-m", "link": "lost: leader",
+                                      "est_leader_a_T_mps2": "-0.25"}), ("/F2/follower", {})]
+    with pytest.raises(ValueError, match="not a serialized DiagnosticArray"):
+        statuses_from_cdr(raw[:40], {"/F1/follower"})

@@ -105,9 +105,10 @@ VIZ = _keep_last(1, _R, _VOL)
 """The live view's markers, paths and series: reliable (RViz's and Foxglove's default readers match), depth 1
 (a late sample is replaced by the next)."""
 
-VIZ_READER = _keep_last(10, _BE, _VOL)
+VIZ_READER = _keep_last(100, _BE, _VOL)
 """The viz node's readers of truth, intents and /diagnostics: best effort, so the guidance nodes' writers never
-wait for its acknowledgements (it matches their reliable, and transient-local, writers)."""
+wait for its acknowledgements (it matches their reliable, and transient-local, writers); 100 deep, as it empties
+them every 0.1 s (wall) instead of waking for each message."""
 
 TF = _keep_last(100, _R, _VOL)
 """/tf as tf2_ros' TransformBroadcaster offers it."""

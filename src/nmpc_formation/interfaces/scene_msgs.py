@@ -12,6 +12,7 @@ coloured by state: core ``scene.LINK_COLOURS``). Sizes are metres.
 from __future__ import annotations
 
 import math
+import struct
 from collections.abc import Sequence
 from typing import Any
 
@@ -25,7 +26,7 @@ from .codec import MessageFactory, dt_ns
 
 __all__ = ["MARKER_ARRAY", "PATH", "TF_MESSAGE", "VECTOR3_STAMPED", "ACCEL_STAMPED", "ARROW", "SPHERE",
            "LINE_STRIP", "LINE_LIST", "TEXT", "ADD", "DELETE", "NAMESPACES", "markers_to_msg", "path_to_msg",
-           "path_of", "pose_stamped",
+           "path_of", "pose_stamped", "pose_cdr", "path_cdr",
            "tf_to_msg", "output_error_to_msg", "estimate_to_msg", "time_of"]
 
 MARKER_ARRAY = "visualization_msgs/msg/MarkerArray"
@@ -173,6 +174,34 @@ def path_of(new: MessageFactory, poses: list[Any]) -> Any:
     if poses:
         msg.header.stamp = poses[-1].header.stamp
     return msg
+
+
+_CDR_LE = b"\x00\x01\x00\x00"  # CDR little-endian encapsulation
+_WORLD = topics.WORLD_FRAME.encode() + b"\x00"
+
+
+def _cdr_header(t_ns: int) -> bytes:
+    """std_msgs/Header (stamp t_ns, frame 'world') at a 4-aligned offset: sec, nanosec, frame_id."""
+    return struct.pack("<iII", t_ns // 1_000_000_000, t_ns % 1_000_000_000, len(_WORLD)) + _WORLD
+
+
+def pose_cdr(t_ns: int, x: float, y: float, yaw: float) -> bytes:
+    """One geometry_msgs/PoseStamped (world frame) as it sits in a Path's CDR poses: 80 bytes, the same at any
+    index, since the poses start 8-aligned and each is a multiple of 8 long (``path_cdr``)."""
+    head = _cdr_header(t_ns)
+    pad = b"\x00" * (-(len(head)) % 8)
+    return head + pad + struct.pack("<7d", float(x), float(y), 0.0, *yaw_to_quaternion(float(yaw)))
+
+
+def path_cdr(t_ns: int, poses: bytes, count: int) -> bytes:
+    """Serialized nav_msgs/Path (world frame, stamp t_ns) of ``count`` poses already encoded by ``pose_cdr``
+    and joined: what rclpy's publisher takes as raw bytes, the bytes rclpy and rosbags serialise (a test)."""
+    head = _cdr_header(t_ns)
+    head += b"\x00" * (-len(head) % 4) + struct.pack("<I", count)
+    if count and len(head) % 8:  # (4-byte encapsulation header not counted: offsets are from the payload)
+        msg = "path_cdr: the poses would not start 8-aligned"
+        raise AssertionError(msg)
+    return _CDR_LE + head + poses
 
 
 def path_to_msg(new: MessageFactory, trail: NDArray[np.float64]) -> Any:

@@ -27,6 +27,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped, Vector3Stamped
 from nav_msgs.msg import Odometry, Path
 from numpy.typing import NDArray
+from rclpy.event_handler import PublisherEventCallbacks, SubscriptionEventCallbacks
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
@@ -34,13 +35,18 @@ from visualization_msgs.msg import MarkerArray
 from ..core.errors import FormationError, MeasurementError
 from ..core.scene import build_scene, output_errors, parse_link
 from ..interfaces import scene_msgs, topics
+from ..interfaces.diagnostics_cdr import statuses_from_cdr
 from ..interfaces.rclpy_adapter import RCLPY
 from . import convert, qos
 from .common import OK, WARN, LogThrottle, diagnostic, status
 from .params import read_viz
 from .run import run_node
 
-__all__ = ["VizNode", "main", "HISTORY_STEPS"]
+__all__ = ["VizNode", "main", "HISTORY_STEPS", "POLL_S"]
+
+POLL_S = 0.1
+"""The readers are emptied every this many wall seconds (they keep interfaces.qos.VIZ_READER's depth, 100: a
+lockstep run flies at most ~100 steps/s)."""
 
 HISTORY_STEPS = 200
 """Complete truth steps kept (a plan is drawn from its follower's true state at the plan's step)."""
@@ -58,7 +64,8 @@ def _tf_class() -> Any | None:
 
 class VizNode(Node):
     def __init__(self) -> None:
-        super().__init__("viz")
+        # no parameter services and no default QoS-event handlers: every entity is walked at every executor wake-up
+        super().__init__("viz", start_parameter_services=False)
         p = self.p = read_viz(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
@@ -69,38 +76,67 @@ class VizNode(Node):
         self.history: dict[int, NDArray[np.float64]] = {}
         self.newest = -1
         self.shown = -1
-        self.trails: list[list[Any]] = [[] for _ in self.names]  # PoseStamped, built once each
-        self.plans: dict[str, tuple[int, NDArray[np.float64]]] = {}
+        self.trails = [bytearray() for _ in self.names]  # serialized PoseStamped, appended (scene_msgs.pose_cdr)
+        self.trail_t = -1
+        self.plans: dict[str, bytes] = {}  # the newest intent's CDR per follower, decoded only when drawn
         self.status: dict[str, dict[str, str]] = {}
         self.scenes = 0
         self.cpu0 = time.process_time()
         self.refused = 0
         self.log_throttle = LogThrottle(5.0)
-        self.subs = [self.create_subscription(Odometry, topics.truth(n), lambda m, i=i: self._on_truth(i, m),
+        # the readers live on a node that is never spun: the poll timer takes what they hold, so the executor
+        # does not wake for each of the ~8 messages a step sends (that cost 2-3 s of CPU per 60 s flown)
+        self.inputs = Node("viz_readers", context=self.context, start_parameter_services=False, enable_rosout=False,
+                           use_global_arguments=False)
+        self.readers: list[tuple[Any, Any]] = []
+        self.subs = [self._sub(Odometry, topics.truth(n), lambda m, i=i: self._on_truth(i, m),
                                               qos.VIZ_READER) for i, n in enumerate(self.names)]
-        self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.intent(f),
+        self.sub_intents = [self._sub(MultiDOFJointTrajectory, topics.intent(f),
                                                      lambda m, f=f: self._on_intent(f, m), qos.VIZ_READER, raw=True)
                             for f in self.followers]
-        self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.VIZ_READER)
-        self.pub_markers = self.create_publisher(MarkerArray, topics.VIZ_MARKERS, qos.VIZ)
-        self.pub_paths = [self.create_publisher(Path, topics.viz_path(n), qos.VIZ) for n in self.names]
-        self.pub_err = {f: self.create_publisher(Vector3Stamped, topics.viz_output_error(f), qos.VIZ)
+        self.status_names = {f"/{f}/follower": f for f in self.followers}
+        self.sub_diag = self._sub(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.VIZ_READER, raw=True)
+        self.pub_markers = self._pub(MarkerArray, topics.VIZ_MARKERS, qos.VIZ)
+        self.pub_paths = [self._pub(Path, topics.viz_path(n), qos.VIZ) for n in self.names]
+        self.pub_err = {f: self._pub(Vector3Stamped, topics.viz_output_error(f), qos.VIZ)
                         for f in self.followers}
-        self.pub_est = {f: self.create_publisher(AccelStamped, topics.viz_leader_estimate(f), qos.VIZ)
+        self.pub_est = {f: self._pub(AccelStamped, topics.viz_leader_estimate(f), qos.VIZ)
                         for f in self.followers}
-        self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.pub_diag = self._pub(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         tf_cls = _tf_class() if p.tf else None
-        self.pub_tf = self.create_publisher(tf_cls, topics.TF, qos.TF) if tf_cls is not None else None
+        self.pub_tf = self._pub(tf_cls, topics.TF, qos.TF) if tf_cls is not None else None
         if p.tf and tf_cls is None:
             self.get_logger().info("tf2_msgs is not installed (no ros-jazzy-tf2-msgs wheel on PyPI): /tf is not "
                                    "published; every marker and path is in the 'world' frame")
         self.fox = None
         if p.foxglove:
             self.fox = self._start_foxglove()
-            self.sub_lead = self.create_subscription(AccelStamped, topics.cmd_accel(self.names[0]), self._on_lead_cmd,
+            self.sub_lead = self._sub(AccelStamped, topics.cmd_accel(self.names[0]), self._on_lead_cmd,
                                                      qos.VIZ_READER)
+        self.poll = self.create_timer(POLL_S, self._drain)
         self.timer = self.create_timer(1.0 / p.rate_hz, self._on_timer)
         self.diag_timer = self.create_timer(0.5, self._publish_diag)
+
+    def _sub(self, msg_type: Any, topic: str, callback: Any, qos_profile: Any, raw: bool = False) -> Any:
+        """A reader on the unspun ``inputs`` node; ``_drain`` hands what it holds to ``callback``."""
+        sub = self.inputs.create_subscription(msg_type, topic, callback, qos_profile, raw=raw,
+                                              event_callbacks=SubscriptionEventCallbacks(use_default_callbacks=False))
+        self.readers.append((sub, callback))
+        return sub
+
+    def _drain(self) -> None:
+        """Take every message the readers hold (truth first), oldest first, and handle it."""
+        for sub, callback in self.readers:
+            while True:
+                with sub.handle:
+                    got = sub.handle.take_message(sub.msg_type, sub.raw)
+                if got is None:
+                    break
+                callback(got[0])
+
+    def _pub(self, msg_type: Any, topic: str, qos_profile: Any) -> Any:
+        return self.create_publisher(msg_type, topic, qos_profile,
+                                     event_callbacks=PublisherEventCallbacks(use_default_callbacks=False))
 
     def _start_foxglove(self) -> Any:
         try:
@@ -146,9 +182,9 @@ class VizNode(Node):
         for old in [j for j in self.history if j < k - HISTORY_STEPS]:
             del self.history[old]
         if k % self.p.trail_every == 0:
+            self.trail_t = k * convert.dt_ns(self.dt)
             for i, trail in enumerate(self.trails):
-                trail.append(scene_msgs.pose_stamped(RCLPY, k * convert.dt_ns(self.dt), states[i, 0], states[i, 1],
-                                                     states[i, 3]))
+                trail += scene_msgs.pose_cdr(self.trail_t, states[i, 0], states[i, 1], states[i, 3])
         slots = self.sc.mission_at(k * self.dt).slots
         errors = output_errors(states, slots, self.followers)
         for j, f in enumerate(self.followers):
@@ -157,20 +193,30 @@ class VizNode(Node):
                 self.fox.publish_output_error(f, k, errors[j])
 
     def _on_intent(self, follower: str, data: bytes) -> None:
+        self.plans[follower] = data  # (the writer sends them in step order: the newest is the last)
+
+    def _plan(self, follower: str) -> tuple[int, NDArray[np.float64]] | None:
+        """(step, planned accelerations (n, 2)) of the follower's newest intent, None when refused or none."""
+        data = self.plans.get(follower)
+        if data is None:
+            return None
         try:
             k, intent = convert.intent_from_cdr(data, follower, self.dt, math.inf, self.horizon)
         except MeasurementError as exc:
+            del self.plans[follower]
             self._refuse(f"intent of {follower}", exc)
-            return
-        if k >= self.plans.get(follower, (-1, None))[0]:
-            self.plans[follower] = (k, intent.accel)
+            return None
+        return k, intent.accel
 
-    def _on_diag(self, msg: DiagnosticArray) -> None:
-        for st in msg.status:
-            f = st.name.strip("/").split("/")[0]
-            if f not in self.followers or not st.name.endswith("/follower"):
-                continue
-            vals = {kv.key: kv.value for kv in st.values if kv.key in _DIAG_KEYS}
+    def _on_diag(self, data: bytes) -> None:
+        try:
+            _, statuses = statuses_from_cdr(data, self.status_names)
+        except ValueError as exc:
+            self._refuse("/diagnostics", exc)
+            return
+        for name, values in statuses:
+            f = self.status_names[name]
+            vals = {key: v for key, v in values.items() if key in _DIAG_KEYS}
             self.status[f] = vals
             try:
                 k = int(vals.get("step", "-1"))
@@ -182,7 +228,7 @@ class VizNode(Node):
             self.pub_est[f].publish(scene_msgs.estimate_to_msg(RCLPY, self.names[0], k, self.dt, a_t, a_n))
             if self.fox is not None:
                 self.fox.publish_accel(topics.viz_leader_estimate(f), topics.body_frame(self.names[0]), k, a_t, a_n)
-                self.fox.publish_status(k, st.name, vals)
+                self.fox.publish_status(k, name, vals)
 
     def _on_lead_cmd(self, msg: AccelStamped) -> None:
         try:
@@ -201,10 +247,11 @@ class VizNode(Node):
         if k < 0:
             return None
         plans = {}
-        for f, (kp, accel) in self.plans.items():
-            start = self.history.get(kp)
-            if start is not None and kp >= k - HISTORY_STEPS:
-                plans[f] = (start[self.names.index(f)], accel)
+        for f in list(self.plans):
+            plan = self._plan(f)
+            start = None if plan is None else self.history.get(plan[0])
+            if plan is not None and start is not None:
+                plans[f] = (start[self.names.index(f)], plan[1])
         links = {}
         for f in self.followers:
             link = self.status.get(f, {}).get("link")
@@ -221,8 +268,8 @@ class VizNode(Node):
         self.shown = scene.k
         self.pub_markers.publish(scene_msgs.markers_to_msg(RCLPY, scene, self.dt))
         for i, pub in enumerate(self.pub_paths):
-            if self.trails[i]:
-                pub.publish(scene_msgs.path_of(RCLPY, self.trails[i]))
+            if self.trails[i]:  # raw CDR: the trail is never converted from Python messages again
+                pub.publish(scene_msgs.path_cdr(self.trail_t, bytes(self.trails[i]), len(self.trails[i]) // 80))
         if self.pub_tf is not None:
             self.pub_tf.publish(scene_msgs.tf_to_msg(RCLPY, scene, self.dt))
         if self.fox is not None:
@@ -240,7 +287,8 @@ class VizNode(Node):
             f"step {self.newest}, {self.scenes} scenes", vals)]))
 
     def close(self) -> None:
-        """Say what the view cost (CPU seconds of this process) and stop the Foxglove server (at exit)."""
+        """Say what the view cost (CPU seconds of this process), stop the Foxglove server, drop the readers."""
+        self.inputs.destroy_node()
         self.get_logger().info(f"{self.scenes} scenes of {self.newest + 1} steps, "
                                f"{time.process_time() - self.cpu0:.2f} s CPU")
         if self.fox is not None:
