@@ -27,13 +27,14 @@ def console_scripts(project: dict) -> list[str]:
 
 
 def data_files(root: Path) -> list[tuple[str, list[str]]]:
-    """Files for share/: the ament index marker, package.xml and config/**/*.yaml (paths relative to root)."""
+    """Files for share/: the ament index marker, package.xml and config/**/*.yaml, the Foxglove layouts (*.json) and
+    RViz configs (*.rviz) (paths relative to root)."""
     files = [
         ("share/ament_index/resource_index/packages", [f"resource/{NAME}"]),
         (f"share/{NAME}", ["package.xml"]),
     ]
     folders: dict[str, list[str]] = {}
-    for path in sorted((root / "config").rglob("*.yaml")):
+    for path in sorted(p for ext in ("yaml", "json", "rviz") for p in (root / "config").rglob(f"*.{ext}")):
         rel = path.relative_to(root)
         folders.setdefault(f"share/{NAME}/{rel.parent.as_posix()}", []).append(rel.as_posix())
     files.extend(folders.items())

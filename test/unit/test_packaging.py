@@ -205,7 +205,8 @@ def test_setup_py_installs_index_marker_manifest_and_every_config_file(monkeypat
     installed = {(dest, src) for dest, srcs in kw["data_files"] for src in srcs}
     assert ("share/ament_index/resource_index/packages", f"resource/{NAME}") in installed
     assert (f"share/{NAME}", "package.xml") in installed
-    for path in (ROOT / "config").rglob("*.yaml"):
+    for path in [*(ROOT / "config").rglob("*.yaml"), *(ROOT / "config").rglob("*.json"),
+                 *(ROOT / "config").rglob("*.rviz")]:
         rel = path.relative_to(ROOT)
         assert (f"share/{NAME}/{rel.parent.as_posix()}", rel.as_posix()) in installed
     for _, src in installed:
