@@ -187,6 +187,7 @@ def _leader_accel(plt: Any, run: BagRun, path: Path) -> None:
     t = run.t[: run.commands.shape[0]]
     ax.plot(t, run.commands[:, 0, 0], color="tab:blue", label="$a_{LT}$ (tangential)")
     ax.plot(t, run.commands[:, 0, 1], color="tab:red", ls="--", label="$a_{LN}$ (normal)")
+    mission_labels(ax, run)
     ax.set_xlabel("time t (s)")
     ax.set_ylabel("acceleration (m/s$^2$)")
     ax.grid(alpha=0.3)
