@@ -1,8 +1,10 @@
 """Viz node: the live view of a run for RViz and Foxglove (``run_formation.sh --viz``; docs/live_view.md).
 
 It only listens to what the system already publishes - every vehicle's truth, the followers' plans (their
-intents, read raw), ``/diagnostics`` - with best-effort readers, so that no guidance writer ever waits for
-it, and publishes:
+intents, read raw), ``/diagnostics`` (read raw) - with best-effort readers, so that no guidance writer ever
+waits for it. The readers sit on a second node, ``/viz_readers``, that is never spun: a 0.1 s timer takes what
+they hold, so the executor does not wake for every message (one paper run: about 3 s of CPU instead of 9.4 s).
+It publishes:
 
 - per complete truth step k: ``/viz/<F>/output_error`` (rho_d - rho, theta_d - theta, slot error) and, per
   follower status, ``/viz/<F>/leader_accel_estimate`` (what the follower estimates the leader's a_T, a_N to be);
@@ -89,11 +91,10 @@ class VizNode(Node):
         self.inputs = Node("viz_readers", context=self.context, start_parameter_services=False, enable_rosout=False,
                            use_global_arguments=False)
         self.readers: list[tuple[Any, Any]] = []
-        self.subs = [self._sub(Odometry, topics.truth(n), lambda m, i=i: self._on_truth(i, m),
-                                              qos.VIZ_READER) for i, n in enumerate(self.names)]
-        self.sub_intents = [self._sub(MultiDOFJointTrajectory, topics.intent(f),
-                                                     lambda m, f=f: self._on_intent(f, m), qos.VIZ_READER, raw=True)
-                            for f in self.followers]
+        self.subs = [self._sub(Odometry, topics.truth(n), lambda m, i=i: self._on_truth(i, m), qos.VIZ_READER)
+                     for i, n in enumerate(self.names)]
+        self.sub_intents = [self._sub(MultiDOFJointTrajectory, topics.intent(f), lambda m, f=f: self._on_intent(f, m),
+                                      qos.VIZ_READER, raw=True) for f in self.followers]
         self.status_names = {f"/{f}/follower": f for f in self.followers}
         self.sub_diag = self._sub(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.VIZ_READER, raw=True)
         self.pub_markers = self._pub(MarkerArray, topics.VIZ_MARKERS, qos.VIZ)
@@ -112,7 +113,7 @@ class VizNode(Node):
         if p.foxglove:
             self.fox = self._start_foxglove()
             self.sub_lead = self._sub(AccelStamped, topics.cmd_accel(self.names[0]), self._on_lead_cmd,
-                                                     qos.VIZ_READER)
+                                      qos.VIZ_READER)
         self.poll = self.create_timer(POLL_S, self._drain)
         self.timer = self.create_timer(1.0 / p.rate_hz, self._on_timer)
         self.diag_timer = self.create_timer(0.5, self._publish_diag)
