@@ -146,3 +146,26 @@ def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layo
     last = markers[-1]
     assert sorted(m.text for m in last.markers if m.ns == "slot_labels") == ["slot F1", "slot F2"]
     assert any(m.ns == "predicted_paths" and len(m.points) == 51 for m in last.markers)
+
+
+@pytest.mark.parametrize(("params", "want"), [
+    (["-p", "rate_hz:=0.0"], "viz: parameter 'rate_hz' = 0.0: must be a number > 0"),
+    (["-p", "foxglove:=true", "-p", "foxglove_port:={busy}"],
+     "viz: foxglove: cannot serve on 127.0.0.1:{busy} (FoxgloveError: Failed to bind port: Address already in use"),
+])
+def test_a_bad_parameter_or_a_busy_port_is_one_line_and_exit_2(domain_id: int, params: list[str], want: str) -> None:
+    import socket
+    import sys
+
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        port = busy.getsockname()[1]
+        argv = [sys.executable, "-m", "nmpc_formation.ros.viz_node", "--ros-args", "--params-file",
+                str(ROOT / "config" / "ros" / "viz.yaml"), *[p.format(busy=port) for p in params]]
+        env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+        r = subprocess.run(argv, env=env, cwd=str(ROOT), capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2
+    lines = [x for x in r.stderr.splitlines() if x.startswith("viz:")]
+    assert len(lines) == 1 and lines[0].startswith(want.format(busy=port)), r.stderr
+    assert "Traceback" not in r.stderr
