@@ -108,6 +108,15 @@ def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layo
             proc.communicate()
     assert proc.returncode == 0, f"{out}\n{err}"
 
+    # watching changes nothing: the flight is the in-process one of the same (truncated) scenario
+    import numpy as np
+
+    from nmpc_formation.core.scenario import load_scenario
+    from nmpc_formation.core.simulator import run_scenario
+
+    ref = run_scenario(load_scenario(logs / "scenario.yaml"), "nmpcf")
+    assert np.abs(np.load(logs / "simulator.npz")["states"] - ref.states).max() <= 1e-6
+
     from rosbags.highlevel import AnyReader
 
     with AnyReader([bag]) as reader:
