@@ -3,7 +3,8 @@
 # make the paper's figures and the Table 4 comparison from the bags alone (see docs/bags.md).
 # Usage: scripts/paper_figures.sh OUTDIR [--scenario PATH] [--realtime]
 #   OUTDIR/bags/paper_<mode>/   the three bags (MCAP), replaced if they are bags already
-#   OUTDIR/index.md             Table 4 (ours beside the paper's), tables, Figs. 2-6 and trajectories
+#   OUTDIR/index.md             Table 4 (ours beside the paper's), tables, Figs. 2-6 (output errors with each
+#                               mission's last 10 s), the leader's acceleration as NMPCF-M estimated it, trajectories
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 if [[ $# -lt 1 || "$1" == -* ]]; then
