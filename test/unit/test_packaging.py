@@ -40,6 +40,8 @@ ROSDEP_KEYS = {
     "std_msgs": "std_msgs",
     "std_srvs": "std_srvs",
     "trajectory_msgs": "trajectory_msgs",
+    "visualization_msgs": "visualization_msgs",
+    "tf2_msgs": "tf2_msgs",
     "numpy": "python3-numpy",
     "yaml": "python3-yaml",
     "matplotlib": "python3-matplotlib",
@@ -52,6 +54,7 @@ PIP_ONLY = {
     "dask": "dask",  # formation-campaign only
     "distributed": "distributed",
     "pyarrow": "pyarrow",
+    "foxglove": "foxglove-sdk",  # the viz node's --foxglove only
 }
 REQUIRED_EXEC = {"rclpy", "nav_msgs", "geometry_msgs", "sensor_msgs", "trajectory_msgs", "rosgraph_msgs",
                  "diagnostic_msgs", "std_msgs", "std_srvs", "python3-numpy", "python3-yaml"}
@@ -203,7 +206,8 @@ def test_setup_py_installs_index_marker_manifest_and_every_config_file(monkeypat
     assert ("share/ament_index/resource_index/packages", f"resource/{NAME}") in installed
     assert (f"share/{NAME}", "package.xml") in installed
     assert (f"share/{NAME}/launch", "launch/formation.launch.py") in installed  # ros2 launch nmpc_formation ...
-    for path in (ROOT / "config").rglob("*.yaml"):
+    for path in [*(ROOT / "config").rglob("*.yaml"), *(ROOT / "config").rglob("*.json"),
+                 *(ROOT / "config").rglob("*.rviz")]:
         rel = path.relative_to(ROOT)
         assert (f"share/{NAME}/{rel.parent.as_posix()}", rel.as_posix()) in installed
     for _, src in installed:

@@ -43,6 +43,12 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                     help="with --record (mcap): zstd-compressed chunks (a paper run: 25.8 -> 4.0 MiB)")
     ap.add_argument("--overwrite", action="store_true",
                     help="with --record: replace an existing bag at PATH (only a bag or an empty folder is removed)")
+    ap.add_argument("--viz", action="store_true",
+                    help="start the viz node: markers, paths and /tf for RViz and Foxglove (docs/live_view.md)")
+    ap.add_argument("--foxglove", action="store_true",
+                    help="--viz and serve its scene on the Foxglove WebSocket protocol, ws://localhost:8765")
+    ap.add_argument("--foxglove-port", type=int, default=None, metavar="N",
+                    help="--foxglove on this port (0: any free one; default: config/ros/viz.yaml, 8765)")
     ap.add_argument("--json", default=None, metavar="PATH", help="write the metrics as JSON here")
     ap.add_argument("--collision-radius", type=float, default=None, metavar="M",
                     help="separation below which the run fails (default: the scenario's R_c)")
@@ -70,6 +76,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
         ap.error(f"--namespace {args.namespace!r}: must be a ROS namespace such as /team2 ('/' then names of letters, "
                  "digits and '_', not starting with a digit, joined by '/')")
     args.namespace = args.namespace.rstrip("/") if args.namespace != "/" else ""
+    if args.foxglove_port is not None and not (args.foxglove and 0 <= args.foxglove_port <= 65535):
+        ap.error(f"--foxglove-port {args.foxglove_port}: must be a port in 0..65535, with --foxglove")
+    args.viz = args.viz or args.foxglove
     if args.domain_id is not None and not 0 <= args.domain_id <= MAX_DOMAIN_ID:
         ap.error(f"--domain-id {args.domain_id}: must be in 0..{MAX_DOMAIN_ID}")
     if args.duration is not None and not 0 < args.duration <= MAX_DURATION_S:

@@ -89,9 +89,12 @@ def recorder_command(bag_path: Path, storage: str = "mcap", overwrite: bool = Fa
 def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                comm_failure_at: float | None, run_dir: Path | None,
                also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
-               config: Path | None = None, team: str = "") -> list[NodeSpec]:
+               config: Path | None = None, team: str = "", viz: bool = False, foxglove: bool = False,
+               foxglove_port: int | None = None) -> list[NodeSpec]:
     """Every node of a run, simulator last (it waits for the others and ``also_wait_for``).
 
+    ``viz``: also the viz node (``foxglove``: serving its scene on the Foxglove WebSocket protocol, on
+    ``foxglove_port`` when given, else viz.yaml's).
     ``team``: the namespace the run flies in ('' = root; a follower runs in ``<team>/<name>``), so that two
     teams can share a ROS domain.
     ``run_dir``: where the nodes write their final reports (None: no reports, as under ``ros2 launch``).
@@ -116,6 +119,12 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
             {**common, "mode": mode, "communication": not no_intent, **fail,
              **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
              **report(f"follower_{f.name}.json")}, namespace=f"{team}/{f.name}"))  # its name: the namespace
+    if viz or foxglove:
+        fox: dict[str, Any] = {"foxglove": True} if foxglove else {}
+        if foxglove and foxglove_port is not None:
+            fox["foxglove_port"] = foxglove_port
+        out.append(NodeSpec("viz", "ros.viz_node", "nmpc-formation-viz", ros / "viz.yaml",
+                            {"scenario": sc_path, **fox}, team))
     sim: dict[str, Any] = {**common, **report("simulator.npz")}
     if also_wait_for:
         from ..ros.simulator_node import default_wait_set  # (rclpy: only when needed)
@@ -129,7 +138,9 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
 def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                   comm_failure_at: float | None, run_dir: Path,
                   also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
-                  config: Path | None = None, team: str = "") -> list[tuple[str, list[str]]]:
+                  config: Path | None = None, team: str = "", viz: bool = False,
+                  foxglove: bool = False, foxglove_port: int | None = None) -> list[tuple[str, list[str]]]:
     """(label, argv) of every node of a run (``node_specs``), simulator last."""
     return [(n.label, n.argv()) for n in node_specs(sc_path, sc, mode, realtime, no_intent, comm_failure_at, run_dir,
-                                                   also_wait_for, trigger, config, team)]
+                                                   also_wait_for, trigger, config, team, viz, foxglove,
+                                                   foxglove_port)]
