@@ -29,6 +29,11 @@ def test_a_follower_is_named_by_its_namespace(namespace: str, name: str, want: t
     assert topics.follower_identity(namespace, name) == want
 
 
+def test_a_followers_own_topics_are_relative_in_its_namespace_and_absolute_in_the_root_one() -> None:
+    assert topics.own_topic("/team2/F1", "F1", topics.CMD_ACCEL) == "cmd_accel"
+    assert topics.own_topic("/", "F1", topics.NAV) == "/F1/sensors/nav" == topics.nav("F1")
+
+
 def test_a_name_that_contradicts_the_namespace_or_no_name_at_all_is_one_sentence() -> None:
     with pytest.raises(ValueError, match=r"parameter 'name' = 'F2' but the node's namespace is /F1: .* "
                                          r"start it with -r __ns:=/F2"):

@@ -67,6 +67,12 @@ def in_team(team: str, name: str) -> str:
     return team.rstrip("/") + name
 
 
+def own_topic(namespace: str, name: str, suffix: str) -> str:
+    """A follower's own topic (``suffix``, e.g. ``CMD_ACCEL``): relative to its namespace /<team>/<name>, and
+    /<name>/<suffix> when it runs in the root namespace (with parameter ``name``)."""
+    return suffix if namespace.rstrip("/") else f"/{name}/{suffix}"
+
+
 def follower_identity(namespace: str, name: str) -> tuple[str, str]:
     """(vehicle name, team namespace) of a follower node in ``namespace`` with parameter ``name`` ('' = unset).
 

@@ -83,25 +83,21 @@ class FollowerNode(Node):
         self.early = EarlyMessages()  # messages of a step ahead of /clock, until /clock gets there
         self.horizon = sc.controller.horizon
         sensor_qos = qos.sensor_reader(self.lockstep)  # deep: a flood from another writer must not evict
-        # own topics relative to the node's namespace /<team>/<name> (absolute when it runs in the root one);
-        # the others' and /clock are the team's (topics.follower_identity, read_follower)
-        def own(suffix: str) -> str:
-            return suffix if self.get_namespace().rstrip("/") else f"/{p.name}/{suffix}"
-
-        def team(name: str) -> str:
-            return topics.in_team(p.team, name)
-
+        # own topics relative to /<team>/<name>; the others' and /clock are the team's (topics.follower_identity)
+        own = {s: topics.own_topic(self.get_namespace(), p.name, s)
+               for s in (topics.NAV, topics.POLAR, topics.CMD_ACCEL, topics.INTENT)}
         # /clock first: when it and a sensor are both waiting, the executor takes it first
-        self.sub_clock = self.create_subscription(Clock, team(topics.CLOCK), self._on_clock, qos.CLOCK)
-        self.sub_nav = self.create_subscription(Odometry, own(topics.NAV), self._on_nav, sensor_qos)
-        self.sub_polar = self.create_subscription(JointState, own(topics.POLAR), self._on_polar, sensor_qos)
+        self.sub_clock = self.create_subscription(Clock, topics.in_team(p.team, topics.CLOCK), self._on_clock,
+                                                  qos.CLOCK)
+        self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos)
+        self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
         # raw: intents are decoded from their CDR bytes (interfaces.intent_cdr), 2x cheaper than rosbags', 5x rclpy's
-        self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, team(topics.intent(s)),
+        self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.in_team(p.team, topics.intent(s)),
                                                      lambda m, s=s: self._on_intent(s, m), qos.INTENT_READER,
                                                      raw=True)
                             for s in self.senders]
-        self.pub_cmd = self.create_publisher(AccelStamped, own(topics.CMD_ACCEL), qos.COMMAND)
-        self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own(topics.INTENT), qos.INTENT)
+        self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
+        self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.poll = self.create_timer(0.05, self._on_poll)
