@@ -29,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..core.metrics import slot_errors
-from ..interfaces import topics
+from .diagnostics import follower_statuses
 from .errors import BagContentError, BagError
 from .reader import BagReader
 from .report import outputs
@@ -95,27 +95,6 @@ def _write_topics(reader: BagReader, folder: Path) -> dict[str, int]:
     return {t: len(rows.get(t, [])) for t in reader.info.topics}
 
 
-def follower_reports(reader: BagReader, run: BagRun) -> dict[str, dict[int, dict[str, str]]]:
-    """Follower -> step k -> the values of its /diagnostics status at that step ('/<F>/follower')."""
-    names = {f"/{f.name}/follower": f.name for f in run.scenario.followers}
-    out: dict[str, dict[int, dict[str, str]]] = {n: {} for n in names.values()}
-    if topics.DIAGNOSTICS not in reader.info.topics:
-        return out
-    for conn, _, raw in reader.messages([topics.DIAGNOSTICS]):
-        for st in reader.decode(raw, conn.msgtype).status:
-            f = names.get(st.name)
-            if f is None:
-                continue
-            vals = {kv.key: kv.value for kv in st.values}
-            try:
-                k = int(vals.get("step", ""))
-            except ValueError:
-                continue
-            if k >= 0:
-                out[f][k] = vals
-    return out
-
-
 def _num(vals: dict[str, str] | None, key: str) -> Any:
     if vals is None or key not in vals:
         return ""
@@ -129,7 +108,7 @@ def _write_derived(reader: BagReader, run: BagRun, folder: Path) -> dict[str, in
     out = outputs(run)
     slot = slot_errors(run.scenario, run.states)
     gamma_l = run.states[:, 0, 3]
-    reports = follower_reports(reader, run)
+    reports = follower_statuses(reader, run.scenario)
     folder.mkdir(parents=True, exist_ok=True)
     written = {}
     k_cmd = run.commands.shape[0]

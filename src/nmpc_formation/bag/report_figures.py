@@ -13,6 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..interfaces import topics
+from .diagnostics import follower_statuses
 from .reader import BagReader
 from .series import BagRun
 
@@ -29,26 +30,20 @@ def leader_estimates(run: BagRun) -> dict[str, NDArray[np.float64]]:
     """follower -> (K+1, 2) its estimate of the leader's [a_T, a_N] (m/s^2) at each step k, from the
     ``/diagnostics`` statuses ``/<F>/follower`` in the bag (keys est_leader_a_T/N_mps2, step); NaN where none.
     Empty when the bag has no /diagnostics (e.g. one written by ``series_to_bag``)."""
-    sc = run.scenario
     n = run.states.shape[0]
-    names = {f"/{f.name}/follower": f.name for f in sc.followers}
     out: dict[str, NDArray[np.float64]] = {}
     with BagReader(run.path) as reader:
         if topics.DIAGNOSTICS not in reader.info.topics:
             return {}
-        for conn, _, raw in reader.messages([topics.DIAGNOSTICS]):
-            for st in reader.decode(raw, conn.msgtype).status:
-                f = names.get(st.name)
-                if f is None:
-                    continue
-                vals = {kv.key: kv.value for kv in st.values}
-                try:
-                    k = int(vals["step"])
-                    a = (float(vals[_EST_KEYS[0]]), float(vals[_EST_KEYS[1]]))
-                except (KeyError, ValueError):
-                    continue
-                if 0 <= k < n:
-                    out.setdefault(f, np.full((n, 2), np.nan))[k] = a
+        statuses = follower_statuses(reader, run.scenario)
+    for f, per_step in statuses.items():
+        for k, vals in per_step.items():
+            try:
+                a = (float(vals[_EST_KEYS[0]]), float(vals[_EST_KEYS[1]]))
+            except (KeyError, ValueError):
+                continue
+            if k < n:
+                out.setdefault(f, np.full((n, 2), np.nan))[k] = a
     return out
 
 

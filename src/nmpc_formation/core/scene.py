@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from .dynamics import V_FLOOR, slot_position
+from .dynamics import rk4_step, slot_position
 
 __all__ = ["LINK_STATES", "Link", "Scene", "parse_link", "predicted_path", "circle", "slot_points", "output_errors",
            "build_scene", "vehicle_colour", "LINK_COLOURS"]
@@ -93,25 +93,13 @@ def predicted_path(state: NDArray[np.float64], accel: NDArray[np.float64], dt: f
     """Positions (n + 1, 2) [m] of a point mass from ``state`` (4,) [X, Y, V, gamma] flying the planned
     accelerations ``accel`` (n, 2) [a_T, a_N] (m/s^2), each held over dt [s]: the truth's RK4 (one substep),
     so a follower that flies its plan is on this path."""
-    x, y, v, g = (float(c) for c in state[:4])
-    a = np.asarray(accel, dtype=np.float64)
+    a = np.ascontiguousarray(accel, dtype=np.float64).reshape(-1, 2)
+    team = np.asarray(state[:4], dtype=np.float64).reshape(1, 4)
     out = np.empty((a.shape[0] + 1, 2))
-    out[0] = x, y
-    h, half, sixth = dt, 0.5 * dt, dt / 6.0
+    out[0] = team[0, :2]
     for i in range(a.shape[0]):
-        a0, a1 = float(a[i, 0]), float(a[i, 1])
-        k1x, k1y, k1g = v * math.cos(g), v * math.sin(g), a1 / max(v, V_FLOOR)
-        s2v, s2g = v + half * a0, g + half * k1g
-        k2x, k2y, k2g = s2v * math.cos(s2g), s2v * math.sin(s2g), a1 / max(s2v, V_FLOOR)
-        s3v, s3g = v + half * a0, g + half * k2g
-        k3x, k3y, k3g = s3v * math.cos(s3g), s3v * math.sin(s3g), a1 / max(s3v, V_FLOOR)
-        s4v, s4g = v + h * a0, g + h * k3g
-        k4x, k4y, k4g = s4v * math.cos(s4g), s4v * math.sin(s4g), a1 / max(s4v, V_FLOOR)
-        x += sixth * (k1x + 2.0 * k2x + 2.0 * k3x + k4x)
-        y += sixth * (k1y + 2.0 * k2y + 2.0 * k3y + k4y)
-        v += sixth * (a0 + 2.0 * a0 + 2.0 * a0 + a0)
-        g += sixth * (k1g + 2.0 * k2g + 2.0 * k3g + k4g)
-        out[i + 1] = x, y
+        team = rk4_step(team, a[i:i + 1], dt)  # the simulator's own step (compiled for a team of one)
+        out[i + 1] = team[0, :2]
     return out
 
 
