@@ -3,13 +3,14 @@
   ros__parameters:
     scenario: config/scenarios/paper.yaml
     timing: lockstep          # lockstep | realtime
-    name: ""                  # the vehicle (required): -p name:=F1
+    name: ""                  # the vehicle; "" = the last part of the namespace (-r __ns:=/F1)
     slot: ""                  # whose formation slots to fly; "" = name
     mode: auto                # auto | nmpcf | nmpcf-m | nmpcf-zero
     communication: true       # false: no radio (subscribe to no intent, send none)
     comm_failure_at_s: -1.0   # radio failure time [s]: -1 the scenario's, .inf never
     intent_timeout_s: 0.35    # realtime: an intent older than this [s sim] is stale -> link lost
     intent_grace_s: 1.0       # lockstep: wall wait for an expected intent before the link is lost [s]
+    publish_plan: false       # true: its plan on /<name>/plan every step, radio or not (the live view; --viz sets it)
     sensor_grace_s: 1.0       # lockstep: wall wait for a step's valid sensors before it is flown as a dropout [s]
     deadline_s: 0.0           # realtime: command later than this after its measurement is a missed deadline [s]; 0 = dt
     trigger: arrival          # realtime: solve when the sensors of a step are in (arrival) or on a wall timer at dt (timer)

@@ -68,6 +68,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "comm_failure_at_s": ["-2.0", "abc"],
         "intent_timeout_s": ["0.0", "-1.0"],
         "intent_grace_s": ["-1.0", "0.0"],
+        "publish_plan": ["maybe", "2"],
         "sensor_grace_s": ["-1.0", "0.0", "abc"],
         "deadline_s": ["-1.0", "abc"],
         "report_path": ["42"],

@@ -95,8 +95,11 @@ def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layo
         tmp_path: Path, domain_id: int) -> None:
     bag, logs = tmp_path / "bag", tmp_path / "logs"
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(logs), "--mode", "nmpcf",
-                             "--duration", "30", "--foxglove", "--foxglove-port", "0", "--record", str(bag)],
+    # NMPCF-M without radio: the predicted paths below come from the followers' local plans (publish_plan), not
+    # from intents on the air (before, without radio the live view had no plan to draw)
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(logs), "--mode", "nmpcf-m",
+                             "--no-intent", "--duration", "30", "--foxglove", "--foxglove-port", "0",
+                             "--record", str(bag)],
                             env=env, cwd=str(ROOT), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         port = _port(logs / "viz.log", proc)
@@ -114,13 +117,14 @@ def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layo
     from nmpc_formation.core.scenario import load_scenario
     from nmpc_formation.core.simulator import run_scenario
 
-    ref = run_scenario(load_scenario(logs / "scenario.yaml"), "nmpcf")
+    ref = run_scenario(load_scenario(logs / "scenario.yaml"), "nmpcf-m")
     assert np.abs(np.load(logs / "simulator.npz")["states"] - ref.states).max() <= 1e-6
 
     from rosbags.highlevel import AnyReader
 
     with AnyReader([bag]) as reader:
         types = {c.topic: c.msgtype for c in reader.connections}
+        assert "/F1/intent" not in types and types["/F1/plan"] == "trajectory_msgs/msg/MultiDOFJointTrajectory"
         truth: dict[tuple[str, int], tuple[float, float]] = {}
         for c, _, raw in reader.messages([c for c in reader.connections if c.topic.endswith("/truth/odom")]):
             m = reader.deserialize(raw, c.msgtype)

@@ -84,6 +84,7 @@ FOLLOWER = (
     _COMM_FAILURE,
     _pos("intent_timeout_s", 0.35, "realtime intent staleness [s]"),
     _pos("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]"),
+    Param("publish_plan", "boolean", False, "publish the plan on <name>/plan every step, radio or not (--viz)"),
     _pos("sensor_grace_s", 1.0, "lockstep wall wait for a step's sensors [s]"),
     Param("trigger", "string", "arrival", "realtime solve trigger", choices=TRIGGERS),
     Param("report_path", "path", "", "final JSON report path"),

@@ -18,6 +18,7 @@ SCENARIO = "/scenario"  # std_msgs/String (YAML text of the scenario), simulator
 DIAGNOSTICS = "/diagnostics"  # diagnostic_msgs/DiagnosticArray, every node
 
 CMD_ACCEL, INTENT, NAV, POLAR, TRUTH = "cmd_accel", "intent", "sensors/nav", "sensors/polar", "truth/odom"
+PLAN = "plan"
 """A vehicle's topics relative to its own namespace (a follower node creates its own by these)."""
 
 
@@ -39,6 +40,12 @@ def cmd_accel(vehicle: str) -> str:
 def intent(vehicle: str) -> str:
     """trajectory_msgs/MultiDOFJointTrajectory: planned [a_T, a_N] over the horizon (radio link)."""
     return f"/{vehicle}/{INTENT}"
+
+
+def plan(follower: str) -> str:
+    """trajectory_msgs/MultiDOFJointTrajectory, follower -> viz (only with ``publish_plan``): the intent's
+    content every step, also without radio (never read by another follower; the live view draws it)."""
+    return f"/{follower}/{PLAN}"
 
 
 def nav(follower: str) -> str:

@@ -118,6 +118,7 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
             f"follower {f.name}", "ros.follower_node", "nmpc-formation-follower", ros / "follower.yaml",
             {**common, "mode": mode, "communication": not no_intent, **fail,
              **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
+             **({"publish_plan": True} if viz or foxglove else {}),  # the live view draws every plan
              **report(f"follower_{f.name}.json")}, namespace=f"{team}/{f.name}"))  # its name: the namespace
     if viz or foxglove:
         fox: dict[str, Any] = {"foxglove": True} if foxglove else {}

@@ -74,7 +74,6 @@ class FollowerNode(Node):
         self.last_latency = math.nan
         self.stats = FollowerStats(self.steps)
         self.wallmap = SimWallMap()
-        self.reported = False
         self.last_sensor_wall = wall()
 
         self.clock = StepClock("/clock")
@@ -85,7 +84,7 @@ class FollowerNode(Node):
         sensor_qos = qos.sensor_reader(self.lockstep)  # deep: a flood from another writer must not evict
         # own topics relative to /<team>/<name>; the others' and /clock are the team's (topics.follower_identity)
         own = {s: topics.own_topic(self.get_namespace(), p.name, s)
-               for s in (topics.NAV, topics.POLAR, topics.CMD_ACCEL, topics.INTENT)}
+               for s in (topics.NAV, topics.POLAR, topics.CMD_ACCEL, topics.INTENT, topics.PLAN)}
         # /clock first: when it and a sensor are both waiting, the executor takes it first
         self.sub_clock = self.create_subscription(Clock, topics.in_team(p.team, topics.CLOCK), self._on_clock,
                                                   qos.CLOCK)
@@ -99,6 +98,8 @@ class FollowerNode(Node):
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
+        self.pub_plan = (self.create_publisher(MultiDOFJointTrajectory, own[topics.PLAN], qos.INTENT)
+                         if p.publish_plan else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.poll = self.create_timer(0.05, self._on_poll)
         self.watchdog = self.create_timer(self.dt, self._on_watchdog)
@@ -286,9 +287,10 @@ class FollowerNode(Node):
                                     throttle_duration_sec=5.0)
             out = None
         if out is not None:
-            fail = self.p.comm_failure_at
-            if self.pub_intent is not None and (fail is None or (k + 1) * self.dt < fail):
-                self.pub_intent.publish(convert.intent_to_msg(self.p.name, k, self.dt, out.intent.accel))
+            fail, plan = self.p.comm_failure_at, convert.intent_to_msg(self.p.name, k, self.dt, out.intent.accel)
+            for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail), (self.pub_plan, True)):
+                if pub is not None and on:  # the radio's intent until it fails; the local plan (--viz) always
+                    pub.publish(plan)
             cmd = out.command
         else:
             cmd = np.zeros(2)
@@ -380,7 +382,6 @@ class FollowerNode(Node):
         """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
         if not self.p.report_path:
             return
-        self.reported = True
         data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
                 "deadline_s": self.p.deadline_s, **self.stats.summary(), **self._gate_counts()}
         path = Path(self.p.report_path)

@@ -212,6 +212,8 @@ class FollowerParams:
     """Realtime: an intent older than this [s, simulated] is stale; the link is then lost."""
     intent_grace_s: float
     """Lockstep: wall time [s] to wait for an expected intent before declaring the link lost."""
+    publish_plan: bool
+    """Publish the plan on <name>/plan every step, radio or not (for the live view)."""
     sensor_grace_s: float
     """Lockstep: wall time [s] from a step's start to wait for its valid sensors before it is a dropout."""
     deadline_s: float
@@ -243,6 +245,7 @@ def read_follower(node: Node) -> FollowerParams:
         scenario_path=path, scenario=sc, timing=r.string("timing"), name=name, team=team, slot=slot, mode=mode,
         communication=r.boolean("communication"), comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")),
         intent_timeout_s=r.number("intent_timeout_s"), intent_grace_s=r.number("intent_grace_s"),
+        publish_plan=r.boolean("publish_plan"),
         sensor_grace_s=r.number("sensor_grace_s"), deadline_s=deadline if deadline > 0 else sc.controller.dt,
         trigger=r.string("trigger"), report_path=r.report_path("report_path"),
         max_range_m=r.number("max_range_m"), max_speed_mps=r.number("max_speed_mps"))

@@ -101,7 +101,8 @@ class VizNode(Node):
 
         self.subs = [self._sub(Odometry, team(topics.truth(n)), lambda m, i=i: self._on_truth(i, m), qos.VIZ_READER)
                      for i, n in enumerate(self.names)]
-        self.sub_intents = [self._sub(MultiDOFJointTrajectory, team(topics.intent(f)),
+        # the followers' plans (publish_plan, set by --viz): the intent's content, also without radio
+        self.sub_intents = [self._sub(MultiDOFJointTrajectory, team(topics.plan(f)),
                                       lambda m, f=f: self._on_intent(f, m), qos.VIZ_READER, raw=True)
                             for f in self.followers]
         self.status_names = {topics.in_team(ns, f"/{f}/follower"): f for f in self.followers}  # its team's
