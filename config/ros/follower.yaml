@@ -11,7 +11,6 @@
     intent_timeout_s: 0.35    # realtime: an intent older than this [s sim] is stale -> link lost
     intent_grace_s: 1.0       # lockstep: wall wait for an expected intent before the link is lost [s]
     sensor_grace_s: 1.0       # lockstep: wall wait for a step's valid sensors before it is flown as a dropout [s]
-    deadline_s: 0.0           # realtime: command later than this after its measurement is a missed deadline [s]; 0 = dt
     trigger: arrival          # realtime: solve when the sensors of a step are in (arrival) or on a wall timer at dt (timer)
     report_path: ""           # final JSON summary; "" for none
     max_range_m: 10000.0      # a range measurement beyond this [m] is refused (that row only); >= the scenario's sensors.max_range_m

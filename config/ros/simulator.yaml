@@ -10,5 +10,6 @@ simulator:
     settle_s: 3.0             # wall pause between all-ready and step 0 [s]: one DDS participant-announcement
                               # period, so observers that joined late (monitors, test listeners) are matched
     realtime_factor: 1.0      # realtime: simulated s per wall s
+    deadline_s: 0.0           # a command later than this [s wall] after its step's truth was published is late; 0 = dt / realtime_factor
     report_path: ""           # final states and applied commands (.npz); "" for none
     wait_for: [""]            # [""]: /leader, /sensor_emulator and /<F>/follower for every follower

@@ -48,6 +48,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "ready_timeout_s": ["0.0", "abc"],
         "settle_s": ["-0.1", "[1.0]"],
         "realtime_factor": ["0.0", ".inf", "-1.0"],
+        "deadline_s": ["-1.0", "abc"],
         "report_path": ["42"],
         "wait_for": ["[1, 2]", "leader"],
     },
@@ -69,7 +70,6 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "intent_timeout_s": ["0.0", "-1.0"],
         "intent_grace_s": ["-1.0", "0.0"],
         "sensor_grace_s": ["-1.0", "0.0", "abc"],
-        "deadline_s": ["-1.0", "abc"],
         "report_path": ["42"],
         "trigger": ["sometimes", "1"],
         "max_range_m": ["0.0", "5000.0", "abc"],  # 5000 m: below the scenario's sensors.max_range_m

@@ -119,7 +119,7 @@ def test_random_plausible_garbage_in_realtime_no_collision(tmp_path: Path, domai
         r = rep.followers[f]
         print(f, "sent", o["sent"], "received", r["received_by_input"], "refused", r["rejected_by_input"],
               r["refused_nav_by_reason"], r["refused_rows_by_reason"], "solved", r["steps_solved"],
-              "missed", r["missed_deadlines"])
+              "skipped", r["skipped_steps"])
     print("min separation", sep, "held", int((rep.source == 1).sum()), "straight", int((rep.source == 2).sum()),
           "max |u|", float(np.abs(rep.commands).max()))
     assert [o["sent"] for o in outs] == [2000, 2000]

@@ -180,6 +180,7 @@ def test_realtime_reports_latency_and_deadlines(domain_id: int, tmp_path: Path) 
     assert doc["ros"]["timing"] == "realtime"
     for s in doc["ros"]["followers"].values():
         assert 0 < s["steps_solved"] <= 60
+    for s in doc["ros"]["latency"]["vehicles"].values():  # the simulator's (test_ros_latency.py for the rest)
         assert s["latency_p50_ms"] > 0.0 and s["latency_p99_ms"] >= s["latency_p50_ms"]
         assert isinstance(s["missed_deadlines"], int) and s["missed_deadlines"] >= 0
     assert _leftovers(str(tmp_path)) == []

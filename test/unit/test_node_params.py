@@ -57,7 +57,7 @@ def test_the_check_finds_a_missing_an_unknown_and_a_changed_parameter() -> None:
 
 @pytest.mark.parametrize(("node", "name", "good", "bad"), [
     ("follower", "intent_timeout_s", [1e-9, 0.35, 1e6], [0.0, -1.0, math.inf]),
-    ("follower", "deadline_s", [0.0, 2.0], [-1e-9, math.inf]),
+    ("simulator", "deadline_s", [0.0, 2.0], [-1e-9, math.inf]),
     ("leader", "comm_failure_at_s", [0.0, 30.0, math.inf, -1.0], [-0.5, -2.0]),
     ("sensor_emulator", "seed", [-1, 0, 7], [-2]),
 ])

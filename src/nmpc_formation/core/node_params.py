@@ -65,6 +65,7 @@ SIMULATOR = (
     _nonneg("settle_s", 3.0, "wall pause after all ready [s]"),
     Param("report_path", "path", "", "final report .npz path"),
     _pos("realtime_factor", 1.0, "simulated s per wall s"),
+    _nonneg("deadline_s", 0.0, "command deadline after its step's truth [s, wall] (0 = dt / realtime_factor)"),
 )
 LEADER = (
     _SCENARIO,
@@ -78,7 +79,6 @@ FOLLOWER = (
     Param("name", "string", "", "follower vehicle name ('' = the last part of the node's namespace)"),
     Param("slot", "string", "", "follower whose slots to fly ('' = name)"),
     Param("mode", "string", "auto", "information mode", choices=MODES),
-    _nonneg("deadline_s", 0.0, "realtime deadline [s] (0 = dt)"),
     _TIMING,
     Param("communication", "boolean", True, "use the radio link"),
     _COMM_FAILURE,

@@ -125,10 +125,11 @@ class StepLatency:
 
     def vehicle(self, name: str) -> VehicleLatency:
         """The figures of ``name`` over the steps applied so far."""
-        i = self.index[name]
+        return self._vehicle(self.index[name], self.status(), self.latencies_s())
+
+    def _vehicle(self, i: int, status: NDArray[np.int8], latencies: NDArray[np.float64]) -> VehicleLatency:
         done = ~np.isnan(self.applied_s)
-        st = self.status()[done, i]
-        lat = self.latencies_s()[done, i]
+        st, lat = status[done, i], latencies[done, i]
         return VehicleLatency(steps=int(done.sum()), latencies_s=lat[~np.isnan(lat)],
                               on_time=int((st == ON_TIME).sum()), late=int((st == LATE).sum()),
                               missing=int((st == MISSING).sum()))
@@ -136,5 +137,6 @@ class StepLatency:
     def summary(self, vehicles: Sequence[str] | None = None) -> dict[str, Any]:
         """JSON: the deadline [ms] and each vehicle's ``VehicleLatency.summary`` (default: every vehicle)."""
         names = self.names if vehicles is None else tuple(vehicles)
+        st, lat = self.status(), self.latencies_s()
         return {"deadline_ms": self.deadline_s * 1e3, "clock": "simulator, monotonic",
-                "vehicles": {n: self.vehicle(n).summary() for n in names}}
+                "vehicles": {n: self._vehicle(self.index[n], st, lat).summary() for n in names}}

@@ -20,7 +20,7 @@ from ..core.simulator import Series
 from .commands import NODE_REPORTS
 
 __all__ = ["EXIT_OK", "EXIT_NODE", "EXIT_USAGE", "EXIT_COLLISION", "SLOT_TOL_M", "report", "series_from_reports",
-           "refusals_of", "refusal_lines", "report_lacks", "paper_mode"]
+           "refusals_of", "refusal_lines", "report_lacks", "paper_mode", "latency_of", "latency_text"]
 
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
 SLOT_TOL_M = 5.0
@@ -59,6 +59,25 @@ def series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series,
     return series, np.asarray(rep["command_source"], dtype=np.int8), summaries
 
 
+def latency_of(run_dir: Path) -> dict[str, Any] | None:
+    """The simulator's latency record (core ``StepLatency.summary``: ``deadline_ms`` and per vehicle
+    ``latency_p50_ms``, ``latency_p99_ms``, ``latency_max_ms``, ``missed_deadlines``, ``late_commands``,
+    ``missing_commands``), None when its report has none."""
+    try:
+        rep = np.load(run_dir / "simulator.npz")
+        doc: dict[str, Any] = json.loads(str(rep["latency"]))
+    except (OSError, ValueError, KeyError):
+        return None
+    return doc
+
+
+def latency_text(s: dict[str, Any]) -> str:
+    """'latency p50 8.12 ms p99 15.30 ms max 20.01 ms, missed deadlines 3 (late 1, missing 2)'."""
+    return (f"latency p50 {_ms(s.get('latency_p50_ms'))} ms p99 {_ms(s.get('latency_p99_ms'))} ms max "
+            f"{_ms(s.get('latency_max_ms'))} ms, missed deadlines {s.get('missed_deadlines')} "
+            f"(late {s.get('late_commands')}, missing {s.get('missing_commands')})")
+
+
 def paper_mode(sc: Scenario, mode: str, intents: bool) -> str:
     """Which of the scenario's reference columns to print beside ``mode`` (auto flies NMPCF with intents)."""
     if mode == "auto":
@@ -83,6 +102,9 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
                   "held_commands": int((src == 1).sum()), "straight_commands": int((src == 2).sum()),
                   "run_wall_time_s": wall_s, "followers": summaries, "node_events": node_events,
                   "outages": spells}
+    latency = latency_of(run_dir)
+    doc["ros"]["latency"] = latency  # truth publication to command, per step, on the simulator's clock
+    per_vehicle = latency["vehicles"] if latency else {}
     refusals = refusals_of(run_dir, summaries, node_refusals or {})
     doc["ros"]["refusals"] = refusals
     ref = paper_mode(sc, args.mode, not args.no_intent and fail is None)
@@ -90,6 +112,12 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
     if ref != args.mode:
         table[0] = table[0].replace(f"mode {ref}", f"mode {args.mode} (paper column: {ref})", 1)
     print("\n".join(table))
+    if timing == "realtime" and latency:
+        print(f"  latency = truth of step k published -> command of step k in, on the simulator's clock; deadline "
+              f"{latency['deadline_ms']:.0f} ms")
+        for v in sc.names[:1]:
+            if v in per_vehicle:
+                print(f"  {v}: {latency_text(per_vehicle[v])}")
     broken = []
     for f, s in summaries.items():
         if s.get("missing"):
@@ -101,9 +129,8 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
             continue
         line = (f"  {f}: {s['steps_solved']} steps, solve p50 {s['solve_time_p50_ms']:.2f} ms p99 "
                 f"{s['solve_time_p99_ms']:.2f} ms, rejected inputs {s['rejected_inputs']}")
-        if timing == "realtime":
-            line += (f", latency p50 {_ms(s.get('latency_p50_ms'))} ms p99 {_ms(s.get('latency_p99_ms'))} ms, "
-                     f"missed deadlines {s.get('missed_deadlines')}")
+        if timing == "realtime" and f in per_vehicle:
+            line += f", {latency_text(per_vehicle[f])}"
         print(line)
         # the follower's own record of its mode switches: complete, unlike the live /diagnostics lines
         # above, which the launcher's monitor can miss when its queue overflows on a busy machine

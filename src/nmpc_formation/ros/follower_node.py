@@ -11,13 +11,13 @@ followers' of k-1; an intent missing ``intent_grace_s`` (wall) marks its link lo
 (core ``measurement_check``, ``MeasurementGate``): an implausible or physically impossible row or own
 state is refused alone, the rest is used. Realtime: a step is solved as soon as its sensors are in
 (``trigger: arrival``; or on a wall timer at dt, ``trigger: timer``), with the latest intents no older
-than ``intent_timeout_s``; latency and missed deadlines are recorded.
+than ``intent_timeout_s``; steps skipped are counted. Latency and missed deadlines are the simulator's
+(core ``step_latency``: truth to command on its clock), not measured here.
 """
 
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -41,7 +41,7 @@ from ..core.warmup import warm_up
 from ..interfaces import topics
 from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, diagnostic, sequence_number, status, wall
-from .follower_stats import FollowerStats, SimWallMap
+from .follower_stats import FollowerStats
 from .params import read_follower
 from .run import run_node
 
@@ -71,9 +71,7 @@ class FollowerNode(Node):
         self.next_k = 0
         self.last_done = -1
         self.last_output: FollowerOutput | None = None
-        self.last_latency = math.nan
         self.stats = FollowerStats(self.steps)
-        self.wallmap = SimWallMap()
         self.reported = False
         self.last_sensor_wall = wall()
 
@@ -199,7 +197,6 @@ class FollowerNode(Node):
             self._reject("clock", exc)
             return
         self.clock_k = k
-        self.wallmap.update(k * self.dt, wall())
         for retry in self.early.release(k):
             retry()
 
@@ -266,7 +263,6 @@ class FollowerNode(Node):
         k = newest
         if self.last_done >= 0 and k > self.last_done + 1:
             self.stats.skipped_steps += k - self.last_done - 1
-            self.stats.missed_deadlines += k - self.last_done - 1
         intents = self.inbox.realtime_intents(k * self.dt)
         if k < self.steps:
             self._step(k, intents, f"no intent younger than {self.p.intent_timeout_s:g} s")
@@ -297,11 +293,6 @@ class FollowerNode(Node):
         else:
             cmd = np.zeros(2)
         self.pub_cmd.publish(convert.accel_to_msg(self.p.name, k, self.dt, cmd))
-        if not self.lockstep and math.isfinite(self.wallmap.offset):
-            self.last_latency = wall() - self.wallmap.wall_of(t)
-            self.stats.latency.append(self.last_latency)
-            if self.last_latency > self.p.deadline_s:
-                self.stats.missed_deadlines += 1
         self.last_done = k
         self.next_k = k + 1
         self.sensors.forget_through(k)
@@ -360,8 +351,6 @@ class FollowerNode(Node):
             if out.position_sigma is not None:  # the tracking filter: uncertainty and gate refusals per vehicle
                 vals["est_leader_sigma_m"] = float(out.position_sigma[0])
                 vals.update(self._gate_counts())
-        if not self.lockstep:
-            vals.update({"latency_ms": self.last_latency * 1e3, "missed_deadlines": self.stats.missed_deadlines})
         level = OK
         if lost or self.stats.rejected_total or self.stats.sensor_dropouts:
             level = WARN
@@ -386,7 +375,7 @@ class FollowerNode(Node):
             return
         self.reported = True
         data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
-                "deadline_s": self.p.deadline_s, **self.stats.summary(), **self._gate_counts()}
+                **self.stats.summary(), **self._gate_counts()}
         path = Path(self.p.report_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")

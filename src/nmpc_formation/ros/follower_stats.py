@@ -1,5 +1,5 @@
 """The follower node's bookkeeping that is not ROS: per-step solver figures, refusals, switches and their JSON
-summary (the node's report), and the wall time at which the simulator published a step (realtime latency)."""
+summary (the node's report). Latency is not measured here: the simulator does it (core ``step_latency``)."""
 
 from __future__ import annotations
 
@@ -8,20 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FollowerStats", "SimWallMap"]
-
-
-class SimWallMap:
-    """Wall time at which the simulator published step t: the smallest (wall - t) seen on /clock."""
-
-    def __init__(self) -> None:
-        self.offset = math.inf
-
-    def update(self, t: float, wall_now: float) -> None:
-        self.offset = min(self.offset, wall_now - t)
-
-    def wall_of(self, t: float) -> float:
-        return t + self.offset
+__all__ = ["FollowerStats"]
 
 
 class FollowerStats:
@@ -30,8 +17,6 @@ class FollowerStats:
     def __init__(self, steps: int) -> None:
         self.iterations = np.full(steps, -1, dtype=np.int64)
         self.solve_time = np.full(steps, np.nan)
-        self.latency: list[float] = []
-        self.missed_deadlines = 0
         self.skipped_steps = 0
         self.solver_failures = 0
         self.rejected: dict[str, int] = {}
@@ -73,17 +58,12 @@ class FollowerStats:
     def summary(self) -> dict[str, Any]:
         done = self.iterations >= 0
         st = self.solve_time[done] * 1e3
-        lat = np.array(self.latency) * 1e3
         out: dict[str, Any] = {
             "steps_solved": int(done.sum()),
             "iterations_mean": float(self.iterations[done].mean()) if done.any() else None,
             "iterations_max": int(self.iterations[done].max()) if done.any() else None,
             "solve_time_p50_ms": float(np.percentile(st, 50)) if st.size else None,
             "solve_time_p99_ms": float(np.percentile(st, 99)) if st.size else None,
-            "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else None,
-            "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else None,
-            "latency_max_ms": float(lat.max()) if lat.size else None,
-            "missed_deadlines": self.missed_deadlines,
             "skipped_steps": self.skipped_steps,
             "solver_failures": self.solver_failures,
             "rejected_inputs": self.rejected_total,

@@ -152,18 +152,23 @@ class SimulatorParams:
     """Node names that must report ready on /diagnostics; empty: leader, sensor_emulator, every follower."""
     realtime_factor: float
     """Realtime: simulated seconds per wall second (1 = real time)."""
+    deadline_s: float
+    """A command that arrives later than this [s, wall] after its step's truth was published is late (core
+    ``step_latency``); the parameter's 0 means dt / realtime_factor, one step of wall time."""
 
 
 def read_simulator(node: Node) -> SimulatorParams:
     r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
     wait = r.names("wait_for")
+    factor, deadline = r.number("realtime_factor"), r.number("deadline_s")
     out = SimulatorParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"),
         command_hold_s=r.number("command_hold_s"), command_timeout_s=r.number("command_timeout_s"),
         silent_wait_s=r.number("silent_wait_s"), ready_timeout_s=r.number("ready_timeout_s"),
         settle_s=r.number("settle_s"),
-        report_path=r.report_path("report_path"), wait_for=wait, realtime_factor=r.number("realtime_factor"))
+        report_path=r.report_path("report_path"), wait_for=wait, realtime_factor=factor,
+        deadline_s=deadline if deadline > 0 else sc.controller.dt / factor)
     r.finish()
     return out
 
@@ -214,8 +219,6 @@ class FollowerParams:
     """Lockstep: wall time [s] to wait for an expected intent before declaring the link lost."""
     sensor_grace_s: float
     """Lockstep: wall time [s] from a step's start to wait for its valid sensors before it is a dropout."""
-    deadline_s: float
-    """Realtime: a command later than this [s] after its measurement's stamp is a missed deadline."""
     trigger: str
     """Realtime: 'arrival' solves when a step's sensors are in; 'timer' on a free-running wall timer at dt."""
     report_path: str
@@ -238,12 +241,11 @@ def read_follower(node: Node) -> FollowerParams:
         r.fail("name", name, f"one of {', '.join(names)} (the scenario's followers)")
     slot = r.string("slot", ("",) + names) or name
     mode = r.string("mode")
-    deadline = r.number("deadline_s")
     out = FollowerParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"), name=name, team=team, slot=slot, mode=mode,
         communication=r.boolean("communication"), comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")),
         intent_timeout_s=r.number("intent_timeout_s"), intent_grace_s=r.number("intent_grace_s"),
-        sensor_grace_s=r.number("sensor_grace_s"), deadline_s=deadline if deadline > 0 else sc.controller.dt,
+        sensor_grace_s=r.number("sensor_grace_s"),
         trigger=r.string("trigger"), report_path=r.report_path("report_path"),
         max_range_m=r.number("max_range_m"), max_speed_mps=r.number("max_speed_mps"))
     if out.max_range_m < sc.sensors.max_range:

@@ -6,7 +6,10 @@ Realtime: a wall timer at dt applies whatever each vehicle commanded last. Eithe
 commands stop keeps its last one for ``command_hold_s`` of simulated time, then flies straight. Which
 command is taken and which is refused (beyond u_max per axis, not finite, stamped for another step, a
 second one for a step) is core ``command_check.CommandInbox``'s rule; refusals are counted per vehicle.
-At the end it writes the report (states, applied commands) and exits 0.
+Latency is measured here, where both ends are on one clock (core ``step_latency``): from the wall time step k's
+truth was published to the arrival of each vehicle's command stamped k; late and missing commands are counted
+per vehicle (/diagnostics, the report). At the end it writes the report (states, applied commands, the
+latency record) and exits 0.
 """
 
 from __future__ import annotations
@@ -27,6 +30,8 @@ from std_msgs.msg import String
 from ..core.command_check import CommandInbox, Silence
 from ..core.dynamics import warm_up_geometry
 from ..core.errors import MeasurementError
+from ..core.hold import FRESH
+from ..core.step_latency import StepLatency
 from ..core.world import TeamTruth
 from ..interfaces import topics
 from . import convert, qos
@@ -60,6 +65,8 @@ class SimulatorNode(Node):
         self.states = np.empty((self.steps + 1, v, 4))
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
+        self.cmd_stamp = np.full((self.steps, v), -1, dtype=np.int64)  # step the fresh command was made for, -1 none
+        self.latency = StepLatency(self.names, self.steps, p.deadline_s)
         self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
         # vehicles whose commands stopped (core rule); alive ones are waited for silent_wait_s per step
         self.silence = Silence(p.silent_wait_s if self.lockstep else 0.0, p.command_timeout_s)
@@ -132,7 +139,8 @@ class SimulatorNode(Node):
         return self.inbox.refused_total
 
     def _on_cmd(self, vehicle: str, msg: AccelStamped) -> None:
-        self.silence.sign_of_life(vehicle, wall())
+        now = wall()
+        self.silence.sign_of_life(vehicle, now)
         try:
             k, cmd = convert.accel_from_msg(msg, vehicle, self.dt)
         except MeasurementError as exc:
@@ -141,6 +149,8 @@ class SimulatorNode(Node):
                 self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}")
             return
         why = self.inbox.offer(vehicle, k, cmd, self.truth.k)
+        if why in ("", "past_step"):  # a flyable command of a published step, in time or not: its latency
+            self.latency.arrived(vehicle, k, now)
         if why:
             # lockstep: a late command after the hold, as ever
             if (why != "past_step" or not self.lockstep) and self.log_throttle.due(f"{vehicle}:refused"):
@@ -177,9 +187,12 @@ class SimulatorNode(Node):
         k = self.truth.k
         if self.phase != "running" or k >= self.steps:
             return
+        self.latency.applied(k, wall())  # commands of step k arriving from now on missed it
         cmd = np.empty((len(self.names), 2))
         for i, n in enumerate(self.names):
             cmd[i], self.cmd_source[k, i] = self._command_of(n, k)
+            if self.cmd_source[k, i] == FRESH:
+                self.cmd_stamp[k, i] = self.inbox.last_stamp[n]
         self.commands[k] = cmd
         self.truth.step(cmd)
         self._publish_step()
@@ -191,12 +204,14 @@ class SimulatorNode(Node):
     def _publish_step(self) -> None:
         k = self.truth.k
         self.states[k] = self.truth.states
-        self.t_step = wall()
         clock = Clock()
         clock.clock = convert.stamp_of(k, self.dt)
+        msgs = [convert.truth_to_msg(n, k, self.dt, self.truth.states[i]) for i, n in enumerate(self.names)]
+        self.t_step = wall()  # P(k): the truth of step k leaves now (messages built before, not timed)
+        self.latency.published(k, self.t_step)
         self.pub_clock.publish(clock)
-        for i, n in enumerate(self.names):
-            self.pub_truth[n].publish(convert.truth_to_msg(n, k, self.dt, self.truth.states[i]))
+        for n, m in zip(self.names, msgs):
+            self.pub_truth[n].publish(m)
         if k % 10 == 0 or k == self.steps:
             self._publish_diag(OK if not self.silence.vehicles else WARN, "running" if k < self.steps else "done")
         if k >= self.steps:
@@ -210,9 +225,21 @@ class SimulatorNode(Node):
                 "held_commands": held, "straight_commands": straight, "rejected_inputs": self.rejected,
                 "silent_vehicles": ",".join(sorted(self.silence.vehicles)),
                 **{f"refused_commands_{n}": sum(r.values()) for n, r in self.inbox.refused.items() if r},
-                **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())}}
+                **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())},
+                **self._latency_values()}
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), "simulator",
                                                              level if not straight else ERROR, message, vals)]))
+
+    def _latency_values(self) -> dict[str, float | int]:
+        """Per vehicle latency p50 / p99 / max [ms] and missed deadlines (late, missing) so far (/diagnostics)."""
+        vals: dict[str, float | int] = {"deadline_ms": self.latency.deadline_s * 1e3}
+        for n, s in self.latency.summary()["vehicles"].items():
+            for key in ("latency_p50_ms", "latency_p99_ms", "latency_max_ms"):
+                if s[key] is not None:
+                    vals[f"{key}_{n}"] = s[key]
+            for key in ("missed_deadlines", "late_commands", "missing_commands"):
+                vals[f"{key}_{n}"] = s[key]
+        return vals
 
     def _finish(self) -> None:
         run_wall = wall() - self.run_wall
@@ -224,7 +251,13 @@ class SimulatorNode(Node):
             np.savez(tmp, names=np.array(self.names), dt=self.dt, states=self.states, commands=self.commands,
                      command_source=self.cmd_source, wall_time_s=run_wall, timing=self.p.timing,
                      scenario=self.sc.name, rejected=self.rejected,
-                     refused_commands=json.dumps({n: r for n, r in self.inbox.refused.items() if r}))
+                     refused_commands=json.dumps({n: r for n, r in self.inbox.refused.items() if r}),
+                     command_stamp=self.cmd_stamp, latency=json.dumps(self.latency.summary()),
+                     run_start_wall_s=self.run_wall,  # time.monotonic() at step 0: the times below are after it
+                     step_publish_wall_s=self.latency.publish_s - self.run_wall,
+                     step_applied_wall_s=self.latency.applied_s - self.run_wall,
+                     command_arrival_wall_s=self.latency.arrival_s - self.run_wall,
+                     command_status=self.latency.status())
             tmp.replace(path)
         if self.rt_timer is not None:
             self.rt_timer.cancel()
