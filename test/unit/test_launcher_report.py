@@ -100,3 +100,30 @@ def test_a_run_without_refusals_says_so(tmp_path: Path, capsys) -> None:  # noqa
     (run_dir / "follower_F1.json").write_text((run_dir / "follower_F2.json").read_text())
     assert _report(sc, run_dir) == EXIT_OK
     assert "  refused: nothing (no node refused an input)" in capsys.readouterr().out.splitlines()
+
+
+def test_realtime_prints_the_simulators_latency_per_vehicle_and_writes_it_to_the_json(tmp_path: Path,
+                                                                                        capsys) -> None:  # noqa: ANN001
+    from nmpc_formation.core.step_latency import StepLatency
+
+    sc, run_dir = _run_dir(tmp_path, None)
+    (run_dir / "follower_F1.json").write_text((run_dir / "follower_F2.json").read_text())
+    lat = StepLatency(sc.names, sc.steps, 0.1)
+    for k in range(sc.steps):
+        lat.published(k, 0.1 * k)
+        for i, n in enumerate(sc.names):
+            if not (n == "F2" and k == 4):  # F2 misses step 4
+                lat.arrived(n, k, 0.1 * k + 0.01 * (i + 1) + (0.1 if n == "F1" and k == 7 else 0.0))  # F1 late at 7
+        lat.applied(k, 0.1 * k + 0.15)
+    rep = dict(np.load(run_dir / "simulator.npz"))
+    np.savez(run_dir / "simulator.npz", **rep, latency=json.dumps(lat.summary()))
+    args = argparse.Namespace(mode="auto", no_intent=False, json=str(run_dir / "out.json"))
+    assert report(sc, args, run_dir, 30.0, None, "realtime", 1.0, []) == EXIT_OK
+    out = capsys.readouterr().out
+    assert "on the simulator's clock; deadline 100 ms" in out
+    assert "leader: latency p50 10.00 ms p99 10.00 ms max 10.00 ms, missed deadlines 0 (late 0, missing 0)" in out
+    assert "latency p50 20.00 ms p99 111.00 ms max 120.00 ms, missed deadlines 1 (late 1, missing 0)" in out
+    assert "latency p50 30.00 ms p99 30.00 ms max 30.00 ms, missed deadlines 1 (late 0, missing 1)" in out
+    doc = json.loads((run_dir / "out.json").read_text())
+    assert doc["ros"]["latency"]["vehicles"]["F2"]["missing_commands"] == 1
+    assert doc["ros"]["latency"]["vehicles"]["F1"]["late_commands"] == 1
