@@ -124,3 +124,24 @@ def test_a_follower_frozen_for_a_second_misses_exactly_those_steps(domain_id: in
     assert lat["vehicles"]["F2"]["missing_commands"] == len(missing)
     f1 = set(np.flatnonzero(rep["command_status"][:, 1] == MISSING).tolist())
     assert len(f1 & frozen) <= 2  # F1 flew on meanwhile
+
+
+def test_a_killed_follower_misses_every_step_after_its_death(domain_id: int, tmp_path: Path) -> None:
+    """Realtime, --kill F2@3 --keep-going: every command of F2 from its death to the end is missing, none late."""
+    out_json = tmp_path / "metrics.json"
+    res = subprocess.run([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path), "--realtime",
+                          "--duration", "8", "--kill", "F2@3", "--keep-going", "--json", str(out_json)],
+                         env=_env(domain_id), capture_output=True, text=True, timeout=240.0, cwd=str(ROOT))
+    assert res.returncode == 0, res.stdout + res.stderr
+    doc = json.loads(out_json.read_text())
+    rep = np.load(tmp_path / "simulator.npz")
+    st = rep["command_status"]
+    missing = np.flatnonzero(st[:, 2] == MISSING)
+    first = int(missing[missing >= 25].min())  # the kill at /clock 3 s, seen by the launcher a little later
+    assert 25 <= first <= 45, missing
+    assert (st[first:, 2] == MISSING).all()  # dead: nothing after
+    assert (rep["command_source"][first + 6:, 2] == 2).all()  # held 0.5 s, then straight to the end
+    s = doc["ros"]["latency"]["vehicles"]["F2"]
+    assert s["missing_commands"] == len(missing) and s["missing_commands"] >= 80 - first
+    assert s["latency_max_ms"] < BOUND_MS
+    _check_record(tmp_path, doc)
