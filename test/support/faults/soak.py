@@ -215,9 +215,11 @@ def fly(i: int, scenario: str, duration: float, timing: str, flood: str, run_dir
         doc = json.loads((run_dir / "out.json").read_text())
         out["refusals"] = doc["ros"]["refusals"]
         out["launcher_min_separation_m"] = doc["ros"]["team_min_distance_m"]
-        out["followers"] = {f: {k: s.get(k) for k in ("steps_solved", "skipped_steps", "sensor_dropout_steps",
-                                                       "missed_deadlines", "solver_failures", "rejected_inputs",
-                                                       "received_by_input", "dropped_by_input")}
+        missed = {v: s.get("missed_deadlines") for v, s in ((doc["ros"].get("latency") or {}).get("vehicles")
+                                                            or {}).items()}  # the simulator's, per step
+        out["followers"] = {f: {**{k: s.get(k) for k in ("steps_solved", "skipped_steps", "sensor_dropout_steps",
+                                                          "solver_failures", "rejected_inputs", "received_by_input",
+                                                          "dropped_by_input")}, "missed_deadlines": missed.get(f)}
                             for f, s in doc["ros"]["followers"].items()}
     except (OSError, ValueError, KeyError):
         out["refusals"] = {}
