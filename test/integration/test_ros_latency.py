@@ -120,9 +120,10 @@ def test_a_follower_frozen_for_a_second_misses_exactly_those_steps(domain_id: in
     assert len(frozen) >= 5, (t_stop - t0, t_cont - t0)  # 1.5 s at 10 Hz, even on a busy machine
     assert frozen <= missing  # every step published and applied while F2 was frozen: missing
     near = set(range(min(frozen) - 3, max(frozen) + 4))  # a solve cut by the stop, the catch-up after it
-    assert len(missing - near) <= 6, sorted(missing - near)  # elsewhere as rare as on a busy machine
-    assert lat["vehicles"]["F2"]["missing_commands"] == len(missing)
     f1 = set(np.flatnonzero(rep["command_status"][:, 1] == MISSING).tolist())
+    # elsewhere F2 misses about as often as F1, which shares the machine's load (a loaded run missed more of both)
+    assert len(missing - near) <= len(f1) + 6, (sorted(missing - near), sorted(f1))
+    assert lat["vehicles"]["F2"]["missing_commands"] == len(missing)
     assert len(f1 & frozen) <= 2  # F1 flew on meanwhile
 
 
