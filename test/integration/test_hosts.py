@@ -11,7 +11,6 @@ Nothing is left behind: every process and namespace goes in the fixture's teardo
 
 from __future__ import annotations
 
-import os
 import subprocess
 import time
 from pathlib import Path
@@ -25,26 +24,13 @@ from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.launch import truncate_scenario
 from support.faults.system import Domain, FormationRun
 from support.paths import ROOT
+from support.procs import command_lines_of
 
 pytestmark = pytest.mark.ros
 
 NETNS = str(ROOT / "scripts" / "netns_hosts.sh")
 PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 PLACE = {"simulator": 1, "leader": 1, "sensor_emulator": 1, "follower F1": 2, "follower F2": 3}
-
-
-def _live(marker: str) -> list[str]:
-    """Command lines of live processes that mention ``marker`` (the run's folder)."""
-    out = []
-    for pid in os.listdir("/proc"):
-        if pid.isdigit() and int(pid) != os.getpid():
-            try:
-                cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-            except OSError:
-                continue
-            if marker in cmd:
-                out.append(cmd)
-    return out
 
 
 @pytest.fixture()
@@ -60,7 +46,7 @@ def hosts(tmp_path: Path):
         domain.close()
         left = subprocess.run([NETNS, "list", prefix], capture_output=True, text=True, check=True).stdout
         assert left.strip() == "", f"namespaces left behind: {left}"
-        assert _live(str(tmp_path)) == []
+        assert command_lines_of(str(tmp_path)) == []
 
 
 def _run(prefix: str, domain: Domain, sc_path: str, run_dir: Path, timing: str) -> FormationRun:

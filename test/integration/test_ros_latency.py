@@ -19,6 +19,7 @@ import pytest
 
 from nmpc_formation.core.step_latency import LATE, MISSING, ON_TIME
 from support.paths import ROOT
+from support.procs import pids_of
 
 pytestmark = pytest.mark.ros
 
@@ -29,18 +30,6 @@ BOUND_MS = 5000.0
 
 def _env(dom: int) -> dict[str, str]:
     return dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-
-
-def _pid_of(marker: str, *words: str) -> list[int]:
-    out = []
-    for pid in os.listdir("/proc"):
-        try:
-            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        if marker in cmd and all(w in cmd for w in words):
-            out.append(int(pid))
-    return out
 
 
 def _check_record(run_dir: Path, doc: dict[str, Any]) -> tuple[Any, dict[str, Any]]:
@@ -95,7 +84,7 @@ def test_a_follower_frozen_for_a_second_misses_exactly_those_steps(domain_id: in
         while "every node ready" not in line:
             line = proc.stdout.readline()
             assert line, "run_formation.sh ended before every node was ready"
-        victims = _pid_of(str(tmp_path), "follower_node", "follower_F2.json")
+        victims = pids_of(str(tmp_path), "follower_node", "follower_F2.json")
         assert len(victims) == 1
         time.sleep(3.0 + 3.0)  # the settle, then 3 s of flight
         t_stop = time.monotonic()

@@ -22,6 +22,7 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.launch import truncate_scenario
 from support.paths import ROOT
+from support.procs import command_lines_of, pids_of
 
 pytestmark = pytest.mark.ros
 
@@ -32,21 +33,6 @@ POSITION_KEYS = ("terminal_range_error_m", "terminal_slot_error_m", "min_distanc
 
 def _env(dom: int) -> dict[str, str]:
     return dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-
-
-def _leftovers(marker: str) -> list[str]:
-    """Command lines of live processes that mention ``marker`` (our run dir): must be none after a run."""
-    out = []
-    for pid in os.listdir("/proc"):
-        if not pid.isdigit() or int(pid) == os.getpid():
-            continue
-        try:
-            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        if marker in cmd:
-            out.append(cmd)
-    return out
 
 
 def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
@@ -71,7 +57,7 @@ def test_lockstep_paper_equals_in_process_and_leaves_no_process(domain_id: int, 
     assert lines[0].startswith("run_formation: scenario paper")
     assert any(line.startswith("mission follower") for line in lines)  # the format_table header
     assert sum(1 for line in lines if line.split()[:2] in (["I", "F1"], ["III", "F2"])) == 2
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
     sc = load_scenario(ROOT / "config" / "scenarios" / "paper.yaml")
     ref = run_scenario(sc, "auto")
@@ -168,7 +154,7 @@ def test_four_followers_fly_without_collision(domain_id: int, tmp_path: Path) ->
     assert set(doc["missions"][0]["followers"]) == {"F1", "F2", "F3", "F4"}
     assert doc["ros"]["team_min_distance_m"] > doc["ros"]["collision_radius_m"] == 30.0
     assert all(s["steps_solved"] == 1000 for s in doc["ros"]["followers"].values())
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
 
 def test_realtime_reports_latency_and_deadlines(domain_id: int, tmp_path: Path) -> None:
@@ -183,7 +169,7 @@ def test_realtime_reports_latency_and_deadlines(domain_id: int, tmp_path: Path) 
     for s in doc["ros"]["latency"]["vehicles"].values():  # the simulator's (test_ros_latency.py for the rest)
         assert s["latency_p50_ms"] > 0.0 and s["latency_p99_ms"] >= s["latency_p50_ms"]
         assert isinstance(s["missed_deadlines"], int) and s["missed_deadlines"] >= 0
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
 
 def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain_id: int, tmp_path: Path) -> None:
@@ -197,18 +183,6 @@ def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain_id: int,
     assert (src[10:, 1:] == 0).mean() > 0.8  # the followers keep up too (a late one is held for its step)
 
 
-def _pids(marker: str, *words: str) -> list[int]:
-    out = []
-    for pid in os.listdir("/proc"):
-        try:
-            cmd = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        if marker in cmd and all(w in cmd for w in words):
-            out.append(int(pid))
-    return out
-
-
 def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain_id: int, tmp_path: Path) -> None:
     proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path)], env=_env(domain_id),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
@@ -217,13 +191,13 @@ def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain_id: int, 
     while "every node ready" not in line:
         line = proc.stdout.readline()
         assert line, "run_formation.sh ended before every node was ready"
-    victims = _pids(str(tmp_path), "follower_node", "follower_F2.json")
+    victims = pids_of(str(tmp_path), "follower_node", "follower_F2.json")
     assert len(victims) == 1
     os.kill(victims[0], signal.SIGKILL)
     out, err = proc.communicate(timeout=60)
     assert proc.returncode == 1, out + err
     assert "node 'follower F2' died" in err
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
 
 def test_keep_going_flies_on_without_a_killed_follower(domain_id: int, tmp_path: Path) -> None:
@@ -246,15 +220,15 @@ def test_keep_going_flies_on_without_a_killed_follower(domain_id: int, tmp_path:
     src = np.load(tmp_path / "simulator.npz")["command_source"]
     assert (src[:, :2] == 0).all()  # the leader and F1: every command fresh (lockstep)
     assert ros["followers"]["F1"]["steps_solved"] == 120
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
 
 def _wait_gone(marker: str, timeout: float) -> list[str]:
     """Poll until no process mentions ``marker`` (bounded); what is left then."""
     end = time.monotonic() + timeout
-    while _leftovers(marker) and time.monotonic() < end:
+    while command_lines_of(marker) and time.monotonic() < end:
         time.sleep(0.2)
-    return _leftovers(marker)
+    return command_lines_of(marker)
 
 
 def _ready(proc: subprocess.Popen[str]) -> None:
@@ -275,14 +249,14 @@ def test_a_stopped_follower_does_not_outlive_its_launcher(domain_id: int, tmp_pa
                             cwd=str(ROOT))
     try:
         _ready(proc)
-        victims = _pids(str(tmp_path), "follower_node", "follower_F1.json")
+        victims = pids_of(str(tmp_path), "follower_node", "follower_F1.json")
         assert len(victims) == 1
         os.kill(victims[0], signal.SIGSTOP)
         proc.send_signal(signal.SIGKILL if how.startswith("SIGKILL") else signal.SIGTERM)
         proc.communicate(timeout=60)
         left = _wait_gone(str(tmp_path), 30.0)
     finally:
-        for pid in _pids(str(tmp_path)):  # never leave a stopped process behind, whatever the outcome
+        for pid in pids_of(str(tmp_path)):  # never leave a stopped process behind, whatever the outcome
             os.kill(pid, signal.SIGKILL)
     assert left == []
 
@@ -296,7 +270,7 @@ def test_keep_going_with_every_vehicle_dead_ends_the_run(domain_id: int, tmp_pat
     assert ("every vehicle's node is dead (follower F1, follower F2, leader) and none is restarting: "
             "nothing is left to fly, ending the run at t = ") in res.stderr
     assert res.stderr.count("died at t = ") == 3
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
@@ -315,7 +289,7 @@ def test_ctrl_c_stops_every_process(domain_id: int, tmp_path: Path, sig: int) ->
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 128 + sig, err
     assert "interrupted" in err
-    assert _leftovers(str(tmp_path)) == []
+    assert command_lines_of(str(tmp_path)) == []
 
 
 def test_leader_intent_switch_service_off_then_on(domain_id: int, tmp_path: Path) -> None:

@@ -1,0 +1,31 @@
+"""Live processes by command line (/proc): what a test kills, stops, or must find gone after a run."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+__all__ = ["processes", "pids_of", "command_lines_of"]
+
+
+def processes() -> dict[int, str]:
+    """pid -> command line (arguments joined by spaces) of every live process but this one."""
+    out: dict[int, str] = {}
+    for pid in os.listdir("/proc"):
+        if not pid.isdigit() or int(pid) == os.getpid():
+            continue
+        try:
+            out[int(pid)] = Path(f"/proc/{pid}/cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue  # gone meanwhile
+    return out
+
+
+def pids_of(marker: str, *words: str) -> list[int]:
+    """Pids of the processes whose command line holds ``marker`` (a run's folder) and every one of ``words``."""
+    return [pid for pid, cmd in processes().items() if marker in cmd and all(w in cmd for w in words)]
+
+
+def command_lines_of(marker: str) -> list[str]:
+    """Command lines of the processes that mention ``marker``: none must be left after a run."""
+    return [cmd for cmd in processes().values() if marker in cmd]
