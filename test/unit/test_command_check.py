@@ -133,6 +133,9 @@ def test_lockstep_waits_briefly_for_a_silent_vehicle_that_is_alive_and_not_for_a
     assert quiet.lockstep_ready(box, 3, now=100.4, step_wall=99.9)  # its wait of this step is over
     assert not quiet.lockstep_ready(box, 3, now=100.6, step_wall=100.5)  # the next step: waited for again
     assert quiet.lockstep_ready(box, 3, now=105.2, step_wall=105.1)  # no sign for 5.2 s > alive_s: dead
+    # busy (reading a flood's backlog) it sends nothing for seconds, but its writer is still matched: waited for
+    assert not quiet.lockstep_ready(box, 3, now=105.2, step_wall=105.1, connected=("F2",))
+    assert quiet.lockstep_ready(box, 3, now=105.7, step_wall=105.1, connected=("F2",))  # for wait_s per step
     assert box.offer("F2", 3, np.array([1.0, 0.0]), 3) == ""  # its answer of the step in time: back
     assert quiet.heard("F2") and quiet.vehicles == set()
     with pytest.raises(ValueError, match=r"finite and >= 0 s"):

@@ -14,16 +14,17 @@ the step it was applied at, then zero acceleration).
 Which vehicles are silent (``Silence``): lockstep, a vehicle with no command of the step ``command_timeout_s`` after
 the step was published is no longer waited for the full timeout, until its next command is accepted; realtime, a
 vehicle flown straight is silent until a fresh command is applied again. Lockstep advances once every vehicle has
-its command of the step or is silent, but a silent vehicle that still shows signs of life (any command on its
-topic, accepted or not, within ``alive_s``) is waited for ``wait_s`` per step: a follower that fell one step
-behind (its sensors of a step lost in a flood) answers late, every answer refused as ``past_step``, and without
-that short wait the simulator would race ahead of it for ever. A dead vehicle (no sign of life) costs nothing.
+its command of the step or is silent, but a silent vehicle that may still be alive (any command on its topic,
+accepted or not, within ``alive_s``, or a writer still matched on its command topic) is waited for ``wait_s`` per
+step: a follower that fell one step behind (its sensors of a step lost in a flood) answers late, every answer
+refused as ``past_step``, and one busy reading a flood's backlog sends nothing for seconds; without that short
+wait the simulator raced ahead of either for ever. A dead vehicle (no sign, no writer) costs nothing.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Collection, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -144,16 +145,20 @@ class Silence:
         """A command message of ``vehicle`` arrived at wall time ``now`` (whatever became of it)."""
         self.last_sign[vehicle] = now
 
-    def waited_for(self, vehicle: str, now: float, step_wall: float) -> bool:
-        """Whether silent ``vehicle`` is still waited for at ``now``, the step published at ``step_wall``: it
-        showed life within ``alive_s`` and the step's ``wait_s`` is not over."""
+    def waited_for(self, vehicle: str, now: float, step_wall: float, connected: Collection[str] = ()) -> bool:
+        """Whether silent ``vehicle`` is still waited for at ``now``, the step published at ``step_wall``: it may
+        be alive (it showed life within ``alive_s``, or it is in ``connected``: its command topic still has a
+        writer) and the step's ``wait_s`` is not over."""
         sign = self.last_sign.get(vehicle)
-        return (sign is not None and now - sign <= self.alive_s and now - step_wall < self.wait_s)
+        alive = vehicle in connected or (sign is not None and now - sign <= self.alive_s)
+        return alive and now - step_wall < self.wait_s
 
-    def lockstep_ready(self, inbox: CommandInbox, k: int, now: float = 0.0, step_wall: float = -math.inf) -> bool:
+    def lockstep_ready(self, inbox: CommandInbox, k: int, now: float = 0.0, step_wall: float = -math.inf,
+                       connected: Collection[str] = ()) -> bool:
         """Every vehicle has its command of step ``k`` in ``inbox`` or is silent and no longer waited for (the
-        step published at wall ``step_wall``, now ``now``): the step can be flown."""
-        return all(inbox.has(n, k) or (n in self.vehicles and not self.waited_for(n, now, step_wall))
+        step published at wall ``step_wall``, now ``now``; ``connected``: the vehicles whose command topic has a
+        writer): the step can be flown."""
+        return all(inbox.has(n, k) or (n in self.vehicles and not self.waited_for(n, now, step_wall, connected))
                    for n in inbox.names)
 
     def timed_out(self, inbox: CommandInbox, k: int) -> list[str]:

@@ -167,7 +167,10 @@ class SimulatorNode(Node):
 
     def _try_advance(self) -> None:
         k = self.truth.k
-        if self.silence.lockstep_ready(self.inbox, k, wall(), self.t_step):
+        # a silent vehicle whose command topic still has a writer may be alive, only slow: waited for briefly
+        connected = [n for n, s in zip(self.names, self.subs) if n in self.silence.vehicles
+                     and s.get_publisher_count() > 0]
+        if self.silence.lockstep_ready(self.inbox, k, wall(), self.t_step, connected):
             self._advance()
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
