@@ -22,7 +22,9 @@ from nmpc_formation.core.scenario import load_scenario, parse_scenario
 from support.paths import ROOT
 
 FROZEN = Path(__file__).resolve().parent / "data" / "scenarios_loaded.json"
-FILES = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
+WAITING = {"thirty_two_followers.yaml": "32 followers: the loader takes MAX_FOLLOWERS = 16 (issue 14 item 1)"}
+"""Scenario files the loader refuses today, and why; test_templates checks that it still does."""
+FILES = sorted(f for f in (ROOT / "config" / "scenarios").glob("*.yaml") if f.name not in WAITING)
 
 
 def snap(x: Any) -> Any:
