@@ -30,8 +30,9 @@ from numpy.typing import NDArray
 
 from .scenario.schema import MAX_DURATION_S, MAX_POSITION_M, MAX_RANGE_M, MAX_SPEED_MPS
 
-__all__ = ["SHAPES", "MAX_TEMPLATE_FOLLOWERS", "Slot", "TemplateMission", "FormationTemplate", "parse_shape",
-           "shape_slots", "slot_offsets", "assign_slots", "make_template", "min_pair_distance", "scenario_document"]
+__all__ = ["SHAPES", "MAX_TEMPLATE_FOLLOWERS", "ANGLE_RANGE_DEG", "Slot", "TemplateMission", "FormationTemplate",
+           "parse_shape", "shape_slots", "slot_offsets", "assign_slots", "make_template", "min_pair_distance",
+           "scenario_document"]
 
 SHAPES = ("v", "echelon-right", "echelon-left", "line")
 """The shapes a template can fly; ``parse_shape`` also takes ``echelon`` (right) and ``line-abreast``."""
