@@ -233,8 +233,8 @@ def test_reference_is_read_as_given(paper: Scenario) -> None:
 
 
 def test_too_many_followers_are_refused() -> None:
-    assert "key 'followers' = '17 followers': must be a mapping of 1 to 16 follower names" in _bad(
-        lambda d: _more_followers(d, 17))
+    assert "key 'followers' = '65 followers': must be a mapping of 1 to 64 follower names" in _bad(
+        lambda d: _more_followers(d, 65))
     d = copy.deepcopy(_raw())
-    _more_followers(d, 16)
-    assert len(parse_scenario(d, "x.yaml").followers) == 16
+    _more_followers(d, 64)
+    assert len(parse_scenario(d, "x.yaml").followers) == 64

@@ -29,7 +29,7 @@ MAX_STEPS = 1_000_000
 """Steps of one run (a day at dt = 0.1 s is 864,000): the record of the run is kept in memory."""
 MAX_FOLLOWER_STEPS = 2_000_000
 """Steps x followers of one run: the solves a run asks for (and its record, which grows with both)."""
-MAX_FOLLOWERS = 16
+MAX_FOLLOWERS = 64
 """Followers of one scenario: each is one process that predicts every other vehicle."""
 MAX_LIST = 10_000
 """Entries of a list (missions, piecewise-constant profile times)."""
