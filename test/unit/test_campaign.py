@@ -117,3 +117,25 @@ def test_the_store_keeps_one_row_per_run_and_prefers_a_success(tmp_path: Path) -
     (tmp_path / "runs" / "part-999999-broken.parquet").write_bytes(b"PAR1 not really")
     with pytest.raises(OSError, match="part-999999-broken.parquet: not a readable Parquet part"):
         store.rows()
+
+
+def test_a_ctrl_c_while_the_cluster_closes_still_closes_it_and_is_reported() -> None:
+    """Seen in CI: SIGINT after the last flight, during LocalCluster.close, ended the CLI with a traceback (and
+    would have left the cluster's worker processes); now the close is tried again and the run counts as
+    interrupted."""
+    from nmpc_formation.campaign.execute import _close
+
+    class Part:
+        def __init__(self, interrupts: int) -> None:
+            self.interrupts, self.closed = interrupts, 0
+
+        def close(self, timeout: float) -> None:
+            if self.interrupts:
+                self.interrupts -= 1
+                raise KeyboardInterrupt
+            self.closed += 1
+
+    client, cluster = Part(0), Part(1)
+    assert _close(client, cluster) is True  # type: ignore[arg-type]
+    assert client.closed == 1 and cluster.closed == 1
+    assert _close(Part(0), None) is False  # type: ignore[arg-type]

@@ -93,10 +93,25 @@ def run_campaign(campaign: Campaign, store: ResultStore, scheduler: str | None =
         out.interrupted = True
     finally:
         store.write(buffer)
-        try:
-            client.close(timeout=10)
-            if cluster is not None:
-                cluster.close(timeout=10)
-        except Exception as exc:  # noqa: BLE001 - closing must not hide the rows already saved
-            print(f"campaign: closing the cluster: {exc}", file=sys.stderr)
+        out.interrupted |= _close(client, cluster)
     return out
+
+
+def _close(client: Client, cluster: LocalCluster | None) -> bool:
+    """Close the client, then the cluster (its worker processes); True when a Ctrl-C came meanwhile. A Ctrl-C
+    during a close does not skip it (it is tried once more), so no worker process is left behind; the rows are
+    saved already."""
+    interrupted = False
+    for part in (client, cluster):
+        for _ in range(2):
+            if part is None:
+                break
+            try:
+                part.close(timeout=10)
+                break
+            except KeyboardInterrupt:
+                interrupted = True
+            except Exception as exc:  # noqa: BLE001 - closing must not hide the rows already saved
+                print(f"campaign: closing the cluster: {exc}", file=sys.stderr)
+                break
+    return interrupted

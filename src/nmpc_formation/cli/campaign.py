@@ -12,7 +12,17 @@ import argparse
 import sys
 from pathlib import Path
 
-from ..campaign import CampaignError, Outcome, ResultStore, load_campaign, markdown, plot, run_campaign, summarise
+from ..campaign import (
+    Campaign,
+    CampaignError,
+    Outcome,
+    ResultStore,
+    load_campaign,
+    markdown,
+    plot,
+    run_campaign,
+    summarise,
+)
 from ..campaign.execute import pending
 from ..core.errors import FormationError
 
@@ -65,6 +75,16 @@ def main(argv: list[str] | None = None) -> int:
     except (OSError, TimeoutError) as exc:
         print(f"\nformation-campaign: cannot reach the Dask scheduler {args.scheduler!r}: {exc}", file=sys.stderr)
         return 2
+    try:
+        return _report(args, campaign, store, out)
+    except KeyboardInterrupt:  # during the summary or the plots: every flight is saved already
+        print(f"campaign {campaign.name}: interrupted after the flights were saved in {store.folder}; run the same "
+              "command again for the summary", file=sys.stderr)
+        return 130
+
+
+def _report(args: argparse.Namespace, campaign: Campaign, store: ResultStore, out: Outcome) -> int:
+    """The summary table and plots of a finished (or interrupted) campaign; the exit status."""
     if sys.stderr.isatty():
         print(file=sys.stderr)
     keys = {r.key for r in campaign.runs}
