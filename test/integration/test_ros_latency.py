@@ -19,7 +19,7 @@ import pytest
 
 from nmpc_formation.core.step_latency import LATE, MISSING, ON_TIME
 from support.paths import ROOT
-from support.procs import pids_of
+from support.procs import pids_of, wait_until_ready
 
 pytestmark = pytest.mark.ros
 
@@ -79,11 +79,7 @@ def test_a_follower_frozen_for_a_second_misses_exactly_those_steps(domain_id: in
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
     victims: list[int] = []
     try:
-        assert proc.stdout is not None
-        line = ""
-        while "every node ready" not in line:
-            line = proc.stdout.readline()
-            assert line, "run_formation.sh ended before every node was ready"
+        wait_until_ready(proc)
         victims = pids_of(str(tmp_path), "follower_node", "follower_F2.json")
         assert len(victims) == 1
         time.sleep(3.0 + 3.0)  # the settle, then 3 s of flight

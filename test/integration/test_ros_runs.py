@@ -22,7 +22,7 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.launch import truncate_scenario
 from support.paths import ROOT
-from support.procs import command_lines_of, pids_of
+from support.procs import command_lines_of, pids_of, wait_until_ready
 
 pytestmark = pytest.mark.ros
 
@@ -186,11 +186,7 @@ def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain_id: int,
 def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain_id: int, tmp_path: Path) -> None:
     proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path)], env=_env(domain_id),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
-    assert proc.stdout is not None
-    line = ""
-    while "every node ready" not in line:
-        line = proc.stdout.readline()
-        assert line, "run_formation.sh ended before every node was ready"
+    wait_until_ready(proc)
     victims = pids_of(str(tmp_path), "follower_node", "follower_F2.json")
     assert len(victims) == 1
     os.kill(victims[0], signal.SIGKILL)
@@ -231,14 +227,6 @@ def _wait_gone(marker: str, timeout: float) -> list[str]:
     return command_lines_of(marker)
 
 
-def _ready(proc: subprocess.Popen[str]) -> None:
-    assert proc.stdout is not None
-    line = ""
-    while "every node ready" not in line:
-        line = proc.stdout.readline()
-        assert line, "run_formation.sh ended before every node was ready"
-
-
 @pytest.mark.parametrize("how", ["SIGKILL to the launcher", "SIGTERM to the launcher"])
 def test_a_stopped_follower_does_not_outlive_its_launcher(domain_id: int, tmp_path: Path, how: str) -> None:
     """Issue 10 item 6: F1 frozen with SIGSTOP, then the launcher killed. Its SIGTERM (and the kernel's
@@ -248,7 +236,7 @@ def test_a_stopped_follower_does_not_outlive_its_launcher(domain_id: int, tmp_pa
                             env=_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                             cwd=str(ROOT))
     try:
-        _ready(proc)
+        wait_until_ready(proc)
         victims = pids_of(str(tmp_path), "follower_node", "follower_F1.json")
         assert len(victims) == 1
         os.kill(victims[0], signal.SIGSTOP)

@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 
-__all__ = ["processes", "pids_of", "command_lines_of"]
+__all__ = ["processes", "pids_of", "command_lines_of", "wait_until_ready"]
 
 
 def processes() -> dict[int, str]:
@@ -29,3 +30,12 @@ def pids_of(marker: str, *words: str) -> list[int]:
 def command_lines_of(marker: str) -> list[str]:
     """Command lines of the processes that mention ``marker``: none must be left after a run."""
     return [cmd for cmd in processes().values() if marker in cmd]
+
+
+def wait_until_ready(proc: subprocess.Popen[str]) -> None:
+    """Read run_formation.sh's stdout up to its "every node ready" line (fails if it ends before)."""
+    assert proc.stdout is not None
+    line = ""
+    while "every node ready" not in line:
+        line = proc.stdout.readline()
+        assert line, "run_formation.sh ended before every node was ready"
