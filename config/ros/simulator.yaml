@@ -11,5 +11,6 @@ simulator:
                               # period, so observers that joined late (monitors, test listeners) are matched
     realtime_factor: 1.0      # realtime: simulated s per wall s
     deadline_s: 0.0           # a command later than this [s wall] after its step's truth was published is late; 0 = dt / realtime_factor
+    executor: events          # events: rclpy's EventsExecutor (a callback ~50 us of CPU, not 200-300 us); single: SingleThreadedExecutor
     report_path: ""           # final states and applied commands (.npz); "" for none
     wait_for: [""]            # [""]: /leader, /sensor_emulator and /<F>/follower for every follower

@@ -66,6 +66,8 @@ SIMULATOR = (
     Param("report_path", "path", "", "final report .npz path"),
     _pos("realtime_factor", 1.0, "simulated s per wall s"),
     _nonneg("deadline_s", 0.0, "command deadline after its step's truth [s, wall] (0 = dt / realtime_factor)"),
+    Param("executor", "string", "events", "rclpy executor: events (EventsExecutor) or single (SingleThreadedExecutor)",
+          choices=("events", "single")),
 )
 LEADER = (
     _SCENARIO,
@@ -86,6 +88,7 @@ FOLLOWER = (
     _pos("intent_grace_s", 1.0, "lockstep wall wait for an intent [s]"),
     Param("publish_plan", "boolean", False, "publish the plan on <name>/plan every step, radio or not (--viz)"),
     _pos("sensor_grace_s", 1.0, "lockstep wall wait for a step's sensors [s]"),
+    _nonneg("diagnostics_period_s", 1.0, "sim time between statuses, sooner on a change (0: every step) [s]"),
     Param("trigger", "string", "arrival", "realtime solve trigger", choices=TRIGGERS),
     Param("report_path", "path", "", "final JSON report path"),
     _pos("max_range_m", 10000.0, "sensor range limit [m]"),

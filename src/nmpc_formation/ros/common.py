@@ -131,3 +131,23 @@ class LogThrottle:
             return False
         self._next[key] = now + self.period_s
         return True
+
+
+class StatusRate:
+    """When a per-step /diagnostics status is due: every ``period_steps`` steps, at once when what it says (level,
+    message, mode) changed since the last one, and at the last step. A status of every step was 8 % of a
+    follower's CPU and most of the launcher's in lockstep (py-spy, docs/ros.md "Where a lockstep step goes")."""
+
+    def __init__(self, period_steps: int, last_step: int) -> None:
+        self.period_steps = max(int(period_steps), 1)
+        self.last_step = last_step
+        self._sent_k: int | None = None
+        self._said: tuple[object, ...] | None = None
+
+    def due(self, k: int, said: tuple[object, ...]) -> bool:
+        """Whether to publish the status of step k saying ``said``; if so it counts as sent."""
+        if (self._sent_k is not None and said == self._said and k != self.last_step
+                and k - self._sent_k < self.period_steps):
+            return False
+        self._sent_k, self._said = k, said
+        return True

@@ -40,7 +40,7 @@ from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
 from ..core.warmup import warm_up
 from ..interfaces import topics
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, diagnostic, sequence_number, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall
 from .follower_stats import FollowerStats
 from .params import read_follower
 from .run import run_node
@@ -77,6 +77,7 @@ class FollowerNode(Node):
         self.clock = StepClock("/clock")
         self.clock_k = -1
         self.log_throttle = LogThrottle(5.0)
+        self.status_rate = StatusRate(round(p.diagnostics_period_s / self.dt), self.steps - 1)
         self.early = EarlyMessages()  # messages of a step ahead of /clock, until /clock gets there
         self.horizon = sc.controller.horizon
         sensor_qos = qos.sensor_reader(self.lockstep)  # deep: a flood from another writer must not evict
@@ -86,13 +87,9 @@ class FollowerNode(Node):
         # /clock first: when it and a sensor are both waiting, the executor takes it first
         self.sub_clock = self.create_subscription(Clock, topics.in_team(p.team, topics.CLOCK), self._on_clock,
                                                   qos.CLOCK)
-        self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos)
+        self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
-        # raw: intents are decoded from their CDR bytes (interfaces.intent_cdr), 2x cheaper than rosbags', 5x rclpy's
-        self.sub_intents = [self.create_subscription(MultiDOFJointTrajectory, topics.in_team(p.team, topics.intent(s)),
-                                                     lambda m, s=s: self._on_intent(s, m), qos.INTENT_READER,
-                                                     raw=True)
-                            for s in self.senders]
+        self.sub_intents = {s: self._subscribe_intent(s) for s in self.senders}
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
@@ -106,6 +103,11 @@ class FollowerNode(Node):
                                f"listening to {list(self.senders) or 'no intents'}")
 
     # --- inputs --------------------------------------------------------------------------------------
+    def _subscribe_intent(self, sender: str) -> Any:
+        # raw: intents are decoded from their CDR bytes (interfaces.intent_cdr), 2x cheaper than rosbags', 5x rclpy's
+        return self.create_subscription(MultiDOFJointTrajectory, topics.in_team(self.p.team, topics.intent(sender)),
+                                        lambda m, s=sender: self._on_intent(s, m), qos.INTENT_READER, raw=True)
+
     def _reject(self, kind: str, exc: Exception) -> None:
         self.stats.reject(kind)
         if self.log_throttle.due(kind):
@@ -124,12 +126,12 @@ class FollowerNode(Node):
             msg = f"{what} of step {k}: more than one step past /clock (step {self.clock_k})"
             raise MeasurementError(msg)
 
-    def _on_nav(self, msg: Odometry, again: bool = False) -> None:
+    def _on_nav(self, data: bytes, again: bool = False) -> None:
         if not again:  # (again: kept early, now that /clock is there)
             self.stats.receive("nav")
-        try:
-            k, own = convert.nav_from_msg(msg, self.p.name, self.dt)
-            if self._early(k, lambda: self._on_nav(msg, again=True)):
+        try:  # raw: 4x cheaper than rclpy's Odometry (interfaces.step_cdr)
+            k, own = convert.nav_from_msg(convert.odometry_view(data, f"nav of {self.p.name}"), self.p.name, self.dt)
+            if self._early(k, lambda: self._on_nav(data, again=True)):
                 return
             self._check_step(k, "nav", True)
             reason = self.gate.check_nav(k * self.dt, own)
@@ -283,14 +285,14 @@ class FollowerNode(Node):
                                     throttle_duration_sec=5.0)
             out = None
         if out is not None:
-            fail, plan = self.p.comm_failure_at, convert.intent_to_msg(self.p.name, k, self.dt, out.intent.accel)
+            fail, plan = self.p.comm_failure_at, convert.intent_cdr(self.p.name, k, self.dt, out.intent.accel)
             for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail), (self.pub_plan, True)):
                 if pub is not None and on:  # the radio's intent until it fails; the local plan (--viz) always
                     pub.publish(plan)
             cmd = out.command
         else:
             cmd = np.zeros(2)
-        self.pub_cmd.publish(convert.accel_to_msg(self.p.name, k, self.dt, cmd))
+        self.pub_cmd.publish(convert.accel_cdr(self.p.name, k, self.dt, cmd))
         self.last_done = k
         self.next_k = k + 1
         self.sensors.forget_through(k)
@@ -327,12 +329,21 @@ class FollowerNode(Node):
                 self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
     def _ready(self) -> bool:
-        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents]
+        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents.values()]
         return all(s.get_publisher_count() > 0 for s in subs) and self.pub_cmd.get_subscription_count() > 0
 
     def _publish_diag(self, k: int) -> None:
         out = self.last_output
         lost = self.inbox.lost
+        level = OK
+        if lost or self.stats.rejected_total or self.stats.sensor_dropouts:
+            level = WARN
+        if out is not None and out.leader_lost or self.stats.solver_failures:
+            level = ERROR
+        message = f"{self.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
+        if k >= 0 and not self.status_rate.due(k, (level, message, self.stats.rejected_total,
+                                                    self.stats.sensor_dropouts, self.stats.skipped_steps)):
+            return
         vals: dict[str, Any] = {
             "ready": self._ready() if k < 0 else True, "step": k, "t_s": max(k, 0) * self.dt,
             "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
@@ -349,12 +360,6 @@ class FollowerNode(Node):
             if out.position_sigma is not None:  # the tracking filter: uncertainty and gate refusals per vehicle
                 vals["est_leader_sigma_m"] = float(out.position_sigma[0])
                 vals.update(self._gate_counts())
-        level = OK
-        if lost or self.stats.rejected_total or self.stats.sensor_dropouts:
-            level = WARN
-        if out is not None and out.leader_lost or self.stats.solver_failures:
-            level = ERROR
-        message = f"{self.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), self.p.name,
                                                              level, message, vals)]))
 

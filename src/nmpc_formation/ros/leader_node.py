@@ -104,9 +104,9 @@ class LeaderNode(Node):
             return
         t = k * self.dt
         if self._intent_on(k):
-            self.pub_intent.publish(convert.intent_to_msg(self.vehicle, k, self.dt, self.guidance.intent(t).accel))
+            self.pub_intent.publish(convert.intent_cdr(self.vehicle, k, self.dt, self.guidance.intent(t).accel))
             self.intents_sent += 1
-        self.pub_cmd.publish(convert.accel_to_msg(self.vehicle, k, self.dt, self.guidance.command(t)))
+        self.pub_cmd.publish(convert.accel_cdr(self.vehicle, k, self.dt, self.guidance.command(t)))
         self.done_k = k
 
     def _publish_diag(self) -> None:

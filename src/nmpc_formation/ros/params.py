@@ -155,6 +155,8 @@ class SimulatorParams:
     deadline_s: float
     """A command that arrives later than this [s, wall] after its step's truth was published is late (core
     ``step_latency``); the parameter's 0 means dt / realtime_factor, one step of wall time."""
+    executor: str
+    """'events': rclpy's EventsExecutor (ros.run.spin_events); 'single': the SingleThreadedExecutor."""
 
 
 def read_simulator(node: Node) -> SimulatorParams:
@@ -168,7 +170,7 @@ def read_simulator(node: Node) -> SimulatorParams:
         silent_wait_s=r.number("silent_wait_s"), ready_timeout_s=r.number("ready_timeout_s"),
         settle_s=r.number("settle_s"),
         report_path=r.report_path("report_path"), wait_for=wait, realtime_factor=factor,
-        deadline_s=deadline if deadline > 0 else sc.controller.dt / factor)
+        deadline_s=deadline if deadline > 0 else sc.controller.dt / factor, executor=r.string("executor"))
     r.finish()
     return out
 
@@ -221,6 +223,9 @@ class FollowerParams:
     """Publish the plan on <name>/plan every step, radio or not (for the live view)."""
     sensor_grace_s: float
     """Lockstep: wall time [s] from a step's start to wait for its valid sensors before it is a dropout."""
+    diagnostics_period_s: float
+    """Simulated time [s] between two /diagnostics statuses; a change of level, message or mode is published at
+    once, and the last step always (0: every step)."""
     trigger: str
     """Realtime: 'arrival' solves when a step's sensors are in; 'timer' on a free-running wall timer at dt."""
     report_path: str
@@ -248,7 +253,7 @@ def read_follower(node: Node) -> FollowerParams:
         communication=r.boolean("communication"), comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")),
         intent_timeout_s=r.number("intent_timeout_s"), intent_grace_s=r.number("intent_grace_s"),
         publish_plan=r.boolean("publish_plan"),
-        sensor_grace_s=r.number("sensor_grace_s"),
+        sensor_grace_s=r.number("sensor_grace_s"), diagnostics_period_s=r.number("diagnostics_period_s"),
         trigger=r.string("trigger"), report_path=r.report_path("report_path"),
         max_range_m=r.number("max_range_m"), max_speed_mps=r.number("max_speed_mps"))
     if out.max_range_m < sc.sensors.max_range:

@@ -14,7 +14,10 @@ from rclpy.executors import ExternalShutdownException
 from ..core.errors import FormationError
 from .common import fatal
 
-__all__ = ["run_node"]
+__all__ = ["run_node", "spin_events"]
+
+SPIN_PERIOD_S = 0.1
+"""The EventsExecutor's spin_once timeout [s]: only a bound on how late a shutdown is seen."""
 
 
 
@@ -28,6 +31,25 @@ N = TypeVar("N", bound=_Node)
 def _spin(node: Any) -> int:
     rclpy.spin(node)
     return 0
+
+
+def spin_events(node: Any, until: Any = None) -> None:
+    """Spin ``node`` on rclpy's EventsExecutor (rclpy.experimental) until shutdown or until the future ``until`` is
+    done: a callback costs about 50 us of CPU there against 200-300 us on the SingleThreadedExecutor.
+
+    Two defects of the one in rclpy 7.1.6 (Jazzy) decide how (docs/ros.md, "Executors"): its ``spin()`` and a
+    ``spin_once()`` without a timeout never run a timer, so it is spun with a timeout; and a subscription whose
+    callback takes the MessageInfo raises SystemError on its first message, so only a node that needs no
+    MessageInfo can use it (the simulator; /clock and truth readers check the writer's sequence numbers)."""
+    from rclpy.experimental import EventsExecutor
+
+    ex = EventsExecutor()
+    ex.add_node(node)
+    try:
+        while rclpy.ok() and not (until is not None and until.done()):
+            ex.spin_once(timeout_sec=SPIN_PERIOD_S)
+    finally:
+        ex.remove_node(node)
 
 
 def run_node(prog: str, make: Callable[[], N], args: list[str] | None = None, *,

@@ -69,17 +69,19 @@ class SensorEmulatorNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.clocks = {n: StepClock(f"truth of {n}") for n in self.names}
         self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)), lambda m, i, n=n: self._on_truth(n, m, i),
-                                              qos.STATE_READER) for n in self.names]
+                                              qos.STATE_READER, raw=True) for n in self.names]
         self.timer = self.create_timer(0.1, self._publish_diag)
 
     def _ready(self) -> bool:
         return (all(s.get_publisher_count() > 0 for s in self.subs)
                 and all(p.get_subscription_count() > 0 for p in (*self.pub_nav.values(), *self.pub_polar.values())))
 
-    def _on_truth(self, vehicle: str, msg: Odometry, info: Any) -> None:
-        """Truth of a step the core StepClock of that vehicle's topic believes (from the simulator's writer)."""
+    def _on_truth(self, vehicle: str, data: bytes, info: Any) -> None:
+        """Truth of a step the core StepClock of that vehicle's topic believes (from the simulator's writer); raw
+        CDR, 4x cheaper than rclpy's Odometry (interfaces.step_cdr)."""
         self.received += 1
         try:
+            msg = convert.odometry_view(data, f"truth of {vehicle}")
             k, state = convert.truth_from_msg(msg, vehicle, self.dt)
             offer_step(self.clocks[vehicle], k, sequence_number(info))
         except MeasurementError as exc:
@@ -118,7 +120,7 @@ class SensorEmulatorNode(Node):
         states = np.stack([got[n][0] for n in self.names])
         for meas, f in zip(self.emulator.measure_all(k * self.dt, states), self.followers):
             others = [n for n in self.names if n != f]
-            self.pub_nav[f].publish(convert.nav_to_msg(f, k, self.dt, float(meas.own[0]), got[f][1]))
+            self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), got[f][1]))
             self.pub_polar[f].publish(convert.polar_to_msg(k, self.dt, others, meas.polar))
         self.measured += 1
         self.next_k = k + 1

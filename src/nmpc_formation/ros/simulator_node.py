@@ -37,7 +37,7 @@ from ..interfaces import topics
 from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall
 from .params import read_simulator
-from .run import run_node
+from .run import run_node, spin_events
 
 __all__ = ["SimulatorNode", "main", "default_wait_set"]
 
@@ -85,7 +85,8 @@ class SimulatorNode(Node):
         self.pub_scenario = self.create_publisher(String, rel(topics.SCENARIO), qos.SCENARIO)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
-                                              lambda m, n=n: self._on_cmd(n, m), qos.COMMAND) for n in self.names]
+                                              lambda m, n=n: self._on_cmd(n, m), qos.COMMAND, raw=True)
+                     for n in self.names]
         self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag,
                                                  qos.DIAGNOSTICS)
         self.pub_scenario.publish(String(data=Path(p.scenario_path).read_text(encoding="utf-8")))
@@ -138,11 +139,11 @@ class SimulatorNode(Node):
     def rejected(self) -> int:
         return self.inbox.refused_total
 
-    def _on_cmd(self, vehicle: str, msg: AccelStamped) -> None:
+    def _on_cmd(self, vehicle: str, data: bytes) -> None:
         now = wall()
         self.silence.sign_of_life(vehicle, now)
         try:
-            k, cmd = convert.accel_from_msg(msg, vehicle, self.dt)
+            k, cmd = convert.accel_from_msg(convert.accel_view(data, f"cmd_accel of {vehicle}"), vehicle, self.dt)
         except MeasurementError as exc:
             self.inbox.refuse(vehicle, "malformed")
             if self.log_throttle.due(f"{vehicle}:malformed"):
@@ -207,9 +208,8 @@ class SimulatorNode(Node):
     def _publish_step(self) -> None:
         k = self.truth.k
         self.states[k] = self.truth.states
-        clock = Clock()
-        clock.clock = convert.stamp_of(k, self.dt)
-        msgs = [convert.truth_to_msg(n, k, self.dt, self.truth.states[i]) for i, n in enumerate(self.names)]
+        clock = convert.clock_cdr(k, self.dt)  # raw CDR: 5x cheaper than rclpy messages (interfaces.step_cdr)
+        msgs = [convert.truth_cdr(n, k, self.dt, self.truth.states[i]) for i, n in enumerate(self.names)]
         self.t_step = wall()  # P(k): the truth of step k leaves now (messages built before, not timed)
         self.latency.published(k, self.t_step)
         self.pub_clock.publish(clock)
@@ -270,7 +270,10 @@ class SimulatorNode(Node):
 
 def _fly(node: SimulatorNode) -> int:
     """Spin until the run is over; the simulator's exit status (non-zero: the run failed)."""
-    rclpy.spin_until_future_complete(node, node.done)
+    if node.p.executor == "events":
+        spin_events(node, node.done)
+    else:
+        rclpy.spin_until_future_complete(node, node.done)
     return int(node.done.result() or 0) if node.done.done() else 0
 
 
