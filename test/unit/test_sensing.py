@@ -7,6 +7,7 @@ from support.paths import ROOT
 
 import copy
 import math
+import re
 
 import numpy as np
 import pytest
@@ -93,6 +94,29 @@ def test_a_vehicle_beyond_the_sensor_range_is_not_measured_the_others_are() -> N
     assert em.measure_all(0.0, st)[0].valid.all()
 
 
+def test_a_follower_sees_other_followers_within_follower_range_and_the_leader_to_max_range() -> None:
+    st = np.array([[0.0, 0.0, 30.0, 0.0],  # leader
+                   [-400.0, 0.0, 30.0, 0.0],  # F1: 400 m behind the leader
+                   [-400.0, 150.0, 30.0, 0.0],  # F2: 150 m abeam of F1
+                   [-400.0, -90.0, 30.0, 0.0]])  # F3: 90 m abeam of F1, 240 m from F2
+    em = SensorEmulator(SensorModel(follower_range=100.0), seed=0)
+    f1, f2, f3 = em.measure_all(0.0, st)
+    assert f1.valid.tolist() == [True, False, True]  # leader 400 m: seen; F2 150 m: not; F3 90 m: seen
+    assert f2.valid.tolist() == [True, False, False] and f3.valid.tolist() == [True, True, False]
+    assert np.isnan(f1.polar[1]).all() and f1.polar[2, 0] == pytest.approx(90.0)
+    # the draws are the same whatever is seen: a larger range changes visibility only
+    g1 = SensorEmulator(SensorModel(follower_range=500.0), seed=0).measure_all(0.0, st)[0]
+    assert g1.valid.all() and g1.polar[2, 0] == f1.polar[2, 0]
+
+
+def test_a_vehicle_outside_the_field_of_view_is_not_measured() -> None:
+    st = np.array([[0.0, 0.0, 30.0, 0.0], [-100.0, 0.0, 30.0, 0.0], [-200.0, 10.0, 30.0, 0.0]])
+    f1, f2 = SensorEmulator(SensorModel(fov=math.radians(120.0)), seed=0).measure_all(0.0, st)
+    assert f1.valid.tolist() == [True, False]  # F2 behind F1: outside +-60 deg about its heading
+    assert f2.valid.tolist() == [True, True]  # F2 looks forward at both
+    assert SensorEmulator(SensorModel(), seed=0).measure_all(0.0, st)[0].valid.all()  # default: all round
+
+
 # --- the scenario key -----------------------------------------------------------------------------------
 
 def _raw(paper_path: str = "config/scenarios/paper.yaml") -> dict:
@@ -117,6 +141,20 @@ def test_sensor_range_key_refused_naming_key_value_and_allowed(value: object) ->
     msg = str(err.value)
     assert "\n" not in msg
     assert "key 'sensors.max_range_m'" in msg and "must be a number in (0, 10000] (m)" in msg
+
+
+def test_follower_range_and_field_of_view_keys() -> None:
+    sc = parse_scenario(_raw())
+    assert sc.sensors.follower_range == math.inf and sc.sensors.fov == pytest.approx(2 * math.pi)
+    d = _raw()
+    d["sensors"] = {**(d.get("sensors") or {}), "follower_range_m": 200, "fov_deg": 270}
+    got = parse_scenario(d).sensors
+    assert got.follower_range == 200.0 and got.fov == pytest.approx(math.radians(270.0))
+    for key, bad, allowed in (("follower_range_m", 0, "(0, 10000] (m)"), ("fov_deg", 400, "(0, 360] (deg)")):
+        d = _raw()
+        d["sensors"] = {key: bad}
+        with pytest.raises(ScenarioError, match=rf"key 'sensors\.{key}'.*must be a number in {re.escape(allowed)}"):
+            parse_scenario(d, "x.yaml")
 
 
 def test_paper_noisy_keeps_the_default_range() -> None:

@@ -12,6 +12,7 @@ from nmpc_formation.core.step_inputs import (
     IntentInbox,
     SensorInbox,
     intent_step,
+    listening,
     listens,
     step_using,
 )
@@ -161,3 +162,24 @@ def test_messages_ahead_of_clock_are_kept_bounded_and_released_in_step_order() -
     for retry in early.release(6):
         retry()
     assert ran == ["6", "7a", "7b"] and early.kept == {}
+
+
+def test_it_listens_to_the_leader_always_and_to_the_followers_it_has_not_lost() -> None:
+    others = ("leader", "F2", "F3", "F4")
+    assert listening(others, "leader", None) == others  # before the first solve: everyone
+    assert listening(others, "leader", ("F3",)) == ("leader", "F2", "F4")
+    assert listening(others, "leader", ("leader", "F2", "F3", "F4")) == ("leader",)  # the reference stays
+
+
+def test_the_inbox_listens_to_new_senders_from_now_on_and_forgets_dropped_ones() -> None:
+    box = IntentInbox(("leader", "F2", "F3"), "leader", True, 1.0, 0.35)
+    for s in ("leader", "F2", "F3"):
+        box.offer(s, 4, _intent(4))
+    box.update_links(5, {"leader": _intent(4)})  # F2 and F3 missing at step 5: links lost
+    assert box.lost == ["F2", "F3"]
+    assert box.listen(("leader", "F2")) == ([], ["F3"])  # F3 out of sight: not a lost link any more
+    assert box.lost == ["F2"] and [s for s, _ in box.wanted(6)] == ["leader", "F2"]
+    assert box.listen(("leader", "F2", "F3")) == (["F3"], [])  # back in sight: link up, nothing kept from before
+    assert box.link["F3"] and box.buffers["F3"] == {}
+    box.offer("F3", 6, _intent(6))
+    assert box.lockstep_intents(7, 0.0) is None  # F3's of 6 is there; the leader's of 7 is awaited

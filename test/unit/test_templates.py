@@ -4,6 +4,7 @@ that keep every pair R_c + margin apart for every team size and shape, documents
 from __future__ import annotations
 
 import copy
+import dataclasses
 import itertools
 import math
 import shlex
@@ -253,3 +254,22 @@ def test_sixteen_in_a_v_join_without_coming_near_r_c() -> None:
     assert np.all(err[0] == pytest.approx(70.0))
     assert np.nanmax(err[-1]) < 50.0  # 3x the measured 16.5 m
     assert np.nanmedian(err[-1]) < 31.0  # 3x 10.3 m
+
+
+def test_sixteen_with_neighbour_limited_sensing_listen_to_few_and_keep_apart() -> None:
+    """The sixteen_followers scenario (follower_range_m 150): a follower sees, avoids and listens to the followers
+    within 150 m only, so each takes 2-4 other followers' intents a step, not 15, and the V still keeps far from R_c.
+
+    Measured (auto, 20 s): other followers' intents heard per step 1.55-3.98 a follower (mean 3.31), closest pair
+    62.6 m, solve p50 0.31 ms; with follower_range_m .inf: 14.92 heard (none at step 0), closest pair 62.6 m, solve
+    p50 1.14 ms."""
+    sc = load_scenario(SCENARIOS / "sixteen_followers.yaml")
+    assert sc.sensors.follower_range == 150.0
+    sc = dataclasses.replace(sc, duration=20.0)
+    series = run_scenario(sc, "auto")
+    heard = np.array(series.meta["intents_heard_mean"])
+    assert heard.max() <= 4.0 and heard.min() >= 0.9, heard
+    assert team_min_distance(series.states).min() > sc.controller.collision_radius + 20.0
+    full = run_scenario(dataclasses.replace(sc, sensors=dataclasses.replace(sc.sensors, follower_range=math.inf),
+                                            duration=2.0), "auto")
+    assert np.array(full.meta["intents_heard_mean"]) == pytest.approx(15.0 * 19 / 20, abs=0.01)  # none at step 0

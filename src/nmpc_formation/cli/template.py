@@ -19,7 +19,7 @@ import yaml
 
 from ..core.errors import FormationError
 from ..core.results import unwritable
-from ..core.scenario import MAX_FOLLOWERS, parse_scenario, read_yaml
+from ..core.scenario import MAX_FOLLOWERS, MAX_RANGE_M, parse_scenario, read_yaml
 from ..core.templates import SHAPES, FormationTemplate, make_template, parse_shape, scenario_document
 
 __all__ = ["main", "parse_change", "render"]
@@ -102,6 +102,10 @@ def main(argv: list[str] | None = None) -> int:
                     help="followers start this far behind their mission-1 slots [m] (default: the spacing)")
     ap.add_argument("--base", type=Path, default=Path("config/scenarios/paper.yaml"),
                     help="scenario giving leader, controller, estimator, sensors, radio (config/scenarios/paper.yaml)")
+    ap.add_argument("--follower-range", type=float, default=None, metavar="M",
+                    help="sensors.follower_range_m: a follower sees (measures, avoids, listens to) the followers "
+                         "within this range [m] (default: the base's)")
+    ap.add_argument("--fov", type=float, default=None, metavar="DEG", help="sensors.fov_deg (default: the base's)")
     ap.add_argument("--duration", type=float, default=None, help="length of the run [s] (default: the base's)")
     ap.add_argument("--name", default=None, help="scenario name (default: the output file's stem)")
     ap.add_argument("--out", type=Path, required=True, help="the scenario YAML file to write")
@@ -114,6 +118,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         changes = tuple(parse_change(c) for c in args.then)
         base = read_yaml(args.base)
+        for opt, key, value, hi in (("--follower-range", "follower_range_m", args.follower_range, MAX_RANGE_M),
+                                    ("--fov", "fov_deg", args.fov, 360.0)):
+            if value is not None:
+                if not 0.0 < value <= hi:
+                    print(f"{PROG}: {opt} {value:g}: must be in (0, {hi:g}]", file=sys.stderr)
+                    return 2
+                base["sensors"] = {**(base.get("sensors") or {}), key: value}
         sc = parse_scenario(base, str(args.base))
         duration = sc.duration if args.duration is None else args.duration
         t = make_template(args.followers, args.shape, args.spacing, base["leader"]["initial"],

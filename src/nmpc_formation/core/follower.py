@@ -238,6 +238,10 @@ class FollowerController:
                 acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
             acc_all = np.concatenate([accel, acc_extra], axis=1)
             margin_all = np.concatenate([margin, margin[extra]])
+        if self.tracker is not None and any(lost_rows[1:]):  # a lost follower is in no collision term: not solved
+            # for (the leader's row stays, the formation's reference); in a large team most are out of sight
+            keep = [0] + [j for j in range(1, others.shape[0]) if j >= m or not lost_rows[j]]
+            others, acc_all, margin_all = others[keep], acc_all[:, keep], margin_all[keep]
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
                                            track=not lost_rows[0], margin=margin_all))
         pred_next = result.other_states[1, :m]

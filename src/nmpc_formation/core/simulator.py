@@ -13,7 +13,7 @@ from numpy.typing import NDArray
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .scenario import Scenario
-from .step_inputs import intent_step, step_using
+from .step_inputs import intent_step, listening, step_using
 from .world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
 
 __all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "screen"]
@@ -123,6 +123,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     cost = np.empty((n_steps, nf))
     est = np.empty((n_steps, nf, nf, 2))
     used = np.zeros((n_steps, nf), dtype=bool)
+    heard = np.zeros((n_steps, nf), dtype=np.int64)  # intents of other followers each step used
     states[0] = truth.states
     on_air: dict[tuple[str, int], Intent] = {}  # (sender, step) -> its intent of that step, as the radio carries it
     lead = sc.leader.name
@@ -141,11 +142,14 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = mission.slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
+            # ... from the vehicles it sees (core.step_inputs.listening: the leader, every follower not lost)
+            prev = last[i]
             mine: dict[str, Intent] = {}
-            for s in ctl.config.others:
+            for s in listening(ctl.config.others, lead, None if prev is None else prev.lost):
                 key = (s, intent_step(k, from_leader=s == lead))
                 if key in on_air:
                     mine[s] = on_air[key]
+                    heard[k, i] += s != lead
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
             out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
             cmd[i + 1] = out.command
@@ -167,5 +171,6 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     return Series(names=sc.names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
                   solve_time=solve_t, cost=cost, estimate=est, intent_used=used,
                   meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0,
+                        "intents_heard_mean": heard.mean(axis=0).tolist(),  # per follower, other followers'
                         "gate_refusals": {c.config.name: dict(zip(c.config.others, c.tracker.refused.tolist()))
                                           for c in followers if c.tracker is not None}})

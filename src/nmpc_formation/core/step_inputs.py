@@ -12,6 +12,11 @@ follower's intent of step k-1 (the followers solve step k at the same time). Loc
 is up is waited for ``grace_s`` of wall time after the step could otherwise be solved; one that has not come by then
 marks its link lost, and a lost link is not waited for again (it is up again as soon as its intent of a step is
 there). Realtime: the newest intent of each sender, if no older than ``timeout_s``.
+
+Whom it listens to (``listening``): the leader always; another follower unless the follower's last solve had lost it
+(unmeasured for longer than the controller's ``lost_timeout``: beyond ``sensors.follower_range_m``, outside the field
+of view, or dropped out). A follower seen again is listened to from the next step on. The node subscribes to exactly
+these intents, so a large team's message load grows with the neighbours a follower sees, not with the team.
 """
 
 from __future__ import annotations
@@ -23,8 +28,8 @@ from numpy.typing import NDArray
 
 from .follower import Intent
 
-__all__ = ["LISTENING_MODES", "EARLY_STEPS", "EARLY_PER_STEP", "listens", "intent_step", "step_using", "IntentInbox",
-           "SensorInbox", "EarlyMessages"]
+__all__ = ["LISTENING_MODES", "EARLY_STEPS", "EARLY_PER_STEP", "listens", "listening", "intent_step", "step_using",
+           "IntentInbox", "SensorInbox", "EarlyMessages"]
 
 EARLY_STEPS = 20
 """How far past /clock (steps) a sensor or intent is kept until /clock gets there (2 s at dt = 0.1 s)."""
@@ -41,6 +46,13 @@ LISTENING_MODES = ("nmpcf", "auto")
 def listens(communication: bool, mode: str) -> bool:
     """Whether a follower takes the others' intents at all: the radio is on and its mode uses them."""
     return communication and mode in LISTENING_MODES
+
+
+def listening(others: Iterable[str], leader: str, lost: Iterable[str] | None) -> tuple[str, ...]:
+    """The senders (in the order of ``others``) whose intents the next step takes: every one before the first solve
+    (``lost`` None), then the leader and every follower not in ``lost`` (``FollowerOutput.lost`` of the last solve)."""
+    gone = set(lost or ())
+    return tuple(s for s in others if s == leader or s not in gone)
 
 
 def intent_step(k: int, from_leader: bool) -> int:
@@ -72,6 +84,19 @@ class IntentInbox:
         """Sender -> its link is up (its intent came for the last step that wanted one)."""
         self.grace_until: float | None = None
         """Wall time [s] the lockstep wait for a missing intent ends (None: not waiting)."""
+
+    def listen(self, senders: Iterable[str]) -> tuple[list[str], list[str]]:
+        """Listen to ``senders`` from now on (core ``listening``): (added, dropped). An added sender's link starts up;
+        a dropped one's intents and link are forgotten (it is out of sight, not a radio failure)."""
+        new = tuple(senders)
+        added = [s for s in new if s not in self.buffers]
+        dropped = [s for s in self.senders if s not in new]
+        for s in added:
+            self.buffers[s], self.link[s] = {}, True
+        for s in dropped:
+            del self.buffers[s], self.link[s]
+        self.senders = new
+        return added, dropped
 
     def wanted(self, k: int) -> list[tuple[str, int]]:
         """(sender, step of its intent) that step ``k`` uses; none of a step before 0."""

@@ -84,8 +84,9 @@ class SensorEmulator:
     Random numbers are drawn in a fixed order per step (followers in order; per follower M range
     noises, M LOS noises, M dropout draws), so a seed fixes the whole sequence; the draws are made for
     every row, also for a vehicle that is not measured. As a sensor does it, the noisy LOS is an angle
-    in (-pi, pi], and a vehicle whose measured range is beyond ``model.max_range`` (or not > 0) is not
-    measured (valid False, NaN), like a dropout.
+    in (-pi, pi], and a vehicle whose measured range is beyond ``model.max_range`` (or not > 0), another
+    follower beyond ``model.follower_range``, or a vehicle outside the field of view ``model.fov`` about the
+    own heading, is not measured (valid False, NaN), like a dropout.
     """
 
     def __init__(self, model: SensorModel, seed: int) -> None:
@@ -106,6 +107,10 @@ class SensorEmulator:
             polar[:, 0] += self.model.range_noise * nr
             polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
             valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
+            if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
+                valid[1:] &= polar[1:, 0] <= self.model.follower_range
+            if self.model.fov < 2.0 * math.pi:
+                valid &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * self.model.fov
             if self.model.rates == "estimated":
                 polar[:, 2:] = np.nan
             polar[~valid] = np.nan

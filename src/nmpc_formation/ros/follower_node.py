@@ -36,7 +36,7 @@ from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
 from ..core.step_clock import StepClock
-from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
+from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listening, listens
 from ..core.warmup import warm_up
 from ..interfaces import topics
 from . import convert, qos
@@ -89,6 +89,7 @@ class FollowerNode(Node):
                                                   qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
+        # the intents of the vehicles it sees (core listening): every one until the first solve
         self.sub_intents = {s: self._subscribe_intent(s) for s in self.senders}
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
@@ -107,6 +108,21 @@ class FollowerNode(Node):
         # raw: intents are decoded from their CDR bytes (interfaces.intent_cdr), 2x cheaper than rosbags', 5x rclpy's
         return self.create_subscription(MultiDOFJointTrajectory, topics.in_team(self.p.team, topics.intent(sender)),
                                         lambda m, s=sender: self._on_intent(s, m), qos.INTENT_READER, raw=True)
+
+    def _listen(self, k: int, lost: tuple[str, ...]) -> None:
+        """After step k: subscribe to the intents of the followers seen again, drop those of the ones lost (core
+        ``listening``; a writer's history, TRANSIENT_LOCAL, brings a new reader the intents it missed)."""
+        added, dropped = self.inbox.listen(listening(self.senders, self.leader, lost))
+        for s in dropped:
+            self.destroy_subscription(self.sub_intents.pop(s))
+        for s in added:
+            self.sub_intents[s] = self._subscribe_intent(s)
+        if added or dropped:
+            self.stats.listening_changes += 1
+            if self.log_throttle.due(f"listen +{added} -{dropped}"):  # at the edge of sight: one line in 5 s
+                self.get_logger().info(f"t = {k * self.dt:.1f} s: listening to {list(self.inbox.senders)}"
+                                       f"{' (+' + ','.join(added) + ')' if added else ''}"
+                                       f"{' (-' + ','.join(dropped) + ': out of sight)' if dropped else ''}")
 
     def _reject(self, kind: str, exc: Exception) -> None:
         self.stats.reject(kind)
@@ -173,6 +189,8 @@ class FollowerNode(Node):
     def _on_intent(self, sender: str, data: bytes, again: bool = False) -> None:
         if not again:
             self.stats.receive(f"intent:{sender}")
+        if sender not in self.sub_intents:  # kept early, and out of sight since: no longer wanted
+            return
         try:
             k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
             if self._early(k, lambda: self._on_intent(sender, data, again=True)):
@@ -300,6 +318,8 @@ class FollowerNode(Node):
             self.inbox.forget_before(k)
         if out is not None:
             self.last_output = out
+            if self.senders:
+                self._listen(k, out.lost)
             self.stats.iterations[k] = out.result.iterations
             self.stats.solve_time[k] = out.result.solve_time_s
             mode = ACTIVE_MODE[out.sources[0]]

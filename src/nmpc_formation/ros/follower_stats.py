@@ -25,6 +25,8 @@ class FollowerStats:
         self.refused_nav: dict[str, int] = {}
         self.sensor_dropouts = 0
         self.switches: list[dict[str, Any]] = []
+        self.listening_changes = 0
+        """Steps after which the set of intents listened to changed (followers out of or back in sight)."""
 
     def receive(self, kind: str) -> None:
         self.received[kind] = self.received.get(kind, 0) + 1
@@ -65,6 +67,7 @@ class FollowerStats:
             "solve_time_p50_ms": float(np.percentile(st, 50)) if st.size else None,
             "solve_time_p99_ms": float(np.percentile(st, 99)) if st.size else None,
             "skipped_steps": self.skipped_steps,
+            "listening_changes": self.listening_changes,
             "solver_failures": self.solver_failures,
             "rejected_inputs": self.rejected_total,
             "rejected_by_input": dict(self.rejected),

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -45,6 +46,11 @@ class SensorModel:
     """'measured': rho_dot, lambda_dot come from the sensor (ideal); 'estimated': onboard filter."""
     max_range: float = 10000.0
     """Sensor range [m]: a vehicle measured beyond it is not measured at all (a dropout)."""
+    follower_range: float = math.inf
+    """Range [m] within which a follower sees another follower (inf: to ``max_range``, as the leader, the formation's
+    reference): a follower measures, predicts and listens to the intents of the followers it sees."""
+    fov: float = 2.0 * math.pi
+    """Field of view [rad] about the own heading (2 pi: all round); a vehicle outside it is not measured."""
 
 
 @dataclass(frozen=True)

@@ -228,6 +228,10 @@ SENSORS = (
         default=_default(SensorModel, "rates")),
     Key("max_range_m", "number", 0.0, MAX_RANGE_M, lo_open=True, unit="m", attr="max_range",
         default=_default(SensorModel, "max_range")),
+    Key("follower_range_m", "number", 0.0, MAX_RANGE_M, lo_open=True, unit="m", attr="follower_range",
+        default=_default(SensorModel, "follower_range")),
+    Key("fov_deg", "number", 0.0, 360.0, lo_open=True, unit="deg", attr="fov", scale=_RAD,
+        default=_default(SensorModel, "fov") / _RAD),
 )
 COMMUNICATION = (
     Key("failure_at_s", "number_or_null", 0.0, MAX_DURATION_S, text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null",
