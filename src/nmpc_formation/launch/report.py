@@ -105,6 +105,8 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
     latency = latency_of(run_dir)
     doc["ros"]["latency"] = latency  # truth publication to command, per step, on the simulator's clock
     per_vehicle = latency["vehicles"] if latency else {}
+    procs = run_dir / "processes.json"  # the launcher's /proc samples (launch.usage)
+    doc["ros"]["processes"] = json.loads(procs.read_text(encoding="utf-8")) if procs.exists() else {}
     refusals = refusals_of(run_dir, summaries, node_refusals or {})
     doc["ros"]["refusals"] = refusals
     ref = paper_mode(sc, args.mode, not args.no_intent and fail is None)
@@ -139,6 +141,8 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
                 print(f"    t = {e['t_s']:.1f} s (step {e['step']}): {f} {e['mode_from']} -> {e['mode_to']}")
     for line in refusal_lines(refusals):
         print(line)
+    if doc["ros"]["processes"]:
+        print(f"  {usage_text(doc['ros']['processes'])}")
     for e in node_events:
         extra = f" (exit {e['exit']})" if "exit" in e else ""
         print(f"  t = {e['t_s']:.1f} s: node '{e['node']}' {e['event']}{extra}")
@@ -163,6 +167,18 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
     if broken:
         return EXIT_NODE
     return EXIT_COLLISION if team_min < r_c or not math.isfinite(team_min) else EXIT_OK
+
+
+def usage_text(procs: dict[str, dict[str, float]]) -> str:
+    """One line: CPU seconds and peak memory of the simulator, emulator, leader, launcher and the followers'
+    median and largest."""
+    fol = sorted((d["cpu_s"], d["peak_rss_mib"]) for n, d in procs.items() if n.startswith("follower "))
+    parts = [f"{n} {d['cpu_s']:.1f} s {d['peak_rss_mib']:.0f} MiB" for n, d in procs.items()
+             if not n.startswith("follower ")]
+    if fol:
+        parts.append(f"followers median {fol[len(fol) // 2][0]:.1f} s, max {fol[-1][0]:.1f} s, "
+                     f"{max(r for _, r in fol):.0f} MiB each at most")
+    return "CPU and peak memory per process: " + "; ".join(parts)
 
 
 def refusals_of(run_dir: Path, summaries: dict[str, Any], live: dict[str, dict[str, str]]) -> dict[str, Any]:

@@ -37,6 +37,7 @@ from .paths import ConfigNotFoundError, config_dir, default_scenario
 from .process import NodeProcess, Reaper, stop_all
 from .report import EXIT_NODE, EXIT_OK, EXIT_USAGE, report
 from .supervisor import Kill, Supervisor, parse_kill
+from .usage import Usage
 
 __all__ = ["main"]
 
@@ -122,7 +123,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles, {sc.duration:g} s), mode {args.mode}, "
           f"{timing}, intents {'off' if args.no_intent else 'on'}"
           f"{'' if fail is None else f', radio failure at {fail:g} s'}, ROS_DOMAIN_ID={domain}", flush=True)
-    for stale in ("simulator.npz", *NODE_REPORTS.values(), *(f"follower_{f.name}.json" for f in sc.followers)):
+    for stale in ("simulator.npz", "processes.json", *NODE_REPORTS.values(),
+                  *(f"follower_{f.name}.json" for f in sc.followers)):
         (run_dir / stale).unlink(missing_ok=True)
     try:
         code, supervisor, monitor = _fly(args, plan, env, t0)
@@ -158,6 +160,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
 
     old = {s: signal.signal(s, _on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     reaper = Reaper()
+    usage = Usage()
     procs: list[NodeProcess] = []
     recorder: NodeProcess | None = None
     monitor: Monitor | None = None
@@ -182,13 +185,15 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
         monitor = Monitor(sc.controller.dt, args.namespace)
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _on_signal)
-        code = _watch(sc, procs, recorder, supervisor, monitor, env, stop, t0)
+        code = _watch(sc, procs, recorder, supervisor, monitor, env, stop, t0, usage)
         if code == EXIT_OK:  # followers write their report when they solved the last step
             end = time.monotonic() + 5.0
             down = supervisor.down()
             want = [run_dir / f"follower_{f.name}.json" for f in sc.followers if f"follower {f.name}" not in down]
             while time.monotonic() < end and not all(w.exists() for w in want):
                 monitor.spin(0.05)
+        usage.sample(procs + ([recorder] if recorder else []), force=True)
+        usage.write(run_dir / "processes.json")
     finally:
         if monitor is not None:
             monitor.close()
@@ -209,13 +214,14 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
 
 
 def _watch(sc: Scenario, procs: list[NodeProcess], recorder: NodeProcess | None, supervisor: Supervisor,
-           monitor: Monitor, env: dict[str, str], stop: dict[str, int], t0: float) -> int:
+           monitor: Monitor, env: dict[str, str], stop: dict[str, int], t0: float, usage: Usage) -> int:
     """The main loop: progress lines, kills, deaths and restarts, until the simulator exits; the exit status."""
     sim = procs[-1]
     announced = False
     next_progress = 0.25
     while True:
         monitor.spin(0.1)
+        usage.sample(procs + ([recorder] if recorder else []))
         for e in monitor.events:
             print(f"  {e}", flush=True)
         monitor.events.clear()

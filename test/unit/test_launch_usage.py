@@ -1,0 +1,51 @@
+"""The launcher's CPU and memory per process (launch.usage, /proc): what a busy node used, and the report's line."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from nmpc_formation.launch.process import NodeProcess
+from nmpc_formation.launch.report import usage_text
+from nmpc_formation.launch.usage import Usage
+
+BURN = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.4: pass\nx = bytearray(80 << 20)\n" \
+       "time.sleep(30)\n"
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads /proc")
+def test_a_busy_process_is_sampled_with_its_cpu_and_peak_memory(tmp_path: Path) -> None:
+    p = NodeProcess("follower F1", [sys.executable, "-c", BURN], tmp_path / "f1.log")
+    p.start(dict(os.environ))
+    try:
+        usage = Usage()
+        end = time.monotonic() + 20.0
+        while time.monotonic() < end:
+            usage.sample([p], force=True)
+            s = usage.summary().get("follower F1")
+            if s and s["cpu_s"] >= 0.4 and s["peak_rss_mib"] >= 80:
+                break
+            time.sleep(0.1)
+        s = usage.summary()["follower F1"]
+        assert 0.4 <= s["cpu_s"] < 5.0 and 80 <= s["peak_rss_mib"] < 400, s
+        assert usage.summary()["launcher"]["cpu_s"] > 0
+    finally:
+        assert p.proc is not None
+        p.proc.kill()
+        p.proc.wait()
+    usage.sample([p], force=True)  # a dead process keeps its last sample
+    assert usage.summary()["follower F1"]["cpu_s"] >= 0.4
+    usage.write(tmp_path / "processes.json")
+    assert '"follower F1"' in (tmp_path / "processes.json").read_text()
+
+
+def test_the_report_line_names_each_node_and_the_followers_median_and_max() -> None:
+    line = usage_text({"simulator": {"cpu_s": 3.9, "peak_rss_mib": 180.2}, "follower F1": {"cpu_s": 7.0,
+                       "peak_rss_mib": 194.0}, "follower F2": {"cpu_s": 8.5, "peak_rss_mib": 196.0},
+                       "follower F3": {"cpu_s": 6.0, "peak_rss_mib": 190.0}})
+    assert line == ("CPU and peak memory per process: simulator 3.9 s 180 MiB; followers median 7.0 s, max 8.5 s, "
+                    "196 MiB each at most")
