@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Callable
 
@@ -13,7 +14,8 @@ from numpy.typing import NDArray
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .scenario import Scenario
-from .step_inputs import intent_step, step_using
+from .slot_changes import in_process_schedule
+from .step_inputs import intent_step, listens, step_using
 from .world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
 
 __all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "screen"]
@@ -98,8 +100,14 @@ def screen(gate: MeasurementGate, meas: Measurement, last: FollowerOutput | None
 
 
 def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
-                 progress: Callable[[int, int], None] | None = None, **follower_options: object) -> Series:
+                 progress: Callable[[int, int], None] | None = None,
+                 slot_requests: Sequence[tuple[float, Mapping[str, tuple[float, float]]]] = (),
+                 **follower_options: object) -> Series:
     """Fly the scenario in lockstep with every follower in ``mode``; returns the full time series.
+
+    ``slot_requests``: a ground station's formation changes (t_s, {follower: (rho_d [m], theta_d [rad])}) that
+    reach the leader before the flight, flown by the nodes' rule (``core.slot_changes``): relayed while the radio
+    is up, used by followers whose mode listens to the leader (nmpcf, auto); invalid ones raise SlotRequestError.
 
     Step k: the leader commands a_L(t_k) and announces its intent for t_k..; every follower senses,
     receives the leader's intent of step k and the other followers' intents of step k-1 (as in the
@@ -126,6 +134,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     states[0] = truth.states
     on_air: dict[tuple[str, int], Intent] = {}  # (sender, step) -> its intent of that step, as the radio carries it
     lead = sc.leader.name
+    # as the leader relays them (None: while the radio is up); a follower that does not listen never has them
+    schedule = in_process_schedule(sc, slot_requests, on_air=None if listens(True, mode) else False)
 
     def on_air_at(k: int) -> bool:  # the radio still carries what is sent for use at step k (as the nodes send it)
         return sc.comm_failure_at is None or k * ctrl.dt < sc.comm_failure_at
@@ -137,9 +147,9 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         cmd[0] = leader.command(t)
         if on_air_at(k):
             on_air[(lead, k)] = leader.intent(t)
-        mission = sc.mission_at(t)
+        slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
-            rho_d, theta_d = mission.slots[ctl.config.name]
+            rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
             mine: dict[str, Intent] = {}
             for s in ctl.config.others:

@@ -1,0 +1,172 @@
+"""Formation changes in flight (core.slot_changes, issue 14 item 4): which slots step k flies, what is refused, that
+no radio leaves the scenario's missions in force, and a V of 8 that changes to an echelon in flight without
+breaking R_c (in-process, the oracle of the ROS test)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.dynamics import slot_position
+from nmpc_formation.core.metrics import min_pair_distance
+from nmpc_formation.core.scenario import Scenario, load_scenario, parse_scenario, read_yaml, truncate_document
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.core.slot_changes import (
+    SlotRequestError,
+    SlotSchedule,
+    in_process_schedule,
+    mission_slots,
+    relay_step,
+    step_at_or_after,
+    validate_slots,
+)
+from support.paths import PAPER, SCENARIOS
+
+V_TO_ECHELON = SCENARIOS / "v_to_echelon.yaml"
+
+
+def _paper() -> Scenario:
+    return load_scenario(PAPER)
+
+
+def _req(slots: dict[str, tuple[float, float]]) -> tuple[list[str], list[float], list[float]]:
+    return list(slots), [v[0] for v in slots.values()], [v[1] for v in slots.values()]
+
+
+A = {"F1": (100.0, -0.5), "F2": (100.0, 0.5)}
+
+
+def test_a_request_replaces_the_mission_in_force_from_its_step_and_a_later_mission_replaces_it() -> None:
+    sc = _paper()  # missions I 0-40 s, II 40-100 s, III 100-150 s, dt 0.1 s
+    assert [(m.start, m.end) for m in sc.missions] == [(0.0, 40.0), (40.0, 100.0), (100.0, 150.0)]
+    s = SlotSchedule(sc)
+    s.add(300, A)  # from t = 30 s
+    assert s.slots_at(299) == sc.missions[0].slots
+    assert s.slots_at(300) == A and s.slots_at(399) == A
+    assert s.slots_at(400) == sc.missions[1].slots  # mission II starts later than the request: it wins
+    s.add(700, {"F1": (120.0, -1.0), "F2": (120.0, 1.0)})
+    assert s.slot(699, "F1") == sc.missions[1].slots["F1"]
+    assert s.slot(700, "F1") == (120.0, -1.0) and s.slot(999, "F2") == (120.0, 1.0)
+    assert s.slots_at(1000) == sc.missions[2].slots
+    s.add(1000, A)  # the same time as mission III's start: the request wins
+    assert s.slots_at(1000) == A and s.slots_at(1499) == A
+
+
+def test_forget_before_keeps_the_request_in_force_and_those_to_come() -> None:
+    s = SlotSchedule(_paper())
+    for k in (10, 20, 30):
+        s.add(k, A)
+    s.forget_before(25)
+    assert sorted(s.requests) == [20, 30]
+    assert s.request_at(25) == 20 and s.request_at(9) is None
+
+
+def test_no_request_means_the_scenario_missions_at_every_step() -> None:
+    sc = _paper()
+    s = SlotSchedule(sc)
+    for k in range(0, sc.steps, 7):
+        assert s.slots_at(k) == sc.mission_at(k * sc.controller.dt).slots
+
+
+def test_relay_step_and_the_step_of_a_requested_time() -> None:
+    assert step_at_or_after(3.0, 0.1) == 30 and step_at_or_after(3.0000001, 0.1) == 30
+    assert step_at_or_after(3.01, 0.1) == 31 and step_at_or_after(0.0, 0.1) == 0 and step_at_or_after(-5, 0.1) == 0
+    assert relay_step(30, -1) == 30 and relay_step(30, 28) == 30 and relay_step(30, 29) == 31
+    assert relay_step(0, 100) == 102  # "now": two steps after the last one the leader flew
+
+
+def test_a_valid_request_comes_back_in_scenario_order() -> None:
+    sc = _paper()
+    assert list(validate_slots(sc, ["F2", "F1"], [100.0, 100.0], [0.5, -0.5])) == ["F1", "F2"]
+
+
+@pytest.mark.parametrize(("names", "rho", "theta", "reason", "words"), [
+    (["F1"], [100.0], [0.5], "names", "missing: ['F2']"),
+    (["F1", "F3"], [100.0, 100.0], [0.5, -0.5], "names", "not followers of the scenario: ['F3']"),
+    (["F1", "F1"], [100.0, 100.0], [0.5, -0.5], "names", "given twice: ['F1']"),
+    (["F1", "F2"], [100.0], [0.5, -0.5], "shape", "2 names, 1 ranges, 2 angles"),
+    (["F1", "F2"], [math.nan, 100.0], [0.5, -0.5], "not_finite", "slot of F1"),
+    (["F1", "F2"], [100.0, 100.0], [math.inf, -0.5], "not_finite", "slot of F1"),
+    (["F1", "F2"], [100.0, 0.0], [0.5, -0.5], "rho_out_of_range", "slot of F2: rho_d = 0 m"),
+    (["F1", "F2"], [100.0, 2e4], [0.5, -0.5], "rho_out_of_range", "must be in (0, 10000] m"),
+    (["F1", "F2"], [100.0, 100.0], [0.5, -4.0], "theta_out_of_range", "slot of F2: theta_d = -4 rad"),
+    (["F1", "F2"], [100.0, 110.0], [0.1, 0.1], "too_close", "10.0 m apart: must be at least R_c = 30 m"),
+    (["F1", "F2"], [20.0, 100.0], [0.1, -0.5], "too_close", "20.0 m apart"),  # F1's slot 20 m from the leader
+])
+def test_a_bad_request_is_refused_with_its_reason(names: list[str], rho: list[float], theta: list[float],
+                                                  reason: str, words: str) -> None:
+    with pytest.raises(SlotRequestError) as err:
+        validate_slots(_paper(), names, rho, theta)
+    assert err.value.reason == reason
+    assert words in str(err.value)
+
+
+def test_mission_slots_by_name_and_an_unknown_mission() -> None:
+    sc = load_scenario(V_TO_ECHELON)
+    assert mission_slots(sc, "M2 echelon right")["F1"] == pytest.approx((350.0, math.radians(-45.0)))
+    with pytest.raises(SlotRequestError, match="must be one of the scenario's missions"):
+        mission_slots(sc, "echelon")
+
+
+def test_without_radio_the_request_is_not_relayed_and_the_missions_stay_in_force() -> None:
+    data = read_yaml(PAPER)
+    data["communication"] = {"failure_at_s": 20.0}
+    sc = parse_scenario(data)
+    early, late = in_process_schedule(sc, [(10.0, A)]), in_process_schedule(sc, [(30.0, A)])
+    assert early.requests == {100: A} and late.requests == {}
+    assert in_process_schedule(sc, [(10.0, A)], on_air=False).requests == {}
+    with pytest.raises(SlotRequestError):  # refused even when it would not be relayed
+        in_process_schedule(sc, [(10.0, {"F1": A["F1"]})], on_air=False)
+
+
+def _v_of_eight(duration: float) -> tuple[Scenario, dict[str, tuple[float, float]]]:
+    """v_to_echelon's V alone for ``duration`` s behind a leader flying straight, and its echelon (the template's
+    least-squares assignment). (Behind the scenario's leader, which turns steadily at 1 m/s^2 after 10 s, the
+    far echelon slots, 350-560 m out, need more than the followers' speed range: 23-37 m off after 90 s.)"""
+    data = read_yaml(V_TO_ECHELON)
+    data["leader"]["acceleration"] = {"tangential": {"type": "constant", "value": 0.0},
+                                      "normal": {"type": "constant", "value": 0.0}}
+    echelon = mission_slots(parse_scenario(data), "M2 echelon right")
+    truncate_document(data, 60.0)  # the V only: the echelon comes from the ground station, not the scenario
+    data["duration_s"] = duration
+    data["missions"][-1]["end_s"] = duration
+    return parse_scenario(data), echelon
+
+
+def test_a_v_of_eight_changes_to_an_echelon_in_flight_without_breaking_r_c() -> None:
+    """The V of 8 (70 m spacing) formed by 25 s, the ground station's echelon right (out to 560 m) from 25 s.
+
+    Measured (auto): closest pair 51.7 m (R_c 30 m) at about 30 s, while the V's left arm crosses over; V slot
+    errors at 25 s at most 11.3 m; echelon slot errors at 150 s: 0.0-0.5 m for six followers, 2.2 m for F7 and
+    4.4 m for F3 (420 m out, still swinging slowly about its slot: 9.5, 27, 4.6, 11, 2.8 m at 80-140 s)."""
+    sc, echelon = _v_of_eight(150.0)
+    assert len(sc.missions) == 1 and sc.missions[0].name == "M1 V"
+    series = run_scenario(sc, "auto", slot_requests=[(25.0, echelon)])
+    rc = sc.controller.collision_radius
+
+    def errors(k: int, slots: dict[str, tuple[float, float]]) -> list[float]:
+        return [float(np.hypot(*(series.states[k, i, :2] - slot_position(series.states[k, 0], *slots[f]))))
+                for i, f in enumerate(series.names[1:], start=1)]
+
+    sep = float(min_pair_distance(series.states).min())
+    v_err, e_err = errors(250, sc.missions[0].slots), errors(sc.steps, echelon)
+    print(f"min separation {sep:.1f} m (R_c {rc:g} m); V slot errors at 25 s max {max(v_err):.2f} m; "
+          f"echelon slot errors at 150 s: " + ", ".join(f"{e:.2f}" for e in e_err))
+    assert sep >= rc
+    assert max(v_err) < 20.0  # the V was flown up to the change
+    assert min(errors(250, echelon)) > 60.0  # and the echelon is another formation
+    assert max(e_err) < 10.0  # measured 4.4 m
+    assert float(np.median(e_err)) < 1.0  # measured 0.03 m
+
+
+def test_a_follower_that_does_not_listen_flies_the_scenario_missions() -> None:
+    sc, echelon = _v_of_eight(3.0)
+    plain = run_scenario(sc, "nmpcf-m")
+    asked = run_scenario(sc, "nmpcf-m", slot_requests=[(1.0, echelon)])
+    heard = run_scenario(sc, "auto", slot_requests=[(1.0, echelon)])
+    base = run_scenario(sc, "auto")
+    assert np.array_equal(plain.states, asked.states)
+    assert np.array_equal(heard.states[:11], base.states[:11])  # the request applies from step 10 (t = 1 s)
+    assert np.abs(heard.commands[10] - base.commands[10]).max() > 0.1
