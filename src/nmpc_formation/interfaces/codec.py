@@ -26,7 +26,8 @@ from . import topics
 __all__ = ["MessageFactory", "Stamp", "STAMP_TOLERANCE_NS", "READY_KEY", "dt_ns", "stamp_of", "time_ns", "step_of",
            "truth_to_msg", "truth_from_msg", "nav_to_msg", "nav_from_msg", "polar_names", "polar_to_msg",
            "polar_rows_from_msg", "polar_from_msg", "measurement_from", "accel_to_msg", "accel_from_msg",
-           "intent_to_msg", "intent_from_msg", "intent_checked", "clock_to_msg", "scenario_to_msg", "fmt", "status",
+           "intent_to_msg", "intent_from_msg", "intent_checked", "slots_to_msg", "slots_from_msg",
+           "clock_to_msg", "scenario_to_msg", "fmt", "status",
            "diagnostic", "is_ready_status"]
 
 ODOMETRY = "nav_msgs/msg/Odometry"
@@ -341,6 +342,32 @@ def intent_checked(frame: str, joints: list[str], stamp: Any, points: list[Inten
 
 
 # --- /clock and /scenario ------------------------------------------------------------------------------
+
+# --- formation changes: sensor_msgs/JointState of slots, in the leader frame -----------------------
+
+def slots_to_msg(new: MessageFactory, leader: str, stamp_ns: int, slots: Mapping[str, tuple[float, float]]) -> Any:
+    """A slot request (ground station -> leader) or its relay (leader -> followers) as JointState.
+
+    name = follower names, position = rho_d [m], velocity = theta_d [rad] (theta = gamma_L - lambda);
+    header.frame_id = the leader's body frame; header.stamp = the simulated time it applies from (ground station:
+    0 or the past = the leader's next steps; relay: the effective step, on the grid).
+    """
+    msg = new(JOINT_STATE)
+    msg.header.stamp = _time(new, "builtin_interfaces/msg/Time", max(int(stamp_ns), 0))
+    msg.header.frame_id = topics.body_frame(leader)
+    msg.name = list(slots)
+    msg.position = [float(v[0]) for v in slots.values()]
+    msg.velocity = [float(v[1]) for v in slots.values()]
+    return msg
+
+
+def slots_from_msg(msg: Any, leader: str) -> tuple[int, list[str], list[float], list[float]]:
+    """(stamp [ns], names, rho_d [m], theta_d [rad]) of a slot message, as received; another frame is refused.
+    The values are core ``slot_changes.validate_slots``'s to judge (against the scenario)."""
+    _frame(msg.header.frame_id, topics.body_frame(leader), "slots header.frame_id")
+    return (time_ns(msg.header.stamp), [str(n) for n in msg.name], [float(v) for v in msg.position],
+            [float(v) for v in msg.velocity])
+
 
 def clock_to_msg(new: MessageFactory, k: int, dt: float) -> Any:
     """rosgraph_msgs/Clock of step k (t_k = k dt)."""

@@ -16,7 +16,7 @@ from dataclasses import dataclass, replace
 from enum import IntEnum
 
 __all__ = ["History", "Reliability", "Durability", "Liveliness", "QosSpec", "STATE", "STATE_READER", "COMMAND",
-           "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS", "VIZ", "VIZ_READER", "TF",
+           "INTENT", "INTENT_READER", "SLOTS", "CLOCK", "SCENARIO", "DIAGNOSTICS", "VIZ", "VIZ_READER", "TF",
            "SENSOR_READER_DEPTH", "sensor", "sensor_reader", "subscription_spec", "replay_spec"]
 
 
@@ -91,6 +91,10 @@ INTENT = _keep_last(_DEPTH, _R, _TL)
 INTENT_READER = _keep_last(500, _R, _TL)
 """A follower's intent subscriptions: the queue is shared by every writer of the topic, so it is deep
 enough that a flood of bad intents from a rogue writer does not push the true ones out before they are read."""
+
+SLOTS = _keep_last(_DEPTH, _R, _TL)
+"""Slot requests (ground station -> leader) and their relay (leader -> followers): reliable, transient local, so
+a leader or follower that joins late still gets the last ten."""
 
 CLOCK = _keep_last(_DEPTH, _R, _TL)
 """/clock as published; rclpy's own time source subscribes best effort, which matches it."""

@@ -59,6 +59,16 @@ def polar(follower: str) -> str:
     return f"/{follower}/{POLAR}"
 
 
+FORMATION_SLOTS = "/formation/slots"
+"""sensor_msgs/JointState, a ground station -> leader: slot requests (codec.slots_to_msg); created relative to the
+team's namespace like every team topic."""
+
+
+def slots(leader: str) -> str:
+    """sensor_msgs/JointState, leader -> followers that listen to it: the slot requests it relayed (radio)."""
+    return f"/{leader}/slots"
+
+
 LEADER_INTENT_SWITCH = "/leader/set_intent_enabled"  # std_srvs/SetBool, on the leader
 
 

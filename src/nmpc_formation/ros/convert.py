@@ -22,6 +22,7 @@ from ..interfaces.codec import (
     polar_from_msg,
     polar_names,
     polar_rows_from_msg,
+    slots_from_msg,
     step_of,
     time_ns,
     truth_from_msg,
@@ -32,6 +33,7 @@ from ..interfaces.rclpy_adapter import RCLPY
 __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg",
            "accel_from_msg", "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit",
+           "slots_to_msg", "slots_from_msg",
            "measurement_from", "STAMP_TOLERANCE_NS"]
 
 
@@ -63,3 +65,8 @@ def accel_to_msg(vehicle: str, k: int, dt: float, command: NDArray[np.float64]) 
 def intent_to_msg(vehicle: str, k: int, dt: float, accel: NDArray[np.float64]) -> Any:
     """trajectory_msgs/MultiDOFJointTrajectory of a planned horizon (``codec.intent_to_msg``)."""
     return codec.intent_to_msg(RCLPY, vehicle, k, dt, accel)
+
+
+def slots_to_msg(leader: str, stamp_ns: int, slots: dict[str, tuple[float, float]]) -> Any:
+    """sensor_msgs/JointState of a slot request or relay (``codec.slots_to_msg``)."""
+    return codec.slots_to_msg(RCLPY, leader, stamp_ns, slots)

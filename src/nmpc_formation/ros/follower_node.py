@@ -13,6 +13,9 @@ state is refused alone, the rest is used. Realtime: a step is solved as soon as 
 (``trigger: arrival``; or on a wall timer at dt, ``trigger: timer``), with the latest intents no older
 than ``intent_timeout_s``; steps skipped are counted. Latency and missed deadlines are the simulator's
 (core ``step_latency``: truth to command on its clock), not measured here.
+
+The slots it flies at step k are core ``slot_changes.SlotSchedule``'s: the scenario's mission in force, or a later
+slot request the leader relayed (topics.slots, read only when it listens to the leader's intent).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
+from ..core.slot_changes import SlotSchedule, validate_slots
 from ..core.step_clock import StepClock
 from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
 from ..core.warmup import warm_up
@@ -99,6 +103,10 @@ class FollowerNode(Node):
         self.pub_plan = (self.create_publisher(MultiDOFJointTrajectory, own[topics.PLAN], qos.INTENT)
                          if p.publish_plan else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.schedule = SlotSchedule(sc)  # the scenario's missions and the relayed slot requests
+        self.slot_requests: list[dict[str, int]] = []
+        self.sub_slots = (self.create_subscription(JointState, topics.in_team(p.team, topics.slots(self.leader)),
+                                                   self._on_slots, qos.SLOTS) if self.senders else None)
         self.poll = self.create_timer(0.05, self._on_poll)
         self.watchdog = self.create_timer(self.dt, self._on_watchdog)
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
@@ -184,6 +192,23 @@ class FollowerNode(Node):
             return
         self.inbox.offer(sender, k, intent)
         self._try_step()
+
+    def _on_slots(self, msg: JointState) -> None:
+        """A slot request the leader relayed, kept by its effective step; one that comes after that step was solved
+        (late: the leader relays two steps ahead, so never seen in lockstep) is flown from the next step."""
+        try:
+            _, names, rho, theta = convert.slots_from_msg(msg, self.leader)
+            k = convert.step_of(msg.header.stamp, self.dt, "slots stamp")
+            slots = validate_slots(self.sc, names, rho, theta)
+        except FormationError as exc:
+            self._reject("slots", exc)
+            return
+        use = max(k, self.last_done + 1)
+        self.schedule.add(use, slots)
+        self.slot_requests.append({"step": k, "from_step": use, "margin_steps": k - self.last_done})
+        log = self.get_logger().info if use == k else self.get_logger().warning
+        log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
+            f"solved step" + ("" if use == k else f": late, flown from step {use}"))
 
     def _on_clock(self, msg: Clock, info: Any) -> None:
         """A /clock step is believed by the core StepClock rule: from the writer that has been publishing it."""
@@ -274,7 +299,7 @@ class FollowerNode(Node):
         own, polar, valid, predicted = self.sensors.take(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
         self.gate.commit(t, None if predicted else own, polar, valid)
-        rho_d, theta_d = self.sc.mission_at(t).slots[self.p.slot]
+        rho_d, theta_d = self.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
         try:
             out = self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
@@ -327,7 +352,7 @@ class FollowerNode(Node):
                 self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
     def _ready(self) -> bool:
-        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents]
+        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents, *filter(None, [self.sub_slots])]
         return all(s.get_publisher_count() > 0 for s in subs) and self.pub_cmd.get_subscription_count() > 0
 
     def _publish_diag(self, k: int) -> None:
@@ -338,6 +363,7 @@ class FollowerNode(Node):
             "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
             "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
             **self.stats.diag_values(),
+            "slot_requests": len(self.slot_requests),
         }
         if out is not None:
             vals.update({"solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
@@ -372,7 +398,7 @@ class FollowerNode(Node):
         if not self.p.report_path:
             return
         data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
-                **self.stats.summary(), **self._gate_counts()}
+                **self.stats.summary(), **self._gate_counts(), "slot_requests": self.slot_requests}
         path = Path(self.p.report_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")

@@ -5,6 +5,10 @@ and in realtime alike: the simulator's /clock sets the pace (dt / ``realtime_fac
 realtime), so the leader never misses a step (a wall timer at dt flew only 201 of 400 steps at factor 2).
 The intent is off with ``intent_enabled: false`` (--no-intent), from ``comm_failure_at_s`` on (scripted
 radio failure) and whenever the std_srvs/SetBool service topics.LEADER_INTENT_SWITCH says so.
+
+A ground station's slot request (topics.FORMATION_SLOTS) is validated against the scenario and relayed to the
+followers on topics.slots(leader) with its effective step, while the intent is on the air (core ``slot_changes``);
+a bad one is refused, counted and logged, and the leader flies on.
 """
 
 from __future__ import annotations
@@ -15,10 +19,12 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from ..core.errors import MeasurementError
+from ..core.errors import FormationError, MeasurementError
+from ..core.slot_changes import relay_step, step_at_or_after, validate_slots
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from ..interfaces import topics
@@ -64,6 +70,10 @@ class LeaderNode(Node):
         self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK)
         self.srv = self.create_service(SetBool, rel(topics.LEADER_INTENT_SWITCH), self._on_switch)
         self.diag_timer = self.create_timer(0.1, self._publish_diag)
+        self.slot_relays: list[dict[str, Any]] = []  # what it relayed: effective step, time, slots
+        self.slots_not_relayed = 0  # valid requests that came while no intent was on the air
+        self.pub_slots = self.create_publisher(JointState, rel(topics.slots(self.vehicle)), qos.SLOTS)
+        self.sub_slots = self.create_subscription(JointState, rel(topics.FORMATION_SLOTS), self._on_slots, qos.SLOTS)
 
     def _ready(self) -> bool:
         return self.sub_clock.get_publisher_count() > 0 and self.pub_cmd.get_subscription_count() > 0
@@ -89,6 +99,28 @@ class LeaderNode(Node):
         if k > self.done_k:
             self._fly(k)
 
+    def _on_slots(self, msg: JointState) -> None:
+        """A ground station's slot request: refused when invalid; else relayed from step max(requested, flown + 2)
+        (core ``slot_changes.relay_step``) if the intent is on the air at that step."""
+        try:
+            t_ns, names, rho, theta = convert.slots_from_msg(msg, self.vehicle)
+            slots = validate_slots(self.sc, names, rho, theta)
+        except FormationError as exc:
+            n = self.refusals.count("slots", getattr(exc, "reason", "malformed"))
+            if self.log_throttle.due("slots"):
+                self.get_logger().warning(f"slot request refused ({n} refusals so far), flying on: {exc}")
+            return
+        e = relay_step(step_at_or_after(t_ns * 1e-9, self.dt), self.done_k)
+        fail = self.p.comm_failure_at
+        if not (self.enabled and (fail is None or e * self.dt < fail)):
+            self.slots_not_relayed += 1
+            self.get_logger().info(f"slot request for t = {e * self.dt:.1f} s not relayed: no intent on the air")
+            return
+        self.pub_slots.publish(convert.slots_to_msg(self.vehicle, e * convert.dt_ns(self.dt), slots))
+        self.slot_relays.append({"step": e, "t_s": e * self.dt, "received_after_step": self.done_k,
+                                 "slots": {f: list(v) for f, v in slots.items()}})
+        self.get_logger().info(f"slot request relayed: from t = {e * self.dt:.1f} s (step {e})")
+
     def _intent_on(self, k: int) -> bool:
         fail = self.p.comm_failure_at
         on = self.enabled and (fail is None or k * self.dt < fail)
@@ -112,6 +144,7 @@ class LeaderNode(Node):
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.done_k, "intent_enabled": self.enabled,
                 "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent,
+                "slot_requests_relayed": len(self.slot_relays), "slot_requests_not_relayed": self.slots_not_relayed,
                 "rejected_inputs": self.refusals.total, **self.refusals.diagnostic_values()}
         self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
             self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
@@ -122,7 +155,9 @@ class LeaderNode(Node):
         if self.p.report_path:
             write_json(self.p.report_path, {"node": "leader", "step": self.done_k, "intents_sent": self.intents_sent,
                                             "rejected_inputs": self.refusals.total,
-                                            "refused_by_input": self.refusals.as_dict()})
+                                            "refused_by_input": self.refusals.as_dict(),
+                                            "slot_relays": self.slot_relays,
+                                            "slot_requests_not_relayed": self.slots_not_relayed})
 
 
 def main(args: list[str] | None = None) -> None:

@@ -11,7 +11,7 @@ from ..interfaces import qos as _spec
 from ..interfaces.qos import SENSOR_READER_DEPTH
 from ..interfaces.rclpy_adapter import qos_profile
 
-__all__ = ["STATE", "STATE_READER", "COMMAND", "INTENT", "INTENT_READER", "CLOCK", "SCENARIO", "DIAGNOSTICS",
+__all__ = ["STATE", "STATE_READER", "COMMAND", "INTENT", "INTENT_READER", "SLOTS", "CLOCK", "SCENARIO", "DIAGNOSTICS",
            "VIZ", "VIZ_READER", "TF", "sensor", "sensor_reader", "SENSOR_READER_DEPTH"]
 
 STATE = qos_profile(_spec.STATE)
@@ -19,6 +19,7 @@ STATE_READER = qos_profile(_spec.STATE_READER)
 COMMAND = qos_profile(_spec.COMMAND)
 INTENT = qos_profile(_spec.INTENT)
 INTENT_READER = qos_profile(_spec.INTENT_READER)
+SLOTS = qos_profile(_spec.SLOTS)
 CLOCK = qos_profile(_spec.CLOCK)
 SCENARIO = qos_profile(_spec.SCENARIO)
 DIAGNOSTICS = qos_profile(_spec.DIAGNOSTICS)
