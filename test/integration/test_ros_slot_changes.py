@@ -87,17 +87,38 @@ def test_a_v_of_eight_changes_to_an_echelon_in_flight_as_in_process(domain_id: i
     assert sep >= sc.controller.collision_radius
 
 
+BAD_REQUEST = """
+import sys, time, rclpy
+from nmpc_formation.ros import convert, qos
+from nmpc_formation.interfaces import topics
+from sensor_msgs.msg import JointState
+rclpy.init()
+node = rclpy.create_node("bad_ground_station")
+pub = node.create_publisher(JointState, topics.relative(topics.FORMATION_SLOTS), qos.SLOTS)
+end = time.monotonic() + 60
+while pub.get_subscription_count() == 0 and time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.05)
+pub.publish(convert.slots_to_msg("leader", 0, {"F1": (100.0, 0.1), "F2": (110.0, 0.1)}))  # 10 m apart
+time.sleep(3.0)
+"""
+
+
 def test_without_radio_the_request_is_not_relayed_and_the_missions_are_flown(domain_id: int,
                                                                             tmp_path: Path) -> None:
-    data = read_yaml(PAPER)
+    """Also a bad request (two slots 10 m apart, R_c 30 m): the leader refuses and counts it and flies on."""
     sc_path = truncate_scenario(str(PAPER), 3.0, tmp_path / "s.yaml")
     sc = parse_scenario(read_yaml(sc_path))
-    assert data["missions"][0]["slots"]["F1"]["theta_d_deg"] == -45.0
+    bad = subprocess.Popen([str(ROOT / ".venv" / "bin" / "python"), "-c", BAD_REQUEST], env=ros_env(domain_id),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
     run, (rc, out, err) = _fly(domain_id, sc_path, tmp_path, ["--slots", "F1=100,-20", "F2=100,20", "--at", "1.0"],
                                ["--mode", "nmpcf-m", "--no-intent"], 60.0)
+    bad.communicate(timeout=90)
     assert run.returncode == 0, run.stderr[-3000:]
     assert rc == 1 and "not relayed: the leader's intent is off the air" in err, (out, err)
     leader = json.loads((tmp_path / "leader.json").read_text())
     assert leader["slot_relays"] == [] and leader["slot_requests_not_relayed"] == 1
+    assert leader["refused_by_input"] == {"slots": {"too_close": 1}}
+    assert "slot request refused (1 refusals so far), flying on: slot request: two slots (or a slot and the " \
+           "leader) 10.0 m apart: must be at least R_c = 30 m" in (tmp_path / "leader.log").read_text()
     states = np.load(tmp_path / "simulator.npz")["states"]
     assert np.abs(states - run_scenario(sc, "nmpcf-m").states).max() <= 1e-6

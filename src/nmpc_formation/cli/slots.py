@@ -8,9 +8,9 @@ they are checked against the scenario as the leader checks them (core ``slot_cha
 follower once, finite, rho_d in (0, 10 km], no two slots nor a slot and the leader closer than R_c). The request
 is published on ``formation/slots`` of the team (``--namespace``) to apply from ``--at`` seconds of simulated time
 (0: at once, i.e. two steps after the leader's current one) and the tool waits up to ``--timeout`` seconds for the
-leader's relay. Exit 0 relayed (one line: from which step), 1 not relayed (the leader's /diagnostics count it as
-not relayed or refused, or nothing within the timeout: no leader, or its intent off the air: --no-intent, a radio
-failure, the switch), 2 bad input (one line).
+leader's relay. Exit 0 relayed (one line: from which step), 1 not relayed (the leader's /diagnostics count a
+request it did not relay: its intent is off the air; or nothing within the timeout: no leader in this domain and
+namespace), 2 bad input (one line).
 """
 
 from __future__ import annotations

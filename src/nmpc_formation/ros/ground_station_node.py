@@ -1,6 +1,7 @@
 """Ground station node: publishes one slot request to the leader (topics.FORMATION_SLOTS) and watches the leader's
-relay (topics.slots) for it, and the leader's /diagnostics for a request it did not relay (no intent on the air) or
-refused; what ``formation-slots`` runs (docs/ros.md, Formation changes)."""
+relay (topics.slots) for it, and the leader's /diagnostics for a request it did not relay (no intent on the air:
+its count ``slot_requests_not_relayed`` went up); what ``formation-slots`` runs (docs/ros.md, Formation changes).
+A refusal is not read from /diagnostics: it cannot be told from another station's (the tool validates first)."""
 
 from __future__ import annotations
 
@@ -33,14 +34,14 @@ class GroundStationNode(Node):
                                             qos.SLOTS)
         ns = self.get_namespace().rstrip("/")
         self.leader_node = f"{ns}/leader"  # the leader node's full name: its /diagnostics status
-        self.counts = (0, 0)  # the leader's (not relayed, refused) slot requests, as last seen
-        self.sent_at: tuple[int, int] | None = None  # the counts when we published
-        self.outcome = ""  # "not relayed" / "refused" once the leader's counts say so
+        self.not_relayed = 0  # the leader's count of slot requests it did not relay, as last seen
+        self.sent_at: int | None = None  # that count when we published
+        self.outcome = ""  # why not relayed, once the leader's count says so
         self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
 
     def publish(self) -> None:
         self.pub.publish(convert.slots_to_msg(self.leader, self.t_ns, self.slots))
-        self.sent_at = self.counts
+        self.sent_at = self.not_relayed
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
@@ -48,15 +49,11 @@ class GroundStationNode(Node):
                 continue
             vals = {kv.key: kv.value for kv in st.values}
             try:
-                self.counts = (int(vals.get("slot_requests_not_relayed", 0)),
-                               sum(int(v) for k, v in vals.items() if k.startswith("refused_slots_")))
+                self.not_relayed = int(vals.get("slot_requests_not_relayed", 0))
             except ValueError:
                 continue
-            if self.sent_at is not None and not self.relayed:
-                if self.counts[0] > self.sent_at[0]:
-                    self.outcome = "not relayed: the leader's intent is off the air"
-                elif self.counts[1] > self.sent_at[1]:
-                    self.outcome = "refused by the leader (its log says why)"
+            if self.sent_at is not None and not self.relayed and self.not_relayed > self.sent_at:
+                self.outcome = "not relayed: the leader's intent is off the air"
 
     def _on_relay(self, msg: JointState) -> None:
         try:
