@@ -84,7 +84,8 @@ def test_followers_subscribe_only_to_their_sensors_intents_and_clock(domain_id: 
                     "/clock": "rosgraph_msgs/msg/Clock"}
             if intents:
                 want.update({"/leader/intent": "trajectory_msgs/msg/MultiDOFJointTrajectory",
-                             f"/{other}/intent": "trajectory_msgs/msg/MultiDOFJointTrajectory"})
+                             f"/{other}/intent": "trajectory_msgs/msg/MultiDOFJointTrajectory",
+                             "/leader/slots": "sensor_msgs/msg/JointState"})  # the slot requests it relays
 
             def subs(f: str = f) -> dict[str, str]:
                 try:
