@@ -170,3 +170,38 @@ def test_a_follower_that_does_not_listen_flies_the_scenario_missions() -> None:
     assert np.array_equal(plain.states, asked.states)
     assert np.array_equal(heard.states[:11], base.states[:11])  # the request applies from step 10 (t = 1 s)
     assert np.abs(heard.commands[10] - base.commands[10]).max() > 0.1
+
+
+def test_the_slot_message_round_trips_and_another_frame_is_refused() -> None:
+    pytest.importorskip("rclpy")
+    from nmpc_formation.core.errors import MeasurementError
+    from nmpc_formation.ros import convert
+
+    msg = convert.slots_to_msg("leader", 2_000_000_000, {"F1": (100.0, -0.5), "F2": (140.0, 0.5)})
+    assert msg.header.frame_id == "leader/base_link" and list(msg.name) == ["F1", "F2"]
+    assert convert.slots_from_msg(msg, "leader") == (2_000_000_000, ["F1", "F2"], [100.0, 140.0], [-0.5, 0.5])
+    assert convert.step_of(msg.header.stamp, 0.1) == 20
+    with pytest.raises(MeasurementError, match="slots header.frame_id = 'leader/base_link': must be 'L/base_link'"):
+        convert.slots_from_msg(msg, "L")
+
+
+@pytest.mark.parametrize(("argv", "words"), [
+    (["--mission", "echelon"], "mission 'echelon': must be one of the scenario's missions ['M1 V', 'M2 echelon"),
+    (["--slots", "F1=100"], "--slots 'F1=100': must be NAME=RHO_M,THETA_DEG (F1=140,-45)"),
+    ([], "give either --mission NAME or --slots NAME=RHO_M,THETA_DEG ..."),
+    (["--mission", "M1 V", "--at", "-1"], "--at -1.0: must be a time >= 0 s"),
+    (["--mission", "M1 V", "--domain-id", "500"], "--domain-id 500: must be in 0..232"),
+    (["--slots", *(f"F{i}=70,-45" for i in range(1, 9))], "0.0 m apart: must be at least R_c = 30 m"),
+])
+def test_formation_slots_bad_input_is_one_line_and_exit_2(argv: list[str], words: str,
+                                                          capsys: pytest.CaptureFixture[str]) -> None:
+    from nmpc_formation.cli import slots as cli
+
+    code: object
+    try:
+        code = cli.main(["--scenario", str(V_TO_ECHELON), *argv])
+    except SystemExit as exc:  # argparse's errors (ap.error) exit, the others return
+        code = exc.code
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1 and err.startswith("formation-slots: ") and words in err, err
