@@ -352,7 +352,7 @@ class FollowerNode(Node):
                 self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
     def _ready(self) -> bool:
-        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents, *filter(None, [self.sub_slots])]
+        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents]
         return all(s.get_publisher_count() > 0 for s in subs) and self.pub_cmd.get_subscription_count() > 0
 
     def _publish_diag(self, k: int) -> None:
