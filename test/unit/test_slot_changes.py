@@ -4,7 +4,9 @@ breaking R_c (in-process, the oracle of the ROS test)."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -205,3 +207,20 @@ def test_formation_slots_bad_input_is_one_line_and_exit_2(argv: list[str], words
     err = capsys.readouterr().err
     assert code == 2
     assert err.count("\n") == 1 and err.startswith("formation-slots: ") and words in err, err
+
+
+def test_formation_sim_slot_change_flies_the_named_mission_from_t(tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    """The paper's F1 and F2 asked for mission III's slots (sides swapped) at 20 s: mission I ends 99 m off its
+    slots (III's slot of F1 is mission I's of F2, 99 m away), and the swap keeps R_c (measured 36.5 m)."""
+    from nmpc_formation.cli import sim
+
+    out = tmp_path / "a.json"
+    assert sim.main(["--scenario", str(PAPER), "--mode", "auto", "--slot-change", "20:III", "--quiet",
+                     "--json", str(out)]) == 0
+    first = json.loads(out.read_text())["missions"][0]
+    assert first["name"] == "I" and first["followers"]["F1"]["terminal_slot_error_m"] > 90.0
+    assert first["team_min_distance_m"] >= 30.0
+    assert sim.main(["--scenario", str(PAPER), "--slot-change", "20:IV", "--quiet"]) == 2
+    assert "formation-sim: mission 'IV': must be one of the scenario's missions ['I', 'II', 'III']" in \
+        capsys.readouterr().err

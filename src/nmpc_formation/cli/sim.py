@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -15,8 +16,9 @@ from ..core.errors import FormationError
 from ..core.follower import MODES
 from ..core.metrics import format_table
 from ..core.results import results_json, unwritable
-from ..core.scenario import load_scenario
+from ..core.scenario import Scenario, load_scenario
 from ..core.simulator import Series, run_scenario
+from ..core.slot_changes import Slots, mission_slots
 
 __all__ = ["main", "results_json", "write_csv", "unwritable"]
 
@@ -57,6 +59,19 @@ class _Progress:
             sys.stderr.flush()
 
 
+def _slot_change(sc: Scenario, text: str) -> tuple[float, Slots]:
+    """``T:MISSION`` as (T [s], that mission's slots); ValueError with one sentence otherwise."""
+    t, colon, mission = text.partition(":")
+    try:
+        at = float(t) if colon else math.nan
+    except ValueError:
+        at = math.nan
+    if not (math.isfinite(at) and at >= 0.0):
+        msg = f"--slot-change {text!r}: must be T:MISSION with T a time >= 0 s and MISSION a mission of the scenario"
+        raise ValueError(msg)
+    return at, mission_slots(sc, mission)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="formation-sim", description=__doc__)
     ap.add_argument("--scenario", default="config/scenarios/paper.yaml", help="scenario YAML file")
@@ -65,6 +80,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the metrics as JSON here")
     ap.add_argument("--csv", type=Path, default=None, help="write the time series as CSV here")
     ap.add_argument("--quiet", action="store_true", help="print no table")
+    ap.add_argument("--slot-change", action="append", default=[], metavar="T:MISSION",
+                    help="a ground station asks for the slots of the scenario's MISSION from T s (repeatable; the "
+                         "rule of the nodes, docs/ros.md; the table still scores the scenario's missions)")
     args = ap.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**32:
         ap.error(f"--seed {args.seed}: must be an integer in [0, 2^32 - 1]")
@@ -75,7 +93,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     try:
         sc = load_scenario(args.scenario)
-        series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress())
+        requests = [_slot_change(sc, text) for text in args.slot_change]
+        series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress(), slot_requests=requests)
     except (FormationError, ValueError) as exc:
         print(f"formation-sim: {exc}", file=sys.stderr)
         return 2
