@@ -4,7 +4,7 @@
 #          [--comm-failure-at T] [--realtime [--trigger arrival|timer]] [--domain-id N] [--json PATH]
 #          [--record PATH [--storage mcap|sqlite3] [--compression none|zstd] [--overwrite]]
 #          [--duration S] [--collision-radius M] [--log-dir DIR] [--viz] [--foxglove [--foxglove-port N]]
-#          [--namespace NS]
+#          [--namespace NS] [--slot-change T:MISSION]
 # Exit: 0 ok, 1 a node died, 2 bad arguments, 3 collision (separation < R_c), 130/143 interrupted.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"

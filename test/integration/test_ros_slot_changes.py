@@ -56,15 +56,18 @@ def _fly(domain_id: int, sc_path: str, d: Path, request: list[str], extra: list[
 
 
 def test_a_v_of_eight_changes_to_an_echelon_in_flight_as_in_process(domain_id: int, tmp_path: Path) -> None:
+    """run_formation.sh --slot-change 2:MISSION: its ground station (formation-slots) asks for the echelon."""
     t0 = time.monotonic()
     sc_path = _v_of_eight(tmp_path / "v8.yaml", 5.0)
     sc = load_scenario(sc_path)
     echelon = mission_slots(sc, ECHELON)
-    run, (rc, out, err) = _fly(domain_id, sc_path, tmp_path, ["--mission", ECHELON, "--at", "2.0"],
-                               ["--mode", "auto"], 120.0)
+    run = subprocess.run([RUN, "--scenario", sc_path, "--domain-id", str(domain_id), "--log-dir", str(tmp_path),
+                          "--mode", "auto", "--slot-change", f"2:{ECHELON}"], env=ros_env(domain_id),
+                         capture_output=True, text=True, timeout=240, cwd=str(ROOT))
     assert run.returncode == 0, run.stderr[-3000:]
-    assert rc == 0, err
-    assert "relayed by leader: the followers fly the new slots from t = 2.0 s (step 20)" in out
+    assert f"ground station 1: the slots of '{ECHELON}' from t = 2 s requested" in run.stdout
+    station = (tmp_path / "ground_station_1.log").read_text()
+    assert "relayed by leader: the followers fly the new slots from t = 2.0 s (step 20)" in station, station
     leader = json.loads((tmp_path / "leader.json").read_text())
     assert [r["step"] for r in leader["slot_relays"]] == [20]
     assert leader["rejected_inputs"] == 0

@@ -5,7 +5,6 @@ from __future__ import annotations
 import argparse
 import csv
 import json
-import math
 import sys
 import time
 from pathlib import Path
@@ -16,9 +15,9 @@ from ..core.errors import FormationError
 from ..core.follower import MODES
 from ..core.metrics import format_table
 from ..core.results import results_json, unwritable
-from ..core.scenario import Scenario, load_scenario
+from ..core.scenario import load_scenario
 from ..core.simulator import Series, run_scenario
-from ..core.slot_changes import Slots, mission_slots
+from ..core.slot_changes import parse_slot_change
 
 __all__ = ["main", "results_json", "write_csv", "unwritable"]
 
@@ -59,19 +58,6 @@ class _Progress:
             sys.stderr.flush()
 
 
-def _slot_change(sc: Scenario, text: str) -> tuple[float, Slots]:
-    """``T:MISSION`` as (T [s], that mission's slots); ValueError with one sentence otherwise."""
-    t, colon, mission = text.partition(":")
-    try:
-        at = float(t) if colon else math.nan
-    except ValueError:
-        at = math.nan
-    if not (math.isfinite(at) and at >= 0.0):
-        msg = f"--slot-change {text!r}: must be T:MISSION with T a time >= 0 s and MISSION a mission of the scenario"
-        raise ValueError(msg)
-    return at, mission_slots(sc, mission)
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="formation-sim", description=__doc__)
     ap.add_argument("--scenario", default="config/scenarios/paper.yaml", help="scenario YAML file")
@@ -93,7 +79,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     try:
         sc = load_scenario(args.scenario)
-        requests = [_slot_change(sc, text) for text in args.slot_change]
+        requests = [(t, slots) for t, _, slots in (parse_slot_change(sc, text) for text in args.slot_change)]
         series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress(), slot_requests=requests)
     except (FormationError, ValueError) as exc:
         print(f"formation-sim: {exc}", file=sys.stderr)

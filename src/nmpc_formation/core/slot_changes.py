@@ -30,7 +30,7 @@ from .scenario import MAX_RANGE_M, Scenario
 from .templates import min_pair_distance
 
 __all__ = ["RELAY_LEAD_STEPS", "MAX_KEPT", "Slots", "SlotRequestError", "validate_slots", "step_at_or_after",
-           "relay_step", "SlotSchedule", "mission_slots", "in_process_schedule"]
+           "relay_step", "SlotSchedule", "mission_slots", "parse_slot_change", "in_process_schedule"]
 
 RELAY_LEAD_STEPS = 2
 """The earliest step a request relayed after the leader flew step j applies from: j + 2 (see the module text)."""
@@ -107,6 +107,19 @@ def mission_slots(sc: Scenario, name: str) -> Slots:
             return dict(m.slots)
     msg = f"mission {name!r}: must be one of the scenario's missions {[m.name for m in sc.missions]}"
     raise SlotRequestError("mission", msg)
+
+
+def parse_slot_change(sc: Scenario, text: str, option: str = "--slot-change") -> tuple[float, str, Slots]:
+    """``T:MISSION`` (e.g. ``30:M2 echelon right``) as (T [s], MISSION, its slots); ValueError with one sentence."""
+    t, colon, mission = text.partition(":")
+    try:
+        at = float(t) if colon else math.nan
+    except ValueError:
+        at = math.nan
+    if not (math.isfinite(at) and at >= 0.0):
+        msg = f"{option} {text!r}: must be T:MISSION with T a time >= 0 s and MISSION a mission of the scenario"
+        raise ValueError(msg)
+    return at, mission, mission_slots(sc, mission)
 
 
 class SlotSchedule:

@@ -62,6 +62,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
                          "flies straight)")
     ap.add_argument("--restart-after", type=float, default=None, metavar="S",
                     help="restart a dead leader or follower node S s (wall) after it died (implies --keep-going)")
+    ap.add_argument("--slot-change", action="append", default=[], metavar="T:MISSION",
+                    help="a ground station (formation-slots) asks the leader for the slots of the scenario's MISSION "
+                         "from T s of simulated time (repeatable; relayed only while the radio is up)")
     ap.add_argument("--kill", action="append", default=[], metavar="VEHICLE@T",
                     help="fault injection: SIGKILL the node of VEHICLE once simulated time reaches T s "
                          "(repeatable; add --keep-going or --restart-after to fly on)")

@@ -7,7 +7,8 @@ process it started, also on Ctrl-C / SIGTERM.
 
 A node that dies ends the run, unless it guides a vehicle and --keep-going / --restart-after say
 otherwise (``supervisor``); --kill VEHICLE@T injects that fault. Spells without fresh commands and the
-time back in the slot are printed after the table (core ``outages``).
+time back in the slot are printed after the table (core ``outages``). --slot-change T:MISSION starts a ground
+station (``formation-slots``) with the nodes that asks the leader for that mission's slots from T s.
 
 Exit status: 0 ok; 1 a node died or the run did not finish; 2 bad arguments; 3 collision (two vehicles
 closer than the collision radius R_c, the scenario's controller.collision_radius_m unless
@@ -29,6 +30,7 @@ from typing import Any
 
 from ..core.errors import FormationError
 from ..core.scenario import Scenario, load_scenario
+from ..core.slot_changes import parse_slot_change
 from .args import check_outputs, parse_args
 from .commands import NODE_REPORTS, node_commands, recorder_command, truncate_scenario
 from .domain import env_domain, reserve_domain, ros_env
@@ -89,6 +91,11 @@ def _plan(args: argparse.Namespace) -> _Plan | str:
             sc = load_scenario(sc_path)
         except FormationError as exc:
             return f"--duration {args.duration:g}: {exc}"
+    for text in args.slot_change:  # refused here, before any node (of the scenario flown: --duration cuts missions)
+        try:
+            parse_slot_change(sc, text)
+        except ValueError as exc:
+            return str(exc)
     return _Plan(sc, sc_path, run_dir, config, kills)
 
 
@@ -162,6 +169,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
     recorder: NodeProcess | None = None
     monitor: Monitor | None = None
     supervisor: Supervisor | None = None
+    stations: list[NodeProcess] = []
     code = EXIT_OK
     try:
         if args.record:
@@ -178,6 +186,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log", reaper)
             p.start(env)
             procs.append(p)
+        stations = _ground_stations(args, plan, reaper, env)
         supervisor = Supervisor(sc, procs, args.keep_going, args.restart_after, plan.kills)
         monitor = Monitor(sc.controller.dt, args.namespace)
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -194,7 +203,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
             monitor.close()
         if recorder is not None:
             recorder.signal(signal.SIGINT)
-        stop_all(procs + (supervisor.retired if supervisor else []))
+        stop_all(procs + (supervisor.retired if supervisor else []) + stations)
         if recorder is not None:
             try:
                 assert recorder.proc is not None
@@ -206,6 +215,21 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
         for s, h in old.items():
             signal.signal(s, h)
     return code, supervisor, monitor
+
+
+def _ground_stations(args: argparse.Namespace, plan: _Plan, reaper: Reaper, env: dict[str, str]) -> list[NodeProcess]:
+    """One ``formation-slots`` per ``--slot-change T:MISSION``, started with the nodes (logs ground_station_<i>.log;
+    not supervised: each ends once the leader relayed or refused it, and is stopped with the nodes)."""
+    out = []
+    for i, text in enumerate(args.slot_change, start=1):
+        t, mission, _ = parse_slot_change(plan.sc, text)
+        cmd = [sys.executable, "-m", "nmpc_formation.cli.slots", "--scenario", plan.sc_path, "--mission", mission,
+               "--at", repr(t), "--timeout", "86400", *(["--namespace", args.namespace] if args.namespace else [])]
+        p = NodeProcess(f"ground_station_{i}", cmd, plan.run_dir / f"ground_station_{i}.log", reaper)
+        p.start(env)
+        print(f"run_formation: ground station {i}: the slots of {mission!r} from t = {t:g} s requested", flush=True)
+        out.append(p)
+    return out
 
 
 def _watch(sc: Scenario, procs: list[NodeProcess], recorder: NodeProcess | None, supervisor: Supervisor,
