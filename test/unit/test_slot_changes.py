@@ -121,6 +121,10 @@ def test_without_radio_the_request_is_not_relayed_and_the_missions_stay_in_force
     assert in_process_schedule(sc, [(10.0, A)], on_air=False).requests == {}
     with pytest.raises(SlotRequestError):  # refused even when it would not be relayed
         in_process_schedule(sc, [(10.0, {"F1": A["F1"]})], on_air=False)
+    with pytest.raises(SlotRequestError, match="the flight ends at 150 s") as err:
+        in_process_schedule(sc, [(150.0, A)])
+    assert err.value.reason == "after_the_end"
+    assert in_process_schedule(sc, [(0.0, A)], on_air=True).requests == {1: A}  # before the flight: from step 1
 
 
 def _v_of_eight(duration: float) -> tuple[Scenario, dict[str, tuple[float, float]]]:
@@ -193,6 +197,7 @@ def test_the_slot_message_round_trips_and_another_frame_is_refused() -> None:
     ([], "give either --mission NAME or --slots NAME=RHO_M,THETA_DEG ..."),
     (["--mission", "M1 V", "--at", "-1"], "--at -1.0: must be a time >= 0 s"),
     (["--mission", "M1 V", "--domain-id", "500"], "--domain-id 500: must be in 0..232"),
+    (["--mission", "M1 V", "--at", "1766000000"], "slot request for t = 1766000000.000 s: the flight ends at 150 s"),
     (["--slots", *(f"F{i}=70,-45" for i in range(1, 9))], "0.0 m apart: must be at least R_c = 30 m"),
 ])
 def test_formation_slots_bad_input_is_one_line_and_exit_2(argv: list[str], words: str,

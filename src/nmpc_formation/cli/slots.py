@@ -24,7 +24,7 @@ from typing import NoReturn
 
 from ..core.errors import FormationError
 from ..core.scenario import Scenario, load_scenario
-from ..core.slot_changes import Slots, mission_slots, validate_slots
+from ..core.slot_changes import Slots, mission_slots, requested_step, validate_slots
 from ..launch.args import NAMESPACE
 from ..launch.domain import MAX_DOMAIN_ID, ros_env
 from ..launch.paths import default_scenario
@@ -92,6 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         sc = load_scenario(args.scenario or default_scenario())
         slots = request_of(sc, args.mission, args.slots)
+        requested_step(sc, args.at)
     except (FormationError, ValueError) as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
         return 2

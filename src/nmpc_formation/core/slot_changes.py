@@ -30,7 +30,7 @@ from .scenario import MAX_RANGE_M, Scenario
 from .templates import min_pair_distance
 
 __all__ = ["RELAY_LEAD_STEPS", "MAX_KEPT", "Slots", "SlotRequestError", "validate_slots", "step_at_or_after",
-           "relay_step", "SlotSchedule", "mission_slots", "parse_slot_change", "in_process_schedule"]
+           "requested_step", "relay_step", "SlotSchedule", "mission_slots", "parse_slot_change", "in_process_schedule"]
 
 RELAY_LEAD_STEPS = 2
 """The earliest step a request relayed after the leader flew step j applies from: j + 2 (see the module text)."""
@@ -56,7 +56,7 @@ def _fail(reason: str, message: str) -> None:
 def validate_slots(sc: Scenario, names: Sequence[str], rho: Sequence[float], theta: Sequence[float]) -> Slots:
     """The slots of a request (names with rho_d [m] and theta_d [rad], in one order), checked against the scenario;
     SlotRequestError with one sentence and a reason code otherwise (``shape``, ``names``, ``not_finite``,
-    ``rho_out_of_range``, ``theta_out_of_range``, ``too_close``)."""
+    ``rho_out_of_range``, ``theta_out_of_range``, ``too_close``; ``requested_step``: ``after_the_end``)."""
     followers = [f.name for f in sc.followers]
     if not len(names) == len(rho) == len(theta):
         _fail("shape", f"{len(names)} names, {len(rho)} ranges, {len(theta)} angles: need one of each per follower")
@@ -93,6 +93,17 @@ def step_at_or_after(t: float, dt: float) -> int:
         msg = f"time {t!r} s: must be finite"
         raise SlotRequestError("not_finite", msg)
     return max(0, math.ceil((t - 1e-3) / dt))
+
+
+def requested_step(sc: Scenario, t: float) -> int:
+    """The step a request stamped ``t`` [s of simulated time] asks for (``step_at_or_after``); SlotRequestError
+    ``after_the_end`` when the flight is over by then (a stamp of wall time instead of simulated time, say)."""
+    k = step_at_or_after(t, sc.controller.dt)
+    if k >= sc.steps:
+        msg = (f"slot request for t = {t:.3f} s: the flight ends at {sc.duration:g} s (the stamp is simulated time, "
+               "0 for as soon as possible)")
+        raise SlotRequestError("after_the_end", msg)
+    return k
 
 
 def relay_step(requested: int, leader_step: int) -> int:
@@ -171,7 +182,7 @@ def in_process_schedule(sc: Scenario, requests: Iterable[tuple[float, Mapping[st
     for t, slots in requests:
         names = list(slots)
         ok = validate_slots(sc, names, [slots[n][0] for n in names], [slots[n][1] for n in names])
-        e = relay_step(step_at_or_after(t, sched.dt), -1)
+        e = relay_step(requested_step(sc, t), -1)
         air = (sc.comm_failure_at is None or e * sched.dt < sc.comm_failure_at) if on_air is None else on_air
         if air:
             sched.add(e, ok)

@@ -38,7 +38,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
-from ..core.slot_changes import SlotSchedule, validate_slots
+from ..core.slot_changes import MAX_KEPT, SlotSchedule, validate_slots
 from ..core.step_clock import StepClock
 from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
 from ..core.warmup import warm_up
@@ -195,7 +195,8 @@ class FollowerNode(Node):
 
     def _on_slots(self, msg: JointState) -> None:
         """A slot request the leader relayed, kept by its effective step; one that comes after that step was solved
-        (late: the leader relays two steps ahead, so never seen in lockstep) is flown from the next step."""
+        (late: the leader relays two steps ahead; never seen in the lockstep measurements of docs/ros.md) is flown
+        from the next step. The report keeps the last MAX_KEPT of them."""
         try:
             _, names, rho, theta = convert.slots_from_msg(msg, self.leader)
             k = convert.step_of(msg.header.stamp, self.dt, "slots stamp")
@@ -205,7 +206,8 @@ class FollowerNode(Node):
             return
         use = max(k, self.last_done + 1)
         self.schedule.add(use, slots)
-        self.slot_requests.append({"step": k, "from_step": use, "margin_steps": k - self.last_done})
+        self.slot_requests = [*self.slot_requests[-(MAX_KEPT - 1):],
+                              {"step": k, "from_step": use, "margin_steps": k - self.last_done}]
         log = self.get_logger().info if use == k else self.get_logger().warning
         log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
             f"solved step" + ("" if use == k else f": late, flown from step {use}"))

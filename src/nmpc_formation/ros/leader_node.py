@@ -24,7 +24,7 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import FormationError, MeasurementError
-from ..core.slot_changes import relay_step, step_at_or_after, validate_slots
+from ..core.slot_changes import relay_step, requested_step, validate_slots
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from ..interfaces import topics
@@ -105,12 +105,12 @@ class LeaderNode(Node):
         try:
             t_ns, names, rho, theta = convert.slots_from_msg(msg, self.vehicle)
             slots = validate_slots(self.sc, names, rho, theta)
+            e = relay_step(requested_step(self.sc, t_ns * 1e-9), self.done_k)
         except FormationError as exc:
             n = self.refusals.count("slots", getattr(exc, "reason", "malformed"))
             if self.log_throttle.due("slots"):
                 self.get_logger().warning(f"slot request refused ({n} refusals so far), flying on: {exc}")
             return
-        e = relay_step(step_at_or_after(t_ns * 1e-9, self.dt), self.done_k)
         fail = self.p.comm_failure_at
         if not (self.enabled and (fail is None or e * self.dt < fail)):
             self.slots_not_relayed += 1
