@@ -17,6 +17,7 @@ from ..core.metrics import format_table
 from ..core.results import results_json, unwritable
 from ..core.scenario import load_scenario
 from ..core.simulator import Series, run_scenario
+from ..core.slot_changes import parse_slot_change
 
 __all__ = ["main", "results_json", "write_csv", "unwritable"]
 
@@ -65,6 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", type=Path, default=None, help="write the metrics as JSON here")
     ap.add_argument("--csv", type=Path, default=None, help="write the time series as CSV here")
     ap.add_argument("--quiet", action="store_true", help="print no table")
+    ap.add_argument("--slot-change", action="append", default=[], metavar="T:MISSION",
+                    help="a ground station asks for the slots of the scenario's MISSION from T s (repeatable; the "
+                         "rule of the nodes, docs/ros.md; the table still scores the scenario's missions)")
     args = ap.parse_args(argv)
     if args.seed is not None and not 0 <= args.seed < 2**32:
         ap.error(f"--seed {args.seed}: must be an integer in [0, 2^32 - 1]")
@@ -75,7 +79,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     try:
         sc = load_scenario(args.scenario)
-        series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress())
+        requests = [(t, slots) for t, _, slots in (parse_slot_change(sc, text) for text in args.slot_change)]
+        series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress(), slot_requests=requests)
     except (FormationError, ValueError) as exc:
         print(f"formation-sim: {exc}", file=sys.stderr)
         return 2

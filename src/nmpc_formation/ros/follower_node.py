@@ -13,6 +13,9 @@ state is refused alone, the rest is used. Realtime: a step is solved as soon as 
 (``trigger: arrival``; or on a wall timer at dt, ``trigger: timer``), with the latest intents no older
 than ``intent_timeout_s``; steps skipped are counted. Latency and missed deadlines are the simulator's
 (core ``step_latency``: truth to command on its clock), not measured here.
+
+The slots it flies at step k are core ``slot_changes.SlotSchedule``'s: the scenario's mission in force, or a later
+slot request the leader relayed (topics.slots, read only when it listens to the leader's intent).
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
+from ..core.slot_changes import MAX_KEPT, SlotSchedule, validate_slots
 from ..core.step_clock import StepClock
 from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listening, listens
 from ..core.warmup import warm_up
@@ -97,6 +101,10 @@ class FollowerNode(Node):
         self.pub_plan = (self.create_publisher(MultiDOFJointTrajectory, own[topics.PLAN], qos.INTENT)
                          if p.publish_plan else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
+        self.schedule = SlotSchedule(sc)  # the scenario's missions and the relayed slot requests
+        self.slot_requests: list[dict[str, int]] = []
+        self.sub_slots = (self.create_subscription(JointState, topics.in_team(p.team, topics.slots(self.leader)),
+                                                   self._on_slots, qos.SLOTS) if self.senders else None)
         self.poll = self.create_timer(0.05, self._on_poll)
         self.watchdog = self.create_timer(self.dt, self._on_watchdog)
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
@@ -205,6 +213,25 @@ class FollowerNode(Node):
         self.inbox.offer(sender, k, intent)
         self._try_step()
 
+    def _on_slots(self, msg: JointState) -> None:
+        """A slot request the leader relayed, kept by its effective step; one that comes after that step was solved
+        (late: the leader relays two steps ahead; never seen in the lockstep measurements of docs/ros.md) is flown
+        from the next step. The report keeps the last MAX_KEPT of them."""
+        try:
+            _, names, rho, theta = convert.slots_from_msg(msg, self.leader)
+            k = convert.step_of(msg.header.stamp, self.dt, "slots stamp")
+            slots = validate_slots(self.sc, names, rho, theta)
+        except FormationError as exc:
+            self._reject("slots", exc)
+            return
+        use = max(k, self.last_done + 1)
+        self.schedule.add(use, slots)
+        self.slot_requests = [*self.slot_requests[-(MAX_KEPT - 1):],
+                              {"step": k, "from_step": use, "margin_steps": k - self.last_done}]
+        log = self.get_logger().info if use == k else self.get_logger().warning
+        log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
+            f"solved step" + ("" if use == k else f": late, flown from step {use}"))
+
     def _on_clock(self, msg: Clock, info: Any) -> None:
         """A /clock step is believed by the core StepClock rule: from the writer that has been publishing it."""
         try:
@@ -294,7 +321,7 @@ class FollowerNode(Node):
         own, polar, valid, predicted = self.sensors.take(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
         self.gate.commit(t, None if predicted else own, polar, valid)
-        rho_d, theta_d = self.sc.mission_at(t).slots[self.p.slot]
+        rho_d, theta_d = self.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
         try:
             out = self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
@@ -369,6 +396,7 @@ class FollowerNode(Node):
             "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
             "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
             **self.stats.diag_values(),
+            "slot_requests": len(self.slot_requests),
         }
         if out is not None:
             vals.update({"solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
@@ -397,7 +425,7 @@ class FollowerNode(Node):
         if not self.p.report_path:
             return
         data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
-                **self.stats.summary(), **self._gate_counts()}
+                **self.stats.summary(), **self._gate_counts(), "slot_requests": self.slot_requests}
         path = Path(self.p.report_path)
         path.parent.mkdir(parents=True, exist_ok=True)
         tmp = path.with_name(path.name + ".tmp")
