@@ -13,6 +13,7 @@
     publish_plan: false       # true: its plan on /<name>/plan every step, radio or not (the live view; --viz sets it)
     sensor_grace_s: 1.0       # lockstep: wall wait for a step's valid sensors before it is flown as a dropout [s]
     diagnostics_period_s: 1.0 # simulated time between /diagnostics statuses [s]; a change of level, message or mode at once; 0 = every step
+    executor: events          # events: rclpy's EventsExecutor, /clock read by hand with its MessageInfo (docs/ros.md, Executors); single: SingleThreadedExecutor
     trigger: arrival          # realtime: solve when the sensors of a step are in (arrival) or on a wall timer at dt (timer)
     report_path: ""           # final JSON summary; "" for none
     max_range_m: 10000.0      # a range measurement beyond this [m] is refused (that row only); >= the scenario's sensors.max_range_m

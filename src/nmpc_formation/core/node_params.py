@@ -90,6 +90,8 @@ FOLLOWER = (
     _pos("sensor_grace_s", 1.0, "lockstep wall wait for a step's sensors [s]"),
     _nonneg("diagnostics_period_s", 1.0, "sim time between statuses, sooner on a change (0: every step) [s]"),
     Param("trigger", "string", "arrival", "realtime solve trigger", choices=TRIGGERS),
+    Param("executor", "string", "events", "rclpy executor: events (EventsExecutor) or single (SingleThreadedExecutor)",
+          choices=("events", "single")),
     Param("report_path", "path", "", "final JSON report path"),
     _pos("max_range_m", 10000.0, "sensor range limit [m]"),
     _pos("max_speed_mps", 200.0, "own speed limit [m/s]"),

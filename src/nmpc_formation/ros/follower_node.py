@@ -26,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
@@ -47,7 +48,8 @@ from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall
 from .follower_stats import FollowerStats
 from .params import read_follower
-from .run import run_node
+from .polled_reader import PolledReader
+from .run import run_node, spin_events
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
 
@@ -88,9 +90,13 @@ class FollowerNode(Node):
         # own topics relative to /<team>/<name>; the others' and /clock are the team's (topics.follower_identity)
         own = {s: topics.own_topic(self.get_namespace(), p.name, s)
                for s in (topics.NAV, topics.POLAR, topics.CMD_ACCEL, topics.INTENT, topics.PLAN)}
-        # /clock first: when it and a sensor are both waiting, the executor takes it first
-        self.sub_clock = self.create_subscription(Clock, topics.in_team(p.team, topics.CLOCK), self._on_clock,
-                                                  qos.CLOCK)
+        clock_topic = topics.in_team(p.team, topics.CLOCK)
+        self.clock_reader: PolledReader | None = None
+        if p.executor == "events":  # /clock read by hand, with MessageInfo; a raw subscription rings the bell
+            self.clock_reader = PolledReader(self, "follower_clock", Clock, clock_topic, qos.CLOCK)
+            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock_bell, qos.CLOCK, raw=True)
+        else:  # /clock first: when it and a sensor are both waiting, the executor takes it first
+            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
         # the intents of the vehicles it sees (core listening): every one until the first solve
@@ -105,8 +111,11 @@ class FollowerNode(Node):
         self.slot_requests: list[dict[str, int]] = []
         self.sub_slots = (self.create_subscription(JointState, topics.in_team(p.team, topics.slots(self.leader)),
                                                    self._on_slots, qos.SLOTS) if self.senders else None)
-        self.poll = self.create_timer(0.05, self._on_poll)
-        self.watchdog = self.create_timer(self.dt, self._on_watchdog)
+        # lockstep: the grace waits (20 Hz); realtime: only the readiness status before the first step
+        self.poll = self.create_timer(0.05 if self.lockstep else 0.25, self._on_poll)
+        # a step on a wall timer (trigger: timer) at dt; else only the 'no sensors' warning
+        self.watchdog = self.create_timer(self.dt if p.trigger == "timer" and not self.lockstep else 1.0,
+                                          self._on_watchdog)
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
         self.get_logger().info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
                                f"listening to {list(self.senders) or 'no intents'}")
@@ -152,6 +161,7 @@ class FollowerNode(Node):
 
     def _on_nav(self, data: bytes, again: bool = False) -> None:
         if not again:  # (again: kept early, now that /clock is there)
+            self._drain_clock()
             self.stats.receive("nav")
         try:  # raw: 4x cheaper than rclpy's Odometry (interfaces.step_cdr)
             k, own = convert.nav_from_msg(convert.odometry_view(data, f"nav of {self.p.name}"), self.p.name, self.dt)
@@ -171,6 +181,7 @@ class FollowerNode(Node):
 
     def _on_polar(self, msg: JointState, again: bool = False) -> None:
         if not again:
+            self._drain_clock()
             self.stats.receive("polar")
         try:
             k, polar = convert.polar_rows_from_msg(msg, self.p.name, self.others, self.dt)
@@ -196,6 +207,7 @@ class FollowerNode(Node):
 
     def _on_intent(self, sender: str, data: bytes, again: bool = False) -> None:
         if not again:
+            self._drain_clock()
             self.stats.receive(f"intent:{sender}")
         if sender not in self.sub_intents:  # kept early, and out of sight since: no longer wanted
             return
@@ -231,6 +243,21 @@ class FollowerNode(Node):
         log = self.get_logger().info if use == k else self.get_logger().warning
         log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
             f"solved step" + ("" if use == k else f": late, flown from step {use}"))
+
+    def _drain_clock(self) -> None:
+        """EventsExecutor: take the /clock messages that arrived (before any input that depends on them)."""
+        if self.clock_reader is not None:
+            for msg, info in self.clock_reader.take():
+                self._on_clock(msg, info)
+
+    def _on_clock_bell(self, _data: bytes) -> None:
+        """EventsExecutor: a /clock message arrived (the doorbell carries no MessageInfo: the reader is believed)."""
+        self._drain_clock()
+
+    def destroy_node(self) -> None:
+        if self.clock_reader is not None:
+            self.clock_reader.destroy()
+        super().destroy_node()
 
     def _on_clock(self, msg: Clock, info: Any) -> None:
         """A /clock step is believed by the core StepClock rule: from the writer that has been publishing it."""
@@ -361,6 +388,7 @@ class FollowerNode(Node):
 
     # --- timers --------------------------------------------------------------------------------------
     def _on_poll(self) -> None:
+        self._drain_clock()
         if self.lockstep and self.inbox.grace_over(wall()):
             self._try_lockstep()
         if self.lockstep and self.inbox.grace_until is None and self.sensors.grace_over(self.next_k, wall()):
@@ -433,8 +461,16 @@ class FollowerNode(Node):
         tmp.replace(path)
 
 
+def _spin(node: FollowerNode) -> int:
+    if node.p.executor == "events":
+        spin_events(node)
+    else:
+        rclpy.spin(node)
+    return 0
+
+
 def main(args: list[str] | None = None) -> None:
-    run_node("follower", FollowerNode, args, at_exit=FollowerNode.write_report)
+    run_node("follower", FollowerNode, args, spin=_spin, at_exit=FollowerNode.write_report)
 
 
 if __name__ == "__main__":

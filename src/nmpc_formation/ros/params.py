@@ -228,6 +228,8 @@ class FollowerParams:
     once, and the last step always (0: every step)."""
     trigger: str
     """Realtime: 'arrival' solves when a step's sensors are in; 'timer' on a free-running wall timer at dt."""
+    executor: str
+    """'events': rclpy's EventsExecutor, /clock read by hand (ros.polled_reader); 'single': SingleThreadedExecutor."""
     report_path: str
     """Where to write the final JSON summary (stats, switches, latency); '' for none."""
     max_range_m: float
@@ -254,7 +256,7 @@ def read_follower(node: Node) -> FollowerParams:
         intent_timeout_s=r.number("intent_timeout_s"), intent_grace_s=r.number("intent_grace_s"),
         publish_plan=r.boolean("publish_plan"),
         sensor_grace_s=r.number("sensor_grace_s"), diagnostics_period_s=r.number("diagnostics_period_s"),
-        trigger=r.string("trigger"), report_path=r.report_path("report_path"),
+        trigger=r.string("trigger"), executor=r.string("executor"), report_path=r.report_path("report_path"),
         max_range_m=r.number("max_range_m"), max_speed_mps=r.number("max_speed_mps"))
     if out.max_range_m < sc.sensors.max_range:
         r.fail("max_range_m", out.max_range_m, f">= the scenario's sensors.max_range_m ({sc.sensors.max_range:g} m), "
