@@ -27,16 +27,18 @@ PAPER = str(ROOT / "config" / "scenarios" / "paper.yaml")
 
 
 def test_rogue_commands_are_refused_counted_and_change_nothing(tmp_path: Path, domain: Domain) -> None:
-    sc_path = truncate_scenario(PAPER, 20.0, tmp_path / "scenario.yaml")
+    # 60 s: the whole attack must fall inside the flight, and lockstep now flies 20 s in about 1.3 s of wall time
+    # (the rogue's last 73 commands came after the simulator had finished)
+    sc_path = truncate_scenario(PAPER, 60.0, tmp_path / "scenario.yaml")
     sc = load_scenario(sc_path)
     run = FormationRun(sc_path, tmp_path, domain.env)
     rogue = None
     try:
         run.start()
-        # 150 commands at 100 Hz from step 5 on: 50 stamped 50-79 steps ahead (a 2 g turn), 50 of 1e300 m/s^2,
+        # 150 commands at 200 Hz from step 5 on: 50 stamped 50-79 steps ahead (a 2 g turn), 50 of 1e300 m/s^2,
         # 50 with a NaN, each for the step /clock announced
         rogue = subprocess.Popen(python_module("support.faults.rogue", "--scenario", sc_path, "--vehicle", "F1",
-                                               "--mode", "command", "--count", "150", "--rate", "100",
+                                               "--mode", "command", "--count", "150", "--rate", "200",
                                                "--stamp-offset", "50", "--after-step", "5", "--wait-s", "60"),
                                  env=domain.env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                  cwd=str(ROOT))

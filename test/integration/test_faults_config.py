@@ -49,6 +49,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "settle_s": ["-0.1", "[1.0]"],
         "realtime_factor": ["0.0", ".inf", "-1.0"],
         "deadline_s": ["-1.0", "abc"],
+        "executor": ["threads", "3"],
         "report_path": ["42"],
         "wait_for": ["[1, 2]", "leader"],
     },
@@ -71,8 +72,10 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "intent_grace_s": ["-1.0", "0.0"],
         "publish_plan": ["maybe", "2"],
         "sensor_grace_s": ["-1.0", "0.0", "abc"],
+        "diagnostics_period_s": ["-1.0", "abc", ".nan"],
         "report_path": ["42"],
         "trigger": ["sometimes", "1"],
+        "executor": ["threads", "1"],
         "max_range_m": ["0.0", "5000.0", "abc"],  # 5000 m: below the scenario's sensors.max_range_m
         "max_speed_mps": ["0.0", "-1.0", ".inf"],
     },

@@ -48,7 +48,10 @@ def test_lost_leader_safe_behaviour_and_rejoin(tmp_path: Path, domain: Domain,
     dt = sc.controller.dt
     b = parse_blank(BLANK, dt)
     run = FormationRun(sc_path, tmp_path, domain.env,
-                       extra_args={"sensor_emulator": ["-r", f"{topics.polar('F1')}:={raw_topic('F1')}"]},
+                       extra_args={"sensor_emulator": ["-r", f"{topics.polar('F1')}:={raw_topic('F1')}"],
+                                   # a status every step: the test reads which steps were flown leader-lost
+                                   "follower F1": ["-p", "diagnostics_period_s:=0.0"],
+                                   "follower F2": ["-p", "diagnostics_period_s:=0.0"]},
                        extra_procs=[("relay", python_module("support.faults.relay", "--scenario", sc_path,
                                                             "--blank", BLANK))])
     obs = Observer(dt)

@@ -109,10 +109,11 @@ VIZ = _keep_last(1, _R, _VOL)
 """The live view's markers, paths and series: reliable (RViz's and Foxglove's default readers match), depth 1
 (a late sample is replaced by the next)."""
 
-VIZ_READER = _keep_last(100, _BE, _VOL)
+VIZ_READER = _keep_last(500, _BE, _VOL)
 """The viz node's readers of truth, intents and /diagnostics: best effort, so the guidance nodes' writers never
-wait for its acknowledgements (it matches their reliable, and transient-local, writers); 100 deep, as it empties
-them every 0.1 s (wall) instead of waking for each message."""
+wait for its acknowledgements (it matches their reliable, and transient-local, writers); 500 deep, as it empties
+them every 0.1 s (wall) instead of waking for each message and a lockstep run flies up to ~150 steps/s (100 deep
+lost a third of the truth steps once lockstep got faster, issue 14)."""
 
 TF = _keep_last(100, _R, _VOL)
 """/tf as tf2_ros' TransformBroadcaster offers it."""

@@ -47,8 +47,8 @@ from .run import run_node
 __all__ = ["VizNode", "main", "HISTORY_STEPS", "POLL_S"]
 
 POLL_S = 0.1
-"""The readers are emptied every this many wall seconds (they keep interfaces.qos.VIZ_READER's depth, 100: a
-lockstep run flies at most ~100 steps/s)."""
+"""The readers are emptied every this many wall seconds (they keep interfaces.qos.VIZ_READER's depth, 500: a
+lockstep run flies up to ~150 steps/s)."""
 
 HISTORY_STEPS = 200
 """Complete truth steps kept (a plan is drawn from its follower's true state at the plan's step)."""
