@@ -4,4 +4,5 @@ sensor_emulator:
     scenario: config/scenarios/paper.yaml
     timing: lockstep          # lockstep | realtime
     seed: -1                  # noise seed; -1 = the scenario's
+    executor: events          # events: rclpy's EventsExecutor, truth read by hand with its MessageInfo (docs/ros.md, Executors); single: SingleThreadedExecutor
     report_path: ""           # final counts (JSON: what it refused, per input and reason), written at exit; "" for none

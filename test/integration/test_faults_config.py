@@ -81,6 +81,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "timing": ["sometimes"],
         "seed": ["1.5", "-2", "abc"],
         "report_path": ["42"],
+        "executor": ["threads", "1"],
     },
     "recorder": {
         "path": ["''", "/proc/nonexistent_dir/bag"],

@@ -98,6 +98,8 @@ FOLLOWER = (
 )
 SENSOR_EMULATOR = (
     _SCENARIO,
+    Param("executor", "string", "events", "rclpy executor: events (EventsExecutor) or single (SingleThreadedExecutor)",
+          choices=("events", "single")),
     Param("seed", "integer", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1"),
     _TIMING,
     Param("report_path", "path", "", "final counts JSON path"),

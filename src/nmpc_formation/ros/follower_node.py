@@ -48,7 +48,7 @@ from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall
 from .follower_stats import FollowerStats
 from .params import read_follower
-from .polled_reader import PolledReader
+from .polled_reader import PolledNode, PolledReader
 from .run import run_node, spin_events
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
@@ -91,9 +91,11 @@ class FollowerNode(Node):
         own = {s: topics.own_topic(self.get_namespace(), p.name, s)
                for s in (topics.NAV, topics.POLAR, topics.CMD_ACCEL, topics.INTENT, topics.PLAN)}
         clock_topic = topics.in_team(p.team, topics.CLOCK)
+        self.clock_node: PolledNode | None = None
         self.clock_reader: PolledReader | None = None
         if p.executor == "events":  # /clock read by hand, with MessageInfo; a raw subscription rings the bell
-            self.clock_reader = PolledReader(self, "follower_clock", Clock, clock_topic, qos.CLOCK)
+            self.clock_node = PolledNode(self, "follower_clock")
+            self.clock_reader = self.clock_node.reader(Clock, clock_topic, qos.CLOCK)
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock_bell, qos.CLOCK, raw=True)
         else:  # /clock first: when it and a sensor are both waiting, the executor takes it first
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
@@ -255,8 +257,8 @@ class FollowerNode(Node):
         self._drain_clock()
 
     def destroy_node(self) -> None:
-        if self.clock_reader is not None:
-            self.clock_reader.destroy()
+        if self.clock_node is not None:
+            self.clock_node.destroy()
         super().destroy_node()
 
     def _on_clock(self, msg: Clock, info: Any) -> None:

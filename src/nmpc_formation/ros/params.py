@@ -274,6 +274,8 @@ class SensorEmulatorParams:
     """Noise seed; the scenario's when -1."""
     report_path: str = ""
     """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
+    executor: str = "events"
+    """'events': rclpy's EventsExecutor, truth read by hand (ros.polled_reader); 'single': SingleThreadedExecutor."""
 
 
 def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
@@ -281,7 +283,8 @@ def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
     path, sc = r.scenario()
     seed = r.integer("seed")
     out = SensorEmulatorParams(scenario_path=path, scenario=sc, timing=r.string("timing"),
-                               seed=sc.seed if seed < 0 else seed, report_path=r.report_path("report_path"))
+                               seed=sc.seed if seed < 0 else seed, report_path=r.report_path("report_path"),
+                               executor=r.string("executor"))
     r.finish()
     return out
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -34,7 +35,8 @@ from .common import (
     write_json,
 )
 from .params import read_sensor_emulator
-from .run import run_node
+from .polled_reader import PolledNode, PolledReader
+from .run import run_node, spin_events
 
 __all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
 
@@ -68,13 +70,42 @@ class SensorEmulatorNode(Node):
                           for f in self.followers}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.clocks = {n: StepClock(f"truth of {n}") for n in self.names}
-        self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)), lambda m, i, n=n: self._on_truth(n, m, i),
-                                              qos.STATE_READER, raw=True) for n in self.names]
+        self.polled: PolledNode | None = None
+        self.readers: dict[str, PolledReader] = {}
+        if p.executor == "events":  # truth read by hand with its MessageInfo; raw subscriptions ring the bell
+            self.polled = PolledNode(self, "sensor_emulator_truth")
+            self.readers = {n: self.polled.reader(Odometry, rel(topics.truth(n)), qos.STATE_READER, raw=True)
+                            for n in self.names}
+            self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)), lambda _m, n=n: self._on_bell(n),
+                                                  qos.STATE_READER, raw=True) for n in self.names]
+        else:
+            self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)),
+                                                  lambda m, i, n=n: self._on_truth(n, m, i), qos.STATE_READER, raw=True)
+                         for n in self.names]
         self.timer = self.create_timer(0.1, self._publish_diag)
 
     def _ready(self) -> bool:
         return (all(s.get_publisher_count() > 0 for s in self.subs)
                 and all(p.get_subscription_count() > 0 for p in (*self.pub_nav.values(), *self.pub_polar.values())))
+
+    def _on_bell(self, vehicle: str) -> None:
+        """EventsExecutor: a truth message of ``vehicle`` came: take it from its polled reader (and, should the
+        reader not have it yet, whatever the others hold), in the order received."""
+        got = self._take(vehicle)
+        if not got:
+            for n in self.names:
+                self._take(n)
+
+    def _take(self, vehicle: str) -> int:
+        msgs = self.readers[vehicle].take()
+        for data, info in msgs:
+            self._on_truth(vehicle, data, info)
+        return len(msgs)
+
+    def destroy_node(self) -> None:
+        if self.polled is not None:
+            self.polled.destroy()
+        super().destroy_node()
 
     def _on_truth(self, vehicle: str, data: bytes, info: Any) -> None:
         """Truth of a step the core StepClock of that vehicle's topic believes (from the simulator's writer); raw
@@ -126,6 +157,8 @@ class SensorEmulatorNode(Node):
         self.next_k = k + 1
 
     def _publish_diag(self) -> None:
+        for n in self.readers:  # (a truth whose bell rang before its reader had it)
+            self._take(n)
         vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
                 "skipped_steps": self.skipped, "rejected_inputs": self.refusals.total,
                 "received_truth": self.received, "believed_truth": self.believed, "buffered_steps": len(self.buffer),
@@ -144,8 +177,16 @@ class SensorEmulatorNode(Node):
                                             "refused_by_input": self.refusals.as_dict()})
 
 
+def _spin(node: SensorEmulatorNode) -> int:
+    if node.p.executor == "events":
+        spin_events(node)
+    else:
+        rclpy.spin(node)
+    return 0
+
+
 def main(args: list[str] | None = None) -> None:
-    run_node("sensor_emulator", SensorEmulatorNode, args, at_exit=SensorEmulatorNode.write_report)
+    run_node("sensor_emulator", SensorEmulatorNode, args, spin=_spin, at_exit=SensorEmulatorNode.write_report)
 
 
 if __name__ == "__main__":
