@@ -91,6 +91,11 @@ def _layout_topics() -> set[str]:
     return out
 
 
+DURATION_S = 90
+"""Simulated seconds of the watched flight: lockstep flies ~150 steps/s, and a 30 s flight (2 s of wall time) was
+over before the WebSocket client had subscribed."""
+
+
 def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layouts_topics(
         tmp_path: Path, domain_id: int) -> None:
     bag, logs = tmp_path / "bag", tmp_path / "logs"
@@ -98,7 +103,7 @@ def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layo
     # NMPCF-M without radio: the predicted paths below come from the followers' local plans (publish_plan), not
     # from intents on the air (before, without radio the live view had no plan to draw)
     proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(logs), "--mode", "nmpcf-m",
-                             "--no-intent", "--duration", "30", "--foxglove", "--foxglove-port", "0",
+                             "--no-intent", "--duration", str(DURATION_S), "--foxglove", "--foxglove-port", "0",
                              "--record", str(bag)],
                             env=env, cwd=str(ROOT), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -154,7 +159,7 @@ def test_foxglove_client_decodes_one_entity_per_vehicle_and_the_bag_has_the_layo
     assert want <= set(types), f"layout topics missing in the bag: {sorted(want - set(types))}"
     assert types["/viz/markers"] == scene_msgs.MARKER_ARRAY and types["/viz/F1/path"] == scene_msgs.PATH
     assert types["/viz/F1/output_error"] == scene_msgs.VECTOR3_STAMPED
-    assert n_err >= 280  # one per truth step of 30 s (best-effort reader: a few may be lost)
+    assert n_err >= 0.93 * DURATION_S * 10  # one per truth step (best-effort reader: a few may be lost)
     assert markers and {m.ns for m in markers[-1].markers} == set(scene_msgs.NAMESPACES)
     last = markers[-1]
     assert sorted(m.text for m in last.markers if m.ns == "slot_labels") == ["slot F1", "slot F2"]
