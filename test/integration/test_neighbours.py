@@ -1,12 +1,13 @@
 """Neighbour-limited sensing across processes (issue 14): a follower listens only to the intents of the followers it
 sees, and its intent subscriptions follow what it sees in flight.
 
-The paper's team with ``sensors.follower_range_m: 250``: F1 and F2 start 400 m apart, so after step 0 each has lost
-the other (never measured) and drops the other's intent subscription; from t = 6.6 s they are within 250 m, are
-measured again and each subscribes again, the other's intent history (TRANSIENT_LOCAL) bringing what it missed.
+The paper's team with ``sensors.follower_range_m: 250``: F1 and F2 start 400 m apart, so neither subscribes to the
+other's intent at the start (core ``world.seen_at_start``: only the leader); from t = 6.6 s they are within 250 m,
+are measured, and each subscribes, the other's intent history (TRANSIENT_LOCAL) bringing what it missed.
 Asserted: the lockstep ROS flight equals the in-process run (which takes the same intents by core ``listening``)
-to 1e-6 m, each follower changed its subscriptions exactly twice, logged both changes, and took every step's intents
-after the second (no lost link, no refusal).
+to 1e-6 m, each follower changed its subscriptions exactly once and logged it, and took every step's intents
+after it (no lost link, no refusal). (Dropping a subscription when a follower goes out of sight is the same code
+path in reverse; core ``IntentInbox.listen`` is unit-tested both ways.)
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ pytestmark = pytest.mark.ros
 RUN = str(ROOT / "scripts" / "run_formation.sh")
 
 
-def test_a_follower_drops_and_resubscribes_intents_as_others_leave_and_enter_its_sight(domain_id: int,
+def test_a_follower_subscribes_to_an_intent_when_the_other_enters_its_sight(domain_id: int,
                                                                                       tmp_path: Path) -> None:
     path = Path(truncate_scenario(str(ROOT / "config" / "scenarios" / "paper.yaml"), 10.0, tmp_path / "s.yaml"))
     doc = yaml.safe_load(path.read_text(encoding="utf-8"))
@@ -51,7 +52,7 @@ def test_a_follower_drops_and_resubscribes_intents_as_others_leave_and_enter_its
     for f, other in (("F1", "F2"), ("F2", "F1")):
         s = ros["followers"][f]
         assert s["steps_solved"] == sc.steps and s["rejected_inputs"] == 0, s
-        assert s["listening_changes"] == 2, s
+        assert s["listening_changes"] == 1, s
         assert [e for e in s["switches"] if "link" in e] == []  # a follower out of sight is not a lost link
         log = (logs / f"follower_{f}.log").read_text(encoding="utf-8")
-        assert f"(-{other}: out of sight)" in log and f"(+{other})" in log
+        assert "listening to ['leader']" in log and f"(+{other})" in log

@@ -217,3 +217,16 @@ def test_every_row_can_be_refused_and_the_range_limit_is_inclusive() -> None:
 def test_a_polar_array_of_the_wrong_shape_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match=r"shape \(3,\): must be \(M, 4\)"):
         check_polar(np.zeros(3))
+
+
+def test_seen_at_start_is_what_the_sensor_sees_of_the_initial_states() -> None:
+    from nmpc_formation.core.world import seen_at_start
+
+    paper = load_scenario(ROOT / "config" / "scenarios" / "paper.yaml")
+    assert seen_at_start(paper) == {"F1": ("leader", "F2"), "F2": ("leader", "F1")}
+    v16 = load_scenario(ROOT / "config" / "scenarios" / "sixteen_followers.yaml")  # follower range 150 m
+    seen = seen_at_start(v16)
+    assert all(s[0] == "leader" for s in seen.values())  # the reference, 420+ m away for the last ones
+    # F1 (first on the right arm): F2 across (99 m), F3 and F5 behind it on its arm (70, 140 m); F4 is 158 m away
+    assert seen["F1"] == ("leader", "F2", "F3", "F5")
+    assert seen["F16"] == ("leader", "F12", "F14") and max(len(v) for v in seen.values()) == 5  # not 16

@@ -78,6 +78,25 @@ class LeaderGuidance:
         return Intent(t, self.dt, self.profile.horizon(t, self.dt, self.horizon))
 
 
+def seen_at_start(sc: Scenario) -> dict[str, tuple[str, ...]]:
+    """Per follower, the other vehicles its sensor sees at the scenario's start (true states, no noise): the leader
+    within ``max_range``, other followers within ``follower_range``, each inside the field of view. The follower
+    node subscribes to these vehicles' intents before its first step (core ``step_inputs.listening`` says which
+    from then on): a team of 32 started with 32 x 32 intent subscriptions to match, and took over 30 s to be ready."""
+    states = TeamTruth.from_scenario(sc).states
+    m = sc.sensors
+    out = {}
+    for f in range(1, states.shape[0]):
+        others = [j for j in range(states.shape[0]) if j != f]
+        polar = relative_polar(states[f], states[others])
+        limit = np.where(np.array(others) == 0, m.max_range, min(m.follower_range, m.max_range))
+        seen = polar[:, 0] <= limit
+        if m.fov < 2.0 * math.pi:
+            seen &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * m.fov
+        out[sc.names[f]] = tuple(sc.names[j] for j, s in zip(others, seen.tolist()) if s)
+    return out
+
+
 class SensorEmulator:
     """Passive measurements of every other vehicle for every follower, with the scenario's noise.
 

@@ -126,7 +126,9 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
             fox["foxglove_port"] = foxglove_port
         out.append(NodeSpec("viz", "ros.viz_node", "nmpc-formation-viz", ros / "viz.yaml",
                             {"scenario": sc_path, **fox}, team))
-    sim: dict[str, Any] = {**common, **report("simulator.npz")}
+    # on 2 cores a team of 32 starts in about 40 s (35 Python processes importing rclpy, numpy and numba at once)
+    sim: dict[str, Any] = {**common, **report("simulator.npz"),
+                           **({"ready_timeout_s": 2.0 * len(sc.names)} if len(sc.names) > 15 else {})}
     if also_wait_for:
         from ..ros.simulator_node import default_wait_set  # (rclpy: only when needed)
 

@@ -43,6 +43,7 @@ from ..core.slot_changes import MAX_KEPT, SlotSchedule, validate_slots
 from ..core.step_clock import StepClock
 from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listening, listens
 from ..core.warmup import warm_up
+from ..core.world import seen_at_start
 from ..interfaces import topics
 from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall
@@ -71,7 +72,10 @@ class FollowerNode(Node):
         self.accel_limit = self.ctl.config.accel_limit
         self.gate = MeasurementGate(plausibility_limits(sc, p.max_speed_mps, p.max_range_m), len(self.others))
         self.senders: tuple[str, ...] = self.others if listens(p.communication, p.mode) else ()
-        self.inbox = IntentInbox(self.senders, self.leader, self.lockstep, p.intent_grace_s, p.intent_timeout_s)
+        # first the vehicles it sees at the start (the leader always); core listening says which after each step
+        seen = seen_at_start(sc)[p.name]
+        first = tuple(s for s in self.senders if s == self.leader or s in seen)
+        self.inbox = IntentInbox(first, self.leader, self.lockstep, p.intent_grace_s, p.intent_timeout_s)
         self.active_mode = ""
         self.sensors = SensorInbox(len(self.others), p.sensor_grace_s)
         self.next_k = 0
@@ -101,8 +105,7 @@ class FollowerNode(Node):
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
-        # the intents of the vehicles it sees (core listening): every one until the first solve
-        self.sub_intents = {s: self._subscribe_intent(s) for s in self.senders}
+        self.sub_intents = {s: self._subscribe_intent(s) for s in first}
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
@@ -120,7 +123,7 @@ class FollowerNode(Node):
                                           self._on_watchdog)
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
         self.get_logger().info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
-                               f"listening to {list(self.senders) or 'no intents'}")
+                               f"listening to {list(self.inbox.senders) or 'no intents'}")
 
     # --- inputs --------------------------------------------------------------------------------------
     def _subscribe_intent(self, sender: str) -> Any:
