@@ -26,7 +26,6 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
@@ -50,7 +49,7 @@ from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequen
 from .follower_stats import FollowerStats
 from .params import read_follower
 from .polled_reader import PolledNode, PolledReader
-from .run import run_node, spin_events
+from .run import run_node, spin_by_parameter
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
 
@@ -466,16 +465,8 @@ class FollowerNode(Node):
         tmp.replace(path)
 
 
-def _spin(node: FollowerNode) -> int:
-    if node.p.executor == "events":
-        spin_events(node)
-    else:
-        rclpy.spin(node)
-    return 0
-
-
 def main(args: list[str] | None = None) -> None:
-    run_node("follower", FollowerNode, args, spin=_spin, at_exit=FollowerNode.write_report)
+    run_node("follower", FollowerNode, args, spin=spin_by_parameter, at_exit=FollowerNode.write_report)
 
 
 if __name__ == "__main__":

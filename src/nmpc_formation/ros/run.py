@@ -14,7 +14,7 @@ from rclpy.executors import ExternalShutdownException
 from ..core.errors import FormationError
 from .common import fatal
 
-__all__ = ["run_node", "spin_events"]
+__all__ = ["run_node", "spin_events", "spin_by_parameter"]
 
 SPIN_PERIOD_S = 0.1
 """The EventsExecutor's spin_once timeout [s]: only a bound on how late a shutdown is seen."""
@@ -30,6 +30,15 @@ N = TypeVar("N", bound=_Node)
 
 def _spin(node: Any) -> int:
     rclpy.spin(node)
+    return 0
+
+
+def spin_by_parameter(node: Any) -> int:
+    """``run_node``'s spin for a node whose ``p.executor`` parameter says which executor: 'events' or 'single'."""
+    if node.p.executor == "events":
+        spin_events(node)
+    else:
+        rclpy.spin(node)
     return 0
 
 

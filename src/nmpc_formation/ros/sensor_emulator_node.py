@@ -10,7 +10,6 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -36,7 +35,7 @@ from .common import (
 )
 from .params import read_sensor_emulator
 from .polled_reader import PolledNode, PolledReader
-from .run import run_node, spin_events
+from .run import run_node, spin_by_parameter
 
 __all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
 
@@ -177,16 +176,9 @@ class SensorEmulatorNode(Node):
                                             "refused_by_input": self.refusals.as_dict()})
 
 
-def _spin(node: SensorEmulatorNode) -> int:
-    if node.p.executor == "events":
-        spin_events(node)
-    else:
-        rclpy.spin(node)
-    return 0
-
-
 def main(args: list[str] | None = None) -> None:
-    run_node("sensor_emulator", SensorEmulatorNode, args, spin=_spin, at_exit=SensorEmulatorNode.write_report)
+    run_node("sensor_emulator", SensorEmulatorNode, args, spin=spin_by_parameter,
+             at_exit=SensorEmulatorNode.write_report)
 
 
 if __name__ == "__main__":
