@@ -97,14 +97,16 @@ def test_recorder_sigkilled_in_a_real_run_loses_at_most_one_second(tmp_path, dom
     counter = subprocess.Popen([PY, "-c", COUNTER, "180"], env=env, stdout=subprocess.PIPE, text=True)
     assert counter.stdout is not None and counter.stdout.readline().strip() == "up"
     bag = tmp_path / "killed"
-    run = subprocess.Popen([str(ROOT / "scripts/run_formation.sh"), "--mode", "nmpcf", "--duration", "60",
+    # 120 s: lockstep flies ~150 steps/s now, and a quarter of 60 s (150 steps) left fewer than the 100 messages a
+    # topic the test needs before the kill (CI on 6173c42: 92 /clock messages)
+    run = subprocess.Popen([str(ROOT / "scripts/run_formation.sh"), "--mode", "nmpcf", "--duration", "120",
                             "--domain-id", str(domain_id), "--record", str(bag), "--log-dir", str(tmp_path / "logs")],
                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         rec = _recorder_pid(run.pid)
         assert run.stdout is not None
         for line in run.stdout:  # kill it in full flight: a quarter of the way
-            if line.strip().startswith("t = 15"):
+            if line.strip().startswith("t = 30"):
                 break
         os.kill(rec, signal.SIGKILL)
         killed_at = time.time_ns()
