@@ -48,8 +48,8 @@ def spin_events(node: Any, until: Any = None) -> None:
 
     Two defects of the one in rclpy 7.1.6 (Jazzy) decide how (docs/ros.md, "Executors"): its ``spin()`` and a
     ``spin_once()`` without a timeout never run a timer, so it is spun with a timeout; and a subscription whose
-    callback takes the MessageInfo raises SystemError on its first message, so only a node that needs no
-    MessageInfo can use it (the simulator; /clock and truth readers check the writer's sequence numbers)."""
+    callback takes the MessageInfo raises SystemError on its first message, so a node whose readers need it (the
+    /clock and truth readers check the writer's sequence numbers) reads those by hand (``ros.polled_reader``)."""
     from rclpy.experimental import EventsExecutor
 
     ex = EventsExecutor()
