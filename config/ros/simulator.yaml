@@ -10,6 +10,7 @@ simulator:
     settle_s: 3.0             # wall pause between all-ready and step 0 [s]: one DDS participant-announcement
                               # period, so observers that joined late (monitors, test listeners) are matched
     realtime_factor: 1.0      # realtime: simulated s per wall s
+    lockstep_pace: 0.0        # lockstep: at most this many simulated s per wall s (a step never before dt / pace after the last); 0 = as fast as every command arrives
     deadline_s: 0.0           # a command later than this [s wall] after its step's truth was published is late; 0 = dt / realtime_factor
     executor: events          # events: rclpy's EventsExecutor (a callback ~50 us of CPU, not 200-300 us); single: SingleThreadedExecutor
     report_path: ""           # final states and applied commands (.npz); "" for none

@@ -48,6 +48,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "ready_timeout_s": ["0.0", "abc"],
         "settle_s": ["-0.1", "[1.0]"],
         "realtime_factor": ["0.0", ".inf", "-1.0"],
+        "lockstep_pace": ["-1.0", ".inf", "abc"],
         "deadline_s": ["-1.0", "abc"],
         "executor": ["threads", "3"],
         "report_path": ["42"],
@@ -374,6 +375,10 @@ def _launch(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, s
     (["--comm-failure-at", "1e9"], "--comm-failure-at 1000000000.0: must be a time in [0, 86400] s or inf"),
     (["--restart-after", "1e9"], "--restart-after 1000000000.0: must be a wall time in [0, 3600] s"),
     (["--realtime", "--realtime-factor", "1e9"], "--realtime-factor 1000000000.0: must be > 0 and <= 1000, with --realtime"),
+    (["--pace", "0"], "--pace 0.0: must be > 0 and <= 1000, in lockstep (not with --realtime: there "
+                      "--realtime-factor sets the pace)"),
+    (["--realtime", "--pace", "2"], "--pace 2.0: must be > 0 and <= 1000, in lockstep (not with --realtime: there "
+                                    "--realtime-factor sets the pace)"),
 ], ids=lambda x: " ".join(x) if isinstance(x, list) else "")
 def test_launcher_arguments_refused_before_the_flight(argv: list[str], last: str, module_domain: Domain,
                                                       capsys: pytest.CaptureFixture[str]) -> None:

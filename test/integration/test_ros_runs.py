@@ -183,6 +183,23 @@ def test_realtime_at_twice_real_time_the_leader_flies_every_step(domain_id: int,
     assert (src[10:, 1:] == 0).mean() > 0.8  # the followers keep up too (a late one is held for its step)
 
 
+def test_lockstep_pace_spaces_the_steps_in_wall_time_and_flies_the_same(domain_id: int, tmp_path: Path) -> None:
+    """--pace 4: 10 s of the paper in no less than 2.5 s of wall time (unpaced it flies in about 0.5 s here), each
+    step published no sooner than dt / 4 after the last, and still every command waited for: the lockstep
+    flight equals the in-process one."""
+    res = _run(["--pace", "4", "--duration", "10"], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    rep = np.load(tmp_path / "simulator.npz")
+    gaps = np.diff(rep["step_publish_wall_s"])
+    assert gaps.shape == (100,) and gaps.min() >= 0.025 - 1e-3, gaps.min()  # dt / pace, less the timer's grain
+    assert float(rep["wall_time_s"]) >= 2.5 - 0.1
+    assert (rep["command_source"] == 0).all()
+    sc = load_scenario(truncate_scenario(str(ROOT / "config" / "scenarios" / "paper.yaml"), 10.0,
+                                         tmp_path / "ref.yaml"))
+    ref = run_scenario(sc, "auto")
+    assert np.abs(rep["states"] - ref.states).max() <= 1e-6
+
+
 def test_a_node_that_dies_fails_the_run_and_the_rest_is_stopped(domain_id: int, tmp_path: Path) -> None:
     proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path)], env=_env(domain_id),
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=str(ROOT))

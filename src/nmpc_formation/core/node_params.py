@@ -65,6 +65,7 @@ SIMULATOR = (
     _nonneg("settle_s", 3.0, "wall pause after all ready [s]"),
     Param("report_path", "path", "", "final report .npz path"),
     _pos("realtime_factor", 1.0, "simulated s per wall s"),
+    _nonneg("lockstep_pace", 0.0, "lockstep: at most this many simulated s per wall s (0 = as fast as the commands)"),
     _nonneg("deadline_s", 0.0, "command deadline after its step's truth [s, wall] (0 = dt / realtime_factor)"),
     Param("executor", "string", "events", "rclpy executor: events (EventsExecutor) or single (SingleThreadedExecutor)",
           choices=("events", "single")),

@@ -57,6 +57,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--log-dir", default=None, metavar="DIR", help="node logs and reports (default: a temp dir)")
     ap.add_argument("--realtime-factor", type=float, default=None, metavar="F",
                     help="realtime: simulated s per wall s (default: config/ros/simulator.yaml, 1)")
+    ap.add_argument("--pace", type=float, default=None, metavar="F",
+                    help="lockstep: at most F simulated s per wall s, every step still waiting for every command "
+                         "(default: config/ros/simulator.yaml, 0 = as fast as the commands come)")
     ap.add_argument("--keep-going", action="store_true",
                     help="a leader or follower node that dies does not end the run (its vehicle holds, then "
                          "flies straight)")
@@ -92,6 +95,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     if args.realtime_factor is not None and not (args.realtime and 0 < args.realtime_factor <= MAX_REALTIME_FACTOR):
         ap.error(f"--realtime-factor {args.realtime_factor}: must be > 0 and <= {MAX_REALTIME_FACTOR:g}, "
                  "with --realtime")
+    if args.pace is not None and not (not args.realtime and 0 < args.pace <= MAX_REALTIME_FACTOR):
+        ap.error(f"--pace {args.pace}: must be > 0 and <= {MAX_REALTIME_FACTOR:g}, in lockstep (not with --realtime: "
+                 "there --realtime-factor sets the pace)")
     if args.restart_after is not None and not 0 <= args.restart_after <= MAX_RESTART_AFTER_S:
         ap.error(f"--restart-after {args.restart_after}: must be a wall time in [0, {MAX_RESTART_AFTER_S:g}] s")
     given = [f for f, on in (("--storage", args.storage != "mcap"), ("--compression", args.compression != "none"),

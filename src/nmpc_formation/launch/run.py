@@ -186,6 +186,8 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
                                        args.foxglove_port):
             if name == "simulator" and args.realtime_factor is not None:
                 cmd = [*cmd, "-p", f"realtime_factor:={args.realtime_factor!r}"]
+            if name == "simulator" and args.pace is not None:
+                cmd = [*cmd, "-p", f"lockstep_pace:={args.pace!r}"]
             p = NodeProcess(name, cmd, run_dir / f"{name.replace(' ', '_')}.log", reaper)
             p.start(env)
             procs.append(p)

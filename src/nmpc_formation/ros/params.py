@@ -152,6 +152,8 @@ class SimulatorParams:
     """Node names that must report ready on /diagnostics; empty: leader, sensor_emulator, every follower."""
     realtime_factor: float
     """Realtime: simulated seconds per wall second (1 = real time)."""
+    lockstep_pace: float
+    """Lockstep: at most this many simulated seconds per wall second (0: as fast as every command arrives)."""
     deadline_s: float
     """A command that arrives later than this [s, wall] after its step's truth was published is late (core
     ``step_latency``); the parameter's 0 means dt / realtime_factor, one step of wall time."""
@@ -170,6 +172,7 @@ def read_simulator(node: Node) -> SimulatorParams:
         silent_wait_s=r.number("silent_wait_s"), ready_timeout_s=r.number("ready_timeout_s"),
         settle_s=r.number("settle_s"),
         report_path=r.report_path("report_path"), wait_for=wait, realtime_factor=factor,
+        lockstep_pace=r.number("lockstep_pace"),
         deadline_s=deadline if deadline > 0 else sc.controller.dt / factor, executor=r.string("executor"))
     r.finish()
     return out

@@ -92,6 +92,7 @@ class SimulatorNode(Node):
         self.pub_scenario.publish(String(data=Path(p.scenario_path).read_text(encoding="utf-8")))
         self.poll = self.create_timer(0.05, self._on_poll)
         self.rt_timer = None
+        self.pace_timer = None  # lockstep_pace: the one-shot wait for the earliest wall time of the next step
         self.get_logger().info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
                                f"{p.timing}; waiting for {sorted(self.wait_set)}")
 
@@ -172,7 +173,24 @@ class SimulatorNode(Node):
         connected = [n for n, s in zip(self.names, self.subs) if n in self.silence.vehicles
                      and s.get_publisher_count() > 0]
         if self.silence.lockstep_ready(self.inbox, k, wall(), self.t_step, connected):
+            early = self._pace_wait()
+            if early > 0.0:
+                if self.pace_timer is None:
+                    self.pace_timer = self.create_timer(early, self._on_pace)
+                return
             self._advance()
+
+    def _pace_wait(self) -> float:
+        """Wall time [s] still to wait before the next lockstep step under ``lockstep_pace`` (0: none)."""
+        if self.p.lockstep_pace <= 0.0:
+            return 0.0
+        return max(0.0, self.t_step + self.dt / self.p.lockstep_pace - wall())
+
+    def _on_pace(self) -> None:
+        if self.pace_timer is not None:
+            self.destroy_timer(self.pace_timer)
+            self.pace_timer = None
+        self._try_advance()
 
     def _command_of(self, vehicle: str, k: int) -> tuple[np.ndarray, int]:
         """Command applied to ``vehicle`` at step k and its source: 0 fresh, 1 held last one, 2 straight
