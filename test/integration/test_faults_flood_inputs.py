@@ -44,10 +44,11 @@ FLOOD = _flood(5.0, 15.0)
 """The measurement of RELIABILITY.md section 11: a 20 s flight, the flood from 5 s to 15 s."""
 
 
-def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str]) -> dict:
+def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str], launcher_args: tuple[str, ...] = ()) -> dict:
     domain, lock = reserve_domain()
     try:
-        f = fly(0, PAPER, duration, timing, "1kHz", tmp_path, domain, seed=5, attacks=attacks, hostiles=4)
+        f = fly(0, PAPER, duration, timing, "1kHz", tmp_path, domain, seed=5, attacks=attacks, hostiles=4,
+                launcher_args=launcher_args)
     finally:
         lock.close()
     print(timing, {k: f.get(k) for k in ("sent_by_topic", "sent_total", "refused_total", "commands_unsafe",
@@ -59,9 +60,10 @@ def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str]) -> di
     assert f["commands_unsafe"] == 0 and f["min_separation_m"] >= f["r_c_m"]
     assert len(f["sent_by_topic"]) == 8  # a flood on every input
     if min(f["sent_by_topic"].values()) < 1000:
-        # The window is simulated time. A quiet machine flies lockstep's 7 s window in about a second of wall
-        # time, and four Python attackers then deliver 155-180 messages a topic (clean-clone CI run, 22:55 UTC),
-        # not a 1 kHz flood: the run above was still checked for safety, but what it says of recovery is nothing.
+        # The window is simulated time. Unpaced, a quiet machine flies lockstep's 7 s window in about a second of
+        # wall time, and four Python attackers then deliver 155-180 messages a topic (clean-clone CI run, 22:55
+        # UTC), not a 1 kHz flood: hence --pace 1. Should a flight still be that short, the run above was checked
+        # for safety, but what it says of recovery is nothing.
         pytest.skip(f"inconclusive: the attackers sent only {min(f['sent_by_topic'].values())} messages on one "
                     f"topic in the flood window ({timing}, {f['wall_s']} s of wall time): not a 1 kHz flood")
     for fo in FOLLOWERS:  # what was refused is counted, per input; the rest DDS dropped (sent - received)
@@ -74,7 +76,8 @@ def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str]) -> di
 def test_lockstep_flies_on_through_a_1khz_flood_on_every_follower_input(tmp_path: Path) -> None:
     import numpy as np
 
-    f = _fly(tmp_path, "lockstep", 15.0, _flood(4.0, 11.0))
+    # paced at real time (--pace 1): the flood's 7 s of simulated time last 7 s of wall time, as in the issue
+    f = _fly(tmp_path, "lockstep", 15.0, _flood(4.0, 11.0), ("--pace", "1"))
     src = np.load(tmp_path / "run" / "simulator.npz")["command_source"]
     assert (src[-20:] == 0).all()  # every vehicle commands again (before: both followers straight to the end)
     for fo in FOLLOWERS:  # before: 97 m and 271 m (fault-free 4.8 m, 3.1 m); measured now 3-65 m

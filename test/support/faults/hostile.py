@@ -116,12 +116,21 @@ class Hostile:
             self.clock.offer(k, sequence_number(info))
         except MeasurementError:
             return
+        self._at_step(k)
+
+    def _at_step(self, k: int) -> None:
+        """The true flight is at step k (a believed /clock or truth): the attacks' schedule follows it. The truth
+        counts too: a flood on /clock crowds the true one out of this busy process's reader (in the flood test
+        three of four attackers stuck at the flood's first step, 40, and flooded on until idle_s), yet every
+        vehicle's truth of that step says the same."""
         now = time.monotonic()
-        self.k = k
-        self.last_clock_wall = now
-        self.clock_walls.append(now)
-        while self.clock_walls and self.clock_walls[0] < now - 1.0:
-            self.clock_walls.pop(0)
+        if k > self.k:
+            self.clock_walls.append(now)
+            while self.clock_walls and self.clock_walls[0] < now - 1.0:
+                self.clock_walls.pop(0)
+        if k >= self.k:
+            self.k = k
+            self.last_clock_wall = now
 
     def _on_truth(self, vehicle: str, msg: Odometry, info: Any) -> None:
         try:
@@ -130,9 +139,10 @@ class Hostile:
         except MeasurementError:
             return
         self.states[self.names.index(vehicle)] = state
+        self._at_step(k)
 
     def own_rate(self) -> float:
-        """True /clock messages per wall second over the last second (at least 1 Hz)."""
+        """True steps per wall second over the last second (at least 1 Hz): the /clock rate."""
         return max(1.0, float(len(self.clock_walls)))
 
     # --- messages --------------------------------------------------------------------------------------
@@ -365,7 +375,7 @@ def main(argv: list[str] | None = None) -> int:
                     continue
                 rate = x.rate * h.own_rate() if x.relative else x.rate
                 burst = 0
-                while x.next_wall <= now and burst < 50:  # catch up on what is due, in bursts
+                while x.next_wall <= now and burst < 50 and not stop["sig"]:  # catch up on what is due, in bursts
                     burst += 1
                     kind = FLOOD_MIX[x.sent % len(FLOOD_MIX)] if x.kind == "flood" else x.kind
                     try:
