@@ -55,7 +55,7 @@ def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str], launc
                                         "max_abs_command", "min_separation_m", "fresh_by_vehicle", "held",
                                         "straight", "terminal_slot_error_m", "terminal_slot_error_fault_free_m",
                                         "wall_s", "followers")})
-    assert f["launcher_exit"] == 0 and not f["hang"] and f["crashes"] == 0, f["tracebacks"]
+    assert f["launcher_exit"] == 0 and not f["hang"] and f["crashes"] == 0, (f["tracebacks"], f["traceback_excerpts"])
     assert f["leftover_processes"] == [] and f["attacker_errors"] == 0
     assert f["commands_unsafe"] == 0 and f["min_separation_m"] >= f["r_c_m"]
     assert len(f["sent_by_topic"]) == 8  # a flood on every input

@@ -48,7 +48,7 @@ def test_a_hostile_flight_keeps_every_invariant(tmp_path: Path) -> None:
                              "crashes", "hang", "leftover_processes", "launcher_exit", "wall_s", "held", "straight",
                              "flood_rate_hz", "followers")})
     print("refused", f["refusals"])
-    assert f["launcher_exit"] == 0 and not f["hang"] and f["crashes"] == 0, f["tracebacks"]
+    assert f["launcher_exit"] == 0 and not f["hang"] and f["crashes"] == 0, (f["tracebacks"], f["traceback_excerpts"])
     assert f["leftover_processes"] == [] and left == []
     assert f["steps"] == 200 and f["commands_applied"] == 600
     assert f["commands_unsafe"] == 0 and f["max_abs_command"] <= f["u_max_mps2"]

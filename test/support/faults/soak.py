@@ -185,15 +185,15 @@ def fly(i: int, scenario: str, duration: float, timing: str, flood: str, run_dir
                            "sent_total": sum(sent.values()), "attacker_errors": sent_doc.get("errors"),
                            "flood_rate_hz": sent_doc.get("flood_rate_hz"), "capped": sent_doc.get("capped"),
                            "leftover_processes": [cmd[:160] for _, cmd in left]}
-    tracebacks = []
-    for log in sorted((run_dir / "run").glob("*.log")):
+    tracebacks, excerpts = [], {}
+    for log in [*sorted((run_dir / "run").glob("*.log")), run_dir / "launcher.log"]:
         text = log.read_text(encoding="utf-8", errors="replace")
-        if "Traceback (most recent call last)" in text:
+        at = text.find("Traceback (most recent call last)")
+        if at >= 0:
             tracebacks.append(log.name)
-    launcher_text = (run_dir / "launcher.log").read_text(encoding="utf-8", errors="replace")
-    if "Traceback (most recent call last)" in launcher_text:
-        tracebacks.append("launcher.log")
+            excerpts[log.name] = text[at:at + 3000]  # what a CI log must show: the first traceback itself
     out["tracebacks"] = tracebacks
+    out["traceback_excerpts"] = excerpts
     out["crashes"] = len(tracebacks) + (1 if code == 1 and not hang else 0)
     u_max = sc.controller.u_max
     try:
