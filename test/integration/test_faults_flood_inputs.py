@@ -44,11 +44,10 @@ FLOOD = _flood(5.0, 15.0)
 """The measurement of RELIABILITY.md section 11: a 20 s flight, the flood from 5 s to 15 s."""
 
 
-def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str], launcher_args: tuple[str, ...] = ()) -> dict:
+def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str]) -> dict:
     domain, lock = reserve_domain()
     try:
-        f = fly(0, PAPER, duration, timing, "1kHz", tmp_path, domain, seed=5, attacks=attacks, hostiles=4,
-                launcher_args=launcher_args)
+        f = fly(0, PAPER, duration, timing, "1kHz", tmp_path, domain, seed=5, attacks=attacks, hostiles=4)
     finally:
         lock.close()
     print(timing, {k: f.get(k) for k in ("sent_by_topic", "sent_total", "refused_total", "commands_unsafe",
@@ -77,7 +76,7 @@ def test_lockstep_flies_on_through_a_1khz_flood_on_every_follower_input(tmp_path
     import numpy as np
 
     # paced at real time (--pace 1): the flood's 7 s of simulated time last 7 s of wall time, as in the issue
-    f = _fly(tmp_path, "lockstep", 15.0, _flood(4.0, 11.0), ("--pace", "1"))
+    f = _fly(tmp_path, "lockstep", 15.0, _flood(4.0, 11.0))  # (faults.soak.fly paces lockstep: --pace 1)
     src = np.load(tmp_path / "run" / "simulator.npz")["command_source"]
     assert (src[-20:] == 0).all()  # every vehicle commands again (before: both followers straight to the end)
     for fo in FOLLOWERS:  # before: 97 m and 271 m (fault-free 4.8 m, 3.1 m); measured now 3-65 m

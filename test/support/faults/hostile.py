@@ -15,8 +15,10 @@ whatever its count (malformed, a step back or repeated; any rate, floods include
 of a later step (forged_clock, future, plausible truth), which sends only while its own count stays below half
 the simulator's (``capped`` counts what it held back). Runs until every attack is over, /clock has been silent for
 --idle-s after
-it started, --max-wall-s, or SIGINT / SIGTERM; prints one JSON line: {"sent": {topic: {kind: n}},
-"matched": {topic: n}, "flood_rate_hz": {...}, "capped": n, "errors": n} and exits 0.
+it started, --max-wall-s, or SIGINT / SIGTERM; prints one JSON line of its counts every second and at the end
+(the last line is its result: {"sent": {topic: {kind: n}}, "matched": {topic: n}, "flood_rate_hz": {...}, "capped":
+n, "errors": n}) and exits 0. (The line at the end is printed before the DDS shutdown: in CI one attacker never got
+through it within 15 s of SIGINT and was killed, leaving no counts.)
 """
 
 from __future__ import annotations
@@ -55,6 +57,9 @@ from .garbage import impossible_nav, impossible_polar
 from .mutate import CONTEXTUAL, MALFORMED, Fuzzer, template_clock
 
 __all__ = ["Hostile", "main"]
+
+REPORT_PERIOD_S = 1.0
+"""The attacker prints its counts so far this often [s, wall], and once more at the end (module doc)."""
 
 def _keep_all(profile: QoSProfile) -> QoSProfile:
     """The topic's QoS with every sample kept until acknowledged (what is sent is what the victims get)."""
@@ -353,10 +358,20 @@ def main(argv: list[str] | None = None) -> int:
     rates: list[float] = []
     errors = 0
     t0 = time.monotonic()
-    last_spin = 0.0
+    last_spin = last_report = 0.0
+
+    def report() -> None:  # the counts so far, one JSON line: the last one printed is the attacker's result
+        out = {"sent": sent, "matched": matched, "errors": errors, "true_step": h.k, "capped": h.capped,
+               "flood_rate_hz": {"min": min(rates), "max": max(rates), "mean": float(np.mean(rates))} if rates
+               else None}
+        print(json.dumps(out), flush=True)
+
     try:
         while not stop["sig"] and time.monotonic() - t0 < a.max_wall_s:
             now = time.monotonic()
+            if now - last_report >= REPORT_PERIOD_S:
+                report()
+                last_report = now
             if h.k < 0 or now - last_spin > 0.005:  # the true /clock and truth, at least every 5 ms
                 for _ in range(20):
                     before = (h.k, h.last_clock_wall)
@@ -398,11 +413,9 @@ def main(argv: list[str] | None = None) -> int:
                 rclpy.spin_once(node, timeout_sec=min(0.005, soonest - time.monotonic()))
                 last_spin = time.monotonic()
     finally:
+        report()  # before the shutdown: a process killed in it (a writer blocked on a slow reader) still counted
         node.destroy_node()
         rclpy.try_shutdown()
-    out = {"sent": sent, "matched": matched, "errors": errors, "true_step": h.k, "capped": h.capped,
-           "flood_rate_hz": {"min": min(rates), "max": max(rates), "mean": float(np.mean(rates))} if rates else None}
-    print(json.dumps(out), flush=True)
     return 0
 
 

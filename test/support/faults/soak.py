@@ -122,9 +122,14 @@ def _stop(proc: subprocess.Popen[Any], timeout: float = 10.0) -> None:
 
 def fly(i: int, scenario: str, duration: float, timing: str, flood: str, run_dir: Path, domain: int,
         seed: int, rate: float = 5.0, flood_x: float = 10.0, limit_s: float | None = None,
-        attacks: list[str] | None = None, hostiles: int = 1, launcher_args: tuple[str, ...] = ()) -> dict[str, Any]:
+        attacks: list[str] | None = None, hostiles: int = 1, launcher_args: tuple[str, ...] = (),
+        pace: float | None = 1.0) -> dict[str, Any]:
     """One flight of the launcher with ``hostiles`` hostile processes (``attacks``: their --attack strings, dealt
-    out in turn, default ``flight_attacks``; ``launcher_args``: more run_formation.sh options); its figures."""
+    out in turn, default ``flight_attacks``; ``launcher_args``: more run_formation.sh options); its figures.
+
+    ``pace``: lockstep flies at most this many simulated s per wall s (``--pace``; None: unpaced). The attacks'
+    windows are simulated time and their rates wall time: unpaced, lockstep flies the paper's 20 s in 1.5 s, and
+    an attacker still starting up then sees nothing of it (CI on bf47640: test_soak's attacker sent nothing)."""
     run_dir.mkdir(parents=True, exist_ok=True)
     sc_path = truncate_scenario(scenario, duration, run_dir / "scenario.yaml")
     sc = load_scenario(sc_path)
@@ -139,7 +144,8 @@ def fly(i: int, scenario: str, duration: float, timing: str, flood: str, run_dir
                     for j in range(hostiles)]
     launcher_argv = [str(ROOT / "scripts" / "run_formation.sh"), "--scenario", sc_path, "--domain-id", str(domain),
                      "--log-dir", str(run_dir / "run"), "--json", str(run_dir / "out.json"),
-                     *(["--realtime"] if timing == "realtime" else []), *launcher_args]
+                     *(["--realtime"] if timing == "realtime" else []),
+                     *(["--pace", str(pace)] if timing == "lockstep" and pace is not None else []), *launcher_args]
     limit = limit_s if limit_s is not None else (duration + 120.0 if timing == "realtime" else 4 * duration + 120.0)
     t0 = time.monotonic()
     with (run_dir / "launcher.log").open("wb") as l_out:
