@@ -20,9 +20,7 @@ slot request the leader relayed (topics.slots, read only when it listens to the 
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -30,6 +28,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
+from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -38,15 +37,16 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
-from ..core.slot_changes import MAX_KEPT, SlotSchedule, validate_slots
 from ..core.step_clock import StepClock
-from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listening, listens
+from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
 from ..core.warmup import warm_up
 from ..core.world import seen_at_start
 from ..interfaces import topics
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall
-from .follower_stats import FollowerStats
+from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall, write_json
+from .follower_intents import IntentSubscriptions
+from .follower_slots import SlotRequests
+from .follower_stats import FollowerStats, gate_counts, solve_values
 from .params import read_follower
 from .polled_reader import PolledNode, PolledReader
 from .run import run_node, spin_by_parameter
@@ -58,8 +58,11 @@ ACTIVE_MODE = {"intent": "nmpcf", "estimate": "nmpcf-m", "zero": "nmpcf-zero"}
 
 
 class FollowerNode(Node):
-    def __init__(self) -> None:
-        super().__init__("follower")
+    def __init__(self, namespace: str | None = None, overrides: dict[str, Any] | None = None) -> None:
+        """``namespace`` and ``overrides`` (parameters over the process's -p and params file): for a process that
+        flies several followers (``ros.follower_group``); by default the process's own ``__ns`` and parameters."""
+        super().__init__("follower", namespace=namespace,
+                         parameter_overrides=[Parameter(k, value=v) for k, v in (overrides or {}).items()])
         p = self.p = read_follower(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
@@ -104,15 +107,14 @@ class FollowerNode(Node):
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
-        self.sub_intents = {s: self._subscribe_intent(s) for s in first}
+        self.intents = IntentSubscriptions(self, p.team, self._on_intent, first)
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
         self.pub_plan = (self.create_publisher(MultiDOFJointTrajectory, own[topics.PLAN], qos.INTENT)
                          if p.publish_plan else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.schedule = SlotSchedule(sc)  # the scenario's missions and the relayed slot requests
-        self.slot_requests: list[dict[str, int]] = []
+        self.slots = SlotRequests(sc, self.leader)  # the scenario's missions and the relayed slot requests
         self.sub_slots = (self.create_subscription(JointState, topics.in_team(p.team, topics.slots(self.leader)),
                                                    self._on_slots, qos.SLOTS) if self.senders else None)
         # lockstep: the grace waits (20 Hz); realtime: only the readiness status before the first step
@@ -125,19 +127,9 @@ class FollowerNode(Node):
                                f"listening to {list(self.inbox.senders) or 'no intents'}")
 
     # --- inputs --------------------------------------------------------------------------------------
-    def _subscribe_intent(self, sender: str) -> Any:
-        # raw: intents are decoded from their CDR bytes (interfaces.intent_cdr), 2x cheaper than rosbags', 5x rclpy's
-        return self.create_subscription(MultiDOFJointTrajectory, topics.in_team(self.p.team, topics.intent(sender)),
-                                        lambda m, s=sender: self._on_intent(s, m), qos.INTENT_READER, raw=True)
-
     def _listen(self, k: int, lost: tuple[str, ...]) -> None:
-        """After step k: subscribe to the intents of the followers seen again, drop those of the ones lost (core
-        ``listening``; a writer's history, TRANSIENT_LOCAL, brings a new reader the intents it missed)."""
-        added, dropped = self.inbox.listen(listening(self.senders, self.leader, lost))
-        for s in dropped:
-            self.destroy_subscription(self.sub_intents.pop(s))
-        for s in added:
-            self.sub_intents[s] = self._subscribe_intent(s)
+        """After step k: listen to the followers seen again, no longer to the ones lost (``IntentSubscriptions``)."""
+        added, dropped = self.intents.listen(self.inbox, self.senders, self.leader, lost)
         if added or dropped:
             self.stats.listening_changes += 1
             if self.log_throttle.due(f"listen +{added} -{dropped}"):  # at the edge of sight: one line in 5 s
@@ -213,7 +205,7 @@ class FollowerNode(Node):
         if not again:
             self._drain_clock()
             self.stats.receive(f"intent:{sender}")
-        if sender not in self.sub_intents:  # kept early, and out of sight since: no longer wanted
+        if sender not in self.intents.subs:  # kept early, and out of sight since: no longer wanted
             return
         try:
             k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
@@ -234,16 +226,10 @@ class FollowerNode(Node):
         (late: the leader relays two steps ahead; never seen in the lockstep measurements of docs/ros.md) is flown
         from the next step. The report keeps the last MAX_KEPT of them."""
         try:
-            _, names, rho, theta = convert.slots_from_msg(msg, self.leader)
-            k = convert.step_of(msg.header.stamp, self.dt, "slots stamp")
-            slots = validate_slots(self.sc, names, rho, theta)
+            k, use = self.slots.offer(msg, self.last_done)
         except FormationError as exc:
             self._reject("slots", exc)
             return
-        use = max(k, self.last_done + 1)
-        self.schedule.add(use, slots)
-        self.slot_requests = [*self.slot_requests[-(MAX_KEPT - 1):],
-                              {"step": k, "from_step": use, "margin_steps": k - self.last_done}]
         log = self.get_logger().info if use == k else self.get_logger().warning
         log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
             f"solved step" + ("" if use == k else f": late, flown from step {use}"))
@@ -352,7 +338,7 @@ class FollowerNode(Node):
         own, polar, valid, predicted = self.sensors.take(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
         self.gate.commit(t, None if predicted else own, polar, valid)
-        rho_d, theta_d = self.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
+        rho_d, theta_d = self.slots.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
         try:
             out = self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
@@ -408,7 +394,7 @@ class FollowerNode(Node):
                 self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
     def _ready(self) -> bool:
-        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.sub_intents.values()]
+        subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.intents.subs.values()]
         return all(s.get_publisher_count() > 0 for s in subs) and self.pub_cmd.get_subscription_count() > 0
 
     def _publish_diag(self, k: int) -> None:
@@ -428,41 +414,25 @@ class FollowerNode(Node):
             "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
             "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
             **self.stats.diag_values(),
-            "slot_requests": len(self.slot_requests),
+            "slot_requests": len(self.slots.kept),
         }
         if out is not None:
-            vals.update({"solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
-                         "solver_status": out.result.status,
-                         "leader_accel_source": out.sources[0],
-                         "est_leader_a_T_mps2": float(out.estimate[0, 0]),
-                         "est_leader_a_N_mps2": float(out.estimate[0, 1]),
-                         "leader_lost": out.leader_lost})
-            if out.position_sigma is not None:  # the tracking filter: uncertainty and gate refusals per vehicle
-                vals["est_leader_sigma_m"] = float(out.position_sigma[0])
+            vals.update(solve_values(out))
+            if out.position_sigma is not None:  # the tracking filter: gate refusals per vehicle
                 vals.update(self._gate_counts())
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), self.p.name,
                                                              level, message, vals)]))
 
     def _gate_counts(self) -> dict[str, int]:
-        """Measurements the tracking filter's chi-square gate refused, and tracks it restarted, per vehicle."""
-        tr = self.ctl.tracker
-        if tr is None:
-            return {}
-        names = self.ctl.config.others
-        return {**{f"gated_{n}": int(c) for n, c in zip(names, tr.refused)},
-                **{f"track_restarts_{n}": int(c) for n, c in zip(names, tr.restarts)}}
+        return gate_counts(self.ctl.tracker, self.ctl.config.others)
 
     def write_report(self) -> None:
         """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
         if not self.p.report_path:
             return
-        data = {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode, "timing": self.p.timing,
-                **self.stats.summary(), **self._gate_counts(), "slot_requests": self.slot_requests}
-        path = Path(self.p.report_path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(path.name + ".tmp")
-        tmp.write_text(json.dumps(data), encoding="utf-8")
-        tmp.replace(path)
+        write_json(self.p.report_path, {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode,
+                                        "timing": self.p.timing, **self.stats.summary(), **self._gate_counts(),
+                                        "slot_requests": self.slots.kept})
 
 
 def main(args: list[str] | None = None) -> None:

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FollowerStats"]
+__all__ = ["FollowerStats", "gate_counts", "solve_values"]
 
 
 class FollowerStats:
@@ -80,3 +80,24 @@ class FollowerStats:
             "solve_time_s": [None if math.isnan(x) else float(x) for x in self.solve_time],
         }
         return out
+
+
+def solve_values(out: Any) -> dict[str, Any]:
+    """The /diagnostics values of one solve (a core ``FollowerOutput``): effort, status, the leader's estimate."""
+    vals: dict[str, Any] = {
+        "solve_time_ms": out.result.solve_time_s * 1e3, "iterations": out.result.iterations,
+        "solver_status": out.result.status, "leader_accel_source": out.sources[0],
+        "est_leader_a_T_mps2": float(out.estimate[0, 0]), "est_leader_a_N_mps2": float(out.estimate[0, 1]),
+        "leader_lost": out.leader_lost}
+    if out.position_sigma is not None:  # the tracking filter: the leader's position uncertainty [m]
+        vals["est_leader_sigma_m"] = float(out.position_sigma[0])
+    return vals
+
+
+def gate_counts(tracker: Any, names: tuple[str, ...]) -> dict[str, int]:
+    """Measurements the tracking filter's chi-square gate refused, and tracks it restarted, per vehicle ({} without
+    a tracker)."""
+    if tracker is None:
+        return {}
+    return {**{f"gated_{n}": int(c) for n, c in zip(names, tracker.refused)},
+            **{f"track_restarts_{n}": int(c) for n, c in zip(names, tracker.restarts)}}
