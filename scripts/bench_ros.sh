@@ -5,9 +5,11 @@
 #      latency p50/p99 and missed deadlines as the simulator measures them (truth of step k published -> command of
 #      step k in, per step, on its clock: docs/ros.md, Latency), the followers' solve times, and CPU seconds and peak
 #      memory per node (the launcher's /proc samples, launch/usage.py);
-#   3. with --large: 32 followers in lockstep (150 s) and in realtime (overload: does the team keep R_c?).
-# Usage: scripts/bench_ros.sh [--realtime-duration S] [--teams "2 4 8 16"] [--large] [--realtime-only] [--out DIR]
-#   (default 60 s, out/bench_ros). Run it on a quiet machine: the figures are wall-clock figures.
+#   3. with --large: 32 followers in lockstep (150 s) and in realtime (overload: does the team keep R_c?), 8 to a
+#      process (one process each cannot connect under LOCALHOST discovery: docs/ros.md, "Followers per process").
+# Usage: scripts/bench_ros.sh [--realtime-duration S] [--teams "2 4 8 16"] [--large] [--realtime-only]
+#   [--followers-per-process N] [--out DIR] (default 60 s, 1 follower a process, out/bench_ros). Run it on a quiet
+#   machine: the figures are wall-clock figures.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 dur=60
@@ -15,6 +17,7 @@ out="$root/out/bench_ros"
 lockstep=1
 large=0
 teams="2 4 8 16"
+fpp=1
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --realtime-duration) dur="$2"; shift 2 ;;
@@ -22,8 +25,9 @@ while [[ $# -gt 0 ]]; do
     --teams) teams="$2"; shift 2 ;;
     --realtime-only) lockstep=0; shift ;;
     --large) large=1; shift ;;
+    --followers-per-process) fpp="$2"; shift 2 ;;
     *) echo "bench_ros.sh: unknown option '$1' (allowed: --realtime-duration S, --teams LIST, --large," \
-            "--realtime-only, --out DIR)" >&2; exit 2 ;;
+            "--realtime-only, --followers-per-process N, --out DIR)" >&2; exit 2 ;;
   esac
 done
 declare -A scenario=([2]=paper [4]=four_followers [8]=eight_followers [16]=sixteen_followers [32]=thirty_two_followers)
@@ -45,10 +49,12 @@ run() {  # name, args...
 sc() { echo "$root/config/scenarios/${scenario[$1]}.yaml"; }
 echo "load before: $(cut -d' ' -f1-3 /proc/loadavg)" > "$out/load.txt"
 if [[ $lockstep -eq 1 ]]; then run lockstep_2 --scenario "$(sc 2)"; fi
-for n in $teams; do run "realtime_$n" --scenario "$(sc "$n")" --realtime --duration "$dur"; done
+for n in $teams; do
+  run "realtime_$n" --scenario "$(sc "$n")" --realtime --duration "$dur" --followers-per-process "$fpp"
+done
 if [[ $large -eq 1 ]]; then
-  run lockstep_32 --scenario "$(sc 32)"
-  run realtime_32 --scenario "$(sc 32)" --realtime --duration "$dur"
+  run lockstep_32 --scenario "$(sc 32)" --followers-per-process 8
+  run realtime_32 --scenario "$(sc 32)" --realtime --duration "$dur" --followers-per-process 8
 fi
 echo "load after: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$out/load.txt"
 "$root/.venv/bin/python" - "$out" "$(nproc)" <<'PY'
@@ -77,8 +83,8 @@ for path in sorted(out.glob("realtime_*.json"), key=lambda p: int(p.stem.split("
     sp99 = max(s["solve_time_p99_ms"] or 0.0 for s in d["ros"]["followers"].values())
     pr = d["ros"].get("processes", {})
     cpu = lambda n: f"{pr[n]['cpu_s']:.1f}" if n in pr else "-"  # noqa: E731
-    fol = sorted(v["cpu_s"] for n, v in pr.items() if n.startswith("follower "))
-    frss = max((v["peak_rss_mib"] for n, v in pr.items() if n.startswith("follower ")), default=0.0)
+    fol = sorted(v["cpu_s"] for n, v in pr.items() if n.startswith("follower"))  # a follower's or a group's process
+    frss = max((v["peak_rss_mib"] for n, v in pr.items() if n.startswith("follower")), default=0.0)
     allrss = sum(v["peak_rss_mib"] for v in pr.values())
     fcpu = f"{fol[len(fol) // 2]:.1f} / {fol[-1]:.1f}" if fol else "-"
     load = (out / f"{path.stem}.load").read_text().strip().split()[0]

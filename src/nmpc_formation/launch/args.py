@@ -20,6 +20,7 @@ NAMESPACE = re.compile(r"/|(/[A-Za-z_][A-Za-z0-9_]*)+")
 """A ROS 2 absolute namespace (rcl's rules: tokens of alphanumerics and '_', none starting with a digit)."""
 MAX_REALTIME_FACTOR = 1000.0
 MAX_RESTART_AFTER_S = 3600.0
+MAX_FOLLOWERS_PER_PROCESS = 64
 
 
 def parse_args(argv: list[str] | None) -> argparse.Namespace:
@@ -60,6 +61,9 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--pace", type=float, default=None, metavar="F",
                     help="lockstep: at most F simulated s per wall s, every step still waiting for every command "
                          "(default: config/ros/simulator.yaml, 0 = as fast as the commands come)")
+    ap.add_argument("--followers-per-process", type=int, default=1, metavar="N",
+                    help="fly the followers N to a process (one DDS participant each; a team of more than about 28 "
+                         "needs it under LOCALHOST discovery; default 1: a process each)")
     ap.add_argument("--keep-going", action="store_true",
                     help="a leader or follower node that dies does not end the run (its vehicle holds, then "
                          "flies straight)")
@@ -98,6 +102,11 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     if args.pace is not None and not (not args.realtime and 0 < args.pace <= MAX_REALTIME_FACTOR):
         ap.error(f"--pace {args.pace}: must be > 0 and <= {MAX_REALTIME_FACTOR:g}, in lockstep (not with --realtime: "
                  "there --realtime-factor sets the pace)")
+    if not 1 <= args.followers_per_process <= MAX_FOLLOWERS_PER_PROCESS:
+        ap.error(f"--followers-per-process {args.followers_per_process}: must be in 1..{MAX_FOLLOWERS_PER_PROCESS}")
+    if args.followers_per_process > 1 and (args.kill or args.keep_going or args.restart_after is not None):
+        ap.error(f"--followers-per-process {args.followers_per_process}: not with --kill, --keep-going or "
+                 "--restart-after (a process then flies several vehicles: killing or restarting one is not possible)")
     if args.restart_after is not None and not 0 <= args.restart_after <= MAX_RESTART_AFTER_S:
         ap.error(f"--restart-after {args.restart_after}: must be a wall time in [0, {MAX_RESTART_AFTER_S:g}] s")
     given = [f for f, on in (("--storage", args.storage != "mcap"), ("--compression", args.compression != "none"),

@@ -60,17 +60,20 @@ class NodeSpec:
     """Overrides of the params file (native values: bool, float, str, list of str)."""
     namespace: str = ""
     """ROS namespace ('' = root; a follower runs in /<name>)."""
+    args: tuple[str, ...] = ()
+    """The program's own arguments, before --ros-args (a follower group: its followers, team, report folder)."""
 
     def argv(self, extra: list[str] | None = None) -> list[str]:
-        """``python -m nmpc_formation.<module> --ros-args --params-file F [-r __ns:=NS] [extra] -p k:=v ...``."""
+        """``python -m nmpc_formation.<module> [args] --ros-args --params-file F [-r __ns:=NS] [extra] -p k:=v``."""
         ns = ["-r", f"__ns:={self.namespace}"] if self.namespace else []
-        return python_node(self.module, self.params_file, self.parameters, ns + list(extra or []))
+        return python_node(self.module, self.params_file, self.parameters, ns + list(extra or []), self.args)
 
 
-def python_node(module: str, params_file: Path, overrides: dict[str, Any], extra: list[str] | None = None) -> list[str]:
-    """argv of ``python -m nmpc_formation.<module> --ros-args --params-file F [extra] -p k:=v ...`` with this
+def python_node(module: str, params_file: Path, overrides: dict[str, Any], extra: list[str] | None = None,
+                args: tuple[str, ...] = ()) -> list[str]:
+    """argv of ``python -m nmpc_formation.<module> [args] --ros-args --params-file F [extra] -p k:=v ...`` with this
     process's interpreter (``module`` e.g. ``ros.follower_node``)."""
-    argv = [sys.executable, "-m", f"nmpc_formation.{module}", "--ros-args", "--params-file", str(params_file)]
+    argv = [sys.executable, "-m", f"nmpc_formation.{module}", *args, "--ros-args", "--params-file", str(params_file)]
     argv += list(extra or [])
     for k, v in overrides.items():
         argv += ["-p", f"{k}:={_param_text(v)}"]
@@ -90,8 +93,11 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
                comm_failure_at: float | None, run_dir: Path | None,
                also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
                config: Path | None = None, team: str = "", viz: bool = False, foxglove: bool = False,
-               foxglove_port: int | None = None) -> list[NodeSpec]:
+               foxglove_port: int | None = None, followers_per_process: int = 1) -> list[NodeSpec]:
     """Every node of a run, simulator last (it waits for the others and ``also_wait_for``).
+
+    ``followers_per_process`` > 1: the followers in groups of that many per process (``ros.follower_group``, label
+    ``followers F1,F2,...``), in the scenario's order.
 
     ``viz``: also the viz node (``foxglove``: serving its scene on the Foxglove WebSocket protocol, on
     ``foxglove_port`` when given, else viz.yaml's).
@@ -113,13 +119,21 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
                     ros / "sensor_emulator.yaml", {**common, **report(NODE_REPORTS["sensor_emulator"])}, team),
            NodeSpec("leader", "ros.leader_node", "nmpc-formation-leader", ros / "leader.yaml",
                     {**common, "intent_enabled": not no_intent, **fail, **report(NODE_REPORTS["leader"])}, team)]
-    for f in sc.followers:
-        out.append(NodeSpec(
-            f"follower {f.name}", "ros.follower_node", "nmpc-formation-follower", ros / "follower.yaml",
-            {**common, "mode": mode, "communication": not no_intent, **fail,
-             **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
-             **({"publish_plan": True} if viz or foxglove else {}),  # the live view draws every plan
-             **report(f"follower_{f.name}.json")}, namespace=f"{team}/{f.name}"))  # its name: the namespace
+    follower: dict[str, Any] = {
+        **common, "mode": mode, "communication": not no_intent, **fail,
+        **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
+        **({"publish_plan": True} if viz or foxglove else {})}  # the live view draws every plan
+    names = [f.name for f in sc.followers]
+    if followers_per_process <= 1:
+        for n in names:
+            out.append(NodeSpec(f"follower {n}", "ros.follower_node", "nmpc-formation-follower", ros / "follower.yaml",
+                                {**follower, **report(f"follower_{n}.json")}, namespace=f"{team}/{n}"))  # name: ns
+    for i in range(0, len(names) if followers_per_process > 1 else 0, followers_per_process):
+        group = names[i:i + followers_per_process]
+        out.append(NodeSpec(f"followers {','.join(group)}", "ros.follower_group", "nmpc-formation-follower-group",
+                            ros / "follower.yaml", follower,
+                            args=(*group, *(("--team", team) if team else ()),
+                                  *(("--report-dir", str(run_dir)) if run_dir is not None else ()))))
     if viz or foxglove:
         fox: dict[str, Any] = {"foxglove": True} if foxglove else {}
         if foxglove and foxglove_port is not None:
@@ -142,8 +156,9 @@ def node_commands(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_inte
                   comm_failure_at: float | None, run_dir: Path,
                   also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
                   config: Path | None = None, team: str = "", viz: bool = False,
-                  foxglove: bool = False, foxglove_port: int | None = None) -> list[tuple[str, list[str]]]:
+                  foxglove: bool = False, foxglove_port: int | None = None,
+                  followers_per_process: int = 1) -> list[tuple[str, list[str]]]:
     """(label, argv) of every node of a run (``node_specs``), simulator last."""
     return [(n.label, n.argv()) for n in node_specs(sc_path, sc, mode, realtime, no_intent, comm_failure_at, run_dir,
                                                    also_wait_for, trigger, config, team, viz, foxglove,
-                                                   foxglove_port)]
+                                                   foxglove_port, followers_per_process)]

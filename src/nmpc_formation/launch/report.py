@@ -172,9 +172,9 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
 def usage_text(procs: dict[str, dict[str, float]]) -> str:
     """One line: CPU seconds and peak memory of the simulator, emulator, leader, launcher and the followers'
     median and largest."""
-    fol = sorted((d["cpu_s"], d["peak_rss_mib"]) for n, d in procs.items() if n.startswith("follower "))
+    fol = sorted((d["cpu_s"], d["peak_rss_mib"]) for n, d in procs.items() if n.startswith("follower"))  # or groups
     parts = [f"{n} {d['cpu_s']:.1f} s {d['peak_rss_mib']:.0f} MiB" for n, d in procs.items()
-             if not n.startswith("follower ")]
+             if not n.startswith("follower")]
     if fol:
         parts.append(f"followers median {fol[len(fol) // 2][0]:.1f} s, max {fol[-1][0]:.1f} s, "
                      f"{max(r for _, r in fol):.0f} MiB each at most")

@@ -183,7 +183,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
         for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
                                        args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
                                        args.trigger, plan.config, args.namespace, args.viz, args.foxglove,
-                                       args.foxglove_port):
+                                       args.foxglove_port, args.followers_per_process):
             if name == "simulator" and args.realtime_factor is not None:
                 cmd = [*cmd, "-p", f"realtime_factor:={args.realtime_factor!r}"]
             if name == "simulator" and args.pace is not None:

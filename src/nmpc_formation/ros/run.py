@@ -42,23 +42,27 @@ def spin_by_parameter(node: Any) -> int:
     return 0
 
 
-def spin_events(node: Any, until: Any = None) -> None:
+def spin_events(node: Any, until: Any = None, more: tuple[Any, ...] = ()) -> None:
     """Spin ``node`` on rclpy's EventsExecutor (rclpy.experimental) until shutdown or until the future ``until`` is
     done: a callback costs about 50 us of CPU there against 200-300 us on the SingleThreadedExecutor.
 
     Two defects of the one in rclpy 7.1.6 (Jazzy) decide how (docs/ros.md, "Executors"): its ``spin()`` and a
     ``spin_once()`` without a timeout never run a timer, so it is spun with a timeout; and a subscription whose
     callback takes the MessageInfo raises SystemError on its first message, so a node whose readers need it (the
-    /clock and truth readers check the writer's sequence numbers) reads those by hand (``ros.polled_reader``)."""
+    /clock and truth readers check the writer's sequence numbers) reads those by hand (``ros.polled_reader``).
+    ``more``: further nodes of the process spun by the same executor (``ros.follower_group``)."""
     from rclpy.experimental import EventsExecutor
 
     ex = EventsExecutor()
-    ex.add_node(node)
+    nodes = (node, *more)
+    for n in nodes:
+        ex.add_node(n)
     try:
         while rclpy.ok() and not (until is not None and until.done()):
             ex.spin_once(timeout_sec=SPIN_PERIOD_S)
     finally:
-        ex.remove_node(node)
+        for n in nodes:
+            ex.remove_node(n)
 
 
 def run_node(prog: str, make: Callable[[], N], args: list[str] | None = None, *,

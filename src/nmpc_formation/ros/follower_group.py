@@ -1,0 +1,93 @@
+"""Several followers in one process: one DDS participant and one executor for a group of FollowerNodes.
+
+    python -m nmpc_formation.ros.follower_group F1 F2 F3 [--team /T] [--report-dir DIR] \\
+        --ros-args --params-file config/ros/follower.yaml -p scenario:=... -p mode:=...
+
+Each follower is the FollowerNode it is in a process of its own (``/<team>/<name>/follower``, the same topics,
+status and report ``<DIR>/follower_<name>.json``); only the process is shared. ``scripts/run_formation.sh
+--followers-per-process N`` starts them so. Why: rmw_fastrtps (Jazzy) under ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+announces a participant only to the first 32 participant indices of the host (``maxInitialPeersRange = 32``), so a
+team of 32 followers, one process each, never fully connects; and on a small computer 16 processes of one
+interpreter each cost more than a few (docs/ros.md, "Followers per process"). The group's followers are solved
+one after the other, in its one thread: a group is as fast as the sum of its members.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.utilities import remove_ros_args
+
+from ..core.errors import FormationError
+from .common import fatal
+from .follower_node import FollowerNode
+from .run import spin_events
+
+__all__ = ["main", "parse_group"]
+
+PROG = "follower_group"
+
+
+def parse_group(argv: list[str]) -> argparse.Namespace:
+    """The group's own arguments (those before --ros-args): follower names, team namespace, report folder."""
+    ap = argparse.ArgumentParser(prog=PROG, description=__doc__.splitlines()[0])
+    ap.add_argument("followers", nargs="+", help="the followers this process flies, e.g. F1 F2")
+    ap.add_argument("--team", default="", help="the team's namespace ('' = root): a follower runs in <team>/<name>")
+    ap.add_argument("--report-dir", default="", help="each follower's report follower_<name>.json here ('' = none)")
+    a = ap.parse_args(argv)
+    if len(set(a.followers)) != len(a.followers):
+        ap.error(f"followers {a.followers}: each name once")
+    return a
+
+
+def _make(a: argparse.Namespace) -> list[FollowerNode]:
+    nodes: list[FollowerNode] = []
+    for name in a.followers:
+        over: dict[str, Any] = {"name": name}
+        if a.report_dir:
+            over["report_path"] = str(Path(a.report_dir) / f"follower_{name}.json")
+        nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over))
+    return nodes
+
+
+def _spin(nodes: list[FollowerNode]) -> None:
+    if nodes[0].p.executor == "events":
+        spin_events(nodes[0], more=tuple(nodes[1:]))
+        return
+    ex = SingleThreadedExecutor()
+    for n in nodes:
+        ex.add_node(n)
+    ex.spin()
+
+
+def main(args: list[str] | None = None) -> None:
+    """``run_node``'s contract for a group: a bad parameter of any member is one line and exit 2; Ctrl-C ends
+    quietly; every member writes its report at exit."""
+    argv = sys.argv if args is None else args
+    a = parse_group(remove_ros_args(argv)[1:])
+    rclpy.init(args=argv)
+    nodes: list[FollowerNode] = []
+    try:
+        nodes = _make(a)
+        _spin(nodes)
+    except FormationError as exc:
+        fatal(PROG, exc)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
+        if rclpy.ok():
+            raise
+    finally:
+        for n in nodes:
+            n.write_report()
+            n.destroy_node()
+        rclpy.try_shutdown()
+
+
+if __name__ == "__main__":
+    main()

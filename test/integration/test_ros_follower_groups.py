@@ -1,0 +1,49 @@
+"""--followers-per-process: followers that share a process fly exactly as when each has its own.
+
+    scripts/test.sh test/integration/test_ros_follower_groups.py -s
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from nmpc_formation.core.scenario import load_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.launch import truncate_scenario
+from support.paths import ROOT
+from support.procs import command_lines_of
+
+pytestmark = pytest.mark.ros
+
+RUN = str(ROOT / "scripts" / "run_formation.sh")
+
+
+def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 400.0) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.run([RUN, "--domain-id", str(dom), "--log-dir", str(run_dir), *args], env=env,
+                          capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+
+
+def test_two_followers_in_one_process_equal_the_in_process_flight(domain_id: int, tmp_path: Path) -> None:
+    res = _run(["--followers-per-process", "2", "--duration", "60", "--json", str(tmp_path / "m.json")],
+               domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert (tmp_path / "followers_F1,F2.log").exists() and not (tmp_path / "follower_F1.log").exists()
+    sc = load_scenario(truncate_scenario(str(ROOT / "config" / "scenarios" / "paper.yaml"), 60.0,
+                                         tmp_path / "ref.yaml"))
+    ref = run_scenario(sc, "auto")
+    rep = np.load(tmp_path / "simulator.npz")
+    assert np.abs(rep["states"] - ref.states).max() <= 1e-6
+    assert (rep["command_source"] == 0).all()
+    doc = json.loads((tmp_path / "m.json").read_text())
+    for f in ("F1", "F2"):  # each member its own report, as in a process of its own
+        s = json.loads((tmp_path / f"follower_{f}.json").read_text())
+        assert s["name"] == f and s["steps_solved"] == sc.steps and s["rejected_inputs"] == 0
+        assert doc["ros"]["followers"][f]["steps_solved"] == sc.steps
+    assert command_lines_of(str(tmp_path)) == []
