@@ -47,3 +47,18 @@ def test_two_followers_in_one_process_equal_the_in_process_flight(domain_id: int
         assert s["name"] == f and s["steps_solved"] == sc.steps and s["rejected_inputs"] == 0
         assert doc["ros"]["followers"][f]["steps_solved"] == sc.steps
     assert command_lines_of(str(tmp_path)) == []
+
+
+def test_thirty_two_followers_eight_to_a_process_connect_and_equal_in_process(domain_id: int, tmp_path: Path) -> None:
+    """One process each, 32 followers are 36 DDS participants, more than LOCALHOST discovery's 32 (3 were never
+    matched); 8 to a process they are 8. The first 10 s, lockstep, against the in-process flight."""
+    path = str(ROOT / "config" / "scenarios" / "thirty_two_followers.yaml")
+    res = _run(["--scenario", path, "--followers-per-process", "8", "--duration", "10"], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert len(list(tmp_path.glob("followers_*.log"))) == 4
+    sc = load_scenario(truncate_scenario(path, 10.0, tmp_path / "ref.yaml"))
+    ref = run_scenario(sc, "auto")
+    rep = np.load(tmp_path / "simulator.npz")
+    assert rep["states"].shape == (101, 33, 4)
+    assert np.abs(rep["states"] - ref.states).max() <= 1e-6
+    assert (rep["command_source"] == 0).all()
