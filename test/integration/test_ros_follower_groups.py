@@ -62,3 +62,16 @@ def test_thirty_two_followers_eight_to_a_process_connect_and_equal_in_process(do
     assert rep["states"].shape == (101, 33, 4)
     assert np.abs(rep["states"] - ref.states).max() <= 1e-6
     assert (rep["command_source"] == 0).all()
+
+
+def test_a_group_with_a_member_not_in_the_scenario_is_one_line_and_exit_2(domain_id: int) -> None:
+    import sys
+
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    res = subprocess.run([sys.executable, "-m", "nmpc_formation.ros.follower_group", "F1", "F9", "--ros-args", "-p",
+                          f"scenario:={ROOT / 'config' / 'scenarios' / 'paper.yaml'}"], env=env, capture_output=True,
+                         text=True, timeout=120, cwd=str(ROOT))
+    assert res.returncode == 2
+    assert res.stderr.strip().splitlines()[-1] == ("follower_group: parameter 'name' = 'F9': must be one of F1, F2 "
+                                                   "(the scenario's followers)")
+    assert "Traceback" not in res.stderr

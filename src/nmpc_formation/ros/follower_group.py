@@ -19,16 +19,13 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
-from ..core.errors import FormationError
-from .common import fatal
 from .follower_node import FollowerNode
-from .run import spin_events
+from .run import run_node, spin_events
 
-__all__ = ["main", "parse_group"]
+__all__ = ["FollowerGroup", "main", "parse_group"]
 
 PROG = "follower_group"
 
@@ -45,48 +42,44 @@ def parse_group(argv: list[str]) -> argparse.Namespace:
     return a
 
 
-def _make(a: argparse.Namespace) -> list[FollowerNode]:
-    nodes: list[FollowerNode] = []
-    for name in a.followers:
-        over: dict[str, Any] = {"name": name}
-        if a.report_dir:
-            over["report_path"] = str(Path(a.report_dir) / f"follower_{name}.json")
-        nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over))
-    return nodes
+class FollowerGroup:
+    """The group's FollowerNodes, in the order given, each ``<team>/<name>/follower`` with its own report."""
+
+    def __init__(self, a: argparse.Namespace) -> None:
+        self.nodes: list[FollowerNode] = []
+        for name in a.followers:
+            over: dict[str, Any] = {"name": name}
+            if a.report_dir:
+                over["report_path"] = str(Path(a.report_dir) / f"follower_{name}.json")
+            self.nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over))
+
+    def write_reports(self) -> None:
+        for n in self.nodes:
+            n.write_report()
+
+    def destroy_node(self) -> None:
+        for n in self.nodes:
+            n.destroy_node()
 
 
-def _spin(nodes: list[FollowerNode]) -> None:
-    if nodes[0].p.executor == "events":
-        spin_events(nodes[0], more=tuple(nodes[1:]))
-        return
+def _spin(group: FollowerGroup) -> int:
+    first, *more = group.nodes
+    if first.p.executor == "events":
+        spin_events(first, more=tuple(more))
+        return 0
     ex = SingleThreadedExecutor()
-    for n in nodes:
+    for n in group.nodes:
         ex.add_node(n)
     ex.spin()
+    return 0
 
 
 def main(args: list[str] | None = None) -> None:
-    """``run_node``'s contract for a group: a bad parameter of any member is one line and exit 2; Ctrl-C ends
-    quietly; every member writes its report at exit."""
+    """``run_node`` for a group: a bad parameter of any member is one line and exit 2, Ctrl-C ends quietly, every
+    member writes its report at exit."""
     argv = sys.argv if args is None else args
     a = parse_group(remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
-    nodes: list[FollowerNode] = []
-    try:
-        nodes = _make(a)
-        _spin(nodes)
-    except FormationError as exc:
-        fatal(PROG, exc)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RuntimeError:  # rclpy's take on a subscription while SIGINT shuts the context down
-        if rclpy.ok():
-            raise
-    finally:
-        for n in nodes:
-            n.write_report()
-            n.destroy_node()
-        rclpy.try_shutdown()
+    run_node(PROG, lambda: FollowerGroup(a), argv, spin=_spin, at_exit=FollowerGroup.write_reports)
 
 
 if __name__ == "__main__":
