@@ -124,16 +124,17 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
         **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
         **({"publish_plan": True} if viz or foxglove else {})}  # the live view draws every plan
     names = [f.name for f in sc.followers]
-    if followers_per_process <= 1:
+    if followers_per_process > 1:
+        for i in range(0, len(names), followers_per_process):
+            group = names[i:i + followers_per_process]
+            out.append(NodeSpec(f"followers {','.join(group)}", "ros.follower_group", "nmpc-formation-follower-group",
+                                ros / "follower.yaml", follower,
+                                args=(*group, *(("--team", team) if team else ()),
+                                      *(("--report-dir", str(run_dir)) if run_dir is not None else ()))))
+    else:
         for n in names:
             out.append(NodeSpec(f"follower {n}", "ros.follower_node", "nmpc-formation-follower", ros / "follower.yaml",
                                 {**follower, **report(f"follower_{n}.json")}, namespace=f"{team}/{n}"))  # name: ns
-    for i in range(0, len(names) if followers_per_process > 1 else 0, followers_per_process):
-        group = names[i:i + followers_per_process]
-        out.append(NodeSpec(f"followers {','.join(group)}", "ros.follower_group", "nmpc-formation-follower-group",
-                            ros / "follower.yaml", follower,
-                            args=(*group, *(("--team", team) if team else ()),
-                                  *(("--report-dir", str(run_dir)) if run_dir is not None else ()))))
     if viz or foxglove:
         fox: dict[str, Any] = {"foxglove": True} if foxglove else {}
         if foxglove and foxglove_port is not None:

@@ -19,11 +19,10 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.utilities import remove_ros_args
 
 from .follower_node import FollowerNode
-from .run import run_node, spin_events
+from .run import run_node, spin_by_parameter
 
 __all__ = ["FollowerGroup", "main", "parse_group"]
 
@@ -64,14 +63,7 @@ class FollowerGroup:
 
 def _spin(group: FollowerGroup) -> int:
     first, *more = group.nodes
-    if first.p.executor == "events":
-        spin_events(first, more=tuple(more))
-        return 0
-    ex = SingleThreadedExecutor()
-    for n in group.nodes:
-        ex.add_node(n)
-    ex.spin()
-    return 0
+    return spin_by_parameter(first, more=tuple(more))
 
 
 def main(args: list[str] | None = None) -> None:

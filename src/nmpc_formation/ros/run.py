@@ -9,7 +9,7 @@ from collections.abc import Callable
 from typing import Any, Protocol, TypeVar
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 
 from ..core.errors import FormationError
 from .common import fatal
@@ -33,12 +33,16 @@ def _spin(node: Any) -> int:
     return 0
 
 
-def spin_by_parameter(node: Any) -> int:
-    """``run_node``'s spin for a node whose ``p.executor`` parameter says which executor: 'events' or 'single'."""
+def spin_by_parameter(node: Any, more: tuple[Any, ...] = ()) -> int:
+    """``run_node``'s spin for a node whose ``p.executor`` parameter says which executor: 'events' or 'single'
+    (``more``: further nodes of the process on the same executor)."""
     if node.p.executor == "events":
-        spin_events(node)
-    else:
-        rclpy.spin(node)
+        spin_events(node, more=more)
+        return 0
+    ex = SingleThreadedExecutor()
+    for n in (node, *more):
+        ex.add_node(n)
+    ex.spin()
     return 0
 
 
