@@ -112,6 +112,34 @@ def test_polar_without_rates_is_nan_rates() -> None:
     assert np.array_equal(back[:, :2], _polar()[:, :2])
 
 
+@pytest.mark.parametrize("little", [True, False], ids=["little-endian", "big-endian"])
+@pytest.mark.parametrize("vehicle", ["F1", "F10", "F100", "leader"])
+def test_intent_from_cdr_reads_every_alignment_and_byte_order(vehicle: str, little: bool) -> None:
+    """The name lengths put the first point 8- or only 4-aligned to the CDR origin (the whole intent read as one
+    numpy view, or its first point by hand and the rest as a view); both byte orders (rosbags writes big-endian
+    too). Every way gives intent_from_msg's floats, exactly; the checks still name the first bad point."""
+    from rclpy.serialization import serialize_message
+
+    from nmpc_formation.bag.reader import jazzy_typestore
+    from nmpc_formation.interfaces import codec
+
+    accel = np.random.default_rng(2).uniform(-19.0, 19.0, (50, 2))
+    msg = convert.intent_to_msg(vehicle, 7, DT, accel)
+    ts = jazzy_typestore()
+    data = bytes(ts.serialize_cdr(ts.deserialize_cdr(bytes(serialize_message(msg)), codec.INTENT), codec.INTENT,
+                                  little_endian=little))
+    assert data[1] == int(little)
+    k, it = convert.intent_from_cdr(data, vehicle, DT, 30.0, 50)
+    assert k == 7 and np.array_equal(it.accel, convert.intent_from_msg(msg, vehicle, DT, 30.0)[1].accel)
+    assert np.array_equal(it.accel, accel)
+    msg.points[37].accelerations[0].linear.x = math.nan
+    msg.points[41].time_from_start.nanosec += 1
+    data = bytes(ts.serialize_cdr(ts.deserialize_cdr(bytes(serialize_message(msg)), codec.INTENT), codec.INTENT,
+                                  little_endian=little))
+    with pytest.raises(MeasurementError, match=r"points\[37\]\.accelerations\[0\]\.linear\.x = nan: must be finite"):
+        convert.intent_from_cdr(data, vehicle, DT, 30.0, 50)
+
+
 @pytest.mark.parametrize(("mutate", "match"), [
     (lambda m: setattr(m, "name", ["leader/range", "leader/los", "F3/range", "F3/los"]), "names"),
     (lambda m: setattr(m, "name", ["leader/range", "leader/range", "F2/range", "F2/los"]), "names"),

@@ -26,7 +26,7 @@ from . import topics
 __all__ = ["MessageFactory", "Stamp", "STAMP_TOLERANCE_NS", "READY_KEY", "dt_ns", "stamp_of", "time_ns", "step_of",
            "truth_to_msg", "truth_from_msg", "nav_to_msg", "nav_from_msg", "polar_names", "polar_to_msg",
            "polar_rows_from_msg", "polar_from_msg", "measurement_from", "accel_to_msg", "accel_from_msg",
-           "intent_to_msg", "intent_from_msg", "intent_checked", "slots_to_msg", "slots_from_msg",
+           "intent_to_msg", "intent_from_msg", "intent_checked", "IntentPoints", "slots_to_msg", "slots_from_msg",
            "clock_to_msg", "scenario_to_msg", "fmt", "status",
            "diagnostic", "is_ready_status"]
 
@@ -298,42 +298,57 @@ def intent_to_msg(new: MessageFactory, vehicle: str, k: int, dt: float, accel: N
     return msg
 
 
-IntentPoint = tuple[int, "tuple[float, float] | None"]
-"""(time_from_start [ns], accelerations[0].linear (x, y) or None when the point has no acceleration)."""
+class IntentPoints(NamedTuple):
+    """An intent's points as read from it: time_from_start [ns] (n,), accelerations[0].linear (x, y) [m/s^2]
+    (n, 2) (NaN where a point has none), and whether each point has an acceleration (n,)."""
+
+    time_ns: NDArray[np.int64]
+    accel: NDArray[np.float64]
+    has_accel: NDArray[np.bool_]
 
 
 def intent_from_msg(msg: Any, vehicle: str, dt: float, accel_limit: float) -> tuple[int, Intent]:
     """(k, Intent) from a vehicle's intent; refuses another frame or joint, uneven times, |a| > accel_limit."""
-    points = [(time_ns(p.time_from_start),
-               (p.accelerations[0].linear.x, p.accelerations[0].linear.y) if len(p.accelerations) else None)
-              for p in msg.points]
-    return intent_checked(msg.header.frame_id, list(msg.joint_names), msg.header.stamp, points, vehicle, dt,
-                          accel_limit)
+    pts = msg.points
+    has = np.array([len(p.accelerations) > 0 for p in pts], dtype=bool)
+    acc = np.array([(p.accelerations[0].linear.x, p.accelerations[0].linear.y) if len(p.accelerations)
+                    else (math.nan, math.nan) for p in pts], dtype=np.float64).reshape(-1, 2)
+    times = np.array([time_ns(p.time_from_start) for p in pts], dtype=np.int64)
+    return intent_checked(msg.header.frame_id, list(msg.joint_names), msg.header.stamp,
+                          IntentPoints(times, acc, has), vehicle, dt, accel_limit)
 
 
-def intent_checked(frame: str, joints: list[str], stamp: Any, points: list[IntentPoint], vehicle: str, dt: float,
+def intent_checked(frame: str, joints: list[str], stamp: Any, points: IntentPoints, vehicle: str, dt: float,
                    accel_limit: float) -> tuple[int, Intent]:
-    """The checks of an intent on the fields read from it (a message or its CDR bytes)."""
+    """The checks of an intent on the fields read from it (a message or its CDR bytes); the first point that fails
+    is named, by the first of its checks that fails (time_from_start, an acceleration, x finite, y finite)."""
     what = f"intent of {vehicle}"
     _frame(frame, topics.body_frame(vehicle), f"{what} header.frame_id")
     if joints != [vehicle]:
         msg_ = f"{what} joint_names = {joints}: must be [{vehicle!r}]"
         raise MeasurementError(msg_)
     k = step_of(stamp, dt, f"{what} stamp")
-    if len(points) == 0:
+    n = points.time_ns.shape[0]
+    if n == 0:
         msg_ = f"{what}: no points"
         raise MeasurementError(msg_)
     step = dt_ns(dt)
-    a = np.empty((len(points), 2))
-    for i, (d, acc) in enumerate(points):
-        if abs(d - i * step) > STAMP_TOLERANCE_NS:
-            msg_ = f"{what} points[{i}].time_from_start = {d * 1e-9:.9f} s: must be {i} dt = {i * dt:g} s"
-            raise MeasurementError(msg_)
-        if acc is None:
+    bad_time = np.abs(points.time_ns - np.arange(n, dtype=np.int64) * step) > STAMP_TOLERANCE_NS
+    infinite = ~np.isfinite(points.accel)
+    bad = bad_time | ~points.has_accel | infinite.any(axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        if bad_time[i]:
+            msg_ = (f"{what} points[{i}].time_from_start = {points.time_ns[i] * 1e-9:.9f} s: "
+                    f"must be {i} dt = {i * dt:g} s")
+        elif not points.has_accel[i]:
             msg_ = f"{what} points[{i}]: no accelerations"
-            raise MeasurementError(msg_)
-        a[i, 0] = _finite(acc[0], f"{what} points[{i}].accelerations[0].linear.x")
-        a[i, 1] = _finite(acc[1], f"{what} points[{i}].accelerations[0].linear.y")
+        else:
+            axis = 0 if infinite[i, 0] else 1
+            msg_ = (f"{what} points[{i}].accelerations[0].linear.{'xy'[axis]} = {float(points.accel[i, axis])}: "
+                    "must be finite")
+        raise MeasurementError(msg_)
+    a = np.ascontiguousarray(points.accel, dtype=np.float64)
     peak = float(np.hypot(a[:, 0], a[:, 1]).max())
     if peak > accel_limit:
         msg_ = f"{what}: |a| = {peak:.3g} m/s^2: must be <= {accel_limit:.3g} m/s^2"

@@ -7,11 +7,14 @@ by size and by the point count in the CDR header before it reads any point (see 
 
 from __future__ import annotations
 
+import math
 import struct
+
+import numpy as np
 
 from ..core.errors import MeasurementError
 from ..core.follower import Intent
-from .codec import IntentPoint, Stamp, intent_checked
+from .codec import IntentPoints, Stamp, intent_checked
 
 __all__ = ["intent_cdr_limit", "intent_from_cdr"]
 
@@ -52,10 +55,23 @@ class _PointCount(Exception):
     """The CDR header's point count is not the one wanted (args[0]: the count)."""
 
 
-def _parse_intent_cdr(b: bytes, want_points: int | None = None) -> tuple[Stamp, str, list[str], list[IntentPoint]]:
+def _point_dtype(e: str) -> np.dtype:
+    """Our own point layout at an offset 8-aligned to the CDR origin: no transform, no velocity, one acceleration
+    (4 u32 of which the last is the padding before the Twist, 6 doubles, time_from_start): 72 B."""
+    return np.dtype([("nt", e + "u4"), ("nv", e + "u4"), ("na", e + "u4"), ("pad", e + "u4"),
+                     ("acc", e + "f8", (6,)), ("sec", e + "i4"), ("nsec", e + "u4")])
+
+
+_POINT = {"<": _point_dtype("<"), ">": _point_dtype(">")}
+
+
+def _parse_intent_cdr(b: bytes, want_points: int | None = None) -> tuple[Stamp, str, list[str], IntentPoints]:
     """Walk the CDR (XCDR1) bytes of a MultiDOFJointTrajectory: header, joint_names, per point
     time_from_start and accelerations[0].linear.x/y; transforms and velocities are skipped. With
-    ``want_points``, a point count other than that raises ``_PointCount`` before any point is read."""
+    ``want_points``, a point count other than that raises ``_PointCount`` before any point is read.
+
+    Points in our own layout (``step_cdr.intent_cdr``: one acceleration each) are read as one numpy view, 2-3x
+    faster than point by point; any other layout, or a view that does not hold it, is walked point by point."""
     if len(b) < 4 or b[1] not in (0, 1):
         msg = "unknown encapsulation"
         raise ValueError(msg)
@@ -90,8 +106,18 @@ def _parse_intent_cdr(b: bytes, want_points: int | None = None) -> tuple[Stamp, 
     if npts > len(b):
         msg = "bad point count"
         raise ValueError(msg)
-    points: list[IntentPoint] = []
-    for _ in range(npts):
+    times: list[int] = []
+    acc: list[tuple[float, float]] = []
+    has: list[bool] = []
+    tried, tail = False, None
+    while len(times) < npts:
+        rest = npts - len(times)
+        if not tried and (off - 4) % 8 == 0 and off + 72 * rest <= len(b):  # our layout from here on? (once)
+            tried = True
+            view = np.frombuffer(b, _POINT[e], count=rest, offset=off)
+            if (view["nt"] == 0).all() and (view["nv"] == 0).all() and (view["na"] == 1).all():
+                tail, off = view, off + 72 * rest
+                break
         nt, off = u32(off)
         if nt:
             off = align(off, 8) + 56 * nt  # Transform: translation (3 doubles) + rotation (4 doubles)
@@ -99,17 +125,27 @@ def _parse_intent_cdr(b: bytes, want_points: int | None = None) -> tuple[Stamp, 
         if nv:
             off = align(off, 8) + 48 * nv  # Twist: linear + angular (6 doubles)
         na, off = u32(off)
-        acc = None
+        a = (math.nan, math.nan)
         if na:
             off = align(off, 8)
-            ax, ay = struct.unpack_from(e + "dd", b, off)
-            acc = (ax, ay)
+            a = struct.unpack_from(e + "dd", b, off)
             off += 48 * na
         off = align(off, 4)
         ds, dn = struct.unpack_from(e + "iI", b, off)
         off += 8
-        points.append((ds * 1_000_000_000 + dn, acc))
+        times.append(ds * 1_000_000_000 + dn)
+        acc.append(a)
+        has.append(bool(na))
     if off > len(b):
         msg = "truncated"
         raise ValueError(msg)
-    return Stamp(sec, nsec), frame, joints, points
+    t = np.array(times, dtype=np.int64)
+    a2 = np.array(acc, dtype=np.float64).reshape(-1, 2)
+    h = np.array(has, dtype=bool)
+    if tail is not None:  # the points read as one view (all of them, or all after a first 4-aligned one)
+        tt = tail["sec"].astype(np.int64) * 1_000_000_000 + tail["nsec"]
+        ta = tail["acc"][:, :2].astype(np.float64)
+        th = np.ones(tail.shape[0], dtype=bool)
+        t, a2, h = (tt, ta, th) if not times else (np.concatenate([t, tt]), np.concatenate([a2, ta]),
+                                                   np.concatenate([h, th]))
+    return Stamp(sec, nsec), frame, joints, IntentPoints(t, a2, h)

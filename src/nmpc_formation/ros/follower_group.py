@@ -9,7 +9,8 @@ status and report ``<DIR>/follower_<name>.json``); only the process is shared. `
 announces a participant only to the first 32 participant indices of the host (``maxInitialPeersRange = 32``), so a
 team of 32 followers, one process each, never fully connects; and on a small computer 16 processes of one
 interpreter each cost more than a few (docs/ros.md, "Followers per process"). The group's followers are solved
-one after the other, in its one thread: a group is as fast as the sum of its members.
+one after the other, in its one thread: a group is as fast as the sum of its members. They share one reader per
+intent topic (``ros.intent_hub``): each intent is taken and decoded once for the group.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 from rclpy.utilities import remove_ros_args
 
 from .follower_node import FollowerNode
+from .intent_hub import IntentHub
 from .run import run_node, spin_by_parameter
 
 __all__ = ["FollowerGroup", "main", "parse_group"]
@@ -46,11 +48,12 @@ class FollowerGroup:
 
     def __init__(self, a: argparse.Namespace) -> None:
         self.nodes: list[FollowerNode] = []
+        self.hub = IntentHub()  # one reader per intent topic for the whole group, each message decoded once
         for name in a.followers:
             over: dict[str, Any] = {"name": name}
             if a.report_dir:
                 over["report_path"] = str(Path(a.report_dir) / f"follower_{name}.json")
-            self.nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over))
+            self.nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over, hub=self.hub))
 
     def write_reports(self) -> None:
         for n in self.nodes:

@@ -1,33 +1,33 @@
-"""Which intents a follower node subscribes to: the senders core ``step_inputs.listening`` names after each step
-(the leader, and every follower not lost from sight), each subscription created as a vehicle comes into sight and
-destroyed as it leaves (a writer's history, TRANSIENT_LOCAL, brings a new reader the intents it missed)."""
+"""Which intents a follower node listens to: the senders core ``step_inputs.listening`` names after each step
+(the leader, and every follower not lost from sight), each taken up as a vehicle comes into sight and dropped as
+it leaves. The readers are the process's ``IntentHub``'s: one per topic for every follower of the process."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from typing import Any
 
 from rclpy.node import Node
-from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.step_inputs import IntentInbox, listening
 from ..interfaces import topics
-from . import qos
+from .intent_hub import Deliver, IntentCheck, IntentHub
 
 __all__ = ["IntentSubscriptions"]
 
 
 class IntentSubscriptions:
-    """The node's intent readers, one per sender listened to (``subs``), raw: decoded from their CDR bytes."""
+    """The senders a node listens to (``subs``: sender -> the hub's subscription of its topic)."""
 
-    def __init__(self, node: Node, team: str, on_intent: Callable[[str, bytes], None], first: tuple[str, ...]) -> None:
-        self.node, self.team, self.on_intent = node, team, on_intent
+    def __init__(self, node: Node, team: str, on_intent: Deliver, first: tuple[str, ...], hub: IntentHub,
+                 check: IntentCheck) -> None:
+        self.node, self.team, self.on_intent, self.hub, self.check = node, team, on_intent, hub, check
         self.subs: dict[str, Any] = {s: self._subscribe(s) for s in first}
 
+    def _topic(self, sender: str) -> str:
+        return topics.in_team(self.team, topics.intent(sender))
+
     def _subscribe(self, sender: str) -> Any:
-        # raw: intents are decoded from their CDR bytes (interfaces.intent_cdr), 2x cheaper than rosbags', 5x rclpy's
-        return self.node.create_subscription(MultiDOFJointTrajectory, topics.in_team(self.team, topics.intent(sender)),
-                                             lambda m, s=sender: self.on_intent(s, m), qos.INTENT_READER, raw=True)
+        return self.hub.listen(self.node, self._topic(sender), sender, self.check, self.on_intent)
 
     def listen(self, inbox: IntentInbox, senders: tuple[str, ...], leader: str,
                lost: tuple[str, ...]) -> tuple[list[str], list[str]]:
@@ -36,7 +36,8 @@ class IntentSubscriptions:
         Returns (added, dropped) senders."""
         added, dropped = inbox.listen(listening(senders, leader, lost))
         for s in dropped:
-            self.node.destroy_subscription(self.subs.pop(s))
+            self.subs.pop(s)
+            self.hub.stop(self._topic(s), self.on_intent)
         for s in added:
             self.subs[s] = self._subscribe(s)
         return list(added), list(dropped)

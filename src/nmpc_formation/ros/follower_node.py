@@ -47,6 +47,7 @@ from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequen
 from .follower_intents import IntentSubscriptions
 from .follower_slots import SlotRequests
 from .follower_stats import FollowerStats, gate_counts, solve_values
+from .intent_hub import Decoded, IntentCheck, IntentHub
 from .params import read_follower
 from .polled_reader import PolledNode, PolledReader
 from .run import run_node, spin_by_parameter
@@ -58,9 +59,11 @@ ACTIVE_MODE = {"intent": "nmpcf", "estimate": "nmpcf-m", "zero": "nmpcf-zero"}
 
 
 class FollowerNode(Node):
-    def __init__(self, namespace: str | None = None, overrides: dict[str, Any] | None = None) -> None:
-        """``namespace`` and ``overrides`` (parameters over the process's -p and params file): for a process that
-        flies several followers (``ros.follower_group``); by default the process's own ``__ns`` and parameters."""
+    def __init__(self, namespace: str | None = None, overrides: dict[str, Any] | None = None,
+                 hub: IntentHub | None = None) -> None:
+        """``namespace``, ``overrides`` (parameters over the process's -p and params file) and ``hub`` (the intent
+        readers it shares): for a process that flies several followers (``ros.follower_group``); by default the
+        process's own ``__ns`` and parameters, and readers of its own."""
         super().__init__("follower", namespace=namespace,
                          parameter_overrides=[Parameter(k, value=v) for k, v in (overrides or {}).items()])
         p = self.p = read_follower(self)
@@ -107,7 +110,9 @@ class FollowerNode(Node):
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
-        self.intents = IntentSubscriptions(self, p.team, self._on_intent, first)
+        self.hub = hub if hub is not None else IntentHub()
+        self.intents = IntentSubscriptions(self, p.team, self._on_intent, first, self.hub,
+                                           IntentCheck(self.dt, self.accel_limit, self.horizon))
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
@@ -201,20 +206,21 @@ class FollowerNode(Node):
         self._due(k)
         self._try_step()
 
-    def _on_intent(self, sender: str, data: bytes, again: bool = False) -> None:
+    def _on_intent(self, sender: str, decoded: Decoded, again: bool = False) -> None:
+        """An intent from the process's ``IntentHub``: decoded and checked there (once for every follower of the
+        process), the checks of this step here."""
         if not again:
             self._drain_clock()
             self.stats.receive(f"intent:{sender}")
         if sender not in self.intents.subs:  # kept early, and out of sight since: no longer wanted
             return
         try:
-            k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
-            if self._early(k, lambda: self._on_intent(sender, data, again=True)):
+            if isinstance(decoded, MeasurementError):
+                raise decoded
+            k, intent = decoded
+            if self._early(k, lambda: self._on_intent(sender, decoded, again=True)):
                 return
             self._check_step(k, f"intent of {sender}", False)
-            if intent.accel.shape[0] != self.horizon:
-                err = f"intent of {sender}: {intent.accel.shape[0]} points: must be the horizon, {self.horizon}"
-                raise MeasurementError(err)
         except MeasurementError as exc:
             self._reject(f"intent:{sender}", exc)
             return
@@ -375,6 +381,7 @@ class FollowerNode(Node):
         self._publish_diag(k)
         if k == self.steps - 1:
             self.write_report()
+        self.hub.flush()  # intents kept for a sender it began to listen to (IntentHub), now that the step is done
 
     # --- timers --------------------------------------------------------------------------------------
     def _on_poll(self) -> None:
@@ -432,7 +439,8 @@ class FollowerNode(Node):
             return
         write_json(self.p.report_path, {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode,
                                         "timing": self.p.timing, **self.stats.summary(), **self._gate_counts(),
-                                        "slot_requests": self.slots.kept})
+                                        "slot_requests": self.slots.kept,
+                                        "intents_replayed": self.hub.replayed.get(self._on_intent, 0)})
 
 
 def main(args: list[str] | None = None) -> None:
