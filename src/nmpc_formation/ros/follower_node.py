@@ -49,7 +49,7 @@ from .follower_slots import SlotRequests
 from .follower_stats import FollowerStats, gate_counts, solve_values
 from .intent_hub import Decoded, IntentCheck, IntentHub
 from .params import read_follower
-from .polled_reader import PolledNode, PolledReader
+from .polled_reader import PolledNode, PolledReader, bell_counts
 from .run import run_node, spin_by_parameter
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
@@ -248,6 +248,8 @@ class FollowerNode(Node):
 
     def _on_clock_bell(self, _data: bytes) -> None:
         """EventsExecutor: a /clock message arrived (the doorbell carries no MessageInfo: the reader is believed)."""
+        if self.clock_reader is not None:
+            self.clock_reader.ring()  # (the take waits for it if the reader does not have it yet: ros.polled_reader)
         self._drain_clock()
 
     def destroy_node(self) -> None:
@@ -440,7 +442,8 @@ class FollowerNode(Node):
         write_json(self.p.report_path, {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode,
                                         "timing": self.p.timing, **self.stats.summary(), **self._gate_counts(),
                                         "slot_requests": self.slots.kept,
-                                        "intents_replayed": self.hub.replayed.get(self._on_intent, 0)})
+                                        "intents_replayed": self.hub.replayed.get(self._on_intent, 0),
+                                        **bell_counts([self.clock_reader] if self.clock_reader else [])})
 
 
 def main(args: list[str] | None = None) -> None:

@@ -34,7 +34,7 @@ from .common import (
     write_json,
 )
 from .params import read_sensor_emulator
-from .polled_reader import PolledNode, PolledReader
+from .polled_reader import PolledNode, PolledReader, bell_counts
 from .run import run_node, spin_by_parameter
 
 __all__ = ["SensorEmulatorNode", "main", "MAX_BUFFERED_STEPS"]
@@ -90,6 +90,7 @@ class SensorEmulatorNode(Node):
     def _on_bell(self, vehicle: str) -> None:
         """EventsExecutor: a truth message of ``vehicle`` came: take it from its polled reader (and, should the
         reader not have it yet, whatever the others hold), in the order received."""
+        self.readers[vehicle].ring()
         got = self._take(vehicle)
         if not got:
             for n in self.names:
@@ -173,7 +174,8 @@ class SensorEmulatorNode(Node):
                                             "measured_steps": self.measured, "skipped_steps": self.skipped,
                                             "received_truth": self.received, "believed_truth": self.believed,
                                             "rejected_inputs": self.refusals.total,
-                                            "refused_by_input": self.refusals.as_dict()})
+                                            "refused_by_input": self.refusals.as_dict(),
+                                            **bell_counts(list(self.readers.values()))})
 
 
 def main(args: list[str] | None = None) -> None:
