@@ -65,7 +65,7 @@ def test_polar_bytes_are_the_serialised_ones_with_nan_rows(others: tuple[str, ..
 
 @pytest.mark.parametrize("points", [1, 2, 20, 50])
 def test_accel_and_intent_bytes_are_the_serialised_ones(points: int) -> None:
-    for vehicle in ("leader", "F1", "F12"):
+    for vehicle in ("leader", "F1", "F12", "F100"):  # a first point 4- or 8-aligned (intent_cdr writes both)
         cmd = RNG.normal(0.0, 5.0, 2)
         assert _same(step_cdr.accel_cdr(vehicle, 9, DT, cmd), convert.accel_to_msg(vehicle, 9, DT, cmd),
                      codec.accel_to_msg(BAGS, vehicle, 9, DT, cmd), codec.ACCEL_STAMPED)

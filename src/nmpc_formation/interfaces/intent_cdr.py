@@ -15,6 +15,7 @@ import numpy as np
 from ..core.errors import MeasurementError
 from ..core.follower import Intent
 from .codec import IntentPoints, Stamp, intent_checked
+from .step_cdr import intent_point_dtype
 
 __all__ = ["intent_cdr_limit", "intent_from_cdr"]
 
@@ -55,14 +56,8 @@ class _PointCount(Exception):
     """The CDR header's point count is not the one wanted (args[0]: the count)."""
 
 
-def _point_dtype(e: str) -> np.dtype:
-    """Our own point layout at an offset 8-aligned to the CDR origin: no transform, no velocity, one acceleration
-    (4 u32 of which the last is the padding before the Twist, 6 doubles, time_from_start): 72 B."""
-    return np.dtype([("nt", e + "u4"), ("nv", e + "u4"), ("na", e + "u4"), ("pad", e + "u4"),
-                     ("acc", e + "f8", (6,)), ("sec", e + "i4"), ("nsec", e + "u4")])
-
-
-_POINT = {"<": _point_dtype("<"), ">": _point_dtype(">")}
+_POINT = {"<": intent_point_dtype("<"), ">": intent_point_dtype(">")}
+"""Our own point layout (``step_cdr.intent_cdr``), read as one view when a message holds it."""
 
 
 def _parse_intent_cdr(b: bytes, want_points: int | None = None) -> tuple[Stamp, str, list[str], IntentPoints]:

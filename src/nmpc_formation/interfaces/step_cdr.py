@@ -25,7 +25,8 @@ from ..core.world import yaw_to_quaternion
 from . import topics
 from .codec import dt_ns, polar_names
 
-__all__ = ["truth_cdr", "nav_cdr", "polar_cdr", "accel_cdr", "intent_cdr", "clock_cdr", "odometry_view",
+__all__ = ["truth_cdr", "nav_cdr", "polar_cdr", "accel_cdr", "intent_cdr", "intent_point_dtype", "clock_cdr",
+           "odometry_view",
            "joint_state_view", "accel_view", "clock_view"]
 
 _LE = b"\x00\x01\x00\x00"  # encapsulation: CDR, little-endian
@@ -134,22 +135,44 @@ def accel_cdr(vehicle: str, k: int, dt: float, command: NDArray[np.float64]) -> 
     return w.bytes()
 
 
+def intent_point_dtype(e: str = "<") -> np.dtype:
+    """One point of our intents at an offset 8-aligned to the CDR origin: transforms and velocities empty, one
+    acceleration (3 u32 counts and the padding before the Twist, its 6 doubles, time_from_start): 72 B."""
+    return np.dtype([("nt", e + "u4"), ("nv", e + "u4"), ("na", e + "u4"), ("pad", e + "u4"),
+                     ("acc", e + "f8", (6,)), ("sec", e + "i4"), ("nsec", e + "u4")])
+
+
+_POINT_LE = intent_point_dtype("<")
+
+
 def intent_cdr(vehicle: str, k: int, dt: float, accel: NDArray[np.float64]) -> bytes:
-    """The bytes of ``codec.intent_to_msg``: (n, 2) planned [a_T, a_N] as n points of one acceleration each."""
+    """The bytes of ``codec.intent_to_msg``: (n, 2) planned [a_T, a_N] as n points of one acceleration each.
+
+    The points as one numpy record array (``intent_point_dtype``), not one struct field at a time: a first point
+    only 4-aligned (the vehicle's name decides) is written by hand, the rest are 72 B each."""
     a = np.asarray(accel, dtype=np.float64)
+    n = a.shape[0]
     w = _Writer()
     w.header(k, dt, topics.body_frame(vehicle))
     w.u32(1)
     w.string(vehicle)
-    w.u32(a.shape[0])
+    w.u32(n)
     step = dt_ns(dt)
-    for i, (ax, ay) in enumerate(a.tolist()):
+    first = 0
+    if n and w.off % 8 == 4:  # its Twist is 8-aligned with no padding: 68 B, and the next point 8-aligned
         w.u32(0)  # transforms
         w.u32(0)  # velocities
         w.u32(1)  # accelerations: one Twist
-        w.f64(ax, ay, 0.0, 0.0, 0.0, 0.0)
-        w.time(i * step)  # time_from_start
-    return w.bytes()
+        w.f64(float(a[0, 0]), float(a[0, 1]), 0.0, 0.0, 0.0, 0.0)
+        w.time(0)  # time_from_start
+        first = 1
+    pts = np.zeros(n - first, dtype=_POINT_LE)
+    pts["na"] = 1
+    pts["acc"][:, :2] = a[first:]
+    ns = np.arange(first, n, dtype=np.int64) * step
+    pts["sec"] = ns // 1_000_000_000
+    pts["nsec"] = ns % 1_000_000_000
+    return w.bytes() + pts.tobytes()
 
 
 def clock_cdr(k: int, dt: float) -> bytes:
