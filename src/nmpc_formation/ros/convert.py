@@ -28,15 +28,25 @@ from ..interfaces.codec import (
     truth_from_msg,
 )
 from ..interfaces.intent_cdr import intent_cdr_limit, intent_from_cdr
+from ..interfaces.polar_cdr import PolarCdr
 from ..interfaces.rclpy_adapter import RCLPY
-from ..interfaces.step_cdr import accel_cdr, accel_view, clock_cdr, intent_cdr, nav_cdr, odometry_view, truth_cdr
+from ..interfaces.step_cdr import (
+    accel_cdr,
+    accel_view,
+    clock_cdr,
+    intent_cdr,
+    joint_state_view,
+    nav_cdr,
+    odometry_view,
+    truth_cdr,
+)
 
 __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg",
            "accel_from_msg", "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit",
            "slots_to_msg", "slots_from_msg",
            "measurement_from", "STAMP_TOLERANCE_NS", "truth_cdr", "nav_cdr", "accel_cdr", "intent_cdr", "clock_cdr",
-           "odometry_view", "accel_view"]
+           "odometry_view", "accel_view", "joint_state_view", "PolarCdr"]
 
 
 def stamp_of(k: int, dt: float) -> Any:

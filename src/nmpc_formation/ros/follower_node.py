@@ -109,7 +109,8 @@ class FollowerNode(Node):
         else:  # /clock first: when it and a sensor are both waiting, the executor takes it first
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
-        self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos)
+        self.polar_cdr = convert.PolarCdr(self.others)  # raw: the emulator's layout read as views, others in full
+        self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos, raw=True)
         self.hub = hub if hub is not None else IntentHub()
         self.intents = IntentSubscriptions(self, p.team, self._on_intent, first, self.hub,
                                            IntentCheck(self.dt, self.accel_limit, self.horizon))
@@ -180,13 +181,18 @@ class FollowerNode(Node):
         self._due(k)
         self._try_step()
 
-    def _on_polar(self, msg: JointState, again: bool = False) -> None:
+    def _on_polar(self, data: bytes, again: bool = False) -> None:
         if not again:
             self._drain_clock()
             self.stats.receive("polar")
         try:
-            k, polar = convert.polar_rows_from_msg(msg, self.p.name, self.others, self.dt)
-            if self._early(k, lambda: self._on_polar(msg, again=True)):
+            fast = self.polar_cdr.decode(data)  # (None: not the emulator's exact layout, read in full below)
+            if fast is not None:
+                k, polar = convert.step_of(fast[0], self.dt, f"polar of {self.p.name} stamp"), fast[1]
+            else:
+                k, polar = convert.polar_rows_from_msg(convert.joint_state_view(data, f"polar of {self.p.name}"),
+                                                       self.p.name, self.others, self.dt)
+            if self._early(k, lambda: self._on_polar(data, again=True)):
                 return
             self._check_step(k, "polar", True)
         except MeasurementError as exc:

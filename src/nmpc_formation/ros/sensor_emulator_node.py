@@ -67,6 +67,8 @@ class SensorEmulatorNode(Node):
         self.pub_nav = {f: self.create_publisher(Odometry, rel(topics.nav(f)), sensor_qos) for f in self.followers}
         self.pub_polar = {f: self.create_publisher(JointState, rel(topics.polar(f)), sensor_qos)
                           for f in self.followers}
+        # raw CDR with each follower's names cached (interfaces.polar_cdr): rclpy built 2M names a message
+        self.polar_cdr = {f: convert.PolarCdr([n for n in self.names if n != f]) for f in self.followers}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.clocks = {n: StepClock(f"truth of {n}") for n in self.names}
         self.polled: PolledNode | None = None
@@ -150,9 +152,8 @@ class SensorEmulatorNode(Node):
             del self.buffer[old]
         states = np.stack([got[n][0] for n in self.names])
         for meas, f in zip(self.emulator.measure_all(k * self.dt, states), self.followers):
-            others = [n for n in self.names if n != f]
             self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), got[f][1]))
-            self.pub_polar[f].publish(convert.polar_to_msg(k, self.dt, others, meas.polar))
+            self.pub_polar[f].publish(self.polar_cdr[f].encode(k, self.dt, meas.polar))
         self.measured += 1
         self.next_k = k + 1
 
