@@ -10,7 +10,8 @@ announces a participant only to the first 32 participant indices of the host (``
 team of 32 followers, one process each, never fully connects; and on a small computer 16 processes of one
 interpreter each cost more than a few (docs/ros.md, "Followers per process"). The group's followers are solved
 one after the other, in its one thread: a group is as fast as the sum of its members. They share one reader per
-intent topic (``ros.intent_hub``): each intent is taken and decoded once for the group.
+intent topic (``ros.intent_hub``: each intent is taken and decoded once for the group) and one /clock reader
+(``ros.clock_share``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from typing import Any
 
 from rclpy.utilities import remove_ros_args
 
+from .clock_share import ClockShare
 from .follower_node import FollowerNode
 from .intent_hub import IntentHub
 from .run import run_node, spin_by_parameter
@@ -49,11 +51,13 @@ class FollowerGroup:
     def __init__(self, a: argparse.Namespace) -> None:
         self.nodes: list[FollowerNode] = []
         self.hub = IntentHub()  # one reader per intent topic for the whole group, each message decoded once
+        self.clock = ClockShare()  # and one /clock reader
         for name in a.followers:
             over: dict[str, Any] = {"name": name}
             if a.report_dir:
                 over["report_path"] = str(Path(a.report_dir) / f"follower_{name}.json")
-            self.nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over, hub=self.hub))
+            self.nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over, hub=self.hub,
+                                           clock_share=self.clock))
 
     def write_reports(self) -> None:
         for n in self.nodes:

@@ -43,13 +43,14 @@ from ..core.warmup import warm_up
 from ..core.world import seen_at_start
 from ..interfaces import topics
 from . import convert, qos
+from .clock_share import ClockShare
 from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall, write_json
 from .follower_intents import IntentSubscriptions
 from .follower_slots import SlotRequests
 from .follower_stats import FollowerStats, gate_counts, solve_values
 from .intent_hub import Decoded, IntentCheck, IntentHub
 from .params import read_follower
-from .polled_reader import PolledNode, PolledReader, bell_counts
+from .polled_reader import bell_counts
 from .run import run_node, spin_by_parameter
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
@@ -60,10 +61,10 @@ ACTIVE_MODE = {"intent": "nmpcf", "estimate": "nmpcf-m", "zero": "nmpcf-zero"}
 
 class FollowerNode(Node):
     def __init__(self, namespace: str | None = None, overrides: dict[str, Any] | None = None,
-                 hub: IntentHub | None = None) -> None:
-        """``namespace``, ``overrides`` (parameters over the process's -p and params file) and ``hub`` (the intent
-        readers it shares): for a process that flies several followers (``ros.follower_group``); by default the
-        process's own ``__ns`` and parameters, and readers of its own."""
+                 hub: IntentHub | None = None, clock_share: ClockShare | None = None) -> None:
+        """``namespace``, ``overrides`` (parameters over the process's -p and params file), ``hub`` and
+        ``clock_share`` (the intent and /clock readers it shares): for a process that flies several followers
+        (``ros.follower_group``); by default the process's own ``__ns`` and parameters, and readers of its own."""
         super().__init__("follower", namespace=namespace,
                          parameter_overrides=[Parameter(k, value=v) for k, v in (overrides or {}).items()])
         p = self.p = read_follower(self)
@@ -100,12 +101,10 @@ class FollowerNode(Node):
         own = {s: topics.own_topic(self.get_namespace(), p.name, s)
                for s in (topics.NAV, topics.POLAR, topics.CMD_ACCEL, topics.INTENT, topics.PLAN)}
         clock_topic = topics.in_team(p.team, topics.CLOCK)
-        self.clock_node: PolledNode | None = None
-        self.clock_reader: PolledReader | None = None
-        if p.executor == "events":  # /clock read by hand, with MessageInfo; a raw subscription rings the bell
-            self.clock_node = PolledNode(self, "follower_clock")
-            self.clock_reader = self.clock_node.reader(Clock, clock_topic, qos.CLOCK)
-            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock_bell, qos.CLOCK, raw=True)
+        self.clock_share: ClockShare | None = None
+        if p.executor == "events":  # /clock read by hand, with MessageInfo, behind a doorbell: the process's share
+            self.clock_share = clock_share if clock_share is not None else ClockShare()
+            self.sub_clock = self.clock_share.join(self, clock_topic, self._on_clock)
         else:  # /clock first: when it and a sensor are both waiting, the executor takes it first
             self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
@@ -247,20 +246,14 @@ class FollowerNode(Node):
             f"solved step" + ("" if use == k else f": late, flown from step {use}"))
 
     def _drain_clock(self) -> None:
-        """EventsExecutor: take the /clock messages that arrived (before any input that depends on them)."""
-        if self.clock_reader is not None:
-            for msg, info in self.clock_reader.take():
-                self._on_clock(msg, info)
-
-    def _on_clock_bell(self, _data: bytes) -> None:
-        """EventsExecutor: a /clock message arrived (the doorbell carries no MessageInfo: the reader is believed)."""
-        if self.clock_reader is not None:
-            self.clock_reader.ring()  # (the take waits for it if the reader does not have it yet: ros.polled_reader)
-        self._drain_clock()
+        """EventsExecutor: take the /clock messages that arrived (before any input that depends on them), for every
+        follower of the process (``ClockShare``)."""
+        if self.clock_share is not None:
+            self.clock_share.drain()
 
     def destroy_node(self) -> None:
-        if self.clock_node is not None:
-            self.clock_node.destroy()
+        if self.clock_share is not None:
+            self.clock_share.leave(self._on_clock)
         super().destroy_node()
 
     def _on_clock(self, msg: Clock, info: Any) -> None:
@@ -449,7 +442,8 @@ class FollowerNode(Node):
                                         "timing": self.p.timing, **self.stats.summary(), **self._gate_counts(),
                                         "slot_requests": self.slots.kept,
                                         "intents_replayed": self.hub.replayed.get(self._on_intent, 0),
-                                        **bell_counts([self.clock_reader] if self.clock_reader else [])})
+                                        **bell_counts([self.clock_share.reader] if self.clock_share and
+                                                      self.clock_share.reader else [])})
 
 
 def main(args: list[str] | None = None) -> None:
