@@ -66,14 +66,14 @@ def test_thirty_two_followers_eight_to_a_process_connect_and_equal_in_process(do
 
 def test_a_group_shares_its_intent_readers_and_a_late_listener_flies_as_in_process(domain_id: int,
                                                                                        tmp_path: Path) -> None:
-    """16 followers, 8 to a process (ros.intent_hub: one reader per intent topic for the group). In the first 13 s
+    """16 followers, 8 to a process (ros.intent_hub: one reader per intent topic for the group). In the first 5 s
     members begin to listen to followers another member of their group already reads (t = 3.1, 3.8 s): the hub
-    hands them the intents it kept, as a TRANSIENT_LOCAL writer would a new reader, and stops at 11-12 s. The
-    flight equals the in-process one bit for bit."""
+    hands them the intents it kept, as a TRANSIENT_LOCAL writer would a new reader (stopping is unit-tested,
+    test_intent_hub). The flight equals the in-process one bit for bit."""
     path = str(ROOT / "config" / "scenarios" / "sixteen_followers.yaml")
-    res = _run(["--scenario", path, "--followers-per-process", "8", "--duration", "13"], domain_id, tmp_path)
+    res = _run(["--scenario", path, "--followers-per-process", "8", "--duration", "5"], domain_id, tmp_path)
     assert res.returncode == 0, res.stdout + res.stderr
-    sc = load_scenario(truncate_scenario(path, 13.0, tmp_path / "ref.yaml"))
+    sc = load_scenario(truncate_scenario(path, 5.0, tmp_path / "ref.yaml"))
     ref = run_scenario(sc, "auto")
     rep = np.load(tmp_path / "simulator.npz")
     assert np.abs(rep["states"] - ref.states).max() <= 1e-6
@@ -84,7 +84,7 @@ def test_a_group_shares_its_intent_readers_and_a_late_listener_flies_as_in_proce
     changes = sum(r["listening_changes"] for r in reports)
     print("intents replayed", replayed, "listening changes", changes)
     assert len(replayed) >= 4 and all(n > 0 for n in replayed.values())
-    assert changes >= 2 * len(replayed)  # each of them began and stopped listening
+    assert changes >= len(replayed)  # each of them began to listen in flight
 
 
 def test_a_group_with_a_member_not_in_the_scenario_is_one_line_and_exit_2(domain_id: int) -> None:

@@ -8,7 +8,8 @@ same topic on the spun node is the doorbell that says when something arrived.
 
 The two are separate DDS readers: a bell can ring before its message is in the polled reader (the process's
 receive thread hands a sample to one reader, then to the other). Taken then, the step waited for the next bell
-or the owner's timer: 60-80 ms on 19 of 600 steps of a 16-follower realtime run, every one of its slow steps.
+or the owner's timer: more than 50 ms (up to 71 ms) on 19 of 600 steps of a 16-follower realtime run, every
+one of its slow steps.
 So a reader counts the bells (``ring``) against what it took, and a take after a bell waits, at most
 ``BELL_WAIT_S``, for a message the bell announced and the reader does not have yet.
 """
