@@ -8,7 +8,9 @@ The run ends when the simulator has flown the last step (its exit shuts the laun
 
 Arguments: ``scenario`` (a scenario YAML; default the installed paper.yaml), ``mode`` (auto | nmpcf | nmpcf-m),
 ``timing`` (lockstep | realtime), ``intent`` (true | false: the radio), ``comm_failure_at`` (seconds; '' = the
-scenario's), ``config`` (a folder with ros/*.yaml; '' = the installed one).
+scenario's), ``config`` (a folder with ros/*.yaml; '' = the installed one), ``followers_per_process`` (1 = one
+process a follower; N > 1: N followers a process, ``ros.follower_group``, as ``run_formation.sh
+--followers-per-process N``: needed for 32 followers under LOCALHOST discovery, docs/ros.md).
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ ARGUMENTS = {
     "intent": ("true", "the radio: intents published and listened to (false = NMPCF-M from the start)"),
     "comm_failure_at": ("", "radio failure time [s] ('' = the scenario's)"),
     "config": ("", "folder with ros/*.yaml params files ('' = the installed one)"),
+    "followers_per_process": ("1", "followers a process (> 1: groups sharing one DDS participant and executor)"),
 }
 
 
@@ -37,6 +40,7 @@ def nodes(context: object) -> list[object]:
 
     from nmpc_formation.core.scenario import load_scenario
     from nmpc_formation.launch import config_dir, node_specs
+    from nmpc_formation.launch.args import MAX_FOLLOWERS_PER_PROCESS
 
     def arg(name: str) -> str:
         return str(LaunchConfiguration(name).perform(context))
@@ -48,12 +52,17 @@ def nodes(context: object) -> list[object]:
         msg = f"launch argument intent:={intent!r}: must be true or false"
         raise ValueError(msg)
     fail = float(arg("comm_failure_at")) if arg("comm_failure_at") else None
+    fpp = arg("followers_per_process")
+    if not fpp.isdigit() or not 1 <= int(fpp) <= MAX_FOLLOWERS_PER_PROCESS:
+        msg = f"launch argument followers_per_process:={fpp!r}: must be an integer in 1..{MAX_FOLLOWERS_PER_PROCESS}"
+        raise ValueError(msg)
     specs = node_specs(scenario, load_scenario(scenario), arg("mode"), arg("timing") == "realtime",
-                       intent == "false", fail, None, config=config)
+                       intent == "false", fail, None, config=config, followers_per_process=int(fpp))
     actions: list[object] = []
     for spec in specs:
         node = Node(package=PACKAGE, executable=spec.executable, namespace=spec.namespace or None,
-                    parameters=[str(spec.params_file), spec.parameters], output="screen")
+                    parameters=[str(spec.params_file), spec.parameters], output="screen",
+                    **({"arguments": list(spec.args)} if spec.args else {}))  # a group: its followers
         actions.append(node)
         if spec.label == "simulator":
             actions.append(RegisterEventHandler(OnProcessExit(target_action=node,

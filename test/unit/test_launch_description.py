@@ -73,7 +73,8 @@ def test_the_launch_description_starts_the_nodes_the_launcher_starts(monkeypatch
     sc_path = str(ROOT / "config" / "scenarios" / "four_followers.yaml")
     declared, actions = _run(monkeypatch, scenario=sc_path, mode="nmpcf-m", timing="realtime",
                              config=str(ROOT / "config"))
-    assert {a.args[0] for a in declared} == {"scenario", "mode", "timing", "intent", "comm_failure_at", "config"}
+    assert {a.args[0] for a in declared} == {"scenario", "mode", "timing", "intent", "comm_failure_at", "config",
+                                             "followers_per_process"}
     nodes = [a for a in actions if type(a).__name__ == "Node"]
     want = node_specs(sc_path, load_scenario(sc_path), "nmpcf-m", True, False, None, None, config=ROOT / "config")
     assert len(nodes) == len(want) == 7  # emulator, leader, four followers, simulator
@@ -108,3 +109,23 @@ def test_the_radio_arguments_reach_leader_and_followers(monkeypatch: pytest.Monk
 def test_a_bad_intent_argument_is_one_clear_error(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(ValueError, match=r"launch argument intent:='maybe': must be true or false"):
         _run(monkeypatch, intent="maybe", config=str(ROOT / "config"))
+
+
+def test_followers_per_process_starts_the_groups_the_launcher_starts(monkeypatch: pytest.MonkeyPatch) -> None:
+    sc_path = str(ROOT / "config" / "scenarios" / "sixteen_followers.yaml")
+    _, actions = _run(monkeypatch, scenario=sc_path, followers_per_process="8", config=str(ROOT / "config"))
+    nodes = [a.kwargs for a in actions if type(a).__name__ == "Node"]
+    want = node_specs(sc_path, load_scenario(sc_path), "auto", False, False, None, None, config=ROOT / "config",
+                      followers_per_process=8)
+    groups = [n for n in nodes if n["executable"] == "nmpc-formation-follower-group"]
+    assert [g["arguments"] for g in groups] == [[f"F{i}" for i in range(1, 9)], [f"F{i}" for i in range(9, 17)]]
+    assert [g["arguments"] for g in groups] == [list(s.args) for s in want if s.args]
+    assert all(g["namespace"] is None for g in groups)  # each member sets its own, /<name>
+    assert len(nodes) == len(want) == 5 and "arguments" not in nodes[0]
+
+
+@pytest.mark.parametrize("value", ["0", "x", "65", "-1"])
+def test_a_bad_followers_per_process_is_one_clear_error(monkeypatch: pytest.MonkeyPatch, value: str) -> None:
+    want = rf"launch argument followers_per_process:='{value}': must be an integer in 1\.\.64"
+    with pytest.raises(ValueError, match=want):
+        _run(monkeypatch, followers_per_process=value, config=str(ROOT / "config"))
