@@ -280,3 +280,15 @@ def test_intent_point_count_is_refused_from_the_cdr_header() -> None:
         convert.intent_from_cdr(lying, "leader", DT, 30.0, 50)
     with pytest.raises(MeasurementError, match="not a valid serialized"):  # without the horizon: read, truncated
         convert.intent_from_cdr(lying, "leader", DT, 30.0)
+
+
+def test_align_intent_shifts_by_the_age_and_pads_with_the_last_point() -> None:
+    from nmpc_formation.core.follower import Intent
+
+    a = np.arange(10.0).reshape(5, 2)  # points 0..4 at t0 = 1.0, dt = 0.1
+    it = Intent(1.0, 0.1, a)
+    assert np.array_equal(align_intent(it, 1.0, 3), a[:3])  # fresh: the first 3
+    assert np.array_equal(align_intent(it, 0.7, 3), a[:3])  # from the future: not shifted back
+    assert np.array_equal(align_intent(it, 1.1, 5), np.vstack([a[1:], a[4:]]))  # a step old: shifted, last repeated
+    assert np.array_equal(align_intent(it, 2.0, 2), np.vstack([a[4:], a[4:]]))  # older than its horizon
+    assert align_intent(it, 1.2, 7).shape == (7, 2)

@@ -62,7 +62,9 @@ def test_two_members_share_one_reader_and_one_decode() -> None:
     assert hub.decodes == 1 and hub.deliveries == 2
     (sender, (k, it)), = a.got
     assert sender == "leader" and k == 3 and np.array_equal(it.accel, np.full((N, 2), 1.0))
-    assert b.got[0][1][1] is it  # the same decoded intent
+    assert b.got[0][1][1] is it  # the same decoded intent, which no member can change under the others
+    with pytest.raises(ValueError, match="read-only"):
+        it.accel[0, 0] = 0.0
     node.push("/leader/intent", _intent(4, accel=99.0))  # |a| over the limit: both members get the refusal
     assert isinstance(a.got[1][1], MeasurementError) and a.got[1][1] is b.got[1][1]
     assert "must be <=" in str(a.got[1][1])

@@ -49,9 +49,12 @@ class Intent:
 
 def align_intent(intent: Intent, t: float, n: int) -> NDArray[np.float64]:
     """The intent's accelerations (n, 2) for t, t + dt, ...; shifted by its age, padded with its last entry."""
-    shift = int(round((t - intent.t0) / intent.dt))
-    idx = np.clip(np.arange(n) + max(shift, 0), 0, intent.accel.shape[0] - 1)
-    return intent.accel[idx]
+    shift = max(int(round((t - intent.t0) / intent.dt)), 0)
+    a = intent.accel
+    part = a[shift:shift + n]  # (slices and a repeat, not clip and fancy indexing: 1-3 us against 12)
+    if part.shape[0] == n:
+        return part
+    return np.concatenate((part, np.repeat(a[-1:], n - part.shape[0], axis=0)))
 
 
 @dataclass

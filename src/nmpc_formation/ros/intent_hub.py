@@ -51,10 +51,13 @@ class IntentCheck:
     """The points an intent must have."""
 
     def decode(self, data: bytes, sender: str) -> Decoded:
+        """(step, Intent) with its accelerations read-only (every member of the process gets this one), or why not."""
         try:
-            return convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
+            k, intent = convert.intent_from_cdr(data, sender, self.dt, self.accel_limit, self.horizon)
         except MeasurementError as exc:
             return exc
+        intent.accel.flags.writeable = False
+        return k, intent
 
 
 @dataclass
