@@ -44,13 +44,13 @@ from ..core.world import seen_at_start
 from ..interfaces import topics
 from . import convert, qos
 from .clock_share import ClockShare
-from .common import ERROR, OK, WARN, LogThrottle, StatusRate, diagnostic, sequence_number, status, wall, write_json
+from .common import LogThrottle, StatusRate, sequence_number, wall, write_json
+from .follower_diag import follower_report, follower_status
 from .follower_intents import IntentSubscriptions
 from .follower_slots import SlotRequests
-from .follower_stats import FollowerStats, gate_counts, solve_values
+from .follower_stats import FollowerStats
 from .intent_hub import Decoded, IntentCheck, IntentHub
 from .params import read_follower
-from .polled_reader import bell_counts
 from .run import run_node, spin_by_parameter
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
@@ -401,49 +401,20 @@ class FollowerNode(Node):
                 and wall() - self.last_sensor_wall > 2 * self.dt and self.log_throttle.due("no sensors")):
                 self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
-    def _ready(self) -> bool:
+    def ready(self) -> bool:
+        """Every input has a writer and the command a reader (the status before the first step says so)."""
         subs = [self.sub_nav, self.sub_polar, self.sub_clock, *self.intents.subs.values()]
         return all(s.get_publisher_count() > 0 for s in subs) and self.pub_cmd.get_subscription_count() > 0
 
     def _publish_diag(self, k: int) -> None:
-        out = self.last_output
-        lost = self.inbox.lost
-        level = OK
-        if lost or self.stats.rejected_total or self.stats.sensor_dropouts:
-            level = WARN
-        if out is not None and out.leader_lost or self.stats.solver_failures:
-            level = ERROR
-        message = f"{self.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
-        if k >= 0 and not self.status_rate.due(k, (level, message, self.stats.rejected_total,
-                                                    self.stats.sensor_dropouts, self.stats.skipped_steps)):
-            return
-        vals: dict[str, Any] = {
-            "ready": self._ready() if k < 0 else True, "step": k, "t_s": max(k, 0) * self.dt,
-            "mode": self.p.mode, "active_mode": self.active_mode, "timing": self.p.timing,
-            "link": ("lost: " + ",".join(lost)) if lost else ("up" if self.senders else "off"),
-            **self.stats.diag_values(),
-            "slot_requests": len(self.slots.kept),
-        }
-        if out is not None:
-            vals.update(solve_values(out))
-            if out.position_sigma is not None:  # the tracking filter: gate refusals per vehicle
-                vals.update(self._gate_counts())
-        self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), self.p.name,
-                                                             level, message, vals)]))
-
-    def _gate_counts(self) -> dict[str, int]:
-        return gate_counts(self.ctl.tracker, self.ctl.config.others)
+        msg = follower_status(self, k)
+        if msg is not None:
+            self.pub_diag.publish(msg)
 
     def write_report(self) -> None:
         """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
-        if not self.p.report_path:
-            return
-        write_json(self.p.report_path, {"name": self.p.name, "slot": self.p.slot, "mode": self.p.mode,
-                                        "timing": self.p.timing, **self.stats.summary(), **self._gate_counts(),
-                                        "slot_requests": self.slots.kept,
-                                        "intents_replayed": self.hub.replayed.get(self._on_intent, 0),
-                                        **bell_counts([self.clock_share.reader] if self.clock_share and
-                                                      self.clock_share.reader else [])})
+        if self.p.report_path:
+            write_json(self.p.report_path, follower_report(self))
 
 
 def main(args: list[str] | None = None) -> None:

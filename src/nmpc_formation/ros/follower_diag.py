@@ -1,0 +1,51 @@
+"""What a follower node tells the others about itself: its /diagnostics status and its JSON report, built from the
+node's state (``FollowerNode``); the node only publishes and writes them."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+from .common import ERROR, OK, WARN, diagnostic, status
+from .follower_stats import gate_counts, solve_values
+from .polled_reader import bell_counts
+
+if TYPE_CHECKING:
+    from .follower_node import FollowerNode
+
+__all__ = ["follower_status", "follower_report"]
+
+
+def follower_status(node: FollowerNode, k: int) -> Any | None:
+    """The DiagnosticArray of step ``k`` (k < 0: waiting for the first step, with readiness), or None when the
+    status rate says not now (one a second of simulated time, and on every change of level or counts)."""
+    out, lost, stats = node.last_output, node.inbox.lost, node.stats
+    level = OK
+    if lost or stats.rejected_total or stats.sensor_dropouts:
+        level = WARN
+    if out is not None and out.leader_lost or stats.solver_failures:
+        level = ERROR
+    message = f"{node.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
+    if k >= 0 and not node.status_rate.due(k, (level, message, stats.rejected_total, stats.sensor_dropouts,
+                                               stats.skipped_steps)):
+        return None
+    vals: dict[str, Any] = {
+        "ready": node.ready() if k < 0 else True, "step": k, "t_s": max(k, 0) * node.dt,
+        "mode": node.p.mode, "active_mode": node.active_mode, "timing": node.p.timing,
+        "link": ("lost: " + ",".join(lost)) if lost else ("up" if node.senders else "off"),
+        **stats.diag_values(),
+        "slot_requests": len(node.slots.kept),
+    }
+    if out is not None:
+        vals.update(solve_values(out))
+        if out.position_sigma is not None:  # the tracking filter: gate refusals per vehicle
+            vals.update(gate_counts(node.ctl.tracker, node.ctl.config.others))
+    return diagnostic(k, node.dt, [status(node.get_fully_qualified_name(), node.p.name, level, message, vals)])
+
+
+def follower_report(node: FollowerNode) -> dict[str, Any]:
+    """The JSON summary the node writes at its last step and at shutdown."""
+    share = node.clock_share
+    return {"name": node.p.name, "slot": node.p.slot, "mode": node.p.mode, "timing": node.p.timing,
+            **node.stats.summary(), **gate_counts(node.ctl.tracker, node.ctl.config.others),
+            "slot_requests": node.slots.kept, "intents_replayed": node.hub.replayed.get(node._on_intent, 0),
+            **bell_counts([share.reader] if share is not None and share.reader is not None else [])}
