@@ -9,7 +9,8 @@ came back. Measured on this branch before its fixes, the same: a flood writer ou
 /clock within a second, its next-step stamp was believed, and the leader and the followers refused the true
 /clock for the rest of the run (lockstep: both followers straight from step 59 to the end, terminal slot errors
 97 m and 271 m against 4.8 m and 3.1 m). Required: the system keeps flying its real inputs, the excess is
-dropped and counted (sent minus received_by_input: what DDS dropped; the rest refused, per reason).
+dropped and counted (sent plus the emulator's minus received_by_input: what DDS dropped, none when a follower
+keeps up; the rest refused, per reason).
 Lockstep, asserted: every vehicle commanding at the end, each follower's terminal slot error within 80 m
 (measured 3-65 m and 2 of 4 runs failing while a silent follower was never waited for again: it answered every
 step late, refused as past_step; with the simulator's silent_wait_s for a vehicle that shows signs of life,
@@ -65,9 +66,14 @@ def _fly(tmp_path: Path, timing: str, duration: float, attacks: list[str]) -> di
         # for safety, but what it says of recovery is nothing.
         pytest.skip(f"inconclusive: the attackers sent only {min(f['sent_by_topic'].values())} messages on one "
                     f"topic in the flood window ({timing}, {f['wall_s']} s of wall time): not a 1 kHz flood")
-    for fo in FOLLOWERS:  # what was refused is counted, per input; the rest DDS dropped (sent - received)
+    from nmpc_formation.core.scenario import load_scenario
+
+    genuine = int(round(duration / load_scenario(PAPER).controller.dt)) + 1  # the emulator's nav messages, at most
+    for fo in FOLLOWERS:  # what was refused is counted, per input; the rest DDS dropped (sent + genuine - received)
         got = f["followers"][fo]["received_by_input"]
-        assert got["nav"] < f["sent_by_topic"][f"/{fo}/sensors/nav"]
+        # every message counted once: no more received than the attackers and the emulator sent (a follower that
+        # keeps up with the flood receives all of it: 3438 of 3294 + 201 in a clean-clone run, 2026-12-23)
+        assert got["nav"] <= f["sent_by_topic"][f"/{fo}/sensors/nav"] + genuine
         assert f["refusals"][fo]["rejected_by_input"]["nav"] >= 0.5 * got["nav"]
     return f
 
