@@ -49,6 +49,24 @@ def test_two_followers_in_one_process_equal_the_in_process_flight(domain_id: int
     assert command_lines_of(str(tmp_path)) == []
 
 
+def test_realtime_a_group_sends_its_intents_after_its_members_answered_and_loses_none(domain_id: int,
+                                                                                      tmp_path: Path) -> None:
+    """Realtime, the paper's two followers in one process (ros.slack): the member that answers first holds its
+    intent until the other has answered too, and the intents that come in meanwhile wait raw (ros.intent_hub). Each
+    follower still gets every intent the other sent (one a step solved; the last may be cut off by the shutdown)
+    and never loses the link after the first step."""
+    res = _run(["--followers-per-process", "2", "--realtime", "--duration", "10"], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    rep = {f: json.loads((tmp_path / f"follower_{f}.json").read_text()) for f in ("F1", "F2")}
+    for me, other in (("F1", "F2"), ("F2", "F1")):
+        sent = rep[other]["steps_solved"]
+        got = rep[me]["received_by_input"][f"intent:{other}"]
+        print(me, "got", got, "of", sent, "from", other, "slack", rep[me]["slack_runs"], rep[me]["slack_forced"])
+        assert sent >= 90 and sent - 2 <= got <= sent
+        assert not [s for s in rep[me]["switches"] if s.get("state") == "lost" and s["step"] > 1]
+    assert rep["F1"]["slack_runs"] == rep["F2"]["slack_runs"] >= 45  # one Slack for the process: held, then sent
+
+
 def test_thirty_two_followers_eight_to_a_process_connect_and_equal_in_process(domain_id: int, tmp_path: Path) -> None:
     """One process each, 32 followers are 36 DDS participants, more than LOCALHOST discovery's 32 (3 were never
     matched); 8 to a process they are 8. The first 10 s, lockstep, against the in-process flight."""

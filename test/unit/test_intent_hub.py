@@ -106,3 +106,40 @@ def test_the_last_listener_to_stop_destroys_the_reader() -> None:
     assert node.destroyed == ["/F2/intent"] and hub.topics == {}
     hub.listen(node, "/F2/intent", "F2", CHECK, a)  # listening again: a new reader (DDS brings the history)
     assert len(node.subs) == 1
+
+
+def test_deferred_messages_wait_raw_and_come_once_each_in_order() -> None:
+    """Realtime (``defer_to``): a message is kept raw, one deferred call per batch, decoded once at delivery; a
+    listener that begins while some are raw gets each of them once (the replay skips them), in order."""
+    node, hub, a, late = FakeNode(), IntentHub(), Member(), Member()
+    deferred: list[Any] = []
+    hub.defer_to(deferred.append)
+    hub.listen(node, "/leader/intent", "leader", CHECK, a)
+    node.push("/leader/intent", _intent(1))
+    hub.deliver_arrived()
+    assert [d[0] for _, d in a.got] == [1] and len(deferred) == 1
+    node.push("/leader/intent", _intent(2))
+    node.push("/leader/intent", _intent(3))
+    assert len(a.got) == 1 and hub.decodes == 1 and len(deferred) == 2  # raw, one call for the batch
+    hub.listen(node, "/leader/intent", "leader", CHECK, late)
+    hub.flush()  # the replay: only what was delivered already (step 1)
+    assert [d[0] for _, d in late.got] == [1]
+    deferred[-1]()
+    assert [d[0] for _, d in a.got] == [1, 2, 3] and [d[0] for _, d in late.got] == [1, 2, 3]
+    assert hub.decodes == 4  # 1, 2, 3 once each for both, and 1 again for the replay
+    hub.stop("/leader/intent", a)
+    node.push("/leader/intent", _intent(4))
+    hub.stop("/leader/intent", late)  # stopped with a message still raw: it goes to nobody
+    hub.deliver_arrived()
+    assert len(a.got) == 3 and len(late.got) == 3
+
+
+def test_a_deferred_delivery_done_at_once_delivers_the_message_that_asked_for_it() -> None:
+    """``Slack.defer`` runs the delivery at once when the group is not busy: the message is already kept by then
+    (it was not, once, and waited for the next step's decoding: 13 intents, 3.4 ms in the first member's step)."""
+    node, hub, a = FakeNode(), IntentHub(), Member()
+    hub.defer_to(lambda work: work())
+    hub.listen(node, "/leader/intent", "leader", CHECK, a)
+    node.push("/leader/intent", _intent(5))
+    node.push("/leader/intent", _intent(6))
+    assert [d[0] for _, d in a.got] == [5, 6] and hub.decodes == 2

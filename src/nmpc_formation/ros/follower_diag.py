@@ -48,4 +48,6 @@ def follower_report(node: FollowerNode) -> dict[str, Any]:
     return {"name": node.p.name, "slot": node.p.slot, "mode": node.p.mode, "timing": node.p.timing,
             **node.stats.summary(), **gate_counts(node.ctl.tracker, node.ctl.config.others),
             "slot_requests": node.slots.kept, "intents_replayed": node.hub.replayed.get(node._on_intent, 0),
+            # the process's work left until its followers had answered (ros.slack): run so, or after MAX_WAIT_S
+            **({"slack_runs": node.slack.runs, "slack_forced": node.slack.forced} if node.slack is not None else {}),
             **bell_counts([share.reader] if share is not None and share.reader is not None else [])}

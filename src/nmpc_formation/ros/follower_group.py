@@ -27,6 +27,7 @@ from .clock_share import ClockShare
 from .follower_node import FollowerNode
 from .intent_hub import IntentHub
 from .run import run_node, spin_by_parameter
+from .slack import Slack
 
 __all__ = ["FollowerGroup", "main", "parse_group"]
 
@@ -52,12 +53,13 @@ class FollowerGroup:
         self.nodes: list[FollowerNode] = []
         self.hub = IntentHub()  # one reader per intent topic for the whole group, each message decoded once
         self.clock = ClockShare()  # and one /clock reader
+        self.slack = Slack()  # realtime: the intents out and in once every member has answered (ros.slack)
         for name in a.followers:
             over: dict[str, Any] = {"name": name}
             if a.report_dir:
                 over["report_path"] = str(Path(a.report_dir) / f"follower_{name}.json")
             self.nodes.append(FollowerNode(namespace=f"{a.team.rstrip('/')}/{name}", overrides=over, hub=self.hub,
-                                           clock_share=self.clock))
+                                           clock_share=self.clock, slack=self.slack))
 
     def write_reports(self) -> None:
         for n in self.nodes:

@@ -52,6 +52,7 @@ from .follower_stats import FollowerStats
 from .intent_hub import Decoded, IntentCheck, IntentHub
 from .params import read_follower
 from .run import run_node, spin_by_parameter
+from .slack import Slack
 
 __all__ = ["FollowerNode", "ACTIVE_MODE", "main"]
 
@@ -61,10 +62,12 @@ ACTIVE_MODE = {"intent": "nmpcf", "estimate": "nmpcf-m", "zero": "nmpcf-zero"}
 
 class FollowerNode(Node):
     def __init__(self, namespace: str | None = None, overrides: dict[str, Any] | None = None,
-                 hub: IntentHub | None = None, clock_share: ClockShare | None = None) -> None:
-        """``namespace``, ``overrides`` (parameters over the process's -p and params file), ``hub`` and
-        ``clock_share`` (the intent and /clock readers it shares): for a process that flies several followers
-        (``ros.follower_group``); by default the process's own ``__ns`` and parameters, and readers of its own."""
+                 hub: IntentHub | None = None, clock_share: ClockShare | None = None,
+                 slack: Slack | None = None) -> None:
+        """``namespace``, ``overrides`` (parameters over the process's -p and params file), ``hub``, ``clock_share``
+        (the intent and /clock readers it shares) and ``slack`` (its work that can wait for the others): for a process
+        that flies several followers (``ros.follower_group``); by default the process's own ``__ns`` and parameters,
+        and of its own."""
         super().__init__("follower", namespace=namespace,
                          parameter_overrides=[Parameter(k, value=v) for k, v in (overrides or {}).items()])
         p = self.p = read_follower(self)
@@ -113,6 +116,12 @@ class FollowerNode(Node):
         self.hub = hub if hub is not None else IntentHub()
         self.intents = IntentSubscriptions(self, p.team, self._on_intent, first, self.hub,
                                            IntentCheck(self.dt, self.accel_limit, self.horizon))
+        # realtime: its intent out and the intents in wait until the process's followers have answered (ros.slack)
+        self.slack: Slack | None = None
+        if not self.lockstep:
+            self.slack = slack if slack is not None else Slack()
+            self.slack.join(self, lambda: self.last_done < min(self.clock_k, self.steps - 1))
+            self.hub.defer_to(self.slack.defer)
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
         self.pub_intent = (self.create_publisher(MultiDOFJointTrajectory, own[topics.INTENT], qos.INTENT)
                            if p.communication else None)
@@ -230,7 +239,8 @@ class FollowerNode(Node):
             self._reject(f"intent:{sender}", exc)
             return
         self.inbox.offer(sender, k, intent)
-        self._try_step()
+        if self.lockstep:  # (realtime: a step is its sensors' arrival or the timer; an intent waits in the inbox)
+            self._try_step()
 
     def _on_slots(self, msg: JointState) -> None:
         """A slot request the leader relayed, kept by its effective step; one that comes after that step was solved
@@ -254,6 +264,8 @@ class FollowerNode(Node):
     def destroy_node(self) -> None:
         if self.clock_share is not None:
             self.clock_share.leave(self._on_clock)
+        if self.slack is not None:  # what still waits: its last intents, not sent on a closing participant
+            self.slack.work.clear()
         super().destroy_node()
 
     def _on_clock(self, msg: Clock, info: Any) -> None:
@@ -331,6 +343,7 @@ class FollowerNode(Node):
         k = newest
         if self.last_done >= 0 and k > self.last_done + 1:
             self.stats.skipped_steps += k - self.last_done - 1
+        self.hub.deliver_arrived()  # the intents that came before this step, still raw (ros.slack)
         intents = self.inbox.realtime_intents(k * self.dt)
         if k < self.steps:
             self._step(k, intents, f"no intent younger than {self.p.intent_timeout_s:g} s")
@@ -353,15 +366,17 @@ class FollowerNode(Node):
             self.get_logger().error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",
                                     throttle_duration_sec=5.0)
             out = None
+        # the command first: it is what the step's deadline waits for; the intents are for step k + 1
+        self.pub_cmd.publish(convert.accel_cdr(self.p.name, k, self.dt, np.zeros(2) if out is None else out.command))
         if out is not None:
-            fail, plan = self.p.comm_failure_at, convert.intent_cdr(self.p.name, k, self.dt, out.intent.accel)
-            for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail), (self.pub_plan, True)):
-                if pub is not None and on:  # the radio's intent until it fails; the local plan (--viz) always
-                    pub.publish(plan)
-            cmd = out.command
-        else:
-            cmd = np.zeros(2)
-        self.pub_cmd.publish(convert.accel_cdr(self.p.name, k, self.dt, cmd))
+            fail = self.p.comm_failure_at  # the radio's intent until it fails; the local plan (--viz) always
+            pubs = [pub for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail),
+                                        (self.pub_plan, True)) if pub is not None and on]
+            if pubs and self.slack is not None:
+                accel = out.intent.accel.copy()
+                self.slack.defer(lambda: self._publish_intent(pubs, k, accel))
+            elif pubs:
+                self._publish_intent(pubs, k, out.intent.accel)
         self.last_done = k
         self.next_k = k + 1
         self.sensors.forget_through(k)
@@ -383,6 +398,14 @@ class FollowerNode(Node):
         if k == self.steps - 1:
             self.write_report()
         self.hub.flush()  # intents kept for a sender it began to listen to (IntentHub), now that the step is done
+        if self.slack is not None:
+            self.slack.run()
+
+    def _publish_intent(self, pubs: list[Any], k: int, accel: np.ndarray) -> None:
+        """Its intent of step k (accelerations over the horizon, (N, 2) [m/s^2]) on ``pubs``."""
+        plan = convert.intent_cdr(self.p.name, k, self.dt, accel)
+        for pub in pubs:
+            pub.publish(plan)
 
     # --- timers --------------------------------------------------------------------------------------
     def _on_poll(self) -> None:
@@ -413,6 +436,7 @@ class FollowerNode(Node):
 
     def write_report(self) -> None:
         """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
+        self.hub.deliver_arrived()  # (realtime: intents still kept raw are counted in, decoded as any other)
         if self.p.report_path:
             write_json(self.p.report_path, follower_report(self))
 

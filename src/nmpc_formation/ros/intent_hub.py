@@ -10,6 +10,10 @@ same for every member of a scenario), and hands the result to every member liste
 A member that begins to listen to a topic the process already reads gets the messages the hub kept of it (the
 last ``HISTORY``, as a new TRANSIENT_LOCAL reader gets the writer's history), at the next ``flush()``: the
 follower calls it after its step, so that no intent arrives in the middle of one.
+
+Realtime (``defer_to``): a message is kept raw as it comes and decoded when the process's members are done with the
+step (``ros.slack``), or before a member's step that needs it (``deliver_arrived``): decoding is off the path of the
+members still to answer, and a member still gets every intent that came before its step.
 """
 
 from __future__ import annotations
@@ -78,6 +82,18 @@ class IntentHub:
         self.decodes = 0  # messages decoded (once per message and check)
         self.deliveries = 0  # decoded messages handed to members
         self.replayed: dict[Deliver, int] = {}  # kept messages handed to a member that began to listen later
+        self._defer: Callable[[Callable[[], None]], None] | None = None
+        self._arrived: deque[tuple[_Topic, bytes]] = deque()  # (deferred) raw, not yet decoded, oldest first
+
+    def defer_to(self, defer: Callable[[Callable[[], None]], None]) -> None:
+        """Keep each message raw as it comes and have ``defer`` (``Slack.defer``) call ``deliver_arrived`` later."""
+        self._defer = defer
+
+    def deliver_arrived(self) -> None:
+        """Decode and hand out every message kept raw, oldest first (a member's callback may call this again)."""
+        while self._arrived:
+            t, data = self._arrived.popleft()
+            self._deliver(t, data)
 
     def listen(self, node: Node, topic: str, sender: str, check: IntentCheck, deliver: Deliver) -> Any:
         """``deliver`` gets every intent on ``topic`` from now on (and the kept ones at the next ``flush()``);
@@ -87,8 +103,9 @@ class IntentHub:
             t = self.topics[topic] = _Topic(sender, node)
             t.sub = node.create_subscription(MultiDOFJointTrajectory, topic, lambda data: self._on_data(t, data),
                                              qos.INTENT_READER, raw=True)
-        else:
-            self._pending.extend((deliver, check, sender, data) for data in t.history)
+        else:  # (the ones still kept raw it gets as they are decoded)
+            raw = {id(data) for tt, data in self._arrived if tt is t}
+            self._pending.extend((deliver, check, sender, data) for data in t.history if id(data) not in raw)
         t.listeners[deliver] = check
         return t.sub
 
@@ -112,6 +129,14 @@ class IntentHub:
 
     def _on_data(self, t: _Topic, data: bytes) -> None:
         t.history.append(data)
+        if self._defer is not None:
+            self._arrived.append((t, data))
+            if len(self._arrived) == 1:  # one deferred delivery for all that come before it is done (maybe at once)
+                self._defer(self.deliver_arrived)
+            return
+        self._deliver(t, data)
+
+    def _deliver(self, t: _Topic, data: bytes) -> None:
         decoded: dict[IntentCheck, Decoded] = {}
         for deliver, check in list(t.listeners.items()):
             d = decoded.get(check)
