@@ -77,7 +77,7 @@ def test_before_the_first_answer_and_after_the_last_work_is_done_at_once(clock: 
     alone[1].defer(lambda: done1.append(1))
     alone[2][0] = False
     alone[1].defer(lambda: done1.append(2))
-    assert done1 == [1, 2]  # a follower alone in its process is never busy: as before
+    assert done1 == [1, 2]  # a group of one is never busy
 
 
 def test_a_member_that_never_answers_holds_the_work_at_most_max_wait(clock: list[float]) -> None:

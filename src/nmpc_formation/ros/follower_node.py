@@ -65,9 +65,9 @@ class FollowerNode(Node):
                  hub: IntentHub | None = None, clock_share: ClockShare | None = None,
                  slack: Slack | None = None) -> None:
         """``namespace``, ``overrides`` (parameters over the process's -p and params file), ``hub``, ``clock_share``
-        (the intent and /clock readers it shares) and ``slack`` (its work that can wait for the others): for a process
-        that flies several followers (``ros.follower_group``); by default the process's own ``__ns`` and parameters,
-        and of its own."""
+        (the intent and /clock readers it shares) and ``slack`` (its work that can wait for the others, realtime): for a
+        process that flies several followers (``ros.follower_group``); by default the process's own ``__ns`` and
+        parameters, readers of its own and no slack."""
         super().__init__("follower", namespace=namespace,
                          parameter_overrides=[Parameter(k, value=v) for k, v in (overrides or {}).items()])
         p = self.p = read_follower(self)
@@ -116,10 +116,9 @@ class FollowerNode(Node):
         self.hub = hub if hub is not None else IntentHub()
         self.intents = IntentSubscriptions(self, p.team, self._on_intent, first, self.hub,
                                            IntentCheck(self.dt, self.accel_limit, self.horizon))
-        # realtime: its intent out and the intents in wait until the process's followers have answered (ros.slack)
-        self.slack: Slack | None = None
-        if not self.lockstep:
-            self.slack = slack if slack is not None else Slack()
+        # realtime in a group: its intent out and the intents in wait until the group has answered (ros.slack)
+        self.slack = slack if not self.lockstep else None
+        if self.slack is not None:
             self.slack.join(self, lambda: self.last_done < min(self.clock_k, self.steps - 1))
             self.hub.defer_to(self.slack.defer)
         self.pub_cmd = self.create_publisher(AccelStamped, own[topics.CMD_ACCEL], qos.COMMAND)
@@ -366,17 +365,19 @@ class FollowerNode(Node):
             self.get_logger().error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",
                                     throttle_duration_sec=5.0)
             out = None
-        # the command first: it is what the step's deadline waits for; the intents are for step k + 1
-        self.pub_cmd.publish(convert.accel_cdr(self.p.name, k, self.dt, np.zeros(2) if out is None else out.command))
-        if out is not None:
-            fail = self.p.comm_failure_at  # the radio's intent until it fails; the local plan (--viz) always
-            pubs = [pub for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail),
-                                        (self.pub_plan, True)) if pub is not None and on]
-            if pubs and self.slack is not None:
+        fail = self.p.comm_failure_at  # the radio's intent until it fails; the local plan (--viz) always
+        pubs = [] if out is None else [pub for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail),
+                                                           (self.pub_plan, True)) if pub is not None and on]
+        cmd = convert.accel_cdr(self.p.name, k, self.dt, np.zeros(2) if out is None else out.command)
+        if self.slack is None:  # alone: intent, then command (the simulator woken once both are out: BENCHMARKS.md)
+            if out is not None and pubs:
+                self._publish_intent(pubs, k, out.intent.accel)
+            self.pub_cmd.publish(cmd)
+        else:  # in a group: the command first, the intent for step k + 1 once the group has answered (ros.slack)
+            self.pub_cmd.publish(cmd)
+            if out is not None and pubs:
                 accel = out.intent.accel.copy()
                 self.slack.defer(lambda: self._publish_intent(pubs, k, accel))
-            elif pubs:
-                self._publish_intent(pubs, k, out.intent.accel)
         self.last_done = k
         self.next_k = k + 1
         self.sensors.forget_through(k)
