@@ -369,7 +369,7 @@ class FollowerNode(Node):
         pubs = [] if out is None else [pub for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail),
                                                            (self.pub_plan, True)) if pub is not None and on]
         cmd = convert.accel_cdr(self.p.name, k, self.dt, np.zeros(2) if out is None else out.command)
-        if self.slack is None:  # alone: intent, then command (the simulator woken once both are out: BENCHMARKS.md)
+        if self.slack is None:  # alone (never busy) or lockstep: intent, then command, as it always flew
             if out is not None and pubs:
                 self._publish_intent(pubs, k, out.intent.accel)
             self.pub_cmd.publish(cmd)

@@ -6,8 +6,8 @@ not needed before the next step, dt later: a member's own intent (the others fly
 decoding of the intents that came in (``IntentHub`` keeps them raw; a member's next step decodes what is left first).
 While the group is busy - some member has flown the step /clock announced and some has not - they wait, until the
 last member has answered or at most ``MAX_WAIT_S``; otherwise (before the step's sensors come, after the last
-answer) they are done at once. A follower alone in its process has no slack: it is never busy, and there the
-old order (intent, then command) measured better (BENCHMARKS.md, "The deadline path first").
+answer) they are done at once. A follower alone in its process has no slack: it is never busy, and it keeps the
+order it flew before, intent then command (BENCHMARKS.md, "The deadline path first").
 
 Realtime only: in lockstep the simulator waits for every command and the followers for every intent, so nothing is
 gained and the order of the messages is the flight's.
