@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import json
 import os
+import signal
 import subprocess
+import time
 from pathlib import Path
 
 import numpy as np
@@ -49,22 +51,37 @@ def test_two_followers_in_one_process_equal_the_in_process_flight(domain_id: int
     assert command_lines_of(str(tmp_path)) == []
 
 
-def test_realtime_a_group_sends_its_intents_after_its_members_answered_and_loses_none(domain_id: int,
-                                                                                      tmp_path: Path) -> None:
+def test_realtime_a_group_holds_its_intents_loses_none_and_ends_quietly_on_ctrl_c(domain_id: int,
+                                                                                  tmp_path: Path) -> None:
     """Realtime, the paper's two followers in one process (ros.slack): the member that answers first holds its
-    intent until the other has answered too, and the intents that come in meanwhile wait raw (ros.intent_hub). Each
-    follower still gets every intent the other sent (one a step solved; the last may be cut off by the shutdown)
-    and never loses the link after the first step."""
-    res = _run(["--followers-per-process", "2", "--realtime", "--duration", "10"], domain_id, tmp_path)
-    assert res.returncode == 0, res.stdout + res.stderr
+    intent until the other has answered too, and the intents that come in meanwhile wait raw (ros.intent_hub).
+    Each follower still gets every intent the other sent (one a step solved; the last one or two may still be on
+    their way at Ctrl-C) and never loses the link after the first step. Ctrl-C mid-flight: the reports are written
+    and no member prints a traceback on the way out (nothing is taken from DDS once the context is shut down)."""
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path), "--realtime",
+                             "--followers-per-process", "2"], env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
+    assert proc.stdout is not None
+    line = ""
+    while "every node ready" not in line:
+        line = proc.stdout.readline()
+        assert line, "run_formation.sh ended before every node was ready"
+    time.sleep(6.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130, err
+    logs = {p.name: p.read_text() for p in tmp_path.glob("*.log")}
+    assert "followers_F1,F2.log" in logs and not [n for n, text in logs.items() if "Traceback" in text]
     rep = {f: json.loads((tmp_path / f"follower_{f}.json").read_text()) for f in ("F1", "F2")}
     for me, other in (("F1", "F2"), ("F2", "F1")):
         sent = rep[other]["steps_solved"]
         got = rep[me]["received_by_input"][f"intent:{other}"]
         print(me, "got", got, "of", sent, "from", other, "slack", rep[me]["slack_runs"], rep[me]["slack_forced"])
-        assert sent >= 90 and sent - 2 <= got <= sent
+        assert sent >= 30 and sent - 2 <= got <= sent
         assert not [s for s in rep[me]["switches"] if s.get("state") == "lost" and s["step"] > 1]
-    assert rep["F1"]["slack_runs"] == rep["F2"]["slack_runs"] >= 45  # one Slack for the process: held, then sent
+    runs = rep["F1"]["slack_runs"]
+    assert runs == rep["F2"]["slack_runs"] >= rep["F1"]["steps_solved"] // 2  # one Slack for the process
 
 
 def test_thirty_two_followers_eight_to_a_process_connect_and_equal_in_process(domain_id: int, tmp_path: Path) -> None:

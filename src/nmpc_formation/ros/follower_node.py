@@ -437,7 +437,8 @@ class FollowerNode(Node):
 
     def write_report(self) -> None:
         """Write the JSON summary: at the last step, and again at shutdown with what came after it."""
-        self.hub.deliver_arrived()  # (realtime: intents still kept raw are counted in, decoded as any other)
+        if self.slack is not None and self.context.ok():  # intents still raw counted in (not after Ctrl-C's shutdown)
+            self.hub.deliver_arrived()
         if self.p.report_path:
             write_json(self.p.report_path, follower_report(self))
 
