@@ -264,7 +264,7 @@ class FollowerNode(Node):
         if self.clock_share is not None:
             self.clock_share.leave(self._on_clock)
         if self.slack is not None:  # what still waits: its last intents, not sent on a closing participant
-            self.slack.work.clear()
+            self.slack.drop()
         super().destroy_node()
 
     def _on_clock(self, msg: Clock, info: Any) -> None:
@@ -368,16 +368,17 @@ class FollowerNode(Node):
         fail = self.p.comm_failure_at  # the radio's intent until it fails; the local plan (--viz) always
         pubs = [] if out is None else [pub for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail),
                                                            (self.pub_plan, True)) if pub is not None and on]
+        accel = None if out is None or not pubs else out.intent.accel
         cmd = convert.accel_cdr(self.p.name, k, self.dt, np.zeros(2) if out is None else out.command)
         if self.slack is None:  # alone (never busy) or lockstep: intent, then command, as it always flew
-            if out is not None and pubs:
-                self._publish_intent(pubs, k, out.intent.accel)
+            if accel is not None:
+                self._publish_intent(pubs, k, accel)
             self.pub_cmd.publish(cmd)
         else:  # in a group: the command first, the intent for step k + 1 once the group has answered (ros.slack)
             self.pub_cmd.publish(cmd)
-            if out is not None and pubs:
-                accel = out.intent.accel.copy()
-                self.slack.defer(lambda: self._publish_intent(pubs, k, accel))
+            if accel is not None:
+                held = accel.copy()
+                self.slack.defer(lambda: self._publish_intent(pubs, k, held))
         self.last_done = k
         self.next_k = k + 1
         self.sensors.forget_through(k)

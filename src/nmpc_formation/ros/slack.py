@@ -37,7 +37,7 @@ class Slack:
         self.work: deque[Callable[[], None]] = deque()
         self.since = 0.0  # wall time the oldest waiting work was deferred
         self.timer: Any = None
-        self.runs = 0  # times the waiting work was done with every member idle
+        self.runs = 0  # times the waiting work was done once the group was no longer busy
         self.forced = 0  # times it was done because it had waited MAX_WAIT_S
         self._flushing = False
 
@@ -81,6 +81,10 @@ class Slack:
                 self.work.popleft()()
         finally:
             self._flushing = False
+
+    def drop(self) -> None:
+        """Forget the waiting work (shutdown: its publishers are being destroyed)."""
+        self.work.clear()
 
     def _busy(self) -> bool:
         """Some member has answered the step /clock announced and some has not."""
