@@ -86,6 +86,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "seed": ["1.5", "-2", "abc"],
         "report_path": ["42"],
         "executor": ["threads", "1"],
+        "publish_order": ["[F1,F1]", "[F9,F1]", "[1,2]"],  # (the paper's followers are F1 and F2)
     },
     "recorder": {
         "path": ["''", "/proc/nonexistent_dir/bag"],

@@ -8,6 +8,7 @@ import pytest
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.launch import node_commands
+from nmpc_formation.launch.commands import publish_order
 from nmpc_formation.launch.args import parse_args
 from nmpc_formation.ros.follower_group import parse_group
 from support.paths import ROOT
@@ -34,6 +35,29 @@ def test_sixteen_followers_five_to_a_process_are_four_groups_in_scenario_order(t
         assert not any(a.startswith("__ns:=") for a in argv)  # each member's namespace is its own, not the process's
         assert "mode:=auto" in argv and argv[argv.index("--params-file") + 1].endswith("config/ros/follower.yaml")
     assert nodes[-1][0] == "simulator"
+
+
+@pytest.mark.parametrize(("per_process", "order"), [
+    (8, ["F1", "F9", "F2", "F10", "F3", "F11", "F4", "F12", "F5", "F13", "F6", "F14", "F7", "F15", "F8", "F16"]),
+    (5, ["F1", "F6", "F11", "F16", "F2", "F7", "F12", "F3", "F8", "F13", "F4", "F9", "F14", "F5", "F10", "F15"]),
+])
+def test_the_emulator_deals_its_sensors_from_the_groups_in_turn(tmp_path: Path, per_process: int,
+                                                                order: list[str]) -> None:
+    """Every group's first member gets its sensors first, not the last group only after all the others'."""
+    sc = load_scenario(SIXTEEN)
+    nodes = dict(node_commands(str(SIXTEEN), sc, "auto", True, False, None, tmp_path,
+                               followers_per_process=per_process))
+    argv = nodes["sensor_emulator"]
+    assert "publish_order:=[" + ",".join(f"'{n}'" for n in order) + "]" in argv, argv
+    assert publish_order([["F1", "F2"], ["F3"]]) == ["F1", "F3", "F2"]
+
+
+def test_one_process_each_or_one_group_leaves_the_scenario_order(tmp_path: Path) -> None:
+    sc = load_scenario(SIXTEEN)
+    for per_process in (1, 16):
+        argv = dict(node_commands(str(SIXTEEN), sc, "auto", True, False, None, tmp_path,
+                                  followers_per_process=per_process))["sensor_emulator"]
+        assert not any(a.startswith("publish_order") for a in argv)
 
 
 def test_one_follower_per_process_is_the_default_command_line(tmp_path: Path) -> None:

@@ -82,6 +82,36 @@ def test_noise_draws_are_as_before_for_every_row_every_step() -> None:
         assert not out[0].valid[1] and not out[1].valid[1]  # F1 <-> F2 are 300 m apart: beyond 250 m
 
 
+def test_measuring_the_followers_in_any_order_gives_the_same_numbers_as_measure_all() -> None:
+    """The emulator node writes a follower's sensors as soon as it is measured, in the launcher's order: the noise of
+    every follower is drawn first, in the fixed order, so the numbers are measure_all's bit for bit, step after step."""
+    model = SensorModel(range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, follower_range=100.0)
+    states = np.array([[0.0, 0.0, 30.0, 0.1], [-50.0, 40.0, 31.0, 0.0], [-90.0, -60.0, 29.0, 0.2],
+                       [-200.0, 10.0, 30.0, -0.1], [-280.0, 5.0, 30.0, 0.0]])
+    whole, each = SensorEmulator(model, seed=3), SensorEmulator(model, seed=3)
+    for k, order in enumerate(([2, 0, 3, 1], [0, 1, 2, 3], [3, 2, 1, 0])):
+        want = whole.measure_all(0.1 * k, states)
+        got = list(each.measure_each(0.1 * k, states, order))
+        assert [i for i, _ in got] == order
+        for i, meas in got:
+            np.testing.assert_array_equal(meas.polar, want[i].polar)
+            np.testing.assert_array_equal(meas.valid, want[i].valid)
+            np.testing.assert_array_equal(meas.own, want[i].own)
+        states = states + 1.0
+    assert not want[3].valid[1:3].any()  # the last follower does not see F1 and F2, 230+ m away
+
+
+@pytest.mark.parametrize("order", [[0, 1, 2], [0, 1, 1, 2], [0, 1, 2, 4], []])
+def test_an_order_that_is_not_every_follower_once_is_refused_before_any_draw(order: list[int]) -> None:
+    em = SensorEmulator(SensorModel(range_noise=1.0), seed=0)
+    states = np.array([[0.0, 0.0, 30.0, 0.0], [-50.0, 40.0, 30.0, 0.0], [-90.0, -60.0, 30.0, 0.0],
+                       [-150.0, 0.0, 30.0, 0.0], [-200.0, 0.0, 30.0, 0.0]])
+    with pytest.raises(ValueError, match=r"measurement order .*: must be every follower index 0\.\.3 once"):
+        em.measure_each(0.0, states, order)
+    np.testing.assert_array_equal(em.measure_all(0.0, states)[0].polar,  # no draw was taken by the refused call
+                                  SensorEmulator(SensorModel(range_noise=1.0), seed=0).measure_all(0.0, states)[0].polar)
+
+
 def test_a_vehicle_beyond_the_sensor_range_is_not_measured_the_others_are() -> None:
     st = _behind()
     st[2, :2] = (0.0, 12000.0)  # follower 2 is 12 km away from follower 1

@@ -104,6 +104,8 @@ SENSOR_EMULATOR = (
     Param("seed", "integer", -1, "noise seed (-1 = scenario's)", lambda v: v >= -1, "an integer >= 0 or -1"),
     _TIMING,
     Param("report_path", "path", "", "final counts JSON path"),
+    Param("publish_order", "names", [""], "followers in the order their sensors are written each step ([''] = the "
+          "scenario's)"),
 )
 RECORDER = (
     Param("path", "string", "", "the new bag's folder", required=True),

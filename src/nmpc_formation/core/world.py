@@ -7,6 +7,7 @@ emulator nodes, so that both ways of flying consume random numbers and floats in
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator, Sequence
 
 import numpy as np
 from numpy.typing import NDArray
@@ -114,24 +115,40 @@ class SensorEmulator:
 
     def measure_all(self, t: float, states: NDArray[np.float64]) -> list[Measurement]:
         """One Measurement per follower (vehicles 1..V-1) from true states (V, 4)."""
+        return [m for _, m in self.measure_each(t, states)]
+
+    def measure_each(self, t: float, states: NDArray[np.float64],
+                     order: Sequence[int] | None = None) -> Iterator[tuple[int, Measurement]]:
+        """(i, Measurement of follower i) for i in ``order`` (0-based among the followers; default 0, 1, ...),
+        each computed when asked for: a node can publish a follower's sensors before it measures the next one.
+
+        The noise of every follower is drawn here, at once and in the fixed order, so any order (and measure_all)
+        gives the very same numbers."""
         v = states.shape[0]
-        out = []
-        for f in range(1, v):
-            others = [j for j in range(v) if j != f]
-            polar = relative_polar(states[f], states[others])
-            m = len(others)
-            nr = self.rng.standard_normal(m)
-            nl = self.rng.standard_normal(m)
-            drop = self.rng.random(m)
-            polar[:, 0] += self.model.range_noise * nr
-            polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
-            valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
-            if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
-                valid[1:] &= polar[1:, 0] <= self.model.follower_range
-            if self.model.fov < 2.0 * math.pi:
-                valid &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * self.model.fov
-            if self.model.rates == "estimated":
-                polar[:, 2:] = np.nan
-            polar[~valid] = np.nan
-            out.append(Measurement(t=t, own=states[f, 2:4].copy(), polar=polar, valid=valid))
-        return out
+        m = v - 1
+        if order is None:
+            order = range(m)
+        elif sorted(order) != list(range(m)):
+            msg = f"measurement order {list(order)}: must be every follower index 0..{m - 1} once"
+            raise ValueError(msg)
+        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(m)]
+        return ((i, self._measure(t, states, i + 1, *noise[i])) for i in order)
+
+    def _measure(self, t: float, states: NDArray[np.float64], f: int, nr: NDArray[np.float64],
+                 nl: NDArray[np.float64], drop: NDArray[np.float64]) -> Measurement:
+        """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts."""
+        v = states.shape[0]
+        others = [j for j in range(v) if j != f]
+        polar = relative_polar(states[f], states[others])
+        m = len(others)
+        polar[:, 0] += self.model.range_noise * nr
+        polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
+        valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
+        if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
+            valid[1:] &= polar[1:, 0] <= self.model.follower_range
+        if self.model.fov < 2.0 * math.pi:
+            valid &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * self.model.fov
+        if self.model.rates == "estimated":
+            polar[:, 2:] = np.nan
+        polar[~valid] = np.nan
+        return Measurement(t=t, own=states[f, 2:4].copy(), polar=polar, valid=valid)

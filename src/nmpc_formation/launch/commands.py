@@ -14,7 +14,7 @@ import yaml
 
 from ..core.scenario import Scenario, read_yaml, truncate_document
 
-__all__ = ["NODE_REPORTS", "NodeSpec", "node_commands", "node_specs", "python_node", "recorder_command",
+__all__ = ["NODE_REPORTS", "NodeSpec", "node_commands", "node_specs", "publish_order", "python_node", "recorder_command",
            "truncate_scenario"]
 
 NODE_REPORTS = {"leader": "leader.json", "sensor_emulator": "sensor_emulator.json"}
@@ -89,6 +89,13 @@ def recorder_command(bag_path: Path, storage: str = "mcap", overwrite: bool = Fa
             "-p", f"overwrite:={_param_text(overwrite)}", "-p", "announce_ready:=true"]
 
 
+def publish_order(groups: list[list[str]]) -> list[str]:
+    """The followers dealt from the groups in turn (F1, F9, F2, F10, ... for two groups of 8): the order the sensor
+    emulator writes their sensors in, so that every process starts on a step at once instead of the last one waiting
+    for the sensors of all the groups before it."""
+    return [g[i] for i in range(max(map(len, groups))) for g in groups if i < len(g)]
+
+
 def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent: bool,
                comm_failure_at: float | None, run_dir: Path | None,
                also_wait_for: tuple[str, ...] = (), trigger: str = "arrival",
@@ -115,18 +122,19 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
     team = team.rstrip("/")
     common: dict[str, Any] = {"scenario": sc_path, "timing": "realtime" if realtime else "lockstep"}
     fail: dict[str, Any] = {} if comm_failure_at is None else {"comm_failure_at_s": comm_failure_at}
+    names = [f.name for f in sc.followers]
+    groups = [names[i:i + followers_per_process] for i in range(0, len(names), followers_per_process)]
+    order = {"publish_order": publish_order(groups)} if len(groups) > 1 and followers_per_process > 1 else {}
     out = [NodeSpec("sensor_emulator", "ros.sensor_emulator_node", "nmpc-formation-sensor-emulator",
-                    ros / "sensor_emulator.yaml", {**common, **report(NODE_REPORTS["sensor_emulator"])}, team),
+                    ros / "sensor_emulator.yaml", {**common, **order, **report(NODE_REPORTS["sensor_emulator"])}, team),
            NodeSpec("leader", "ros.leader_node", "nmpc-formation-leader", ros / "leader.yaml",
                     {**common, "intent_enabled": not no_intent, **fail, **report(NODE_REPORTS["leader"])}, team)]
     follower: dict[str, Any] = {
         **common, "mode": mode, "communication": not no_intent, **fail,
         **({} if trigger == "arrival" else {"trigger": trigger}),  # arrival: follower.yaml's default
         **({"publish_plan": True} if viz or foxglove else {})}  # the live view draws every plan
-    names = [f.name for f in sc.followers]
     if followers_per_process > 1:
-        for i in range(0, len(names), followers_per_process):
-            group = names[i:i + followers_per_process]
+        for group in groups:
             out.append(NodeSpec(f"followers {','.join(group)}", "ros.follower_group", "nmpc-formation-follower-group",
                                 ros / "follower.yaml", follower,
                                 args=(*group, *(("--team", team) if team else ()),

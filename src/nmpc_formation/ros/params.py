@@ -279,15 +279,21 @@ class SensorEmulatorParams:
     """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
     executor: str = "events"
     """'events': rclpy's EventsExecutor, truth read by hand (ros.polled_reader); 'single': SingleThreadedExecutor."""
+    publish_order: tuple[str, ...] = ()
+    """Every follower once, in the order its sensors are written each step (() = the scenario's)."""
 
 
 def read_sensor_emulator(node: Node) -> SensorEmulatorParams:
     r = _Reader(node, SENSOR_EMULATOR)
     path, sc = r.scenario()
     seed = r.integer("seed")
+    order = r.names("publish_order")
+    followers = [f.name for f in sc.followers]
+    if order and sorted(order) != sorted(followers):
+        r.fail("publish_order", list(order), f"every follower of the scenario once ({', '.join(followers)}) or ['']")
     out = SensorEmulatorParams(scenario_path=path, scenario=sc, timing=r.string("timing"),
                                seed=sc.seed if seed < 0 else seed, report_path=r.report_path("report_path"),
-                               executor=r.string("executor"))
+                               executor=r.string("executor"), publish_order=order)
     r.finish()
     return out
 

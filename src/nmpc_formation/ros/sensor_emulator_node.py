@@ -1,7 +1,8 @@
 """Sensor emulator node: from the truth of every vehicle at step k, each follower's nav and polar sensors.
 
-Calls core ``SensorEmulator.measure_all`` once per step, steps in order, so the random numbers are
-drawn exactly as in-process. The nav message carries the follower's speed and the very quaternion of
+Calls core ``SensorEmulator.measure_each`` once per step, steps in order, so the random numbers are
+drawn exactly as in-process; a follower's sensors are written as soon as it is measured, in the order of
+``publish_order`` (the launcher's: each process's first follower first, then each one's second, ...). The nav message carries the follower's speed and the very quaternion of
 its truth message (heading); the polar message the ranges and LOS angles of every other vehicle.
 """
 
@@ -51,6 +52,8 @@ class SensorEmulatorNode(Node):
         self.dt = sc.controller.dt
         self.names = sc.names
         self.followers = tuple(f.name for f in sc.followers)
+        # the order its sensors go out in (ros.follower_group: each group's first member first, launch.commands)
+        self.order = [self.followers.index(f) for f in p.publish_order or self.followers]
         self.lockstep = p.timing == "lockstep"
         self.emulator = SensorEmulator(sc.sensors, p.seed)
         warm_up_geometry()  # the compiled geometry loaded now, not in the first step
@@ -151,7 +154,8 @@ class SensorEmulatorNode(Node):
         for old in [kk for kk in self.buffer if kk < k]:
             del self.buffer[old]
         states = np.stack([got[n][0] for n in self.names])
-        for meas, f in zip(self.emulator.measure_all(k * self.dt, states), self.followers):
+        for i, meas in self.emulator.measure_each(k * self.dt, states, self.order):  # each out as it is measured
+            f = self.followers[i]
             self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), got[f][1]))
             self.pub_polar[f].publish(self.polar_cdr[f].encode(k, self.dt, meas.polar))
         self.measured += 1
