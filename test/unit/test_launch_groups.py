@@ -8,8 +8,8 @@ import pytest
 
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.launch import node_commands
-from nmpc_formation.launch.commands import publish_order
 from nmpc_formation.launch.args import parse_args
+from nmpc_formation.launch.commands import publish_order
 from nmpc_formation.ros.follower_group import parse_group
 from support.paths import ROOT
 

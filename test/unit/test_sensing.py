@@ -108,8 +108,9 @@ def test_an_order_that_is_not_every_follower_once_is_refused_before_any_draw(ord
                        [-150.0, 0.0, 30.0, 0.0], [-200.0, 0.0, 30.0, 0.0]])
     with pytest.raises(ValueError, match=r"measurement order .*: must be every follower index 0\.\.3 once"):
         em.measure_each(0.0, states, order)
+    fresh = SensorEmulator(SensorModel(range_noise=1.0), seed=0)
     np.testing.assert_array_equal(em.measure_all(0.0, states)[0].polar,  # no draw was taken by the refused call
-                                  SensorEmulator(SensorModel(range_noise=1.0), seed=0).measure_all(0.0, states)[0].polar)
+                                  fresh.measure_all(0.0, states)[0].polar)
 
 
 def test_a_vehicle_beyond_the_sensor_range_is_not_measured_the_others_are() -> None:

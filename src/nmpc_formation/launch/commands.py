@@ -14,8 +14,8 @@ import yaml
 
 from ..core.scenario import Scenario, read_yaml, truncate_document
 
-__all__ = ["NODE_REPORTS", "NodeSpec", "node_commands", "node_specs", "publish_order", "python_node", "recorder_command",
-           "truncate_scenario"]
+__all__ = ["NODE_REPORTS", "NodeSpec", "node_commands", "node_specs", "publish_order", "python_node",
+           "recorder_command", "truncate_scenario"]
 
 NODE_REPORTS = {"leader": "leader.json", "sensor_emulator": "sensor_emulator.json"}
 """The final counts each of these nodes writes into the run's folder at exit (what they refused, per input and

@@ -2,8 +2,9 @@
 
 Calls core ``SensorEmulator.measure_each`` once per step, steps in order, so the random numbers are
 drawn exactly as in-process; a follower's sensors are written as soon as it is measured, in the order of
-``publish_order`` (the launcher's: each process's first follower first, then each one's second, ...). The nav message carries the follower's speed and the very quaternion of
-its truth message (heading); the polar message the ranges and LOS angles of every other vehicle.
+``publish_order`` (the launcher's: each process's first follower first, then each one's second, ...). The nav
+message carries the follower's speed and the very quaternion of its truth message (heading); the polar message the
+ranges and LOS angles of every other vehicle.
 """
 
 from __future__ import annotations
