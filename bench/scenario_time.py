@@ -1,6 +1,6 @@
 """Wall and CPU time of whole 150 s scenarios in-process, this checkout against a reference commit.
 
-    .venv/bin/python -m bench.scenario_time [--reference 7dbe3c7] [--runs 5]
+    .venv/bin/python -m bench.scenario_time [--reference 7dbe3c7] [--runs 5] [--case sixteen_followers:auto ...]
 
 Each (scenario, mode) is flown ``--runs`` times by this checkout and by the reference commit (a
 temporary ``git worktree``, the same interpreter), alternating A, B, A, B, ... so that a busy moment
@@ -40,12 +40,26 @@ def fly(src: Path, scenario: str, mode: str) -> dict[str, float]:
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
+def _case(ap: argparse.ArgumentParser, text: str) -> tuple[str, str]:
+    """'sixteen_followers:auto' -> (scenario stem, mode), refused in one line unless both exist."""
+    from nmpc_formation.core.follower import MODES
+
+    scenario, _, mode = text.partition(":")
+    if not (ROOT / "config" / "scenarios" / f"{scenario}.yaml").is_file() or mode not in MODES:
+        ap.error(f"--case {text!r}: must be SCENARIO:MODE with config/scenarios/SCENARIO.yaml and a mode in "
+                 f"{', '.join(MODES)}")
+    return scenario, mode
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reference", default="7dbe3c7",
                     help="commit to compare with (default: before issue 9's speed work)")
     ap.add_argument("--runs", type=int, default=5, help="flights per side and case (default 5)")
+    ap.add_argument("--case", action="append", default=None, metavar="SCENARIO:MODE",
+                    help="a config/scenarios file's stem and a mode, instead of the default cases (repeatable)")
     args = ap.parse_args(argv)
+    cases = CASES if not args.case else tuple(_case(ap, c) for c in args.case)
     with tempfile.TemporaryDirectory() as tmp:
         ref = Path(tmp) / "ref"
         subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", str(ref), args.reference],
@@ -54,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"| scenario | mode | ours wall median (s) | CPU | reference {args.reference} wall | CPU "
                   "| ratio (CPU) |")
             print("|---|---|---|---|---|---|---|")
-            for scenario, mode in CASES:
+            for scenario, mode in cases:
                 for side in (ROOT, ref):
                     fly(side, scenario, mode)  # warm-up: numba cache written / loaded
                 ours, theirs = [], []

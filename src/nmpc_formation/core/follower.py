@@ -209,42 +209,39 @@ class FollowerController:
             init, valid, lost = self._initial_states(meas)
             estimate = self.estimator.update(init[:, :4], valid)
         m = len(cfg.others)
-        accel = np.zeros((n, m, 2))
-        sources = []
+        accel = np.zeros((n, m, 2))  # a lost vehicle's rows stay 0
         intents = intents or {}
-        use_intents = cfg.mode in ("nmpcf", "auto")
+        got = [intents.get(name) for name in cfg.others] if cfg.mode in ("nmpcf", "auto") else [None] * m
+        without = "zero" if cfg.mode in ("nmpcf", "nmpcf-zero") else "estimate"  # NMPCF assumes zero (Sec. 4.1)
+        sources = ["intent" if g is not None else without for g in got]
         lost_rows = lost.tolist()
-        for j, name in enumerate(cfg.others):
-            intent = intents.get(name) if use_intents else None
-            if intent is not None:
+        for j, intent in enumerate(got):
+            if intent is not None and not lost_rows[j]:
                 accel[:, j] = align_intent(intent, meas.t, n)
-                sources.append("intent")
-            elif cfg.mode in ("nmpcf", "nmpcf-zero"):  # NMPCF without its intent assumes zero (Sec. 4.1)
-                sources.append("zero")
-            else:
-                accel[:, j] = estimate[j] * self._decay
-                sources.append("estimate")
-            if lost_rows[j]:
-                accel[:, j] = 0.0
+        est = [j for j in range(m) if sources[j] == "estimate" and not lost_rows[j]]
+        if est:  # (one product for all of them: 16 vehicles a row at a time took 90 us a step)
+            accel[:, est] = estimate[est][None] * self._decay[:, :, None]
         own = np.asarray(meas.own, dtype=np.float64)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
         steady = [j for j in range(1, m) if sources[j] == "estimate" and cfg.robust_estimates and not lost_rows[j]]
-        others, acc_all = init, accel
         margin = np.zeros(m) if sigma is None else cfg.margin_sigmas * sigma
-        margin_all = margin
-        if shadow or steady:  # the same follower once more: flying on as its estimate says (robust to its
-            # replanning) or, for an estimated one, straight on (robust to a manoeuvre that stops)
-            extra = shadow + steady
-            others = np.concatenate([init, init[extra]])
-            acc_extra = np.zeros((n, len(extra), 2))
-            if shadow:
-                acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
-            acc_all = np.concatenate([accel, acc_extra], axis=1)
-            margin_all = np.concatenate([margin, margin[extra]])
+        # the same follower once more: flying on as its estimate says (robust to its replanning) or, for an
+        # estimated one, straight on (robust to a manoeuvre that stops)
+        extra = shadow + steady
+        base = list(range(m))
         if self.tracker is not None and any(lost_rows[1:]):  # a lost follower is in no collision term: not solved
             # for (the leader's row stays, the formation's reference); in a large team most are out of sight
-            keep = [0] + [j for j in range(1, others.shape[0]) if j >= m or not lost_rows[j]]
-            others, acc_all, margin_all = others[keep], acc_all[:, keep], margin_all[keep]
+            base = [0] + [j for j in range(1, m) if not lost_rows[j]]
+        others, acc_all, margin_all = init, accel, margin
+        if extra or len(base) < m:  # the rows solved for: the kept vehicles, then the extra ones (never lost)
+            rows = base + extra
+            others, margin_all = init[rows], margin[rows]
+            acc_all = accel[:, base]
+            if extra:
+                acc_extra = np.zeros((n, len(extra), 2))
+                if shadow:
+                    acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
+                acc_all = np.concatenate([acc_all, acc_extra], axis=1)
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
                                            track=not lost_rows[0], margin=margin_all))
         pred_next = result.other_states[1, :m]
