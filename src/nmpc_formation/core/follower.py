@@ -219,7 +219,7 @@ class FollowerController:
             if intent is not None and not lost_rows[j]:
                 accel[:, j] = align_intent(intent, meas.t, n)
         est = [j for j in range(m) if sources[j] == "estimate" and not lost_rows[j]]
-        if est:  # (one product for all of them: 16 vehicles a row at a time took 90 us a step)
+        if est:  # (one product for all of them: 16 vehicles a row at a time took 86 us of a 600 us step)
             accel[:, est] = estimate[est][None] * self._decay[:, :, None]
         own = np.asarray(meas.own, dtype=np.float64)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
