@@ -7,8 +7,8 @@ simulator:
     command_timeout_s: 5.0    # lockstep: wall wait for a missing command before holding the last one [s] (> a follower's sensor_grace_s + intent_grace_s)
     silent_wait_s: 0.5        # lockstep: wall wait per step for a silent vehicle that still sends commands (late ones) within command_timeout_s [s]; a dead one is not waited for
     ready_timeout_s: 30.0     # wall wait for every node to report ready [s]
-    settle_s: 3.0             # wall pause between all-ready and step 0 [s]: one DDS participant-announcement
-                              # period, so observers that joined late (monitors, test listeners) are matched
+    settle_s: 0.3             # wall pause between all-ready and step 0 [s]; an observer that must see step 0
+                              # is in the wait set instead (ros.ready_beacon; the launcher's monitor always is)
     realtime_factor: 1.0      # realtime: simulated s per wall s
     lockstep_pace: 0.0        # lockstep: at most this many simulated s per wall s (a step never before dt / pace after the last); 0 = as fast as every command arrives
     deadline_s: 0.0           # a command later than this [s wall] after its step's truth was published is late; 0 = dt / realtime_factor

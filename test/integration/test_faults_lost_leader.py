@@ -15,7 +15,7 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.interfaces import topics
 from nmpc_formation.launch import truncate_scenario
 from support.faults.blanking import BlankingSensors, parse_blank
-from support.faults.observer import Observer
+from support.faults.observer import Observer, run_watch
 from support.faults.relay import raw_topic
 from support.faults.system import Domain, FormationRun, python_module
 from support.paths import ROOT
@@ -53,8 +53,9 @@ def test_lost_leader_safe_behaviour_and_rejoin(tmp_path: Path, domain: Domain,
                                    "follower F1": ["-p", "diagnostics_period_s:=0.0"],
                                    "follower F2": ["-p", "diagnostics_period_s:=0.0"]},
                        extra_procs=[("relay", python_module("support.faults.relay", "--scenario", sc_path,
-                                                            "--blank", BLANK))])
-    obs = Observer(dt)
+                                                            "--blank", BLANK))],
+                       wait_for=("/fault_observer",))  # it reads every step's status of F1
+    obs = Observer(dt, watch=run_watch(sc))
     try:
         run.start()
         code = run.wait(180.0, poll=lambda: obs.spin(0.05))

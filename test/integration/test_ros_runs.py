@@ -75,7 +75,10 @@ def test_lockstep_paper_equals_in_process_and_leaves_no_process(domain_id: int, 
 
 
 class _DiagListener:
-    """An rclpy node in the test's domain collecting the followers' /diagnostics statuses."""
+    """An rclpy node in the test's domain collecting the followers' /diagnostics statuses; a run that must be heard
+    from step 0 passes ``--wait-for`` ``NAME`` (it says ready once it heard the paper's nodes: ros.ready_beacon)."""
+
+    NAME = "/test_diag_listener"
 
     def __init__(self, dom: int) -> None:
         import rclpy
@@ -84,6 +87,7 @@ class _DiagListener:
 
         from nmpc_formation.interfaces import topics
         from nmpc_formation.ros import qos
+        from nmpc_formation.ros.ready_beacon import ReadyBeacon
 
         os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         self.ctx = rclpy.Context()
@@ -91,6 +95,8 @@ class _DiagListener:
         self.node = rclpy.create_node("test_diag_listener", context=self.ctx)
         self.statuses: list[tuple[str, dict[str, str]]] = []
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on, qos.DIAGNOSTICS)
+        self.beacon = ReadyBeacon(self.node, ("/simulator", "/leader", "/sensor_emulator", "/F1/follower",
+                                              "/F2/follower"))
         self.ex = SingleThreadedExecutor(context=self.ctx)
         self.ex.add_node(self.node)
         self.stop = False
@@ -99,12 +105,14 @@ class _DiagListener:
 
     def _on(self, msg: Any) -> None:
         for st in msg.status:
+            self.beacon.heard(st.name)
             if st.name.endswith("/follower"):
                 self.statuses.append((st.name, {kv.key: kv.value for kv in st.values}))
 
     def _spin(self) -> None:
         while not self.stop:
             self.ex.spin_once(timeout_sec=0.1)
+            self.beacon.tick()
 
     def close(self) -> None:
         import rclpy
@@ -120,7 +128,8 @@ def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain_id: int,
     listener = _DiagListener(domain_id)
     try:
         out_json = tmp_path / "metrics.json"
-        res = _run(["--comm-failure-at", "20", "--duration", "40", "--json", str(out_json)], domain_id, tmp_path)
+        res = _run(["--comm-failure-at", "20", "--duration", "40", "--json", str(out_json),
+                    "--wait-for", _DiagListener.NAME], domain_id, tmp_path)
     finally:
         listener.close()
     assert res.returncode == 0, res.stdout + res.stderr

@@ -62,7 +62,7 @@ SIMULATOR = (
     _pos("command_timeout_s", 5.0, "lockstep wall wait for a command [s]"),
     _nonneg("silent_wait_s", 0.5, "lockstep wall wait per step for a silent vehicle still alive [s]"),
     _pos("ready_timeout_s", 30.0, "wall wait for all nodes ready [s]"),
-    _nonneg("settle_s", 3.0, "wall pause after all ready [s]"),
+    _nonneg("settle_s", 0.3, "wall pause after all ready [s]"),
     Param("report_path", "path", "", "final report .npz path"),
     _pos("realtime_factor", 1.0, "simulated s per wall s"),
     _nonneg("lockstep_pace", 0.0, "lockstep: at most this many simulated s per wall s (0 = as fast as the commands)"),

@@ -81,7 +81,15 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     ap.add_argument("--config-dir", default=None, metavar="DIR",
                     help="the folder with ros/*.yaml params files and scenarios/ (default: $NMPC_FORMATION_CONFIG, "
                          "else the checkout's config/, else the installed share/nmpc_formation/config)")
+    ap.add_argument("--wait-for", action="append", default=[], metavar="NODE",
+                    help="step 0 only once this node (a full name such as /my_logger) says ready: true on "
+                         "/diagnostics, e.g. an observer of yours with ros.ready_beacon (repeatable; the launcher's "
+                         "own monitor is always waited for)")
     args = ap.parse_args(argv)
+    for name in args.wait_for:
+        if not NAMESPACE.fullmatch(name) or name == "/":
+            ap.error(f"--wait-for {name!r}: must be a node's full name such as /my_logger or /team2/logger ('/' "
+                     "then names of letters, digits and '_', not starting with a digit, joined by '/')")
     if args.namespace and not NAMESPACE.fullmatch(args.namespace):
         ap.error(f"--namespace {args.namespace!r}: must be a ROS namespace such as /team2 ('/' then names of letters, "
                  "digits and '_', not starting with a digit, joined by '/')")

@@ -10,15 +10,19 @@ from ..core.errors import MeasurementError
 from ..core.scenario import MAX_DURATION_S
 from ..core.step_clock import StepClock
 
-__all__ = ["Monitor", "float_text", "proc_name", "team_status"]
+__all__ = ["Monitor", "BEACON_NAME", "float_text", "proc_name", "team_status"]
+
+BEACON_NAME = "run_formation"
+"""The monitor's node name: <team>/run_formation is in the simulator's wait set (``ros.ready_beacon``)."""
 
 
 class Monitor:
     """A small rclpy node of the launcher: progress from /clock, readiness and switches from /diagnostics."""
 
-    def __init__(self, dt: float, team: str = "") -> None:
+    def __init__(self, dt: float, team: str = "", watch: tuple[str, ...] = ()) -> None:
         """``team``: the run's namespace ('' = root): its /clock, and only its nodes' statuses (another team may
-        fly in the same domain; /diagnostics is shared)."""
+        fly in the same domain; /diagnostics is shared). ``watch``: the status names it must hear before it says
+        it is ready (``ros.ready_beacon``; the simulator waits for it before step 0, see ``BEACON_NAME``)."""
         import rclpy
         from diagnostic_msgs.msg import DiagnosticArray
         from rclpy.signals import SignalHandlerOptions
@@ -27,13 +31,14 @@ class Monitor:
         from ..interfaces import topics
         from ..ros import convert, qos
         from ..ros.common import is_ready_status, sequence_number
+        from ..ros.ready_beacon import ReadyBeacon
 
         self._rclpy = rclpy
         self._convert, self._seq = convert, sequence_number
         self._is_ready = is_ready_status
         rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)  # our handler stops the run
         self.team = team.rstrip("/")
-        self.node = rclpy.create_node("run_formation", namespace=self.team or None)
+        self.node = rclpy.create_node(BEACON_NAME, namespace=self.team or None)
         self.clock = StepClock(topics.in_team(self.team, topics.CLOCK))
         self.dt = dt
         self.t = -1.0
@@ -42,8 +47,10 @@ class Monitor:
         self.events: list[str] = []
         self.refusals: dict[str, dict[str, str]] = {}
         """Per node status name, its latest refusal counters (keys rejected_* / refused_*) other than 0."""
-        self.node.create_subscription(Clock, topics.in_team(self.team, topics.CLOCK), self._on_clock, qos.CLOCK)
+        clock = self.node.create_subscription(Clock, topics.in_team(self.team, topics.CLOCK), self._on_clock,
+                                              qos.CLOCK)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
+        self.beacon = ReadyBeacon(self.node, watch, lambda: clock.get_publisher_count() > 0)
 
     def _on_clock(self, msg: Any, info: Any) -> None:
         """Progress and --kill times from the /clock steps the core StepClock believes, as every node does
@@ -57,8 +64,9 @@ class Monitor:
 
     def _on_diag(self, msg: Any) -> None:
         for st in msg.status:
-            if not team_status(st.name, self.team):
+            if not team_status(st.name, self.team) or st.name == self.beacon.name:
                 continue
+            self.beacon.heard(st.name)
             if st.name not in self.ready and self._is_ready(st):
                 self.ready[st.name] = time.monotonic()
             vals = {kv.key: kv.value for kv in st.values}
@@ -74,8 +82,10 @@ class Monitor:
                 self.modes[st.name] = mode
 
     def spin(self, timeout: float) -> None:
-        """Handle what arrived, waiting at most ``timeout`` s."""
+        """Handle what arrived, waiting at most ``timeout`` s; until step 0, say whether every node was heard."""
         self._rclpy.spin_once(self.node, timeout_sec=timeout)
+        if self.t < 0:
+            self.beacon.tick()
 
     def close(self) -> None:
         self.node.destroy_node()

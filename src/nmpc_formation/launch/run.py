@@ -34,7 +34,7 @@ from ..core.slot_changes import parse_slot_change
 from .args import check_outputs, parse_args
 from .commands import NODE_REPORTS, node_commands, recorder_command, truncate_scenario
 from .domain import env_domain, reserve_domain, ros_env
-from .monitor import Monitor, proc_name
+from .monitor import BEACON_NAME, Monitor, proc_name
 from .paths import ConfigNotFoundError, config_dir, default_scenario
 from .process import NodeProcess, Reaper, stop_all
 from .report import EXIT_NODE, EXIT_OK, EXIT_USAGE, report
@@ -181,7 +181,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
                                    run_dir / "recorder.log", reaper)
             recorder.start(env)
         for name, cmd in node_commands(plan.sc_path, sc, args.mode, args.realtime, args.no_intent,
-                                       args.comm_failure_at, run_dir, ("/recorder",) if recorder else (),
+                                       args.comm_failure_at, run_dir, _waited_observers(args, recorder is not None),
                                        args.trigger, plan.config, args.namespace, args.viz, args.foxglove,
                                        args.foxglove_port, args.followers_per_process):
             if name == "simulator" and args.realtime_factor is not None:
@@ -193,7 +193,7 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
             procs.append(p)
         stations = _ground_stations(args, plan, reaper, env)
         supervisor = Supervisor(sc, procs, args.keep_going, args.restart_after, plan.kills)
-        monitor = Monitor(sc.controller.dt, args.namespace)
+        monitor = Monitor(sc.controller.dt, args.namespace, _monitor_watch(sc, args.namespace))
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, _on_signal)
         code = _watch(sc, procs, recorder, supervisor, monitor, env, stop, t0, usage)
@@ -222,6 +222,19 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
         for s, h in old.items():
             signal.signal(s, h)
     return code, supervisor, monitor
+
+
+def _waited_observers(args: argparse.Namespace, recording: bool) -> tuple[str, ...]:
+    """Who the simulator waits for besides the team's nodes: the recorder, the launcher's monitor (which must
+    see every step: its progress, kills and mode switches) and every ``--wait-for`` node."""
+    return (*(("/recorder",) if recording else ()), f"{args.namespace}/{BEACON_NAME}", *args.wait_for)
+
+
+def _monitor_watch(sc: Scenario, team: str) -> tuple[str, ...]:
+    """The nodes the monitor must hear from before it says it is ready: the team's and the simulator."""
+    from ..ros.simulator_node import default_wait_set  # (rclpy: the monitor has it imported by now)
+
+    return (*default_wait_set(tuple(f.name for f in sc.followers), team), f"{team}/simulator")
 
 
 def _ground_stations(args: argparse.Namespace, plan: _Plan, reaper: Reaper, env: dict[str, str]) -> list[NodeProcess]:

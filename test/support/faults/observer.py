@@ -11,16 +11,26 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
+from nmpc_formation.core.scenario import Scenario
 from nmpc_formation.interfaces import topics
 from nmpc_formation.ros import qos
+from nmpc_formation.ros.ready_beacon import ReadyBeacon
+from nmpc_formation.ros.simulator_node import default_wait_set
 
-__all__ = ["Observer"]
+__all__ = ["Observer", "run_watch"]
+
+
+def run_watch(sc: Scenario) -> tuple[str, ...]:
+    """The status names of a run in the root namespace: what an ``Observer`` hears before it says ready."""
+    return (*default_wait_set(tuple(f.name for f in sc.followers)), "/simulator")
 
 
 class Observer:
     """Owns an rclpy context; records the newest /clock step and {status name: {step: values}}."""
 
-    def __init__(self, dt: float, name: str = "fault_observer") -> None:
+    def __init__(self, dt: float, name: str = "fault_observer", watch: tuple[str, ...] = ()) -> None:
+        """``watch``: the nodes to hear from before saying ready (``ros.ready_beacon``): a run that must be seen
+        from step 0 waits for ``self.name``."""
         self.context = rclpy.Context()
         rclpy.init(args=[], context=self.context)
         self.node = Node(name, context=self.context)
@@ -30,8 +40,10 @@ class Observer:
         self.clock_k = -1
         self.diag: dict[str, dict[int, dict[str, str]]] = {}
         self.levels: dict[str, dict[int, int]] = {}
-        self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
+        clock = self.node.create_subscription(Clock, topics.CLOCK, self._on_clock, qos.CLOCK)
         self.node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.DIAGNOSTICS)
+        self.beacon = ReadyBeacon(self.node, watch, lambda: clock.get_publisher_count() > 0)
+        self.name = self.beacon.name
 
     def _on_clock(self, msg: Clock) -> None:
         ns = int(msg.clock.sec) * 1_000_000_000 + int(msg.clock.nanosec)
@@ -39,6 +51,7 @@ class Observer:
 
     def _on_diag(self, msg: DiagnosticArray) -> None:
         for st in msg.status:
+            self.beacon.heard(st.name)
             vals = {kv.key: kv.value for kv in st.values}
             try:
                 k = int(vals.get("step", "-1"))
@@ -50,6 +63,8 @@ class Observer:
 
     def spin(self, seconds: float = 0.05) -> None:
         self.executor.spin_once(timeout_sec=seconds)
+        if self.clock_k < 0:
+            self.beacon.tick()
 
     def spin_until(self, cond: Callable[[], bool], timeout: float, what: str) -> None:
         end = time.monotonic() + timeout

@@ -98,6 +98,8 @@ class FormationRun:
     extra_args: dict[str, list[str]] = field(default_factory=dict)
     prefix: dict[str, list[str]] = field(default_factory=dict)
     extra_procs: list[tuple[str, list[str]]] = field(default_factory=list)
+    wait_for: tuple[str, ...] = ()
+    """Observers the simulator waits for before step 0 (an ``Observer``'s ``name``: it must see every step)."""
     procs: list[NodeProcess] = field(default_factory=list)
 
     @property
@@ -106,7 +108,8 @@ class FormationRun:
 
     def commands(self) -> list[tuple[str, list[str]]]:
         sc = self.scenario
-        cmds = node_commands(self.scenario_path, sc, self.mode, self.timing == "realtime", False, None, self.run_dir)
+        cmds = node_commands(self.scenario_path, sc, self.mode, self.timing == "realtime", False, None, self.run_dir,
+                             self.wait_for)
         out = []
         for name, argv in cmds:
             out.append((name, self.prefix.get(name, []) + argv + self.extra_args.get(name, [])))
