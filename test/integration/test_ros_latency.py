@@ -82,7 +82,7 @@ def test_a_follower_frozen_for_a_second_misses_exactly_those_steps(domain_id: in
         wait_until_ready(proc)
         victims = pids_of(str(tmp_path), "follower_node", "follower_F2.json")
         assert len(victims) == 1
-        time.sleep(3.0 + 3.0)  # the settle, then 3 s of flight
+        time.sleep(0.3 + 3.0)  # the settle (settle_s), then 3 s of flight
         t_stop = time.monotonic()
         os.kill(victims[0], signal.SIGSTOP)
         time.sleep(1.5)
