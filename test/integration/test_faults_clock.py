@@ -51,7 +51,8 @@ def _forger(sc_path: str, last: int) -> tuple[str, list[str]]:
 def _fly(tmp_path: Path, domain: Domain, timing: str, duration: float) -> tuple[FormationRun, dict[str, dict]]:
     sc_path = truncate_scenario(PAPER, duration, tmp_path / "scenario.yaml")
     sc = load_scenario(sc_path)
-    run = FormationRun(sc_path, tmp_path, domain.env, timing=timing, extra_procs=[_forger(sc_path, sc.steps - 1)])
+    run = FormationRun(sc_path, tmp_path, domain.env, timing=timing, extra_procs=[_forger(sc_path, sc.steps - 1)],
+                       wait_for=("/forger",))  # lockstep flies 12 s in about 1 s: not over before it is matched
     obs = Observer(sc.controller.dt)
     last: dict[str, dict] = {}
     try:
@@ -148,7 +149,8 @@ def test_the_launcher_kills_and_reports_by_the_true_clock(tmp_path: Path, domain
                               env=domain.env, stdout=subprocess.PIPE, text=True)
     try:
         res = subprocess.run([str(ROOT / "scripts" / "run_formation.sh"), "--scenario", sc_path, "--domain-id",
-                              str(domain.id), "--log-dir", str(tmp_path / "run"), "--kill", "F2@8", "--keep-going",
+                              str(domain.id), "--wait-for", "/forger", "--log-dir", str(tmp_path / "run"),
+                              "--kill", "F2@8", "--keep-going",
                               "--json", str(tmp_path / "out.json")], env=domain.env, capture_output=True, text=True,
                              timeout=240, cwd=str(ROOT))
         out, _ = forger.communicate(timeout=60)

@@ -31,7 +31,7 @@ def test_rogue_commands_are_refused_counted_and_change_nothing(tmp_path: Path, d
     # (the rogue's last 73 commands came after the simulator had finished)
     sc_path = truncate_scenario(PAPER, 60.0, tmp_path / "scenario.yaml")
     sc = load_scenario(sc_path)
-    run = FormationRun(sc_path, tmp_path, domain.env)
+    run = FormationRun(sc_path, tmp_path, domain.env, wait_for=("/rogue",))  # it starts sending at step 5
     rogue = None
     try:
         run.start()

@@ -44,7 +44,8 @@ def test_the_final_report_names_every_refusal_of_the_leader_and_the_simulator(tm
             "30", "--rate", "100", "--stamp-offset", "50", "--after-step", "10", "--wait-s", "90"),
             env=d.env, stdout=subprocess.PIPE, text=True, cwd=str(ROOT)))
         res = subprocess.run([sys.executable, "-m", "nmpc_formation.launch", "--scenario", sc_path,
-                              "--domain-id", str(d.id), "--log-dir", str(tmp_path / "run"),
+                              "--domain-id", str(d.id), "--wait-for", "/forger", "--wait-for", "/rogue",
+                              "--log-dir", str(tmp_path / "run"),
                               "--json", str(tmp_path / "out.json")],
                              env=d.env, capture_output=True, text=True, timeout=180, cwd=str(ROOT))
         sent = [json.loads(p.communicate(timeout=60)[0].strip().splitlines()[-1]) for p in procs]

@@ -8,7 +8,8 @@ Once the true /clock reached --after-step it sends, with its own rclpy writers a
 ``--truth K`` the truth of every vehicle stamped at step K (each at its scenario start state: well formed
 and plausible); ``--truth-flood N`` N truth messages of the first vehicle (the leader) stamped 1..N steps past the
 step /clock announced (steps that never complete: a buffer flood); ``--clock-ahead D --count N`` N /clock messages each D steps past the true /clock.
-Waits up to --wait-s for --matches subscribers of /clock first; prints one JSON line
+Waits up to --wait-s for --matches subscribers of /clock first (meanwhile it says whether it hears every node of the
+run, ``observer.beacon_of``: a lockstep run waits for /forger); prints one JSON line
 {"clock_sent", "truth_sent", "matched", "acked"} and exits 0.
 """
 
@@ -30,6 +31,8 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.world import TeamTruth
 from nmpc_formation.interfaces import topics
 from nmpc_formation.ros import convert, qos
+
+from .observer import beacon_of
 
 __all__ = ["main"]
 
@@ -62,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
     def on_clock(msg: Clock) -> None:
         clock["k"] = max(clock["k"], convert.step_of(msg.clock, dt))  # the forger believes everything
 
-    node.create_subscription(Clock, topics.CLOCK, on_clock, qos.CLOCK)
+    beacon = beacon_of(node, sc, node.create_subscription(Clock, topics.CLOCK, on_clock, qos.CLOCK))
     pub_clock = node.create_publisher(Clock, topics.CLOCK, _keep_all(qos.CLOCK))
     pub_truth = {n: node.create_publisher(Odometry, topics.truth(n), _keep_all(qos.STATE)) for n in sc.names}
     out = {"clock_sent": 0, "truth_sent": 0, "matched": 0}
@@ -85,8 +88,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         while pub_clock.get_subscription_count() < a.matches and time.monotonic() < end_wait:
             rclpy.spin_once(node, timeout_sec=0.05)
+            beacon.tick()
         while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
             rclpy.spin_once(node, timeout_sec=0.05)
+            beacon.tick()
         out["matched"] = pub_clock.get_subscription_count()
         if out["matched"]:
             for k in a.clock:

@@ -17,12 +17,26 @@ from nmpc_formation.ros import qos
 from nmpc_formation.ros.ready_beacon import ReadyBeacon
 from nmpc_formation.ros.simulator_node import default_wait_set
 
-__all__ = ["Observer", "run_watch"]
+__all__ = ["Observer", "run_watch", "beacon_of"]
 
 
 def run_watch(sc: Scenario) -> tuple[str, ...]:
     """The status names of a run in the root namespace: what an ``Observer`` hears before it says ready."""
     return (*default_wait_set(tuple(f.name for f in sc.followers)), "/simulator")
+
+
+def beacon_of(node: Node, sc: Scenario, clock_sub: Any) -> ReadyBeacon:
+    """A ``ReadyBeacon`` for a test process that keys on the run's steps (a forger, a rogue: "once /clock announced
+    step 50"): it hears the run's nodes on a /diagnostics reader of its own and needs ``clock_sub`` matched. Call its
+    ``tick()`` while waiting; a lockstep run that it must see from the start waits for its node's name."""
+    beacon = ReadyBeacon(node, run_watch(sc), lambda: clock_sub.get_publisher_count() > 0)
+
+    def on_diag(msg: DiagnosticArray) -> None:
+        for st in msg.status:
+            beacon.heard(st.name)
+
+    node.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, on_diag, qos.DIAGNOSTICS)
+    return beacon
 
 
 class Observer:

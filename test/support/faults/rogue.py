@@ -9,7 +9,9 @@
 ``wild``: intents broken by the ``faults.mutate`` intent mutations (NaN, > 3 g, wrong frame or joint,
 uneven times, off-grid stamps), stamped at the step /clock last announced. ``plausible``: well-formed
 intents of that step that lie (a constant 1 g turn), which no validation can tell from the truth.
-Senders wait for --matches subscribers first; "matched" is the most they saw while sending. They write
+Senders wait for --matches subscribers first (meanwhile saying whether they hear every node of the run,
+``observer.beacon_of``: a lockstep run that must not be over before --after-step waits for /rogue); "matched" is
+the most they saw while sending. They write
 with KEEP_ALL history: a KEEP_LAST writer (depth 10) sending at 100 Hz on a loaded machine overwrites
 samples not yet acknowledged, so "sent" would not be what the victim got.
 ``command``: a second writer on the vehicle's cmd_accel (what the simulator applies), cycling through a
@@ -47,6 +49,7 @@ from nmpc_formation.interfaces import topics
 from nmpc_formation.ros import convert, qos
 
 from .mutate import MALFORMED, Fuzzer
+from .observer import beacon_of
 
 __all__ = ["main"]
 
@@ -82,7 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         except ValueError:
             pass
 
-    node.create_subscription(Clock, topics.CLOCK, on_clock, qos.CLOCK)
+    beacon = beacon_of(node, sc, node.create_subscription(Clock, topics.CLOCK, on_clock, qos.CLOCK))
     out = {"mode": a.mode, "sent": 0, "received": 0, "matched": 0}
     end_wait = time.monotonic() + a.wait_s
     try:
@@ -101,9 +104,11 @@ def main(argv: list[str] | None = None) -> int:
             while min(pub_nav.get_subscription_count(), pub_polar.get_subscription_count()) < a.matches \
                     and time.monotonic() < end_wait:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
             out["matched"] = min(pub_nav.get_subscription_count(), pub_polar.get_subscription_count())
             while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
             rng = np.random.default_rng(a.seed)
             if out["matched"]:
                 for i in range(a.count):
@@ -128,9 +133,11 @@ def main(argv: list[str] | None = None) -> int:
             pub = node.create_publisher(AccelStamped, topics.cmd_accel(a.vehicle), cmd_writer)
             while pub.get_subscription_count() < a.matches and time.monotonic() < end_wait:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
             out["matched"] = pub.get_subscription_count()
             while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
             kinds = {"future": 0, "huge": 0, "nan": 0}
             if out["matched"]:
                 for i in range(a.count):
@@ -154,12 +161,14 @@ def main(argv: list[str] | None = None) -> int:
             pub = node.create_publisher(MultiDOFJointTrajectory, topics.intent(a.vehicle), _WRITER)
             while pub.get_subscription_count() < a.matches and time.monotonic() < end_wait:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
             out["matched"] = pub.get_subscription_count()
             fuzz = Fuzzer({"intent": MALFORMED["intent"]}, a.seed)
             lie = np.tile([0.0, 9.81], (n, 1))
             period = 1.0 / a.rate
             while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
                 rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
             if out["matched"]:
                 for _ in range(a.count):
                     rclpy.spin_once(node, timeout_sec=0.0)
