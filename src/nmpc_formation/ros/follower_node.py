@@ -50,6 +50,7 @@ from .follower_intents import IntentSubscriptions
 from .follower_slots import SlotRequests
 from .follower_stats import FollowerStats
 from .intent_hub import Decoded, IntentCheck, IntentHub
+from .node_log import NodeLog
 from .params import read_follower
 from .run import run_node, spin_by_parameter
 from .slack import Slack
@@ -70,6 +71,7 @@ class FollowerNode(Node):
         parameters, readers of its own and no slack."""
         super().__init__("follower", namespace=namespace,
                          parameter_overrides=[Parameter(k, value=v) for k, v in (overrides or {}).items()])
+        self.log = NodeLog(self)  # (rclpy's logger reads its caller's source: 1-2 ms a line, in the step)
         p = self.p = read_follower(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
@@ -136,7 +138,7 @@ class FollowerNode(Node):
         self.watchdog = self.create_timer(self.dt if p.trigger == "timer" and not self.lockstep else 1.0,
                                           self._on_watchdog)
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
-        self.get_logger().info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
+        self.log.info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
                                f"listening to {list(self.inbox.senders) or 'no intents'}")
 
     # --- inputs --------------------------------------------------------------------------------------
@@ -146,14 +148,14 @@ class FollowerNode(Node):
         if added or dropped:
             self.stats.listening_changes += 1
             if self.log_throttle.due(f"listen +{added} -{dropped}"):  # at the edge of sight: one line in 5 s
-                self.get_logger().info(f"t = {k * self.dt:.1f} s: listening to {list(self.inbox.senders)}"
+                self.log.info(f"t = {k * self.dt:.1f} s: listening to {list(self.inbox.senders)}"
                                        f"{' (+' + ','.join(added) + ')' if added else ''}"
                                        f"{' (-' + ','.join(dropped) + ': out of sight)' if dropped else ''}")
 
     def _reject(self, kind: str, exc: Exception) -> None:
         self.stats.reject(kind)
         if self.log_throttle.due(kind):
-            self.get_logger().warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}")
+            self.log.warning(f"rejected {kind} ({self.stats.rejected[kind]} so far): {exc}")
 
     def _early(self, k: int, retry: Callable[[], None]) -> bool:
         """A message of step k ahead of /clock, kept until /clock gets there (core ``EarlyMessages``): True."""
@@ -250,7 +252,7 @@ class FollowerNode(Node):
         except FormationError as exc:
             self._reject("slots", exc)
             return
-        log = self.get_logger().info if use == k else self.get_logger().warning
+        log = self.log.info if use == k else self.log.warning
         log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
             f"solved step" + ("" if use == k else f": late, flown from step {use}"))
 
@@ -302,7 +304,7 @@ class FollowerNode(Node):
                     # the simulator went on without us (we were too late): catch up, never solve old steps
                     k = self.next_k = later
                     self.stats.skipped_steps += 1
-                    self.get_logger().warning(f"t = {k * self.dt:.1f} s: sensors of earlier steps missing; "
+                    self.log.warning(f"t = {k * self.dt:.1f} s: sensors of earlier steps missing; "
                                               "the simulator went on, catching up", throttle_duration_sec=5.0)
                 elif not self._sensor_dropout(k):
                     return
@@ -319,7 +321,7 @@ class FollowerNode(Node):
             return False
         if missing:
             self.stats.sensor_dropouts += 1
-            self.get_logger().warning(
+            self.log.warning(
                 f"t = {k * self.dt:.1f} s: no valid {' and '.join(missing)} of step {k} within "
                 f"{self.p.sensor_grace_s:g} s (wall): a dropout, flying on the prediction "
                 f"({self.stats.sensor_dropouts} such steps so far)", throttle_duration_sec=5.0)
@@ -352,7 +354,7 @@ class FollowerNode(Node):
         self.last_sensor_wall = wall()
         for s, up in self.inbox.update_links(k, intents):
             msg = f"t = {t:.1f} s: link to {s} {'back' if up else 'lost'}" + ("" if up else f" ({why_lost})")
-            self.get_logger().warning(msg) if not up else self.get_logger().info(msg)
+            self.log.warning(msg) if not up else self.log.info(msg)
             self.stats.switches.append({"t_s": t, "step": k, "link": s, "state": "up" if up else "lost"})
         own, polar, valid, predicted = self.sensors.take(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
@@ -362,7 +364,7 @@ class FollowerNode(Node):
             out = self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
             self.stats.solver_failures += 1
-            self.get_logger().error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",
+            self.log.error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",
                                     throttle_duration_sec=5.0)
             out = None
         fail = self.p.comm_failure_at  # the radio's intent until it fails; the local plan (--viz) always
@@ -393,7 +395,7 @@ class FollowerNode(Node):
             mode = ACTIVE_MODE[out.sources[0]]
             if mode != self.active_mode:
                 if self.active_mode:
-                    self.get_logger().warning(f"t = {t:.1f} s: mode {self.active_mode} -> {mode}")
+                    self.log.warning(f"t = {t:.1f} s: mode {self.active_mode} -> {mode}")
                     self.stats.switches.append({"t_s": t, "step": k, "mode_from": self.active_mode, "mode_to": mode})
                 self.active_mode = mode
         self._publish_diag(k)
@@ -424,7 +426,7 @@ class FollowerNode(Node):
             self._try_realtime()
         if (not self.lockstep and 0 <= self.last_done < self.steps - 1
                 and wall() - self.last_sensor_wall > 2 * self.dt and self.log_throttle.due("no sensors")):
-                self.get_logger().warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
+                self.log.warning(f"no sensors for {wall() - self.last_sensor_wall:.2f} s")
 
     def ready(self) -> bool:
         """Every input has a writer and the command a reader (the status before the first step says so)."""

@@ -41,6 +41,7 @@ from .common import (
     status,
     write_json,
 )
+from .node_log import NodeLog
 from .params import read_leader
 from .run import run_node
 
@@ -50,6 +51,7 @@ __all__ = ["LeaderNode", "main"]
 class LeaderNode(Node):
     def __init__(self) -> None:
         super().__init__("leader")
+        self.log = NodeLog(self)  # (ros.node_log: rclpy's logger costs 1-2 ms a line)
         p = self.p = read_leader(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
@@ -82,7 +84,7 @@ class LeaderNode(Node):
         self.enabled = bool(req.data)
         resp.success = True
         resp.message = f"intent {'on' if self.enabled else 'off'}"
-        self.get_logger().info(f"t = {max(self.clock_k, 0) * self.dt:.1f} s: {resp.message} (service)")
+        self.log.info(f"t = {max(self.clock_k, 0) * self.dt:.1f} s: {resp.message} (service)")
         return resp
 
     def _on_clock(self, msg: Clock, info: Any) -> None:
@@ -93,7 +95,7 @@ class LeaderNode(Node):
         except MeasurementError as exc:
             n = self.refusals.count("clock", exc.reason if isinstance(exc, StepRefused) else "malformed")
             if self.log_throttle.due("clock"):
-                self.get_logger().warning(f"rejected ({n} so far): {exc}")
+                self.log.warning(f"rejected ({n} so far): {exc}")
             return
         self.clock_k = k
         if k > self.done_k:
@@ -109,17 +111,17 @@ class LeaderNode(Node):
         except FormationError as exc:
             n = self.refusals.count("slots", getattr(exc, "reason", "malformed"))
             if self.log_throttle.due("slots"):
-                self.get_logger().warning(f"slot request refused ({n} refusals so far), flying on: {exc}")
+                self.log.warning(f"slot request refused ({n} refusals so far), flying on: {exc}")
             return
         fail = self.p.comm_failure_at
         if not (self.enabled and (fail is None or e * self.dt < fail)):
             self.slots_not_relayed += 1
-            self.get_logger().info(f"slot request for t = {e * self.dt:.1f} s not relayed: no intent on the air")
+            self.log.info(f"slot request for t = {e * self.dt:.1f} s not relayed: no intent on the air")
             return
         self.pub_slots.publish(convert.slots_to_msg(self.vehicle, e * convert.dt_ns(self.dt), slots))
         self.slot_relays.append({"step": e, "t_s": e * self.dt, "received_after_step": self.done_k,
                                  "slots": {f: list(v) for f, v in slots.items()}})
-        self.get_logger().info(f"slot request relayed: from t = {e * self.dt:.1f} s (step {e})")
+        self.log.info(f"slot request relayed: from t = {e * self.dt:.1f} s (step {e})")
 
     def _intent_on(self, k: int) -> bool:
         fail = self.p.comm_failure_at
@@ -127,7 +129,7 @@ class LeaderNode(Node):
         if on != self.intent_state:
             why = "" if self.intent_state is None else (
                 " (scripted radio failure)" if self.enabled else " (switched off)")
-            self.get_logger().info(f"t = {k * self.dt:.1f} s: intent {'on' if on else 'off'}{why}")
+            self.log.info(f"t = {k * self.dt:.1f} s: intent {'on' if on else 'off'}{why}")
             self.intent_state = on
         return on
 

@@ -35,6 +35,7 @@ from .common import (
     status,
     write_json,
 )
+from .node_log import NodeLog
 from .params import read_sensor_emulator
 from .polled_reader import PolledNode, PolledReader, bell_counts
 from .run import run_node, spin_by_parameter
@@ -48,6 +49,7 @@ MAX_BUFFERED_STEPS = 20
 class SensorEmulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("sensor_emulator")
+        self.log = NodeLog(self)  # (ros.node_log: rclpy's logger costs 1-2 ms a line)
         p = self.p = read_sensor_emulator(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
@@ -124,7 +126,7 @@ class SensorEmulatorNode(Node):
         except MeasurementError as exc:
             n = self.refusals.count(f"truth:{vehicle}", exc.reason if isinstance(exc, StepRefused) else "malformed")
             if self.log_throttle.due("truth"):
-                self.get_logger().warning(f"rejected ({n} so far): {exc}")
+                self.log.warning(f"rejected ({n} so far): {exc}")
             return
         self.believed += 1
         if k < self.next_k:
@@ -142,7 +144,7 @@ class SensorEmulatorNode(Node):
             elif min(complete) > self.next_k:  # a truth of next_k was lost: catch up, never stall the run
                 kk = min(complete)
                 self.skipped += kk - self.next_k
-                self.get_logger().warning(f"t = {kk * self.dt:.1f} s: truth of steps {self.next_k}..{kk - 1} "
+                self.log.warning(f"t = {kk * self.dt:.1f} s: truth of steps {self.next_k}..{kk - 1} "
                                           f"incomplete; measuring step {kk}", throttle_duration_sec=5.0)
                 self._measure(kk)
         else:  # realtime: the newest complete step; older incomplete ones are dropped

@@ -36,6 +36,7 @@ from ..core.world import TeamTruth
 from ..interfaces import topics
 from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall
+from .node_log import NodeLog
 from .params import read_simulator
 from .run import run_node, spin_events
 
@@ -52,6 +53,7 @@ def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[s
 class SimulatorNode(Node):
     def __init__(self) -> None:
         super().__init__("simulator")
+        self.log = NodeLog(self)  # (ros.node_log: rclpy's logger costs 1-2 ms a line)
         p = self.p = read_simulator(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
@@ -93,7 +95,7 @@ class SimulatorNode(Node):
         self.poll = self.create_timer(0.05, self._on_poll)
         self.rt_timer = None
         self.pace_timer = None  # lockstep_pace: the one-shot wait for the earliest wall time of the next step
-        self.get_logger().info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
+        self.log.info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
                                f"{p.timing}; waiting for {sorted(self.wait_set)}")
 
     # --- readiness -----------------------------------------------------------------------------------
@@ -111,10 +113,10 @@ class SimulatorNode(Node):
         if self.phase == "waiting":
             if self.ready_seen >= self.wait_set and self._connected():
                 self.phase, self.t_ready = "settling", now
-                self.get_logger().info(f"every node ready after {now - self.t_start:.2f} s")
+                self.log.info(f"every node ready after {now - self.t_start:.2f} s")
             elif now - self.t_start > self.p.ready_timeout_s:
                 missing = sorted(self.wait_set - self.ready_seen)
-                self.get_logger().error(f"nodes not ready after {self.p.ready_timeout_s} s: {missing}"
+                self.log.error(f"nodes not ready after {self.p.ready_timeout_s} s: {missing}"
                                         f"{'' if self._connected() else ' (topics not connected)'}")
                 self.done.set_result(1)
             self._publish_diag(WARN, "waiting for nodes")
@@ -129,7 +131,7 @@ class SimulatorNode(Node):
             k = self.truth.k
             missing = self.silence.timed_out(self.inbox, k)
             if missing:
-                self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
+                self.log.warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
                                           f"{self.p.command_timeout_s} s; holding their last one")
             self._advance()
         elif self.phase == "running" and self.lockstep and self.silence.vehicles:
@@ -148,7 +150,7 @@ class SimulatorNode(Node):
         except MeasurementError as exc:
             self.inbox.refuse(vehicle, "malformed")
             if self.log_throttle.due(f"{vehicle}:malformed"):
-                self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}")
+                self.log.warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}")
             return
         why = self.inbox.offer(vehicle, k, cmd, self.truth.k)
         if why in ("", "past_step"):  # a flyable command of a published step, in time or not: its latency
@@ -156,11 +158,11 @@ class SimulatorNode(Node):
         if why:
             # lockstep: a late command after the hold, as ever
             if (why != "past_step" or not self.lockstep) and self.log_throttle.due(f"{vehicle}:refused"):
-                self.get_logger().warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
+                self.log.warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
                                           f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}")
             return
         if self.silence.heard(vehicle):
-            self.get_logger().info(f"commands from {vehicle} are back")
+            self.log.info(f"commands from {vehicle} are back")
         if self.phase == "running" and self.lockstep:
             self._try_advance()
 
@@ -199,9 +201,9 @@ class SimulatorNode(Node):
         cmd, source = self.inbox.take(vehicle, k)
         change = "" if self.lockstep else self.silence.applied(vehicle, source)
         if change == "back":
-            self.get_logger().info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
+            self.log.info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
         elif change == "straight":
-            self.get_logger().warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
+            self.log.warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
                                       f"{self.p.command_hold_s:g} s; flying it straight")
         return cmd, source
 
@@ -264,7 +266,7 @@ class SimulatorNode(Node):
 
     def _finish(self) -> None:
         run_wall = wall() - self.run_wall
-        self.get_logger().info(f"done: {self.steps} steps ({self.steps * self.dt:g} s simulated) in {run_wall:.2f} s")
+        self.log.info(f"done: {self.steps} steps ({self.steps * self.dt:g} s simulated) in {run_wall:.2f} s")
         if self.p.report_path:
             path = Path(self.p.report_path)
             path.parent.mkdir(parents=True, exist_ok=True)
