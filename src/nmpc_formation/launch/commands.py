@@ -152,10 +152,12 @@ def node_specs(sc_path: str, sc: Scenario, mode: str, realtime: bool, no_intent:
     # on 2 cores a team of 32 starts in about 40 s (35 Python processes importing rclpy, numpy and numba at once)
     sim: dict[str, Any] = {**common, **report("simulator.npz"),
                            **({"ready_timeout_s": 2.0 * len(sc.names)} if len(sc.names) > 15 else {})}
-    if also_wait_for:
+    # the live view is waited for too: a lockstep flight is over in seconds, before a late-matched viz saw it
+    waits = (*also_wait_for, *((f"{team}/viz",) if viz or foxglove else ()))
+    if waits:
         from ..ros.simulator_node import default_wait_set  # (rclpy: only when needed)
 
-        sim["wait_for"] = list(default_wait_set(tuple(f.name for f in sc.followers), team) + tuple(also_wait_for))
+        sim["wait_for"] = list(default_wait_set(tuple(f.name for f in sc.followers), team) + waits)
     out.append(NodeSpec("simulator", "ros.simulator_node", "nmpc-formation-simulator", ros / "simulator.yaml", sim,
                         team))
     return out
