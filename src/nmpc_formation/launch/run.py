@@ -232,9 +232,9 @@ def _waited_observers(args: argparse.Namespace, recording: bool) -> tuple[str, .
 
 def _monitor_watch(sc: Scenario, team: str) -> tuple[str, ...]:
     """The nodes the monitor must hear from before it says it is ready: the team's and the simulator."""
-    from ..ros.simulator_node import default_wait_set  # (rclpy: the monitor has it imported by now)
+    from ..ros.simulator_node import observed_names  # (rclpy: the monitor has it imported by now)
 
-    return (*default_wait_set(tuple(f.name for f in sc.followers), team), f"{team}/simulator")
+    return observed_names(tuple(f.name for f in sc.followers), team)
 
 
 def _ground_stations(args: argparse.Namespace, plan: _Plan, reaper: Reaper, env: dict[str, str]) -> list[NodeProcess]:

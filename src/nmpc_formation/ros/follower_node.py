@@ -139,7 +139,7 @@ class FollowerNode(Node):
                                           self._on_watchdog)
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
         self.log.info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
-                               f"listening to {list(self.inbox.senders) or 'no intents'}")
+                      f"listening to {list(self.inbox.senders) or 'no intents'}")
 
     # --- inputs --------------------------------------------------------------------------------------
     def _listen(self, k: int, lost: tuple[str, ...]) -> None:
@@ -149,8 +149,8 @@ class FollowerNode(Node):
             self.stats.listening_changes += 1
             if self.log_throttle.due(f"listen +{added} -{dropped}"):  # at the edge of sight: one line in 5 s
                 self.log.info(f"t = {k * self.dt:.1f} s: listening to {list(self.inbox.senders)}"
-                                       f"{' (+' + ','.join(added) + ')' if added else ''}"
-                                       f"{' (-' + ','.join(dropped) + ': out of sight)' if dropped else ''}")
+                              f"{' (+' + ','.join(added) + ')' if added else ''}"
+                              f"{' (-' + ','.join(dropped) + ': out of sight)' if dropped else ''}")
 
     def _reject(self, kind: str, exc: Exception) -> None:
         self.stats.reject(kind)
@@ -305,7 +305,7 @@ class FollowerNode(Node):
                     k = self.next_k = later
                     self.stats.skipped_steps += 1
                     self.log.warning(f"t = {k * self.dt:.1f} s: sensors of earlier steps missing; "
-                                              "the simulator went on, catching up", throttle_duration_sec=5.0)
+                                     "the simulator went on, catching up", throttle_duration_sec=5.0)
                 elif not self._sensor_dropout(k):
                     return
             intents = self.inbox.lockstep_intents(k, wall())
@@ -365,7 +365,7 @@ class FollowerNode(Node):
         except (FormationError, ValueError, FloatingPointError) as exc:
             self.stats.solver_failures += 1
             self.log.error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",
-                                    throttle_duration_sec=5.0)
+                           throttle_duration_sec=5.0)
             out = None
         fail = self.p.comm_failure_at  # the radio's intent until it fails; the local plan (--viz) always
         pubs = [] if out is None else [pub for pub, on in ((self.pub_intent, fail is None or (k + 1) * self.dt < fail),

@@ -13,11 +13,12 @@ rclpy's (the first call logs, then at most one per period, per call site, steady
 from __future__ import annotations
 
 import sys
-import time
 from typing import Any
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.logging import LoggingSeverity
+
+from .common import LogThrottle
 
 __all__ = ["NodeLog"]
 
@@ -27,7 +28,7 @@ class NodeLog:
 
     def __init__(self, node: Any) -> None:
         self.name: str = node.get_logger().name
-        self._last: dict[tuple[str, int], float] = {}  # per call site (file, line): when it last logged [s steady]
+        self._throttles: dict[float, LogThrottle] = {}  # per period [s]; keyed by call site (file:line)
 
     def _log(self, severity: LoggingSeverity, message: str, throttle_duration_sec: float | None) -> bool:
         if not _rclpy.rclpy_logging_logger_is_enabled_for(self.name, severity):
@@ -35,11 +36,11 @@ class NodeLog:
         frame = sys._getframe(2)  # the caller of info / warning / error
         code = frame.f_code
         if throttle_duration_sec:
-            site, now = (code.co_filename, frame.f_lineno), time.monotonic()
-            last = self._last.get(site)
-            if last is not None and now - last < throttle_duration_sec:
+            gate = self._throttles.get(throttle_duration_sec)
+            if gate is None:
+                gate = self._throttles[throttle_duration_sec] = LogThrottle(throttle_duration_sec)
+            if not gate.due(f"{code.co_filename}:{frame.f_lineno}"):
                 return False
-            self._last[site] = now
         _rclpy.rclpy_logging_rcutils_log(severity, self.name, message, code.co_name, code.co_filename, frame.f_lineno)
         return True
 

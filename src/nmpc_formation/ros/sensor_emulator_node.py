@@ -145,7 +145,7 @@ class SensorEmulatorNode(Node):
                 kk = min(complete)
                 self.skipped += kk - self.next_k
                 self.log.warning(f"t = {kk * self.dt:.1f} s: truth of steps {self.next_k}..{kk - 1} "
-                                          f"incomplete; measuring step {kk}", throttle_duration_sec=5.0)
+                                 f"incomplete; measuring step {kk}", throttle_duration_sec=5.0)
                 self._measure(kk)
         else:  # realtime: the newest complete step; older incomplete ones are dropped
             kk = max(complete)

@@ -40,7 +40,7 @@ from .node_log import NodeLog
 from .params import read_simulator
 from .run import run_node, spin_events
 
-__all__ = ["SimulatorNode", "main", "default_wait_set"]
+__all__ = ["SimulatorNode", "main", "default_wait_set", "observed_names"]
 
 
 def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
@@ -48,6 +48,12 @@ def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[s
     ``team``, '' = root)."""
     t = team.rstrip("/")
     return (f"{t}/leader", f"{t}/sensor_emulator") + tuple(f"{t}/{f}/follower" for f in follower_names)
+
+
+def observed_names(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
+    """The status names an observer of the run hears before it says ready (``ros.ready_beacon``): the wait set's
+    nodes and the simulator."""
+    return (*default_wait_set(follower_names, team), f"{team.rstrip('/')}/simulator")
 
 
 class SimulatorNode(Node):
@@ -96,7 +102,7 @@ class SimulatorNode(Node):
         self.rt_timer = None
         self.pace_timer = None  # lockstep_pace: the one-shot wait for the earliest wall time of the next step
         self.log.info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
-                               f"{p.timing}; waiting for {sorted(self.wait_set)}")
+                      f"{p.timing}; waiting for {sorted(self.wait_set)}")
 
     # --- readiness -----------------------------------------------------------------------------------
     def _connected(self) -> bool:
@@ -117,7 +123,7 @@ class SimulatorNode(Node):
             elif now - self.t_start > self.p.ready_timeout_s:
                 missing = sorted(self.wait_set - self.ready_seen)
                 self.log.error(f"nodes not ready after {self.p.ready_timeout_s} s: {missing}"
-                                        f"{'' if self._connected() else ' (topics not connected)'}")
+                               f"{'' if self._connected() else ' (topics not connected)'}")
                 self.done.set_result(1)
             self._publish_diag(WARN, "waiting for nodes")
         elif self.phase == "settling" and now - self.t_ready >= self.p.settle_s:
@@ -132,7 +138,7 @@ class SimulatorNode(Node):
             missing = self.silence.timed_out(self.inbox, k)
             if missing:
                 self.log.warning(f"t = {k * self.dt:.1f} s: no command from {missing} within "
-                                          f"{self.p.command_timeout_s} s; holding their last one")
+                                 f"{self.p.command_timeout_s} s; holding their last one")
             self._advance()
         elif self.phase == "running" and self.lockstep and self.silence.vehicles:
             self._try_advance()  # a silent vehicle's wait of this step may be over
@@ -159,7 +165,7 @@ class SimulatorNode(Node):
             # lockstep: a late command after the hold, as ever
             if (why != "past_step" or not self.lockstep) and self.log_throttle.due(f"{vehicle}:refused"):
                 self.log.warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): "
-                                          f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}")
+                                 f"{self.inbox.describe(vehicle, k, cmd, self.truth.k, why)}")
             return
         if self.silence.heard(vehicle):
             self.log.info(f"commands from {vehicle} are back")
@@ -204,7 +210,7 @@ class SimulatorNode(Node):
             self.log.info(f"t = {k * self.dt:.1f} s: commands from {vehicle} are back")
         elif change == "straight":
             self.log.warning(f"t = {k * self.dt:.1f} s: no command from {vehicle} for more than "
-                                      f"{self.p.command_hold_s:g} s; flying it straight")
+                             f"{self.p.command_hold_s:g} s; flying it straight")
         return cmd, source
 
     def _advance(self) -> None:

@@ -15,14 +15,14 @@ from nmpc_formation.core.scenario import Scenario
 from nmpc_formation.interfaces import topics
 from nmpc_formation.ros import qos
 from nmpc_formation.ros.ready_beacon import ReadyBeacon
-from nmpc_formation.ros.simulator_node import default_wait_set
+from nmpc_formation.ros.simulator_node import observed_names
 
 __all__ = ["Observer", "run_watch", "beacon_of"]
 
 
 def run_watch(sc: Scenario) -> tuple[str, ...]:
     """The status names of a run in the root namespace: what an ``Observer`` hears before it says ready."""
-    return (*default_wait_set(tuple(f.name for f in sc.followers)), "/simulator")
+    return observed_names(tuple(f.name for f in sc.followers))
 
 
 def beacon_of(node: Node, sc: Scenario, clock_sub: Any) -> ReadyBeacon:
