@@ -95,20 +95,25 @@ def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intent
         assert sep >= 31.0, (robust, sep)
 
 
-def test_the_closing_margin_keeps_a_noisy_swap_well_clear(root) -> None:
-    """four_followers on noisy sensors (range 1 m, LOS 0.5 deg, 10 % dropout, rates estimated), no radio,
-    noise seed 18: with the single filter F2 and F4 each predicted the other braking, reacted at 35 m and passed
-    31.3 m apart (R_c 30 m). With the IMM and the straight-on rows (the defaults since) they pass 33.7 m apart, and
-    with the radius grown by 0.3 s of closing speed (an option, off by default) 37.1 m."""
+def test_the_closing_margin_keeps_noisy_swaps_clear_and_adds_room_over_seeds(root) -> None:
+    """four_followers on noisy sensors (range 1 m, LOS 0.5 deg, 10 % dropout, rates estimated), no radio, the
+    mirrored-V swap at 100-110 s, noise seeds 0-11: with and without the radius grown by 0.3 s of closing speed (an
+    option, off by default). A claim about a setting is a claim about many flights: one seed decided this test
+    before, and on an AVX-512 CPU seed 18 flew 39.2 m without the margin and 35.5 m with it, where the CPU it was
+    written on flew 33.7 and 37.1 m. Measured over these 12 seeds on four CPU code paths (scripts/test_cpu_paths.sh:
+    AVX-512, AVX2, baseline numpy loops; baseline libm): the closest flight 34.1 m; medians 38.9-39.8 m without, 43.0-44.0
+    m with, the margin's median gain 3.9-5.0 m."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     sensors = SensorModel(range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, rates="estimated")
     sc = dataclasses.replace(sc, sensors=sensors, duration=110.0)  # the swap is at 100-110 s
-    seps = {}
-    for closing in (0.0, 0.3):
-        flown = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, closing_margin=closing))
-        s = run_scenario(flown, "nmpcf-m", seed=18)
-        seps[closing] = min(m["team_min_distance_m"] for m in mission_metrics(flown, s.states, s.commands))
-    assert seps[0.0] > 31.0 and seps[0.3] > seps[0.0] + 1.5, seps
+    seps: dict[float, list[float]] = {0.0: [], 0.3: []}
+    for seed in range(12):
+        for closing, out in seps.items():
+            flown = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, closing_margin=closing))
+            s = run_scenario(flown, "nmpcf-m", seed=seed)
+            out.append(min(m["team_min_distance_m"] for m in mission_metrics(flown, s.states, s.commands)))
+    assert min(min(v) for v in seps.values()) > 31.0, seps  # R_c = 30 m
+    assert np.median(seps[0.3]) > np.median(seps[0.0]) + 1.5, seps
 
 
 @pytest.mark.parametrize("r_c", [34.0, 40.0, 50.0])
