@@ -10,6 +10,7 @@ import pytest
 
 pytest.importorskip("rclpy")
 
+from nmpc_formation.ros import polled_reader  # noqa: E402
 from nmpc_formation.ros.polled_reader import BELL_WAIT_S, PolledReader, bell_counts  # noqa: E402
 
 
@@ -40,7 +41,10 @@ class FakeSub:
         self.msg_type, self.raw = object, True
 
 
-def test_a_take_after_a_bell_waits_for_its_message() -> None:
+def test_a_take_after_a_bell_waits_for_its_message(monkeypatch: pytest.MonkeyPatch) -> None:
+    # what is tested is the wait, not its 5 ms bound: on a loaded machine three 50 us sleeps took longer than 5 ms
+    # and the message was written off (scripts/test_cpu_paths.sh, two suites side by side)
+    monkeypatch.setattr(polled_reader, "BELL_WAIT_S", 5.0)
     sub = FakeSub()
     r = PolledReader(sub)
     r.ring()
