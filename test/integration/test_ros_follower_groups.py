@@ -9,7 +9,6 @@ import json
 import os
 import signal
 import subprocess
-import time
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +17,8 @@ import pytest
 from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.launch import truncate_scenario
+from support.faults.observer import Observer
+from support.faults.system import Domain
 from support.paths import ROOT
 from support.procs import command_lines_of
 
@@ -51,25 +52,33 @@ def test_two_followers_in_one_process_equal_the_in_process_flight(domain_id: int
     assert command_lines_of(str(tmp_path)) == []
 
 
-def test_realtime_a_group_holds_its_intents_loses_none_and_ends_quietly_on_ctrl_c(domain_id: int,
+def test_realtime_a_group_holds_its_intents_loses_none_and_ends_quietly_on_ctrl_c(domain: Domain,
                                                                                   tmp_path: Path) -> None:
     """Realtime, the paper's two followers in one process (ros.slack): the member that answers first holds its
     intent until the other has answered too, and the intents that come in meanwhile wait raw (ros.intent_hub).
     Each follower still gets every intent the other sent (one a step solved; the last one or two may still be on
-    their way at Ctrl-C) and never loses the link after the first step. Ctrl-C mid-flight: the reports are written
-    and no member prints a traceback on the way out (nothing is taken from DDS once the context is shut down)."""
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    proc = subprocess.Popen([RUN, "--domain-id", str(domain_id), "--log-dir", str(tmp_path), "--realtime",
-                             "--followers-per-process", "2"], env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
-    assert proc.stdout is not None
-    line = ""
-    while "every node ready" not in line:
-        line = proc.stdout.readline()
-        assert line, "run_formation.sh ended before every node was ready"
-    time.sleep(6.0)
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=60)
+    their way at Ctrl-C) and never loses the link after the first step. Ctrl-C mid-flight, once both have solved
+    MIN_SOLVED steps (their /diagnostics say so; a loaded machine solves fewer a second, so the test waits for the
+    traffic instead of counting what a fixed time gave): the reports are written and no member prints a traceback
+    on the way out (nothing is taken from DDS once the context is shut down)."""
+    min_solved = 30
+    obs = Observer(0.1)
+    try:
+        proc = subprocess.Popen([RUN, "--domain-id", str(domain.id), "--log-dir", str(tmp_path), "--realtime",
+                                 "--followers-per-process", "2"], env=domain.env, stdout=subprocess.PIPE,
+                                stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
+
+        def solved(f: str) -> int:
+            seen = obs.values(f"/{f}/follower")
+            return int(seen[max(seen)].get("steps_solved", 0)) if seen else 0
+
+        obs.spin_until(lambda: min(solved("F1"), solved("F2")) >= min_solved or proc.poll() is not None, 120.0,
+                       f"both followers to solve {min_solved} steps")
+        assert proc.poll() is None, "run_formation.sh ended before the followers had solved enough steps"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        obs.close()
     assert proc.returncode == 130, err
     logs = {p.name: p.read_text() for p in tmp_path.glob("*.log")}
     assert "followers_F1,F2.log" in logs and not [n for n, text in logs.items() if "Traceback" in text]
@@ -78,7 +87,7 @@ def test_realtime_a_group_holds_its_intents_loses_none_and_ends_quietly_on_ctrl_
         sent = rep[other]["steps_solved"]
         got = rep[me]["received_by_input"][f"intent:{other}"]
         print(me, "got", got, "of", sent, "from", other, "slack", rep[me]["slack_runs"], rep[me]["slack_forced"])
-        assert sent >= 30 and sent - 2 <= got <= sent
+        assert sent >= min_solved and sent - 2 <= got <= sent
         assert not [s for s in rep[me]["switches"] if s.get("state") == "lost" and s["step"] > 1]
     runs = rep["F1"]["slack_runs"]
     assert runs == rep["F2"]["slack_runs"] >= rep["F1"]["steps_solved"] // 2  # one Slack for the process

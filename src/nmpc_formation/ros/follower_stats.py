@@ -45,9 +45,10 @@ class FollowerStats:
         return sum(self.rejected.values())
 
     def diag_values(self) -> dict[str, Any]:
-        """The counters of the node's /diagnostics status: rejected inputs, refused rows and nav states (in all
-        and per input or reason), solver failures, dropout steps."""
+        """The counters of the node's /diagnostics status: steps solved, rejected inputs, refused rows and nav states
+        (in all and per input or reason), solver failures, dropout steps."""
         return {
+            "steps_solved": int(np.count_nonzero(self.iterations >= 0)),
             "rejected_inputs": self.rejected_total, "solver_failures": self.solver_failures,
             **{f"rejected_{kind.replace(':', '_')}": n for kind, n in sorted(self.rejected.items())},
             "refused_rows": sum(self.refused_rows.values()),
