@@ -5,4 +5,5 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 "$root/scripts/setup_env.sh"
 cd "$root"
-exec "$root/.venv/bin/python" -m pytest -q -p no:cacheprovider "$@"
+# --durations: the slowest tests are named at the end of every run (docs/testing.md keeps the suite under 20 min)
+exec "$root/.venv/bin/python" -m pytest -q -p no:cacheprovider --durations=15 "$@"

@@ -6,7 +6,9 @@
 # Usage: scripts/test_cpu_paths.sh [--paths native,no-avx512,no-avx2,libm-baseline] [PYTEST ARGS]
 #   default: every path, on test/unit and `test/integration -m "not ros"`; extra arguments replace that selection,
 #   e.g. scripts/test_cpu_paths.sh test/unit/test_simulator.py -k closing
-# Prints the machine's CPU features, one result line per path, and exits 1 if any path failed (logs in
+# Prints the machine's CPU features, one result line per path, then the margins table: every closed-loop check that
+# records itself (the tests' ``margins`` fixture, test/support/margins.py) with its value on each path, the spread
+# across paths and the smallest margin to its bound. Exits 1 if any path failed (logs and the table, margins.md, in
 # ${TMPDIR:-/tmp}/cpu_paths.*). A path is a no-op where the CPU lacks what it turns off (then it repeats native).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -48,7 +50,7 @@ print(",".join(x for x in d if f.get(x)) or "baseline")' 2>/dev/null \
         || echo "?")"
     log="$logdir/$p.log"
     start=$SECONDS
-    if env "${extra[@]}" .venv/bin/python -m pytest -q -p no:cacheprovider "${selection[@]}" >"$log" 2>&1; then
+    if env "${extra[@]}" MARGINS_OUT="$logdir/$p.margins.jsonl" .venv/bin/python -m pytest -q -p no:cacheprovider "${selection[@]}" >"$log" 2>&1; then
         result="ok"
     else
         result="FAILED"; failed=1
@@ -58,5 +60,13 @@ print(",".join(x for x in d if f.get(x)) or "baseline")' 2>/dev/null \
     echo "${summary[-1]}"
     [[ $result == ok ]] || grep -E '^(FAILED|ERROR) ' "$log" | sed 's/^/    /' || true
 done
+PYTHONPATH="$root/test" .venv/bin/python - "$logdir" "${path_list[@]}" >"$logdir/margins.md" <<'PY'
+import sys
+from pathlib import Path
+from support.margins import margin_table
+logdir = Path(sys.argv[1])
+print(margin_table({p: logdir / f"{p}.margins.jsonl" for p in sys.argv[2:]}))
+PY
+cat "$logdir/margins.md"
 echo "test_cpu_paths: logs in $logdir"
 exit $failed

@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from nmpc_formation.core.scenario import Scenario, load_scenario
+from support.margins import Margins
 from support.paths import PAPER, ROOT
 
 # The fault tools (support.faults: rogue, forge, relay, hostile, ...) run as `python -m support.faults.X` in
@@ -23,3 +24,9 @@ def root() -> Path:
 @pytest.fixture(scope="session")
 def paper() -> Scenario:
     return load_scenario(PAPER)
+
+
+@pytest.fixture()
+def margins(request: pytest.FixtureRequest) -> Margins:
+    """Closed-loop checks that record their value against their bound (``support.margins``)."""
+    return Margins(request.node.nodeid)

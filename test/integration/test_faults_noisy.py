@@ -42,14 +42,14 @@ def test_noisy_scenario_is_the_paper_with_noisy_sensors() -> None:
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_noisy_sensors_keep_separation_and_terminal_errors_near_ideal(seed: int) -> None:
+def test_noisy_sensors_keep_separation_and_terminal_errors_near_ideal(seed: int, margins) -> None:
     noisy, paper = load_scenario(NOISY), load_scenario(PAPER)
     ideal = run_scenario(paper, "auto")
     run = run_scenario(noisy, "auto", seed=seed)
-    assert _min_sep(noisy, run) > 50.0  # R_c = 30 m
+    margins.above("team min distance", _min_sep(noisy, run), 50.0)  # R_c = 30 m
     t_ideal, t_noisy = _terminal(paper, ideal), _terminal(noisy, run)
-    for key, e in t_noisy.items():  # ideal: 0.0-1.6 m; the paper's (ideal sensors) up to 2.42 m
-        assert e <= 3.0, (key, e, t_ideal[key])
+    # ideal: 0.0-1.6 m; the paper's (ideal sensors) up to 2.42 m
+    margins.below("worst terminal range error", max(t_noisy.values()), 3.0, (t_noisy, t_ideal))
     assert np.abs(run.commands[:, 1:]).max() <= noisy.controller.u_max
 
 
@@ -88,7 +88,7 @@ def test_noisy_sensors_across_processes_equal_in_process(tmp_path: Path) -> None
     assert (rep.source == 0).all()  # every command fresh: the simulator never held one
 
 
-def test_nmpcf_m_without_radio_flies_the_paper_within_1_5_m_under_noise() -> None:
+def test_nmpcf_m_without_radio_flies_the_paper_within_1_5_m_under_noise(margins) -> None:
     """No radio at all, seeds 0-4 of paper_noisy.yaml (a copy of paper.yaml with only its sensors changed,
     nothing tuned): the tracking filter carries it. Terminal |rho - rho_d| pooled over missions and followers
     p90 <= 1.5 m (measured 0.79 m; the paper's own, ideal sensors: 2.1-2.4 m; Eq. 30 as printed: 33.5 m),
@@ -99,16 +99,17 @@ def test_nmpcf_m_without_radio_flies_the_paper_within_1_5_m_under_noise() -> Non
         s = run_scenario(sc, "nmpcf-m", seed=seed)
         mm = mission_metrics(sc, s.states, s.commands)
         term += [f["terminal_range_error_m"] for m in mm for f in m["followers"].values()]
-        assert min(m["team_min_distance_m"] for m in mm) >= sc.controller.collision_radius + 1.0, seed
+        margins.above(f"seed {seed} team min distance", min(m["team_min_distance_m"] for m in mm),
+                      sc.controller.collision_radius + 1.0)
         assert np.abs(s.commands[:, 1:]).max() <= sc.controller.u_max
         at_cap += int((s.iterations >= sc.controller.max_iter).sum())
         solves += s.iterations.size
-    assert np.percentile(term, 90) <= 1.5, sorted(term)
-    assert max(term) <= 3.0, sorted(term)
-    assert at_cap <= 0.02 * solves, at_cap
+    margins.below("terminal range error p90", float(np.percentile(term, 90)), 1.5, sorted(term))
+    margins.below("worst terminal range error", max(term), 3.0, sorted(term))
+    margins.below("share of solves at the iteration cap", at_cap / solves, 0.02)
 
 
-def test_the_papers_estimator_stays_selectable() -> None:
+def test_the_papers_estimator_stays_selectable(margins) -> None:
     """estimator: {type: paper} flies Eq. 29-31 as printed (for the reproduction); on the same noise it is
     the one that fails: its prediction error divided by dt turns 1 m of noise into metres per second squared."""
     sc = load_scenario(NOISY)
@@ -117,4 +118,5 @@ def test_the_papers_estimator_stays_selectable() -> None:
     for name, scen in (("ekf", sc), ("paper", paper)):
         s = run_scenario(dataclasses.replace(scen, duration=40.0), "nmpcf-m", seed=0)
         runs[name] = max(f["terminal_range_error_m"] for f in mission_metrics(scen, s.states, s.commands)[0]["followers"].values())
-    assert runs["ekf"] < 3.0 and runs["paper"] > 3.0 * runs["ekf"], runs
+    margins.below("worst mission-I terminal error, filter", runs["ekf"], 3.0)
+    margins.above("paper's estimator against the filter (ratio)", runs["paper"] / runs["ekf"], 3.0)

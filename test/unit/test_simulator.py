@@ -25,12 +25,12 @@ def paper_runs(paper: Scenario) -> dict:
 
 
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m", "nmpcf-m-eq32"])
-def test_paper_scenario_meets_table_4(paper_runs: dict, mode: str) -> None:
+def test_paper_scenario_meets_table_4(paper_runs: dict, mode: str, margins) -> None:
     limits = {"I": 2.5, "II": 0.5, "III": 2.5}
     for m in paper_runs[mode]:
         for f, e in m["followers"].items():
-            assert e["min_distance_m"] > 30.0, (mode, m["name"], f)
-            assert e["terminal_range_error_m"] <= limits[m["name"]], (mode, m["name"], f)
+            margins.above(f"min distance {m['name']} {f}", e["min_distance_m"], 30.0)
+            margins.below(f"terminal range error {m['name']} {f}", e["terminal_range_error_m"], limits[m["name"]])
             assert e["max_abs_u_mps2"] <= 2 * 9.81 + 1e-12
 
 
@@ -71,19 +71,20 @@ def test_runs_are_deterministic_even_with_noise(paper: Scenario) -> None:
     assert not np.array_equal(a.states, c.states)  # the seed is what fixes the noise
 
 
-def test_four_followers_fly_without_collision(root) -> None:
+def test_four_followers_fly_without_collision(root, margins) -> None:
     """Mission III swaps F3 and F4 head-on: the hard case for collision avoidance."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
     assert len(sc.followers) == 4
     for mode in ("nmpcf", "nmpcf-m"):
         s = run_scenario(sc, mode)
         ms = mission_metrics(sc, s.states, s.commands)
-        assert min(m["team_min_distance_m"] for m in ms) >= 31.0  # R_c = 30 m, penalised from 35 m
-        assert max(e["terminal_range_error_m"] for m in ms for e in m["followers"].values()) < 3.0
-        assert s.states[:, 1:, 2].min() > 15.0 - 1.0  # the speed envelope holds (soft, so a little slack)
+        margins.above(f"{mode} team min distance", min(m["team_min_distance_m"] for m in ms), 31.0)  # R_c 30 m
+        margins.below(f"{mode} worst terminal range error",
+                      max(e["terminal_range_error_m"] for m in ms for e in m["followers"].values()), 3.0)
+        margins.above(f"{mode} slowest speed", s.states[:, 1:, 2].min(), 15.0 - 1.0)  # a soft envelope: some slack
 
 
-def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intents(root) -> None:
+def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intents(root, margins) -> None:
     """The collision penalty acts at R_c + collision_buffer (5 m): the swap keeps >= 31 m whether the other
     followers are predicted on their intents alone or also on their estimates (measured 35.3 m; without
     the buffer it was 30.3-30.4 m on one CPU and 30.4-33.1 m on another: last-bit chaos)."""
@@ -92,10 +93,10 @@ def test_the_head_on_swap_keeps_a_margin_over_r_c_with_and_without_robust_intent
     for robust in (False, True):
         s = run_scenario(sc, "nmpcf", robust_intents=robust)
         sep = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
-        assert sep >= 31.0, (robust, sep)
+        margins.above(f"swap min distance, robust intents {robust}", sep, 31.0)
 
 
-def test_the_closing_margin_keeps_noisy_swaps_clear_and_adds_room_over_seeds(root) -> None:
+def test_the_closing_margin_keeps_noisy_swaps_clear_and_adds_room_over_seeds(root, margins) -> None:
     """four_followers on noisy sensors (range 1 m, LOS 0.5 deg, 10 % dropout, rates estimated), no radio, the
     mirrored-V swap at 100-110 s, noise seeds 0-11: with and without the radius grown by 0.3 s of closing speed (an
     option, off by default). A claim about a setting is a claim about many flights: one seed decided this test
@@ -112,12 +113,12 @@ def test_the_closing_margin_keeps_noisy_swaps_clear_and_adds_room_over_seeds(roo
             flown = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, closing_margin=closing))
             s = run_scenario(flown, "nmpcf-m", seed=seed)
             out.append(min(m["team_min_distance_m"] for m in mission_metrics(flown, s.states, s.commands)))
-    assert min(min(v) for v in seps.values()) > 31.0, seps  # R_c = 30 m
-    assert np.median(seps[0.3]) > np.median(seps[0.0]) + 1.5, seps
+    margins.above("closest of 24 flights", min(min(v) for v in seps.values()), 31.0, seps)  # R_c = 30 m
+    margins.above("median gain of the margin", float(np.median(seps[0.3]) - np.median(seps[0.0])), 1.5, seps)
 
 
 @pytest.mark.parametrize("r_c", [34.0, 40.0, 50.0])
-def test_estimated_followers_keep_any_collision_radius_in_the_head_on_swap(root, r_c: float) -> None:
+def test_estimated_followers_keep_any_collision_radius_in_the_head_on_swap(root, r_c: float, margins) -> None:
     """NMPCF-M, four followers, R_c other than the paper's: these passed 0.7, 9.0 and 3.5 m apart while
     a vehicle predicted through the follower made the prediction overflow (J = inf, stale plan flown)."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
@@ -126,19 +127,19 @@ def test_estimated_followers_keep_any_collision_radius_in_the_head_on_swap(root,
     s = run_scenario(sc, "nmpcf-m")
     assert np.isfinite(s.cost).all()
     sep = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
-    assert sep > r_c - 0.5  # a soft penalty: a little inside R_c is allowed, a near miss is not
+    margins.above("swap min distance", sep, r_c - 0.5)  # a soft penalty: a little inside R_c, not a near miss
 
 
-def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario) -> None:
+def test_comm_failure_in_auto_switches_to_the_estimate(paper: Scenario, margins) -> None:
     sc = dataclasses.replace(paper, duration=30.0, comm_failure_at=20.0)
     s = run_scenario(sc, "auto")
     k_fail = 200
     assert s.intent_used[:k_fail].all() and not s.intent_used[k_fail:].any()
     ms = mission_metrics(sc, s.states, s.commands)
-    assert min(m["team_min_distance_m"] for m in ms) > 30.0
+    margins.above("team min distance", min(m["team_min_distance_m"] for m in ms), 30.0)
 
 
-def test_collision_penalty_is_what_keeps_the_head_on_swap_apart(root) -> None:
+def test_collision_penalty_is_what_keeps_the_head_on_swap_apart(root, margins) -> None:
     """four_followers.yaml's mirrored V: without mu F3 and F4 fly into each other (1.0-1.1 m), with it
     they keep R_c. (crossing.yaml, used here first, keeps 43 m even without mu: its 5.1 m without mu
     was the prediction overflow bounded since, not the missing penalty.)"""
@@ -150,4 +151,5 @@ def test_collision_penalty_is_what_keeps_the_head_on_swap_apart(root) -> None:
             run = dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, mu=mu))
             s = run_scenario(run, mode)
             seps[mu] = min(m["team_min_distance_m"] for m in mission_metrics(run, s.states, s.commands))
-        assert seps[0.0] < 10.0 and seps[1e4] >= 31.0, (mode, seps)
+        margins.below(f"{mode} swap min distance without mu", seps[0.0], 10.0)
+        margins.above(f"{mode} swap min distance with mu", seps[1e4], 31.0)

@@ -141,7 +141,7 @@ def _v_of_eight(duration: float) -> tuple[Scenario, dict[str, tuple[float, float
     return parse_scenario(data), echelon
 
 
-def test_a_v_of_eight_changes_to_an_echelon_in_flight_without_breaking_r_c() -> None:
+def test_a_v_of_eight_changes_to_an_echelon_in_flight_without_breaking_r_c(margins) -> None:
     """The V of 8 (70 m spacing) formed by 25 s, the ground station's echelon right (out to 560 m) from 25 s.
 
     Measured (auto): closest pair 51.7 m (R_c 30 m) at about 30 s, while the V's left arm crosses over; V slot
@@ -160,11 +160,11 @@ def test_a_v_of_eight_changes_to_an_echelon_in_flight_without_breaking_r_c() -> 
     v_err, e_err = errors(250, sc.missions[0].slots), errors(sc.steps, echelon)
     print(f"min separation {sep:.1f} m (R_c {rc:g} m); V slot errors at 25 s max {max(v_err):.2f} m; "
           f"echelon slot errors at 150 s: " + ", ".join(f"{e:.2f}" for e in e_err))
-    assert sep >= rc
-    assert max(v_err) < 20.0  # the V was flown up to the change
-    assert min(errors(250, echelon)) > 60.0  # and the echelon is another formation
-    assert max(e_err) < 10.0  # measured 4.4 m
-    assert float(np.median(e_err)) < 1.0  # measured 0.03 m
+    margins.above("min pair distance", sep, rc)
+    margins.below("V slot error at 25 s", max(v_err), 20.0)  # the V was flown up to the change
+    margins.above("distance to the echelon at 25 s", min(errors(250, echelon)), 60.0)  # another formation
+    margins.below("worst echelon slot error at 150 s", max(e_err), 10.0)  # measured 4.4 m
+    margins.below("median echelon slot error at 150 s", float(np.median(e_err)), 1.0)  # measured 0.03 m
 
 
 def test_a_follower_that_does_not_listen_flies_the_scenario_missions() -> None:

@@ -239,7 +239,7 @@ def test_committed_files_are_what_the_cli_makes_of_their_header(tmp_path) -> Non
         assert made[2:] == lines[2:], path.name
 
 
-def test_sixteen_in_a_v_join_without_coming_near_r_c() -> None:
+def test_sixteen_in_a_v_join_without_coming_near_r_c(margins) -> None:
     """25 s of 16 followers behind a leader flying straight: they close from 70 m behind their slots.
 
     Measured (nmpcf-m): closest pair 67.4 m, terminal slot error max 16.5 m, median 10.3 m."""
@@ -249,14 +249,14 @@ def test_sixteen_in_a_v_join_without_coming_near_r_c() -> None:
     t = make_template(16, "v", 70.0, base["leader"]["initial"])
     sc = parse_scenario(scenario_document(base, t, name="v16", description="test", duration=25.0))
     series = run_scenario(sc, "nmpcf-m")
-    assert team_min_distance(series.states).min() > sc.controller.collision_radius + 20.0
+    margins.above("closest pair", team_min_distance(series.states).min(), sc.controller.collision_radius + 20.0)
     err = slot_errors(sc, series.states)
     assert np.all(err[0] == pytest.approx(70.0))
-    assert np.nanmax(err[-1]) < 50.0  # 3x the measured 16.5 m
-    assert np.nanmedian(err[-1]) < 31.0  # 3x 10.3 m
+    margins.below("worst terminal slot error", np.nanmax(err[-1]), 50.0)  # 3x the measured 16.5 m
+    margins.below("median terminal slot error", np.nanmedian(err[-1]), 31.0)  # 3x 10.3 m
 
 
-def test_sixteen_with_neighbour_limited_sensing_listen_to_few_and_keep_apart() -> None:
+def test_sixteen_with_neighbour_limited_sensing_listen_to_few_and_keep_apart(margins) -> None:
     """The sixteen_followers scenario (follower_range_m 150): a follower sees, avoids and listens to the followers
     within 150 m only, so each takes 2-4 other followers' intents a step, not 15, and the V still keeps far from R_c.
 
@@ -269,7 +269,7 @@ def test_sixteen_with_neighbour_limited_sensing_listen_to_few_and_keep_apart() -
     series = run_scenario(sc, "auto")
     heard = np.array(series.meta["intents_heard_mean"])
     assert heard.max() <= 4.0 and heard.min() >= 0.9, heard
-    assert team_min_distance(series.states).min() > sc.controller.collision_radius + 20.0
+    margins.above("closest pair", team_min_distance(series.states).min(), sc.controller.collision_radius + 20.0)
     full = run_scenario(dataclasses.replace(sc, sensors=dataclasses.replace(sc.sensors, follower_range=math.inf),
                                             duration=2.0), "auto")
     assert np.array(full.meta["intents_heard_mean"]) == pytest.approx(15.0 * 19 / 20, abs=0.01)  # none at step 0
