@@ -309,10 +309,42 @@ def _bad_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
         "deep": (_write(tmp_path, "deep.yaml", b"a: " + b"[" * 5000 + b"]" * 5000), "nested too deeply"),
         "duplicate": (_write(tmp_path, "dup.yaml", (text + "seed: 3\n").encode()), "key 'seed' at line"),
         "speed": (_write(tmp_path, "speed.yaml", speed.encode()), "key 'controller.speed_min_mps' = 70.0"),
+        **_unphysical_files(tmp_path),
     }
 
 
-@pytest.mark.parametrize("case", ["latin-1", "deep", "duplicate", "speed"])
+def _unphysical_files(tmp_path: Path) -> dict[str, tuple[Path, str]]:
+    """Issue 25: files every key of which is allowed, that no vehicle can fly (the loader's physics checks)."""
+    doc = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+    on_leader = copy.deepcopy(doc)
+    on_leader["followers"]["F1"]["initial"] = list(doc["leader"]["initial"])
+    fast = copy.deepcopy(doc)
+    fast["leader"]["acceleration"]["normal"]["amplitude"] = 100.0
+    return {
+        "on-leader": (_write(tmp_path, "on_leader.yaml", yaml.safe_dump(on_leader).encode()),
+                      "vehicles leader and F1 start 0 m apart, inside R_c = 30 m"),
+        "beyond-u-max": (_write(tmp_path, "fast.yaml", yaml.safe_dump(fast).encode()),
+                         "profile 'leader.acceleration.normal' peaks at 86.86 m/s^2 (t = 1.5 s), beyond u_max = 19.62"),
+    }
+
+
+@pytest.mark.parametrize("node", ["follower", "simulator"])
+def test_a_follower_on_the_leader_stops_the_node_process_with_one_line_not_a_traceback(
+        node: str, tmp_path: Path, module_domain: Domain) -> None:
+    """Issue 25: both followers died with ZeroDivisionError in core.world.seen_at_start at start."""
+    f, says = _unphysical_files(tmp_path)["on-leader"]
+    module, _, extra = NODES[node]
+    argv = [sys.executable, "-m", f"nmpc_formation.{module}", "--ros-args", "--params-file",
+            str(ROOT / "config" / "ros" / f"{node}.yaml"), "-p", f"scenario:={f}"]
+    for e in extra:
+        argv += ["-p", e]
+    res = subprocess.run(argv, env=module_domain.env, capture_output=True, text=True, timeout=60, cwd=str(ROOT))
+    lines = [x for x in res.stderr.splitlines() if x.strip()]
+    assert res.returncode == 2 and "Traceback" not in res.stderr, res.stderr
+    assert len(lines) == 1 and lines[0].startswith(f"{node}: scenario {f}: ") and says in lines[0], lines
+
+
+@pytest.mark.parametrize("case", ["latin-1", "deep", "duplicate", "speed", "on-leader", "beyond-u-max"])
 def test_bad_scenario_files_exit_2_with_one_line_in_both_tools(case: str, tmp_path: Path, module_domain: Domain) -> None:
     f, says = _bad_files(tmp_path)[case]
     for argv in ([str(ROOT / ".venv" / "bin" / "formation-sim"), "--scenario", str(f)],

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.metrics import min_pair_distance, mission_metrics
+from ..core.metrics import mission_metrics
 from ..core.scenario import parse_scenario
 from ..core.simulator import run_scenario
 from .spec import Run, apply_axes
@@ -39,12 +39,8 @@ def fly(run: Run) -> dict[str, Any]:
     row = row_axes(run)
     t0 = time.perf_counter()
     try:
+        # the loader refuses a start inside R_c (a perturbed one, a larger R_c): core.scenario.physics
         sc = parse_scenario(apply_axes(run.config), f"campaign {row['campaign']} run {run.key}")
-        start = min_pair_distance(np.array([v.initial for v in (sc.leader, *sc.followers)])[None])  # [X, Y, V, g]
-        if start.min() < sc.controller.collision_radius:
-            msg = (f"perturbed start: two vehicles {start.min():.1f} m apart, inside R_c = "
-                   f"{sc.controller.collision_radius:g} m")
-            raise ValueError(msg)
         s = run_scenario(sc, row["mode"], seed=row["seed"])
         mm = mission_metrics(sc, s.states, s.commands)
         keys, term, slot = [], [], []

@@ -31,7 +31,7 @@ from numpy.typing import NDArray
 
 from .hold import FRESH, HELD, STRAIGHT, CommandHold
 
-__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox", "Silence"]
+__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox", "Silence", "beyond_u_max"]
 
 COMMAND_REASONS: dict[str, str] = {
     "malformed": "not a readable command (frame, stamp off the step grid, a value not finite)",
@@ -43,6 +43,12 @@ COMMAND_REASONS: dict[str, str] = {
 }
 """Why a command is refused: code -> a few words (the code is what /diagnostics and the report count)."""
 
+
+def beyond_u_max(cmd: NDArray[np.float64], u_max: float) -> NDArray[np.bool_]:
+    """Per command [a_T, a_N] (..., 2) [m/s^2]: beyond ``u_max`` on either axis (Eq. 17, the rule of ``offer``;
+    the scenario loader refuses a leader profile by it)."""
+    over: NDArray[np.bool_] = np.any(np.abs(np.asarray(cmd, dtype=np.float64)) > u_max * (1.0 + 1e-12), axis=-1)
+    return over
 
 
 class CommandInbox:
@@ -80,7 +86,7 @@ class CommandInbox:
         reason = ""
         if not np.all(np.isfinite(c)):
             reason = "not_finite"
-        elif np.any(np.abs(c) > self.u_max * (1.0 + 1e-12)):
+        elif np.any(beyond_u_max(c, self.u_max)):
             reason = "beyond_u_max"
         elif k > step:
             reason = "future_step"

@@ -89,11 +89,12 @@ def seen_at_start(sc: Scenario) -> dict[str, tuple[str, ...]]:
     out = {}
     for f in range(1, states.shape[0]):
         others = [j for j in range(states.shape[0]) if j != f]
-        polar = relative_polar(states[f], states[others])
+        dx, dy = (states[others, i] - states[f, i] for i in (0, 1))  # range and bearing only: no rate divides by rho
+        rho, lam = np.hypot(dx, dy), np.arctan2(dy, dx)
         limit = np.where(np.array(others) == 0, m.max_range, min(m.follower_range, m.max_range))
-        seen = polar[:, 0] <= limit
+        seen = rho <= limit
         if m.fov < 2.0 * math.pi:
-            seen &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * m.fov
+            seen &= np.abs(wrap_angle(lam - states[f, 3])) <= 0.5 * m.fov
         out[sc.names[f]] = tuple(sc.names[j] for j, s in zip(others, seen.tolist()) if s)
     return out
 

@@ -1,7 +1,8 @@
 """A scenario mapping (as read from YAML) into a ``Scenario``: the structure here, every leaf through ``schema``.
 
 What the table cannot say lives here: checks across keys (missions back to back from 0 to duration_s, a slot
-for every follower, speed_min below speed_max, duration a whole number of steps within the step budget).
+for every follower, speed_min below speed_max, duration a whole number of steps within the step budget); what
+no vehicle could fly (``physics``) is checked last, on the parsed scenario.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, Piecewis
 from ..solver import SolverSettings
 from . import schema as S
 from .model import EstimatorModel, Mission, Scenario, SensorModel, Vehicle
+from .physics import check_physics
 from .reader import Node, is_name
 
 __all__ = ["parse_scenario"]
@@ -179,7 +181,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                          allowed="a mapping mode -> mission -> follower -> metrics") if "reference" in top.data else {}
     reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
     top.done(S.names(S.TOP))
-    return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
-                    missions=missions, controller=controller, sensors=sensors, seed=seed,
-                    comm_failure_at=failure, truth_substeps=substeps, estimator=estimator,
-                    reference=reference, source=source)
+    sc = Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
+                  missions=missions, controller=controller, sensors=sensors, seed=seed,
+                  comm_failure_at=failure, truth_substeps=substeps, estimator=estimator,
+                  reference=reference, source=source)
+    check_physics(sc)
+    return sc
