@@ -139,3 +139,54 @@ def test_a_ctrl_c_while_the_cluster_closes_still_closes_it_and_is_reported() -> 
     assert _close(client, cluster) is True  # type: ignore[arg-type]
     assert client.closed == 1 and cluster.closed == 1
     assert _close(Part(0), None) is False  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize(("over", "needle"), [
+    ({"scenario": []}, "'scenario' = []: must be the path of a scenario file"),
+    ({"modes": []}, "'modes' = []: must be a list of 1 to 1000 modes"),
+    ({"seeds": []}, "'seeds' = []: must be a list of 1 to 1000 integer seeds"),
+    ({"noise": []}, "'noise' = []: must be a list of 1 to 1000 noise levels"),
+    ({"comm_failure_at_s": []}, "'comm_failure_at_s' = []: must be a list of 1 to 1000 times"),
+    ({"collision_radius_m": []}, "'collision_radius_m' = []: must be a list of 1 to 1000 radii"),
+    ({"followers": []}, "'followers' = []: must be a list of 1 to 1000 counts"),
+    ({"initial_perturbation": []}, "'initial_perturbation' = []: must be a list of 1 to 1000 perturbations"),
+    ({"sampling": {"random": {"samples": 0}}}, "'sampling.random.samples' = 0"),
+])
+def test_an_empty_axis_is_one_line_not_a_traceback(root: Path, over: dict, needle: str) -> None:
+    """Issue 25: scenario: [] raised ValueError: min() arg is an empty sequence."""
+    with pytest.raises(CampaignError) as err:
+        _campaign(root, **over)
+    assert str(err.value).startswith("campaign t.yaml: ") and needle in str(err.value) and "\n" not in str(err.value)
+
+
+def _base(tmp_path: Path, root: Path, change) -> Path:  # type: ignore[no-untyped-def]
+    doc = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text())
+    change(doc)
+    (tmp_path / "bad.yaml").write_text(yaml.safe_dump(doc), encoding="utf-8")
+    camp = tmp_path / "c.yaml"
+    camp.write_text(yaml.safe_dump({"name": "t", "scenario": ["bad.yaml"], "duration_s": 5.0}), encoding="utf-8")
+    return camp
+
+
+def _on_leader(doc: dict) -> None:
+    doc["followers"]["F1"]["initial"] = list(doc["leader"]["initial"])
+
+
+def _beyond_u_max(doc: dict) -> None:
+    doc["leader"]["acceleration"]["normal"]["amplitude"] = 100.0
+
+
+@pytest.mark.parametrize(("change", "needle"), [
+    (_on_leader, "vehicles leader and F1 start 0 m apart, inside R_c = 30 m"),
+    (_beyond_u_max, "profile 'leader.acceleration.normal' peaks at 86.86 m/s^2 (t = 1.5 s), beyond u_max = 19.62"),
+])
+def test_a_base_scenario_the_loader_refuses_stops_the_campaign_before_any_flight(
+        tmp_path: Path, root: Path, capsys: pytest.CaptureFixture[str], change, needle: str) -> None:  # type: ignore[no-untyped-def]
+    from nmpc_formation.cli import campaign as cli
+
+    camp = _base(tmp_path, root, change)
+    assert cli.main([str(camp), "--out", str(tmp_path / "out"), "--no-plots"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(f"formation-campaign: campaign {camp}: 'scenario[0]': scenario "), err
+    assert needle in err[0], err
+    assert not (tmp_path / "out").exists()  # nothing flown, no result folder

@@ -18,7 +18,7 @@ import numpy as np
 
 from ..core.errors import FormationError
 from ..core.follower import MODES
-from ..core.scenario import read_yaml, truncate_document
+from ..core.scenario import parse_scenario, read_yaml, truncate_document
 
 __all__ = ["CampaignError", "Campaign", "Run", "load_campaign", "parse_campaign", "run_key", "MAX_RUNS"]
 
@@ -108,6 +108,8 @@ def parse_campaign(data: Any, source: str = "<memory>", base_dir: Path | None = 
         raise w.fail("name", name, "a non-empty string")
     scen = top.get("scenario")
     paths = scen if isinstance(scen, list) else [scen]
+    if not paths:
+        raise w.fail("scenario", scen, "the path of a scenario file relative to the campaign file (or a list of 1-100)")
     documents = []
     for i, one in enumerate(paths):
         key = f"scenario[{i}]" if isinstance(scen, list) else "scenario"
@@ -124,6 +126,8 @@ def parse_campaign(data: Any, source: str = "<memory>", base_dir: Path | None = 
     if duration is not None:
         longest = min(float(d.get("duration_s", 0.0)) for d in documents)
         duration = w.number("duration_s", duration, 0.1, longest, "s (at most the shortest scenario's)")
+    for i, doc in enumerate(documents):  # each base as flown (cut to duration_s) loads, or no run is made
+        _base_loads(w, f"scenario[{i}]" if isinstance(scen, list) else "scenario", doc, duration, str(paths[i]))
     modes = [str(m) for m in w.items("modes", top.get("modes", ["nmpcf-m"]), "modes")]
     for i, m in enumerate(modes):
         mode, _, at = m.partition("@")
@@ -163,6 +167,18 @@ def parse_campaign(data: Any, source: str = "<memory>", base_dir: Path | None = 
         config = {"campaign": name, "duration_s": duration, "seed": seed, **values}
         runs.append(Run(run_key(config), config))
     return Campaign(name=name, source=source, runs=tuple(runs), axes=tuple(axes_values))
+
+
+def _base_loads(w: _Where, key: str, doc: dict[str, Any], duration: float | None, path: str) -> None:
+    """The scenario loader's one line (its keys, its physics: issue 25) for a base scenario as the campaign flies
+    it without axes (cut to ``duration`` s); a bad axis combination is a failed run (config/campaigns/README.md)."""
+    flown: dict[str, Any] = json.loads(json.dumps(doc))
+    if duration is not None:
+        truncate_document(flown, duration)
+    try:
+        parse_scenario(flown, path)
+    except FormationError as exc:
+        raise CampaignError(f"campaign {w.source}: '{key}': {exc}") from None
 
 
 def _seeds(w: _Where, value: Any) -> list[int]:
