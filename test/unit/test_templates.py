@@ -273,3 +273,30 @@ def test_sixteen_with_neighbour_limited_sensing_listen_to_few_and_keep_apart() -
     full = run_scenario(dataclasses.replace(sc, sensors=dataclasses.replace(sc.sensors, follower_range=math.inf),
                                             duration=2.0), "auto")
     assert np.array(full.meta["intents_heard_mean"]) == pytest.approx(15.0 * 19 / 20, abs=0.01)  # none at step 0
+
+
+@pytest.mark.parametrize("spell", ["same", "dotted", "hard_link"])
+def test_cli_refuses_to_write_over_its_own_base_and_leaves_it_byte_for_byte(tmp_path, capsys, spell: str) -> None:
+    """Issue 25: --base X --out X overwrote its input (a tracked scenario file); one line, exit 2."""
+    base = tmp_path / "base.yaml"
+    base.write_bytes(PAPER.read_bytes())
+    before = base.read_bytes()
+    out = {"same": base, "dotted": tmp_path / "sub" / ".." / "base.yaml", "hard_link": tmp_path / "link.yaml"}[spell]
+    if spell == "dotted":
+        (tmp_path / "sub").mkdir()
+    if spell == "hard_link":
+        out.hardlink_to(base)
+    rc = cli.main(["--followers", "4", "--shape", "v", "--spacing", "70", "--base", str(base), "--out", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and err == (f"formation-template: --out {out}: is the --base file {base}: not overwriting the "
+                               "input (write the new scenario to another path)\n"), err
+    assert base.read_bytes() == before
+
+
+def test_cli_replaces_an_existing_other_file_as_documented(tmp_path, capsys) -> None:
+    """Regenerating a committed file writes over it (its header's command, config/scenarios/README.md)."""
+    out = tmp_path / "v4.yaml"
+    out.write_text("old\n", encoding="utf-8")
+    assert cli.main(["--followers", "4", "--shape", "v", "--spacing", "70", "--base", str(PAPER),
+                     "--out", str(out)]) == 0
+    assert len(load_scenario(out).followers) == 4

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -89,6 +90,16 @@ def _check(doc: dict[str, Any], out: Path) -> None:
     parse_scenario(doc, str(out))
 
 
+def _same_file(a: Path, b: Path) -> bool:
+    """Whether paths a and b name one file (the same resolved path, or a hard link)."""
+    if a.resolve() == b.resolve():
+        return True
+    try:
+        return os.path.samefile(a, b)
+    except OSError:  # one does not exist
+        return False
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = _Parser(prog=PROG, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--followers", type=int, required=True, help="team size, 1 to 64")
@@ -111,6 +122,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", type=Path, required=True, help="the scenario YAML file to write")
     args = ap.parse_args(argv)
     command = shlex.join([PROG, *(sys.argv[1:] if argv is None else argv)])
+    if _same_file(args.out, args.base):
+        print(f"{PROG}: --out {args.out}: is the --base file {args.base}: not overwriting the input "
+              "(write the new scenario to another path)", file=sys.stderr)
+        return 2
     why = unwritable(args.out)
     if why is not None:
         print(f"{PROG}: --out {args.out}: {why}: must be a writable file path", file=sys.stderr)
