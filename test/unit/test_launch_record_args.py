@@ -39,3 +39,20 @@ def test_the_recorder_gets_storage_compression_and_overwrite(tmp_path):
     assert argv[argv.index("--ros-args"):] == ["--ros-args", "-p", f"path:={tmp_path / 'b'}", "-p", "storage:=sqlite3",
                                                "-p", "compression:=none", "-p", "overwrite:=true",
                                                "-p", "announce_ready:=true"]
+
+
+def test_a_record_path_whose_folder_cannot_be_made_is_refused_before_any_node(tmp_path, capsys):
+    """Issue 25: --record /proc/nope/bag passed the os.access check (root) and the recorder died after every node
+    had started (exit 1)."""
+    assert check_outputs(parse_args(["--record", "/proc/nope/bag"])) == (
+        "--record /proc/nope/bag: cannot be created in /proc (No such file or directory): must be a path whose "
+        "folder is writable")
+    from nmpc_formation.launch import run
+
+    logs = tmp_path / "logs"
+    assert run.main(["--record", "/proc/nope/bag", "--log-dir", str(logs), "--domain-id", "0"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["run_formation: --record /proc/nope/bag: cannot be created in /proc (No such file or directory): "
+                   "must be a path whose folder is writable"]
+    assert not logs.exists()  # refused before the run folder, so before any node
+    assert not list(tmp_path.glob(".run_formation_probe_*"))

@@ -6,6 +6,7 @@ import argparse
 import math
 import os
 import re
+import tempfile
 from pathlib import Path
 
 from ..bag.sink import bag_path_problem
@@ -131,7 +132,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 def check_outputs(args: argparse.Namespace) -> str | None:
     """Why --log-dir, --json or --record cannot be written (checked before the flight, not after it), or None."""
     if args.record:
-        why = bag_path_problem(Path(args.record), args.overwrite)
+        why = bag_path_problem(Path(args.record), args.overwrite) or _cannot_make_in(Path(args.record))
         if why is not None:
             return f"--record {args.record}: {why}"
     if args.log_dir:
@@ -146,4 +147,17 @@ def check_outputs(args: argparse.Namespace) -> str | None:
         why = unwritable(Path(args.json))
         if why is not None:
             return f"--json {args.json}: {why}: must be a writable file path"
+    return None
+
+
+def _cannot_make_in(path: Path) -> str | None:
+    """Why the recorder could not make ``path`` (a folder) even where os.access says yes (root, /proc, a read-only
+    mount): a folder made and removed in its nearest existing parent, or None (an existing path: None)."""
+    if path.exists() or path.is_symlink():
+        return None
+    parent = next((p for p in path.absolute().parents if p.exists()), Path("/"))
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".run_formation_probe_", dir=parent))
+    except OSError as exc:
+        return f"cannot be created in {parent} ({exc.strerror or exc}): must be a path whose folder is writable"
     return None
