@@ -173,12 +173,17 @@ def usage_text(procs: dict[str, dict[str, float]]) -> str:
     """One line: CPU seconds and peak memory of the simulator, emulator, leader, launcher and the followers'
     median and largest."""
     fol = sorted((d["cpu_s"], d["peak_rss_mib"]) for n, d in procs.items() if n.startswith("follower"))  # or groups
-    parts = [f"{n} {d['cpu_s']:.1f} s {d['peak_rss_mib']:.0f} MiB" for n, d in procs.items()
+    parts = [f"{n} {d['cpu_s']:.1f} s {_mib(d['peak_rss_mib'])}" for n, d in procs.items()
              if not n.startswith("follower")]
     if fol:
         parts.append(f"followers median {fol[len(fol) // 2][0]:.1f} s, max {fol[-1][0]:.1f} s, "
-                     f"{max(r for _, r in fol):.0f} MiB each at most")
+                     f"{_mib(max(r for _, r in fol))} each at most")
     return "CPU and peak memory per process: " + "; ".join(parts)
+
+
+def _mib(peak: float) -> str:
+    """A peak RSS [MiB] as the report prints it; 0 means /proc never showed the process's memory (launch.usage)."""
+    return f"{peak:.0f} MiB" if peak > 0 else "memory n/a (not sampled alive)"
 
 
 def refusals_of(run_dir: Path, summaries: dict[str, Any], live: dict[str, dict[str, str]]) -> dict[str, Any]:

@@ -1,7 +1,10 @@
 """CPU time and peak memory of every process of a run, read from /proc while it runs (``processes.json``).
 
-The launcher samples each live node every ``PERIOD_S``; a node's figure is its last sample, so a node that exits
-(the simulator at the end) loses at most the last period of CPU. Linux only: elsewhere nothing is recorded.
+The launcher samples each live node every ``PERIOD_S``; a node's figure is its largest sample (CPU and peak RSS only
+grow), so a node that exits (the simulator at the end) loses at most the last period of CPU. A process caught
+exiting (its memory already released, or a zombie) has no ``VmHWM`` in /proc: that read keeps the memory of the
+sample before it (issue 25: it was taken as 0 MiB). A node never sampled with its memory is reported ``n/a``.
+Linux only: elsewhere nothing is recorded.
 """
 
 from __future__ import annotations
@@ -22,16 +25,17 @@ PERIOD_S = 0.5
 _TICK = os.sysconf("SC_CLK_TCK") if hasattr(os, "sysconf") else 100
 
 
-def _read(pid: int) -> tuple[float, float] | None:
-    """(CPU s, user + system, of the process and its waited-for children; peak RSS MiB) of a live pid, or None."""
+def _read(pid: int) -> tuple[float, float | None] | None:
+    """(CPU s, user + system, of the process and its waited-for children; peak RSS MiB, None when /proc has none: an
+    exiting process) of a pid, or None."""
     try:
         stat = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
         status = Path(f"/proc/{pid}/status").read_text()
     except (OSError, IndexError):
         return None
     cpu = sum(int(v) for v in stat[11:15]) / _TICK  # utime, stime, cutime, cstime
-    hwm = next((int(line.split()[1]) for line in status.splitlines() if line.startswith("VmHWM:")), 0)
-    return cpu, hwm / 1024.0
+    hwm = next((int(line.split()[1]) for line in status.splitlines() if line.startswith("VmHWM:")), None)
+    return cpu, None if hwm is None else hwm / 1024.0
 
 
 class Usage:
@@ -50,7 +54,9 @@ class Usage:
             if p.proc is not None and p.proc.poll() is None:
                 got = _read(p.proc.pid)
                 if got is not None:
-                    self._last[(p.name, p.proc.pid)] = got
+                    key = (p.name, p.proc.pid)
+                    cpu, rss = self._last.get(key, (0.0, 0.0))
+                    self._last[key] = (max(cpu, got[0]), rss if got[1] is None else max(rss, got[1]))
 
     def summary(self) -> dict[str, dict[str, float]]:
         """Per node: cpu_s and peak_rss_mib; and the launcher's own (its monitor node) as 'launcher'."""
