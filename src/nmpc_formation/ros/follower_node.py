@@ -412,7 +412,22 @@ class FollowerNode(Node):
             pub.publish(plan)
 
     # --- timers --------------------------------------------------------------------------------------
+    def _while_up(self, work: Callable[[], None]) -> None:
+        """A timer's ``work``, skipped once the context is shut down (SIGINT at the end of a run) and quiet if it
+        shuts down meanwhile: a publish then raises RCLError on the invalid context, which the EventsExecutor
+        logged as "[FATAL] Exception in 'timers' callback" (issue 25). While rclpy runs, an error still raises."""
+        if not self.context.ok():
+            return
+        try:
+            work()
+        except Exception:
+            if self.context.ok():
+                raise
+
     def _on_poll(self) -> None:
+        self._while_up(self._poll)
+
+    def _poll(self) -> None:
         self._drain_clock()
         if self.lockstep and self.inbox.grace_over(wall()):
             self._try_lockstep()
@@ -422,6 +437,9 @@ class FollowerNode(Node):
             self._publish_diag(-1)
 
     def _on_watchdog(self) -> None:
+        self._while_up(self._watchdog)
+
+    def _watchdog(self) -> None:
         if not self.lockstep and self.p.trigger == "timer":
             self._try_realtime()
         if (not self.lockstep and 0 <= self.last_done < self.steps - 1
