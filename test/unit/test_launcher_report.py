@@ -127,3 +127,27 @@ def test_realtime_prints_the_simulators_latency_per_vehicle_and_writes_it_to_the
     doc = json.loads((run_dir / "out.json").read_text())
     assert doc["ros"]["latency"]["vehicles"]["F2"]["missing_commands"] == 1
     assert doc["ros"]["latency"]["vehicles"]["F1"]["late_commands"] == 1
+
+
+def test_the_report_counts_fatal_lines_and_tracebacks_in_every_node_log(tmp_path: Path, capsys) -> None:  # noqa: ANN001
+    """Issue 25: "[FATAL] Exception in 'timers' callback" in a follower log at shutdown was not in the report."""
+    sc, run_dir = _run_dir(tmp_path, None)
+    (run_dir / "follower_F1.json").write_text((run_dir / "follower_F2.json").read_text())
+    (run_dir / "follower_F1.log").write_text(
+        "[INFO] [1.0] [F1.follower]: F1: mode auto\n"
+        "[FATAL] [2.0] [F1.follower]: Exception in 'timers' callback: Failed to publish: publisher's context is "
+        "invalid\n[WARN] [2.0] [F1.follower]: Error occurred at:\n", encoding="utf-8")
+    (run_dir / "leader.log").write_text("Traceback (most recent call last):\n  File x\nValueError: y\n"
+                                        "Traceback (most recent call last):\n", encoding="utf-8")
+    (run_dir / "simulator.log").write_text("[INFO] fine\n", encoding="utf-8")
+    args = argparse.Namespace(mode="auto", no_intent=False, json=str(run_dir / "run.json"))
+    assert report(sc, args, run_dir, 30.0, None, "lockstep", 1.0, []) == EXIT_OK
+    out = capsys.readouterr().out
+    assert (f"  {run_dir / 'follower_F1.log'}: 1 [FATAL] line(s), 0 traceback(s); first: [FATAL] [2.0] [F1.follower]: "
+            "Exception in 'timers' callback: Failed to publish: publisher's context is invalid") in out.splitlines()
+    assert f"  {run_dir / 'leader.log'}: 0 [FATAL] line(s), 2 traceback(s); first: Traceback (most recent call last):" \
+        in out.splitlines()
+    assert "simulator.log" not in out
+    faults = json.loads((run_dir / "run.json").read_text())["ros"]["log_faults"]
+    assert {k: (v["fatal"], v["traceback"]) for k, v in faults.items()} == {"follower_F1.log": (1, 0),
+                                                                           "leader.log": (0, 2)}

@@ -18,6 +18,7 @@ from ..core.results import results_json
 from ..core.scenario import Scenario
 from ..core.simulator import Series
 from .commands import NODE_REPORTS
+from .log_faults import log_fault_lines, log_faults
 
 __all__ = ["EXIT_OK", "EXIT_NODE", "EXIT_USAGE", "EXIT_COLLISION", "SLOT_TOL_M", "report", "series_from_reports",
            "refusals_of", "refusal_lines", "report_lacks", "paper_mode", "latency_of", "latency_text"]
@@ -143,6 +144,9 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
         print(line)
     if doc["ros"]["processes"]:
         print(f"  {usage_text(doc['ros']['processes'])}")
+    doc["ros"]["log_faults"] = log_faults(run_dir)  # the nodes are stopped: their shutdown is in the logs too
+    for line in log_fault_lines(doc["ros"]["log_faults"], run_dir):
+        print(line)
     for e in node_events:
         extra = f" (exit {e['exit']})" if "exit" in e else ""
         print(f"  t = {e['t_s']:.1f} s: node '{e['node']}' {e['event']}{extra}")
