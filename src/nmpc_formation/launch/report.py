@@ -18,6 +18,7 @@ from ..core.results import results_json
 from ..core.scenario import Scenario
 from ..core.simulator import Series
 from .commands import NODE_REPORTS
+from .log_faults import log_fault_lines, log_faults
 
 __all__ = ["EXIT_OK", "EXIT_NODE", "EXIT_USAGE", "EXIT_COLLISION", "SLOT_TOL_M", "report", "series_from_reports",
            "refusals_of", "refusal_lines", "report_lacks", "paper_mode", "latency_of", "latency_text"]
@@ -143,6 +144,9 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
         print(line)
     if doc["ros"]["processes"]:
         print(f"  {usage_text(doc['ros']['processes'])}")
+    doc["ros"]["log_faults"] = log_faults(run_dir)  # the nodes are stopped: their shutdown is in the logs too
+    for line in log_fault_lines(doc["ros"]["log_faults"], run_dir):
+        print(line)
     for e in node_events:
         extra = f" (exit {e['exit']})" if "exit" in e else ""
         print(f"  t = {e['t_s']:.1f} s: node '{e['node']}' {e['event']}{extra}")
@@ -173,12 +177,17 @@ def usage_text(procs: dict[str, dict[str, float]]) -> str:
     """One line: CPU seconds and peak memory of the simulator, emulator, leader, launcher and the followers'
     median and largest."""
     fol = sorted((d["cpu_s"], d["peak_rss_mib"]) for n, d in procs.items() if n.startswith("follower"))  # or groups
-    parts = [f"{n} {d['cpu_s']:.1f} s {d['peak_rss_mib']:.0f} MiB" for n, d in procs.items()
+    parts = [f"{n} {d['cpu_s']:.1f} s {_mib(d['peak_rss_mib'])}" for n, d in procs.items()
              if not n.startswith("follower")]
     if fol:
         parts.append(f"followers median {fol[len(fol) // 2][0]:.1f} s, max {fol[-1][0]:.1f} s, "
-                     f"{max(r for _, r in fol):.0f} MiB each at most")
+                     f"{_mib(max(r for _, r in fol))} each at most")
     return "CPU and peak memory per process: " + "; ".join(parts)
+
+
+def _mib(peak: float) -> str:
+    """A peak RSS [MiB] as the report prints it; 0 means /proc never showed the process's memory (launch.usage)."""
+    return f"{peak:.0f} MiB" if peak > 0 else "memory n/a (not sampled alive)"
 
 
 def refusals_of(run_dir: Path, summaries: dict[str, Any], live: dict[str, dict[str, str]]) -> dict[str, Any]:
