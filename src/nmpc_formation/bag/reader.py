@@ -16,6 +16,7 @@ from rosbags.typesys import Stores, get_types_from_idl, get_types_from_msg, get_
 from rosbags.typesys.store import Typestore
 
 from .errors import BagError
+from .files import MAX_METADATA_BYTES, file_problem, read_metadata_text
 
 __all__ = ["TopicSummary", "BagInfo", "BagReader", "open_bag", "jazzy_typestore", "data_files", "split_order",
            "STORAGE_SUFFIX"]
@@ -67,7 +68,7 @@ def data_files(path: Path) -> list[Path]:
         import yaml
 
         try:
-            doc = yaml.safe_load(meta.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+            doc = yaml.safe_load(read_metadata_text(meta))["rosbag2_bagfile_information"]
             return [path / Path(str(x)).name for x in doc["relative_file_paths"]]
         except Exception:  # the reader says what is wrong with it
             pass
@@ -86,9 +87,18 @@ def _diagnose(path: Path) -> str | None:
         return "does not exist"
     if not path.is_dir():
         if path.suffix in STORAGE_SUFFIX:
-            return None  # a bare data file: read on its own (its summary / tables hold what metadata.yaml would)
+            return file_problem(path)  # a bare data file: read on its own (its summary / tables hold what
+            # metadata.yaml would)
         return "is not a rosbag2 bag (a bag is a folder with metadata.yaml, or one .mcap or .db3 file)"
-    if not (path / "metadata.yaml").is_file():
+    meta = path / "metadata.yaml"
+    if meta.exists() or meta.is_symlink():
+        why = file_problem(meta, MAX_METADATA_BYTES)
+        if why is None:
+            why = next((w for f in data_files(path) if (f.exists() or f.is_symlink())
+                        and (w := file_problem(f)) is not None), None)
+        if why is not None:
+            return f"not read: {why}"
+    if not meta.is_file():
         data = sorted(p.name for p in path.iterdir() if p.suffix in STORAGE_SUFFIX)
         if data:
             return (f"is truncated: {data[0]} has no metadata.yaml beside it (the recording was not closed;"
