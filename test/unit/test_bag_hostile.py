@@ -4,6 +4,7 @@ bytes of the files kept, one line per refusal."""
 
 from __future__ import annotations
 
+import csv
 import os
 import sqlite3
 import struct
@@ -11,6 +12,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import yaml
 from mcap.reader import make_reader
 from rosbags.rosbag2 import Reader
 
@@ -153,6 +155,86 @@ def test_a_bare_db3_that_is_no_bag_is_said_so(tmp_path, capsys, kind):
     assert main(["reindex", str(f)]) == 2  # before the fix (foreign_tables): "0 messages, complete, unchanged"
     assert "not a rosbag2 sqlite3 file" in one_line(capsys.readouterr().err)
     assert f.read_bytes() == before
+
+
+# --- info --------------------------------------------------------------------------------------------------
+
+def info_fields(out: str) -> dict[str, str]:
+    return {ln[:19].rstrip(": "): ln[19:] for ln in out.splitlines() if ln[:19].strip()}
+
+
+def test_info_of_a_sound_bag_says_so(tmp_path, capsys):
+    assert main(["info", str(small_bag(tmp_path / "b"))]) == 0
+    fields = info_fields(capsys.readouterr().out)
+    assert fields["Check"] == "sound: 200 messages read, each decodes as its type, counts as declared"
+    assert fields["Sim time"].startswith("0.000 s to 9.900 s")
+
+
+@pytest.mark.parametrize("where", ["file", "topic"])
+def test_info_counts_a_declared_count_that_is_not_there(tmp_path, capsys, where):
+    bag = small_bag(tmp_path / "b")
+    meta = bag / "metadata.yaml"
+    doc = yaml.safe_load(meta.read_text())
+    info = doc["rosbag2_bagfile_information"]
+    if where == "file":
+        info["files"][0]["message_count"] = 1e20
+    else:
+        info["topics_with_message_count"][0]["message_count"] = 10**20
+    meta.write_text(yaml.safe_dump(doc))
+    assert main(["info", str(bag)]) == 1  # before the fix: exit 0
+    cap = capsys.readouterr()
+    assert info_fields(cap.out)["Check"].startswith("damaged: ")
+    err = one_line(cap.err)
+    want = "1e+20 messages declared, 200 read" if where == "file" else "100000000000000000000 declared, 100 read"
+    assert want in err
+
+
+def test_info_counts_messages_of_the_wrong_type_and_keeps_them_out_of_the_sim_time(tmp_path, capsys):
+    wrong = {i: text_msg(i) for i in range(N)}  # a String where a Clock is declared
+    bag = small_bag(tmp_path / "b", clock=wrong)
+    assert main(["info", str(bag)]) == 1  # before the fix: exit 0
+    cap = capsys.readouterr()
+    fields = info_fields(cap.out)
+    assert "Sim time" not in fields
+    assert "100 messages do not decode as their declared type (/clock: 100)" in one_line(cap.err)
+
+
+def test_info_counts_half_garbage_messages(tmp_path, capsys):
+    bad_clock = {i: clock_msg(i)[:8] + b"\xff\xff\xff\xff" for i in range(1, N, 2)}  # nanosec 2^32 - 1: no time
+    bad_text = {i: text_msg(i)[:4] + b"\xff\xff\xff\x7f" + text_msg(i)[8:] for i in range(1, N, 2)}  # length 2^31
+    bag = small_bag(tmp_path / "b", clock=bad_clock, text=bad_text)
+    assert main(["info", str(bag)]) == 1  # before the fix: exit 0
+    err = one_line(capsys.readouterr().err)
+    assert "50 messages do not decode as their declared type (/chatter: 50)" in err
+    assert "50 messages have no valid stamp (/clock: 50)" in err
+
+
+# --- export ------------------------------------------------------------------------------------------------
+
+def test_export_counts_what_a_damaged_chunk_hides(tmp_path, capsys):
+    bag = small_bag(tmp_path / "b")
+    f = data_file(bag)
+    b = bytearray(f.read_bytes())
+    chunk = next(off for off, op in records(b, 8, len(b)) if op == 0x06)
+    p = chunk + 9 + 24 + 4
+    p += 4 + struct.unpack_from("<I", b, p)[0]  # the compression string
+    start = p + 8
+    end = start + struct.unpack_from("<Q", b, p)[0]
+    inner = [(off, op) for off, op in records(b, start, end)]
+    last_channel = max(off for off, op in inner if op == 0x04)
+    hidden = sum(1 for off, op in inner if op == 0x05 and off > last_channel)
+    struct.pack_into("<Q", b, last_channel + 1, 2**62)  # the rest of the chunk is skipped by rosbags
+    f.write_bytes(bytes(b))
+    out = tmp_path / "csv"
+    assert main(["export", str(bag), "--csv", str(out), "--no-derived"]) == 1  # before the fix: exit 0
+    rows = 0
+    for name in ("clock.csv", "chatter.csv"):
+        with (out / "topics" / name).open() as fh:
+            rows += sum(1 for _ in csv.DictReader(fh))
+    assert hidden > 0 and rows == 2 * N - hidden
+    cap = capsys.readouterr()
+    assert f"export: {rows} messages of 2 topics" in cap.out
+    assert f"200 messages declared, {rows} read" in one_line(cap.err)
 
 
 def test_file_checks_follow_links_to_regular_files(tmp_path, capsys):

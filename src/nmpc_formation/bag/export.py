@@ -29,8 +29,9 @@ from typing import Any
 import numpy as np
 
 from ..core.metrics import slot_errors
+from .check import Tally, checked
 from .diagnostics import follower_statuses
-from .errors import BagContentError, BagError
+from .errors import BagError
 from .reader import BagReader
 from .report import outputs
 from .series import BagRun, load_run
@@ -74,12 +75,12 @@ def topic_file_name(topic: str) -> str:
     return topic.strip("/").replace("/", ".") + ".csv"
 
 
-def _write_topics(reader: BagReader, folder: Path) -> dict[str, int]:
-    """One CSV per topic; returns topic -> rows written."""
+def _write_topics(reader: BagReader, folder: Path, tally: Tally) -> dict[str, int]:
+    """One CSV per topic of the messages that hold (``check.checked``; the others counted in ``tally``);
+    returns topic -> rows written."""
     rows: dict[str, list[dict[str, Any]]] = {}
     columns: dict[str, dict[str, None]] = {}
-    for conn, ts, raw in reader.messages():
-        m = reader.decode(raw, conn.msgtype)
+    for conn, ts, _, m in checked(reader, tally):
         row: dict[str, Any] = {"bag_time_ns": ts}
         row.update((k, _cell(v)) for k, v in flatten(m))
         cols = columns.setdefault(conn.topic, {"bag_time_ns": None})
@@ -132,27 +133,29 @@ def _write_derived(reader: BagReader, run: BagRun, folder: Path) -> dict[str, in
 
 
 def export_csv(bag: str | Path, out: str | Path,
-               derived: bool = True) -> tuple[dict[str, int], dict[str, int], str]:
+               derived: bool = True) -> tuple[dict[str, int], dict[str, int], str, Tally]:
     """Write the topic CSVs and (``derived`` and the bag has a scenario and truth) the per-follower ones.
 
-    Returns (topic -> rows, follower -> rows, why there are no derived series or ''); BagError (one line)
-    for a bad bag or an unwritable folder."""
+    Returns (topic -> rows, follower -> rows, why there are no derived series or '', the tally of what was
+    read: ``tally.damaged`` when messages were missing or did not decode, which are then not in the CSVs);
+    BagError (one line) for a bad bag or an unwritable folder."""
     folder = Path(out)
     try:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise BagError(f"--csv {folder}: cannot be created ({exc.strerror or exc})") from None
     with BagReader(bag) as reader:
+        tally = Tally.of(reader.info)
         try:
-            per_topic = _write_topics(reader, folder / "topics")
+            per_topic = _write_topics(reader, folder / "topics", tally)
         except OSError as exc:
             raise BagError(f"--csv {folder}: cannot be written ({exc.strerror or exc})") from None
         per_follower: dict[str, int] = {}
         if derived:
             try:
                 run = load_run(bag)
-            except BagContentError as exc:
-                return per_topic, {}, str(exc)
-            per_follower = _write_derived(reader, run, folder / "derived")
-    return per_topic, per_follower, ""
+                per_follower = _write_derived(reader, run, folder / "derived")
+            except BagError as exc:  # no scenario or truth; or a damaged bag the series cannot be read from
+                return per_topic, {}, str(exc), tally
+    return per_topic, per_follower, "", tally
 

@@ -4,8 +4,11 @@
     formation-bag reindex BAG              make a bag whose recorder was killed readable again
     formation-bag export BAG --csv DIR     one CSV per topic, and the derived series per follower
 
-BAG is a bag folder or one bare .mcap / .db3 file. Exit 0 done, 2 a bad bag or argument (one line
-naming it, no traceback).
+BAG is a bag folder or one bare .mcap / .db3 file. Exit 0 done; 1 the bag is damaged (info and export
+read every message and check it: counts against what metadata.yaml or the summary declares, each decodes
+as its type, stamps that are times; what does not hold is counted in one line ``damaged: ...`` and left
+out; reindex left a file untouched because a rewrite would hold fewer readable messages); 2 a bad bag or
+argument (one line naming it, no traceback).
 """
 
 from __future__ import annotations
@@ -14,15 +17,16 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from ..bag.check import Tally
 from ..bag.errors import BagError
 from ..bag.export import export_csv
-from ..bag.info import format_info, sim_span
+from ..bag.info import check_bag, format_info
 from ..bag.reader import BagReader
 from ..bag.reindex import reindex
 
 __all__ = ["main"]
 
-EXIT_OK, EXIT_BAD = 0, 2
+EXIT_OK, EXIT_DAMAGED, EXIT_BAD = 0, 1, 2
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -32,7 +36,7 @@ def _parser() -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="files, size, storage, duration, start/end, messages, topics with type, "
                        "count, serialization format and QoS")
     p.add_argument("bag", help="bag folder or a bare .mcap / .db3 file")
-    p.add_argument("--no-sim-time", action="store_true", help="do not scan the stamps for the span of sim time")
+    p.add_argument("--no-sim-time", action="store_true", help="do not print the span of sim time")
     p = sub.add_parser("reindex", help="rewrite the summary and index of killed data files and metadata.yaml")
     p.add_argument("bag", help="bag folder (or a bare .mcap / .db3 file)")
     p = sub.add_parser("export", help="one CSV per topic (flattened fields) and per follower (derived series)")
@@ -42,10 +46,19 @@ def _parser() -> argparse.ArgumentParser:
     return ap
 
 
+def _verdict(command: str, bag: str, tally: Tally) -> int:
+    """Exit status of a tool that read ``bag`` through ``check.checked``; a damaged bag gets one line on stderr."""
+    if not tally.damaged:
+        return EXIT_OK
+    print(f"formation-bag {command}: bag {bag}: {tally.summary()}", file=sys.stderr)
+    return EXIT_DAMAGED
+
+
 def _info(a: argparse.Namespace) -> int:
     with BagReader(a.bag) as r:
-        print(format_info(r.info, None if a.no_sim_time else sim_span(r)))
-    return EXIT_OK
+        tally, sim = check_bag(r)
+        print(format_info(r.info, None if a.no_sim_time else sim, tally))
+    return _verdict("info", a.bag, tally)
 
 
 def _reindex(a: argparse.Namespace) -> int:
@@ -59,14 +72,14 @@ def _reindex(a: argparse.Namespace) -> int:
 
 
 def _export(a: argparse.Namespace) -> int:
-    per_topic, per_follower, why = export_csv(a.bag, a.csv, derived=not a.no_derived)
+    per_topic, per_follower, why, tally = export_csv(a.bag, a.csv, derived=not a.no_derived)
     print(f"export: {sum(per_topic.values())} messages of {len(per_topic)} topics to {a.csv}/topics/")
     if per_follower:
         print(f"export: derived series of {', '.join(per_follower)} ({max(per_follower.values())} steps) to "
               f"{a.csv}/derived/")
     elif why:
         print(f"export: no derived series: {why}", file=sys.stderr)
-    return EXIT_OK
+    return _verdict("export", a.bag, tally)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
