@@ -300,3 +300,23 @@ def test_record_a_run_then_refly_a_follower_identically(tmp_path, ros_env, domai
                          env=env, capture_output=True, text=True, timeout=180)
     assert res.returncode == 0, res.stdout + res.stderr
     assert "60 of 60 recorded commands compared, largest difference 0 m/s^2" in res.stdout
+
+
+def test_replay_never_publishes_what_does_not_decode(tmp_path, ros_env):
+    """Issue 25: half the /chatter messages are not Strings (a length of 2^31): they are counted, not published."""
+    from nmpc_formation.bag.reader import jazzy_typestore
+    from nmpc_formation.bag.sink import BagSink
+
+    store = jazzy_typestore()
+    sink = BagSink(tmp_path / "half")
+    sink.add_topic("/chatter", "std_msgs/msg/String")
+    for i in range(100):
+        raw = bytes(store.serialize_cdr(store.types["std_msgs/msg/String"](data=f"m {i:03d}"), "std_msgs/msg/String"))
+        sink.write("/chatter", i * 10**7, raw if i % 2 == 0 else raw[:4] + b"\xff\xff\xff\x7f" + raw[8:])
+    sink.close()
+    res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(tmp_path / "half"), "--rate", "10"], env=ros_env,
+                         capture_output=True, text=True, timeout=60)
+    assert res.returncode == 1, res.stderr  # before the fix: 0, and all 100 published
+    assert "published 50 messages" in res.stderr
+    refusal = [ln for ln in res.stderr.splitlines() if ln.startswith("replay: ")]
+    assert len(refusal) == 1 and "refused 50 messages" in refusal[0] and "/chatter: 50" in refusal[0]

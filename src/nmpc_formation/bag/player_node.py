@@ -10,6 +10,9 @@ Latched (TRANSIENT_LOCAL) topics keep their last message from before --start-off
 would have got it, and their live depth (``qos.replay_spec``). ``--clock-from header`` times the
 messages by their own sim-time stamps (``bag.simtime``), so that --rate 1 is the flight's own speed and
 --start-offset / --duration count flight seconds; the default, ``bag``, uses the bag (receive) times.
+A message that does not decode as its topic's declared type (or whose stamp is no time; ``check.judge``)
+is never published nor used for timing: it is counted, and the player ends with one line naming the
+count and exit 1. Exit 2: a bad bag or argument.
 """
 
 from __future__ import annotations
@@ -18,7 +21,8 @@ import argparse
 import signal
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections import Counter
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -31,7 +35,8 @@ from ..interfaces import qos, topics
 from ..interfaces.qos import QosSpec, replay_spec
 from ..interfaces.rclpy_adapter import message_class, qos_profile
 from ..interfaces.rosbags_adapter import qos_spec
-from .errors import BagError
+from .check import judge
+from .errors import BagError, short
 from .reader import BagReader
 from .simtime import first_sim_time, stamped_types, with_sim_time
 
@@ -171,16 +176,38 @@ class PlayerNode(Node):
 
             self.clock_pub = self.create_publisher(Clock, topics.CLOCK, qos_profile(CLOCK_QOS))
         self.published = 0
+        self.refused: Counter[str] = Counter()
+        """Topic -> messages not published: they do not decode as the declared type or have no valid stamp."""
+        self._store = reader.typestore()
+        self._with_stamp = stamped_types(self._store, {c.msgtype for c in reader.connections})
         self.stamped: set[str] = set()
         self.sim_first = 0
         if opts.clock_from == "header":
-            self.stamped = stamped_types(reader.typestore(), {c.msgtype for c in reader.connections})
-            first = first_sim_time(reader.messages([c.topic for c in reader.connections
-                                                    if c.msgtype in self.stamped]), self.stamped)
+            self.stamped = self._with_stamp
+            first = first_sim_time(self._holding(reader.messages([c.topic for c in reader.connections
+                                                                  if c.msgtype in self.stamped])), self.stamped)
             if first is None:
                 msg = f"bag {reader.path}: no message with a header stamp: --clock-from header has no time to go by"
                 raise BagError(msg)
             self.sim_first = first
+
+    def _holding(self, messages: Iterable[tuple[Connection, int, bytes]],
+                 count: Callable[[Connection], bool] = lambda _: False) -> Iterator[tuple[Connection, int, bytes]]:
+        """The messages that hold (``check.judge``); the others are left out and, when ``count(connection)``,
+        counted in ``refused``."""
+        for c, ts, raw in messages:
+            if not judge(self._store, self._with_stamp, c, raw)[0]:
+                yield c, ts, raw
+            elif count(c):
+                self.refused[c.topic] += 1
+
+    def refusal(self) -> str:
+        """One line on the messages refused ('' when none)."""
+        if not self.refused:
+            return ""
+        t, k = self.refused.most_common(1)[0]
+        return (f"bag {self.reader.path}: refused {sum(self.refused.values())} messages that do not decode as their "
+                f"declared type or have no valid stamp (not published; {short(t)}: {k})")
 
     def wait_for_subscribers(self, timeout: float, stop: Callable[[], bool]) -> list[str]:
         """Wait until every publisher has a subscriber (or timeout); returns the topics still without one."""
@@ -203,7 +230,7 @@ class PlayerNode(Node):
         ids = [c.topic for c in self.conns if c.id in self.latched]
         if not ids or start <= self.info.start_ns:
             return iter(())
-        for c, ts, raw in self.reader.messages(ids, stop_ns=start):
+        for c, ts, raw in self._holding(self.reader.messages(ids, stop_ns=start), lambda c: c.id in self.latched):
             if c.id in self.latched:
                 last[c.id] = (c, ts, raw)
         return iter(sorted(last.values(), key=lambda x: x[1]))
@@ -212,7 +239,9 @@ class PlayerNode(Node):
         """(connection, bytes, play time [ns]; None: a latched message from before the window, sent first)."""
         for c, _, raw in self._latched_before(start):
             yield c, raw, None
-        for c, ts, raw in self.reader.messages([c.topic for c in self.conns], start_ns=start, stop_ns=end):
+        played = {c.id for c in self.conns}
+        for c, ts, raw in self._holding(self.reader.messages([c.topic for c in self.conns], start_ns=start,
+                                                             stop_ns=end), lambda c: c.id in played):
             yield c, raw, ts
 
     def _by_sim_time(self, start: int, end: int | None) -> Iterator[tuple[Connection, bytes, int | None]]:
@@ -221,8 +250,8 @@ class PlayerNode(Node):
         names = sorted({c.topic for c in self.reader.connections if c.id in ids or c.msgtype in self.stamped})
         held: dict[int, tuple[int, Connection, bytes]] = {}
         started = False
-        for seq, (c, _, raw, t) in enumerate(with_sim_time(self.reader.messages(names), self.stamped,
-                                                           self.sim_first)):
+        messages = self._holding(self.reader.messages(names), lambda c: c.id in ids)
+        for seq, (c, _, raw, t) in enumerate(with_sim_time(messages, self.stamped, self.sim_first)):
             if c.id not in ids:
                 continue  # (a stamped topic not played: only its time counts)
             if t < start:
@@ -301,6 +330,9 @@ def main(args: list[str] | None = None) -> None:
         n = node.play(lambda: flag["stop"])
         node.get_logger().info(f"published {n} messages from {opts.bag}")
         time.sleep(0.2)  # let reliable writers hand the last samples over before the node goes
+        if node.refusal():
+            print(f"replay: {node.refusal()}", file=sys.stderr)
+            code = 1
     except BagError as exc:
         print(f"replay: {exc}", file=sys.stderr)
         code = 2
