@@ -246,3 +246,23 @@ def test_file_checks_follow_links_to_regular_files(tmp_path, capsys):
     meta.symlink_to(real)
     assert main(["info", str(bag)]) == 0
     capsys.readouterr()
+
+
+def test_a_type_nobody_defines_is_not_checked_nor_damage_but_export_counts_it(tmp_path, capsys):
+    """A foreign type recorded without a definition: info says it is not checked (exit 0), export that it is not
+    exported (exit 1); before, export stopped at its first message (exit 2)."""
+    sink = BagSink(tmp_path / "b")
+    sink.add_topic("/clock", "rosgraph_msgs/msg/Clock")
+    sink.add_topic("/foreign", "their_pkg/msg/Thing")
+    for i in range(10):
+        sink.write("/clock", i * 10**8, clock_msg(i))
+        sink.write("/foreign", i * 10**8 + 1, b"\x00\x01\x00\x00" + bytes(8))
+    sink.close()
+    assert main(["info", str(tmp_path / "b")]) == 0
+    check = info_fields(capsys.readouterr().out)["Check"]
+    assert check == ("sound: 20 messages read, each decodes as its type, counts as declared; 10 messages of a type "
+                     "without a definition not checked (/foreign: 10)")
+    assert main(["export", str(tmp_path / "b"), "--csv", str(tmp_path / "csv"), "--no-derived"]) == 1
+    cap = capsys.readouterr()
+    assert "export: 10 messages of 2 topics" in cap.out
+    assert "10 messages of a type without a definition not exported" in one_line(cap.err)

@@ -40,6 +40,8 @@ class Tally:
     read: Counter[str] = field(default_factory=Counter)
     undecodable: Counter[str] = field(default_factory=Counter)
     bad_stamp: Counter[str] = field(default_factory=Counter)
+    unknown: Counter[str] = field(default_factory=Counter)
+    """Messages of a type neither Jazzy nor the bag defines: not checked, not a damage."""
     stopped: str = ""
     """Why reading ended before the end of the bag ('' when it got to the end)."""
     declared_files: Any = None
@@ -59,7 +61,8 @@ class Tally:
 
     def good(self) -> int:
         """Messages read that hold."""
-        return sum(self.read.values()) - sum(self.undecodable.values()) - sum(self.bad_stamp.values())
+        return sum(self.read.values()) - sum(self.undecodable.values()) - sum(self.bad_stamp.values()) - sum(
+            self.unknown.values())
 
     def miscounted(self) -> list[str]:
         """Topics whose declared count is not the number of messages read."""
@@ -78,7 +81,7 @@ class Tally:
         """One line: 'sound: N messages ...' or 'damaged: ...' with every count that does not hold."""
         n = sum(self.read.values())
         if not self.damaged:
-            return f"sound: {n} messages read, each decodes as its type, counts as declared"
+            return f"sound: {n} messages read, each decodes as its type, counts as declared{self._unchecked()}"
         parts = [f"{_count(x)} messages declared, {n} read" for x in self._wrong_totals()[:1]]
         wrong = self.miscounted()
         if wrong:
@@ -93,7 +96,14 @@ class Tally:
                 parts.append(f"{sum(c.values())} messages {label} ({short(t)}: {k})")
         if self.stopped:
             parts.append(f"reading stopped early ({short(self.stopped, 160)})")
-        return "damaged: " + "; ".join(parts)
+        return "damaged: " + "; ".join(parts) + self._unchecked()
+
+    def _unchecked(self) -> str:
+        if not self.unknown:
+            return ""
+        t, k = self.unknown.most_common(1)[0]
+        return (f"; {sum(self.unknown.values())} messages of a type without a definition not checked "
+                f"({short(t)}: {k})")
 
 
 def _file_counts(path: Path) -> Any:
@@ -112,8 +122,10 @@ def _file_counts(path: Path) -> Any:
 
 
 def judge(store: Typestore, stamped: set[str], conn: Connection, raw: bytes) -> tuple[str, Any]:
-    """('', the decoded message) when ``raw`` holds as a message of ``conn``'s type, else ('undecodable' or
-    'bad_stamp', None)."""
+    """('', the decoded message) when ``raw`` holds as a message of ``conn``'s type, else ('undecodable',
+    'bad_stamp' or 'unknown_type': neither Jazzy nor the bag defines it, None)."""
+    if conn.msgtype not in store.types:
+        return "unknown_type", None
     try:
         msg = store.deserialize_cdr(raw, conn.msgtype)
     except Exception:  # rosbags: SerdeError, KeyError of an unknown type, ...
@@ -126,10 +138,11 @@ def judge(store: Typestore, stamped: set[str], conn: Connection, raw: bytes) -> 
 def checked(reader: BagReader, tally: Tally, topics: Iterable[str] | None = None, start_ns: int | None = None,
             stop_ns: int | None = None) -> Iterator[tuple[Connection, int, bytes, Any]]:
     """(connection, bag time [ns], CDR bytes, decoded message) of the messages that hold, in bag order;
-    the others are counted in ``tally``. A read error ends the iteration and is kept in ``tally.stopped``."""
+    the others are counted in ``tally`` (a message of an unknown type in ``tally.unknown``, not yielded).
+    A read error ends the iteration and is kept in ``tally.stopped``."""
     store = reader.typestore()
     stamped = stamped_types(store, {c.msgtype for c in reader.connections})
-    faults = {"undecodable": tally.undecodable, "bad_stamp": tally.bad_stamp}
+    faults = {"undecodable": tally.undecodable, "bad_stamp": tally.bad_stamp, "unknown_type": tally.unknown}
     try:
         for conn, ts, raw in reader.messages(topics, start_ns, stop_ns):
             tally.read[conn.topic] += 1

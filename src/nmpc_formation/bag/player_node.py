@@ -126,6 +126,17 @@ def parse_args(argv: Sequence[str]) -> PlayOptions:
                        wait_subscribers=a.wait_subscribers, clock_from=a.clock_from)
 
 
+def _rclpy_fault(msgtype: str, raw: bytes) -> str:
+    """'' when rclpy deserialises ``raw`` as the installed ``msgtype`` (a type rosbags does not know), else why not."""
+    from rclpy.serialization import deserialize_message
+
+    try:
+        deserialize_message(raw, message_class(msgtype))
+    except Exception:  # rclpy / rmw: RMWError, TypeError, ImportError of a type not installed
+        return "undecodable"
+    return ""
+
+
 class PlayerNode(Node):
     """Publishers for the chosen topics of an open bag; ``play`` sends them on the recorded schedule."""
 
@@ -196,7 +207,10 @@ class PlayerNode(Node):
         """The messages that hold (``check.judge``); the others are left out and, when ``count(connection)``,
         counted in ``refused``."""
         for c, ts, raw in messages:
-            if not judge(self._store, self._with_stamp, c, raw)[0]:
+            why = judge(self._store, self._with_stamp, c, raw)[0]
+            if why == "unknown_type":
+                why = _rclpy_fault(c.msgtype, raw)
+            if not why:
                 yield c, ts, raw
             elif count(c):
                 self.refused[c.topic] += 1

@@ -223,12 +223,12 @@ def _repair_mcap(path: Path) -> FileReport:
     if size < _MCAP_MIN:
         raise BagError(f"{where}: {size} bytes, too short to hold the MCAP magic and header: nothing to "
                        "recover; left untouched")
-    linear = _salvage_linear(path)
-    before = {"linear scan": len(linear.messages), **_readable(path)}
+    linear, indexed = _salvage_linear(path), _salvage_indexed(path)
+    before = {"linear scan": len(linear.messages), "rosbags": _rosbags_count(path),
+              "mcap indexed": len(indexed.messages)}
     if not linear.header and not max(before.values()):
         raise BagError(f"{where}: {size} bytes without a complete MCAP header record and no readable message: "
                        "nothing to recover; left untouched")
-    indexed = _salvage_indexed(path)
     found = linear if len(linear.messages) >= len(indexed.messages) else indexed
     tmp = path.with_name(path.name + ".reindex")
     kept = _write_mcap(found, tmp)

@@ -79,6 +79,10 @@ def _export(a: argparse.Namespace) -> int:
               f"{a.csv}/derived/")
     elif why:
         print(f"export: no derived series: {why}", file=sys.stderr)
+    if tally.unknown and not tally.damaged:
+        print(f"formation-bag export: bag {a.bag}: {sum(tally.unknown.values())} messages of a type without a "
+              "definition not exported", file=sys.stderr)
+        return EXIT_DAMAGED
     return _verdict("export", a.bag, tally)
 
 
