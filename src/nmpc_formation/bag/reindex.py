@@ -94,6 +94,8 @@ class _Salvage:
     """Bytes after the last whole record (linear read only)."""
     header: bool = False
     """Whether a complete Header record was read (linear read only)."""
+    count: int = 0
+    """Messages read (also when they were not kept)."""
 
 
 def _salvage_linear(path: Path) -> _Salvage:
@@ -120,6 +122,7 @@ def _salvage_linear(path: Path) -> _Salvage:
                     out.channels[rec.id] = rec
                 elif isinstance(rec, Message):
                     out.messages.append(rec)
+                    out.count += 1
                 elif isinstance(rec, Header):
                     out.header = True
                 good = f.tell()
@@ -129,9 +132,9 @@ def _salvage_linear(path: Path) -> _Salvage:
     return out
 
 
-def _salvage_indexed(path: Path) -> _Salvage:
+def _salvage_indexed(path: Path, keep: bool = True) -> _Salvage:
     """The messages mcap's indexed reader yields (by the summary's chunk index; without one it reads linearly),
-    in file order, up to its first error."""
+    in file order, up to its first error; ``keep`` False: only counted (memory)."""
     out = _Salvage()
     with path.open("rb") as f:
         try:
@@ -143,7 +146,9 @@ def _salvage_indexed(path: Path) -> _Salvage:
                 if schema is not None:
                     out.schemas.setdefault(schema.id, schema)
                 out.channels.setdefault(channel.id, channel)
-                out.messages.append(message)
+                out.count += 1
+                if keep:
+                    out.messages.append(message)
         except Exception:  # mcap raises McapError, struct, zstd, EOF and value errors on a damaged file
             pass
     return out
@@ -167,7 +172,7 @@ def _rosbags_count(path: Path) -> int:
 
 def _readable(path: Path) -> dict[str, int]:
     """Messages each reader reads from ``path``: rosbags, mcap's indexed reader."""
-    return {"rosbags": _rosbags_count(path), "mcap indexed": len(_salvage_indexed(path).messages)}
+    return {"rosbags": _rosbags_count(path), "mcap indexed": _salvage_indexed(path, keep=False).count}
 
 
 def _channel_meta(ch: Channel) -> tuple[str, str]:
@@ -223,13 +228,16 @@ def _repair_mcap(path: Path) -> FileReport:
     if size < _MCAP_MIN:
         raise BagError(f"{where}: {size} bytes, too short to hold the MCAP magic and header: nothing to "
                        "recover; left untouched")
-    linear, indexed = _salvage_linear(path), _salvage_indexed(path)
-    before = {"linear scan": len(linear.messages), "rosbags": _rosbags_count(path),
-              "mcap indexed": len(indexed.messages)}
+    linear = _salvage_linear(path)
+    before = {"linear scan": linear.count, **_readable(path)}
     if not linear.header and not max(before.values()):
         raise BagError(f"{where}: {size} bytes without a complete MCAP header record and no readable message: "
                        "nothing to recover; left untouched")
-    found = linear if len(linear.messages) >= len(indexed.messages) else indexed
+    if linear.count < before["mcap indexed"]:
+        linear.messages.clear()  # one salvage in memory at a time
+        found = _salvage_indexed(path)
+    else:
+        found = linear
     tmp = path.with_name(path.name + ".reindex")
     kept = _write_mcap(found, tmp)
     after = _readable(tmp)
