@@ -266,3 +266,24 @@ def test_a_type_nobody_defines_is_not_checked_nor_damage_but_export_counts_it(tm
     cap = capsys.readouterr()
     assert "export: 10 messages of 2 topics" in cap.out
     assert "10 messages of a type without a definition not exported" in one_line(cap.err)
+
+
+def test_a_read_error_half_way_is_counted_with_what_came_before(tmp_path, capsys):
+    """A message record inside the 6th chunk claims 2^62 bytes: rosbags stops there. info and export count what
+    was read and say where reading stopped (exit 1; before: exit 2 and nothing exported)."""
+    bag = small_bag(tmp_path / "b")
+    f = data_file(bag)
+    b = bytearray(f.read_bytes())
+    chunk = [off for off, op in records(b, 8, len(b)) if op == 0x06][5]
+    p = chunk + 9 + 24 + 4
+    p += 4 + struct.unpack_from("<I", b, p)[0]
+    start = p + 8
+    first_message = next(off for off, op in records(b, start, start + struct.unpack_from("<Q", b, p)[0])
+                         if op == 0x05)
+    struct.pack_into("<Q", b, first_message + 1, 2**62)
+    f.write_bytes(bytes(b))
+    assert main(["info", str(bag)]) == 1
+    err = one_line(capsys.readouterr().err)
+    assert "reading stopped early (Truncated record" in err and "200 messages declared, 100 read" in err
+    assert main(["export", str(bag), "--csv", str(tmp_path / "csv"), "--no-derived"]) == 1
+    assert "export: 100 messages of 2 topics" in capsys.readouterr().out

@@ -26,6 +26,7 @@ from .simtime import stamp_of_raw, stamped_types
 
 __all__ = ["Tally", "checked", "judge"]
 
+
 def _count(x: Any) -> str:
     return str(x) if isinstance(x, int) else short(repr(x), 24)
 
@@ -58,11 +59,6 @@ class Tally:
 
     def _totals(self) -> list[Any]:
         return [self.declared_total] + ([] if self.declared_files is None else [self.declared_files])
-
-    def good(self) -> int:
-        """Messages read that hold."""
-        return sum(self.read.values()) - sum(self.undecodable.values()) - sum(self.bad_stamp.values()) - sum(
-            self.unknown.values())
 
     def miscounted(self) -> list[str]:
         """Topics whose declared count is not the number of messages read."""
@@ -152,4 +148,10 @@ def checked(reader: BagReader, tally: Tally, topics: Iterable[str] | None = None
             else:
                 yield conn, ts, raw, msg
     except BagError as exc:
-        tally.stopped = str(exc).split(" (", 1)[-1].rsplit(");", 1)[0]
+        tally.stopped = _reason(exc)
+
+
+def _reason(exc: BagError) -> str:
+    """The reader's own words in a ``BagReader`` error ('bag B: unreadable, ... (WORDS); if ...')."""
+    text = str(exc)
+    return text.split(" (", 1)[-1].rsplit(");", 1)[0] if " (" in text and ");" in text else text
