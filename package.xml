@@ -37,7 +37,9 @@
        pip as well: dask, distributed, pyarrow - formation-campaign only (Monte Carlo on Dask, Parquet
        rows); no node imports them, and the pinned versions are newer than any distribution's.
        pip as well: foxglove-sdk - the viz node's Foxglove WebSocket server (run_formation.sh with foxglove on),
-       Foxglove's own SDK, not packaged for Ubuntu. -->
+       Foxglove's own SDK, not packaged for Ubuntu.
+       pip as well: jsbsim - the 6-DOF truth of scenarios with truth.model jsbsim (core/truth/jsbsim_fdm.py); the
+       PyPI wheel ships the aircraft models, Ubuntu has no python3-jsbsim. -->
 
   <test_depend>python3-pytest</test_depend>
 

@@ -55,6 +55,7 @@ PIP_ONLY = {
     "distributed": "distributed",
     "pyarrow": "pyarrow",
     "foxglove": "foxglove-sdk",  # the viz node's --foxglove only
+    "jsbsim": "jsbsim",  # truth.model: jsbsim only (core/truth/jsbsim_fdm.py)
 }
 REQUIRED_EXEC = {"rclpy", "nav_msgs", "geometry_msgs", "sensor_msgs", "trajectory_msgs", "rosgraph_msgs",
                  "diagnostic_msgs", "std_msgs", "std_srvs", "python3-numpy", "python3-yaml"}
