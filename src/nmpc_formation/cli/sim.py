@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import FormationError
+from ..core.errors import FormationError, TruthError
 from ..core.follower import MODES
 from ..core.metrics import format_table
 from ..core.results import results_json, unwritable
@@ -77,10 +77,14 @@ def main(argv: list[str] | None = None) -> int:
         if why is not None:  # before the run, not after it: the results would be lost
             print(f"formation-sim: {opt} {path}: {why}: must be a writable file path", file=sys.stderr)
             return 2
+    progress = _Progress()
     try:
         sc = load_scenario(args.scenario)
         requests = [(t, slots) for t, _, slots in (parse_slot_change(sc, text) for text in args.slot_change)]
-        series = run_scenario(sc, args.mode, seed=args.seed, progress=_Progress(), slot_requests=requests)
+        series = run_scenario(sc, args.mode, seed=args.seed, progress=progress, slot_requests=requests)
+    except TruthError as exc:  # the flight itself failed (an aircraft stalled, hit the ground, ...): no results
+        print(("\n" if progress.shown else "") + f"formation-sim: {exc}", file=sys.stderr)
+        return 1
     except (FormationError, ValueError) as exc:
         print(f"formation-sim: {exc}", file=sys.stderr)
         return 2

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-__all__ = ["FormationError", "ScenarioError", "MeasurementError"]
+__all__ = ["FormationError", "ScenarioError", "MeasurementError", "TruthError"]
 
 
 class FormationError(Exception):
@@ -15,3 +15,8 @@ class ScenarioError(FormationError, ValueError):
 
 class MeasurementError(FormationError, ValueError):
     """A measurement or intent is unusable (NaN, out of range, wrong shape); the message says which field."""
+
+
+class TruthError(FormationError):
+    """The truth cannot go on: an FDM that does not load or trim, diverges, stalls or hits the ground; the message
+    names the vehicle, the time and what happened, in one line. Not a ValueError: the flight itself failed."""

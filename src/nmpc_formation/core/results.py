@@ -28,6 +28,7 @@ def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
                    "solve_time_median_ms": float(np.median(st)), "solve_time_p99_ms": float(np.percentile(st, 99)),
                    "solve_time_max_ms": float(st.max())},
         "wall_time_s": series.meta.get("wall_time_s"),
+        "truth": series.meta.get("truth"),
     }
 
 

@@ -16,7 +16,8 @@ from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .scenario import Scenario
 from .slot_changes import in_process_schedule
 from .step_inputs import intent_step, listening, listens, step_using
-from .world import LeaderGuidance, SensorEmulator, TeamTruth, canonical_states
+from .truth import make_truth
+from .world import LeaderGuidance, SensorEmulator, canonical_states
 
 __all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "screen"]
 
@@ -115,7 +116,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     """
     ctrl = sc.controller
     n_steps = sc.steps
-    truth = TeamTruth.from_scenario(sc)
+    truth = make_truth(sc)
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
     sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed)
     followers = make_followers(sc, mode, **follower_options)
@@ -181,6 +182,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     return Series(names=sc.names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
                   solve_time=solve_t, cost=cost, estimate=est, intent_used=used,
                   meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0,
+                        "truth": truth.summary(),
                         "intents_heard_mean": heard.mean(axis=0).tolist(),  # per follower, other followers'
                         "gate_refusals": {c.config.name: dict(zip(c.config.others, c.tracker.refused.tolist()))
                                           for c in followers if c.tracker is not None}})

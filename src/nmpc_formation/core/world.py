@@ -12,11 +12,12 @@ from collections.abc import Iterator, Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from .dynamics import relative_polar, rk4_step
+from .dynamics import relative_polar
 from .follower import Intent, Measurement
 from .measurement_check import wrap_angle
 from .profiles import AccelProfile
 from .scenario import Scenario, SensorModel
+from .truth.point_mass import PointMassTruth
 
 __all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
            "canonical_states"]
@@ -42,28 +43,8 @@ def canonical_states(states: NDArray[np.float64]) -> NDArray[np.float64]:
     return out
 
 
-class TeamTruth:
-    """True states of every vehicle (V, 4) [X, Y, V, gamma], leader first; RK4 with zero-order hold."""
-
-    def __init__(self, initial: NDArray[np.float64], dt: float, substeps: int = 1) -> None:
-        self.states = np.array(initial, dtype=np.float64)
-        self.dt = dt
-        self.substeps = substeps
-        self.k = 0
-
-    @classmethod
-    def from_scenario(cls, sc: Scenario) -> TeamTruth:
-        init = np.stack([sc.leader.initial] + [f.initial for f in sc.followers])
-        return cls(init, sc.controller.dt, sc.truth_substeps)
-
-    @property
-    def t(self) -> float:
-        return self.k * self.dt
-
-    def step(self, commands: NDArray[np.float64]) -> None:
-        """Apply commands (V, 2) [a_T, a_N] for one sampling time."""
-        self.states = rk4_step(self.states, np.asarray(commands, dtype=np.float64), self.dt, self.substeps)
-        self.k += 1
+TeamTruth = PointMassTruth
+"""The point-mass truth under its first name (``core.truth.point_mass``); ``core.truth.make_truth`` chooses."""
 
 
 class LeaderGuidance:

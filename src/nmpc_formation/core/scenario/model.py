@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..profiles import AccelProfile
 from ..solver import SolverSettings
 
-__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "G"]
+__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "TruthModel", "G"]
 
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
@@ -72,6 +72,18 @@ class EstimatorModel:
 
 
 @dataclass(frozen=True)
+class TruthModel:
+    """What flies the vehicles (``truth:`` block of a scenario; ``core.truth.make_truth`` builds it)."""
+
+    model: str = "point_mass"
+    """'point_mass': the controller's own model (Eq. 1); 'jsbsim': a JSBSim 6-DOF aircraft behind an autopilot."""
+    aircraft: str = "J3Cub"
+    """'jsbsim': a model the jsbsim wheel ships, or a directory of one's own (relative to the scenario file)."""
+    altitude: float = 300.0
+    """'jsbsim': the altitude every vehicle starts at and holds [m above the ground]."""
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     duration: float
@@ -87,6 +99,8 @@ class Scenario:
     truth_substeps: int = 1
     estimator: EstimatorModel = field(default_factory=EstimatorModel)
     """How the followers estimate the others (NMPCF-M), see EstimatorModel."""
+    truth: TruthModel = field(default_factory=TruthModel)
+    """What flies the vehicles, see TruthModel."""
     reference: dict[str, Any] = field(default_factory=dict, compare=False)
     """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
     source: str = "<memory>"

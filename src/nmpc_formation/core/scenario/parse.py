@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import operator
 from functools import partial
+from pathlib import Path
 from typing import Any
 
 from ..dynamics import state_from_velocity
@@ -15,7 +16,8 @@ from ..errors import ScenarioError
 from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, PiecewiseConstant
 from ..solver import SolverSettings
 from . import schema as S
-from .model import EstimatorModel, Mission, Scenario, SensorModel, Vehicle
+from .aircraft import find_aircraft, jsbsim_root, shipped_aircraft
+from .model import EstimatorModel, Mission, Scenario, SensorModel, TruthModel, Vehicle
 from .reader import Node, is_name
 
 __all__ = ["parse_scenario"]
@@ -137,6 +139,21 @@ def _missions(top: Node, source: str, duration: float, fnames: set[str]) -> tupl
     return tuple(missions)
 
 
+def _truth(node: Node) -> TruthModel:
+    """truth: the model, and with jsbsim an aircraft that exists (a shipped one, or a folder of one's own)."""
+    truth = TruthModel(**node.read_all(S.TRUTH))
+    base = None if node.src == "<memory>" else Path(node.src).parent
+    if truth.model == "jsbsim" and find_aircraft(truth.aircraft, base) is None:
+        if jsbsim_root() is None:
+            node.fail(node.key("aircraft"), truth.aircraft, "an aircraft of the jsbsim package, which is not "
+                      "installed (pip install -r requirements.txt)")
+        shipped = shipped_aircraft()
+        some = ", ".join(n for n in ("J3Cub", "c172p") if n in shipped)
+        node.fail(node.key("aircraft"), truth.aircraft, f"a JSBSim aircraft: one the jsbsim package ships ({some}, "
+                  f"... {len(shipped)} in all) or a directory <name> holding <name>.xml")
+    return truth
+
+
 def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     """Validate a scenario mapping (as loaded from YAML) into a ``Scenario``."""
     top = Node(data, "", source)
@@ -178,8 +195,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     reference = top.read(_top("reference"), check=lambda v: isinstance(v, dict),
                          allowed="a mapping mode -> mission -> follower -> metrics") if "reference" in top.data else {}
     reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
+    truth = _truth(top.child("truth", {}))
     top.done(S.names(S.TOP))
     return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                     missions=missions, controller=controller, sensors=sensors, seed=seed,
-                    comm_failure_at=failure, truth_substeps=substeps, estimator=estimator,
+                    comm_failure_at=failure, truth_substeps=substeps, estimator=estimator, truth=truth,
                     reference=reference, source=source)

@@ -15,10 +15,11 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from ..solver import SolverSettings
-from .model import EstimatorModel, G, Scenario, SensorModel
+from .model import EstimatorModel, G, Scenario, SensorModel, TruthModel
 
 __all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "AXIS", "PROFILES", "MISSION", "SLOT",
-           "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "METRICS", "REF_MODES", "documented_keys", "names",
+           "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "TRUTH", "METRICS", "REF_MODES", "documented_keys",
+           "names",
            "MAX_DURATION_S", "MAX_STEPS", "MAX_FOLLOWER_STEPS", "MAX_FOLLOWERS", "MAX_LIST", "MAX_ACCEL",
            "MAX_SPEED_MPS", "MAX_POSITION_M", "MAX_RANGE_M", "MAX_COLLISION_RADIUS_M", "MAX_WEIGHT", "MAX_REFERENCE"]
 
@@ -149,6 +150,7 @@ TOP = (
     Key("missions", "section"),
     Key("truth_substeps", "integer", 1, 100, default=_default(Scenario, "truth_substeps")),
     Key("reference", "section"),
+    Key("truth", "section"),
 )
 _STATE = (f"a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed in (0, {MAX_SPEED_MPS:g}] m/s and abs(X), "
           f"abs(Y) <= {MAX_POSITION_M:g} m")
@@ -237,6 +239,13 @@ COMMUNICATION = (
     Key("failure_at_s", "number_or_null", 0.0, MAX_DURATION_S, text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null",
         default=_default(Scenario, "comm_failure_at")),
 )
+TRUTH = (
+    Key("model", "choice", choices=("point_mass", "jsbsim"), attr="model", default=_default(TruthModel, "model"),
+        text="'point_mass' (the controller's own model) or 'jsbsim' (a 6-DOF aircraft behind an autopilot)"),
+    Key("aircraft", "label", attr="aircraft", default=_default(TruthModel, "aircraft")),
+    Key("altitude_m", "number", 0.0, 20000.0, lo_open=True, unit="m above the ground", attr="altitude",
+        default=_default(TruthModel, "altitude")),
+)
 REF_MODES = ("nmpcf", "nmpcf-m", "nmpcf-zero")
 METRICS = tuple(Key(k, "number", 0.0, MAX_REFERENCE, text=f"a number in [0, {MAX_REFERENCE:g}] (m) or absent",
                     default=None, shown="none") for k in ("terminal_distance_m", "min_distance_m"))
@@ -254,6 +263,6 @@ def documented_keys() -> dict[str, Key]:
         ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("leader.acceleration.<axis>.", AXIS),
         *[("leader.acceleration.<axis>.", keys) for keys in PROFILES.values()],
         ("missions[].", MISSION), ("missions[].slots.<follower>.", SLOT), ("controller.", CONTROLLER),
-        ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION),
+        ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION), ("truth.", TRUTH),
         ("reference.<mode>.<mission>.<follower>.", METRICS)]
     return {prefix + k.name: k for prefix, keys in groups for k in keys if k.kind != "section"}

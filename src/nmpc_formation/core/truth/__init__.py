@@ -1,0 +1,34 @@
+"""What flies the vehicles: the point mass of the paper or a JSBSim aircraft behind an autopilot (``truth:`` key).
+
+``make_truth(scenario)`` is the one place that chooses; everything else sees a ``Truth`` (base.py): states (V, 4)
+[X, Y, V, gamma] and ``step(commands (V, 2) [a_T, a_N])``. jsbsim is imported only when a scenario flies it.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ScenarioError
+from ..scenario import Scenario
+from ..scenario.aircraft import find_aircraft
+from .base import Truth
+from .point_mass import PointMassTruth
+
+__all__ = ["Truth", "PointMassTruth", "make_truth"]
+
+
+def make_truth(sc: Scenario) -> Truth:
+    """The truth of scenario ``sc`` at its start (k = 0), as ``sc.truth.model`` says."""
+    if sc.truth.model == "point_mass":
+        return PointMassTruth.from_scenario(sc)
+    if sc.truth.model == "jsbsim":
+        from .jsbsim_truth import JsbsimTruth  # the FDM library only for the flights that use it
+
+        base = None if sc.source == "<memory>" else Path(sc.source).parent
+        aircraft = find_aircraft(sc.truth.aircraft, base)
+        if aircraft is None:  # the loader checked it; the file may have gone since
+            msg = f"scenario {sc.source}: key 'truth.aircraft' = {sc.truth.aircraft!r}: no such JSBSim aircraft"
+            raise ScenarioError(msg)
+        return JsbsimTruth.from_scenario(sc, aircraft)
+    msg = f"scenario {sc.source}: key 'truth.model' = {sc.truth.model!r}: must be point_mass or jsbsim"
+    raise ScenarioError(msg)

@@ -1,0 +1,192 @@
+"""The inner loop between the NMPC and an airframe: (a_T, a_N) -> aileron, elevator, throttle, rudder.
+
+Successive loop closure as in Beard & McLain, *Small Unmanned Aircraft* (2012), ch. 6:
+
+- lateral: a coordinated level turn of normal acceleration a_N needs the bank phi = atan(a_N / g) (a_N > 0
+  turns counter-clockwise seen from above, which is a left turn, phi < 0 in the aircraft's right-wing-down
+  convention); a P-D roll loop on it drives the ailerons (6.1.1); the rudder drives the sideslip to zero with a
+  PI loop and damps yaw (6.1.3, 6.1.4): the turn is coordinated;
+- longitudinal: altitude hold by a PI on the altitude (with the climb rate as damping) that commands the pitch
+  (6.2.4), a PI-D pitch loop on the elevator (6.2.1) with the turn's pitch rate and a 1/cos(phi) elevator term as
+  feed-forward (a level turn at bank phi needs the load factor n = 1/cos(phi));
+- speed: a reference V_ref integrated from the commanded a_T, followed by a PI on the throttle with a_T as
+  feed-forward (6.2.5, throttle to airspeed).
+
+Every integrator has conditional anti-windup (it stops while its output is saturated in the direction the error
+pushes), every output is clipped to the FDM's normalized range, and V_ref stays within ``speed_lead_mps`` of
+the speed flown, so that a reference the airframe cannot follow does not run away.
+
+The autopilot is plain arithmetic on an ``AirframeState`` (SI, from the FDM wrapper): it knows no JSBSim.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+__all__ = ["AirframeState", "Surfaces", "AutopilotGains", "Autopilot", "bank_for"]
+
+G = 9.81
+"""Gravity [m/s^2] (the scenario's)."""
+
+
+class AirframeState(NamedTuple):
+    """What the autopilot measures, SI, at the FDM rate."""
+
+    phi: float
+    """Bank [rad], right wing down positive."""
+    theta: float
+    """Pitch [rad], nose up positive."""
+    p: float
+    """Body roll rate [rad/s]."""
+    q: float
+    """Body pitch rate [rad/s]."""
+    r: float
+    """Body yaw rate [rad/s]."""
+    beta: float
+    """Sideslip [rad]."""
+    speed: float
+    """Ground speed, horizontal [m/s] (the V of the NMPC's model)."""
+    altitude: float
+    """Altitude above the ground [m]."""
+    climb_rate: float
+    """Rate of climb [m/s]."""
+
+
+class Surfaces(NamedTuple):
+    """Normalized commands: aileron, elevator, rudder in [-1, 1], throttle in [0, 1] (JSBSim's signs: positive
+    aileron rolls right, positive elevator pitches down, positive rudder yaws left)."""
+
+    aileron: float
+    elevator: float
+    throttle: float
+    rudder: float
+
+
+@dataclass(frozen=True)
+class AutopilotGains:
+    """Gains and limits of the inner loop; defaults tuned on the J3Cub at 30 m/s (docs/jsbsim.md)."""
+
+    phi_max: float = math.radians(50.0)
+    """Largest bank commanded [rad]: n = 1/cos(50 deg) = 1.56, a_N up to g tan(50 deg) = 11.7 m/s^2."""
+    kp_phi: float = 6.0
+    """Roll: aileron per rad of bank error."""
+    ki_phi: float = 2.0
+    """Roll: aileron per rad s of integrated bank error (the aileron a steady turn needs off the trim's)."""
+    kd_phi: float = 0.8
+    """Roll: aileron per rad/s of roll rate (damping)."""
+    kp_beta: float = 2.0
+    """Sideslip: rudder per rad of sideslip."""
+    ki_beta: float = 1.0
+    """Sideslip: rudder per rad s of integrated sideslip."""
+    kr_yaw: float = 0.3
+    """Yaw damper: rudder per rad/s of yaw rate off the turn's."""
+    kp_h: float = 0.02
+    """Altitude: pitch [rad] per m of altitude error."""
+    ki_h: float = 0.002
+    """Altitude: pitch [rad] per m s of integrated altitude error."""
+    kd_h: float = 0.04
+    """Altitude: pitch [rad] per m/s of climb rate (damping)."""
+    theta_max: float = math.radians(15.0)
+    """Largest pitch change from trim the altitude loop commands [rad]."""
+    kp_theta: float = 3.0
+    """Pitch: elevator per rad of pitch error."""
+    ki_theta: float = 1.0
+    """Pitch: elevator per rad s of integrated pitch error."""
+    kd_theta: float = 0.6
+    """Pitch: elevator per rad/s of pitch rate off the turn's (damping)."""
+    k_turn: float = 0.3
+    """Elevator per unit of load factor above 1 (the 1/cos(phi) term)."""
+    kp_v: float = 0.15
+    """Speed: throttle per m/s of speed error."""
+    ki_v: float = 0.05
+    """Speed: throttle per m of integrated speed error."""
+    k_at: float = 0.4
+    """Speed: throttle per m/s^2 of commanded a_T (feed-forward)."""
+    speed_lead_mps: float = 3.0
+    """V_ref stays within this of the speed flown [m/s] (anti-windup of the reference)."""
+    speed_min_mps: float = 20.0
+    """V_ref floor [m/s] (above the stall)."""
+    speed_max_mps: float = 45.0
+    """V_ref ceiling [m/s]."""
+
+
+def bank_for(a_n: float, phi_max: float) -> float:
+    """Bank [rad] of a coordinated level turn of normal acceleration ``a_n`` [m/s^2] (> 0: counter-clockwise, a
+    left turn, so a negative bank), clipped to +-``phi_max``."""
+    return max(-phi_max, min(phi_max, -math.atan(a_n / G)))
+
+
+def _clip(x: float, lo: float, hi: float) -> float:
+    return lo if x < lo else hi if x > hi else x
+
+
+def _integrate(acc: float, err: float, dt: float, raw: float, lo: float, hi: float, sign: float = 1.0) -> float:
+    """acc + err dt, unless the output ``raw`` is beyond [lo, hi] and the error (times ``sign``, the integrator's
+    sign in the output) would push it further: conditional anti-windup."""
+    push = sign * err
+    if (raw >= hi and push > 0.0) or (raw <= lo and push < 0.0):
+        return acc
+    return acc + err * dt
+
+
+class Autopilot:
+    """One vehicle's inner loop, stepped at the FDM rate; holds its integrators and speed reference.
+
+    ``trim`` are the surfaces of the trimmed level flight at ``altitude_m`` (the altitude held) and speed
+    ``speed_mps`` (the first V_ref).
+    """
+
+    def __init__(self, trim: Surfaces, theta_trim: float, altitude_m: float, speed_mps: float,
+                 gains: AutopilotGains | None = None) -> None:
+        self.gains = gains or AutopilotGains()
+        self.trim = trim
+        self.theta_trim = theta_trim
+        self.altitude_ref = altitude_m
+        self.speed_ref = speed_mps
+        self.i_phi = 0.0
+        self.i_beta = 0.0
+        self.i_h = 0.0
+        self.i_theta = 0.0
+        self.i_v = 0.0
+        self.phi_cmd = 0.0
+        """The last bank commanded [rad] (for logs and plots)."""
+
+    def step(self, a_t: float, a_n: float, s: AirframeState, dt: float) -> Surfaces:
+        """Surfaces for commands a_t, a_n [m/s^2] in state ``s``, then the integrators advance by dt [s]."""
+        g = self.gains
+        # lateral: bank for the turn, P-D on the ailerons; rudder on sideslip and yaw rate off the turn's
+        phi_c = self.phi_cmd = bank_for(a_n, g.phi_max)
+        e_phi = phi_c - s.phi
+        aileron_raw = self.trim.aileron + g.kp_phi * e_phi + g.ki_phi * self.i_phi - g.kd_phi * s.p
+        aileron = _clip(aileron_raw, -1.0, 1.0)
+        v = max(s.speed, 1.0)
+        r_turn = G / v * math.sin(s.phi)  # body yaw rate of a coordinated turn at bank phi (B&M 6.1.3)
+        rudder_raw = (self.trim.rudder - g.kp_beta * s.beta - g.ki_beta * self.i_beta
+                      + g.kr_yaw * (s.r - r_turn))
+        rudder = _clip(rudder_raw, -1.0, 1.0)
+        # longitudinal: altitude -> pitch (PI with climb-rate damping) -> elevator (PI-D, turn feed-forward)
+        e_h = self.altitude_ref - s.altitude
+        theta_raw = g.kp_h * e_h + g.ki_h * self.i_h - g.kd_h * s.climb_rate
+        theta_c = self.theta_trim + _clip(theta_raw, -g.theta_max, g.theta_max)
+        e_theta = theta_c - s.theta
+        cos_phi = max(math.cos(s.phi), 0.2)
+        q_turn = G / v * math.sin(s.phi) * math.tan(s.phi)  # body pitch rate of the level turn
+        elevator_raw = (self.trim.elevator - g.kp_theta * e_theta - g.ki_theta * self.i_theta
+                        - g.kd_theta * (q_turn - s.q) - g.k_turn * (1.0 / cos_phi - 1.0))
+        elevator = _clip(elevator_raw, -1.0, 1.0)
+        # speed: V_ref from a_T (kept near the speed flown), PI on the throttle with a_T feed-forward
+        self.speed_ref = _clip(self.speed_ref + a_t * dt, max(g.speed_min_mps, s.speed - g.speed_lead_mps),
+                               min(g.speed_max_mps, s.speed + g.speed_lead_mps))
+        e_v = self.speed_ref - s.speed
+        throttle_raw = self.trim.throttle + g.k_at * a_t + g.kp_v * e_v + g.ki_v * self.i_v
+        throttle = _clip(throttle_raw, 0.0, 1.0)
+        # integrators, each frozen while its output is saturated the way its error pushes
+        self.i_phi = _integrate(self.i_phi, e_phi, dt, aileron_raw, -1.0, 1.0)
+        self.i_beta = _integrate(self.i_beta, s.beta, dt, rudder_raw, -1.0, 1.0, sign=-1.0)
+        self.i_theta = _integrate(self.i_theta, e_theta, dt, elevator_raw, -1.0, 1.0, sign=-1.0)
+        if abs(theta_raw) < g.theta_max and -1.0 < elevator_raw < 1.0:
+            self.i_h += e_h * dt
+        self.i_v = _integrate(self.i_v, e_v, dt, throttle_raw, 0.0, 1.0)
+        return Surfaces(aileron, elevator, throttle, rudder)

@@ -1,0 +1,126 @@
+"""The JSBSim truth: every vehicle, the leader too, a 6-DOF aircraft behind its own autopilot.
+
+Each control step (the scenario's dt) the commands (a_T, a_N) are held and every aircraft's FDM and autopilot run
+``substeps`` steps at about 120 Hz (dt / round(120 dt): exactly ``substeps`` per control step). The states reported
+are the ground track: horizontal position, ground speed and track angle (``JsbsimFdm.track``) - what the
+point-mass state means, and what a follower's navigation would give it; the attitude, altitude and airspeed stay
+inside the FDM. An aircraft that leaves its flyable envelope stops the flight with a ``TruthError`` in one line.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import TruthError
+from ..scenario import Scenario
+from ..scenario.aircraft import AircraftFiles
+from .autopilot import AirframeState, Autopilot, AutopilotGains
+from .jsbsim_fdm import JsbsimFdm
+
+__all__ = ["JsbsimTruth", "FDM_RATE_HZ", "unflyable", "ALPHA_STALL_RAD", "STALL_SPEED_FRACTION"]
+
+FDM_RATE_HZ = 120.0
+"""JSBSim's own default rate; the FDM step is the control step divided into round(dt x this) parts."""
+ALPHA_STALL_RAD = math.radians(20.0)
+"""Angle of attack taken as a stall [rad]: past the lift peak of the shipped light aircraft (J3Cub 13-15 deg)."""
+STALL_SPEED_FRACTION = 0.5
+"""True airspeed below this fraction of the trim's is taken as a stall."""
+UPSET_BANK_RAD = math.radians(90.0)
+UPSET_PITCH_RAD = math.radians(60.0)
+
+
+def unflyable(s: AirframeState, airspeed: float, alpha: float, trim_airspeed: float, on_ground: bool) -> str:
+    """What ends the flight of an aircraft in state ``s`` (true airspeed [m/s], angle of attack [rad]), '' if
+    nothing: a non-finite state (the FDM diverged), the ground, a stall, an upset."""
+    values = (*s, airspeed, alpha)
+    if not all(map(math.isfinite, values)):
+        return "diverged (a state is not finite)"
+    if s.altitude < 0.0 or on_ground:
+        return f"hit the ground (altitude {s.altitude:.1f} m)"
+    if alpha > ALPHA_STALL_RAD or airspeed < STALL_SPEED_FRACTION * trim_airspeed:
+        return f"stalled (airspeed {airspeed:.1f} m/s, angle of attack {math.degrees(alpha):.1f} deg)"
+    if abs(s.phi) > UPSET_BANK_RAD or abs(s.theta) > UPSET_PITCH_RAD:
+        return f"upset (bank {math.degrees(s.phi):.0f} deg, pitch {math.degrees(s.theta):.0f} deg)"
+    return ""
+
+
+class JsbsimTruth:
+    """True ground tracks of every vehicle (V, 4) [X, Y, V, gamma], leader first, from one FDM each."""
+
+    def __init__(self, names: tuple[str, ...], aircraft: AircraftFiles, initial: NDArray[np.float64],
+                 altitude: float, dt: float, gains: AutopilotGains | None = None) -> None:
+        self.names = names
+        self.dt = dt
+        self.substeps = max(1, round(dt * FDM_RATE_HZ))
+        self.fdm_dt = dt / self.substeps
+        self.fdms: list[JsbsimFdm] = []
+        self.autopilots: list[Autopilot] = []
+        self.trim_airspeed: list[float] = []
+        for name, (x, y, v, gamma) in zip(names, np.asarray(initial, dtype=np.float64).tolist()):
+            fdm = JsbsimFdm(aircraft, self.fdm_dt, f"{name} ({aircraft.model})")
+            trim = fdm.start(x, y, v, gamma, altitude)
+            self.fdms.append(fdm)
+            self.autopilots.append(Autopilot(trim.surfaces, trim.theta, altitude, v, gains))
+            self.trim_airspeed.append(trim.airspeed)
+        self.k = 0
+        self.states = self._track()
+        v = len(names)
+        self._h_range = np.tile([math.inf, -math.inf], (v, 1))  # (V, 2) lowest, highest altitude [m]
+        self._bank_max = np.zeros(v)  # (V,) largest abs(bank) [rad]
+        self._saturated = np.zeros((v, 4), dtype=np.int64)  # (V, 4) FDM steps at a limit: ail, ele, thr, rud
+        self._fdm_steps = 0
+
+    @classmethod
+    def from_scenario(cls, sc: Scenario, aircraft: AircraftFiles) -> JsbsimTruth:
+        init = np.stack([sc.leader.initial] + [f.initial for f in sc.followers])
+        return cls(sc.names, aircraft, init, sc.truth.altitude, sc.controller.dt)
+
+    @property
+    def t(self) -> float:
+        return self.k * self.dt
+
+    def _track(self) -> NDArray[np.float64]:
+        return np.array([fdm.track() for fdm in self.fdms], dtype=np.float64)
+
+    def step(self, commands: NDArray[np.float64]) -> None:
+        """Fly commands (V, 2) [a_T, a_N] [m/s^2] for one control step; TruthError if an aircraft cannot go on."""
+        cmd = np.asarray(commands, dtype=np.float64).tolist()
+        for i, (fdm, ap) in enumerate(zip(self.fdms, self.autopilots)):
+            a_t, a_n = cmd[i]
+            h_lo, h_hi = self._h_range[i]
+            bank = self._bank_max[i]
+            sat = self._saturated[i]
+            for _ in range(self.substeps):
+                ap_in = fdm.airframe()
+                out = ap.step(a_t, a_n, ap_in, self.fdm_dt)
+                fdm.run(out)
+                h_lo, h_hi, bank = min(h_lo, ap_in.altitude), max(h_hi, ap_in.altitude), max(bank, abs(ap_in.phi))
+                sat[0] += abs(out.aileron) >= 1.0
+                sat[1] += abs(out.elevator) >= 1.0
+                sat[2] += out.throttle <= 0.0 or out.throttle >= 1.0
+                sat[3] += abs(out.rudder) >= 1.0
+            self._h_range[i] = h_lo, h_hi
+            self._bank_max[i] = bank
+            why = unflyable(fdm.airframe(), fdm.airspeed(), fdm.alpha(), self.trim_airspeed[i], fdm.on_ground())
+            if why:
+                msg = f"truth: {fdm.label} {why} at t = {fdm.time:.2f} s"
+                raise TruthError(msg)
+        self.k += 1
+        self._fdm_steps += self.substeps
+        self.states = self._track()
+
+    def summary(self) -> dict[str, object]:
+        """Per vehicle, what the flight asked of the airframe: altitude band [m], largest bank [deg], and the share
+        of FDM steps each control (aileron, elevator, throttle, rudder) sat at a limit."""
+        n = max(self._fdm_steps, 1)
+        per = {}
+        for i, name in enumerate(self.names):
+            lo, hi = self._h_range[i].tolist()
+            per[name] = {"altitude_min_m": lo, "altitude_max_m": hi, "bank_max_deg": math.degrees(self._bank_max[i]),
+                         "saturated_share": dict(zip(("aileron", "elevator", "throttle", "rudder"),
+                                                     (self._saturated[i] / n).tolist()))}
+        return {"model": "jsbsim", "aircraft": self.fdms[0].label.split(" (")[-1].rstrip(")"),
+                "fdm_rate_hz": 1.0 / self.fdm_dt, "vehicles": per}

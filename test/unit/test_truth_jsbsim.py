@@ -1,0 +1,100 @@
+"""The JSBSim truth: the FDM wrapper's frames and units, what ends a flight, and the paper's first mission flown by
+J3Cubs through run_scenario (bounds with a wide margin: nothing bit-exact across machines)."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from nmpc_formation.core.errors import TruthError
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.scenario import Scenario, parse_scenario, truncate_document
+from nmpc_formation.core.scenario.aircraft import find_aircraft
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.core.truth import make_truth
+from nmpc_formation.core.truth.autopilot import AirframeState
+from nmpc_formation.core.truth.jsbsim_fdm import JsbsimFdm
+from nmpc_formation.core.truth.jsbsim_truth import JsbsimTruth, unflyable
+from support.paths import PAPER
+
+
+def _paper_jsbsim(duration: float, **truth: Any) -> dict[str, Any]:
+    d = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+    d["truth"] = {"model": "jsbsim", **truth}
+    truncate_document(d, duration)
+    return d
+
+
+def test_the_fdm_starts_where_the_scenario_says_and_reports_its_ground_track() -> None:
+    """A Cub started at (120 m, -200 m) on a 45 deg track at 30 m/s flies 10 s straight: 300 m along that track."""
+    cub = find_aircraft("J3Cub")
+    assert cub is not None
+    fdm = JsbsimFdm(cub, 1.0 / 120.0, "F1 (J3Cub)")
+    trim = fdm.start(120.0, -200.0, 30.0, math.radians(45.0), 300.0)
+    assert trim.airspeed == pytest.approx(30.0, abs=0.01)
+    x, y, v, gamma = fdm.track()
+    assert (x, y, v, gamma) == pytest.approx((120.0, -200.0, 30.0, math.radians(45.0)), abs=1e-3)
+    assert fdm.airframe().altitude == pytest.approx(300.0, abs=0.01)
+    for _ in range(1200):
+        fdm.run(trim.surfaces)  # the trim held: no autopilot
+    x, y, v, gamma = fdm.track()
+    d = 300.0 / math.sqrt(2.0)
+    assert (x, y) == pytest.approx((120.0 + d, -200.0 + d), abs=3.0)
+    assert v == pytest.approx(30.0, abs=0.3) and gamma == pytest.approx(math.radians(45.0), abs=math.radians(1.0))
+
+
+def test_what_ends_a_flight() -> None:
+    ok = AirframeState(phi=0.3, theta=0.05, p=0.0, q=0.0, r=0.0, beta=0.0, speed=30.0, altitude=300.0, climb_rate=0.0)
+    assert unflyable(ok, 30.0, 0.05, 30.0, False) == ""
+    assert unflyable(ok._replace(q=math.nan), 30.0, 0.05, 30.0, False).startswith("diverged")
+    assert unflyable(ok._replace(altitude=-0.1), 30.0, 0.05, 30.0, False).startswith("hit the ground")
+    assert unflyable(ok, 30.0, 0.05, 30.0, True).startswith("hit the ground")
+    assert unflyable(ok, 14.0, 0.05, 30.0, False).startswith("stalled")
+    assert unflyable(ok, 30.0, math.radians(25.0), 30.0, False).startswith("stalled")
+    assert unflyable(ok._replace(phi=math.radians(120.0)), 30.0, 0.05, 30.0, False).startswith("upset")
+
+
+def test_a_cub_flown_into_the_ground_stops_the_flight_in_one_line() -> None:
+    sc = parse_scenario(_paper_jsbsim(30.0, altitude_m=3.0))
+    with pytest.raises(TruthError) as err:
+        run_scenario(sc, "nmpcf")
+    text = str(err.value)
+    assert "\n" not in text and "(J3Cub) hit the ground" in text and "at t = " in text
+
+
+def test_an_initial_speed_the_cub_cannot_trim_at_is_one_line_naming_the_vehicle() -> None:
+    d = _paper_jsbsim(10.0)
+    d["followers"]["F2"]["initial"] = [80.0, 0.0, 50.0, 200.0]
+    with pytest.raises(TruthError, match=r"^truth: F2 \(J3Cub\): does not trim in level flight at 80.0 m/s"):
+        make_truth(parse_scenario(d))
+
+
+@pytest.fixture(scope="module")
+def mission_one() -> tuple[Scenario, dict[str, Any]]:
+    """The paper's mission I (40 s) flown by J3Cubs, nmpcf and nmpcf-m."""
+    sc = parse_scenario(_paper_jsbsim(40.0))
+    return sc, {mode: run_scenario(sc, mode) for mode in ("nmpcf", "nmpcf-m")}
+
+
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_cubs_fly_the_paper_mission_one_clear_of_r_c_and_close_to_their_slots(
+        mission_one: tuple[Scenario, dict[str, Any]], mode: str) -> None:
+    """Measured (one machine): terminal abs(rho - rho_d) 0.95 / 4.81 m (nmpcf), 0.67 / 3.76 m (nmpcf-m); smallest
+    separation 49.0 / 47.8 m; altitudes within 2 m of 300 m."""
+    sc, flights = mission_one
+    s = flights[mode]
+    assert isinstance(make_truth(sc), JsbsimTruth)
+    (m,) = mission_metrics(sc, s.states, s.commands)
+    assert m["team_min_distance_m"] > sc.controller.collision_radius
+    for f in ("F1", "F2"):
+        assert m["followers"][f]["terminal_range_error_m"] < 12.0, (f, m["followers"][f])
+    truth = s.meta["truth"]
+    assert truth["model"] == "jsbsim" and truth["aircraft"] == "J3Cub" and truth["fdm_rate_hz"] == pytest.approx(120.0)
+    for name, v in truth["vehicles"].items():
+        assert 290.0 < v["altitude_min_m"] <= v["altitude_max_m"] < 310.0, name
+        assert v["bank_max_deg"] < 55.0, name  # the autopilot's bank limit (50 deg) with its overshoot (51.6 measured)
+    assert np.isfinite(s.states).all()

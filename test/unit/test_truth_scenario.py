@@ -1,0 +1,104 @@
+"""The scenario's truth block: defaults, what is refused (one line naming the key), an aircraft of one's own, and
+formation-sim's exit codes (2: the file is wrong; 1: the flight failed)."""
+
+from __future__ import annotations
+
+import copy
+import shutil
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from nmpc_formation.cli import sim
+from nmpc_formation.core.errors import ScenarioError
+from nmpc_formation.core.scenario import load_scenario, parse_scenario
+from nmpc_formation.core.scenario.aircraft import find_aircraft, jsbsim_root, shipped_aircraft
+from nmpc_formation.core.truth import make_truth
+from support.paths import PAPER
+
+
+def _doc(**truth: Any) -> dict[str, Any]:
+    d = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+    d["truth"] = truth
+    return d
+
+
+def _refused(d: dict[str, Any]) -> str:
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(copy.deepcopy(d), "x.yaml")
+    msg = str(err.value)
+    assert "\n" not in msg
+    return msg
+
+
+def test_the_truth_block_defaults_to_the_point_mass_and_reads_every_key() -> None:
+    sc = parse_scenario(_doc(model="jsbsim", aircraft="c172p", altitude_m=500.0))
+    assert (sc.truth.model, sc.truth.aircraft, sc.truth.altitude) == ("jsbsim", "c172p", 500.0)
+    assert parse_scenario(_doc()).truth.model == "point_mass"
+
+
+@pytest.mark.parametrize(("truth", "expected"), [
+    ({"model": "xplane"}, "key 'truth.model' = 'xplane': must be 'point_mass' (the controller's own model) or "),
+    ({"model": "jsbsim", "aircraft": "Spitfire"}, "key 'truth.aircraft' = 'Spitfire': must be a JSBSim aircraft: one "
+                                                  "the jsbsim package ships (J3Cub, c172p, ..."),
+    ({"model": "jsbsim", "aircraft": "./no/such/dir"}, "key 'truth.aircraft' = './no/such/dir': must be a JSBSim"),
+    ({"model": "jsbsim", "altitude_m": -5}, "key 'truth.altitude_m' = -5: must be a number in (0, 20000] (m above"),
+    ({"model": "jsbsim", "altitude_m": "high"}, "key 'truth.altitude_m' = 'high'"),
+    ({"model": "jsbsim", "rate_hz": 60}, "unknown key 'truth.rate_hz' (allowed here: model, aircraft, altitude_m)"),
+])
+def test_bad_truth_keys_are_refused_in_one_line_naming_the_key(truth: dict[str, Any], expected: str) -> None:
+    assert expected in _refused(_doc(**truth))
+
+
+def test_the_aircraft_is_not_checked_when_the_point_mass_flies() -> None:
+    assert parse_scenario(_doc(model="point_mass", aircraft="Spitfire")).truth.aircraft == "Spitfire"
+
+
+def test_the_wheel_ships_the_aircraft_the_docs_name() -> None:
+    assert jsbsim_root() is not None
+    assert {"J3Cub", "c172p"} <= set(shipped_aircraft())
+
+
+def test_an_aircraft_directory_of_ones_own_relative_to_the_scenario_file(tmp_path: Path) -> None:
+    """A copy of the J3Cub as 'MyCub' (folder MyCub/MyCub.xml with its Engines/ and Systems/) beside the scenario."""
+    root = jsbsim_root()
+    assert root is not None
+    mine = tmp_path / "planes" / "MyCub"
+    shutil.copytree(root / "aircraft" / "J3Cub", mine)
+    (mine / "J3Cub.xml").rename(mine / "MyCub.xml")
+    path = tmp_path / "mine.yaml"
+    path.write_text(yaml.safe_dump(_doc(model="jsbsim", aircraft="planes/MyCub")), encoding="utf-8")
+    sc = load_scenario(path)
+    files = find_aircraft(sc.truth.aircraft, tmp_path)
+    assert files is not None and files.model == "MyCub" and files.aircraft_path == tmp_path / "planes"
+    truth = make_truth(sc)
+    truth.step(np.zeros((3, 2)))
+    assert truth.states[:, 2] == pytest.approx([30.0, 30.0, 30.0], abs=0.1)
+
+
+def _write(tmp_path: Path, d: dict[str, Any]) -> Path:
+    path = tmp_path / "s.yaml"
+    path.write_text(yaml.safe_dump(d), encoding="utf-8")
+    return path
+
+
+def test_formation_sim_exits_2_on_a_bad_truth_key_in_one_line(tmp_path: Path,
+                                                              capsys: pytest.CaptureFixture[str]) -> None:
+    rc = sim.main(["--scenario", str(_write(tmp_path, _doc(model="jsbsim", aircraft="Spitfire"))), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "key 'truth.aircraft' = 'Spitfire'" in err and "Traceback" not in err
+
+
+def test_formation_sim_exits_1_when_an_aircraft_hits_the_ground(tmp_path: Path,
+                                                               capsys: pytest.CaptureFixture[str]) -> None:
+    d = _doc(model="jsbsim", altitude_m=3.0)
+    d["duration_s"] = 20.0
+    d["missions"] = d["missions"][:1]
+    d["missions"][0]["end_s"] = 20.0
+    d.pop("reference")
+    rc = sim.main(["--scenario", str(_write(tmp_path, d)), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 1 and err.count("\n") == 1 and "(J3Cub) hit the ground" in err and "Traceback" not in err
