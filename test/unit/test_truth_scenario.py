@@ -4,6 +4,7 @@ formation-sim's exit codes (2: the file is wrong; 1: the flight failed)."""
 from __future__ import annotations
 
 import copy
+import dataclasses
 import shutil
 from pathlib import Path
 from typing import Any
@@ -102,3 +103,16 @@ def test_formation_sim_exits_1_when_an_aircraft_hits_the_ground(tmp_path: Path,
     rc = sim.main(["--scenario", str(_write(tmp_path, d)), "--quiet"])
     err = capsys.readouterr().err
     assert rc == 1 and err.count("\n") == 1 and "(J3Cub) hit the ground" in err and "Traceback" not in err
+
+
+def test_paper_jsbsim_is_the_paper_but_for_the_cubs_and_the_leaders_a_t_amplitude() -> None:
+    """docs/jsbsim.md: the one change to the paper's scenario is the leader's tangential amplitude (3 -> 0.5 m/s^2)."""
+    cubs = load_scenario(PAPER.parent / "paper_jsbsim.yaml")
+    paper = load_scenario(PAPER)
+    assert (cubs.truth.model, cubs.truth.aircraft, cubs.truth.altitude) == ("jsbsim", "J3Cub", 300.0)
+    assert cubs.leader_profile.tangential.amplitude == 0.5 and paper.leader_profile.tangential.amplitude == 3.0
+    same = dataclasses.replace(cubs, name=paper.name, truth=paper.truth, source=paper.source,
+                               leader_profile=paper.leader_profile)
+    assert same == paper and not cubs.reference
+    assert all(np.array_equal(a.initial, b.initial) for a, b in zip(cubs.followers + (cubs.leader,),
+                                                                   paper.followers + (paper.leader,)))
