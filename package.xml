@@ -39,7 +39,7 @@
        pip as well: foxglove-sdk - the viz node's Foxglove WebSocket server (run_formation.sh with foxglove on),
        Foxglove's own SDK, not packaged for Ubuntu.
        pip as well: jsbsim - the 6-DOF truth of scenarios with truth.model jsbsim (core/truth/jsbsim_fdm.py); the
-       PyPI wheel ships the aircraft models, Ubuntu has no python3-jsbsim. -->
+       PyPI wheel ships the aircraft models at the pinned version (no rosdep key used; none was looked up). -->
 
   <test_depend>python3-pytest</test_depend>
 
