@@ -4,6 +4,7 @@ J3Cubs through run_scenario (bounds with a wide margin: nothing bit-exact across
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -98,3 +99,14 @@ def test_cubs_fly_the_paper_mission_one_clear_of_r_c_and_close_to_their_slots(
         assert 290.0 < v["altitude_min_m"] <= v["altitude_max_m"] < 310.0, name
         assert v["bank_max_deg"] < 55.0, name  # the autopilot's bank limit (50 deg) with its overshoot (51.6 measured)
     assert np.isfinite(s.states).all()
+
+
+def test_an_aircraft_file_jsbsim_cannot_read_is_one_line_with_jsbsims_reason(tmp_path: Path) -> None:
+    (tmp_path / "Junk").mkdir()
+    (tmp_path / "Junk" / "Junk.xml").write_text("<fdm_config name='Junk'><broken", encoding="utf-8")
+    junk = find_aircraft(str(tmp_path / "Junk"))
+    assert junk is not None  # there is a file: the loader lets it through, JSBSim refuses it
+    with pytest.raises(TruthError) as err:
+        JsbsimFdm(junk, 1.0 / 120.0, "F1 (Junk)")
+    text = str(err.value)
+    assert "\n" not in text and text.startswith("truth: F1 (Junk): JSBSim cannot load") and "XML parse error" in text

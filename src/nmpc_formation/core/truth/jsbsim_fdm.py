@@ -129,7 +129,7 @@ class JsbsimFdm:
             ok = self.fdm.load_model_with_paths(aircraft.model, str(aircraft.aircraft_path),
                                                 str(aircraft.engine_path), str(aircraft.systems_path))
         except jsbsim.BaseError as exc:
-            ok, why = False, str(exc)
+            ok, why = False, " ".join(str(exc).split())  # one line: JSBSim's messages span several
         else:
             why = " ".join(" ".join(_LOGGER.lines[-3:]).split())
         if not ok:
