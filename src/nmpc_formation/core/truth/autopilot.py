@@ -1,16 +1,18 @@
 """The inner loop between the NMPC and an airframe: (a_T, a_N) -> aileron, elevator, throttle, rudder.
 
-Successive loop closure as in Beard & McLain, *Small Unmanned Aircraft* (2012), ch. 6:
+Successive loop closure as in Beard & McLain, *Small Unmanned Aircraft* (2012), ch. 6 (roll attitude, sideslip,
+pitch attitude, altitude with commanded pitch, airspeed with throttle):
 
 - lateral: a coordinated level turn of normal acceleration a_N needs the bank phi = atan(a_N / g) (a_N > 0
   turns counter-clockwise seen from above, which is a left turn, phi < 0 in the aircraft's right-wing-down
-  convention); a P-D roll loop on it drives the ailerons (6.1.1); the rudder drives the sideslip to zero with a
-  PI loop and damps yaw (6.1.3, 6.1.4): the turn is coordinated;
-- longitudinal: altitude hold by a PI on the altitude (with the climb rate as damping) that commands the pitch
-  (6.2.4), a PI-D pitch loop on the elevator (6.2.1) with the turn's pitch rate and a 1/cos(phi) elevator term as
-  feed-forward (a level turn at bank phi needs the load factor n = 1/cos(phi));
+  convention); a PI-D roll loop on it drives the ailerons (the integral finds the aileron a steady turn needs
+  off the trim); the rudder drives the sideslip to zero with a PI loop and damps the yaw rate off the
+  coordinated turn's: the turn is coordinated;
+- longitudinal: altitude hold by a PI on the altitude (with the climb rate as damping) that commands the pitch,
+  a PI-D pitch loop on the elevator with the turn's pitch rate and a 1/cos(phi) elevator term as feed-forward
+  (a level turn at bank phi needs the load factor n = 1/cos(phi));
 - speed: a reference V_ref integrated from the commanded a_T, followed by a PI on the throttle with a_T as
-  feed-forward (6.2.5, throttle to airspeed).
+  feed-forward.
 
 Every integrator has conditional anti-windup (it stops while its output is saturated in the direction the error
 pushes), every output is clipped to the FDM's normalized range, and V_ref stays within ``speed_lead_mps`` of
@@ -156,13 +158,13 @@ class Autopilot:
     def step(self, a_t: float, a_n: float, s: AirframeState, dt: float) -> Surfaces:
         """Surfaces for commands a_t, a_n [m/s^2] in state ``s``, then the integrators advance by dt [s]."""
         g = self.gains
-        # lateral: bank for the turn, P-D on the ailerons; rudder on sideslip and yaw rate off the turn's
+        # lateral: bank for the turn, PI-D on the ailerons; rudder on sideslip and yaw rate off the turn's
         phi_c = self.phi_cmd = bank_for(a_n, g.phi_max)
         e_phi = phi_c - s.phi
         aileron_raw = self.trim.aileron + g.kp_phi * e_phi + g.ki_phi * self.i_phi - g.kd_phi * s.p
         aileron = _clip(aileron_raw, -1.0, 1.0)
         v = max(s.speed, 1.0)
-        r_turn = G / v * math.sin(s.phi)  # body yaw rate of a coordinated turn at bank phi (B&M 6.1.3)
+        r_turn = G / v * math.sin(s.phi)  # body yaw rate of a coordinated turn at bank phi
         rudder_raw = (self.trim.rudder - g.kp_beta * s.beta - g.ki_beta * self.i_beta
                       + g.kr_yaw * (s.r - r_turn))
         rudder = _clip(rudder_raw, -1.0, 1.0)
