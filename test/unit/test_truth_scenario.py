@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import copy
 import dataclasses
+import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -116,3 +117,18 @@ def test_paper_jsbsim_is_the_paper_but_for_the_cubs_and_the_leaders_a_t_amplitud
     assert same == paper and not cubs.reference
     assert all(np.array_equal(a.initial, b.initial) for a, b in zip(cubs.followers + (cubs.leader,),
                                                                    paper.followers + (paper.leader,)))
+
+
+def test_formation_sim_json_carries_what_the_flight_asked_of_each_airframe(tmp_path: Path) -> None:
+    d = _doc(model="jsbsim")
+    d["duration_s"] = 10.0
+    d["missions"] = d["missions"][:1]
+    d["missions"][0]["end_s"] = 10.0
+    d.pop("reference")
+    out = tmp_path / "out.json"
+    assert sim.main(["--scenario", str(_write(tmp_path, d)), "--quiet", "--json", str(out)]) == 0
+    truth = json.loads(out.read_text(encoding="utf-8"))["truth"]
+    assert truth["model"] == "jsbsim" and set(truth["vehicles"]) == {"leader", "F1", "F2"}
+    f1 = truth["vehicles"]["F1"]
+    assert 280.0 < f1["altitude_min_m"] <= f1["altitude_max_m"] < 320.0
+    assert set(f1["saturated_share"]) == {"aileron", "elevator", "throttle", "rudder"}

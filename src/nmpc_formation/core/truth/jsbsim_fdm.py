@@ -121,6 +121,7 @@ class JsbsimFdm:
 
     def __init__(self, aircraft: AircraftFiles, dt: float, label: str) -> None:
         jsbsim.set_logger(_LOGGER)  # per thread: the FDMs made in this thread are quiet
+        _LOGGER.lines.clear()  # a load error quotes this FDM's messages, not an earlier one's
         self.label = label
         self.dt = dt
         self.fdm = jsbsim.FGFDMExec(str(aircraft.aircraft_path.parent))
