@@ -67,10 +67,11 @@ class JsbsimTruth:
             self.trim_airspeed.append(trim.airspeed)
         self.k = 0
         self.states = self._track()
+        self.aircraft = aircraft.model
         v = len(names)
-        self._h_range = np.tile([math.inf, -math.inf], (v, 1))  # (V, 2) lowest, highest altitude [m]
-        self._bank_max = np.zeros(v)  # (V,) largest abs(bank) [rad]
-        self._saturated = np.zeros((v, 4), dtype=np.int64)  # (V, 4) FDM steps at a limit: ail, ele, thr, rud
+        self._h_range = [[math.inf, -math.inf] for _ in range(v)]  # per vehicle: lowest, highest altitude [m]
+        self._bank_max = [0.0] * v  # per vehicle: largest abs(bank) [rad]
+        self._saturated = [[0, 0, 0, 0] for _ in range(v)]  # per vehicle: FDM steps at a limit: ail, ele, thr, rud
         self._fdm_steps = 0
 
     @classmethod
@@ -92,18 +93,19 @@ class JsbsimTruth:
             a_t, a_n = cmd[i]
             h_lo, h_hi = self._h_range[i]
             bank = self._bank_max[i]
-            sat = self._saturated[i]
+            ail, ele, thr, rud = self._saturated[i]
             for _ in range(self.substeps):
                 ap_in = fdm.airframe()
                 out = ap.step(a_t, a_n, ap_in, self.fdm_dt)
                 fdm.run(out)
                 h_lo, h_hi, bank = min(h_lo, ap_in.altitude), max(h_hi, ap_in.altitude), max(bank, abs(ap_in.phi))
-                sat[0] += abs(out.aileron) >= 1.0
-                sat[1] += abs(out.elevator) >= 1.0
-                sat[2] += out.throttle <= 0.0 or out.throttle >= 1.0
-                sat[3] += abs(out.rudder) >= 1.0
-            self._h_range[i] = h_lo, h_hi
+                ail += abs(out.aileron) >= 1.0
+                ele += abs(out.elevator) >= 1.0
+                thr += out.throttle <= 0.0 or out.throttle >= 1.0
+                rud += abs(out.rudder) >= 1.0
+            self._h_range[i] = [h_lo, h_hi]
             self._bank_max[i] = bank
+            self._saturated[i] = [ail, ele, thr, rud]
             why = unflyable(fdm.airframe(), fdm.airspeed(), fdm.alpha(), self.trim_airspeed[i], fdm.on_ground())
             if why:
                 msg = f"truth: {fdm.label} {why} at t = {fdm.time:.2f} s"
@@ -118,9 +120,8 @@ class JsbsimTruth:
         n = max(self._fdm_steps, 1)
         per = {}
         for i, name in enumerate(self.names):
-            lo, hi = self._h_range[i].tolist()
+            lo, hi = self._h_range[i]
             per[name] = {"altitude_min_m": lo, "altitude_max_m": hi, "bank_max_deg": math.degrees(self._bank_max[i]),
                          "saturated_share": dict(zip(("aileron", "elevator", "throttle", "rudder"),
-                                                     (self._saturated[i] / n).tolist()))}
-        return {"model": "jsbsim", "aircraft": self.fdms[0].label.split(" (")[-1].rstrip(")"),
-                "fdm_rate_hz": 1.0 / self.fdm_dt, "vehicles": per}
+                                                     (c / n for c in self._saturated[i])))}
+        return {"model": "jsbsim", "aircraft": self.aircraft, "fdm_rate_hz": 1.0 / self.fdm_dt, "vehicles": per}
