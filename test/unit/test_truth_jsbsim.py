@@ -83,16 +83,19 @@ def mission_one() -> tuple[Scenario, dict[str, Any]]:
 
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
 def test_cubs_fly_the_paper_mission_one_clear_of_r_c_and_close_to_their_slots(
-        mission_one: tuple[Scenario, dict[str, Any]], mode: str) -> None:
-    """Measured (one machine): terminal abs(rho - rho_d) 0.95 / 4.81 m (nmpcf), 0.67 / 3.76 m (nmpcf-m); smallest
-    separation 49.0 / 47.8 m; altitudes within 2 m of 300 m."""
+        mission_one: tuple[Scenario, dict[str, Any]], mode: str, margins) -> None:
+    """Measured on the four CPU paths of scripts/test_cpu_paths.sh: terminal abs(rho - rho_d) 0.95 / 4.81 m (nmpcf,
+    on all four), 0.67-0.76 / 3.76-11.95 m (nmpcf-m: F2's join overshoots by an amount the last bit decides, see
+    docs/jsbsim.md); smallest separation 49.0 / 47.8 m; altitudes within 2 m of 300 m. The bounds hold that spread
+    with room: 8 m for NMPCF and NMPCF-M's F1, 25 m for NMPCF-M's F2."""
     sc, flights = mission_one
     s = flights[mode]
     assert isinstance(make_truth(sc), JsbsimTruth)
     (m,) = mission_metrics(sc, s.states, s.commands)
-    assert m["team_min_distance_m"] > sc.controller.collision_radius
+    margins.above("team min distance", m["team_min_distance_m"], sc.controller.collision_radius)
     for f in ("F1", "F2"):
-        assert m["followers"][f]["terminal_range_error_m"] < 12.0, (f, m["followers"][f])
+        bound = 25.0 if (mode, f) == ("nmpcf-m", "F2") else 8.0
+        margins.below(f"{f} terminal range error", m["followers"][f]["terminal_range_error_m"], bound, m["followers"][f])
     truth = s.meta["truth"]
     assert truth["model"] == "jsbsim" and truth["aircraft"] == "J3Cub" and truth["fdm_rate_hz"] == pytest.approx(120.0)
     for name, v in truth["vehicles"].items():
