@@ -95,7 +95,8 @@ def test_cubs_fly_the_paper_mission_one_clear_of_r_c_and_close_to_their_slots(
     margins.above("team min distance", m["team_min_distance_m"], sc.controller.collision_radius)
     for f in ("F1", "F2"):
         bound = 25.0 if (mode, f) == ("nmpcf-m", "F2") else 8.0
-        margins.below(f"{f} terminal range error", m["followers"][f]["terminal_range_error_m"], bound, m["followers"][f])
+        e = m["followers"][f]
+        margins.below(f"{f} terminal range error", e["terminal_range_error_m"], bound, e)
     truth = s.meta["truth"]
     assert truth["model"] == "jsbsim" and truth["aircraft"] == "J3Cub" and truth["fdm_rate_hz"] == pytest.approx(120.0)
     for name, v in truth["vehicles"].items():
