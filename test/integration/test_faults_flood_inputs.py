@@ -82,11 +82,39 @@ def test_lockstep_flies_on_through_a_1khz_flood_on_every_follower_input(tmp_path
     import numpy as np
 
     # paced at real time (--pace 1): the flood's 7 s of simulated time last 7 s of wall time, as in the issue
+    from nmpc_formation.core.scenario import load_scenario
+    from nmpc_formation.core.simulator import run_scenario
+
     f = _fly(tmp_path, "lockstep", 15.0, _flood(4.0, 11.0))  # (faults.soak.fly paces lockstep: --pace 1)
-    src = np.load(tmp_path / "run" / "simulator.npz")["command_source"]
+    rep = np.load(tmp_path / "run" / "simulator.npz")
+    src = rep["command_source"]
     assert (src[-20:] == 0).all()  # every vehicle commands again (before: both followers straight to the end)
     for fo in FOLLOWERS:  # before: 97 m and 271 m (fault-free 4.8 m, 3.1 m); measured now 3-65 m
         assert f["terminal_slot_error_m"][fo] <= 80.0
+    # Issue 25: "1 held command and 64.74 m where the flight is documented to be unchanged". The leader's and the
+    # followers' /clock readers were 10 deep, shared with the flood's writers: a 1 kHz flood pushed the
+    # simulator's /clock of a step out before it was read (measured at ab89104: the leader never flew step 47,
+    # held; F1 answered step 48 after the 5 s timeout, past_step, held). Now 500 deep (qos.CLOCK_READER).
+    held = {str(n): [int(k) for k in np.nonzero(src[:, i])[0]] for i, n in enumerate(rep["names"])}
+    assert f["held"] == 0 and f["straight"] == 0 and (src == 0).all(), held
+    sc = load_scenario(tmp_path / "scenario.yaml")
+    genuine = {"nav": sc.steps + 1, "polar": sc.steps + 1, "intent": sc.steps}  # what the true writers sent
+    lost = {}
+    for fo in FOLLOWERS:  # no flood message taken for a true one: a follower uses at most what the true writers sent
+        rep_f = f["followers"][fo]
+        used = {k: n - f["refusals"][fo]["rejected_by_input"].get(k, 0) for k, n in rep_f["received_by_input"].items()}
+        for k, n in used.items():
+            assert n <= genuine[k.split(":")[0]], (fo, used)
+        lost[fo] = {k: genuine[k.split(":")[0]] - n for k, n in used.items() if n < genuine[k.split(":")[0]]}
+    print("true messages not used (DDS dropped them from a full reader queue)", lost)
+    if not any(lost.values()):  # every true message read and used: the flight is the in-process one, bit for bit
+        ref = run_scenario(sc, "auto")
+        np.testing.assert_array_equal(rep["commands"], ref.commands)
+        np.testing.assert_array_equal(rep["states"], ref.states)
+    else:  # a follower that reads less than the flood brings (CPU) loses true samples with the false ones: each one
+        # is a sensor dropout or a step flown on the rows it has (docs/security.md), never a held command
+        for fo in FOLLOWERS:
+            assert set(lost[fo]) <= {"nav", "polar"}, lost
 
 
 def test_realtime_commands_again_after_a_1khz_flood_on_every_follower_input(tmp_path: Path) -> None:

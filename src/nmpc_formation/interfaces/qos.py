@@ -16,8 +16,9 @@ from dataclasses import dataclass, replace
 from enum import IntEnum
 
 __all__ = ["History", "Reliability", "Durability", "Liveliness", "QosSpec", "STATE", "STATE_READER", "COMMAND",
-           "INTENT", "INTENT_READER", "SLOTS", "CLOCK", "SCENARIO", "DIAGNOSTICS", "VIZ", "VIZ_READER", "TF",
-           "SENSOR_READER_DEPTH", "sensor", "sensor_reader", "subscription_spec", "replay_spec"]
+           "COMMAND_READER", "INTENT", "INTENT_READER", "SLOTS", "CLOCK", "CLOCK_READER", "SCENARIO", "DIAGNOSTICS",
+           "VIZ", "VIZ_READER", "TF", "SENSOR_READER_DEPTH", "LOCKSTEP_SENSOR_READER_DEPTH", "sensor", "sensor_reader",
+           "subscription_spec", "replay_spec"]
 
 
 class History(IntEnum):
@@ -85,6 +86,10 @@ enough that a flood of forged truth (500 messages) does not push the simulator's
 COMMAND = _keep_last(_DEPTH, _R, _VOL)
 """cmd_accel: reliable (the simulator holds the last one when they stop)."""
 
+COMMAND_READER = _keep_last(500, _R, _VOL)
+"""The simulator's cmd_accel subscriptions: the queue is shared by every writer of the topic, so it is deep enough
+that a flood from another writer does not push a vehicle's true command out before it is read (issue 25)."""
+
 INTENT = _keep_last(_DEPTH, _R, _TL)
 """Horizon intents (the radio link): reliable, transient local (a late subscriber gets the latest)."""
 
@@ -98,6 +103,11 @@ a leader or follower that joins late still gets the last ten."""
 
 CLOCK = _keep_last(_DEPTH, _R, _TL)
 """/clock as published; rclpy's own time source subscribes best effort, which matches it."""
+
+CLOCK_READER = _keep_last(500, _R, _TL)
+"""The leader's and the followers' /clock subscriptions: the queue is shared by every writer of /clock, so it is
+deep enough that a flood (1 kHz: 10 deep was 10 ms of it) does not push the simulator's /clock of a step out
+before it is read; a lost one cost a step's command (issue 25: the leader held at step 47, F1 at step 48)."""
 
 SCENARIO = _keep_last(1, _R, _TL)
 """The scenario YAML text, latched for recorders and report tools."""
@@ -129,9 +139,16 @@ def sensor(lockstep: bool) -> QosSpec:
     return _keep_last(_DEPTH, _R, _VOL) if lockstep else _keep_last(1, _BE, _VOL)
 
 
+LOCKSTEP_SENSOR_READER_DEPTH = 1000
+"""The same in lockstep, where every step's true sample must be read (a lost one is a dropout): a second of a 1 kHz
+flood. 100 deep (a tenth of a second) lost a follower's true polar of a step in each of 2 lockstep 1 kHz floods
+(issue 25); realtime keeps 100 (a late sample is worth nothing there, a backlog only costs reading)."""
+
+
 def sensor_reader(lockstep: bool) -> QosSpec:
-    """A follower's subscription to its sensors: ``sensor(lockstep)``'s reliability, SENSOR_READER_DEPTH deep."""
-    return replace(sensor(lockstep), depth=SENSOR_READER_DEPTH)
+    """A follower's subscription to its sensors: ``sensor(lockstep)``'s reliability, SENSOR_READER_DEPTH deep
+    (lockstep: LOCKSTEP_SENSOR_READER_DEPTH)."""
+    return replace(sensor(lockstep), depth=LOCKSTEP_SENSOR_READER_DEPTH if lockstep else SENSOR_READER_DEPTH)
 
 
 def subscription_spec(offered: Sequence[QosSpec], depth: int) -> QosSpec:

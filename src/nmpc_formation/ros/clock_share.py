@@ -40,8 +40,8 @@ class ClockShare:
         if self.polled is None:
             self.topic = topic
             self.polled = PolledNode(node, "follower_clock")
-            self.reader = self.polled.reader(Clock, topic, qos.CLOCK)
-            self.bell = node.create_subscription(Clock, topic, self._on_bell, qos.CLOCK, raw=True)
+            self.reader = self.polled.reader(Clock, topic, qos.CLOCK_READER)
+            self.bell = node.create_subscription(Clock, topic, self._on_bell, qos.CLOCK_READER, raw=True)
         elif topic != self.topic:
             msg = f"/clock topic {topic!r}: this process's followers read {self.topic!r}"
             raise ValueError(msg)

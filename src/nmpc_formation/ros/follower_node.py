@@ -111,7 +111,7 @@ class FollowerNode(Node):
             self.clock_share = clock_share if clock_share is not None else ClockShare()
             self.sub_clock = self.clock_share.join(self, clock_topic, self._on_clock)
         else:  # /clock first: when it and a sensor are both waiting, the executor takes it first
-            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK)
+            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK_READER)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.polar_cdr = convert.PolarCdr(self.others)  # raw: the emulator's layout read as views, others in full
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos, raw=True)

@@ -69,7 +69,7 @@ class LeaderNode(Node):
         self.pub_cmd = self.create_publisher(AccelStamped, rel(topics.cmd_accel(self.vehicle)), qos.COMMAND)
         self.pub_intent = self.create_publisher(MultiDOFJointTrajectory, rel(topics.intent(self.vehicle)), qos.INTENT)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK)
+        self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK_READER)
         self.srv = self.create_service(SetBool, rel(topics.LEADER_INTENT_SWITCH), self._on_switch)
         self.diag_timer = self.create_timer(0.1, self._publish_diag)
         self.slot_relays: list[dict[str, Any]] = []  # what it relayed: effective step, time, slots

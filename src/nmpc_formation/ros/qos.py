@@ -11,16 +11,19 @@ from ..interfaces import qos as _spec
 from ..interfaces.qos import SENSOR_READER_DEPTH
 from ..interfaces.rclpy_adapter import qos_profile
 
-__all__ = ["STATE", "STATE_READER", "COMMAND", "INTENT", "INTENT_READER", "SLOTS", "CLOCK", "SCENARIO", "DIAGNOSTICS",
+__all__ = ["STATE", "STATE_READER", "COMMAND", "COMMAND_READER", "INTENT", "INTENT_READER", "SLOTS", "CLOCK",
+           "CLOCK_READER", "SCENARIO", "DIAGNOSTICS",
            "VIZ", "VIZ_READER", "TF", "sensor", "sensor_reader", "SENSOR_READER_DEPTH"]
 
 STATE = qos_profile(_spec.STATE)
 STATE_READER = qos_profile(_spec.STATE_READER)
 COMMAND = qos_profile(_spec.COMMAND)
+COMMAND_READER = qos_profile(_spec.COMMAND_READER)
 INTENT = qos_profile(_spec.INTENT)
 INTENT_READER = qos_profile(_spec.INTENT_READER)
 SLOTS = qos_profile(_spec.SLOTS)
 CLOCK = qos_profile(_spec.CLOCK)
+CLOCK_READER = qos_profile(_spec.CLOCK_READER)
 SCENARIO = qos_profile(_spec.SCENARIO)
 DIAGNOSTICS = qos_profile(_spec.DIAGNOSTICS)
 VIZ = qos_profile(_spec.VIZ)
@@ -34,5 +37,6 @@ def sensor(lockstep: bool) -> Any:
 
 
 def sensor_reader(lockstep: bool) -> Any:
-    """A follower's subscription to its sensors: ``sensor(lockstep)``'s reliability, SENSOR_READER_DEPTH deep."""
+    """A follower's subscription to its sensors: ``sensor(lockstep)``'s reliability, SENSOR_READER_DEPTH deep
+    (lockstep: interfaces.qos.LOCKSTEP_SENSOR_READER_DEPTH)."""
     return qos_profile(_spec.sensor_reader(lockstep))

@@ -93,7 +93,7 @@ class SimulatorNode(Node):
         self.pub_scenario = self.create_publisher(String, rel(topics.SCENARIO), qos.SCENARIO)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
-                                              lambda m, n=n: self._on_cmd(n, m), qos.COMMAND, raw=True)
+                                              lambda m, n=n: self._on_cmd(n, m), qos.COMMAND_READER, raw=True)
                      for n in self.names]
         self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag,
                                                  qos.DIAGNOSTICS)

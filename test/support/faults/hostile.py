@@ -61,6 +61,13 @@ __all__ = ["Hostile", "main"]
 REPORT_PERIOD_S = 1.0
 """The attacker prints its counts so far this often [s, wall], and once more at the end (module doc)."""
 
+FUTURE_MIN_STEPS = 50
+"""A ``future`` message is stamped at least this many steps after the step the attacker last saw. Its own view lags
+the true step under a flood (one more busy process), and 2 steps ahead (as it was) then named a follower's current or
+next step with the true values of an older one: a replay within physics, which only authentication stops and which
+this tool does not send (module doc). Measured in the lockstep 1 kHz flood (issue 25): 160-173 nav and polar and up
+to 197 intents accepted per follower for 150 steps, the flight no longer the fault-free one."""
+
 def _keep_all(profile: QoSProfile) -> QoSProfile:
     """The topic's QoS with every sample kept until acknowledged (what is sent is what the victims get)."""
     return QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=profile.reliability, durability=profile.durability)
@@ -176,7 +183,7 @@ class Hostile:
     def build(self, a: Attack, kind: str) -> list[Any]:
         """The message(s) of one shot of attack ``a`` with ``kind`` (forged_clock: two)."""
         k, dt = max(self.k, 0), self.dt
-        far = k + int(self.rng.integers(2, 1000))
+        far = k + int(self.rng.integers(FUTURE_MIN_STEPS, 1000))
         t, v = a.topic, a.vehicle
         if t == "clock":
             if kind == "malformed":
