@@ -7,7 +7,7 @@ import json
 import math
 import sys
 import time
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +20,7 @@ from ..interfaces.codec import READY_KEY, fmt, is_ready_status
 from ..interfaces.rclpy_adapter import RCLPY
 
 __all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number",
-           "Refusals", "StepRefused", "offer_step", "write_json", "LogThrottle"]
+           "Refusals", "StepRefused", "offer_step", "write_json", "LogThrottle", "while_up"]
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 
@@ -28,6 +28,20 @@ OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.E
 def wall() -> float:
     """Monotonic wall time [s] (timeouts, latency)."""
     return time.monotonic()
+
+
+def while_up(node: Any, work: Callable[[], None]) -> None:
+    """A timer's ``work``, skipped once ``node``'s context is shut down (SIGINT at the end of a run) and quiet if it
+    shuts down meanwhile: a publish then raises RCLError on the invalid context, which the EventsExecutor logs as
+    "[FATAL] Exception in 'timers' callback" and rclpy.spin leaves with (issue 25). While rclpy runs, an error
+    still raises."""
+    if not node.context.ok():
+        return
+    try:
+        work()
+    except Exception:
+        if node.context.ok():
+            raise
 
 
 def sequence_number(info: Any) -> int | None:

@@ -39,6 +39,7 @@ from .common import (
     offer_step,
     sequence_number,
     status,
+    while_up,
     write_json,
 )
 from .node_log import NodeLog
@@ -71,7 +72,7 @@ class LeaderNode(Node):
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK_READER)
         self.srv = self.create_service(SetBool, rel(topics.LEADER_INTENT_SWITCH), self._on_switch)
-        self.diag_timer = self.create_timer(0.1, self._publish_diag)
+        self.diag_timer = self.create_timer(0.1, lambda: while_up(self, self._publish_diag))
         self.slot_relays: list[dict[str, Any]] = []  # what it relayed: effective step, time, slots
         self.slots_not_relayed = 0  # valid requests that came while no intent was on the air
         self.pub_slots = self.create_publisher(JointState, rel(topics.slots(self.vehicle)), qos.SLOTS)

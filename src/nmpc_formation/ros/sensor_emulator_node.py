@@ -33,6 +33,7 @@ from .common import (
     offer_step,
     sequence_number,
     status,
+    while_up,
     write_json,
 )
 from .node_log import NodeLog
@@ -89,7 +90,7 @@ class SensorEmulatorNode(Node):
             self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)),
                                                   lambda m, i, n=n: self._on_truth(n, m, i), qos.STATE_READER, raw=True)
                          for n in self.names]
-        self.timer = self.create_timer(0.1, self._publish_diag)
+        self.timer = self.create_timer(0.1, lambda: while_up(self, self._publish_diag))
 
     def _ready(self) -> bool:
         return (all(s.get_publisher_count() > 0 for s in self.subs)

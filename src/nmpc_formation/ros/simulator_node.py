@@ -35,7 +35,7 @@ from ..core.step_latency import StepLatency
 from ..core.world import TeamTruth
 from ..interfaces import topics
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall
+from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall, while_up
 from .node_log import NodeLog
 from .params import read_simulator
 from .run import run_node, spin_events
@@ -115,6 +115,9 @@ class SimulatorNode(Node):
                 self.ready_seen.add(st.name)
 
     def _on_poll(self) -> None:
+        while_up(self, self._poll)
+
+    def _poll(self) -> None:
         now = wall()
         if self.phase == "waiting":
             if self.ready_seen >= self.wait_set and self._connected():
@@ -195,6 +198,9 @@ class SimulatorNode(Node):
         return max(0.0, self.t_step + self.dt / self.p.lockstep_pace - wall())
 
     def _on_pace(self) -> None:
+        while_up(self, self._pace)
+
+    def _pace(self) -> None:
         if self.pace_timer is not None:
             self.destroy_timer(self.pace_timer)
             self.pace_timer = None
@@ -228,7 +234,7 @@ class SimulatorNode(Node):
         self._publish_step()
 
     def _advance_realtime(self) -> None:
-        self._advance()
+        while_up(self, self._advance)
 
     # --- outputs -------------------------------------------------------------------------------------
     def _publish_step(self) -> None:

@@ -1,0 +1,89 @@
+"""The leader's, simulator's and sensor emulator's timers at shutdown (issue 25, as the follower's in
+test_follower_timers.py): a timer the executor runs after SIGINT shut the context down published on it (RCLError:
+the EventsExecutor logs that as "[FATAL] Exception in 'timers' callback", rclpy.spin leaves with it). Each node's
+timer callbacks do nothing on a shut-down context; while rclpy runs, an error still raises. One node per test."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+from typing import Any
+
+import pytest
+import rclpy
+
+from nmpc_formation.launch.domain import reserve_domain
+from support.paths import PAPER, ROOT
+
+
+def _node(monkeypatch: pytest.MonkeyPatch, name: str, make: Callable[[], Any], *params: str) -> Iterator[Any]:
+    dom, lock = reserve_domain()
+    monkeypatch.setenv("ROS_DOMAIN_ID", str(dom))
+    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    args = ["--ros-args", "--params-file", str(ROOT / "config" / "ros" / f"{name}.yaml"), "-p", f"scenario:={PAPER}"]
+    for p in params:
+        args += ["-p", p]
+    rclpy.init(args=args)
+    node = make()
+    try:
+        yield node
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+        lock.close()
+
+
+@pytest.fixture()
+def leader(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
+    from nmpc_formation.ros.leader_node import LeaderNode
+
+    yield from _node(monkeypatch, "leader", LeaderNode)
+
+
+@pytest.fixture()
+def simulator(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
+    from nmpc_formation.ros.simulator_node import SimulatorNode
+
+    yield from _node(monkeypatch, "simulator", SimulatorNode, "timing:=realtime")
+
+
+@pytest.fixture()
+def emulator(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
+    from nmpc_formation.ros.sensor_emulator_node import SensorEmulatorNode
+
+    yield from _node(monkeypatch, "sensor_emulator", SensorEmulatorNode, "executor:=events")
+
+
+def test_leader_timer_after_shutdown_does_nothing(leader: Any) -> None:
+    leader.diag_timer.callback()
+    rclpy.shutdown()
+    leader.diag_timer.callback()  # before: RCLError (publisher's context is invalid)
+
+
+def test_simulator_timers_after_shutdown_do_nothing(simulator: Any) -> None:
+    simulator.poll.callback()  # waiting: publishes its status
+    simulator.phase = "running"  # as in a realtime flight: the step timer publishes /clock and the truth
+    simulator._advance_realtime()  # (the callback of rt_timer, made when the flight starts)
+    rclpy.shutdown()
+    simulator.poll.callback()
+    simulator._advance_realtime()
+    simulator._on_pace()
+
+
+def test_sensor_emulator_timer_after_shutdown_does_nothing(emulator: Any) -> None:
+    emulator.timer.callback()
+    rclpy.shutdown()
+    emulator.timer.callback()
+
+
+@pytest.mark.parametrize("which", ["leader", "simulator", "emulator"])
+def test_while_rclpy_runs_an_error_in_a_timer_still_raises(which: str, request: pytest.FixtureRequest,
+                                                          monkeypatch: pytest.MonkeyPatch) -> None:
+    node = request.getfixturevalue(which)
+
+    def broken(*_a: Any) -> None:
+        raise ValueError("a bug")
+
+    monkeypatch.setattr(node, "_publish_diag", broken)
+    with pytest.raises(ValueError, match="a bug"):
+        timer = {"leader": "diag_timer", "simulator": "poll", "emulator": "timer"}[which]
+        getattr(node, timer).callback()
