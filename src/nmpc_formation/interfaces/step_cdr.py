@@ -289,6 +289,14 @@ def accel_view(data: bytes, what: str) -> Any:
     return _read(what, data, _accel_view)
 
 
+CLOCK_MAX_BYTES = 64
+"""A serialized rosgraph_msgs/Clock is 12 bytes; anything longer than this is refused before it is read."""
+
+
 def clock_view(data: bytes, what: str) -> Any:
-    """A Clock's field ``clock`` (sec, nanosec)."""
+    """A Clock's field ``clock`` (sec, nanosec); MeasurementError when the bytes are not one (longer than
+    CLOCK_MAX_BYTES: refused from the length alone)."""
+    if len(data) > CLOCK_MAX_BYTES:
+        msg = f"{what}: {len(data)} bytes, a serialized Clock is at most {CLOCK_MAX_BYTES}"
+        raise MeasurementError(msg)
     return _read(what, data, lambda r: SimpleNamespace(clock=r.time()))

@@ -21,7 +21,7 @@ from .polled_reader import PolledNode, PolledReader
 __all__ = ["ClockShare"]
 
 OnClock = Callable[[Any, Any], None]
-"""A member's /clock callback: (Clock message, MessageInfo dict)."""
+"""A member's /clock callback: (the serialized Clock, bytes; MessageInfo dict)."""
 
 
 class ClockShare:
@@ -40,7 +40,7 @@ class ClockShare:
         if self.polled is None:
             self.topic = topic
             self.polled = PolledNode(node, "follower_clock")
-            self.reader = self.polled.reader(Clock, topic, qos.CLOCK_READER)
+            self.reader = self.polled.reader(Clock, topic, qos.CLOCK_READER, raw=True)  # members decode
             self.bell = node.create_subscription(Clock, topic, self._on_bell, qos.CLOCK_READER, raw=True)
         elif topic != self.topic:
             msg = f"/clock topic {topic!r}: this process's followers read {self.topic!r}"

@@ -34,6 +34,7 @@ from ..interfaces.step_cdr import (
     accel_cdr,
     accel_view,
     clock_cdr,
+    clock_view,
     intent_cdr,
     joint_state_view,
     nav_cdr,
@@ -46,7 +47,7 @@ __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_fro
            "accel_from_msg", "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit",
            "slots_to_msg", "slots_from_msg",
            "measurement_from", "STAMP_TOLERANCE_NS", "truth_cdr", "nav_cdr", "accel_cdr", "intent_cdr", "clock_cdr",
-           "odometry_view", "accel_view", "joint_state_view", "PolarCdr"]
+           "odometry_view", "accel_view", "joint_state_view", "clock_view", "PolarCdr"]
 
 
 def stamp_of(k: int, dt: float) -> Any:

@@ -111,7 +111,7 @@ class FollowerNode(Node):
             self.clock_share = clock_share if clock_share is not None else ClockShare()
             self.sub_clock = self.clock_share.join(self, clock_topic, self._on_clock)
         else:  # /clock first: when it and a sensor are both waiting, the executor takes it first
-            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK_READER)
+            self.sub_clock = self.create_subscription(Clock, clock_topic, self._on_clock, qos.CLOCK_READER, raw=True)
         self.sub_nav = self.create_subscription(Odometry, own[topics.NAV], self._on_nav, sensor_qos, raw=True)
         self.polar_cdr = convert.PolarCdr(self.others)  # raw: the emulator's layout read as views, others in full
         self.sub_polar = self.create_subscription(JointState, own[topics.POLAR], self._on_polar, sensor_qos, raw=True)
@@ -269,10 +269,12 @@ class FollowerNode(Node):
             self.slack.drop()
         super().destroy_node()
 
-    def _on_clock(self, msg: Clock, info: Any) -> None:
-        """A /clock step is believed by the core StepClock rule: from the writer that has been publishing it."""
+    def _on_clock(self, data: bytes, info: Any) -> None:
+        """A /clock step is believed by the core StepClock rule: from the writer that has been publishing it. Raw CDR
+        read by the project's codec: a malformed one is refused and counted (rmw used to drop it uncounted, with a
+        multi-line rcutils error on stderr for each)."""
         try:
-            k = convert.step_of(msg.clock, self.dt, "/clock")
+            k = convert.step_of(convert.clock_view(data, "/clock").clock, self.dt, "/clock")
             self.clock.offer(k, sequence_number(info))
         except MeasurementError as exc:
             self._reject("clock", exc)

@@ -70,7 +70,8 @@ class LeaderNode(Node):
         self.pub_cmd = self.create_publisher(AccelStamped, rel(topics.cmd_accel(self.vehicle)), qos.COMMAND)
         self.pub_intent = self.create_publisher(MultiDOFJointTrajectory, rel(topics.intent(self.vehicle)), qos.INTENT)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK_READER)
+        # raw, read by the project's codec: a malformed /clock is refused and counted here, not dropped by rmw
+        self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK_READER, raw=True)
         self.srv = self.create_service(SetBool, rel(topics.LEADER_INTENT_SWITCH), self._on_switch)
         self.diag_timer = self.create_timer(0.1, lambda: while_up(self, self._publish_diag))
         self.slot_relays: list[dict[str, Any]] = []  # what it relayed: effective step, time, slots
@@ -88,10 +89,10 @@ class LeaderNode(Node):
         self.log.info(f"t = {max(self.clock_k, 0) * self.dt:.1f} s: {resp.message} (service)")
         return resp
 
-    def _on_clock(self, msg: Clock, info: Any) -> None:
+    def _on_clock(self, data: bytes, info: Any) -> None:
         """Fly each /clock step the core StepClock believes (from the writer that has been publishing /clock)."""
         try:
-            k = convert.step_of(msg.clock, self.dt, "/clock")
+            k = convert.step_of(convert.clock_view(data, "/clock").clock, self.dt, "/clock")
             offer_step(self.clock, k, sequence_number(info))
         except MeasurementError as exc:
             n = self.refusals.count("clock", exc.reason if isinstance(exc, StepRefused) else "malformed")

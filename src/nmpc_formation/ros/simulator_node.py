@@ -34,13 +34,17 @@ from ..core.hold import FRESH
 from ..core.step_latency import StepLatency
 from ..core.world import TeamTruth
 from ..interfaces import topics
+from ..interfaces.diagnostics_cdr import statuses_from_cdr
 from . import convert, qos
-from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall, while_up
+from .common import ERROR, OK, READY_KEY, WARN, LogThrottle, diagnostic, status, wall, while_up
 from .node_log import NodeLog
 from .params import read_simulator
 from .run import run_node, spin_events
 
-__all__ = ["SimulatorNode", "main", "default_wait_set", "observed_names"]
+__all__ = ["SimulatorNode", "main", "default_wait_set", "observed_names", "DIAG_MAX_BYTES"]
+
+DIAG_MAX_BYTES = 1 << 20
+"""/diagnostics messages longer than this [bytes] are refused before they are read (a follower's status is ~2 KB)."""
 
 
 def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
@@ -95,8 +99,9 @@ class SimulatorNode(Node):
         self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
                                               lambda m, n=n: self._on_cmd(n, m), qos.COMMAND_READER, raw=True)
                      for n in self.names]
+        self.diag_refused = 0  # /diagnostics messages that were not a DiagnosticArray (readiness phase)
         self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag,
-                                                 qos.DIAGNOSTICS)
+                                                 qos.DIAGNOSTICS, raw=True)
         self.pub_scenario.publish(String(data=Path(p.scenario_path).read_text(encoding="utf-8")))
         self.poll = self.create_timer(0.05, self._on_poll)
         self.rt_timer = None
@@ -109,10 +114,23 @@ class SimulatorNode(Node):
         return (all(pub.get_subscription_count() > 0 for pub in self.pub_truth.values())
                 and all(s.get_publisher_count() > 0 for s in self.subs))
 
-    def _on_diag(self, msg: DiagnosticArray) -> None:
-        for st in msg.status:
-            if st.name in self.wait_set and is_ready_status(st):
-                self.ready_seen.add(st.name)
+    def _on_diag(self, data: bytes) -> None:
+        """The wait set's readiness statuses. Raw, read by the project's codec (``diagnostics_cdr``): bytes that are
+        not a DiagnosticArray are refused and counted (rmw used to drop them uncounted, with a multi-line rcutils
+        error on stderr for each); one log line per 5 s."""
+        try:
+            if len(data) > DIAG_MAX_BYTES:
+                msg = f"{len(data)} bytes, more than {DIAG_MAX_BYTES}"
+                raise ValueError(msg)
+            _, statuses = statuses_from_cdr(data, self.wait_set)
+        except ValueError as exc:
+            self.diag_refused += 1
+            if self.log_throttle.due("diagnostics"):
+                self.log.warning(f"refused /diagnostics ({self.diag_refused} so far): {str(exc)[:120]}")
+            return
+        for name, values in statuses:
+            if values.get(READY_KEY) == "true":
+                self.ready_seen.add(name)
 
     def _on_poll(self) -> None:
         while_up(self, self._poll)
@@ -149,7 +167,7 @@ class SimulatorNode(Node):
     # --- commands ------------------------------------------------------------------------------------
     @property
     def rejected(self) -> int:
-        return self.inbox.refused_total
+        return self.inbox.refused_total + self.diag_refused
 
     def _on_cmd(self, vehicle: str, data: bytes) -> None:
         now = wall()
@@ -258,6 +276,7 @@ class SimulatorNode(Node):
         straight = int((self.cmd_source[:k] == 2).sum())
         vals = {"ready": self._connected(), "step": k, "t_s": k * self.dt, "timing": self.p.timing,
                 "held_commands": held, "straight_commands": straight, "rejected_inputs": self.rejected,
+                "rejected_diagnostics": self.diag_refused,
                 "silent_vehicles": ",".join(sorted(self.silence.vehicles)),
                 **{f"refused_commands_{n}": sum(r.values()) for n, r in self.inbox.refused.items() if r},
                 **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())},

@@ -20,6 +20,11 @@ of 1e300 m/s^2 and one with a NaN (both for the step /clock announced); "sent_by
 ``sensors``: plausible garbage on a follower's own sensor topics, nav and polar in turn, stamped at the step
 /clock announced: finite values that every per-message check lets pass (ranges log-uniform in 1e-300..10 km,
 LOS in (-pi, pi], rates up to +-1e308, own speed in [-1, 200] m/s, 0 among them, any heading).
+``bytes``: bytes that are no message of the topic's type, written raw: first --count-diag on /diagnostics while
+the run waits (before this rogue says it is ready: the simulator reads /diagnostics only then), then --count on
+/clock from --after-step on (``MALFORMED_CLOCK``, in turn; every one of them fits the Clock type's size, so rmw
+sends it), each followed by one on the leader's /formation/slots and the relayed slots (``MALFORMED_SLOTS``; the
+followers read those when they listen to the leader) with --slots; "sent_by_kind" counts them per topic.
 ``listen``: count the intents that arrive (what a victim would see). Waits up to --wait-s for a matched
 subscriber (or publisher), sends, waits for acknowledgements, then prints one JSON line and exits:
 {"mode", "sent", "received", "matched", "acked"} ("acked": every sample acknowledged within 10 s).
@@ -35,6 +40,7 @@ from typing import Any
 
 import numpy as np
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import AccelStamped
 from nav_msgs.msg import Odometry
 from rclpy.node import Node
@@ -51,7 +57,18 @@ from nmpc_formation.ros import convert, qos
 from .mutate import MALFORMED, Fuzzer
 from .observer import beacon_of
 
-__all__ = ["main"]
+__all__ = ["main", "MALFORMED_CLOCK", "MALFORMED_DIAGNOSTICS"]
+
+MALFORMED_CLOCK = (b"\x00\x01\x00\x00\x01", b"\x00\x01\x00\x00", b"\x07\x07\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00",
+                   b"\x00\x01\x00\x00\x00\x00")
+"""Not a serialized Clock: truncated (1, 0 and 2 bytes of its 8), an unknown encapsulation."""
+
+MALFORMED_DIAGNOSTICS = (b"\x00\x01\x00\x00\x01", b"\x00\x01\x00\x00" + b"\x00" * 8 + b"\xff\xff\xff\x7f" + b"x" * 16,
+                         b"\x07\x07\x00\x00" + b"\x00" * 16)
+"""Not a serialized DiagnosticArray: truncated, a frame_id string longer than the message, an unknown encapsulation."""
+
+MALFORMED_SLOTS = b"\x00\x01\x00\x00\x01"
+"""Not a serialized JointState (truncated)."""
 
 _WRITER = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=qos.INTENT.reliability,
                      durability=qos.INTENT.durability)
@@ -62,9 +79,11 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="faults.rogue", description=__doc__.splitlines()[0])
     ap.add_argument("--scenario", required=True)
     ap.add_argument("--vehicle", default="leader")
-    ap.add_argument("--mode", choices=("wild", "plausible", "listen", "command", "sensors"), default="wild")
+    ap.add_argument("--mode", choices=("wild", "plausible", "listen", "command", "sensors", "bytes"), default="wild")
     ap.add_argument("--timing", choices=("lockstep", "realtime"), default="realtime", help="sensors: their QoS")
     ap.add_argument("--count", type=int, default=100)
+    ap.add_argument("--count-diag", type=int, default=0, help="bytes: how many on /diagnostics before the run")
+    ap.add_argument("--slots", action="store_true", help="bytes: one on each slot topic after each /clock one")
     ap.add_argument("--rate", type=float, default=50.0, help="messages per second (wall)")
     ap.add_argument("--seconds", type=float, default=5.0, help="listen: how long")
     ap.add_argument("--wait-s", type=float, default=20.0, help="how long to wait for a match")
@@ -127,6 +146,43 @@ def main(argv: list[str] | None = None) -> int:
                         pub_polar.publish(convert.polar_to_msg(k, dt, others, polar))
                     out["sent"] += 1
                     time.sleep(1.0 / a.rate)
+        elif a.mode == "bytes":
+            pub_diag = node.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, QoSProfile(
+                history=HistoryPolicy.KEEP_ALL, reliability=qos.DIAGNOSTICS.reliability,
+                durability=qos.DIAGNOSTICS.durability))
+            pub_clock = node.create_publisher(Clock, topics.CLOCK, QoSProfile(
+                history=HistoryPolicy.KEEP_ALL, reliability=qos.CLOCK.reliability, durability=qos.CLOCK.durability))
+            by_kind = {topics.DIAGNOSTICS: 0, topics.CLOCK: 0}
+            slot_topics = (topics.FORMATION_SLOTS, topics.slots(sc.leader.name)) if a.slots else ()
+            slot_qos = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=qos.SLOTS.reliability,
+                                  durability=qos.SLOTS.durability)
+            pub_slots = [node.create_publisher(JointState, t, slot_qos) for t in slot_topics]
+            by_kind.update({t: 0 for t in slot_topics})
+
+            def simulator_reads() -> bool:  # the simulator's /diagnostics reader is matched (not just our own)
+                return any(i.node_name == "simulator" for i in node.get_subscriptions_info_by_topic(topics.DIAGNOSTICS))
+
+            while not (simulator_reads() and pub_diag.get_subscription_count() >= 2) and time.monotonic() < end_wait:
+                rclpy.spin_once(node, timeout_sec=0.05)  # (2: the simulator's reader and our own beacon's)
+            out["matched"] = pub_clock.get_subscription_count()
+            for i in range(a.count_diag):
+                pub_diag.publish(MALFORMED_DIAGNOSTICS[i % len(MALFORMED_DIAGNOSTICS)])
+                by_kind[topics.DIAGNOSTICS] += 1
+                time.sleep(1.0 / a.rate)
+            pub_diag.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0))
+            while clock["k"] < a.after_step and time.monotonic() < end_wait + 600.0:
+                rclpy.spin_once(node, timeout_sec=0.05)
+                beacon.tick()
+            for i in range(a.count):
+                pub_clock.publish(MALFORMED_CLOCK[i % len(MALFORMED_CLOCK)])
+                by_kind[topics.CLOCK] += 1
+                for t, p in zip(slot_topics, pub_slots):
+                    p.publish(MALFORMED_SLOTS)
+                    by_kind[t] += 1
+                time.sleep(1.0 / a.rate)
+            out["sent"] = sum(by_kind.values())
+            out["acked"] = bool(pub_clock.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0)))
+            out["sent_by_kind"] = by_kind
         elif a.mode == "command":
             cmd_writer = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=qos.COMMAND.reliability,
                                     durability=qos.COMMAND.durability)
