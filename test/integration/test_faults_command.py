@@ -65,3 +65,57 @@ def test_rogue_commands_are_refused_counted_and_change_nothing(tmp_path: Path, d
     np.testing.assert_array_equal(rep.commands, ref.commands)
     np.testing.assert_array_equal(rep.states, ref.states)
     assert np.abs(rep.commands).max() <= sc.controller.u_max
+
+
+def _rogue(sc_path: str, env: dict[str, str], vehicle: str, name: str, *args: str) -> subprocess.Popen[str]:
+    return subprocess.Popen(python_module("support.faults.rogue", "--scenario", sc_path, "--vehicle", vehicle,
+                                          "--mode", "command", "--plausible", "--node-name", name, "--wait-s", "60",
+                                          *args), env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            cwd=str(ROOT))
+
+
+def test_a_rogue_writers_plausible_commands_are_never_flown_in_realtime(tmp_path: Path, domain: Domain) -> None:
+    """Issue 25 (``cmd_rogue``, realtime): "73 rogue commands flown, the true ones refused as 'second for step', F1 at
+    19.62 m/s^2, 46.7 m". Two rogues write plausible commands of the current step (PLAUSIBLE_COMMAND, within u_max)
+    on a follower's cmd_accel from step 20: one on F1 at 50 Hz after 300 commands stamped far ahead (its count is
+    beyond any vehicle's), one on F2 at 3 Hz (its count below F2's). Before (at 1f9a29c): the rogue's command was
+    flown whenever it came first. Now (core CommandWriter): every rogue message is refused and counted, none is
+    flown, and no command of the vehicles is refused as second_for_step."""
+    from support.faults.rogue import PLAUSIBLE_COMMAND
+
+    sc_path = truncate_scenario(PAPER, 25.0, tmp_path / "scenario.yaml")
+    sc = load_scenario(sc_path)
+    run = FormationRun(sc_path, tmp_path, domain.env, timing="realtime")
+    rogues: dict[str, subprocess.Popen[str]] = {}
+    try:
+        run.start()
+        rogues["F1"] = _rogue(sc_path, domain.env, "F1", "rogue_f1", "--count", "250", "--rate", "50", "--lead",
+                              "300", "--after-step", "20")
+        rogues["F2"] = _rogue(sc_path, domain.env, "F2", "rogue_f2", "--count", "30", "--rate", "3", "--after-step",
+                              "20")
+        code = run.wait(120.0)
+        outs = {v: p.communicate(timeout=60.0) for v, p in rogues.items()}
+        run.wait_reports()
+    finally:
+        for p in rogues.values():
+            if p.poll() is None:
+                p.kill()
+                p.wait()
+        run.stop()
+    assert code == 0, run.logs()
+    sim = np.load(tmp_path / "simulator.npz")
+    refused = json.loads(str(sim["refused_commands"]))
+    writers = json.loads(str(sim["command_writers"]))
+    print("simulator refused", refused, "writers", writers)
+    names = [str(n) for n in sim["names"]]
+    for v, (out, err) in outs.items():
+        got = json.loads(out.strip().splitlines()[-1])
+        print("rogue", v, got)
+        assert got["acked"] is True and got["sent"] == got["sent_by_kind"].get("lead", 0) + got["sent_by_kind"][
+            "plausible"], err
+        assert sum(refused.get(v, {}).values()) == got["sent"], (v, refused)  # every rogue message refused
+        assert "second_for_step" not in refused.get(v, {})  # the vehicle's own commands are not
+        flown = sim["commands"][:, names.index(v)]
+        assert not np.all(flown == np.array(PLAUSIBLE_COMMAND), axis=1).any()  # before: flown when it came first
+        assert writers[v] == 2
+    assert np.abs(sim["commands"]).max() <= sc.controller.u_max

@@ -149,3 +149,43 @@ def test_realtime_a_vehicle_flown_straight_is_silent_until_it_is_fresh_again() -
     assert quiet.applied("F1", STRAIGHT) == ""  # said once
     assert quiet.applied("F1", FRESH) == "back" and quiet.vehicles == set()
     assert quiet.applied("F1", FRESH) == ""
+
+
+def test_a_second_writer_is_refused_unless_it_continues_the_vehicle_nodes_numbers() -> None:
+    """Issue 25 (``cmd_rogue``): a rogue's plausible command of the current step came first and was flown, the
+    true one refused as second_for_step. Now, with another writer matched, only the node's line of numbers counts."""
+    box = CommandInbox(["F1"], U, 0.1, 0.5, lockstep=False)
+    for k in range(5):  # the node alone on the topic: its commands 1..5 fix the line
+        assert box.offer("F1", k, np.array([1.0, 0.0]), k, seq=k + 1, sole=True) == ""
+    # a rogue appears (not sole): its own numbering starts at 1, a plausible command for the current step
+    assert box.offer("F1", 5, np.array([0.0, 19.0]), 5, seq=1, sole=False) == "not_the_source"
+    assert box.offer("F1", 5, np.array([0.0, 19.0]), 5, seq=2, sole=False) == "not_the_source"
+    assert box.offer("F1", 5, np.array([1.0, 0.0]), 5, seq=6, sole=False) == ""  # the node's next: flown
+    assert box.take("F1", 5)[0].tolist() == [1.0, 0.0]
+    # a rogue that has written more than there were steps is no vehicle's node, whatever the topic's writers
+    assert box.offer("F1", 6, np.array([0.0, 19.0]), 6, seq=100, sole=False) == "beyond_count"
+    assert box.offer("F1", 6, np.array([0.0, 19.0]), 6, seq=100, sole=True) == "beyond_count"
+    assert box.refused["F1"] == {"not_the_source": 2, "beyond_count": 2}
+
+
+def test_a_refused_command_of_the_node_keeps_its_line_and_a_new_node_alone_rebinds_it() -> None:
+    box = CommandInbox(["F1"], U, 0.1, 0.5, lockstep=True)
+    assert box.offer("F1", 0, np.array([1.0, 0.0]), 0, seq=1, sole=False) == ""  # not bound yet: the first accepted
+    assert box.offer("F1", 1, np.array([1.0, 0.0]), 2, seq=2, sole=False) == "past_step"  # late, but the node's
+    assert box.offer("F1", 2, np.array([1.0, 0.0]), 2, seq=3, sole=False) == ""  # its line went on
+    assert box.offer("F1", 3, np.array([1.0, 0.0]), 3, seq=1, sole=True) == ""  # restarted, alone: numbers from 1
+    assert box.offer("F1", 4, np.array([1.0, 0.0]), 4, seq=2, sole=False) == ""
+    assert box.offer("F1", 4, np.array([0.0, 5.0]), 4, seq=3, sole=False) == "second_for_step"  # continues: the node's
+
+
+def test_another_writers_impossible_command_numbered_as_the_nodes_next_does_not_take_its_line() -> None:
+    box = CommandInbox(["F1"], U, 0.1, 0.5, lockstep=True)
+    assert box.offer("F1", 0, np.array([1.0, 0.0]), 0, seq=1, sole=True) == ""
+    assert box.offer("F1", 1, np.array([1e300, 0.0]), 1, seq=2, sole=False) == "beyond_u_max"  # a rogue's, numbered 2
+    assert box.offer("F1", 1, np.array([1.0, 0.0]), 1, seq=2, sole=False) == ""  # the node's own 2 is still flown
+
+
+def test_without_sequence_numbers_the_writer_rule_is_off() -> None:
+    box = CommandInbox(["F1"], U, 0.1, 0.5, lockstep=True)
+    assert box.offer("F1", 0, np.array([1.0, 0.0]), 0, seq=None, sole=False) == ""
+    assert box.writers["F1"].last_seq is None

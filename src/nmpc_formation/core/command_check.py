@@ -7,6 +7,17 @@ what the solver's projection enforces), when it is stamped for a step not yet re
 for future steps), for a step already flown, or when the step already has one (a second writer on the
 topic). Each refusal is counted per vehicle and reason.
 
+Which writer's commands count (``CommandWriter``, issue 25): DDS authenticates no writer, and rclpy's message info
+names none, but each writer numbers what it writes (the publication sequence number, 1, 2, ...) and a vehicle's
+node writes one command per step it answers. So a command whose number is beyond the step count (``step + 1``) is
+no vehicle's (``beyond_count``); while the vehicle's own node is its topic's only writer (the graph says so:
+``sole``) every command is its node's and fixes the line of numbers; while another writer is matched only a
+command that continues that line (its number the last one + 1) is the node's, any other is refused
+(``not_the_source``) and the vehicle flies its last command, then the hold rule. Not closed: a writer that matches
+the vehicle's count exactly (one more than the node's last, sent before the node's own) takes the step, and
+keeps the vehicle while it keeps pace; one that is there before the vehicle's node wrote its first command
+may take that first one (the line is then the first accepted command's).
+
 Which command is fresh at step k: lockstep the one stamped k, realtime the newest accepted since the last
 step; without one, core ``hold.CommandHold`` says what is flown (the last fresh command for ``hold_s`` from
 the step it was applied at, then zero acceleration).
@@ -31,7 +42,8 @@ from numpy.typing import NDArray
 
 from .hold import FRESH, HELD, STRAIGHT, CommandHold
 
-__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox", "Silence", "beyond_u_max"]
+__all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox", "CommandWriter", "Silence",
+           "beyond_u_max"]
 
 COMMAND_REASONS: dict[str, str] = {
     "malformed": "not a readable command (frame, stamp off the step grid, a value not finite)",
@@ -40,6 +52,8 @@ COMMAND_REASONS: dict[str, str] = {
     "future_step": "stamped for a step the simulator has not reached",
     "past_step": "stamped for a step already flown",
     "second_for_step": "a second command for a step that already has one",
+    "beyond_count": "its writer has written more commands than there were steps: not the vehicle's node",
+    "not_the_source": "another writer is on the topic and this one does not continue the vehicle's numbers",
 }
 """Why a command is refused: code -> a few words (the code is what /diagnostics and the report count)."""
 
@@ -49,6 +63,33 @@ def beyond_u_max(cmd: NDArray[np.float64], u_max: float) -> NDArray[np.bool_]:
     the scenario loader refuses a leader profile by it)."""
     over: NDArray[np.bool_] = np.any(np.abs(np.asarray(cmd, dtype=np.float64)) > u_max * (1.0 + 1e-12), axis=-1)
     return over
+
+
+class CommandWriter:
+    """Whose commands a vehicle's topic carries, from each command's publication sequence number (module doc)."""
+
+    def __init__(self) -> None:
+        self.last_seq: int | None = None
+        """The number of the last command attributed to the vehicle's node (None: none yet)."""
+
+    def check(self, seq: int | None, step: int, sole: bool) -> str:
+        """'' when a command numbered ``seq`` (None: the rmw gives no numbers, no rule) may be the vehicle node's at
+        ``step`` (the step the simulator waits for or applies next), else the reason code."""
+        if seq is None:
+            return ""
+        if seq > step + 1:
+            return "beyond_count"
+        if sole or self.last_seq is None or seq == self.last_seq + 1:
+            return ""
+        return "not_the_source"
+
+    def advance(self, seq: int | None, sole: bool, accepted: bool) -> None:
+        """After ``check`` said '' of a command the node itself may send (flyable, or a late answer): the line goes
+        on with ``seq`` (sole: always; bound: one that continues it; not bound yet: the first accepted one). What no
+        node sends (not finite, beyond u_max, for a future step) never moves it: another writer's such command,
+        numbered as the node's next, would lock the node out."""
+        if seq is not None and (sole or self.last_seq is not None or accepted):
+            self.last_seq = seq
 
 
 class CommandInbox:
@@ -68,6 +109,8 @@ class CommandInbox:
         """Per vehicle the stamp of the last fresh command applied (realtime: older ones are past)."""
         self.refused: dict[str, dict[str, int]] = {n: {} for n in self.names}
         """Per vehicle, per COMMAND_REASONS code, how many were refused."""
+        self.writers = {n: CommandWriter() for n in self.names}
+        """Per vehicle whose numbers are its node's (``CommandWriter``)."""
 
     @property
     def refused_total(self) -> int:
@@ -78,11 +121,16 @@ class CommandInbox:
         per = self.refused[vehicle]
         per[reason] = per.get(reason, 0) + 1
 
-    def offer(self, vehicle: str, k: int, cmd: NDArray[np.float64], step: int) -> str:
+    def offer(self, vehicle: str, k: int, cmd: NDArray[np.float64], step: int, seq: int | None = None,
+              sole: bool = True) -> str:
         """Offer ``vehicle``'s command [a_T, a_N] (m/s^2) stamped for step k while the simulator is at ``step``
-        (lockstep: the step it waits for; realtime: the next step it applies). '' when accepted (pending),
-        else the COMMAND_REASONS code it was refused for (and counted)."""
+        (lockstep: the step it waits for; realtime: the next step it applies), its writer's publication sequence
+        number ``seq`` (None: unknown) and whether the vehicle's node is the topic's only writer (``sole``). '' when
+        accepted (pending), else the COMMAND_REASONS code it was refused for (and counted): what the command says
+        first, then whose it is (``CommandWriter``), then a second one for the step."""
         c = np.asarray(cmd, dtype=np.float64)
+        writer = self.writers[vehicle]
+        whose = writer.check(seq, step, sole)
         reason = ""
         if not np.all(np.isfinite(c)):
             reason = "not_finite"
@@ -92,8 +140,12 @@ class CommandInbox:
             reason = "future_step"
         elif k < step and (self.lockstep or k <= self.last_stamp.get(vehicle, -1)):
             reason = "past_step"
+        elif whose:
+            reason = whose
         elif k in self.pending[vehicle]:
             reason = "second_for_step"
+        if not whose and reason in ("", "past_step"):  # (what the node itself may send: a late answer included)
+            writer.advance(seq, sole, accepted=not reason)
         if reason:
             self.refuse(vehicle, reason)
             return reason

@@ -36,15 +36,26 @@ from ..core.world import TeamTruth
 from ..interfaces import topics
 from ..interfaces.diagnostics_cdr import statuses_from_cdr
 from . import convert, qos
-from .common import ERROR, OK, READY_KEY, WARN, LogThrottle, diagnostic, status, wall, while_up
+from .common import ERROR, OK, READY_KEY, WARN, LogThrottle, diagnostic, sequence_number, status, wall, while_up
 from .node_log import NodeLog
 from .params import read_simulator
+from .polled_reader import PolledNode, PolledReader
 from .run import run_node, spin_events
 
 __all__ = ["SimulatorNode", "main", "default_wait_set", "observed_names", "DIAG_MAX_BYTES"]
 
 DIAG_MAX_BYTES = 1 << 20
 """/diagnostics messages longer than this [bytes] are refused before they are read (a follower's status is ~2 KB)."""
+
+
+class _Writers:
+    """What the simulator knows of one vehicle's command writers (``SimulatorNode._sole``)."""
+
+    def __init__(self) -> None:
+        self.count = -1  # DDS-matched writers when last read
+        self.graph_count = -1  # writers in the ROS graph then
+        self.sole = False  # the vehicle's own node alone
+        self.most = 0  # the most writers seen at once (report, /diagnostics)
 
 
 def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
@@ -96,9 +107,24 @@ class SimulatorNode(Node):
         self.pub_clock = self.create_publisher(Clock, rel(topics.CLOCK), qos.CLOCK)
         self.pub_scenario = self.create_publisher(String, rel(topics.SCENARIO), qos.SCENARIO)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
-                                              lambda m, n=n: self._on_cmd(n, m), qos.COMMAND_READER, raw=True)
-                     for n in self.names]
+        # each command with its writer's sequence number (core CommandWriter): EventsExecutor, read by hand behind a
+        # doorbell (ros.polled_reader); single, a callback that takes the MessageInfo
+        team = self.get_namespace().rstrip("/")
+        self.own_node = {n: f"{team}/leader" if n == sc.leader.name else f"{team}/{n}/follower" for n in self.names}
+        self.writers = {n: _Writers() for n in self.names}
+        self.polled: PolledNode | None = None
+        self.cmd_readers: dict[str, PolledReader] = {}
+        if p.executor == "events":
+            self.polled = PolledNode(self, "simulator_commands")
+            self.cmd_readers = {n: self.polled.reader(AccelStamped, rel(topics.cmd_accel(n)), qos.COMMAND_READER,
+                                                      raw=True) for n in self.names}
+            self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
+                                                  lambda _m, n=n: self._on_bell(n), qos.COMMAND_READER, raw=True)
+                         for n in self.names]
+        else:
+            self.subs = [self.create_subscription(AccelStamped, rel(topics.cmd_accel(n)),
+                                                  lambda m, i, n=n: self._on_cmd(n, m, sequence_number(i)),
+                                                  qos.COMMAND_READER, raw=True) for n in self.names]
         self.diag_refused = 0  # /diagnostics messages that were not a DiagnosticArray (readiness phase)
         self.sub_diag = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag,
                                                  qos.DIAGNOSTICS, raw=True)
@@ -108,6 +134,11 @@ class SimulatorNode(Node):
         self.pace_timer = None  # lockstep_pace: the one-shot wait for the earliest wall time of the next step
         self.log.info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
                       f"{p.timing}; waiting for {sorted(self.wait_set)}")
+
+    def destroy_node(self) -> None:
+        if self.polled is not None:
+            self.polled.destroy()
+        super().destroy_node()
 
     # --- readiness -----------------------------------------------------------------------------------
     def _connected(self) -> bool:
@@ -136,6 +167,9 @@ class SimulatorNode(Node):
         while_up(self, self._poll)
 
     def _poll(self) -> None:
+        for n, reader in self.cmd_readers.items():  # (a command whose bell rang before its reader had it)
+            for data, info in reader.take():
+                self._on_cmd(n, data, sequence_number(info))
         now = wall()
         if self.phase == "waiting":
             if self.ready_seen >= self.wait_set and self._connected():
@@ -169,7 +203,33 @@ class SimulatorNode(Node):
     def rejected(self) -> int:
         return self.inbox.refused_total + self.diag_refused
 
-    def _on_cmd(self, vehicle: str, data: bytes) -> None:
+    def _on_bell(self, vehicle: str) -> None:
+        """EventsExecutor: a command of ``vehicle`` came: take it (and what else arrived) with its MessageInfo."""
+        reader = self.cmd_readers[vehicle]
+        reader.ring()
+        for data, info in reader.take():
+            self._on_cmd(vehicle, data, sequence_number(info))
+
+    def _sole(self, vehicle: str) -> bool:
+        """Whether the vehicle's own node is the only writer of its command topic (the DDS match count and the ROS
+        graph; the graph is read again whenever the count changed). A change is logged once per 5 s, counts only
+        (node names are anyone's to choose)."""
+        i = self.names.index(vehicle)
+        w = self.writers[vehicle]
+        count = self.subs[i].get_publisher_count()
+        if count != w.count or w.graph_count != count:
+            infos = self.get_publishers_info_by_topic(self.subs[i].topic_name)
+            own = sum(1 for x in infos
+                      if f"{x.node_namespace.rstrip('/')}/{x.node_name}" == self.own_node[vehicle])
+            changed = count != w.count and count > 1
+            w.count, w.graph_count, w.sole = count, len(infos), count == 1 and len(infos) == 1 and own == 1
+            w.most = max(w.most, count)
+            if changed and self.log_throttle.due(f"{vehicle}:writers"):
+                self.log.warning(f"cmd_accel of {vehicle}: {count} writers, {own} of them its node "
+                                 f"{self.own_node[vehicle]}: only commands that continue its numbers are flown")
+        return w.sole
+
+    def _on_cmd(self, vehicle: str, data: bytes, seq: int | None = None) -> None:
         now = wall()
         self.silence.sign_of_life(vehicle, now)
         try:
@@ -179,7 +239,7 @@ class SimulatorNode(Node):
             if self.log_throttle.due(f"{vehicle}:malformed"):
                 self.log.warning(f"refused ({self._refused_of(vehicle)} from {vehicle} so far): {exc}")
             return
-        why = self.inbox.offer(vehicle, k, cmd, self.truth.k)
+        why = self.inbox.offer(vehicle, k, cmd, self.truth.k, seq, self._sole(vehicle))
         if why in ("", "past_step"):  # a flyable command of a published step, in time or not: its latency
             self.latency.arrived(vehicle, k, now)
         if why:
@@ -279,6 +339,7 @@ class SimulatorNode(Node):
                 "rejected_diagnostics": self.diag_refused,
                 "silent_vehicles": ",".join(sorted(self.silence.vehicles)),
                 **{f"refused_commands_{n}": sum(r.values()) for n, r in self.inbox.refused.items() if r},
+                **{f"command_writers_{n}": w.most for n, w in self.writers.items() if w.most > 1},
                 **{f"refused_commands_{n}_{why}": c for n, r in self.inbox.refused.items() for why, c in sorted(r.items())},
                 **self._latency_values()}
         self.pub_diag.publish(diagnostic(k, self.dt, [status(self.get_fully_qualified_name(), "simulator",
@@ -307,6 +368,7 @@ class SimulatorNode(Node):
                      scenario=self.sc.name, rejected=self.rejected,
                      refused_commands=json.dumps({n: r for n, r in self.inbox.refused.items() if r}),
                      command_stamp=self.cmd_stamp, latency=json.dumps(self.latency.summary()),
+                     command_writers=json.dumps({n: w.most for n, w in self.writers.items()}),
                      run_start_wall_s=self.run_wall,  # time.monotonic() at step 0: the times below are after it
                      step_publish_wall_s=self.latency.publish_s - self.run_wall,
                      step_applied_wall_s=self.latency.applied_s - self.run_wall,

@@ -16,7 +16,10 @@ with KEEP_ALL history: a KEEP_LAST writer (depth 10) sending at 100 Hz on a load
 samples not yet acknowledged, so "sent" would not be what the victim got.
 ``command``: a second writer on the vehicle's cmd_accel (what the simulator applies), cycling through a
 command stamped --stamp-offset + (0..29) steps ahead of /clock (a pre-stamped burst; 2 g left turn), one
-of 1e300 m/s^2 and one with a NaN (both for the step /clock announced); "sent_by_kind" counts each.
+of 1e300 m/s^2 and one with a NaN (both for the step /clock announced); "sent_by_kind" counts each. With
+--plausible instead: ``PLAUSIBLE_COMMAND`` (within u_max) for the step /clock announced, the issue 25 ``cmd_rogue``
+that used to be flown whenever it came before the vehicle's own; --lead N sends N commands stamped 1000 steps ahead
+first, as fast as it can (its count is then ahead of any vehicle's).
 ``sensors``: plausible garbage on a follower's own sensor topics, nav and polar in turn, stamped at the step
 /clock announced: finite values that every per-message check lets pass (ranges log-uniform in 1e-300..10 km,
 LOS in (-pi, pi], rates up to +-1e308, own speed in [-1, 200] m/s, 0 among them, any heading).
@@ -57,7 +60,10 @@ from nmpc_formation.ros import convert, qos
 from .mutate import MALFORMED, Fuzzer
 from .observer import beacon_of
 
-__all__ = ["main", "MALFORMED_CLOCK", "MALFORMED_DIAGNOSTICS"]
+__all__ = ["main", "MALFORMED_CLOCK", "MALFORMED_DIAGNOSTICS", "PLAUSIBLE_COMMAND"]
+
+PLAUSIBLE_COMMAND = (-3.25, 17.5)
+"""--mode command --plausible: [a_T, a_N] m/s^2, within u_max = 19.62 per axis (and no follower's exact value)."""
 
 MALFORMED_CLOCK = (b"\x00\x01\x00\x00\x01", b"\x00\x01\x00\x00", b"\x07\x07\x00\x00\x00\x00\x00\x00\x00\x00\x00\x00",
                    b"\x00\x01\x00\x00\x00\x00")
@@ -91,11 +97,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--stamp-offset", type=int, default=0, help="stamp = the step /clock announced + this")
     ap.add_argument("--after-step", type=int, default=0, help="send once /clock announced this step")
+    ap.add_argument("--plausible", action="store_true", help="command: PLAUSIBLE_COMMAND for the current step")
+    ap.add_argument("--lead", type=int, default=0, help="command: this many far-future commands first")
+    ap.add_argument("--node-name", default="rogue", help="the rogue's node name")
     a = ap.parse_args(argv)
     sc = load_scenario(a.scenario)
     dt, n = sc.controller.dt, sc.controller.horizon
     rclpy.init(args=[])
-    node = Node("rogue")
+    node = Node(a.node_name)
     clock = {"k": 0}
 
     def on_clock(msg: Clock) -> None:
@@ -195,7 +204,20 @@ def main(argv: list[str] | None = None) -> int:
                 rclpy.spin_once(node, timeout_sec=0.05)
                 beacon.tick()
             kinds = {"future": 0, "huge": 0, "nan": 0}
-            if out["matched"]:
+            if out["matched"] and a.plausible:
+                kinds = {"lead": 0, "plausible": 0}
+                for _ in range(a.lead):
+                    pub.publish(convert.accel_to_msg(a.vehicle, clock["k"] + 1000, dt, np.zeros(2)))
+                    kinds["lead"] += 1
+                for _ in range(a.count):
+                    for _ in range(20):  # every /clock that came (one spin_once takes one): the current step's stamp
+                        rclpy.spin_once(node, timeout_sec=0.0)
+                    pub.publish(convert.accel_to_msg(a.vehicle, clock["k"], dt, np.array(PLAUSIBLE_COMMAND)))
+                    kinds["plausible"] += 1
+                    time.sleep(1.0 / a.rate)
+                out["sent"] = kinds["lead"] + kinds["plausible"]
+                out["acked"] = bool(pub.wait_for_all_acked(rclpy.duration.Duration(seconds=10.0)))
+            elif out["matched"]:
                 for i in range(a.count):
                     rclpy.spin_once(node, timeout_sec=0.0)
                     k = clock["k"]
