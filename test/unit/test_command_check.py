@@ -185,6 +185,16 @@ def test_another_writers_impossible_command_numbered_as_the_nodes_next_does_not_
     assert box.offer("F1", 1, np.array([1.0, 0.0]), 1, seq=2, sole=False) == ""  # the node's own 2 is still flown
 
 
+def test_a_line_quiet_for_the_hold_is_given_up_for_a_restarted_node() -> None:
+    """SIGKILL and restart: the dead writer stays matched until its DDS lease ends, the new one counts from 1."""
+    box = CommandInbox(["F1"], U, 0.1, 0.5, lockstep=False)  # hold 0.5 s: 5 steps
+    for k in range(10):
+        assert box.offer("F1", k, np.array([1.0, 0.0]), k, seq=k + 1, sole=True) == ""
+    assert box.offer("F1", 12, np.array([1.0, 0.0]), 12, seq=1, sole=False) == "not_the_source"  # 2 steps quiet
+    assert box.offer("F1", 15, np.array([1.0, 0.0]), 15, seq=2, sole=False) == ""  # 5 steps: the new line
+    assert box.offer("F1", 16, np.array([1.0, 0.0]), 16, seq=3, sole=False) == ""
+
+
 def test_without_sequence_numbers_the_writer_rule_is_off() -> None:
     box = CommandInbox(["F1"], U, 0.1, 0.5, lockstep=True)
     assert box.offer("F1", 0, np.array([1.0, 0.0]), 0, seq=None, sole=False) == ""

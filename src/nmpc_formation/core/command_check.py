@@ -13,10 +13,13 @@ node writes one command per step it answers. So a command whose number is beyond
 no vehicle's (``beyond_count``); while the vehicle's own node is its topic's only writer (the graph says so:
 ``sole``) every command is its node's and fixes the line of numbers; while another writer is matched only a
 command that continues that line (its number the last one + 1) is the node's, any other is refused
-(``not_the_source``) and the vehicle flies its last command, then the hold rule. Not closed: a writer that matches
-the vehicle's count exactly (one more than the node's last, sent before the node's own) takes the step, and
-keeps the vehicle while it keeps pace; one that is there before the vehicle's node wrote its first command
-may take that first one (the line is then the first accepted command's).
+(``not_the_source``) and the vehicle flies its last command, then the hold rule. A line that has not gone on for the
+hold (``stale_steps``) is given up: a node restarted after SIGKILL writes from 1 again while its dead writer is still
+matched (DDS forgets it only when its lease ends, up to 20 s), and is taken again from its first flyable command.
+Not closed: a writer that matches the vehicle's count exactly (one more than the node's last, sent before the
+node's own) takes the step, and keeps the vehicle while it keeps pace; one that is there before the vehicle's node
+wrote its first command, or once the node's line went quiet for the hold, may take the next flyable one (the line
+is then its).
 
 Which command is fresh at step k: lockstep the one stamped k, realtime the newest accepted since the last
 step; without one, core ``hold.CommandHold`` says what is flown (the last fresh command for ``hold_s`` from
@@ -68,9 +71,16 @@ def beyond_u_max(cmd: NDArray[np.float64], u_max: float) -> NDArray[np.bool_]:
 class CommandWriter:
     """Whose commands a vehicle's topic carries, from each command's publication sequence number (module doc)."""
 
-    def __init__(self) -> None:
+    def __init__(self, stale_steps: int = 5) -> None:
+        self.stale_steps = max(int(stale_steps), 1)
         self.last_seq: int | None = None
         """The number of the last command attributed to the vehicle's node (None: none yet)."""
+        self.last_step = 0
+        """The simulator's step when the line last went on."""
+
+    def bound(self, step: int) -> bool:
+        """Whether there is a line, and it went on within ``stale_steps`` of ``step``."""
+        return self.last_seq is not None and step - self.last_step < self.stale_steps
 
     def check(self, seq: int | None, step: int, sole: bool) -> str:
         """'' when a command numbered ``seq`` (None: the rmw gives no numbers, no rule) may be the vehicle node's at
@@ -79,17 +89,17 @@ class CommandWriter:
             return ""
         if seq > step + 1:
             return "beyond_count"
-        if sole or self.last_seq is None or seq == self.last_seq + 1:
+        if sole or not self.bound(step) or seq == (self.last_seq or 0) + 1:
             return ""
         return "not_the_source"
 
-    def advance(self, seq: int | None, sole: bool, accepted: bool) -> None:
+    def advance(self, seq: int | None, step: int, sole: bool, accepted: bool) -> None:
         """After ``check`` said '' of a command the node itself may send (flyable, or a late answer): the line goes
         on with ``seq`` (sole: always; bound: one that continues it; not bound yet: the first accepted one). What no
         node sends (not finite, beyond u_max, for a future step) never moves it: another writer's such command,
         numbered as the node's next, would lock the node out."""
-        if seq is not None and (sole or self.last_seq is not None or accepted):
-            self.last_seq = seq
+        if seq is not None and (sole or self.bound(step) or accepted):
+            self.last_seq, self.last_step = seq, step
 
 
 class CommandInbox:
@@ -109,7 +119,7 @@ class CommandInbox:
         """Per vehicle the stamp of the last fresh command applied (realtime: older ones are past)."""
         self.refused: dict[str, dict[str, int]] = {n: {} for n in self.names}
         """Per vehicle, per COMMAND_REASONS code, how many were refused."""
-        self.writers = {n: CommandWriter() for n in self.names}
+        self.writers = {n: CommandWriter(max(round(hold_s / dt), 1)) for n in self.names}
         """Per vehicle whose numbers are its node's (``CommandWriter``)."""
 
     @property
@@ -145,7 +155,7 @@ class CommandInbox:
         elif k in self.pending[vehicle]:
             reason = "second_for_step"
         if not whose and reason in ("", "past_step"):  # (what the node itself may send: a late answer included)
-            writer.advance(seq, sole, accepted=not reason)
+            writer.advance(seq, step, sole, accepted=not reason)
         if reason:
             self.refuse(vehicle, reason)
             return reason
