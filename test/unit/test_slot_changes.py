@@ -86,7 +86,7 @@ def test_a_valid_request_comes_back_in_scenario_order() -> None:
 
 @pytest.mark.parametrize(("names", "rho", "theta", "reason", "words"), [
     (["F1"], [100.0], [0.5], "names", "missing: ['F2']"),
-    (["F1", "F3"], [100.0, 100.0], [0.5, -0.5], "names", "not followers of the scenario: ['F3']"),
+    (["F1", "F3"], [100.0, 100.0], [0.5, -0.5], "names", "1 of the names are not followers of the scenario"),
     (["F1", "F1"], [100.0, 100.0], [0.5, -0.5], "names", "given twice: ['F1']"),
     (["F1", "F2"], [100.0], [0.5, -0.5], "shape", "2 names, 1 ranges, 2 angles"),
     (["F1", "F2"], [math.nan, 100.0], [0.5, -0.5], "not_finite", "slot of F1"),
@@ -103,6 +103,137 @@ def test_a_bad_request_is_refused_with_its_reason(names: list[str], rho: list[fl
         validate_slots(_paper(), names, rho, theta)
     assert err.value.reason == reason
     assert words in str(err.value)
+
+
+class _Counted(list):  # type: ignore[type-arg]
+    """A request's names that count how many of them are read, and stop a check that reads too many."""
+
+    def __init__(self, items: list[str], budget: int) -> None:
+        super().__init__(items)
+        self.reads = 0
+        self.budget = budget
+
+    def _read(self, n: int) -> None:
+        self.reads += n
+        if self.reads > self.budget:
+            raise AssertionError(f"{self.reads} names read: more than {self.budget}")
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        for x in super().__iter__():
+            self._read(1)
+            yield x
+
+    def __getitem__(self, i):  # type: ignore[no-untyped-def]
+        self._read(1)
+        return super().__getitem__(i)
+
+    def count(self, x):  # type: ignore[no-untyped-def]
+        self._read(len(self))
+        return super().count(x)
+
+
+def test_a_request_of_100000_names_is_refused_before_any_name_is_read() -> None:
+    """Issue 25: 100,000 names (2.4 MB) cost 72 s of CPU in the duplicate count (quadratic), before any size check:
+    the leader never commanded again. Now the entries are counted first: refused without reading one name."""
+    n = 100_000
+    names = _Counted([f"X{i:07d}" for i in range(n)], budget=10 * n)  # a linear check may read each a few times
+    with pytest.raises(SlotRequestError) as err:
+        validate_slots(_paper(), names, [100.0] * n, [0.1] * n)
+    assert err.value.reason == "too_large"
+    assert names.reads == 0
+    assert str(err.value) == "slot request of 100000 entries: at most 2, one per follower of the scenario"
+
+
+def test_the_names_check_is_linear_and_its_message_bounded_without_the_request() -> None:
+    """Within the entry bound (a scenario of 64 followers), names read a few times each at most, and the refusal
+    is one line of bounded length that repeats none of the request's names."""
+    sc = load_scenario(SCENARIOS / "thirty_two_followers.yaml")
+    followers = [f.name for f in sc.followers]
+    bogus = "Z" * 60
+    for names in ([*followers[:-1], bogus], [*followers[:-1], followers[0]], followers[:-1] + ["F" + "9" * 50]):
+        counted = _Counted(list(names), budget=4 * len(names))
+        with pytest.raises(SlotRequestError) as err:
+            validate_slots(sc, counted, [100.0] * len(names), [0.1] * len(names))
+        text = str(err.value)
+        assert err.value.reason == "names" and "\n" not in text and len(text) <= 400, text
+        assert bogus not in text and "F" + "9" * 50 not in text
+    assert "and 24 more" in text  # 32 followers: the first MESSAGE_NAMES (8) named
+
+
+def test_a_serialized_request_is_bounded_before_it_is_decoded() -> None:
+    from nmpc_formation.core.slot_changes import check_size, max_request_bytes
+
+    sc = _paper()
+    with pytest.raises(SlotRequestError) as err:
+        check_size(sc, 2_400_000)
+    assert err.value.reason == "too_large"
+    assert str(err.value) == f"slot request of 2400000 bytes: at most {max_request_bytes(2)} bytes for 2 followers"
+    check_size(sc, max_request_bytes(2))
+    pytest.importorskip("rclpy")
+    from rclpy.serialization import serialize_message
+
+    from nmpc_formation.ros import convert
+
+    widest = {f"F{i:02d}" + "y" * 60: (100.0, 0.1) for i in range(64)}  # 64 names of 63 characters
+    size = len(serialize_message(convert.slots_to_msg("L" * 63, 10**18, widest)))
+    assert size <= max_request_bytes(64), size  # the widest request the loader allows fits
+
+
+@pytest.mark.parametrize(("times", "ok"), [((1.0, 1.1), False), ((1.0, 10.9), False), ((1.0, 11.0), True),
+                                          ((20.0, 5.0), False)])
+def test_formation_changes_are_rate_limited(times: tuple[float, float], ok: bool) -> None:
+    """Issue 25: valid side swaps every 0.1 s were all relayed. Now at least 10 s (MIN_CHANGE_INTERVAL_S) of
+    simulated time between the effective steps of accepted changes, and never one before the last."""
+    sc = _paper()
+    swap = {"F1": A["F2"], "F2": A["F1"]}
+    reqs = [(times[0], A), (times[1], swap)]
+    if ok:
+        assert in_process_schedule(sc, reqs).requests == {round(times[0] * 10): A, round(times[1] * 10): swap}
+        return
+    with pytest.raises(SlotRequestError) as err:
+        in_process_schedule(sc, reqs)
+    assert err.value.reason == "too_soon"
+    assert str(err.value).startswith(f"slot request effective at t = {times[1]:.1f} s: formation changes at least "
+                                     "10 s apart, the last one at t = ")
+
+
+def test_the_change_rate_counts_only_what_it_accepted() -> None:
+    from nmpc_formation.core.slot_changes import ChangeRate
+
+    rate = ChangeRate(0.1, 2.0)
+    assert rate.min_steps == 20
+    rate.check(5)
+    rate.accept(5)
+    for k in (5, 24, 0):
+        with pytest.raises(SlotRequestError):
+            rate.check(k)
+    rate.check(25)
+    assert ChangeRate(0.1, 0.0).min_steps == 0
+
+
+def test_a_follower_flies_a_relay_only_once_the_leader_announced_it() -> None:
+    """Issue 25: a rogue writing <leader>/slots directly was believed. Now a relay waits for the leader's status
+    announcing its step and digest; unannounced after PATIENCE_STEPS it is dropped; a status whose sequence number
+    does not go up (another, later writer) is not believed."""
+    from nmpc_formation.core.slot_changes import PATIENCE_STEPS, RelayCheck, announcement, relay_digest
+
+    check = RelayCheck()
+    swap = {"F1": A["F2"], "F2": A["F1"]}
+    assert check.status(40, announcement([(20, relay_digest(20, A))])) == []
+    assert check.relay(20, A) is True  # announced first, relay second
+    assert check.relay(120, swap) is False  # relay first: pending
+    assert check.status(39, announcement([(120, relay_digest(120, swap))])) == []  # a writer behind the leader's
+    assert check.statuses_refused == 1
+    assert check.status(41, announcement([(20, relay_digest(20, A)), (120, relay_digest(120, swap))])) == \
+        [(120, swap)]
+    assert check.relay(300, swap) is False  # a rogue's: never announced
+    assert check.relay(301, A) is False
+    assert check.status(42, announcement([(300, relay_digest(300, A))])) == []  # another digest: not that relay
+    assert check.expire(300 + PATIENCE_STEPS - 1) == 0
+    assert check.expire(300 + PATIENCE_STEPS) == 1 and check.expire(301 + PATIENCE_STEPS) == 1
+    assert check.pending == {}
+    assert check.status(43, "x" * 1000) == [] and check.statuses_refused == 2
+    assert relay_digest(20, A) != relay_digest(21, A) and relay_digest(20, A) == relay_digest(20, dict(A))
 
 
 def test_mission_slots_by_name_and_an_unknown_mission() -> None:

@@ -12,6 +12,12 @@ The leader relays a valid request while its intent is on the air, with the effec
 it flew, -1 before the first): lockstep, the relay is then written at least one whole step (a round of /clock,
 intents and commands) before the first intent that the followers solve the request's step with.
 
+Hardening (issue 25): a request is bounded before it is read (``check_size``: at most ``max_request_bytes``
+serialized, ``validate_slots``: at most one entry per follower, then linear checks; a refusal is one bounded sentence
+that never repeats the request); the leader accepts formation changes at most one per ``min_interval_s`` of simulated
+time (``ChangeRate``); a follower flies a relay only once the leader's own /diagnostics status announced it
+(``RelayCheck``, ``relay_digest``).
+
 Which slots step k flies (``SlotSchedule.slots_at``): the latest by effective time of (a) the scenario's mission in
 force at t_k (``Scenario.mission_at``) and (b) the relayed request with the largest effective step <= k; a request
 and a mission that start at the same time: the request. A later mission of the scenario therefore replaces a request
@@ -20,6 +26,7 @@ when it starts. Without radio no request is relayed, and the scenario's missions
 
 from __future__ import annotations
 
+import hashlib
 import math
 from collections.abc import Iterable, Mapping, Sequence
 
@@ -29,13 +36,30 @@ from .errors import FormationError
 from .scenario import MAX_RANGE_M, Scenario
 from .templates import min_pair_distance
 
-__all__ = ["RELAY_LEAD_STEPS", "MAX_KEPT", "Slots", "SlotRequestError", "validate_slots", "step_at_or_after",
-           "requested_step", "relay_step", "SlotSchedule", "mission_slots", "parse_slot_change", "in_process_schedule"]
+__all__ = ["RELAY_LEAD_STEPS", "MAX_KEPT", "BASE_BYTES", "BYTES_PER_FOLLOWER", "MESSAGE_NAMES", "MIN_CHANGE_INTERVAL_S",
+           "ANNOUNCED", "ANNOUNCED_CHARS", "PATIENCE_STEPS", "Slots", "SlotRequestError", "max_request_bytes",
+           "check_size", "validate_slots", "ChangeRate", "relay_digest", "announcement", "parse_announcement",
+           "RelayCheck", "step_at_or_after", "requested_step", "relay_step", "SlotSchedule", "mission_slots",
+           "parse_slot_change", "in_process_schedule"]
 
 RELAY_LEAD_STEPS = 2
 """The earliest step a request relayed after the leader flew step j applies from: j + 2 (see the module text)."""
 MAX_KEPT = 64
-"""Relayed requests a follower keeps; older ones that a later one already replaced are dropped first."""
+"""Relayed requests a follower keeps, and the relays a leader's report lists (the last ones; the counts are whole)."""
+BASE_BYTES = 512
+"""Serialized request [bytes] besides its entries: CDR header, stamp, frame id (a leader name up to 63 characters)."""
+BYTES_PER_FOLLOWER = 96
+"""Serialized request [bytes] per entry: a name of up to 63 characters (68 in CDR), rho_d and theta_d (8 each)."""
+MESSAGE_NAMES = 8
+"""Names a refusal lists at most (the scenario's; a refusal never repeats the request's)."""
+MIN_CHANGE_INTERVAL_S = 10.0
+"""Default minimum interval [s of simulated time] between accepted formation changes (``ChangeRate``)."""
+ANNOUNCED = 8
+"""Relays the leader's status announces (its last ones) and a follower keeps pending at most."""
+ANNOUNCED_CHARS = 8 * 19
+"""Characters of an announcement at most: ANNOUNCED entries of ``STEP:DIGEST`` (9 + 1 + 8) and a space."""
+PATIENCE_STEPS = 50
+"""Steps after its effective step that a relay may wait for the leader's announcement before it is refused."""
 
 Slots = dict[str, tuple[float, float]]
 """follower -> (rho_d [m], theta_d [rad]) in the leader frame (theta = gamma_L - lambda, as Table 1)."""
@@ -53,31 +77,62 @@ def _fail(reason: str, message: str) -> None:
     raise SlotRequestError(reason, message)
 
 
+def max_request_bytes(n_followers: int) -> int:
+    """The largest serialized slot request or relay [bytes] for ``n_followers`` followers: BASE_BYTES for the header
+    and the frame, and BYTES_PER_FOLLOWER per entry (a name of up to 63 characters, rho_d and theta_d). Checked
+    before the message is decoded (a 2.4 MB request of 100,000 names used to stop the leader, issue 25)."""
+    return BASE_BYTES + BYTES_PER_FOLLOWER * max(int(n_followers), 0)
+
+
+def check_size(sc: Scenario, n_bytes: int) -> None:
+    """SlotRequestError ``too_large`` when a serialized request of ``n_bytes`` [bytes] exceeds
+    ``max_request_bytes`` of the scenario's followers (before any decoding or other check)."""
+    limit = max_request_bytes(len(sc.followers))
+    if n_bytes > limit:
+        _fail("too_large", f"slot request of {n_bytes} bytes: at most {limit} bytes for {len(sc.followers)} followers")
+
+
+def _few(names: Sequence[str]) -> str:
+    """Scenario names for a message: at most MESSAGE_NAMES of them, then how many in all (bounded)."""
+    shown = list(names[:MESSAGE_NAMES])
+    return f"{shown}" + (f" and {len(names) - MESSAGE_NAMES} more" if len(names) > MESSAGE_NAMES else "")
+
+
 def validate_slots(sc: Scenario, names: Sequence[str], rho: Sequence[float], theta: Sequence[float]) -> Slots:
     """The slots of a request (names with rho_d [m] and theta_d [rad], in one order), checked against the scenario;
-    SlotRequestError with one sentence and a reason code otherwise (``shape``, ``names``, ``not_finite``,
-    ``rho_out_of_range``, ``theta_out_of_range``, ``too_close``; ``requested_step``: ``after_the_end``)."""
+    SlotRequestError with one bounded sentence (it never repeats what the request says, only counts, the
+    scenario's names and numbers) and a reason code otherwise (``too_large``, ``shape``, ``names``, ``not_finite``,
+    ``rho_out_of_range``, ``theta_out_of_range``, ``too_close``; ``requested_step``: ``after_the_end``).
+
+    The entries are counted first (at most the scenario's followers), then every check is linear in them."""
     followers = [f.name for f in sc.followers]
+    n = len(followers)
+    if max(len(names), len(rho), len(theta)) > n:
+        _fail("too_large", f"slot request of {max(len(names), len(rho), len(theta))} entries: at most {n}, one per "
+              "follower of the scenario")
     if not len(names) == len(rho) == len(theta):
         _fail("shape", f"{len(names)} names, {len(rho)} ranges, {len(theta)} angles: need one of each per follower")
-    if len(set(names)) != len(names) or set(names) != set(followers):
-        extra = sorted(set(names) - set(followers))
-        missing = sorted(set(followers) - set(names))
-        twice = sorted({n for n in names if list(names).count(n) > 1})
-        why = (f"not followers of the scenario: {extra}" if extra else
-               f"given twice: {twice}" if twice else f"missing: {missing}")
-        _fail("names", f"slot request names {list(names)}: must be every follower of the scenario once, "
-              f"{followers} ({why})")
+    known = set(followers)
+    seen: dict[str, int] = {}
+    for name in names:
+        seen[name] = seen.get(name, 0) + 1
+    if len(seen) != len(names) or set(seen) != known:
+        extra = sum(1 for name in seen if name not in known)
+        twice = [f for f in followers if seen.get(f, 0) > 1]
+        missing = [f for f in followers if f not in seen]
+        why = (f"{extra} of the names are not followers of the scenario" if extra else
+               f"given twice: {_few(twice)}" if twice else f"missing: {_few(missing)}")
+        _fail("names", f"slot request: must name every follower of the scenario once, {_few(followers)} ({why})")
     out: Slots = {}
-    for n, r, a in zip(names, rho, theta):
+    for name, r, a in zip(names, rho, theta):
         r, a = float(r), float(a)
         if not (math.isfinite(r) and math.isfinite(a)):
-            _fail("not_finite", f"slot of {n}: rho_d = {r!r} m, theta_d = {a!r} rad: must be finite")
+            _fail("not_finite", f"slot of {name}: rho_d = {r!r} m, theta_d = {a!r} rad: must be finite")
         if not 0.0 < r <= MAX_RANGE_M:
-            _fail("rho_out_of_range", f"slot of {n}: rho_d = {r:g} m: must be in (0, {MAX_RANGE_M:g}] m")
+            _fail("rho_out_of_range", f"slot of {name}: rho_d = {r:g} m: must be in (0, {MAX_RANGE_M:g}] m")
         if not -math.pi <= a <= math.pi:
-            _fail("theta_out_of_range", f"slot of {n}: theta_d = {a:g} rad: must be in [-pi, pi] rad")
-        out[str(n)] = (r, a)
+            _fail("theta_out_of_range", f"slot of {name}: theta_d = {a:g} rad: must be in [-pi, pi] rad")
+        out[str(name)] = (r, a)
     rc = sc.controller.collision_radius
     pts = np.array([[0.0, 0.0]] + [[r * math.cos(a), r * math.sin(a)] for r, a in out.values()])
     sep = min_pair_distance(pts)
@@ -85,6 +140,110 @@ def validate_slots(sc: Scenario, names: Sequence[str], rho: Sequence[float], the
         _fail("too_close", f"slot request: two slots (or a slot and the leader) {sep:.1f} m apart: must be at "
               f"least R_c = {rc:g} m")
     return {f: out[f] for f in followers}
+
+
+class ChangeRate:
+    """The rate limit on formation changes: a change is accepted only at least ``min_interval_s`` [s of simulated
+    time] after the effective time of the last accepted one (and never before it); ``too_soon`` otherwise.
+
+    A formation change takes time to fly: in the paper's scenario a side swap's slot errors are below 10 m about 12 s
+    after it; swaps every 0.1 s were accepted and flown until issue 25 (default MIN_CHANGE_INTERVAL_S)."""
+
+    def __init__(self, dt: float, min_interval_s: float = 0.0) -> None:
+        self.min_steps = max(0, math.ceil(min_interval_s / dt - 1e-9))
+        """The interval in steps (dt [s] each)."""
+        self.dt = dt
+        self.last: int | None = None
+        """Effective step of the last accepted change (None: none yet)."""
+
+    def check(self, step: int) -> None:
+        """SlotRequestError ``too_soon`` when a change effective at ``step`` would come too soon; nothing else."""
+        if self.last is not None and step < self.last + self.min_steps:
+            _fail("too_soon", f"slot request effective at t = {step * self.dt:.1f} s: formation changes at least "
+                  f"{self.min_steps * self.dt:g} s apart, the last one at t = {self.last * self.dt:.1f} s")
+
+    def accept(self, step: int) -> None:
+        """Count a change effective at ``step`` as accepted (after ``check``)."""
+        self.last = int(step)
+
+
+def relay_digest(step: int, slots: Mapping[str, tuple[float, float]]) -> str:
+    """A short fingerprint (8 hex digits) of a relay: its effective step and slots, exactly (not a signature:
+    anyone can compute it; it ties a relay on ``<leader>/slots`` to the leader's own /diagnostics status)."""
+    text = f"{int(step)};" + ";".join(f"{n}={float(r).hex()},{float(a).hex()}" for n, (r, a) in sorted(slots.items()))
+    return hashlib.blake2s(text.encode(), digest_size=4).hexdigest()
+
+
+def announcement(relays: Iterable[tuple[int, str]]) -> str:
+    """The leader's status value that announces its last ANNOUNCED relays: ``step:digest`` separated by spaces."""
+    return " ".join(f"{k}:{d}" for k, d in list(relays)[-ANNOUNCED:])
+
+
+def parse_announcement(text: str) -> dict[int, str]:
+    """step -> digest of an ``announcement`` (bounded: more than ANNOUNCED_CHARS characters or a malformed entry:
+    SlotRequestError ``announcement``)."""
+    if len(text) > ANNOUNCED_CHARS:
+        _fail("announcement", f"slot announcement of {len(text)} characters: at most {ANNOUNCED_CHARS}")
+    out: dict[int, str] = {}
+    for item in text.split():
+        k, colon, d = item.partition(":")
+        if not (colon and k.isdigit() and len(k) <= 9 and len(d) == 8 and all(c in "0123456789abcdef" for c in d)):
+            _fail("announcement", "slot announcement: must be STEP:DIGEST entries (8 hex digits)")
+        out[int(k)] = d
+    return out
+
+
+class RelayCheck:
+    """What a follower believes of ``<leader>/slots``: a relay only once the leader's own status announced it
+    (``relay_digest`` of its step and slots in ``announcement``), and the leader's status only from a writer whose
+    DDS publication sequence numbers go up (a writer that starts later than the leader's counts from 1 again).
+
+    Not authentication: a rogue that forges both the relay and a leader status that out-counts the leader's writer
+    is believed (docs/security.md). A relay not announced within PATIENCE_STEPS of its step is refused
+    (``not_announced``)."""
+
+    def __init__(self) -> None:
+        self.announced: dict[int, str] = {}
+        """step -> digest, the last ANNOUNCED ones the believed status listed."""
+        self.pending: dict[int, tuple[str, Slots]] = {}
+        """step -> (digest, slots) of relays not announced yet (at most ANNOUNCED)."""
+        self.last_seq: int | None = None
+        self.statuses_refused = 0
+        """Leader statuses refused: a sequence number that did not go up, or a malformed announcement."""
+
+    def status(self, seq: int | None, text: str) -> list[tuple[int, Slots]]:
+        """A leader status announcing ``text`` from a writer at sequence number ``seq`` (None: unknown, believed);
+        returns the pending relays it confirms (step, slots). A status not believed is counted and confirms none."""
+        if seq is not None and self.last_seq is not None and seq <= self.last_seq:
+            self.statuses_refused += 1
+            return []
+        try:
+            said = parse_announcement(text)
+        except SlotRequestError:
+            self.statuses_refused += 1
+            return []
+        if seq is not None:
+            self.last_seq = seq
+        self.announced = said
+        done = [k for k, (d, _) in self.pending.items() if said.get(k) == d]
+        return [(k, self.pending.pop(k)[1]) for k in sorted(done)]
+
+    def relay(self, step: int, slots: Slots) -> bool:
+        """A validated relay effective at ``step``: True when already announced (fly it now), else kept pending."""
+        d = relay_digest(step, slots)
+        if self.announced.get(step) == d:
+            return True
+        self.pending[step] = (d, slots)
+        while len(self.pending) > ANNOUNCED:
+            del self.pending[min(self.pending)]
+        return False
+
+    def expire(self, k: int) -> int:
+        """Drop the relays still not announced PATIENCE_STEPS after their step, once step ``k`` is solved; how many."""
+        old = [s for s in self.pending if s + PATIENCE_STEPS <= k]
+        for s in old:
+            del self.pending[s]
+        return len(old)
 
 
 def step_at_or_after(t: float, dt: float) -> int:
@@ -174,16 +333,22 @@ class SlotSchedule:
 
 
 def in_process_schedule(sc: Scenario, requests: Iterable[tuple[float, Mapping[str, tuple[float, float]]]],
-                        on_air: bool | None = None) -> SlotSchedule:
+                        on_air: bool | None = None,
+                        min_interval_s: float = MIN_CHANGE_INTERVAL_S) -> SlotSchedule:
     """The schedule an in-process run flies for ground-station ``requests`` (t_s, slots) that reach the leader
-    before the flight: each validated (SlotRequestError), relayed at ``relay_step(step_at_or_after(t_s), -1)`` when
-    the leader's intent is on the air at that step (``on_air``: None = the scenario's radio failure decides)."""
+    before the flight, in this order: each validated (SlotRequestError), relayed at
+    ``relay_step(step_at_or_after(t_s), -1)`` when the leader's intent is on the air at that step (``on_air``: None =
+    the scenario's radio failure decides), at least ``min_interval_s`` [s] after the last relayed one (``ChangeRate``:
+    SlotRequestError ``too_soon``, as the leader node refuses it)."""
     sched = SlotSchedule(sc)
+    rate = ChangeRate(sched.dt, min_interval_s)
     for t, slots in requests:
         names = list(slots)
         ok = validate_slots(sc, names, [slots[n][0] for n in names], [slots[n][1] for n in names])
         e = relay_step(requested_step(sc, t), -1)
+        rate.check(e)
         air = (sc.comm_failure_at is None or e * sched.dt < sc.comm_failure_at) if on_air is None else on_air
         if air:
             sched.add(e, ok)
+            rate.accept(e)
     return sched
