@@ -213,27 +213,24 @@ def test_the_change_rate_counts_only_what_it_accepted() -> None:
 
 def test_a_follower_flies_a_relay_only_once_the_leader_announced_it() -> None:
     """Issue 25: a rogue writing <leader>/slots directly was believed. Now a relay waits for the leader's status
-    announcing its step and digest; unannounced after PATIENCE_STEPS it is dropped; a status whose sequence number
-    does not go up (another, later writer) is not believed."""
+    announcing its step and digest; unannounced after PATIENCE_STEPS it is dropped."""
     from nmpc_formation.core.slot_changes import PATIENCE_STEPS, RelayCheck, announcement, relay_digest
 
     check = RelayCheck()
     swap = {"F1": A["F2"], "F2": A["F1"]}
-    assert check.status(40, announcement([(20, relay_digest(20, A))])) == []
+    assert check.status(announcement([(20, relay_digest(20, A))])) == []
     assert check.relay(20, A) is True  # announced first, relay second
     assert check.relay(120, swap) is False  # relay first: pending
-    assert check.status(39, announcement([(120, relay_digest(120, swap))])) == []  # a writer behind the leader's
-    assert check.statuses_refused == 1
-    assert check.status(41, announcement([(20, relay_digest(20, A)), (120, relay_digest(120, swap))])) == \
-        [(120, swap)]
+    assert check.status(announcement([(20, relay_digest(20, A)), (120, relay_digest(120, swap))])) == [(120, swap)]
     assert check.relay(300, swap) is False  # a rogue's: never announced
     assert check.relay(301, A) is False
-    assert check.status(42, announcement([(300, relay_digest(300, A))])) == []  # another digest: not that relay
+    assert check.status(announcement([(300, relay_digest(300, A))])) == []  # another digest: not that relay
     assert check.expire(300 + PATIENCE_STEPS - 1) == 0
     assert check.expire(300 + PATIENCE_STEPS) == 1 and check.expire(301 + PATIENCE_STEPS) == 1
     assert check.pending == {}
-    assert check.status(43, "x" * 1000) == [] and check.statuses_refused == 2
+    assert check.status("x" * 1000) == [] and check.status("20:zz") == [] and check.statuses_refused == 2
     assert relay_digest(20, A) != relay_digest(21, A) and relay_digest(20, A) == relay_digest(20, dict(A))
+    assert announcement((k, "0" * 8) for k in range(20)) == " ".join(f"{k}:00000000" for k in range(12, 20))
 
 
 def test_mission_slots_by_name_and_an_unknown_mission() -> None:

@@ -13,6 +13,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from .follower import MODES
+from .slot_changes import MIN_CHANGE_INTERVAL_S
 
 __all__ = ["Param", "TIMINGS", "TRIGGERS", "SIMULATOR", "LEADER", "FOLLOWER", "SENSOR_EMULATOR", "RECORDER", "VIZ",
            "NODES", "table"]
@@ -76,6 +77,7 @@ LEADER = (
     Param("intent_enabled", "boolean", True, "publish the intent"),
     _COMM_FAILURE,
     Param("report_path", "path", "", "final counts JSON path"),
+    _nonneg("slot_min_interval_s", MIN_CHANGE_INTERVAL_S, "sim time between accepted formation changes [s]"),
 )
 FOLLOWER = (
     _SCENARIO,

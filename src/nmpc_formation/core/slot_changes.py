@@ -195,35 +195,28 @@ def parse_announcement(text: str) -> dict[int, str]:
 
 class RelayCheck:
     """What a follower believes of ``<leader>/slots``: a relay only once the leader's own status announced it
-    (``relay_digest`` of its step and slots in ``announcement``), and the leader's status only from a writer whose
-    DDS publication sequence numbers go up (a writer that starts later than the leader's counts from 1 again).
+    (``relay_digest`` of its step and slots in ``announcement``). A relay not announced within PATIENCE_STEPS of its
+    step is refused (``not_announced``).
 
-    Not authentication: a rogue that forges both the relay and a leader status that out-counts the leader's writer
-    is believed (docs/security.md). A relay not announced within PATIENCE_STEPS of its step is refused
-    (``not_announced``)."""
+    Not authentication: the digest is no secret and /diagnostics is anyone's to write, so a rogue that forges both
+    the relay and a leader status announcing it is believed (docs/security.md); a rogue that writes only
+    ``<leader>/slots`` (issue 25) is not."""
 
     def __init__(self) -> None:
         self.announced: dict[int, str] = {}
-        """step -> digest, the last ANNOUNCED ones the believed status listed."""
+        """step -> digest, the last ANNOUNCED ones the last leader status listed."""
         self.pending: dict[int, tuple[str, Slots]] = {}
         """step -> (digest, slots) of relays not announced yet (at most ANNOUNCED)."""
-        self.last_seq: int | None = None
         self.statuses_refused = 0
-        """Leader statuses refused: a sequence number that did not go up, or a malformed announcement."""
+        """Leader statuses whose announcement was malformed or too long (counted, not believed)."""
 
-    def status(self, seq: int | None, text: str) -> list[tuple[int, Slots]]:
-        """A leader status announcing ``text`` from a writer at sequence number ``seq`` (None: unknown, believed);
-        returns the pending relays it confirms (step, slots). A status not believed is counted and confirms none."""
-        if seq is not None and self.last_seq is not None and seq <= self.last_seq:
-            self.statuses_refused += 1
-            return []
+    def status(self, text: str) -> list[tuple[int, Slots]]:
+        """A leader status announcing ``text``: the pending relays it confirms (step, slots), by step."""
         try:
             said = parse_announcement(text)
         except SlotRequestError:
             self.statuses_refused += 1
             return []
-        if seq is not None:
-            self.last_seq = seq
         self.announced = said
         done = [k for k, (d, _) in self.pending.items() if said.get(k) == d]
         return [(k, self.pending.pop(k)[1]) for k in sorted(done)]

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from ..core.errors import MeasurementError
 from ..interfaces import codec
 from ..interfaces.codec import (
     STAMP_TOLERANCE_NS,
@@ -44,7 +45,7 @@ from ..interfaces.step_cdr import (
 __all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg",
            "accel_from_msg", "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit",
-           "slots_to_msg", "slots_from_msg",
+           "slots_to_msg", "slots_from_msg", "slots_from_cdr",
            "measurement_from", "STAMP_TOLERANCE_NS", "truth_cdr", "nav_cdr", "accel_cdr", "intent_cdr", "clock_cdr",
            "odometry_view", "accel_view", "joint_state_view", "PolarCdr"]
 
@@ -82,3 +83,16 @@ def intent_to_msg(vehicle: str, k: int, dt: float, accel: NDArray[np.float64]) -
 def slots_to_msg(leader: str, stamp_ns: int, slots: dict[str, tuple[float, float]]) -> Any:
     """sensor_msgs/JointState of a slot request or relay (``codec.slots_to_msg``)."""
     return codec.slots_to_msg(RCLPY, leader, stamp_ns, slots)
+
+
+def slots_from_cdr(data: bytes) -> Any:
+    """The sensor_msgs/JointState of a serialized slot message (its size checked by the caller first, core
+    ``slot_changes.check_size``); MeasurementError, one line, when the bytes are not one."""
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import JointState
+
+    try:
+        return deserialize_message(bytes(data), JointState)
+    except RuntimeError:
+        msg = f"slot message of {len(data)} bytes: not a sensor_msgs/JointState"
+        raise MeasurementError(msg) from None

@@ -33,7 +33,7 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
         "mode": node.p.mode, "active_mode": node.active_mode, "timing": node.p.timing,
         "link": ("lost: " + ",".join(lost)) if lost else ("up" if node.senders else "off"),
         **stats.diag_values(),
-        "slot_requests": len(node.slots.kept),
+        "slot_requests": node.slots.accepted,
     }
     if out is not None:
         vals.update(solve_values(out))
@@ -47,7 +47,10 @@ def follower_report(node: FollowerNode) -> dict[str, Any]:
     share = node.clock_share
     return {"name": node.p.name, "slot": node.p.slot, "mode": node.p.mode, "timing": node.p.timing,
             **node.stats.summary(), **gate_counts(node.ctl.tracker, node.ctl.config.others),
-            "slot_requests": node.slots.kept, "intents_replayed": node.hub.replayed.get(node._on_intent, 0),
+            "slot_requests": node.slots.kept, "slot_requests_flown": node.slots.accepted,
+            "slot_requests_pending": len(node.slots.check.pending),
+            "slot_statuses_refused": node.slots.check.statuses_refused,
+            "intents_replayed": node.hub.replayed.get(node._on_intent, 0),
             # the process's work left until its followers had answered (ros.slack): run so, or after MAX_WAIT_S
             **({"slack_runs": node.slack.runs, "slack_forced": node.slack.forced} if node.slack is not None else {}),
             **bell_counts([share.reader] if share is not None and share.reader is not None else [])}

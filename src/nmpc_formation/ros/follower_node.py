@@ -37,6 +37,7 @@ from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.simulator import make_followers, plausibility_limits
+from ..core.slot_changes import PATIENCE_STEPS
 from ..core.step_clock import StepClock
 from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
 from ..core.warmup import warm_up
@@ -129,9 +130,12 @@ class FollowerNode(Node):
         self.pub_plan = (self.create_publisher(MultiDOFJointTrajectory, own[topics.PLAN], qos.INTENT)
                          if p.publish_plan else None)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
-        self.slots = SlotRequests(sc, self.leader)  # the scenario's missions and the relayed slot requests
+        # the scenario's missions and the relayed slot requests, flown once the leader's status announced them
+        self.slots = SlotRequests(sc, self.leader, topics.in_team(p.team, "/leader"))
         self.sub_slots = (self.create_subscription(JointState, topics.in_team(p.team, topics.slots(self.leader)),
-                                                   self._on_slots, qos.SLOTS) if self.senders else None)
+                                                   self._on_slots, qos.SLOTS, raw=True) if self.senders else None)
+        self.sub_leader_status = (self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS, self._on_status,
+                                                           qos.DIAGNOSTICS, raw=True) if self.senders else None)
         # lockstep: the grace waits (20 Hz); realtime: only the readiness status before the first step
         self.poll = self.create_timer(0.05 if self.lockstep else 0.25, self._on_poll)
         # a step on a wall timer (trigger: timer) at dt; else only the 'no sensors' warning
@@ -243,18 +247,33 @@ class FollowerNode(Node):
         if self.lockstep:  # (realtime: a step is its sensors' arrival or the timer; an intent waits in the inbox)
             self._try_step()
 
-    def _on_slots(self, msg: JointState) -> None:
-        """A slot request the leader relayed, kept by its effective step; one that comes after that step was solved
-        (late: the leader relays two steps ahead; never seen in the lockstep measurements of docs/ros.md) is flown
-        from the next step. The report keeps the last MAX_KEPT of them."""
+    def _on_slots(self, data: bytes) -> None:
+        """A slot request the leader relayed (its size checked before it is decoded), kept by its effective step once
+        the leader's status announced it; one that comes after that step was solved (late: the leader relays two steps
+        ahead; never seen in the lockstep measurements of docs/ros.md) is flown from the next step. The report keeps
+        the last MAX_KEPT of them."""
         try:
-            k, use = self.slots.offer(msg, self.last_done)
+            k, use = self.slots.offer(data, self.last_done)
         except FormationError as exc:
             self._reject("slots", exc)
             return
+        if use is None:
+            if self.log_throttle.due("slots unannounced"):
+                self.log.info(f"slot request of step {k} (t = {k * self.dt:.1f} s) in: not flown until the leader's "
+                              "status announces it")
+            return
+        self._log_slots(k, use)
+
+    def _on_status(self, data: bytes) -> None:
+        """/diagnostics: the leader's status announces the relays it made (the others' statuses are skipped)."""
+        for k, use in self.slots.on_status(data, self.last_done):
+            self._log_slots(k, use)
+
+    def _log_slots(self, k: int, use: int) -> None:
         log = self.log.info if use == k else self.log.warning
-        log(f"slot request of step {k} (t = {k * self.dt:.1f} s) in, {k - self.last_done} steps ahead of the last "
-            f"solved step" + ("" if use == k else f": late, flown from step {use}"))
+        log(f"slot request of step {k} (t = {k * self.dt:.1f} s) flown, {k - self.last_done} steps ahead of the last "
+            f"solved step" + ("" if use == k else f": late, flown from step {use}") +
+            f" ({self.slots.accepted} so far)", throttle_duration_sec=1.0)
 
     def _drain_clock(self) -> None:
         """EventsExecutor: take the /clock messages that arrived (before any input that depends on them), for every
@@ -383,6 +402,9 @@ class FollowerNode(Node):
                 self.slack.defer(lambda: self._publish_intent(pubs, k, held))
         self.last_done = k
         self.next_k = k + 1
+        for _ in range(self.slots.expire(k)):  # relays the leader never announced (a rogue's): refused
+            self._reject("slots_not_announced", MeasurementError(
+                f"slot request not announced by the leader within {PATIENCE_STEPS} steps: not flown"))
         self.sensors.forget_through(k)
         if self.lockstep:
             self.inbox.forget_before(k)

@@ -1,34 +1,78 @@
 """The slots a follower flies (core ``slot_changes.SlotSchedule``): the scenario's missions, and the slot requests
-its leader relayed on ``<leader>/slots`` (topics.slots), read only when it listens to the leader's intent."""
+its leader relayed on ``<leader>/slots`` (topics.slots), read only when it listens to the leader's intent.
+
+A relay is flown only once the leader's own /diagnostics status announced it (core ``RelayCheck``: its step and
+digest in ``slot_relays_announced``); one that is never announced is refused (``not_announced``) PATIENCE_STEPS
+after its step. (No writer check on the status: rclpy's EventsExecutor hands no MessageInfo to a callback.)"""
 
 from __future__ import annotations
 
-from sensor_msgs.msg import JointState
+from diagnostic_msgs.msg import DiagnosticArray
+from rclpy.serialization import deserialize_message
 
 from ..core.scenario import Scenario
-from ..core.slot_changes import MAX_KEPT, SlotSchedule, validate_slots
+from ..core.slot_changes import MAX_KEPT, RelayCheck, Slots, SlotSchedule, check_size, validate_slots
 from . import convert
 
-__all__ = ["SlotRequests"]
+__all__ = ["SlotRequests", "ANNOUNCED_KEY", "MAX_STATUS_BYTES"]
+
+MAX_STATUS_BYTES = 65536
+"""A /diagnostics array larger than this [bytes] is not read for an announcement (the leader's is about 1 KB)."""
+
+ANNOUNCED_KEY = "slot_relays_announced"
+"""The leader's status value that announces its relays (core ``slot_changes.announcement``)."""
 
 
 class SlotRequests:
     """The relayed requests, kept by the step they are flown from, and the last MAX_KEPT of them for the report."""
 
-    def __init__(self, sc: Scenario, leader: str) -> None:
+    def __init__(self, sc: Scenario, leader: str, leader_status: str) -> None:
+        """``leader``: the leader vehicle (its frame); ``leader_status``: its node's name in /diagnostics."""
         self.sc = sc
         self.leader = leader
+        self.leader_status = leader_status
         self.schedule = SlotSchedule(sc)
+        self.check = RelayCheck()
         self.kept: list[dict[str, int]] = []
+        self.accepted = 0
+        """Relays flown (the report keeps the last MAX_KEPT)."""
 
-    def offer(self, msg: JointState, last_done: int) -> tuple[int, int]:
-        """(step the request is stamped for, step it is flown from): the later of its own and the one after the
-        last solved step (late: the leader relays two steps ahead; never seen in the lockstep measurements of
-        docs/ros.md). Raises FormationError, naming what is wrong, for a malformed or impossible request."""
+    def offer(self, data: bytes, last_done: int) -> tuple[int, int | None]:
+        """A serialized relay: (step it is stamped for, step it is flown from, None while the leader has not
+        announced it). Raises FormationError, one bounded line, for an oversized, malformed or impossible one."""
+        check_size(self.sc, len(data))
+        msg = convert.slots_from_cdr(data)
         _, names, rho, theta = convert.slots_from_msg(msg, self.leader)
         k = convert.step_of(msg.header.stamp, self.sc.controller.dt, "slots stamp")
         slots = validate_slots(self.sc, names, rho, theta)
+        return k, (self._fly(k, slots, last_done) if self.check.relay(k, slots) else None)
+
+    def on_status(self, raw: bytes, last_done: int) -> list[tuple[int, int]]:
+        """A serialized /diagnostics array: the leader's status (by name) confirms pending relays; (step, flown
+        from) of each. Any other status (no announcement in it: every other node's), or one too large, costs a search
+        of its bytes only."""
+        if len(raw) > MAX_STATUS_BYTES or ANNOUNCED_KEY.encode() not in raw:
+            return []
+        try:
+            data = deserialize_message(bytes(raw), DiagnosticArray)
+        except RuntimeError:
+            return []
+        for st in data.status:
+            if st.name != self.leader_status:
+                continue
+            text = next((v.value for v in st.values if v.key == ANNOUNCED_KEY), None)
+            if text is not None:
+                return [(k, self._fly(k, slots, last_done))
+                        for k, slots in self.check.status(text)]
+        return []
+
+    def expire(self, k: int) -> int:
+        """Once step k is solved: the relays never announced in time, dropped (core ``RelayCheck.expire``)."""
+        return self.check.expire(k)
+
+    def _fly(self, k: int, slots: Slots, last_done: int) -> int:
         use = max(k, last_done + 1)
         self.schedule.add(use, slots)
+        self.accepted += 1
         self.kept = [*self.kept[-(MAX_KEPT - 1):], {"step": k, "from_step": use, "margin_steps": k - last_done}]
-        return k, use
+        return use

@@ -8,7 +8,9 @@ radio failure) and whenever the std_srvs/SetBool service topics.LEADER_INTENT_SW
 
 A ground station's slot request (topics.FORMATION_SLOTS) is validated against the scenario and relayed to the
 followers on topics.slots(leader) with its effective step, while the intent is on the air (core ``slot_changes``);
-a bad one is refused, counted and logged, and the leader flies on.
+a bad one is refused, counted and logged (at most one line per 5 s), and the leader flies on. Its size is checked
+before it is decoded, and changes come at most one per ``slot_min_interval_s`` (core ``ChangeRate``). Its status
+announces its last relays (``slot_relays_announced``: step and digest), which the followers wait for.
 """
 
 from __future__ import annotations
@@ -24,7 +26,17 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import FormationError, MeasurementError
-from ..core.slot_changes import relay_step, requested_step, validate_slots
+from ..core.slot_changes import (
+    ANNOUNCED,
+    MAX_KEPT,
+    ChangeRate,
+    announcement,
+    check_size,
+    relay_digest,
+    relay_step,
+    requested_step,
+    validate_slots,
+)
 from ..core.step_clock import StepClock
 from ..core.world import LeaderGuidance
 from ..interfaces import topics
@@ -72,10 +84,14 @@ class LeaderNode(Node):
         self.sub_clock = self.create_subscription(Clock, rel(topics.CLOCK), self._on_clock, qos.CLOCK)
         self.srv = self.create_service(SetBool, rel(topics.LEADER_INTENT_SWITCH), self._on_switch)
         self.diag_timer = self.create_timer(0.1, self._publish_diag)
-        self.slot_relays: list[dict[str, Any]] = []  # what it relayed: effective step, time, slots
+        self.slot_relays: list[dict[str, Any]] = []  # the last MAX_KEPT relays: effective step, time, slots
+        self.slots_relayed = 0  # every relay
         self.slots_not_relayed = 0  # valid requests that came while no intent was on the air
+        self.slot_rate = ChangeRate(self.dt, p.slot_min_interval_s)
+        self.announced: list[tuple[int, str]] = []  # (step, digest) of its last relays, in its status
         self.pub_slots = self.create_publisher(JointState, rel(topics.slots(self.vehicle)), qos.SLOTS)
-        self.sub_slots = self.create_subscription(JointState, rel(topics.FORMATION_SLOTS), self._on_slots, qos.SLOTS)
+        self.sub_slots = self.create_subscription(JointState, rel(topics.FORMATION_SLOTS), self._on_slots, qos.SLOTS,
+                                                  raw=True)  # (raw: its size is checked before it is decoded)
 
     def _ready(self) -> bool:
         return self.sub_clock.get_publisher_count() > 0 and self.pub_cmd.get_subscription_count() > 0
@@ -101,13 +117,16 @@ class LeaderNode(Node):
         if k > self.done_k:
             self._fly(k)
 
-    def _on_slots(self, msg: JointState) -> None:
-        """A ground station's slot request: refused when invalid; else relayed from step max(requested, flown + 2)
-        (core ``slot_changes.relay_step``) if the intent is on the air at that step."""
+    def _on_slots(self, data: bytes) -> None:
+        """A ground station's slot request: refused when too large (before decoding), invalid or too soon after the
+        last change; else relayed from step max(requested, flown + 2) (core ``slot_changes.relay_step``) if the intent
+        is on the air at that step, announced in the status first."""
         try:
-            t_ns, names, rho, theta = convert.slots_from_msg(msg, self.vehicle)
+            check_size(self.sc, len(data))
+            t_ns, names, rho, theta = convert.slots_from_msg(convert.slots_from_cdr(data), self.vehicle)
             slots = validate_slots(self.sc, names, rho, theta)
             e = relay_step(requested_step(self.sc, t_ns * 1e-9), self.done_k)
+            self.slot_rate.check(e)
         except FormationError as exc:
             n = self.refusals.count("slots", getattr(exc, "reason", "malformed"))
             if self.log_throttle.due("slots"):
@@ -116,11 +135,18 @@ class LeaderNode(Node):
         fail = self.p.comm_failure_at
         if not (self.enabled and (fail is None or e * self.dt < fail)):
             self.slots_not_relayed += 1
-            self.log.info(f"slot request for t = {e * self.dt:.1f} s not relayed: no intent on the air")
+            if self.log_throttle.due("slots not relayed"):
+                self.log.info(f"slot request for t = {e * self.dt:.1f} s not relayed: no intent on the air "
+                              f"({self.slots_not_relayed} so far)")
             return
+        self.slot_rate.accept(e)
+        self.announced = [*self.announced, (e, relay_digest(e, slots))][-ANNOUNCED:]
+        self._publish_diag()  # the announcement first: a follower flies the relay once it has both
         self.pub_slots.publish(convert.slots_to_msg(self.vehicle, e * convert.dt_ns(self.dt), slots))
-        self.slot_relays.append({"step": e, "t_s": e * self.dt, "received_after_step": self.done_k,
-                                 "slots": {f: list(v) for f, v in slots.items()}})
+        self.slots_relayed += 1
+        self.slot_relays = [*self.slot_relays[-(MAX_KEPT - 1):], {
+            "step": e, "t_s": e * self.dt, "received_after_step": self.done_k,
+            "slots": {f: list(v) for f, v in slots.items()}}]
         self.log.info(f"slot request relayed: from t = {e * self.dt:.1f} s (step {e})")
 
     def _intent_on(self, k: int) -> bool:
@@ -146,7 +172,8 @@ class LeaderNode(Node):
     def _publish_diag(self) -> None:
         vals = {"ready": self._ready(), "step": self.done_k, "intent_enabled": self.enabled,
                 "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent,
-                "slot_requests_relayed": len(self.slot_relays), "slot_requests_not_relayed": self.slots_not_relayed,
+                "slot_requests_relayed": self.slots_relayed, "slot_requests_not_relayed": self.slots_not_relayed,
+                "slot_relays_announced": announcement(self.announced),
                 "rejected_inputs": self.refusals.total, **self.refusals.diagnostic_values()}
         self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
             self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
@@ -159,6 +186,7 @@ class LeaderNode(Node):
                                             "rejected_inputs": self.refusals.total,
                                             "refused_by_input": self.refusals.as_dict(),
                                             "slot_relays": self.slot_relays,
+                                            "slot_requests_relayed": self.slots_relayed,
                                             "slot_requests_not_relayed": self.slots_not_relayed})
 
 

@@ -189,6 +189,8 @@ class LeaderParams:
     """From this simulated time [s] on, no intent is sent (None: never)."""
     report_path: str = ""
     """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
+    slot_min_interval_s: float = 10.0
+    """Minimum simulated time [s] between the effective times of accepted formation changes (core ChangeRate)."""
 
 
 def read_leader(node: Node) -> LeaderParams:
@@ -196,7 +198,8 @@ def read_leader(node: Node) -> LeaderParams:
     path, sc = r.scenario()
     out = LeaderParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"), intent_enabled=r.boolean("intent_enabled"),
-        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"))
+        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"),
+        slot_min_interval_s=r.number("slot_min_interval_s"))
     r.finish()
     return out
 
