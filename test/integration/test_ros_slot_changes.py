@@ -125,3 +125,84 @@ def test_without_radio_the_request_is_not_relayed_and_the_missions_are_flown(dom
            "leader) 10.0 m apart: must be at least R_c = 30 m" in (tmp_path / "leader.log").read_text()
     states = np.load(tmp_path / "simulator.npz")["states"]
     assert np.abs(states - run_scenario(sc, "nmpcf-m").states).max() <= 1e-6
+
+
+HOSTILE = """
+import sys, time, rclpy
+from nmpc_formation.ros import convert, qos
+from nmpc_formation.interfaces import topics
+from sensor_msgs.msg import JointState
+big_n, flood_n, a1, a2, b1, b2 = int(sys.argv[1]), int(sys.argv[2]), *map(float, sys.argv[3:7])
+orig, swap = {"F1": (a1, a2), "F2": (b1, b2)}, {"F1": (b1, b2), "F2": (a1, a2)}
+big = {f"X{i:07d}": (100.0, 0.1) for i in range(big_n)}
+rclpy.init()
+node = rclpy.create_node("hostile_ground_station")
+req = node.create_publisher(JointState, topics.relative(topics.FORMATION_SLOTS), qos.SLOTS)
+rogue = node.create_publisher(JointState, topics.relative(topics.slots("leader")), qos.SLOTS)
+end = time.monotonic() + 60
+while (req.get_subscription_count() < 1 or rogue.get_subscription_count() < 2) and time.monotonic() < end:
+    rclpy.spin_once(node, timeout_sec=0.05)
+req.publish(convert.slots_to_msg("leader", 5_000_000_000, swap))  # valid: the one change flown, from 5 s
+rogue.publish(convert.slots_to_msg("leader", 0, big))  # oversized, on the followers' relay topic
+rogue.publish(convert.slots_to_msg("leader", 8_000_000_000, orig))  # a valid relay the leader never made
+time.sleep(0.2)
+req.publish(convert.slots_to_msg("leader", 0, big))  # oversized
+time.sleep(0.5)  # (delivered before the flood: a keep-last writer would drop it for the flood's samples)
+sent = 0
+t0 = time.monotonic()
+for i in range(flood_n):  # valid requests at 1 kHz, stamped 5.1 .. 14.9 s: each too soon after the first
+    req.publish(convert.slots_to_msg("leader", 5_100_000_000 + (i % 98) * 100_000_000, orig if i % 2 else swap))
+    sent += 1
+    time.sleep(max(0.0, t0 + (i + 1) * 1e-3 - time.monotonic()))
+print(f"sent {sent} flood requests in {time.monotonic() - t0:.2f} s", flush=True)
+time.sleep(3.0)
+"""
+
+
+def test_the_slot_channel_under_attack_changes_nothing_but_the_one_valid_change(domain_id: int,
+                                                                               tmp_path: Path) -> None:
+    """Issue 25, in one lockstep flight of 15 s (auto): a valid side swap from 5 s through the leader; on the
+    followers' /leader/slots a 20,000-name relay and a valid relay from 8 s that the leader never made; then a
+    request of 20,000 names (640 KB) to the leader and 2,000 valid requests at 1 kHz (each within 10 s of the swap,
+    or after the flight's end by the time it comes).
+
+    The flight equals the in-process one with the swap alone; the leader relayed once and counted the rest; the
+    followers refused the oversized relay and the unannounced one; no log grew beyond 20 KB."""
+    sc_path = truncate_scenario(str(PAPER), 15.0, tmp_path / "s.yaml")
+    sc = parse_scenario(read_yaml(sc_path))
+    (a, b) = (sc.missions[0].slots["F1"], sc.missions[0].slots["F2"])
+    swap = {"F1": b, "F2": a}
+    hostile = subprocess.Popen([str(ROOT / ".venv" / "bin" / "python"), "-c", HOSTILE, "20000", "2000",
+                                *(str(v) for v in (*a, *b))], env=ros_env(domain_id), stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True, cwd=str(ROOT))
+    run = subprocess.run([RUN, "--scenario", sc_path, "--domain-id", str(domain_id), "--log-dir", str(tmp_path),
+                          "--mode", "auto"], env=ros_env(domain_id), capture_output=True, text=True, timeout=240,
+                         cwd=str(ROOT))
+    h_out, h_err = hostile.communicate(timeout=120)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert hostile.returncode == 0 and "sent 2000 flood requests" in h_out, h_err[-2000:]
+    leader = json.loads((tmp_path / "leader.json").read_text())
+    refused = leader["refused_by_input"].get("slots", {})
+    reports = {f.name: json.loads((tmp_path / f"follower_{f.name}.json").read_text()) for f in sc.followers}
+    logs = {p.name: p.stat().st_size for p in sorted(tmp_path.glob("*.log"))}
+    states = np.load(tmp_path / "simulator.npz")["states"]
+    ref = run_scenario(sc, "auto", slot_requests=[(5.0, swap)])
+    diff = float(np.abs(states - ref.states).max())
+    print(f"leader: relayed {len(leader['slot_relays'])} (kept), refused {refused}; report "
+          f"{(tmp_path / 'leader.json').stat().st_size} bytes; followers flew "
+          f"{ {n: [r['step'] for r in rep['slot_requests']] for n, rep in reports.items()} }, refused "
+          f"{ {n: rep['rejected_by_input'] for n, rep in reports.items()} }; logs {logs}; max |ROS - in-process with "
+          f"the swap alone| = {diff:.3g} m; {h_out.strip()}")
+    assert [r["step"] for r in leader["slot_relays"]] == [50] and leader["slot_requests_relayed"] == 1
+    assert refused["too_large"] == 1 and refused["too_soon"] >= 1
+    assert set(refused) <= {"too_large", "too_soon", "after_the_end"}
+    assert (tmp_path / "leader.json").stat().st_size < 5000
+    text = (tmp_path / "leader.log").read_text()
+    assert "flying on: slot request of 640056 bytes: at most 704 bytes for 2 followers" in text
+    assert "X0000001" not in text
+    for name, rep in reports.items():
+        assert [r["step"] for r in rep["slot_requests"]] == [50] and rep["slot_requests_flown"] == 1, name
+        assert rep["rejected_by_input"] == {"slots": 1, "slots_not_announced": 1}, rep["rejected_by_input"]
+    assert max(logs.values()) < 20_000, logs
+    assert np.abs(ref.states[-1] - run_scenario(sc, "auto").states[-1]).max() > 10.0  # the swap is flown ...
+    assert diff <= 1e-6  # ... and nothing else

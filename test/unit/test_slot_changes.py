@@ -357,3 +357,17 @@ def test_formation_sim_slot_change_flies_the_named_mission_from_t(tmp_path: Path
     assert sim.main(["--scenario", str(PAPER), "--slot-change", "20:IV", "--quiet"]) == 2
     assert "formation-sim: mission 'IV': must be one of the scenario's missions ['I', 'II', 'III']" in \
         capsys.readouterr().err
+
+
+def test_a_request_the_leader_could_relay_only_after_the_end_is_refused() -> None:
+    """A request for step 1490 that comes after the leader flew step 1488: the relay would be from step 1500, the
+    flight's end (seen under the 1 kHz flood of issue 25: one relayed for step 150 of a 150-step flight)."""
+    from nmpc_formation.core.slot_changes import effective_step
+
+    sc = _paper()
+    assert effective_step(sc, 149.0, 1487) == 1490 and effective_step(sc, 0.0, 1497) == 1499
+    with pytest.raises(SlotRequestError) as err:
+        effective_step(sc, 149.0, 1498)
+    assert err.value.reason == "after_the_end"
+    assert str(err.value) == "slot request: the leader could relay it from step 1500 only, after the flight's end " \
+        "(150 s)"

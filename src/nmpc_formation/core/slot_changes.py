@@ -39,8 +39,8 @@ from .templates import min_pair_distance
 __all__ = ["RELAY_LEAD_STEPS", "MAX_KEPT", "BASE_BYTES", "BYTES_PER_FOLLOWER", "MESSAGE_NAMES", "MIN_CHANGE_INTERVAL_S",
            "ANNOUNCED", "ANNOUNCED_CHARS", "PATIENCE_STEPS", "Slots", "SlotRequestError", "max_request_bytes",
            "check_size", "validate_slots", "ChangeRate", "relay_digest", "announcement", "parse_announcement",
-           "RelayCheck", "step_at_or_after", "requested_step", "relay_step", "SlotSchedule", "mission_slots",
-           "parse_slot_change", "in_process_schedule"]
+           "RelayCheck", "step_at_or_after", "requested_step", "relay_step", "effective_step", "SlotSchedule",
+           "mission_slots", "parse_slot_change", "in_process_schedule"]
 
 RELAY_LEAD_STEPS = 2
 """The earliest step a request relayed after the leader flew step j applies from: j + 2 (see the module text)."""
@@ -261,6 +261,16 @@ def requested_step(sc: Scenario, t: float) -> int:
 def relay_step(requested: int, leader_step: int) -> int:
     """The effective step the leader relays a request with: max(requested, leader_step + RELAY_LEAD_STEPS)."""
     return max(requested, leader_step + RELAY_LEAD_STEPS)
+
+
+def effective_step(sc: Scenario, t: float, leader_step: int) -> int:
+    """The step the leader relays a request stamped ``t`` [s] from, ``relay_step(requested_step(sc, t),
+    leader_step)``; SlotRequestError ``after_the_end`` when that is past the flight's last step."""
+    e = relay_step(requested_step(sc, t), leader_step)
+    if e >= sc.steps:
+        msg = f"slot request: the leader could relay it from step {e} only, after the flight's end ({sc.duration:g} s)"
+        raise SlotRequestError("after_the_end", msg)
+    return e
 
 
 def mission_slots(sc: Scenario, name: str) -> Slots:

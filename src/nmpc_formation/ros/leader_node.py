@@ -32,9 +32,8 @@ from ..core.slot_changes import (
     ChangeRate,
     announcement,
     check_size,
+    effective_step,
     relay_digest,
-    relay_step,
-    requested_step,
     validate_slots,
 )
 from ..core.step_clock import StepClock
@@ -125,7 +124,7 @@ class LeaderNode(Node):
             check_size(self.sc, len(data))
             t_ns, names, rho, theta = convert.slots_from_msg(convert.slots_from_cdr(data), self.vehicle)
             slots = validate_slots(self.sc, names, rho, theta)
-            e = relay_step(requested_step(self.sc, t_ns * 1e-9), self.done_k)
+            e = effective_step(self.sc, t_ns * 1e-9, self.done_k)
             self.slot_rate.check(e)
         except FormationError as exc:
             n = self.refusals.count("slots", getattr(exc, "reason", "malformed"))
