@@ -228,6 +228,9 @@ def test_a_follower_flies_a_relay_only_once_the_leader_announced_it() -> None:
     assert check.expire(300 + PATIENCE_STEPS - 1) == 0
     assert check.expire(300 + PATIENCE_STEPS) == 1 and check.expire(301 + PATIENCE_STEPS) == 1
     assert check.pending == {}
+    for k in range(1000, 1010):  # a flood of unannounced relays: the oldest pushed out, and counted
+        check.relay(k, A)
+    assert len(check.pending) == 8 and check.expire(0) == 2
     assert check.status("x" * 1000) == [] and check.status("20:zz") == [] and check.statuses_refused == 2
     assert relay_digest(20, A) != relay_digest(21, A) and relay_digest(20, A) == relay_digest(20, dict(A))
     assert announcement((k, "0" * 8) for k in range(20)) == " ".join(f"{k}:00000000" for k in range(12, 20))

@@ -209,6 +209,7 @@ class RelayCheck:
         """step -> (digest, slots) of relays not announced yet (at most ANNOUNCED)."""
         self.statuses_refused = 0
         """Leader statuses whose announcement was malformed or too long (counted, not believed)."""
+        self._evicted = 0  # pending relays pushed out by later ones, not yet reported by ``expire``
 
     def status(self, text: str) -> list[tuple[int, Slots]]:
         """A leader status announcing ``text``: the pending relays it confirms (step, slots), by step."""
@@ -229,14 +230,17 @@ class RelayCheck:
         self.pending[step] = (d, slots)
         while len(self.pending) > ANNOUNCED:
             del self.pending[min(self.pending)]
+            self._evicted += 1
         return False
 
     def expire(self, k: int) -> int:
-        """Drop the relays still not announced PATIENCE_STEPS after their step, once step ``k`` is solved; how many."""
+        """Drop the relays still not announced PATIENCE_STEPS after their step, once step ``k`` is solved; how many
+        were dropped, with those that more than ANNOUNCED later pending ones pushed out since the last call."""
         old = [s for s in self.pending if s + PATIENCE_STEPS <= k]
         for s in old:
             del self.pending[s]
-        return len(old)
+        n, self._evicted = len(old) + self._evicted, 0
+        return n
 
 
 def step_at_or_after(t: float, dt: float) -> int:

@@ -146,7 +146,8 @@ class LeaderNode(Node):
         self.slot_relays = [*self.slot_relays[-(MAX_KEPT - 1):], {
             "step": e, "t_s": e * self.dt, "received_after_step": self.done_k,
             "slots": {f: list(v) for f, v in slots.items()}}]
-        self.log.info(f"slot request relayed: from t = {e * self.dt:.1f} s (step {e})")
+        self.log.info(f"slot request relayed: from t = {e * self.dt:.1f} s (step {e}; {self.slots_relayed} so far)",
+                      throttle_duration_sec=1.0)
 
     def _intent_on(self, k: int) -> bool:
         fail = self.p.comm_failure_at
