@@ -206,3 +206,41 @@ def test_the_slot_channel_under_attack_changes_nothing_but_the_one_valid_change(
     assert max(logs.values()) < 20_000, logs
     assert np.abs(ref.states[-1] - run_scenario(sc, "auto").states[-1]).max() > 10.0  # the swap is flown ...
     assert diff <= 1e-6  # ... and nothing else
+
+
+def test_without_a_rate_limit_a_flood_of_valid_changes_keeps_reports_and_logs_bounded(domain_id: int,
+                                                                                      tmp_path: Path) -> None:
+    """Issue 25: 10,000 valid requests at 1 kHz grew the leader's report to 1.40 MB and each follower log to 1.25 MB.
+    With the rate limit off (``slot_min_interval_s: 0``, a --config-dir) 2,000 at 1 kHz in a realtime flight: every
+    one relayed and flown is counted, the reports keep the last MAX_KEPT (64), no log grows beyond 20 KB."""
+    import shutil
+
+    from nmpc_formation.core.slot_changes import MAX_KEPT
+
+    cfg = tmp_path / "cfg"
+    shutil.copytree(ROOT / "config", cfg)
+    leader_yaml = cfg / "ros" / "leader.yaml"
+    leader_yaml.write_text(leader_yaml.read_text().replace("slot_min_interval_s: 10.0", "slot_min_interval_s: 0.0"))
+    sc_path = truncate_scenario(str(PAPER), 8.0, tmp_path / "s.yaml")
+    flood = subprocess.Popen([str(ROOT / ".venv" / "bin" / "python"), str(ROOT / "test" / "integration" /
+                                                                          "slot_attack.py"), "flood", "--domain-id",
+                              str(domain_id), "--scenario", sc_path, "--count", "2000", "--rate", "1000", "--after",
+                              "1"], env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                             cwd=str(ROOT))
+    run = subprocess.run([RUN, "--scenario", sc_path, "--domain-id", str(domain_id), "--log-dir", str(tmp_path),
+                          "--mode", "auto", "--realtime", "--config-dir", str(cfg)], env=ros_env(domain_id),
+                         capture_output=True, text=True, timeout=240, cwd=str(ROOT))
+    out, err = flood.communicate(timeout=120)
+    assert run.returncode == 0, run.stderr[-3000:]
+    assert "slot_attack flood: sent 2000" in out, err[-2000:]
+    leader = json.loads((tmp_path / "leader.json").read_text())
+    logs = {p.name: p.stat().st_size for p in sorted(tmp_path.glob("*.log"))}
+    flown = {f: json.loads((tmp_path / f"follower_{f}.json").read_text()) for f in ("F1", "F2")}
+    print(f"relayed {leader.get('slot_requests_relayed')}, kept {len(leader['slot_relays'])} (report "
+          f"{(tmp_path / 'leader.json').stat().st_size} B), flown "
+          f"{ {f: (r.get('slot_requests_flown'), len(r['slot_requests'])) for f, r in flown.items()} }; logs {logs}")
+    assert leader["slot_requests_relayed"] > 500  # (reliable keep-last 10: a writer this fast loses some)
+    assert len(leader["slot_relays"]) == MAX_KEPT and (tmp_path / "leader.json").stat().st_size < 20_000
+    for rep in flown.values():
+        assert rep["slot_requests_flown"] > 500 and len(rep["slot_requests"]) == MAX_KEPT
+    assert max(logs.values()) < 20_000, logs
