@@ -7,7 +7,7 @@ attack (issue 25)": run beside a flight (``scripts/run_formation.sh --domain-id 
     .venv/bin/python test/integration/slot_attack.py rogue-relay --domain-id N --rate 1 --after 2
     .venv/bin/python test/integration/slot_attack.py flood --domain-id N --count 10000 --rate 1000 --after 2
 
-``big-*``: one request of ``--names`` names (24 bytes each) to the leader (/formation/slots) or straight on the
+``big-*``: one request of ``--names`` names (32 bytes each in CDR) to the leader (/formation/slots) or straight on the
 followers' relay topic (/leader/slots); ``swaps``: valid requests to the leader that swap the first two followers'
 slots of the scenario's first mission back and forth at ``--rate`` Hz, "now" (stamp 0), until /clock stops;
 ``rogue-relay``: the same swap written on /leader/slots directly, stamped 5 steps past /clock, at ``--rate`` Hz;

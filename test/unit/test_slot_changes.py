@@ -231,6 +231,8 @@ def test_a_follower_flies_a_relay_only_once_the_leader_announced_it() -> None:
     for k in range(1000, 1010):  # a flood of unannounced relays: the oldest pushed out, and counted
         check.relay(k, A)
     assert len(check.pending) == 8 and check.expire(0) == 2
+    check.relay(1009, {"F1": A["F2"], "F2": A["F1"]})  # another for a step already pending: the first dropped
+    assert len(check.pending) == 8 and check.expire(0) == 1
     assert check.status("x" * 1000) == [] and check.status("20:zz") == [] and check.statuses_refused == 2
     assert relay_digest(20, A) != relay_digest(21, A) and relay_digest(20, A) == relay_digest(20, dict(A))
     assert announcement((k, "0" * 8) for k in range(20)) == " ".join(f"{k}:00000000" for k in range(12, 20))

@@ -227,6 +227,8 @@ class RelayCheck:
         d = relay_digest(step, slots)
         if self.announced.get(step) == d:
             return True
+        if step in self.pending:  # a second unannounced relay for the step replaces the first: that one is dropped
+            self._evicted += 1
         self.pending[step] = (d, slots)
         while len(self.pending) > ANNOUNCED:
             del self.pending[min(self.pending)]
@@ -235,7 +237,8 @@ class RelayCheck:
 
     def expire(self, k: int) -> int:
         """Drop the relays still not announced PATIENCE_STEPS after their step, once step ``k`` is solved; how many
-        were dropped, with those that more than ANNOUNCED later pending ones pushed out since the last call."""
+        were dropped, with those that later pending ones pushed out (more than ANNOUNCED, or the same step) since the
+        last call."""
         old = [s for s in self.pending if s + PATIENCE_STEPS <= k]
         for s in old:
             del self.pending[s]

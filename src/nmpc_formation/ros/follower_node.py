@@ -252,17 +252,25 @@ class FollowerNode(Node):
         the leader's status announced it; one that comes after that step was solved (late: the leader relays two steps
         ahead; never seen in the lockstep measurements of docs/ros.md) is flown from the next step. The report keeps
         the last MAX_KEPT of them."""
+        self.stats.receive("slots")
         try:
             k, use = self.slots.offer(data, self.last_done)
         except FormationError as exc:
             self._reject("slots", exc)
             return
         if use is None:
+            self._drop_unannounced()  # (pushed out by this one)
             if self.log_throttle.due("slots unannounced"):
                 self.log.info(f"slot request of step {k} (t = {k * self.dt:.1f} s) in: not flown until the leader's "
                               "status announces it")
             return
         self._log_slots(k, use)
+
+    def _drop_unannounced(self) -> None:
+        """Refuse the relays the leader never announced (a rogue's): PATIENCE_STEPS past their step, or pushed out."""
+        for _ in range(self.slots.expire(self.last_done)):
+            self._reject("slots_not_announced", MeasurementError(
+                f"slot request not announced by the leader within {PATIENCE_STEPS} steps: not flown"))
 
     def _on_status(self, data: bytes) -> None:
         """/diagnostics: the leader's status announces the relays it made (the others' statuses are skipped)."""
@@ -402,9 +410,7 @@ class FollowerNode(Node):
                 self.slack.defer(lambda: self._publish_intent(pubs, k, held))
         self.last_done = k
         self.next_k = k + 1
-        for _ in range(self.slots.expire(k)):  # relays the leader never announced (a rogue's): refused
-            self._reject("slots_not_announced", MeasurementError(
-                f"slot request not announced by the leader within {PATIENCE_STEPS} steps: not flown"))
+        self._drop_unannounced()
         self.sensors.forget_through(k)
         if self.lockstep:
             self.inbox.forget_before(k)
