@@ -376,3 +376,22 @@ def test_a_request_the_leader_could_relay_only_after_the_end_is_refused() -> Non
     assert err.value.reason == "after_the_end"
     assert str(err.value) == "slot request: the leader could relay it from step 1500 only, after the flight's end " \
         "(150 s)"
+
+
+def test_the_announcement_is_read_from_the_leader_status_bytes() -> None:
+    """The follower reads the leader's ``slot_relays_announced`` from the serialized /diagnostics array itself (a
+    SIGINT inside rclpy's deserializer, at shutdown, was a TypeError traceback in a follower log)."""
+    pytest.importorskip("rclpy")
+    from rclpy.serialization import serialize_message
+
+    from nmpc_formation.ros.common import OK, diagnostic, status
+    from nmpc_formation.ros.follower_slots import announcement_of
+
+    msg = diagnostic(7, 0.1, [status("/F1/follower", "F1", OK, "nmpcf", {"slot_relays_announced": "9:00000000"}),
+                              status("/leader", "leader", OK, "intent on air", {"step": 7, "intents_sent": 8,
+                                                                                "slot_relays_announced": "20:abcdef01"})])
+    data = serialize_message(msg)
+    assert announcement_of(data, "/leader") == "20:abcdef01"
+    assert announcement_of(data, "/team2/leader") is None
+    assert all(announcement_of(data[:n], "/leader") is None for n in range(0, len(data) - 12, 7))
+    assert announcement_of(b"\x00\x01\x00\x00" + b"\xff" * 64, "/leader") is None

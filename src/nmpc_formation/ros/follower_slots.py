@@ -7,14 +7,13 @@ after its step. (No writer check on the status: rclpy's EventsExecutor hands no 
 
 from __future__ import annotations
 
-from diagnostic_msgs.msg import DiagnosticArray
-from rclpy.serialization import deserialize_message
+import struct
 
 from ..core.scenario import Scenario
 from ..core.slot_changes import MAX_KEPT, RelayCheck, Slots, SlotSchedule, check_size, validate_slots
 from . import convert
 
-__all__ = ["SlotRequests", "ANNOUNCED_KEY", "MAX_STATUS_BYTES"]
+__all__ = ["SlotRequests", "ANNOUNCED_KEY", "MAX_STATUS_BYTES", "announcement_of"]
 
 MAX_STATUS_BYTES = 65536
 """A /diagnostics array larger than this [bytes] is not read for an announcement (the leader's is about 1 KB)."""
@@ -49,22 +48,15 @@ class SlotRequests:
 
     def on_status(self, raw: bytes, last_done: int) -> list[tuple[int, int]]:
         """A serialized /diagnostics array: the leader's status (by name) confirms pending relays; (step, flown
-        from) of each. Any other status (no announcement in it: every other node's), or one too large, costs a search
-        of its bytes only."""
+        from) of each. Any other status (no announcement in it: every other node's, and the leader's before its first
+        relay), or one too large, costs a search of its bytes only; the rest is read from the bytes
+        (``announcement_of``: no rclpy deserializer, which a SIGINT in it turns into a TypeError traceback)."""
         if len(raw) > MAX_STATUS_BYTES or ANNOUNCED_KEY.encode() not in raw:
             return []
-        try:
-            data = deserialize_message(bytes(raw), DiagnosticArray)
-        except RuntimeError:
+        text = announcement_of(bytes(raw), self.leader_status)
+        if text is None:
             return []
-        for st in data.status:
-            if st.name != self.leader_status:
-                continue
-            text = next((v.value for v in st.values if v.key == ANNOUNCED_KEY), None)
-            if text is not None:
-                return [(k, self._fly(k, slots, last_done))
-                        for k, slots in self.check.status(text)]
-        return []
+        return [(k, self._fly(k, slots, last_done)) for k, slots in self.check.status(text)]
 
     def expire(self, k: int) -> int:
         """Once step k is solved: the relays never announced in time, dropped (core ``RelayCheck.expire``)."""
@@ -76,3 +68,54 @@ class SlotRequests:
         self.accepted += 1
         self.kept = [*self.kept[-(MAX_KEPT - 1):], {"step": k, "from_step": use, "margin_steps": k - last_done}]
         return use
+
+
+class _Cdr:
+    """A little-endian CDR reader over ``data`` (after its 4-byte encapsulation header); IndexError when short."""
+
+    def __init__(self, data: bytes) -> None:
+        if data[:2] != b"\x00\x01":
+            raise IndexError("not little-endian CDR")
+        self.data, self.pos = data, 4
+
+    def u32(self) -> int:
+        self.pos += -(self.pos - 4) % 4
+        if self.pos + 4 > len(self.data):
+            raise IndexError("short")
+        (v,) = struct.unpack_from("<I", self.data, self.pos)
+        self.pos += 4
+        return int(v)
+
+    def string(self) -> bytes:
+        n = self.u32()
+        if n < 1 or self.pos + n > len(self.data):
+            raise IndexError("short")
+        self.pos += n
+        return self.data[self.pos - n:self.pos - 1]
+
+    def skip_byte(self) -> None:
+        self.pos += 1
+
+
+def announcement_of(data: bytes, status_name: str) -> str | None:
+    """The ``slot_relays_announced`` value of the status named ``status_name`` in a serialized
+    diagnostic_msgs/DiagnosticArray (None: none such, or bytes that are not one). Reads only lengths and strings,
+    each bounded by the data itself."""
+    try:
+        r = _Cdr(data)
+        r.u32()  # header.stamp.sec
+        r.u32()  # header.stamp.nanosec
+        r.string()  # header.frame_id
+        name, key = status_name.encode(), ANNOUNCED_KEY.encode()
+        for _ in range(r.u32()):
+            r.skip_byte()  # level
+            this = r.string()
+            r.string()  # message
+            r.string()  # hardware_id
+            for _ in range(r.u32()):
+                k, v = r.string(), r.string()
+                if this == name and k == key:
+                    return v.decode("ascii")
+        return None
+    except (IndexError, struct.error, UnicodeDecodeError):
+        return None

@@ -173,7 +173,7 @@ class LeaderNode(Node):
         vals = {"ready": self._ready(), "step": self.done_k, "intent_enabled": self.enabled,
                 "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent,
                 "slot_requests_relayed": self.slots_relayed, "slot_requests_not_relayed": self.slots_not_relayed,
-                "slot_relays_announced": announcement(self.announced),
+                **({"slot_relays_announced": announcement(self.announced)} if self.announced else {}),
                 "rejected_inputs": self.refusals.total, **self.refusals.diagnostic_values()}
         self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
             self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
