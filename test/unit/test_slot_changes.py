@@ -387,9 +387,9 @@ def test_the_announcement_is_read_from_the_leader_status_bytes() -> None:
     from nmpc_formation.ros.common import OK, diagnostic, status
     from nmpc_formation.ros.follower_slots import announcement_of
 
+    leader = {"step": 7, "intents_sent": 8, "slot_relays_announced": "20:abcdef01"}
     msg = diagnostic(7, 0.1, [status("/F1/follower", "F1", OK, "nmpcf", {"slot_relays_announced": "9:00000000"}),
-                              status("/leader", "leader", OK, "intent on air", {"step": 7, "intents_sent": 8,
-                                                                                "slot_relays_announced": "20:abcdef01"})])
+                              status("/leader", "leader", OK, "intent on air", leader)])
     data = serialize_message(msg)
     assert announcement_of(data, "/leader") == "20:abcdef01"
     assert announcement_of(data, "/team2/leader") is None
