@@ -395,3 +395,21 @@ def test_the_announcement_is_read_from_the_leader_status_bytes() -> None:
     assert announcement_of(data, "/team2/leader") is None
     assert all(announcement_of(data[:n], "/leader") is None for n in range(0, len(data) - 12, 7))
     assert announcement_of(b"\x00\x01\x00\x00" + b"\xff" * 64, "/leader") is None
+
+
+def test_a_slot_message_of_another_frame_or_no_joint_state_is_refused_without_repeating_it() -> None:
+    pytest.importorskip("rclpy")
+    from rclpy.serialization import serialize_message
+
+    from nmpc_formation.core.errors import MeasurementError
+    from nmpc_formation.ros import convert
+
+    msg = convert.slots_to_msg("leader", 0, A)
+    msg.header.frame_id = "Q" * 300
+    with pytest.raises(MeasurementError) as err:
+        convert.slots_from_cdr(serialize_message(msg), "leader")
+    assert str(err.value) == "slot message header.frame_id of 300 characters: must be 'leader/base_link'"
+    with pytest.raises(MeasurementError, match="slot message of 3 bytes: not a sensor_msgs/JointState"):
+        convert.slots_from_cdr(b"abc", "leader")
+    good = convert.slots_from_cdr(serialize_message(convert.slots_to_msg("leader", 0, A)), "leader")
+    assert list(good.name) == ["F1", "F2"]

@@ -12,7 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.errors import MeasurementError
-from ..interfaces import codec
+from ..interfaces import codec, topics
 from ..interfaces.codec import (
     STAMP_TOLERANCE_NS,
     accel_from_msg,
@@ -85,14 +85,20 @@ def slots_to_msg(leader: str, stamp_ns: int, slots: dict[str, tuple[float, float
     return codec.slots_to_msg(RCLPY, leader, stamp_ns, slots)
 
 
-def slots_from_cdr(data: bytes) -> Any:
-    """The sensor_msgs/JointState of a serialized slot message (its size checked by the caller first, core
-    ``slot_changes.check_size``); MeasurementError, one line, when the bytes are not one."""
+def slots_from_cdr(data: bytes, leader: str) -> Any:
+    """The sensor_msgs/JointState of a serialized slot message for ``leader`` (its size checked by the caller first,
+    core ``slot_changes.check_size``); MeasurementError, one line that does not repeat the message, when the bytes
+    are not one or its frame is not the leader's body frame."""
     from rclpy.serialization import deserialize_message
     from sensor_msgs.msg import JointState
 
     try:
-        return deserialize_message(bytes(data), JointState)
+        msg = deserialize_message(bytes(data), JointState)
     except RuntimeError:
-        msg = f"slot message of {len(data)} bytes: not a sensor_msgs/JointState"
-        raise MeasurementError(msg) from None
+        text = f"slot message of {len(data)} bytes: not a sensor_msgs/JointState"
+        raise MeasurementError(text) from None
+    want = topics.body_frame(leader)
+    if msg.header.frame_id != want:
+        text = f"slot message header.frame_id of {len(msg.header.frame_id)} characters: must be {want!r}"
+        raise MeasurementError(text)
+    return msg

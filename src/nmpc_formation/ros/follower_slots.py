@@ -40,7 +40,7 @@ class SlotRequests:
         """A serialized relay: (step it is stamped for, step it is flown from, None while the leader has not
         announced it). Raises FormationError, one bounded line, for an oversized, malformed or impossible one."""
         check_size(self.sc, len(data))
-        msg = convert.slots_from_cdr(data)
+        msg = convert.slots_from_cdr(data, self.leader)
         _, names, rho, theta = convert.slots_from_msg(msg, self.leader)
         k = convert.step_of(msg.header.stamp, self.sc.controller.dt, "slots stamp")
         slots = validate_slots(self.sc, names, rho, theta)

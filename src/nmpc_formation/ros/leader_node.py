@@ -122,7 +122,7 @@ class LeaderNode(Node):
         is on the air at that step, announced in the status first."""
         try:
             check_size(self.sc, len(data))
-            t_ns, names, rho, theta = convert.slots_from_msg(convert.slots_from_cdr(data), self.vehicle)
+            t_ns, names, rho, theta = convert.slots_from_msg(convert.slots_from_cdr(data, self.vehicle), self.vehicle)
             slots = validate_slots(self.sc, names, rho, theta)
             e = effective_step(self.sc, t_ns * 1e-9, self.done_k)
             self.slot_rate.check(e)
