@@ -19,6 +19,7 @@ from nmpc_formation.core.scenario import load_scenario, parse_scenario, read_yam
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.slot_changes import mission_slots
 from nmpc_formation.launch import ros_env, truncate_scenario
+from support.faults.system import python_module
 from support.paths import PAPER, ROOT, SCENARIOS
 
 pytestmark = pytest.mark.ros
@@ -222,10 +223,9 @@ def test_without_a_rate_limit_a_flood_of_valid_changes_keeps_reports_and_logs_bo
     leader_yaml = cfg / "ros" / "leader.yaml"
     leader_yaml.write_text(leader_yaml.read_text().replace("slot_min_interval_s: 10.0", "slot_min_interval_s: 0.0"))
     sc_path = truncate_scenario(str(PAPER), 8.0, tmp_path / "s.yaml")
-    flood = subprocess.Popen([str(ROOT / ".venv" / "bin" / "python"), str(ROOT / "test" / "integration" /
-                                                                          "slot_attack.py"), "flood", "--domain-id",
-                              str(domain_id), "--scenario", sc_path, "--count", "2000", "--rate", "1000", "--after",
-                              "1"], env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    flood = subprocess.Popen(python_module("support.faults.slot_attack", "flood", "--domain-id", str(domain_id),
+                                           "--scenario", sc_path, "--count", "2000", "--rate", "1000", "--after", "1"),
+                             env=ros_env(domain_id), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                              cwd=str(ROOT))
     run = subprocess.run([RUN, "--scenario", sc_path, "--domain-id", str(domain_id), "--log-dir", str(tmp_path),
                           "--mode", "auto", "--realtime", "--config-dir", str(cfg)], env=ros_env(domain_id),
