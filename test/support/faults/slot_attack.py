@@ -1,11 +1,12 @@
 """A hostile ground station on the slot channel, for the measurements of RELIABILITY.md "The slot channel under
-attack (issue 25)": run beside a flight (``scripts/run_formation.sh --domain-id N``) in the same domain.
+attack (issue 25)": run beside a flight (``scripts/run_formation.sh --domain-id N``) in the same domain, from the
+checkout with PYTHONPATH=test (``python -m support.faults.slot_attack ...``):
 
     PYTHONPATH=test .venv/bin/python -m support.faults.slot_attack big-request --domain-id N --names 100000 --after 8
-    PYTHONPATH=test .venv/bin/python -m support.faults.slot_attack big-relay --domain-id N --names 100000 --after 8
-    PYTHONPATH=test .venv/bin/python -m support.faults.slot_attack swaps --domain-id N --rate 10 --after 2
-    PYTHONPATH=test .venv/bin/python -m support.faults.slot_attack rogue-relay --domain-id N --rate 1 --after 2
-    PYTHONPATH=test .venv/bin/python -m support.faults.slot_attack flood --domain-id N --count 10000 --rate 1000 --after 2
+    ... big-relay --domain-id N --names 100000 --after 8
+    ... swaps --domain-id N --rate 10 --after 2
+    ... rogue-relay --domain-id N --rate 1 --after 2
+    ... flood --domain-id N --count 10000 --rate 1000 --after 2
 
 ``big-*``: one request of ``--names`` names (32 bytes each in CDR) to the leader (/formation/slots) or straight on the
 followers' relay topic (/leader/slots); ``swaps``: valid requests to the leader that swap the first two followers'
