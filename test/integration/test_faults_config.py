@@ -61,6 +61,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "intent_enabled": ["maybe", "1"],
         "comm_failure_at_s": ["-5.0", "abc", ".nan"],
         "report_path": ["42"],
+        "slot_min_interval_s": ["-1.0", "abc", ".nan"],
     },
     "follower": {
         "scenario": ["/nonexistent/paper.yaml"],
