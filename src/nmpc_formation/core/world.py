@@ -20,7 +20,7 @@ from .scenario import Scenario, SensorModel
 from .truth.point_mass import PointMassTruth
 
 __all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
-           "canonical_states"]
+           "canonical_states", "euler_to_quaternion", "quaternion_to_euler", "canonical_yaw"]
 
 
 def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -34,12 +34,34 @@ def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def canonical_yaw(yaw: float) -> float:
+    """``yaw`` [rad] as it comes back from its quaternion (``yaw_to_quaternion``), in (-pi, pi]."""
+    return quaternion_to_yaw(*yaw_to_quaternion(yaw))
+
+
+def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of the Z-Y-X rotation yaw, then pitch, then roll [rad] (REP 103: the body's
+    attitude in the world frame, x east, y north, z up; body x forward, y left, z up)."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+def quaternion_to_euler(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) [rad] of a unit quaternion, Z-Y-X as ``euler_to_quaternion``; pitch in [-pi/2, pi/2]."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch, quaternion_to_yaw(x, y, z, w)
+
+
 def canonical_states(states: NDArray[np.float64]) -> NDArray[np.float64]:
     """States (V, 4) with gamma as it comes back from a quaternion, so that the sensors see the same
     floats in-process and across ROS (where the truth travels as nav_msgs/Odometry)."""
     out = np.array(states, dtype=np.float64)
     for i in range(out.shape[0]):
-        out[i, 3] = quaternion_to_yaw(*yaw_to_quaternion(out[i, 3]))
+        out[i, 3] = canonical_yaw(out[i, 3])
     return out
 
 

@@ -20,11 +20,12 @@ from numpy.typing import NDArray
 from ..core.errors import MeasurementError
 from ..core.follower import Intent, Measurement
 from ..core.measurement_check import check_polar, describe_row
-from ..core.world import quaternion_to_yaw, yaw_to_quaternion
+from ..core.world import canonical_yaw, euler_to_quaternion, quaternion_to_euler, quaternion_to_yaw, yaw_to_quaternion
 from . import topics
 
 __all__ = ["MessageFactory", "Stamp", "STAMP_TOLERANCE_NS", "READY_KEY", "dt_ns", "stamp_of", "time_ns", "step_of",
-           "truth_to_msg", "truth_from_msg", "nav_to_msg", "nav_from_msg", "polar_names", "polar_to_msg",
+           "truth_to_msg", "truth_from_msg", "truth_pose_from_msg", "track_orientation", "pose_fields", "nav_to_msg",
+           "nav_from_msg", "polar_names", "polar_to_msg",
            "polar_rows_from_msg", "polar_from_msg", "measurement_from", "accel_to_msg", "accel_from_msg",
            "intent_to_msg", "intent_from_msg", "intent_checked", "IntentPoints", "slots_to_msg", "slots_from_msg",
            "clock_to_msg", "scenario_to_msg", "fmt", "status",
@@ -106,17 +107,36 @@ def _frame(got: str, want: str, what: str) -> None:
 
 # --- truth: nav_msgs/Odometry, world frame, twist in the body frame ---------------------------------
 
-def truth_to_msg(new: MessageFactory, vehicle: str, k: int, dt: float, state: NDArray[np.float64]) -> Any:
-    """Odometry of a vehicle state [X (m), Y (m), V (m/s), gamma (rad)]: pose in world, V along body x."""
+def pose_fields(state: NDArray[np.float64], pose: NDArray[np.float64] | None) -> tuple[tuple[float, ...], ...]:
+    """The Odometry fields of a truth: (position (3,), orientation (x, y, z, w), twist (6,) linear then angular).
+
+    ``pose`` None (the point mass): position (X, Y, 0), the yaw quaternion of gamma, twist.linear.x = V along the
+    body x (the velocity). A 6-DOF ``pose`` (core ``truth.POSE_COLUMNS``): position (X, Y, altitude), the
+    attitude quaternion (roll, pitch, yaw: the heading), twist.linear = the velocity over the ground in the world
+    frame (east, north, up: the ground track's V and gamma exactly, as the in-process truth has them),
+    twist.angular = the body rates (x forward, y left, z up)."""
+    if pose is None:
+        return ((float(state[0]), float(state[1]), 0.0), yaw_to_quaternion(float(state[3])),
+                (float(state[2]), 0.0, 0.0, 0.0, 0.0, 0.0))
+    z, roll, pitch, yaw, p, q, r, ve, vn, vu = (float(c) for c in pose)
+    return ((float(state[0]), float(state[1]), z), euler_to_quaternion(roll, pitch, yaw), (ve, vn, vu, p, q, r))
+
+
+def truth_to_msg(new: MessageFactory, vehicle: str, k: int, dt: float, state: NDArray[np.float64],
+                 pose: NDArray[np.float64] | None = None) -> Any:
+    """Odometry of a vehicle state [X (m), Y (m), V (m/s), gamma (rad)] and, for a 6-DOF truth, its ``pose``
+    (``pose_fields``)."""
+    position, quat, twist = pose_fields(state, pose)
     msg = new(ODOMETRY)
     msg.header.stamp = stamp_of(new, k, dt)
     msg.header.frame_id = topics.WORLD_FRAME
     msg.child_frame_id = topics.body_frame(vehicle)
-    msg.pose.pose.position.x = float(state[0])
-    msg.pose.pose.position.y = float(state[1])
+    pp = msg.pose.pose.position
+    pp.x, pp.y, pp.z = position
     o = msg.pose.pose.orientation
-    o.x, o.y, o.z, o.w = yaw_to_quaternion(float(state[3]))
-    msg.twist.twist.linear.x = float(state[2])
+    o.x, o.y, o.z, o.w = quat
+    lin, ang = msg.twist.twist.linear, msg.twist.twist.angular
+    lin.x, lin.y, lin.z, ang.x, ang.y, ang.z = twist
     return msg
 
 
@@ -131,18 +151,47 @@ def _yaw(msg: Any, what: str) -> float:
     return quaternion_to_yaw(*q)
 
 
-def truth_from_msg(msg: Any, vehicle: str, dt: float) -> tuple[int, NDArray[np.float64]]:
+def truth_from_msg(msg: Any, vehicle: str, dt: float, six_dof: bool = False) -> tuple[int, NDArray[np.float64]]:
     """(k, state (4,)) from a truth Odometry; gamma comes back in (-pi, pi] (see core canonical_states).
 
-    V is twist.linear.x with its sign: the core point mass may fly backwards (V < 0)."""
+    Point mass: V is twist.linear.x with its sign (the core point mass may fly backwards, V < 0), gamma the yaw.
+    ``six_dof`` (a scenario whose truth is not the point mass): V and gamma of the ground velocity twist.linear
+    (east, north), the floats the in-process truth reports."""
     what = f"truth of {vehicle}"
     _frame(msg.header.frame_id, topics.WORLD_FRAME, f"{what} header.frame_id")
     _frame(msg.child_frame_id, topics.body_frame(vehicle), f"{what} child_frame_id")
     k = step_of(msg.header.stamp, dt, f"{what} stamp")
     p = msg.pose.pose.position
-    state = np.array([_finite(p.x, f"{what} position.x"), _finite(p.y, f"{what} position.y"),
-                      _finite(msg.twist.twist.linear.x, f"{what} twist.linear.x"), _yaw(msg, what)])
-    return k, state
+    x, y = _finite(p.x, f"{what} position.x"), _finite(p.y, f"{what} position.y")
+    lin = msg.twist.twist.linear
+    if not six_dof:
+        return k, np.array([x, y, _finite(lin.x, f"{what} twist.linear.x"), _yaw(msg, what)])
+    _yaw(msg, what)  # the attitude: a unit quaternion too
+    ve, vn = _finite(lin.x, f"{what} twist.linear.x"), _finite(lin.y, f"{what} twist.linear.y")
+    return k, np.array([x, y, math.hypot(vn, ve), canonical_yaw(math.atan2(vn, ve))])
+
+
+def track_orientation(msg: Any, six_dof: bool = False) -> tuple[float, float, float, float]:
+    """The yaw quaternion (x, y, z, w) of a checked truth Odometry's ground track (what a follower's nav carries):
+    the orientation itself for the point mass, that of the ground velocity's direction for a 6-DOF truth."""
+    if not six_dof:
+        o = msg.pose.pose.orientation
+        return (o.x, o.y, o.z, o.w)
+    lin = msg.twist.twist.linear
+    return yaw_to_quaternion(math.atan2(lin.y, lin.x))
+
+
+def truth_pose_from_msg(msg: Any, vehicle: str, dt: float) -> tuple[int, NDArray[np.float64]]:
+    """(k, pose (10,)) of a 6-DOF truth Odometry, the columns of core ``truth.POSE_COLUMNS`` (altitude; roll,
+    pitch, yaw from the quaternion; body rates; ground velocity east, north, up)."""
+    what = f"truth of {vehicle}"
+    k, _ = truth_from_msg(msg, vehicle, dt, six_dof=True)
+    o, t = msg.pose.pose.orientation, msg.twist.twist
+    values = (msg.pose.pose.position.z, t.angular.x, t.angular.y, t.angular.z, t.linear.z)
+    names = ("position.z", "twist.angular.x", "twist.angular.y", "twist.angular.z", "twist.linear.z")
+    z, p, q, r, vu = (_finite(v, f"{what} {n}") for v, n in zip(values, names))
+    roll, pitch, yaw = quaternion_to_euler(o.x, o.y, o.z, o.w)
+    return k, np.array([z, roll, pitch, yaw, p, q, r, t.linear.x, t.linear.y, vu])
 
 
 # --- own navigation: speed and heading only ----------------------------------------------------------

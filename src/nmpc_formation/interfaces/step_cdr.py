@@ -21,9 +21,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.errors import MeasurementError
-from ..core.world import yaw_to_quaternion
 from . import topics
-from .codec import dt_ns, polar_names
+from .codec import dt_ns, polar_names, pose_fields
 
 __all__ = ["truth_cdr", "nav_cdr", "polar_cdr", "accel_cdr", "intent_cdr", "intent_point_dtype", "clock_cdr",
            "odometry_view",
@@ -89,27 +88,29 @@ class _Writer:
         return _LE + struct.pack("".join(self.fmt), *self.vals)
 
 
-def _odometry(k: int, dt: float, vehicle: str, position: tuple[float, float], quat: tuple[float, ...],
-              speed: float) -> bytes:
+def _odometry(k: int, dt: float, vehicle: str, position: tuple[float, ...], quat: tuple[float, ...],
+              twist: tuple[float, ...]) -> bytes:
     w = _Writer()
     w.header(k, dt, topics.WORLD_FRAME)
     w.string(topics.body_frame(vehicle))
-    w.f64(position[0], position[1], 0.0, *quat)  # pose.pose: position, orientation
+    w.f64(*position, *quat)  # pose.pose: position, orientation
     w.f64(*_ZERO36)  # pose.covariance
-    w.f64(speed, 0.0, 0.0, 0.0, 0.0, 0.0)  # twist.twist: linear, angular
+    w.f64(*twist)  # twist.twist: linear, angular
     w.f64(*_ZERO36)  # twist.covariance
     return w.bytes()
 
 
-def truth_cdr(vehicle: str, k: int, dt: float, state: NDArray[np.float64]) -> bytes:
-    """The bytes of ``codec.truth_to_msg``: Odometry of [X (m), Y (m), V (m/s), gamma (rad)]."""
-    return _odometry(k, dt, vehicle, (float(state[0]), float(state[1])), yaw_to_quaternion(float(state[3])),
-                     float(state[2]))
+def truth_cdr(vehicle: str, k: int, dt: float, state: NDArray[np.float64],
+              pose: NDArray[np.float64] | None = None) -> bytes:
+    """The bytes of ``codec.truth_to_msg``: Odometry of [X (m), Y (m), V (m/s), gamma (rad)] and, for a 6-DOF
+    truth, its pose (``codec.pose_fields``)."""
+    return _odometry(k, dt, vehicle, *pose_fields(state, pose))
 
 
 def nav_cdr(follower: str, k: int, dt: float, speed: float, orientation: tuple[float, float, float, float]) -> bytes:
     """The bytes of ``codec.nav_to_msg``: own speed V [m/s] and heading quaternion, position 0."""
-    return _odometry(k, dt, follower, (0.0, 0.0), tuple(float(c) for c in orientation), float(speed))
+    return _odometry(k, dt, follower, (0.0, 0.0, 0.0), tuple(float(c) for c in orientation),
+                     (float(speed), 0.0, 0.0, 0.0, 0.0, 0.0))
 
 
 def polar_cdr(k: int, dt: float, others: list[str] | tuple[str, ...], polar: NDArray[np.float64]) -> bytes:

@@ -11,10 +11,10 @@ from pathlib import Path
 from ..errors import ScenarioError
 from ..scenario import Scenario
 from ..scenario.aircraft import find_aircraft
-from .base import Truth
+from .base import POSE_COLUMNS, Truth
 from .point_mass import PointMassTruth
 
-__all__ = ["Truth", "PointMassTruth", "make_truth"]
+__all__ = ["Truth", "PointMassTruth", "make_truth", "POSE_COLUMNS"]
 
 
 def make_truth(sc: Scenario) -> Truth:

@@ -7,7 +7,14 @@ from typing import Protocol
 import numpy as np
 from numpy.typing import NDArray
 
-__all__ = ["Truth"]
+__all__ = ["Truth", "POSE_COLUMNS"]
+
+POSE_COLUMNS = ("z_m", "roll_rad", "pitch_rad", "yaw_rad", "p_radps", "q_radps", "r_radps",
+                "v_east_mps", "v_north_mps", "v_up_mps")
+"""The columns of ``Truth.poses()`` (V, 10), in the world frame of REP 103 (x east, y north, z up) and the body
+frame x forward, y left, z up: altitude above the ground [m]; attitude as roll, pitch, yaw [rad] (Z-Y-X, yaw
+counter-clockwise from east: the heading, where the nose points; pitch > 0 nose down, roll > 0 right wing down);
+body angular rates about x, y, z [rad/s]; the velocity over the ground, east, north, up [m/s]."""
 
 
 class Truth(Protocol):
@@ -31,6 +38,11 @@ class Truth(Protocol):
     def step(self, commands: NDArray[np.float64]) -> None:
         """Fly commands (V, 2) [a_T, a_N] [m/s^2] (tangential, normal; a_N > 0 turns counter-clockwise) for one
         sampling time, held constant over it."""
+        ...
+
+    def poses(self) -> NDArray[np.float64] | None:
+        """(V, 10) the 6-DOF state after the last step (``POSE_COLUMNS``), or None: a model without attitude (the
+        point mass), whose ``states`` are all it has."""
         ...
 
     def summary(self) -> dict[str, object]:

@@ -71,6 +71,7 @@ class P:
     VT = Prop("velocities/vt-fps", "ft/s (true airspeed)", FT)
     PHI = Prop("attitude/phi-rad", "rad")
     THETA = Prop("attitude/theta-rad", "rad")
+    PSI = Prop("attitude/psi-rad", "rad, true heading, clockwise from north")
     P_RATE = Prop("velocities/p-rad_sec", "rad/s")
     Q_RATE = Prop("velocities/q-rad_sec", "rad/s")
     R_RATE = Prop("velocities/r-rad_sec", "rad/s")
@@ -142,7 +143,7 @@ class JsbsimFdm:
         pm = self.fdm.get_property_manager()
         nodes = {}
         for prop in (P.AILERON, P.ELEVATOR, P.RUDDER, P.LAT, P.LON, P.H_AGL, P.V_NORTH, P.V_EAST, P.V_DOWN, P.VT,
-                     P.PHI, P.THETA, P.P_RATE, P.Q_RATE, P.R_RATE, P.ALPHA, P.BETA, P.WOW):
+                     P.PHI, P.THETA, P.PSI, P.P_RATE, P.Q_RATE, P.R_RATE, P.ALPHA, P.BETA, P.WOW):
             node = pm.get_node(prop.name)
             if node is None:
                 msg = f"truth: {label}: the model has no property {prop.name}"
@@ -223,6 +224,14 @@ class JsbsimFdm:
         """The ground track [X (m, east), Y (m, north), V (m/s, ground speed), gamma (rad, track angle)]."""
         vn, ve = self._get(P.V_NORTH), self._get(P.V_EAST)
         return (self._get(P.LON) * WGS84_A, self._get(P.LAT) * WGS84_M0, math.hypot(vn, ve), math.atan2(vn, ve))
+
+    def pose(self) -> tuple[float, ...]:
+        """The 6-DOF state in REP 103's frames (``base.POSE_COLUMNS``): altitude [m], roll, pitch, yaw [rad] (yaw
+        counter-clockwise from east, pitch > 0 nose down), body rates x forward, y left, z up [rad/s], velocity
+        east, north, up [m/s]. JSBSim's body frame is x forward, y right, z down: y and z change sign."""
+        return (self._get(P.H_AGL), self._get(P.PHI), -self._get(P.THETA), math.pi / 2.0 - self._get(P.PSI),
+                self._get(P.P_RATE), -self._get(P.Q_RATE), -self._get(P.R_RATE),
+                self._get(P.V_EAST), self._get(P.V_NORTH), -self._get(P.V_DOWN))
 
     def airspeed(self) -> float:
         """True airspeed [m/s]."""

@@ -114,6 +114,11 @@ class JsbsimTruth:
         self._fdm_steps += self.substeps
         self.states = self._track()
 
+    def poses(self) -> NDArray[np.float64]:
+        """(V, 10) every aircraft's 6-DOF state after the last step (``base.POSE_COLUMNS``): altitude, attitude,
+        body rates and the ground velocity whose horizontal part ``states`` reports as V and gamma."""
+        return np.array([fdm.pose() for fdm in self.fdms], dtype=np.float64)
+
     def summary(self) -> dict[str, object]:
         """Per vehicle, what the flight asked of the airframe: altitude band [m], largest bank [deg], and the share
         of FDM steps each control (aileron, elevator, throttle, rudder) sat at a limit."""

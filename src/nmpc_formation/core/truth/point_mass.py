@@ -37,6 +37,10 @@ class PointMassTruth:
         self.states = rk4_step(self.states, np.asarray(commands, dtype=np.float64), self.dt, self.substeps)
         self.k += 1
 
+    def poses(self) -> None:
+        """None: a point mass has no attitude, altitude or body rates (``states`` is all of it)."""
+        return None
+
     def summary(self) -> dict[str, object]:
         """What the truth has to say about the flight: nothing but its name (the point mass has no envelope)."""
         return {"model": "point_mass"}
