@@ -40,8 +40,7 @@ NODES = {  # config file -> (module, class, required extra parameters, exception
 
 BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refused
     "simulator": {
-        "scenario": ["/nonexistent/paper.yaml", "42",
-                     "config/scenarios/paper_jsbsim.yaml"],  # jsbsim truth: in-process only for now (issue 26)
+        "scenario": ["/nonexistent/paper.yaml", "42"],
         "timing": ["sometimes", "3"],
         "command_hold_s": ["-1.0", "abc", ".nan"],
         "command_timeout_s": ["0.0", "-2.0", ".inf"],

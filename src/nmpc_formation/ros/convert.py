@@ -25,7 +25,9 @@ from ..interfaces.codec import (
     slots_from_msg,
     step_of,
     time_ns,
+    track_orientation,
     truth_from_msg,
+    truth_pose_from_msg,
 )
 from ..interfaces.intent_cdr import intent_cdr_limit, intent_from_cdr
 from ..interfaces.polar_cdr import PolarCdr
@@ -41,7 +43,8 @@ from ..interfaces.step_cdr import (
     truth_cdr,
 )
 
-__all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "nav_to_msg",
+__all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "truth_pose_from_msg",
+           "track_orientation", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg",
            "accel_from_msg", "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit",
            "slots_to_msg", "slots_from_msg",
@@ -54,9 +57,10 @@ def stamp_of(k: int, dt: float) -> Any:
     return codec.stamp_of(RCLPY, k, dt)
 
 
-def truth_to_msg(vehicle: str, k: int, dt: float, state: NDArray[np.float64]) -> Any:
-    """nav_msgs/Odometry of a true state (``codec.truth_to_msg``)."""
-    return codec.truth_to_msg(RCLPY, vehicle, k, dt, state)
+def truth_to_msg(vehicle: str, k: int, dt: float, state: NDArray[np.float64],
+                 pose: NDArray[np.float64] | None = None) -> Any:
+    """nav_msgs/Odometry of a true state and, for a 6-DOF truth, its pose (``codec.truth_to_msg``)."""
+    return codec.truth_to_msg(RCLPY, vehicle, k, dt, state, pose)
 
 
 def nav_to_msg(follower: str, k: int, dt: float, speed: float, orientation: tuple[float, float, float, float]) -> Any:

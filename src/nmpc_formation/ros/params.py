@@ -164,9 +164,6 @@ class SimulatorParams:
 def read_simulator(node: Node) -> SimulatorParams:
     r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
-    if sc.truth.model != "point_mass":  # refused rather than flown as a point mass: not wired here yet (issue 26)
-        r.fail("scenario", path, f"a scenario with truth.model point_mass: {sc.truth.model} is flown in-process "
-               "only for now (formation-sim)")
     wait = r.names("wait_for")
     factor, deadline = r.number("realtime_factor"), r.number("deadline_s")
     out = SimulatorParams(

@@ -55,6 +55,7 @@ class SensorEmulatorNode(Node):
         self.dt = sc.controller.dt
         self.names = sc.names
         self.followers = tuple(f.name for f in sc.followers)
+        self.six_dof = sc.truth.model != "point_mass"  # the truth's ground track in its twist (codec.truth_from_msg)
         # the order its sensors go out in (ros.follower_group: each group's first member first, launch.commands)
         self.order = [self.followers.index(f) for f in p.publish_order or self.followers]
         self.lockstep = p.timing == "lockstep"
@@ -121,7 +122,7 @@ class SensorEmulatorNode(Node):
         self.received += 1
         try:
             msg = convert.odometry_view(data, f"truth of {vehicle}")
-            k, state = convert.truth_from_msg(msg, vehicle, self.dt)
+            k, state = convert.truth_from_msg(msg, vehicle, self.dt, self.six_dof)
             offer_step(self.clocks[vehicle], k, sequence_number(info))
         except MeasurementError as exc:
             n = self.refusals.count(f"truth:{vehicle}", exc.reason if isinstance(exc, StepRefused) else "malformed")
@@ -131,8 +132,7 @@ class SensorEmulatorNode(Node):
         self.believed += 1
         if k < self.next_k:
             return
-        o = msg.pose.pose.orientation
-        self.buffer.setdefault(k, {})[vehicle] = (state, (o.x, o.y, o.z, o.w))
+        self.buffer.setdefault(k, {})[vehicle] = (state, convert.track_orientation(msg, self.six_dof))
         while len(self.buffer) > MAX_BUFFERED_STEPS:  # bounded whatever the stamps: the oldest step goes
             del self.buffer[min(self.buffer)]
         complete = [kk for kk, got in self.buffer.items() if len(got) == len(self.names)]

@@ -1,4 +1,5 @@
-"""Simulator node: owns the truth (core TeamTruth), integrates the commands, publishes truth and /clock.
+"""Simulator node: owns the truth (core ``truth.make_truth``: the scenario's point mass or JSBSim aircraft), flies
+the commands, publishes truth and /clock.
 
 Lockstep (default): step k is published, then the truth advances to k+1 only when the command of
 step k of every vehicle arrived (or, for a silent vehicle, after ``command_timeout_s`` of wall time).
@@ -9,7 +10,8 @@ second one for a step) is core ``command_check.CommandInbox``'s rule; refusals a
 Latency is measured here, where both ends are on one clock (core ``step_latency``): from the wall time step k's
 truth was published to the arrival of each vehicle's command stamped k; late and missing commands are counted
 per vehicle (/diagnostics, the report). At the end it writes the report (states, applied commands, the
-latency record) and exits 0.
+latency record) and exits 0. A truth that cannot go on (core TruthError: an aircraft that stalls, hits the ground)
+ends the run: one line in the log, exit 1, no report.
 """
 
 from __future__ import annotations
@@ -29,10 +31,10 @@ from std_msgs.msg import String
 
 from ..core.command_check import CommandInbox, Silence
 from ..core.dynamics import warm_up_geometry
-from ..core.errors import MeasurementError
+from ..core.errors import MeasurementError, TruthError
 from ..core.hold import FRESH
 from ..core.step_latency import StepLatency
-from ..core.world import TeamTruth
+from ..core.truth import make_truth
 from ..interfaces import topics
 from . import convert, qos
 from .common import ERROR, OK, WARN, LogThrottle, diagnostic, is_ready_status, status, wall
@@ -64,7 +66,7 @@ class SimulatorNode(Node):
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
         self.names = sc.names
-        self.truth = TeamTruth.from_scenario(sc)
+        self.truth = make_truth(sc)  # a TruthError here (a trim that fails) is run_node's one line, exit 2
         warm_up_geometry()  # the compiled RK4 loaded now, not in the first step
         self.steps = sc.steps
         self.lockstep = p.timing == "lockstep"
@@ -224,8 +226,20 @@ class SimulatorNode(Node):
             if self.cmd_source[k, i] == FRESH:
                 self.cmd_stamp[k, i] = self.inbox.last_stamp[n]
         self.commands[k] = cmd
-        self.truth.step(cmd)
+        try:
+            self.truth.step(cmd)
+        except TruthError as exc:
+            self._fail(exc)
+            return
         self._publish_step()
+
+    def _fail(self, exc: TruthError) -> None:
+        """The truth cannot go on: one line, no more steps, exit 1 (the launcher stops the other nodes)."""
+        self.phase = "failed"
+        if self.rt_timer is not None:
+            self.rt_timer.cancel()
+        self.log.error(f"the flight ended at step {self.truth.k}: {exc}")
+        self.done.set_result(1)
 
     def _advance_realtime(self) -> None:
         self._advance()
@@ -235,7 +249,9 @@ class SimulatorNode(Node):
         k = self.truth.k
         self.states[k] = self.truth.states
         clock = convert.clock_cdr(k, self.dt)  # raw CDR: 5x cheaper than rclpy messages (interfaces.step_cdr)
-        msgs = [convert.truth_cdr(n, k, self.dt, self.truth.states[i]) for i, n in enumerate(self.names)]
+        poses = self.truth.poses()  # None for the point mass: its messages are the ground track only
+        msgs = [convert.truth_cdr(n, k, self.dt, self.truth.states[i], None if poses is None else poses[i])
+                for i, n in enumerate(self.names)]
         self.t_step = wall()  # P(k): the truth of step k leaves now (messages built before, not timed)
         self.latency.published(k, self.t_step)
         self.pub_clock.publish(clock)
