@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
-__all__ = ["FormationError", "ScenarioError", "MeasurementError", "TruthError"]
+__all__ = ["FormationError", "ScenarioError", "MeasurementError", "TruthError", "FLIGHT_FAILED"]
+
+FLIGHT_FAILED = "the flight failed: "
+"""How the simulator node's log line of a TruthError starts (the launcher repeats that line on its stdout)."""
 
 
 class FormationError(Exception):

@@ -10,7 +10,8 @@ otherwise (``supervisor``); --kill VEHICLE@T injects that fault. Spells without 
 time back in the slot are printed after the table (core ``outages``). --slot-change T:MISSION starts a ground
 station (``formation-slots``) with the nodes that asks the leader for that mission's slots from T s.
 
-Exit status: 0 ok; 1 a node died or the run did not finish; 2 bad arguments; 3 collision (two vehicles
+Exit status: 0 ok; 1 a node died or the run did not finish (also: the truth could not go on, an aircraft that
+stalled or hit the ground, its line on stdout); 2 bad arguments; 3 collision (two vehicles
 closer than the collision radius R_c, the scenario's controller.collision_radius_m unless
 --collision-radius); 130 / 143 interrupted.
 """
@@ -28,7 +29,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..core.errors import FormationError
+from ..core.errors import FLIGHT_FAILED, FormationError
 from ..core.scenario import Scenario, load_scenario
 from ..core.slot_changes import parse_slot_change
 from .args import check_outputs, parse_args
@@ -224,6 +225,17 @@ def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
     return code, supervisor, monitor
 
 
+def _flight_failure(log_path: Path) -> str:
+    """The simulator's line of a truth that could not go on (core TruthError), from ``FLIGHT_FAILED`` on; ''
+    when its log has none."""
+    try:
+        lines = log_path.read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return ""
+    found = [line[line.index(FLIGHT_FAILED):] for line in lines if FLIGHT_FAILED in line]
+    return found[-1] if found else ""
+
+
 def _waited_observers(args: argparse.Namespace, recording: bool) -> tuple[str, ...]:
     """Who the simulator waits for besides the team's nodes: the recorder, the launcher's monitor (which must
     see every step: its progress, kills and mode switches) and every ``--wait-for`` node."""
@@ -290,6 +302,9 @@ def _watch(sc: Scenario, procs: list[NodeProcess], recorder: NodeProcess | None,
             return EXIT_NODE
         if sim.returncode is not None:
             if sim.returncode != 0:
+                failed = _flight_failure(sim.log_path)
+                if failed:  # the truth could not go on (an aircraft on the ground): what happened, on stdout
+                    print(f"run_formation: {failed}", flush=True)
                 _say(f"simulator exited with {sim.returncode}; its log {sim.log_path}:\n{sim.tail()}")
                 return EXIT_NODE
             return EXIT_OK

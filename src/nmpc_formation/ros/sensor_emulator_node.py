@@ -90,7 +90,7 @@ class SensorEmulatorNode(Node):
             self.subs = [self.create_subscription(Odometry, rel(topics.truth(n)),
                                                   lambda m, i, n=n: self._on_truth(n, m, i), qos.STATE_READER, raw=True)
                          for n in self.names]
-        self.timer = self.create_timer(0.1, self._publish_diag)
+        self.timer = self.create_timer(0.1, self._on_diag_timer)
 
     def _ready(self) -> bool:
         return (all(s.get_publisher_count() > 0 for s in self.subs)
@@ -163,6 +163,19 @@ class SensorEmulatorNode(Node):
             self.pub_polar[f].publish(self.polar_cdr[f].encode(k, self.dt, meas.polar))
         self.measured += 1
         self.next_k = k + 1
+
+    def _on_diag_timer(self) -> None:
+        """``_publish_diag``, skipped once the context is shut down (SIGINT at the end of a run) and quiet if it
+        shuts down meanwhile: the publish raises RCLError on the invalid context, which the EventsExecutor logs
+        as "[FATAL] Exception in 'timers' callback" (as follower_node's ``_while_up``). Seen when the launcher
+        stopped the team after a simulator whose truth failed. While rclpy runs, an error still raises."""
+        if not self.context.ok():
+            return
+        try:
+            self._publish_diag()
+        except Exception:
+            if self.context.ok():
+                raise
 
     def _publish_diag(self) -> None:
         for n in self.readers:  # (a truth whose bell rang before its reader had it)

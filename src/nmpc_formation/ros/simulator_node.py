@@ -11,7 +11,7 @@ Latency is measured here, where both ends are on one clock (core ``step_latency`
 truth was published to the arrival of each vehicle's command stamped k; late and missing commands are counted
 per vehicle (/diagnostics, the report). At the end it writes the report (states, applied commands, the
 latency record) and exits 0. A truth that cannot go on (core TruthError: an aircraft that stalls, hits the ground)
-ends the run: one line in the log, exit 1, no report.
+ends the run: one line in the log (``FLIGHT_FAILED``), exit 1, no report.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ from std_msgs.msg import String
 
 from ..core.command_check import CommandInbox, Silence
 from ..core.dynamics import warm_up_geometry
-from ..core.errors import MeasurementError, TruthError
+from ..core.errors import FLIGHT_FAILED, MeasurementError, TruthError
 from ..core.hold import FRESH
 from ..core.step_latency import StepLatency
 from ..core.truth import make_truth
@@ -66,7 +66,11 @@ class SimulatorNode(Node):
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
         self.names = sc.names
-        self.truth = make_truth(sc)  # a TruthError here (a trim that fails) is run_node's one line, exit 2
+        try:
+            self.truth = make_truth(sc)
+        except TruthError as exc:  # an aircraft that does not trim: the flight cannot start
+            self.log.error(f"{FLIGHT_FAILED}{exc}")
+            raise SystemExit(1) from None
         warm_up_geometry()  # the compiled RK4 loaded now, not in the first step
         self.steps = sc.steps
         self.lockstep = p.timing == "lockstep"
@@ -238,7 +242,7 @@ class SimulatorNode(Node):
         self.phase = "failed"
         if self.rt_timer is not None:
             self.rt_timer.cancel()
-        self.log.error(f"the flight ended at step {self.truth.k}: {exc}")
+        self.log.error(f"{FLIGHT_FAILED}{exc}")
         self.done.set_result(1)
 
     def _advance_realtime(self) -> None:
