@@ -133,6 +133,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
         states = np.full((k_max + 1, v, 4), np.nan)
         commands = np.full((k_max, v, 2), np.nan)
         truth_topic = {topics.truth(n): i for i, n in enumerate(sc.names)}
+        six_dof = sc.truth.model != "point_mass"  # the ground track in the twist (codec.truth_from_msg)
         cmd_topic = {topics.cmd_accel(n): i for i, n in enumerate(sc.names)}
         have = [t for t in truth_topic if t in info.topics]
         if len(have) < v:
@@ -147,7 +148,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
             try:
                 if conn.topic in truth_topic:
                     i = truth_topic[conn.topic]
-                    k, state = codec.truth_from_msg(m, sc.names[i], dt)
+                    k, state = codec.truth_from_msg(m, sc.names[i], dt, six_dof)
                     if k <= k_max:
                         states[k, i] = state
                         last = max(last, k)
@@ -183,9 +184,14 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
     """Write a core run as the ROS system would record it: /clock, /scenario, truth, cmd_accel, the
     leader's intent and (``sensors``) every follower's noise-free nav and polar measurements.
 
-    Receive times are the sim times; messages are written in step order, /scenario first.
+    Receive times are the sim times; messages are written in step order, /scenario first. Point-mass scenarios
+    only: a 6-DOF truth's messages carry its pose (codec.pose_fields), which a Series does not hold.
     """
     p = Path(path)
+    if scenario.truth.model != "point_mass":
+        msg = (f"bag {p}: scenario {scenario.name} flies truth.model {scenario.truth.model}: its truth messages "
+               "carry the aircraft's pose, which a core run's series does not hold (record the ROS run instead)")
+        raise BagError(msg)
     plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}.get(storage)
     if plugin is None:
         msg = f"bag {p}: storage {storage!r}: must be 'mcap' or 'sqlite3'"

@@ -172,7 +172,7 @@ class VizNode(Node):
 
     def _on_truth(self, i: int, msg: Odometry) -> None:
         try:
-            k, state = convert.truth_from_msg(msg, self.names[i], self.dt)
+            k, state = convert.truth_from_msg(msg, self.names[i], self.dt, self.sc.truth.model != "point_mass")
         except MeasurementError as exc:
             self._refuse(f"truth of {self.names[i]}", exc)
             return

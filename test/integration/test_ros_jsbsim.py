@@ -1,0 +1,104 @@
+"""JSBSim truth across processes (issue 26): the simulator node flies the scenario's aircraft through
+``make_truth`` as ``run_scenario`` does, lockstep equal to the in-process flight bit for bit; the truth topics carry
+the FDM's altitude, attitude and body rates; a truth that cannot go on ends the run in one line, exit 1."""
+
+from __future__ import annotations
+
+import math
+import os
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("jsbsim")
+
+from nmpc_formation.bag import load_run  # noqa: E402
+from nmpc_formation.bag.reader import open_bag  # noqa: E402
+from nmpc_formation.core.scenario import load_scenario  # noqa: E402
+from nmpc_formation.core.simulator import run_scenario  # noqa: E402
+from nmpc_formation.core.world import canonical_states  # noqa: E402
+from nmpc_formation.interfaces import codec, topics  # noqa: E402
+from nmpc_formation.launch import truncate_scenario  # noqa: E402
+from support.paths import ROOT  # noqa: E402
+from support.procs import command_lines_of  # noqa: E402
+
+pytestmark = pytest.mark.ros
+
+RUN = str(ROOT / "scripts" / "run_formation.sh")
+JSBSIM = ROOT / "config" / "scenarios" / "paper_jsbsim.yaml"
+
+
+def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.run([RUN, "--domain-id", str(dom), "--log-dir", str(run_dir), *args], env=env,
+                          capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+
+
+def test_lockstep_cubs_equal_in_process_and_the_truth_topic_carries_the_bank(domain_id: int, tmp_path: Path) -> None:
+    """paper_jsbsim cut to 15 s (mission I, the leader's turn: a_N up to 10.5 m/s^2), recorded: the simulator's
+    states and commands are run_scenario's bit for bit, so is what the bag's truth topics decode to, and the
+    leader's truth attitude banks left as it turns."""
+    bag = tmp_path / "bag"
+    res = _run(["--scenario", str(JSBSIM), "--duration", "15", "--record", str(bag)], domain_id, tmp_path / "run")
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(truncate_scenario(str(JSBSIM), 15.0, tmp_path / "ref.yaml"))
+    assert sc.truth.model == "jsbsim" and sc.steps == 150
+    ref = run_scenario(sc, "auto")
+    rep = np.load(tmp_path / "run" / "simulator.npz")
+    assert rep["states"].shape == ref.states.shape and rep["commands"].shape == ref.commands.shape
+    assert np.array_equal(rep["states"], ref.states)  # bit for bit (the point-mass tests allow 1e-6 m)
+    assert np.array_equal(rep["commands"], ref.commands)
+    assert (rep["command_source"] == 0).all()  # every command fresh: nothing held, nothing lost
+    assert command_lines_of(str(tmp_path)) == []
+
+    b = load_run(bag)  # the ground track the truth topics carry is the simulator's, float for float
+    assert b.missing == {} and b.refused == {}
+    assert np.array_equal(b.states[:, :, :2], ref.states[:, :, :2])
+    assert np.array_equal(b.states[:, :, 2], ref.states[:, :, 2])
+    assert np.array_equal(b.states[:, :, 3], np.stack([canonical_states(s) for s in ref.states])[:, :, 3])
+    with open_bag(bag) as r:
+        poses = {n: np.full((sc.steps + 1, 10), np.nan) for n in sc.names}
+        for conn, _, raw in r.messages([topics.truth(n) for n in sc.names]):
+            name = next(n for n in sc.names if topics.truth(n) == conn.topic)
+            k, pose = codec.truth_pose_from_msg(r.decode(raw, conn.msgtype), name, sc.controller.dt)
+            poses[name][k] = pose
+    assert all(np.isfinite(p).all() for p in poses.values())  # every step of every vehicle
+    lead = poses["leader"]
+    roll = np.degrees(lead[:, 1])
+    assert roll.min() < -30.0  # a left bank (a_N > 0: counter-clockwise) of 30+ deg in the turn
+    assert roll.max() < 50.0 + 1.0  # inside the autopilot's 50 deg
+    assert np.abs(lead[:, 0] - 300.0).max() < 30.0  # altitude as z: held about 300 m
+    assert lead[:, 6].max() > 0.1  # yaw rate about body z (up) of the counter-clockwise turn [rad/s]
+    # the heading (yaw of the attitude) follows the ground track within a few degrees (sideslip, no wind)
+    d = np.degrees(np.angle(np.exp(1j * (lead[:, 3] - ref.states[:, 0, 3]))))
+    assert np.abs(d).max() < 10.0, np.abs(d).max()
+    # the velocity in the twist is the ground track's: V and gamma from it (math.hypot and atan2, as the FDM
+    # wrapper; numpy's hypot may differ in the last bit) are the states'
+    assert [math.hypot(vn, ve) for ve, vn in lead[:, 7:9]] == ref.states[:, 0, 2].tolist()
+    assert [math.atan2(vn, ve) for ve, vn in lead[:, 7:9]] == ref.states[:, 0, 3].tolist()
+
+
+def test_a_cub_flown_into_the_ground_ends_the_run_in_one_line(domain_id: int, tmp_path: Path) -> None:
+    """truth.altitude_m 3: the leader's turn puts it on the ground within seconds: run_formation.sh exits 1 with one
+    line naming the vehicle, the other nodes are stopped, no traceback anywhere."""
+    doc = yaml.safe_load(JSBSIM.read_text(encoding="utf-8"))
+    doc["truth"]["altitude_m"] = 3.0
+    low = tmp_path / "low.yaml"
+    low.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    run_dir = tmp_path / "run"
+    res = _run(["--scenario", str(low), "--duration", "20"], domain_id, run_dir)
+    assert res.returncode == 1, res.stdout + res.stderr
+    said = [line for line in res.stdout.splitlines() if "the flight failed" in line]
+    assert len(said) == 1, res.stdout
+    assert said[0].startswith("run_formation: the flight failed: truth: leader (J3Cub) hit the ground"), said
+    sim = (run_dir / "simulator.log").read_text(encoding="utf-8")
+    assert sum("the flight failed: truth: leader (J3Cub) hit the ground" in x for x in sim.splitlines()) == 1
+    assert not (run_dir / "simulator.npz").exists()  # no results of a flight that failed
+    for text in [res.stdout, res.stderr, *(p.read_text(encoding="utf-8") for p in run_dir.glob("*.log"))]:
+        assert "Traceback" not in text and "Exception" not in text, text
+    assert command_lines_of(str(tmp_path)) == []
+    t = float(said[0].rsplit("t = ", 1)[1].split()[0])
+    assert 0.0 < t < 20.0 and math.isfinite(t)
