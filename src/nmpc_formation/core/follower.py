@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
+from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus, relative_tracks
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
 from .tracker import PolarTracker, TrackerSettings
 
@@ -129,6 +130,12 @@ class FollowerOutput:
     """(M,) 1-sigma of each other vehicle's estimated position [m] ('ekf'; None for 'paper')."""
     margin: NDArray[np.float64] | None = None
     """(M,) extra collision radius used for each other vehicle this step [m]."""
+    safety: SafetyStatus | None = None
+    """What the safety filter did to this step's command (None: the filter is off)."""
+    safety_interventions: int = 0
+    """Steps so far whose command the safety filter changed."""
+    safety_infeasible: int = 0
+    """Steps so far where no command kept the filter's barrier (its best effort was flown)."""
 
 
 class FollowerController:
@@ -159,6 +166,13 @@ class FollowerController:
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
+        self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
+            collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
+            dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max))
+        self.safety_interventions = 0
+        """Steps whose command the safety filter changed."""
+        self.safety_infeasible = 0
+        """Steps where no command kept the filter's barrier."""
         phi = 0.0 if math.isinf(config.maneuver_tau) else s.dt / config.maneuver_tau
         self._decay = np.exp(-phi * np.arange(s.horizon))[:, None]  # (N, 1) estimate's share at step i
 
@@ -249,13 +263,32 @@ class FollowerController:
             self.estimator.record_prediction(init, pred_next, accel[0], valid)
             self._last_pred = np.where(lost[:, None], _FAR_AWAY, pred_next)
         cmd = result.inputs[0].copy()
+        safety = None
+        if self.safety is not None:
+            cmd, safety = self._safe(cmd, own, init, lost)
         self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
         if self.rates is not None:  # only the paper's rate filter uses the command in x, y
             g = float(own[1])
             self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
                                           cmd[0] * math.sin(g) + cmd[1] * math.cos(g)])
-        return FollowerOutput(command=cmd, intent=Intent(meas.t, cfg.solver.dt, result.inputs.copy()),
+        plan = result.inputs.copy()
+        plan[0] = cmd  # what is flown now, also in the intent the others hear
+        return FollowerOutput(command=cmd, intent=Intent(meas.t, cfg.solver.dt, plan),
                               result=result, accel_used=accel[0].copy(), sources=tuple(sources),
                               estimate=estimate.copy(),
                               lost=tuple(n for n, gone in zip(cfg.others, lost) if gone), leader_lost=bool(lost[0]),
-                              position_sigma=sigma, margin=margin)
+                              position_sigma=sigma, margin=margin, safety=safety,
+                              safety_interventions=self.safety_interventions,
+                              safety_infeasible=self.safety_infeasible)
+
+    def _safe(self, cmd: NDArray[np.float64], own: NDArray[np.float64], init: NDArray[np.float64],
+              lost: NDArray[np.bool_]) -> tuple[NDArray[np.float64], SafetyStatus]:
+        """The NMPC's command through the safety filter, against every vehicle not lost (counted)."""
+        assert self.safety is not None
+        seen = ~np.asarray(lost, dtype=bool)
+        cov = None if self.tracker is None else self.tracker.p[seen, :2, :2]
+        pos, vel, pcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
+        out, status = self.safety.filter(cmd, own, pos, vel, pcov)
+        self.safety_interventions += status.active
+        self.safety_infeasible += status.infeasible
+        return out, status

@@ -183,4 +183,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                   meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0,
                         "intents_heard_mean": heard.mean(axis=0).tolist(),  # per follower, other followers'
                         "gate_refusals": {c.config.name: dict(zip(c.config.others, c.tracker.refused.tolist()))
-                                          for c in followers if c.tracker is not None}})
+                                          for c in followers if c.tracker is not None},
+                        "safety": {c.config.name: {"safety_interventions": c.safety_interventions,
+                                                   "safety_infeasible": c.safety_infeasible}
+                                   for c in followers if c.safety is not None}})

@@ -59,6 +59,17 @@ class SolverSettings:
     """Upper end of the follower's speed envelope [m/s]."""
     mu_speed: float = 1.0e4
     """Weight of the speed-envelope penalty mu_v (V outside the envelope)^2, per predicted state."""
+    safety_filter: bool = False
+    """Fly every command through the safety filter (``core.safety_filter``, docs/safety_filter.md): the
+    smallest change that keeps a backup manoeuvre clear of every tracked vehicle's reachable set. Off by
+    default: it does not act in the paper's scenario (Table 4), but it does in four_followers.yaml's swap,
+    where tests pin the flights without it (docs/safety_filter.md, Default)."""
+    safety_horizon: float = 1.5
+    """The filter's backup horizon T_b [s]: a backup must keep R_c for this long whatever the others do."""
+    safety_sigma_k: float = 3.0
+    """The filter's radius grows by this many sigma of each track's position estimate."""
+    safety_other_accel_max: float = 2.0 * 9.81
+    """Acceleration bound the filter assumes for every other vehicle [m/s^2] (2 g: unknown)."""
     v_min: float = 1.0
     """Speed floor in the gamma-rate denominators of the prediction [m/s] (numerical guard)."""
     rho_min: float = 1.0
@@ -81,6 +92,10 @@ class SolverSettings:
             (self.tol > 0, "tol", self.tol, "> 0"),
             (self.max_iter >= 1, "max_iter", self.max_iter, "an integer >= 1"),
             (self.method in _METHODS, "method", self.method, f"one of {sorted(_METHODS)}"),
+            (0 < self.safety_horizon <= 60, "safety_horizon", self.safety_horizon, "in (0, 60] s"),
+            (0 <= self.safety_sigma_k <= 10, "safety_sigma_k", self.safety_sigma_k, "in [0, 10]"),
+            (0 <= self.safety_other_accel_max <= 100, "safety_other_accel_max", self.safety_other_accel_max,
+             "in [0, 100] m/s^2"),
         ]
         for ok, key, value, allowed in checks:
             if not ok:

@@ -63,6 +63,10 @@ def _convert(key: Key, raw: Any) -> tuple[Any, bool]:
         return i, key.within(i)
     if kind == "label":
         return str(raw), True
+    if kind == "boolean":
+        if not isinstance(raw, bool):
+            raise TypeError
+        return raw, True
     if kind == "choice":
         text = str(raw)
         return text, text in key.choices

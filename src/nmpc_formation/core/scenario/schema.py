@@ -51,8 +51,8 @@ MAX_REFERENCE = 1.0e6
 REQUIRED: Any = ...
 """The default of a key that must be given."""
 
-Kind = Literal["number", "integer", "label", "choice", "pair", "number_or_null", "name", "state", "times",
-               "values", "section"]
+Kind = Literal["number", "integer", "boolean", "label", "choice", "pair", "number_or_null", "name", "state",
+               "times", "values", "section"]
 
 
 @dataclass(frozen=True)
@@ -88,6 +88,8 @@ class Key:
             return "one of " + ", ".join(self.choices)
         if self.kind == "label":
             return "a string"
+        if self.kind == "boolean":
+            return "true or false"
         what = "an integer" if self.kind == "integer" else "a number"
         if math.isinf(self.lo) and math.isinf(self.hi):
             out = what
@@ -203,6 +205,10 @@ CONTROLLER = (
     _solver("max_iterations", "max_iter", "integer", lo=1, hi=1000),
     _solver("method", "method", "choice", choices=("gradient", "bb", "lbfgs"),
             text="'gradient' (the paper's), 'bb' (Barzilai-Borwein) or 'lbfgs'"),
+    _solver("safety_filter", "safety_filter", "boolean"),
+    _solver("safety_horizon_s", "safety_horizon", "number", lo=0.0, hi=60.0, lo_open=True, unit="s"),
+    _solver("safety_sigma_k", "safety_sigma_k", "number", lo=0.0, hi=10.0),
+    _solver("safety_other_accel_max_mps2", "safety_other_accel_max", "number", lo=0.0, hi=MAX_ACCEL, unit="m/s^2"),
 )
 ESTIMATOR = (
     Key("type", "choice", choices=("ekf", "paper"), text="'ekf' (tracking filter) or 'paper' (Eq. 29-31)",

@@ -1,0 +1,311 @@
+"""Safety filter between the NMPC and the airframe: the smallest change to a command that keeps a backup.
+
+A backup-set barrier (Gurriet et al. 2020; for fixed wings Squires, Pierpaoli, Egerstedt, CCTA 2018), in
+discrete time, for one follower against M tracked vehicles; ``docs/safety_filter.md`` states what it
+guarantees and under which assumptions. In short:
+
+* the follower is the point mass of ``core.dynamics`` ([X, Y, V, gamma], inputs [a_T, a_N] in the box
+  abs(a_i) <= u_max of Eq. 17, 21-22) that cannot stop: its speed stays in [speed_min, speed_max];
+* another vehicle m is where its track says (relative position p_m, velocity v_m) within k sigma of its
+  position covariance, and may then accelerate in any direction by up to a_m (2 g when unknown): at time t it
+  is inside the disc of centre p_m + v_m t and radius R_m(t) = R_c + k sigma_m + a_m t^2 / 2;
+* a backup is one of nine constant-input manoeuvres (a_T, a_N in {-u_max, 0, u_max}: hard turns either way,
+  straight on, each speeding up, holding or slowing within the speed envelope);
+* the barrier of a state x is h(x) = max over backups of min over others and over t in (0, T_b] of
+  (distance from the backup's path to the disc's centre - R_m(t)) [m]: h(x) >= 0 means that some backup keeps
+  every vehicle outside R_c for the next T_b seconds whatever they do within their bounds;
+* the filter keeps h >= 0 one step ahead: the NMPC's command u is flown if h(x after u for dt) >= 0 (then it
+  is returned bit for bit), else the nearest command that keeps it (an enumerated QP over a grid of the box,
+  refined on the segment towards u), else - where no command can (an intruder faster or more agile than the
+  follower, seen too late) - the command with the largest h, flagged infeasible.
+
+No rclpy, no solver: numpy only. Positions are relative to the follower at the time of the call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "G_ACCEL", "SIGMA_CAP_M",
+           "POS_CAP_M", "VEL_CAP_MPS"]
+
+G_ACCEL = 9.81
+"""Gravity [m/s^2] (the paper's)."""
+SIGMA_CAP_M = 100.0
+"""1-sigma [m] taken for a track whose covariance is not finite (and the largest used for any track)."""
+POS_CAP_M = 1.0e7
+"""abs(relative position) [m] beyond which a coordinate is clipped (the arithmetic stays finite)."""
+VEL_CAP_MPS = 1.0e4
+"""abs(relative velocity) [m/s] beyond which a component is clipped."""
+_GRID = 9
+"""Candidate commands per axis of the box when the NMPC's command is refused (spacing u_max / 4)."""
+_SEGMENT = 16
+"""Points on the segment from the refused command to the nearest safe grid point, per refinement round."""
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    """What the filter assumes of the follower and of the others."""
+
+    collision_radius: float
+    """R_c [m]: the separation to keep."""
+    u_max: float
+    """Input bound abs(a_T), abs(a_N) <= u_max [m/s^2] (Eq. 17)."""
+    speed_min: float
+    """The follower's lowest speed [m/s] (a fixed wing cannot stop)."""
+    speed_max: float
+    """Its highest speed [m/s]."""
+    dt: float
+    """The step the command is held for [s]."""
+    horizon: float = 1.5
+    """Backup horizon T_b [s]: how long a backup must keep every vehicle outside R_c."""
+    sigma_k: float = 3.0
+    """The radius grows by this many sigma of each track's position estimate."""
+    other_accel_max: float = 2.0 * G_ACCEL
+    """Acceleration bound of another vehicle when the caller gives none [m/s^2] (2 g)."""
+    sample: float = 0.1
+    """Sampling time of the backup paths [s]; the dip between samples is added to the radius."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (0.0 <= self.collision_radius < math.inf, "collision_radius", ">= 0 m, finite"),
+            (0.0 < self.u_max < math.inf, "u_max", "> 0 m/s^2, finite"),
+            (0.0 <= self.speed_min < self.speed_max < math.inf, "speed_min/speed_max", "0 <= speed_min < speed_max"),
+            (0.0 < self.dt < math.inf, "dt", "> 0 s, finite"),
+            (0.0 < self.horizon <= 60.0, "horizon", "in (0, 60] s"),
+            (0.0 <= self.sigma_k <= 10.0, "sigma_k", "in [0, 10]"),
+            (0.0 <= self.other_accel_max <= 100.0, "other_accel_max", "in [0, 100] m/s^2"),
+            (0.0 < self.sample <= 1.0, "sample", "in (0, 1] s"),
+        ]
+        for ok, key, allowed in checks:
+            if not ok:
+                msg = f"safety setting '{key}' = {getattr(self, key.split('/')[0])!r}: must be {allowed}"
+                raise ValueError(msg)
+
+
+@dataclass(frozen=True)
+class SafetyStatus:
+    """What the filter did with one command."""
+
+    active: bool
+    """The command was changed to keep the barrier (not for the envelope alone)."""
+    infeasible: bool
+    """No command keeps the barrier (or the own state is not finite): the output is the filter's best effort."""
+    barrier: float
+    """h after the output command [m] (>= 0: a backup keeps R_c for T_b); +inf when no vehicle is near,
+    -inf when the own state is not finite."""
+    vehicle: int = -1
+    """Index of the vehicle that bounds ``barrier`` (-1: none)."""
+    near: int = 0
+    """Vehicles close enough to be checked this step."""
+    ignored: int = 0
+    """Rows refused for a non-finite position or velocity."""
+
+
+def relative_tracks(polar: NDArray[np.float64], motion: NDArray[np.float64], own: NDArray[np.float64],
+                    cov: NDArray[np.float64] | None = None) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Cartesian relative tracks from the follower's polar ones.
+
+    ``polar`` (M, 4) [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s)], ``motion`` (M, 2) [V_m (m/s),
+    gamma_m (rad)] (Eq. 7), ``own`` (2,) [V_F, gamma_F], ``cov`` (M, 2, 2) covariance of [rho, lambda] (None:
+    exact). Returns relative position (M, 2) [m], relative velocity (M, 2) [m/s] (the other's minus the
+    follower's) and the position covariance (M, 2, 2) [m^2] (J P J', J the Jacobian of rho (cos, sin) lambda).
+    """
+    rho, lam = polar[:, 0], polar[:, 1]
+    c, s = np.cos(lam), np.sin(lam)
+    pos = np.stack([rho * c, rho * s], axis=1)
+    vo = np.stack([motion[:, 0] * np.cos(motion[:, 1]), motion[:, 0] * np.sin(motion[:, 1])], axis=1)
+    vel = vo - np.array([own[0] * math.cos(own[1]), own[0] * math.sin(own[1])])
+    if cov is None:
+        return pos, vel, np.zeros((polar.shape[0], 2, 2))
+    jac = np.empty((polar.shape[0], 2, 2))
+    jac[:, 0, 0], jac[:, 0, 1], jac[:, 1, 0], jac[:, 1, 1] = c, -rho * s, s, rho * c
+    return pos, vel, jac @ cov @ jac.transpose(0, 2, 1)
+
+
+def _sigma(cov: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(M,) square root of the largest eigenvalue of each (2, 2) covariance [m]; SIGMA_CAP_M if not finite."""
+    a, b, d = cov[:, 0, 0], 0.5 * (cov[:, 0, 1] + cov[:, 1, 0]), cov[:, 1, 1]
+    with np.errstate(invalid="ignore", over="ignore"):
+        lam = 0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b)
+        sig = np.sqrt(np.maximum(lam, 0.0))
+    return np.where(np.isfinite(sig), np.minimum(sig, SIGMA_CAP_M), SIGMA_CAP_M)
+
+
+def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(C,) distance of each candidate (C, 2) from cmd (2,) [m/s^2]."""
+    return np.asarray(np.hypot(cands[:, 0] - cmd[0], cands[:, 1] - cmd[1]))
+
+
+class SafetyFilter:
+    """Configured once; ``filter(command, own, pos, vel, cov, accel_max) -> (command, status)`` every step."""
+
+    def __init__(self, settings: SafetySettings) -> None:
+        self.settings = s = settings
+        u = s.u_max
+        levels = np.array([-u, 0.0, u])
+        self._backups = np.array([[at, an] for an in levels for at in levels])  # (B, 2) [a_T, a_N]
+        axis = np.linspace(-u, u, _GRID)
+        self._grid = np.array([[at, an] for at in axis for an in axis])  # (G, 2)
+        self._n_first = max(int(math.ceil(s.dt / s.sample - 1e-9)), 1)  # sub-steps of the commanded step
+        self._n_backup = max(int(math.ceil(s.horizon / s.sample - 1e-9)), 1)
+        self._h_first = s.dt / self._n_first
+        # times of the samples: the end of the commanded step, then every ``sample`` along the backup
+        self._t = s.dt + s.sample * np.arange(self._n_backup + 1)  # (J,)
+
+    def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
+               vel: NDArray[np.float64], cov: NDArray[np.float64],
+               accel_max: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
+        """The command to fly and what was done to it.
+
+        ``command`` (2,) [a_T, a_N] [m/s^2] (the NMPC's); ``own`` (2,) [V_F (m/s), gamma_F (rad)]; per other
+        vehicle relative position ``pos`` (M, 2) [m], relative velocity ``vel`` (M, 2) [m/s], position
+        covariance ``cov`` (M, 2, 2) [m^2], acceleration bound ``accel_max`` (M,) [m/s^2] (None or non-finite:
+        ``other_accel_max``). Never raises on values, never returns a non-finite command or one outside the
+        box abs(a_i) <= u_max; a_T never drives the speed out of [speed_min, speed_max] (nor further out).
+        """
+        s = self.settings
+        cmd = self._in_box(np.asarray(command, dtype=np.float64).reshape(2))
+        v, gam = float(own[0]), float(own[1])
+        if not (math.isfinite(v) and math.isfinite(gam)):
+            return cmd, SafetyStatus(active=False, infeasible=True, barrier=-math.inf)
+        v = min(max(v, 0.0), VEL_CAP_MPS)
+        cmd = self._in_envelope(cmd, v)
+        pos = np.asarray(pos, dtype=np.float64).reshape(-1, 2)
+        vel = np.asarray(vel, dtype=np.float64).reshape(-1, 2)
+        ok = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(vel), axis=1)
+        ignored = int((~ok).sum())
+        m_all = pos.shape[0]
+        acc = np.full(m_all, s.other_accel_max) if accel_max is None else np.asarray(accel_max, dtype=np.float64)
+        acc = np.where(np.isfinite(acc), np.clip(acc, 0.0, 100.0), s.other_accel_max)
+        sig = _sigma(np.asarray(cov, dtype=np.float64).reshape(-1, 2, 2))
+        p = np.clip(np.where(ok[:, None], pos, 0.0), -POS_CAP_M, POS_CAP_M)
+        vo = np.clip(np.where(ok[:, None], vel, 0.0), -VEL_CAP_MPS, VEL_CAP_MPS) + v * np.array(
+            [math.cos(gam), math.sin(gam)])  # the others' velocity in the frame where the follower starts at 0
+        radius = s.collision_radius + s.sigma_k * sig
+        # the dip of a distance between two samples: at most (closing speed x sample)^2 / (8 radius)
+        closing = np.hypot(vo[:, 0], vo[:, 1]) + max(v, s.speed_max) + acc * self._t[-1]
+        radius = radius + (closing * s.sample) ** 2 / (8.0 * np.maximum(radius, 1.0))
+        # near: those the follower and they could bring within their radius over the horizon (a bound)
+        t_end = self._t[-1]
+        reach = (np.hypot(vel[:, 0], vel[:, 1]).clip(max=VEL_CAP_MPS) * t_end
+                 + 0.5 * (acc + math.sqrt(2.0) * s.u_max) * t_end * t_end)
+        near = np.flatnonzero(ok & (np.hypot(p[:, 0], p[:, 1]) - radius <= reach))
+        if near.size == 0:
+            return cmd, SafetyStatus(active=False, infeasible=False, barrier=math.inf, ignored=ignored)
+        others = (p[near], vo[near], radius[near], acc[near])
+        h0, who0 = self._barrier(cmd[None], v, gam, others)
+        if h0[0] >= 0.0:
+            return cmd, SafetyStatus(active=False, infeasible=False, barrier=float(h0[0]),
+                                     vehicle=int(near[who0[0]]), near=int(near.size), ignored=ignored)
+        out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
+        return out, SafetyStatus(active=bool(np.any(out != cmd)), infeasible=infeasible, barrier=h,
+                                 vehicle=int(near[who]), near=int(near.size), ignored=ignored)
+
+    def _in_box(self, cmd: NDArray[np.float64]) -> NDArray[np.float64]:
+        """cmd with NaN as 0 and every entry within [-u_max, u_max] (the same object's values if it is)."""
+        u = self.settings.u_max
+        out = np.nan_to_num(cmd, nan=0.0, posinf=u, neginf=-u)
+        return np.clip(out, -u, u)
+
+    def _in_envelope(self, cmd: NDArray[np.float64], v: float) -> NDArray[np.float64]:
+        """cmd with a_T limited so that one step does not take the speed v out of the envelope (or further)."""
+        s = self.settings
+        lo = (min(s.speed_min, v) - v) / s.dt
+        hi = (max(s.speed_max, v) - v) / s.dt
+        if lo <= cmd[0] <= hi:
+            return cmd
+        out = cmd.copy()
+        out[0] = min(max(cmd[0], lo), hi)
+        return out
+
+    def _nearest_safe(self, cmd: NDArray[np.float64], v: float, gam: float,
+                      others: tuple[NDArray[np.float64], ...]) -> tuple[
+            NDArray[np.float64], float, int, bool]:
+        """The refused command's nearest safe one: (command, its h, bounding vehicle, infeasible)."""
+        grid = np.array([self._in_envelope(g, v) for g in self._grid])
+        h, who, kept = self._barrier(grid, v, gam, others, with_time=True)
+        safe = h >= 0.0
+        if not safe.any():  # best effort: clear for the longest time, then the largest barrier
+            best = int(np.lexsort((-dist_to(grid, cmd), h, kept))[-1])
+            return grid[best].copy(), float(h[best]), int(who[best]), True
+        dist = dist_to(grid, cmd)
+        best = int(np.argmin(np.where(safe, dist, np.inf)))
+        lo, hi = 0.0, 1.0  # the segment cmd + f (grid[best] - cmd): unsafe at lo, safe at hi
+        out, h_out, who_out = grid[best].copy(), float(h[best]), int(who[best])
+        for _ in range(2):
+            f = np.linspace(lo, hi, _SEGMENT + 1)[1:-1]
+            seg = np.array([self._in_envelope(cmd + x * (grid[best] - cmd), v) for x in f])
+            hs, ws = self._barrier(seg, v, gam, others)
+            ok = np.flatnonzero(hs >= 0.0)
+            if ok.size == 0:
+                break
+            i = int(ok[0])
+            hi, lo = float(f[i]), float(f[i - 1]) if i > 0 else lo
+            out, h_out, who_out = seg[i].copy(), float(hs[i]), int(ws[i])
+        return self._in_box(out), h_out, who_out, False
+
+    def _barrier(self, cands: NDArray[np.float64], v: float, gam: float, others: tuple[NDArray[np.float64], ...],
+                 with_time: bool = False) -> Any:
+        """h (C,) [m] after each candidate command (C, 2) and which of ``others`` bounds it (C,); with_time:
+        also how many samples (C,) its best backup keeps clear before the first violation (J: all), and the
+        backup chosen by that count first, by h second (the best effort when no candidate is safe)."""
+        p, vo, radius, acc = others
+        paths = self._paths(cands, v, gam)  # (C, B, J, 2)
+        t = self._t
+        centre = p[:, None, :] + vo[:, None, :] * t[None, :, None]  # (M, J, 2)
+        r = radius[:, None] + 0.5 * acc[:, None] * t[None, :] ** 2  # (M, J)
+        d = paths[:, :, None] - centre[None, None]  # (C, B, M, J, 2)
+        gap = np.hypot(d[..., 0], d[..., 1]) - r[None, None]  # (C, B, M, J)
+        per_other = gap.min(axis=3)  # (C, B, M)
+        worst = np.nan_to_num(per_other.min(axis=2), nan=-math.inf)  # (C, B)
+        idx = np.arange(cands.shape[0])
+        if with_time:
+            bad = np.nan_to_num(gap.min(axis=2), nan=-1.0) < 0.0  # (C, B, J)
+            kept = np.where(bad.any(axis=2), bad.argmax(axis=2), bad.shape[2])  # (C, B) samples clear
+            b = np.lexsort((worst, kept), axis=1)[:, -1]  # most samples clear, then the largest h
+        else:
+            b = np.argmax(worst, axis=1)  # the best backup of each candidate
+        h = worst[idx, b]
+        who = np.argmin(per_other[idx, b], axis=1)
+        h = np.where(np.isfinite(h), h, -math.inf)
+        if with_time:
+            return h, who, kept[idx, b]
+        return h, who
+
+    def _paths(self, cands: NDArray[np.float64], v: float, gam: float) -> NDArray[np.float64]:
+        """Positions (C, B, J, 2) [m] of the follower at the sample times: each candidate held for dt, then
+        each backup; speed held within the envelope (never taken further out), midpoint integration."""
+        s = self.settings
+        n_c, n_b = cands.shape[0], self._backups.shape[0]
+        lo, hi = min(s.speed_min, v), max(s.speed_max, v)
+        x = np.zeros((n_c, n_b))
+        y = np.zeros((n_c, n_b))
+        sp = np.full((n_c, n_b), v)
+        g = np.full((n_c, n_b), gam)
+        out = np.empty((n_c, n_b, self._n_backup + 1, 2))
+
+        def advance(a_t: NDArray[np.float64], a_n: NDArray[np.float64], h: float) -> None:
+            nonlocal x, y, sp, g
+            sp1 = np.clip(sp + a_t * h, lo, hi)
+            g1 = g + a_n / np.maximum(0.5 * (sp + sp1), 1.0) * h
+            vm, gm = 0.5 * (sp + sp1), 0.5 * (g + g1)
+            x, y, sp, g = x + vm * np.cos(gm) * h, y + vm * np.sin(gm) * h, sp1, g1
+
+        first_t = np.broadcast_to(cands[:, 0:1], (n_c, n_b))
+        first_n = np.broadcast_to(cands[:, 1:2], (n_c, n_b))
+        for _ in range(self._n_first):
+            advance(first_t, first_n, self._h_first)
+        out[:, :, 0, 0], out[:, :, 0, 1] = x, y
+        back_t = np.broadcast_to(self._backups[None, :, 0], (n_c, n_b))
+        back_n = np.broadcast_to(self._backups[None, :, 1], (n_c, n_b))
+        for j in range(1, self._n_backup + 1):
+            advance(back_t, back_n, s.sample)
+            out[:, :, j, 0], out[:, :, j, 1] = x, y
+        return out
