@@ -1,0 +1,188 @@
+"""The safety filter (core.safety_filter, docs/safety_filter.md): what it guarantees, and where it says it cannot."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from nmpc_formation.core.dynamics import rk4_step, state_from_velocity
+from nmpc_formation.core.errors import ScenarioError
+from nmpc_formation.core.follower import FollowerConfig, FollowerController, Measurement
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.safety_filter import SafetyFilter, SafetySettings
+from nmpc_formation.core.scenario import load_scenario, parse_scenario
+from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.core.solver import SolverSettings
+
+G = 9.81
+R_C = 30.0
+
+
+def _filter(**kw: float) -> SafetyFilter:
+    base = {"collision_radius": R_C, "u_max": 2 * G, "speed_min": 15.0, "speed_max": 60.0, "dt": 0.1}
+    return SafetyFilter(SafetySettings(**{**base, **kw}))
+
+
+def _relative(own: np.ndarray, other: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Relative position (1, 2) and velocity (1, 2) of other (4,) seen from own (4,) (true states)."""
+    vo = other[2] * np.array([math.cos(other[3]), math.sin(other[3])])
+    vf = own[2] * np.array([math.cos(own[3]), math.sin(own[3])])
+    return (other[:2] - own[:2])[None], (vo - vf)[None]
+
+
+def _encounter(safe: SafetyFilter | None, own: np.ndarray, other: np.ndarray, seconds: float,
+               steer: float = 0.0) -> tuple[float, int, int]:
+    """One follower flying straight (raw command 0) against a scripted vehicle flying straight (or turning at
+    ``steer`` m/s^2 normal), truth by RK4: (closest distance [m], steps changed, steps infeasible)."""
+    closest, active, infeasible = math.inf, 0, 0
+    for _ in range(int(round(seconds / 0.1))):
+        cmd = np.zeros(2)
+        if safe is not None:
+            pos, vel = _relative(own, other)
+            cmd, st = safe.filter(cmd, own[2:], pos, vel, np.zeros((1, 2, 2)))
+            active += st.active
+            infeasible += st.infeasible
+        team = rk4_step(np.stack([own, other]), np.stack([cmd, [0.0, steer]]), 0.1)
+        own, other = team[0], team[1]
+        closest = min(closest, float(np.hypot(*(other[:2] - own[:2]))))
+    return closest, active, infeasible
+
+
+def test_a_head_on_vehicle_the_raw_command_flies_into_is_kept_outside_r_c() -> None:
+    own = state_from_velocity(30.0, 0.0, 0.0, 0.0)
+    other = state_from_velocity(-30.0, 0.0, 600.0, 2.0)  # 2 m off the line: the raw command passes at 2 m
+    raw, _, _ = _encounter(None, own, other, 20.0)
+    kept, active, infeasible = _encounter(_filter(), own, other, 20.0)
+    assert raw < 3.0
+    # measured 30.98 m (30.95-31.05 m for 0-10 m off the line): a minimal change rides the barrier, whose
+    # first sample (0.1 s ahead) binds at closest approach. At 60 m/s closing the 1.5 s backups against a 2 g
+    # other become infeasible for 4-7 steps (its best effort, clear longest, kept R_c); docs/safety_filter.md
+    assert kept > R_C, kept
+    assert active > 0 and infeasible < active
+
+
+def test_the_filter_is_a_pass_through_bit_for_bit_when_nothing_is_near() -> None:
+    rng = np.random.default_rng(1)
+    safe = _filter()
+    for _ in range(200):
+        cmd = rng.uniform(-2 * G, 2 * G, 2)
+        far = rng.uniform(-1.0, 1.0, (3, 2)) * 1e4 + np.sign(rng.uniform(-1, 1, (3, 2))) * 2000.0
+        out, st = safe.filter(cmd, np.array([rng.uniform(20, 50), rng.uniform(-3, 3)]), far,
+                              rng.normal(0, 10, (3, 2)), np.zeros((3, 2, 2)))
+        assert out.tobytes() == cmd.tobytes() and not st.active and not st.infeasible and st.barrier == math.inf
+
+
+def test_a_formation_neighbour_at_60_m_is_checked_and_the_command_passes_unchanged() -> None:
+    """Parallel flight 60 m abeam, same speed: near enough to be checked, far enough for a 2 g neighbour."""
+    cmd = np.array([0.37, -1.25])
+    out, st = _filter().filter(cmd, np.array([30.0, 0.3]), np.array([[0.0, 60.0]]), np.zeros((1, 2)),
+                               np.eye(2)[None])
+    assert out.tobytes() == cmd.tobytes() and st.near == 1 and st.barrier > 0.0 and not st.active
+
+
+def _in_envelope(out: np.ndarray, v: float) -> bool:
+    lo, hi = (min(15.0, v) - v) / 0.1, (max(60.0, v) - v) / 0.1
+    return bool(np.all(np.isfinite(out)) and np.all(np.abs(out) <= 2 * G) and lo - 1e-9 <= out[0] <= hi + 1e-9)
+
+
+def test_the_output_is_finite_and_in_the_envelope_for_random_and_adversarial_inputs() -> None:
+    rng = np.random.default_rng(7)
+    safe = _filter()
+    bad = [np.nan, np.inf, -np.inf, 0.0, 1e300, -1e300, 1e-300]
+    for i in range(300):
+        m = int(rng.integers(0, 4))
+        cmd = rng.normal(0, 30, 2)
+        pos = rng.normal(0, 80, (m, 2))
+        vel = rng.normal(0, 50, (m, 2))
+        cov = rng.normal(0, 5, (m, 2, 2))
+        v = float(rng.uniform(0, 80))
+        if i % 3 == 0 and m:  # poison some entries
+            for arr in (cmd, pos, vel, cov):
+                flat = arr.reshape(-1)
+                flat[int(rng.integers(0, flat.size))] = bad[int(rng.integers(0, len(bad)))]
+        if i % 7 == 0 and m:
+            pos[0] = 0.0  # zero range
+        out, st = safe.filter(cmd, np.array([v, rng.uniform(-4, 4)]), pos, vel, cov)
+        assert _in_envelope(out, v), (i, cmd, out)
+        assert isinstance(st.active, bool) and isinstance(st.infeasible, bool)
+    out, st = safe.filter(np.array([np.nan, 5.0]), np.array([np.nan, 0.0]), np.zeros((1, 2)), np.zeros((1, 2)),
+                          np.full((1, 2, 2), np.nan))
+    assert np.all(np.isfinite(out)) and st.infeasible and st.barrier == -math.inf
+
+
+def test_zero_range_is_flagged_infeasible_and_its_best_effort_is_in_the_envelope() -> None:
+    out, st = _filter().filter(np.zeros(2), np.array([30.0, 0.0]), np.zeros((1, 2)), np.zeros((1, 2)),
+                               np.zeros((1, 2, 2)))
+    assert st.infeasible and st.barrier < 0.0 and _in_envelope(out, 30.0)
+
+
+def test_an_intruder_faster_than_the_follower_is_flagged_infeasible() -> None:
+    """A 150 m/s intruder from behind, 300 m back on the follower's line, steering at it at 2 g: the follower
+    (at most 60 m/s) cannot keep it out; the filter says so every step it cannot."""
+    own = state_from_velocity(30.0, 0.0, 0.0, 0.0)
+    intruder = state_from_velocity(150.0, 0.0, -300.0, 5.0)
+    _, active, infeasible = _encounter(_filter(), own, intruder, 4.0)
+    assert infeasible > 0 and active > 0
+
+
+def test_a_vehicle_seen_too_late_is_flagged_and_counted_by_the_follower() -> None:
+    """A vehicle first measured 40 m ahead closing at 60 m/s: no manoeuvre keeps a 2 g one out; the follower's
+    output says so and counts it."""
+    solver = SolverSettings(safety_filter=True, horizon=10)
+    ctl = FollowerController(FollowerConfig("F1", ("leader", "X"), solver=solver, sigma_range=0.0, sigma_los=0.0))
+    polar = np.array([[200.0, math.pi, 0.0, 0.0], [40.0, 0.0, -60.0, 0.0]])
+    out = ctl.step(Measurement(t=0.0, own=np.array([30.0, 0.0]), polar=polar, valid=np.array([True, True])),
+                   rho_d=200.0, theta_d=0.0)
+    assert out.safety is not None and out.safety.infeasible and out.safety.vehicle == 1
+    assert out.safety_infeasible == 1 and ctl.safety_infeasible == 1
+    assert np.all(np.isfinite(out.command)) and np.all(np.abs(out.command) <= solver.u_max)
+    assert out.intent.accel[0].tobytes() == out.command.tobytes()  # the others hear what is flown
+
+
+def _four_followers(root, **controller: object):
+    sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")
+    return dataclasses.replace(sc, duration=110.0,  # the swap is at 100-110 s
+                               controller=dataclasses.replace(sc.controller, **controller))
+
+
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_the_head_on_swap_without_the_collision_term_keeps_r_c_with_the_filter(root, mode: str) -> None:
+    """four_followers.yaml to 110 s with mu = 0: F3 and F4 fly into each other (1.0 / 1.2 m); with the filter
+    (defaults, 2 g others, 1.5 s backups) the closest pair keeps R_c (measured 32.9 / 31.2 m: the filter lets
+    them come to the barrier, it does not add a buffer)."""
+    seps = {}
+    for on in (False, True):
+        sc = _four_followers(root, mu=0.0, safety_filter=on)
+        s = run_scenario(sc, mode)
+        seps[on] = min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands))
+        if on:
+            assert sum(v["safety_interventions"] for v in s.meta["safety"].values()) > 0
+    assert seps[False] < 10.0 and seps[True] > R_C, seps
+
+
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_the_filter_never_acts_in_the_papers_scenario(paper, mode: str) -> None:
+    """Table 4 with the filter on: 0 interventions, every state and command bit for bit the same."""
+    on = dataclasses.replace(paper, controller=dataclasses.replace(paper.controller, safety_filter=True))
+    a, b = run_scenario(paper, mode), run_scenario(on, mode)
+    assert all(v == {"safety_interventions": 0, "safety_infeasible": 0} for v in b.meta["safety"].values())
+    assert a.states.tobytes() == b.states.tobytes() and a.commands.tobytes() == b.commands.tobytes()
+
+
+def test_the_safety_keys_are_validated_like_every_other_key(root) -> None:
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["controller"]["safety_filter"] = True
+    raw["controller"]["safety_horizon_s"] = 2.5
+    sc = parse_scenario(raw, "paper.yaml")
+    assert sc.controller.safety_filter is True and sc.controller.safety_horizon == 2.5
+    for key, value in (("safety_filter", "yes"), ("safety_filter", 1), ("safety_horizon_s", 0),
+                       ("safety_sigma_k", 11), ("safety_other_accel_max_mps2", -1)):
+        bad = {**raw, "controller": {**raw["controller"], key: value}}
+        with pytest.raises(ScenarioError) as exc:
+            parse_scenario(bad, "paper.yaml")
+        assert str(exc.value).startswith(f"scenario paper.yaml: key 'controller.{key}' = {value!r}: must be")
+        assert "\n" not in str(exc.value)
