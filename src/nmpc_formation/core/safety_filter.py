@@ -26,9 +26,9 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 __all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "G_ACCEL", "SIGMA_CAP_M",
@@ -200,7 +200,7 @@ class SafetyFilter:
         if near.size == 0:
             return cmd, SafetyStatus(active=False, infeasible=False, barrier=math.inf, ignored=ignored)
         others = (p[near], vo[near], radius[near], acc[near])
-        h0, who0 = self._barrier(cmd[None], v, gam, others)
+        h0, who0, _ = self._barrier(cmd[None], v, gam, others)
         if h0[0] >= 0.0:
             return cmd, SafetyStatus(active=False, infeasible=False, barrier=float(h0[0]),
                                      vehicle=int(near[who0[0]]), near=int(near.size), ignored=ignored)
@@ -225,12 +225,19 @@ class SafetyFilter:
         out[0] = min(max(cmd[0], lo), hi)
         return out
 
+    def _rows_in_envelope(self, cands: NDArray[np.float64], v: float) -> NDArray[np.float64]:
+        """``_in_envelope`` of each row of cands (C, 2) (a new array)."""
+        s = self.settings
+        out = cands.copy()
+        out[:, 0] = np.clip(out[:, 0], (min(s.speed_min, v) - v) / s.dt, (max(s.speed_max, v) - v) / s.dt)
+        return out
+
     def _nearest_safe(self, cmd: NDArray[np.float64], v: float, gam: float,
                       others: tuple[NDArray[np.float64], ...]) -> tuple[
             NDArray[np.float64], float, int, bool]:
         """The refused command's nearest safe one: (command, its h, bounding vehicle, infeasible)."""
-        grid = np.array([self._in_envelope(g, v) for g in self._grid])
-        h, who, kept = self._barrier(grid, v, gam, others, with_time=True)
+        grid = self._rows_in_envelope(self._grid, v)
+        h, who, kept = self._barrier(grid, v, gam, others)
         safe = h >= 0.0
         if not safe.any():  # best effort: clear for the longest time, then the largest barrier
             best = int(np.lexsort((-dist_to(grid, cmd), h, kept))[-1])
@@ -241,8 +248,8 @@ class SafetyFilter:
         out, h_out, who_out = grid[best].copy(), float(h[best]), int(who[best])
         for _ in range(2):
             f = np.linspace(lo, hi, _SEGMENT + 1)[1:-1]
-            seg = np.array([self._in_envelope(cmd + x * (grid[best] - cmd), v) for x in f])
-            hs, ws = self._barrier(seg, v, gam, others)
+            seg = self._rows_in_envelope(cmd[None] + f[:, None] * (grid[best] - cmd)[None], v)
+            hs, ws, _ = self._barrier(seg, v, gam, others)
             ok = np.flatnonzero(hs >= 0.0)
             if ok.size == 0:
                 break
@@ -251,61 +258,67 @@ class SafetyFilter:
             out, h_out, who_out = seg[i].copy(), float(hs[i]), int(ws[i])
         return self._in_box(out), h_out, who_out, False
 
-    def _barrier(self, cands: NDArray[np.float64], v: float, gam: float, others: tuple[NDArray[np.float64], ...],
-                 with_time: bool = False) -> Any:
-        """h (C,) [m] after each candidate command (C, 2) and which of ``others`` bounds it (C,); with_time:
-        also how many samples (C,) its best backup keeps clear before the first violation (J: all), and the
-        backup chosen by that count first, by h second (the best effort when no candidate is safe)."""
-        p, vo, radius, acc = others
-        paths = self._paths(cands, v, gam)  # (C, B, J, 2)
-        t = self._t
-        centre = p[:, None, :] + vo[:, None, :] * t[None, :, None]  # (M, J, 2)
-        r = radius[:, None] + 0.5 * acc[:, None] * t[None, :] ** 2  # (M, J)
-        d = paths[:, :, None] - centre[None, None]  # (C, B, M, J, 2)
-        gap = np.hypot(d[..., 0], d[..., 1]) - r[None, None]  # (C, B, M, J)
-        per_other = gap.min(axis=3)  # (C, B, M)
-        worst = np.nan_to_num(per_other.min(axis=2), nan=-math.inf)  # (C, B)
-        idx = np.arange(cands.shape[0])
-        if with_time:
-            bad = np.nan_to_num(gap.min(axis=2), nan=-1.0) < 0.0  # (C, B, J)
-            kept = np.where(bad.any(axis=2), bad.argmax(axis=2), bad.shape[2])  # (C, B) samples clear
-            b = np.lexsort((worst, kept), axis=1)[:, -1]  # most samples clear, then the largest h
-        else:
-            b = np.argmax(worst, axis=1)  # the best backup of each candidate
-        h = worst[idx, b]
-        who = np.argmin(per_other[idx, b], axis=1)
-        h = np.where(np.isfinite(h), h, -math.inf)
-        if with_time:
-            return h, who, kept[idx, b]
-        return h, who
-
-    def _paths(self, cands: NDArray[np.float64], v: float, gam: float) -> NDArray[np.float64]:
-        """Positions (C, B, J, 2) [m] of the follower at the sample times: each candidate held for dt, then
-        each backup; speed held within the envelope (never taken further out), midpoint integration."""
+    def _barrier(self, cands: NDArray[np.float64], v: float, gam: float,
+                 others: tuple[NDArray[np.float64], ...]) -> tuple[
+            NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+        """For each candidate command (C, 2): h (C,) [m], which of ``others`` bounds it (C,), and how many
+        samples (C,) its backup keeps clear before the first violation (J: all). The backup chosen is the one
+        clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
         s = self.settings
-        n_c, n_b = cands.shape[0], self._backups.shape[0]
-        lo, hi = min(s.speed_min, v), max(s.speed_max, v)
-        x = np.zeros((n_c, n_b))
-        y = np.zeros((n_c, n_b))
-        sp = np.full((n_c, n_b), v)
-        g = np.full((n_c, n_b), gam)
-        out = np.empty((n_c, n_b, self._n_backup + 1, 2))
+        p, vo, radius, acc = others
+        n = cands.shape[0]
+        h, who, kept = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        _barrier_kernel(np.ascontiguousarray(cands), float(v), float(gam), self._backups, self._n_first,
+                        self._h_first, self._n_backup, s.sample, min(s.speed_min, v), max(s.speed_max, v),
+                        np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
+                        np.ascontiguousarray(acc), h, who, kept)
+        return h, who, kept
 
-        def advance(a_t: NDArray[np.float64], a_n: NDArray[np.float64], h: float) -> None:
-            nonlocal x, y, sp, g
-            sp1 = np.clip(sp + a_t * h, lo, hi)
-            g1 = g + a_n / np.maximum(0.5 * (sp + sp1), 1.0) * h
-            vm, gm = 0.5 * (sp + sp1), 0.5 * (g + g1)
-            x, y, sp, g = x + vm * np.cos(gm) * h, y + vm * np.sin(gm) * h, sp1, g1
 
-        first_t = np.broadcast_to(cands[:, 0:1], (n_c, n_b))
-        first_n = np.broadcast_to(cands[:, 1:2], (n_c, n_b))
-        for _ in range(self._n_first):
-            advance(first_t, first_n, self._h_first)
-        out[:, :, 0, 0], out[:, :, 0, 1] = x, y
-        back_t = np.broadcast_to(self._backups[None, :, 0], (n_c, n_b))
-        back_n = np.broadcast_to(self._backups[None, :, 1], (n_c, n_b))
-        for j in range(1, self._n_backup + 1):
-            advance(back_t, back_n, s.sample)
-            out[:, :, j, 0], out[:, :, j, 1] = x, y
-        return out
+@njit(cache=True)
+def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h: float, lo: float,
+             hi: float) -> tuple[float, float, float, float]:
+    """One midpoint step of the point mass [X, Y, V, gamma] under [a_T, a_N] for h [s], V held in [lo, hi]."""
+    sp1 = min(max(sp + a_t * h, lo), hi)
+    vm = 0.5 * (sp + sp1)
+    g1 = g + a_n / max(vm, 1.0) * h
+    gm = 0.5 * (g + g1)
+    return x + vm * math.cos(gm) * h, y + vm * math.sin(gm) * h, sp1, g1
+
+
+@njit(cache=True)
+def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
+                    backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int, sample: float,
+                    lo: float, hi: float, p: NDArray[np.float64], vo: NDArray[np.float64],
+                    radius: NDArray[np.float64], acc: NDArray[np.float64], out_h: NDArray[np.float64],
+                    out_who: NDArray[np.int64], out_kept: NDArray[np.int64]) -> None:
+    """``SafetyFilter._barrier`` in scalar loops: each candidate held for dt, then each backup; the gap to
+    every other's disc (centre p + vo t, radius + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup."""
+    n_o = p.shape[0]
+    dt = h_first * n_first
+    for c in range(cands.shape[0]):
+        x0, y0, sp0, g0 = 0.0, 0.0, v, gam
+        for _ in range(n_first):
+            x0, y0, sp0, g0 = _advance(x0, y0, sp0, g0, cands[c, 0], cands[c, 1], h_first, lo, hi)
+        best_kept, best_h, best_who = -1, -math.inf, 0
+        for b in range(backups.shape[0]):
+            x, y, sp, g = x0, y0, sp0, g0
+            worst, who, kept = math.inf, 0, n_backup + 1
+            for j in range(n_backup + 1):
+                if j > 0:
+                    x, y, sp, g = _advance(x, y, sp, g, backups[b, 0], backups[b, 1], sample, lo, hi)
+                t = dt + j * sample
+                for m in range(n_o):
+                    gap = math.hypot(x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t) - (
+                        radius[m] + 0.5 * acc[m] * t * t)
+                    if math.isnan(gap):  # counts as a violation
+                        gap = -math.inf
+                    if gap < 0.0 and kept > j:
+                        kept = j
+                    if gap < worst:
+                        worst, who = gap, m
+            if kept > best_kept or (kept == best_kept and worst > best_h):
+                best_kept, best_h, best_who = kept, worst, who
+        out_h[c] = best_h if best_kept > n_backup or best_h < 0.0 else -math.inf
+        out_who[c] = best_who
+        out_kept[c] = best_kept

@@ -11,7 +11,8 @@ from .solver import NmpcSolver, Problem, SolverSettings
 
 def warm_up() -> None:
     """Solve one tiny NMPCF instance with each method, and run the tracking filter with and without
-    measured rates, which compiles and caches every numba kernel (a node then starts without compiling)."""
+    measured rates and the safety filter, which compiles and caches every numba kernel (a node then starts
+    without compiling)."""
     warm_up_geometry()
     for method in ("lbfgs", "bb", "gradient"):
         solver = NmpcSolver(SolverSettings(horizon=5, method=method, max_iter=3))
@@ -21,7 +22,7 @@ def warm_up() -> None:
     polar = np.array([[200.0, 0.5, -1.0, 0.01], [150.0, 1.0, 0.0, 0.0]])
     for rates in ("measured", "estimated"):
         ctl = FollowerController(FollowerConfig("F1", ("leader", "F2"), rates=rates,
-                                                solver=SolverSettings(horizon=5, max_iter=3)))
+                                                solver=SolverSettings(horizon=5, max_iter=3, safety_filter=True)))
         for k in range(2):
             ctl.step(Measurement(0.1 * k, np.array([30.0, 0.0]), polar, np.ones(2, dtype=bool)), 70.0, 0.5)
 
