@@ -13,6 +13,7 @@ from nmpc_formation.core.dynamics import rk4_step, state_from_velocity
 from nmpc_formation.core.errors import ScenarioError
 from nmpc_formation.core.follower import FollowerConfig, FollowerController, Measurement
 from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.results import results_json
 from nmpc_formation.core.safety_filter import SafetyFilter, SafetySettings
 from nmpc_formation.core.scenario import load_scenario, parse_scenario
 from nmpc_formation.core.simulator import run_scenario
@@ -186,3 +187,48 @@ def test_the_safety_keys_are_validated_like_every_other_key(root) -> None:
             parse_scenario(bad, "paper.yaml")
         assert str(exc.value).startswith(f"scenario paper.yaml: key 'controller.{key}' = {value!r}: must be")
         assert "\n" not in str(exc.value)
+
+
+def _with_intruder(root, mu: float, on: bool):
+    """paper.yaml to 40 s with X1 flying at 40 m/s head-on through where F1 is at 30 s when it does not avoid."""
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["controller"] = {**raw.get("controller", {}), "mu": mu, "safety_filter": on}
+    raw["intruders"] = {"X1": {"initial": [-15.24121321257754, -36.982501535303854, 1285.2705728852138,
+                                           1708.112375900154]}}  # from F1's flight with mu = 0 (t = 30 s)
+    return dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=40.0)
+
+
+def test_an_intruder_is_flown_measured_and_its_closest_approach_reported(root) -> None:
+    """No intent, no reaction: without the collision term and the filter it flies through F1 (1e-11 m); the
+    filter keeps it outside R_c (measured 30.92 m, 21 steps changed, 8 infeasible); with mu = 1e4 the NMPC
+    alone keeps 43.7 m and the filter does not act. The follower tracks it like any vehicle (its sensor)."""
+    seen = {}
+    for mu, on in ((0.0, False), (0.0, True), (1e4, True)):
+        sc = _with_intruder(root, mu, on)
+        s = run_scenario(sc, "nmpcf-m")
+        assert s.names == ("leader", "F1", "F2", "X1") and s.states.shape[1] == 4 and s.estimate.shape[2:] == (3, 2)
+        seen[(mu, on)] = s.meta["intruders"]["X1"]
+        assert results_json(sc, s, "nmpcf-m")["intruders"] == s.meta["intruders"]  # formation-sim --json
+        assert seen[(mu, on)]["follower"] == "F1"
+        if on:
+            counts = s.meta["safety"]["F1"]
+            assert (counts["safety_interventions"] > 0) == (mu == 0.0), counts
+    assert seen[(0.0, False)]["min_distance_m"] < 3.0
+    assert seen[(0.0, True)]["min_distance_m"] > R_C, seen
+    assert seen[(1e4, True)]["min_distance_m"] > R_C + 5.0, seen
+
+
+def test_intruders_are_validated_like_every_other_vehicle(root) -> None:
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    ok = {**raw, "intruders": {"X1": {"initial": [30, 0, 0, 500],
+                                      "acceleration": {"normal": {"type": "constant", "value": 2.0}}}}}
+    (x,) = parse_scenario(ok, "paper.yaml").intruders
+    assert x.name == "X1" and x.profile.at(3.0).tolist() == [0.0, 2.0]
+    for bad, key in ((["F1"], "intruders.F1"), (["X1", "speed"], "intruders.X1.speed"),
+                     (["X1", "initial"], "intruders.X1.initial"), (["2X"], "intruders.2X")):
+        d = {**raw, "intruders": {bad[0]: {"initial": [30, 0, 0, 500]}}}
+        if len(bad) == 2:
+            d["intruders"][bad[0]][bad[1]] = [0, 0, 0, 0] if bad[1] == "initial" else 1
+        with pytest.raises(ScenarioError) as exc:
+            parse_scenario(d, "paper.yaml")
+        assert f"key '{key}'" in str(exc.value) and "\n" not in str(exc.value), str(exc.value)

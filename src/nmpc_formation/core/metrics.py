@@ -10,7 +10,7 @@ from numpy.typing import NDArray
 from .dynamics import slot_position
 from .scenario import Scenario
 
-__all__ = ["mission_metrics", "format_table", "min_pair_distance", "slot_errors", "outages"]
+__all__ = ["mission_metrics", "format_table", "min_pair_distance", "slot_errors", "outages", "intruder_approach"]
 
 
 def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -20,6 +20,21 @@ def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
     d[:, np.arange(v), np.arange(v)] = np.inf
     nearest: NDArray[np.float64] = d.min(axis=2)
     return nearest
+
+
+def intruder_approach(states: NDArray[np.float64], followers: int,
+                      names: tuple[str, ...]) -> dict[str, dict[str, object]]:
+    """Each intruder's closest approach to any follower over a run: states (K+1, V, 4), the leader first, then
+    ``followers`` followers, then the intruders; {intruder: {min_distance_m, follower, t_index}}."""
+    out: dict[str, dict[str, object]] = {}
+    team = states[:, 1:followers + 1, :2]
+    for j in range(followers + 1, states.shape[1]):
+        if followers == 0:
+            break
+        d = np.hypot(*(team - states[:, j:j + 1, :2]).transpose(2, 0, 1))  # (K+1, F)
+        k, f = np.unravel_index(int(np.argmin(d)), d.shape)
+        out[names[j]] = {"min_distance_m": float(d[k, f]), "follower": names[1 + int(f)], "t_index": int(k)}
+    return out
 
 
 def slot_errors(sc: Scenario, states: NDArray[np.float64]) -> NDArray[np.float64]:

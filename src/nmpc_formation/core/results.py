@@ -17,7 +17,9 @@ __all__ = ["results_json", "unwritable"]
 
 
 def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
-    """The JSON document of a run: scenario, mode, settings, per-mission metrics, solver statistics."""
+    """The JSON document of a run: scenario, mode, settings, per-mission metrics, solver statistics; with the safety
+    filter on its counters per follower (``safety``), with intruders each one's closest approach to any follower
+    (``intruders.<X>.min_distance_m``, ``.follower``, ``.t_index``)."""
     missions = mission_metrics(sc, series.states, series.commands, series.iterations, series.solve_time)
     st = series.solve_time * 1e3
     return {
@@ -28,6 +30,8 @@ def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
                    "solve_time_median_ms": float(np.median(st)), "solve_time_p99_ms": float(np.percentile(st, 99)),
                    "solve_time_max_ms": float(st.max())},
         "wall_time_s": series.meta.get("wall_time_s"),
+        # only when there is something to say (the filter on, intruders flown): other documents stay as they were
+        **{key: series.meta[key] for key in ("safety", "intruders") if series.meta.get(key)},
     }
 
 

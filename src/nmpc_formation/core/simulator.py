@@ -13,6 +13,7 @@ from numpy.typing import NDArray
 
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
+from .metrics import intruder_approach
 from .scenario import Scenario
 from .slot_changes import in_process_schedule
 from .step_inputs import intent_step, listening, listens, step_using
@@ -57,7 +58,7 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
     est = sc.estimator
     out = []
     for f in sc.followers:
-        others = tuple(n for n in sc.names if n != f.name)
+        others = tuple(n for n in sc.all_names if n != f.name)  # the team, then any intruders
         paper = est.kind == "paper"  # the paper's rate filter needs a floor under an ideal sensor; the EKF does not
         settings: dict[str, object] = {
             "estimator": est.kind, "estimator_gain": est.gain, "jerk_psd": est.jerk_psd,
@@ -116,20 +117,22 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     ctrl = sc.controller
     n_steps = sc.steps
     truth = TeamTruth.from_scenario(sc)
+    if sc.intruders:  # flown after the team, by their profiles (no intent, no reaction)
+        truth = TeamTruth(np.concatenate([truth.states, [x.initial for x in sc.intruders]]), ctrl.dt, sc.truth_substeps)
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
-    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed)
+    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed, len(sc.followers))
     followers = make_followers(sc, mode, **follower_options)
     limits = plausibility_limits(sc)
     gates = [MeasurementGate(limits, len(c.config.others)) for c in followers]
     last: list[FollowerOutput | None] = [None] * len(followers)
-    v = len(sc.names)
-    nf = v - 1
+    v = len(sc.all_names)
+    nf = len(sc.followers)
     states = np.empty((n_steps + 1, v, 4))
     commands = np.empty((n_steps, v, 2))
     iters = np.empty((n_steps, nf), dtype=np.int64)
     solve_t = np.empty((n_steps, nf))
     cost = np.empty((n_steps, nf))
-    est = np.empty((n_steps, nf, nf, 2))
+    est = np.empty((n_steps, nf, v - 1, 2))
     used = np.zeros((n_steps, nf), dtype=bool)
     heard = np.zeros((n_steps, nf), dtype=np.int64)  # intents of other followers each step used
     states[0] = truth.states
@@ -149,6 +152,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         if on_air_at(k):
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
+        for j, x in enumerate(sc.intruders, start=nf + 1):
+            cmd[j] = x.profile.at(t)
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
@@ -178,7 +183,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         if progress is not None:
             progress(k + 1, n_steps)
     t_axis: NDArray[np.float64] = ctrl.dt * np.arange(n_steps + 1, dtype=np.float64)
-    return Series(names=sc.names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
+    return Series(names=sc.all_names, dt=ctrl.dt, t=t_axis, states=states, commands=commands, iterations=iters,
                   solve_time=solve_t, cost=cost, estimate=est, intent_used=used,
                   meta={"mode": mode, "scenario": sc.name, "wall_time_s": time.perf_counter() - wall0,
                         "intents_heard_mean": heard.mean(axis=0).tolist(),  # per follower, other followers'
@@ -186,4 +191,5 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                                           for c in followers if c.tracker is not None},
                         "safety": {c.config.name: {"safety_interventions": c.safety_interventions,
                                                    "safety_infeasible": c.safety_infeasible}
-                                   for c in followers if c.safety is not None}})
+                                   for c in followers if c.safety is not None},
+                        "intruders": intruder_approach(states, nf, sc.all_names)})

@@ -109,12 +109,15 @@ class SensorEmulator:
     own heading, is not measured (valid False, NaN), like a dropout.
     """
 
-    def __init__(self, model: SensorModel, seed: int) -> None:
+    def __init__(self, model: SensorModel, seed: int, followers: int | None = None) -> None:
         self.model = model
         self.rng = np.random.default_rng(seed)
+        self.followers = followers
+        """F: vehicles 1..F measure (None: every vehicle but the leader); those after them are intruders,
+        measured by every follower (as the leader, to ``max_range``), measuring nothing."""
 
     def measure_all(self, t: float, states: NDArray[np.float64]) -> list[Measurement]:
-        """One Measurement per follower (vehicles 1..V-1) from true states (V, 4)."""
+        """One Measurement per follower (vehicles 1..F) from true states (V, 4)."""
         return [m for _, m in self.measure_each(t, states)]
 
     def measure_each(self, t: float, states: NDArray[np.float64],
@@ -126,17 +129,20 @@ class SensorEmulator:
         gives the very same numbers."""
         v = states.shape[0]
         m = v - 1
+        nf = m if self.followers is None else self.followers
         if order is None:
-            order = range(m)
-        elif sorted(order) != list(range(m)):
-            msg = f"measurement order {list(order)}: must be every follower index 0..{m - 1} once"
+            order = range(nf)
+        elif sorted(order) != list(range(nf)):
+            msg = f"measurement order {list(order)}: must be every follower index 0..{nf - 1} once"
             raise ValueError(msg)
-        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(m)]
-        return ((i, self._measure(t, states, i + 1, *noise[i])) for i in order)
+        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
+        return ((i, self._measure(t, states, i + 1, *noise[i], nf)) for i in order)
 
     def _measure(self, t: float, states: NDArray[np.float64], f: int, nr: NDArray[np.float64],
-                 nl: NDArray[np.float64], drop: NDArray[np.float64]) -> Measurement:
-        """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts."""
+                 nl: NDArray[np.float64], drop: NDArray[np.float64], followers: int) -> Measurement:
+        """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts
+        (rows 1 .. followers - 1 are the other followers, to ``follower_range``; intruders after them, as the
+        leader, to ``max_range``)."""
         v = states.shape[0]
         others = [j for j in range(v) if j != f]
         polar = relative_polar(states[f], states[others])
@@ -145,7 +151,7 @@ class SensorEmulator:
         polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
         valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
         if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
-            valid[1:] &= polar[1:, 0] <= self.model.follower_range
+            valid[1:followers] &= polar[1:followers, 0] <= self.model.follower_range
         if self.model.fov < 2.0 * math.pi:
             valid &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * self.model.fov
         if self.model.rates == "estimated":

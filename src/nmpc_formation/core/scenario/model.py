@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..profiles import AccelProfile
 from ..solver import SolverSettings
 
-__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "G"]
+__all__ = ["Scenario", "Vehicle", "Intruder", "Mission", "SensorModel", "EstimatorModel", "G"]
 
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
@@ -23,6 +23,17 @@ class Vehicle:
     name: str
     initial: NDArray[np.float64] = field(compare=False)
     """(4,) [X (m), Y (m), V (m/s), gamma (rad)]."""
+
+
+@dataclass(frozen=True)
+class Intruder:
+    """A vehicle that is not in the formation: flown by its acceleration profile, no intent, no reaction."""
+
+    name: str
+    initial: NDArray[np.float64] = field(compare=False)
+    """(4,) [X (m), Y (m), V (m/s), gamma (rad)]."""
+    profile: AccelProfile = field(compare=False)
+    """Its [a_T, a_N] over time, as the leader's."""
 
 
 @dataclass(frozen=True)
@@ -90,11 +101,18 @@ class Scenario:
     reference: dict[str, Any] = field(default_factory=dict, compare=False)
     """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
     source: str = "<memory>"
+    intruders: tuple[Intruder, ...] = ()
+    """Vehicles outside the formation (``intruders:``), flown in-process after the followers."""
 
     @property
     def names(self) -> tuple[str, ...]:
-        """All vehicle names, leader first."""
+        """The team's vehicle names, leader first (no intruders)."""
         return (self.leader.name,) + tuple(f.name for f in self.followers)
+
+    @property
+    def all_names(self) -> tuple[str, ...]:
+        """Every vehicle a follower may see: the team, then the intruders."""
+        return self.names + tuple(x.name for x in self.intruders)
 
     @property
     def steps(self) -> int:

@@ -15,7 +15,7 @@ from ..errors import ScenarioError
 from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, PiecewiseConstant
 from ..solver import SolverSettings
 from . import schema as S
-from .model import EstimatorModel, Mission, Scenario, SensorModel, Vehicle
+from .model import EstimatorModel, Intruder, Mission, Scenario, SensorModel, Vehicle
 from .reader import Node, is_name
 
 __all__ = ["parse_scenario"]
@@ -75,6 +75,32 @@ def _axis(node: Node) -> AxisProfile:
         prof = PiecewiseConstant(times, node.read(values_key, check=lambda v: len(v) == len(times)))
     node.done(S.names(S.AXIS + S.PROFILES[kind]))
     return prof
+
+
+def _intruders(top: Node, taken: set[str]) -> tuple[Intruder, ...]:
+    """intruders: a mapping name -> {initial, acceleration (as the leader's; absent: none)}."""
+    if "intruders" not in top.data:
+        return ()
+    xn = top.child("intruders")
+    if len(xn.data) > S.MAX_FOLLOWERS:
+        xn.fail("intruders", f"{len(xn.data)} intruders", f"a mapping of at most {S.MAX_FOLLOWERS} names")
+    out = []
+    for name in list(xn.data):
+        if not is_name(name):
+            xn.fail(xn.key(str(name)), name, f"an intruder name that is {S.NAME_RULE}")
+        if name in taken:
+            xn.fail(xn.key(str(name)), name, "a name no other vehicle has")
+        x = xn.child(name)
+        initial = state_from_velocity(*x.read(S.INTRUDER[0]))
+        profile = AccelProfile(Constant(0.0), Constant(0.0))
+        if "acceleration" in x.data:
+            an = x.child("acceleration")
+            axes = {a: _axis(an.child(a)) if a in an.data else Constant(0.0) for a in ("tangential", "normal")}
+            an.done(("tangential", "normal"))
+            profile = AccelProfile(axes["tangential"], axes["normal"])
+        x.done(S.names(S.INTRUDER))
+        out.append(Intruder(str(name), initial, profile))
+    return tuple(out)
 
 
 def _top(name: str) -> S.Key:
@@ -178,8 +204,9 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     reference = top.read(_top("reference"), check=lambda v: isinstance(v, dict),
                          allowed="a mapping mode -> mission -> follower -> metrics") if "reference" in top.data else {}
     reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
+    intruders = _intruders(top, fnames | {leader_name})
     top.done(S.names(S.TOP))
     return Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                     missions=missions, controller=controller, sensors=sensors, seed=seed,
                     comm_failure_at=failure, truth_substeps=substeps, estimator=estimator,
-                    reference=reference, source=source)
+                    reference=reference, source=source, intruders=intruders)

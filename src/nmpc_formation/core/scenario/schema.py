@@ -17,7 +17,8 @@ from typing import Any, Literal
 from ..solver import SolverSettings
 from .model import EstimatorModel, G, Scenario, SensorModel
 
-__all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "AXIS", "PROFILES", "MISSION", "SLOT",
+__all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "INTRUDER",
+           "AXIS", "PROFILES", "MISSION", "SLOT",
            "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "METRICS", "REF_MODES", "documented_keys", "names",
            "MAX_DURATION_S", "MAX_STEPS", "MAX_FOLLOWER_STEPS", "MAX_FOLLOWERS", "MAX_LIST", "MAX_ACCEL",
            "MAX_SPEED_MPS", "MAX_POSITION_M", "MAX_RANGE_M", "MAX_COLLISION_RADIUS_M", "MAX_WEIGHT", "MAX_REFERENCE"]
@@ -151,6 +152,7 @@ TOP = (
     Key("missions", "section"),
     Key("truth_substeps", "integer", 1, 100, default=_default(Scenario, "truth_substeps")),
     Key("reference", "section"),
+    Key("intruders", "section"),
 )
 _STATE = (f"a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed in (0, {MAX_SPEED_MPS:g}] m/s and abs(X), "
           f"abs(Y) <= {MAX_POSITION_M:g} m")
@@ -160,6 +162,8 @@ LEADER = (
     Key("acceleration", "section"),
 )
 FOLLOWER = (Key("initial", "state", text=_STATE),)
+INTRUDER = (Key("initial", "state", text=_STATE), Key("acceleration", "section"))
+"""intruders.<name>: its start and its acceleration profile (as the leader's; absent: none)."""
 AXIS = (Key("type", "choice", choices=("constant", "damped_sine", "piecewise_constant")),)
 """The first key of a profile (leader.acceleration.tangential, .normal); PROFILES[type] are its others."""
 PROFILES: dict[str, tuple[Key, ...]] = {
@@ -257,7 +261,8 @@ def names(keys: tuple[Key, ...]) -> tuple[str, ...]:
 def documented_keys() -> dict[str, Key]:
     """Every leaf key as config/scenarios/README.md spells its path (<...>: a name chosen in the file)."""
     groups: list[tuple[str, tuple[Key, ...]]] = [
-        ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("leader.acceleration.<axis>.", AXIS),
+        ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("intruders.<name>.", INTRUDER),
+        ("leader.acceleration.<axis>.", AXIS),
         *[("leader.acceleration.<axis>.", keys) for keys in PROFILES.values()],
         ("missions[].", MISSION), ("missions[].slots.<follower>.", SLOT), ("controller.", CONTROLLER),
         ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION),
