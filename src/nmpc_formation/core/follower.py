@@ -286,9 +286,9 @@ class FollowerController:
         """The NMPC's command through the safety filter, against every vehicle not lost (counted)."""
         assert self.safety is not None
         seen = ~np.asarray(lost, dtype=bool)
-        cov = None if self.tracker is None else self.tracker.p[seen, :2, :2]
-        pos, vel, pcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
-        out, status = self.safety.filter(cmd, own, pos, vel, pcov)
+        cov = None if self.tracker is None else self.tracker.p[seen, :4, :4]
+        pos, vel, pcov, vcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
+        out, status = self.safety.filter(cmd, own, pos, vel, pcov, vel_cov=vcov)
         self.safety_interventions += status.active
         self.safety_infeasible += status.infeasible
         return out, status

@@ -32,12 +32,15 @@ from numba import njit
 from numpy.typing import NDArray
 
 __all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "G_ACCEL", "SIGMA_CAP_M",
+           "SIGMA_V_CAP_MPS",
            "POS_CAP_M", "VEL_CAP_MPS"]
 
 G_ACCEL = 9.81
 """Gravity [m/s^2] (the paper's)."""
 SIGMA_CAP_M = 100.0
-"""1-sigma [m] taken for a track whose covariance is not finite (and the largest used for any track)."""
+"""1-sigma [m] taken for a track whose position covariance is not finite (and the largest used for any track)."""
+SIGMA_V_CAP_MPS = 50.0
+"""1-sigma [m/s] taken for a track whose velocity covariance is not finite (and the largest used)."""
 POS_CAP_M = 1.0e7
 """abs(relative position) [m] beyond which a coordinate is clipped (the arithmetic stays finite)."""
 VEL_CAP_MPS = 1.0e4
@@ -109,33 +112,40 @@ class SafetyStatus:
 
 def relative_tracks(polar: NDArray[np.float64], motion: NDArray[np.float64], own: NDArray[np.float64],
                     cov: NDArray[np.float64] | None = None) -> tuple[
-        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
     """Cartesian relative tracks from the follower's polar ones.
 
     ``polar`` (M, 4) [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s)], ``motion`` (M, 2) [V_m (m/s),
-    gamma_m (rad)] (Eq. 7), ``own`` (2,) [V_F, gamma_F], ``cov`` (M, 2, 2) covariance of [rho, lambda] (None:
-    exact). Returns relative position (M, 2) [m], relative velocity (M, 2) [m/s] (the other's minus the
-    follower's) and the position covariance (M, 2, 2) [m^2] (J P J', J the Jacobian of rho (cos, sin) lambda).
+    gamma_m (rad)] (Eq. 7), ``own`` (2,) [V_F, gamma_F], ``cov`` (M, 4, 4) covariance of polar (None: exact).
+    Returns relative position (M, 2) [m], relative velocity (M, 2) [m/s] (the other's minus the follower's),
+    and their covariances (M, 2, 2) [m^2], [m^2/s^2]: J P J', J the Jacobian of rho (cos, sin) lambda and of
+    its time derivative rho_dot (cos, sin) lambda + rho lambda_dot (-sin, cos) lambda.
     """
-    rho, lam = polar[:, 0], polar[:, 1]
+    m = polar.shape[0]
+    rho, lam, rd, ld = polar[:, 0], polar[:, 1], polar[:, 2], polar[:, 3]
     c, s = np.cos(lam), np.sin(lam)
     pos = np.stack([rho * c, rho * s], axis=1)
     vo = np.stack([motion[:, 0] * np.cos(motion[:, 1]), motion[:, 0] * np.sin(motion[:, 1])], axis=1)
     vel = vo - np.array([own[0] * math.cos(own[1]), own[0] * math.sin(own[1])])
     if cov is None:
-        return pos, vel, np.zeros((polar.shape[0], 2, 2))
-    jac = np.empty((polar.shape[0], 2, 2))
-    jac[:, 0, 0], jac[:, 0, 1], jac[:, 1, 0], jac[:, 1, 1] = c, -rho * s, s, rho * c
-    return pos, vel, jac @ cov @ jac.transpose(0, 2, 1)
+        return pos, vel, np.zeros((m, 2, 2)), np.zeros((m, 2, 2))
+    jp = np.zeros((m, 2, 4))
+    jp[:, 0, 0], jp[:, 0, 1], jp[:, 1, 0], jp[:, 1, 1] = c, -rho * s, s, rho * c
+    jv = np.empty((m, 2, 4))
+    jv[:, 0, 0], jv[:, 1, 0] = -ld * s, ld * c
+    jv[:, 0, 1], jv[:, 1, 1] = -rd * s - rho * ld * c, rd * c - rho * ld * s
+    jv[:, 0, 2], jv[:, 1, 2] = c, s
+    jv[:, 0, 3], jv[:, 1, 3] = -rho * s, rho * c
+    return pos, vel, jp @ cov @ jp.transpose(0, 2, 1), jv @ cov @ jv.transpose(0, 2, 1)
 
 
-def _sigma(cov: NDArray[np.float64]) -> NDArray[np.float64]:
-    """(M,) square root of the largest eigenvalue of each (2, 2) covariance [m]; SIGMA_CAP_M if not finite."""
+def _sigma(cov: NDArray[np.float64], cap: float = 100.0) -> NDArray[np.float64]:
+    """(M,) square root of the largest eigenvalue of each (2, 2) covariance; ``cap`` if not finite, at most cap."""
     a, b, d = cov[:, 0, 0], 0.5 * (cov[:, 0, 1] + cov[:, 1, 0]), cov[:, 1, 1]
     with np.errstate(invalid="ignore", over="ignore"):
         lam = 0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b)
         sig = np.sqrt(np.maximum(lam, 0.0))
-    return np.where(np.isfinite(sig), np.minimum(sig, SIGMA_CAP_M), SIGMA_CAP_M)
+    return np.where(np.isfinite(sig), np.minimum(sig, cap), cap)
 
 
 def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -161,13 +171,15 @@ class SafetyFilter:
 
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
                vel: NDArray[np.float64], cov: NDArray[np.float64],
-               accel_max: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
+               accel_max: NDArray[np.float64] | None = None,
+               vel_cov: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
         """The command to fly and what was done to it.
 
         ``command`` (2,) [a_T, a_N] [m/s^2] (the NMPC's); ``own`` (2,) [V_F (m/s), gamma_F (rad)]; per other
         vehicle relative position ``pos`` (M, 2) [m], relative velocity ``vel`` (M, 2) [m/s], position
         covariance ``cov`` (M, 2, 2) [m^2], acceleration bound ``accel_max`` (M,) [m/s^2] (None or non-finite:
-        ``other_accel_max``). Never raises on values, never returns a non-finite command or one outside the
+        ``other_accel_max``), velocity covariance ``vel_cov`` (M, 2, 2) [m^2/s^2] (None: exact; the disc's
+        radius grows by k sigma_v t). Never raises on values, never returns a non-finite command or one outside the
         box abs(a_i) <= u_max; a_T never drives the speed out of [speed_min, speed_max] (nor further out).
         """
         s = self.settings
@@ -184,22 +196,25 @@ class SafetyFilter:
         m_all = pos.shape[0]
         acc = np.full(m_all, s.other_accel_max) if accel_max is None else np.asarray(accel_max, dtype=np.float64)
         acc = np.where(np.isfinite(acc), np.clip(acc, 0.0, 100.0), s.other_accel_max)
-        sig = _sigma(np.asarray(cov, dtype=np.float64).reshape(-1, 2, 2))
+        sig = _sigma(np.asarray(cov, dtype=np.float64).reshape(-1, 2, 2), SIGMA_CAP_M)
+        sig_v = np.zeros(m_all) if vel_cov is None else _sigma(
+            np.asarray(vel_cov, dtype=np.float64).reshape(-1, 2, 2), SIGMA_V_CAP_MPS)
+        growth = s.sigma_k * sig_v  # [m/s]: the k-sigma position error grows by this (std of p + v t <= sum)
         p = np.clip(np.where(ok[:, None], pos, 0.0), -POS_CAP_M, POS_CAP_M)
         vo = np.clip(np.where(ok[:, None], vel, 0.0), -VEL_CAP_MPS, VEL_CAP_MPS) + v * np.array(
             [math.cos(gam), math.sin(gam)])  # the others' velocity in the frame where the follower starts at 0
         radius = s.collision_radius + s.sigma_k * sig
         # the dip of a distance between two samples: at most (closing speed x sample)^2 / (8 radius)
-        closing = np.hypot(vo[:, 0], vo[:, 1]) + max(v, s.speed_max) + acc * self._t[-1]
+        closing = np.hypot(vo[:, 0], vo[:, 1]) + max(v, s.speed_max) + acc * self._t[-1] + growth
         radius = radius + (closing * s.sample) ** 2 / (8.0 * np.maximum(radius, 1.0))
         # near: those the follower and they could bring within their radius over the horizon (a bound)
         t_end = self._t[-1]
-        reach = (np.hypot(vel[:, 0], vel[:, 1]).clip(max=VEL_CAP_MPS) * t_end
+        reach = ((np.hypot(vel[:, 0], vel[:, 1]).clip(max=VEL_CAP_MPS) + growth) * t_end
                  + 0.5 * (acc + math.sqrt(2.0) * s.u_max) * t_end * t_end)
         near = np.flatnonzero(ok & (np.hypot(p[:, 0], p[:, 1]) - radius <= reach))
         if near.size == 0:
             return cmd, SafetyStatus(active=False, infeasible=False, barrier=math.inf, ignored=ignored)
-        others = (p[near], vo[near], radius[near], acc[near])
+        others = (p[near], vo[near], radius[near], acc[near], growth[near])
         h0, who0, _ = self._barrier(cmd[None], v, gam, others)
         if h0[0] >= 0.0:
             return cmd, SafetyStatus(active=False, infeasible=False, barrier=float(h0[0]),
@@ -265,13 +280,13 @@ class SafetyFilter:
         samples (C,) its backup keeps clear before the first violation (J: all). The backup chosen is the one
         clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
         s = self.settings
-        p, vo, radius, acc = others
+        p, vo, radius, acc, growth = others
         n = cands.shape[0]
         h, who, kept = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
         _barrier_kernel(np.ascontiguousarray(cands), float(v), float(gam), self._backups, self._n_first,
                         self._h_first, self._n_backup, s.sample, min(s.speed_min, v), max(s.speed_max, v),
                         np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
-                        np.ascontiguousarray(acc), h, who, kept)
+                        np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept)
         return h, who, kept
 
 
@@ -290,10 +305,11 @@ def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h:
 def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
                     backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int, sample: float,
                     lo: float, hi: float, p: NDArray[np.float64], vo: NDArray[np.float64],
-                    radius: NDArray[np.float64], acc: NDArray[np.float64], out_h: NDArray[np.float64],
+                    radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
+                    out_h: NDArray[np.float64],
                     out_who: NDArray[np.int64], out_kept: NDArray[np.int64]) -> None:
     """``SafetyFilter._barrier`` in scalar loops: each candidate held for dt, then each backup; the gap to
-    every other's disc (centre p + vo t, radius + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup."""
+    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup."""
     n_o = p.shape[0]
     dt = h_first * n_first
     for c in range(cands.shape[0]):
@@ -310,7 +326,7 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                 t = dt + j * sample
                 for m in range(n_o):
                     gap = math.hypot(x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t) - (
-                        radius[m] + 0.5 * acc[m] * t * t)
+                        radius[m] + growth[m] * t + 0.5 * acc[m] * t * t)
                     if math.isnan(gap):  # counts as a violation
                         gap = -math.inf
                     if gap < 0.0 and kept > j:
