@@ -153,7 +153,7 @@ def _four_followers(root, **controller: object):
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
 def test_the_head_on_swap_without_the_collision_term_keeps_r_c_with_the_filter(root, mode: str) -> None:
     """four_followers.yaml to 110 s with mu = 0: F3 and F4 fly into each other (1.0 / 1.2 m); with the filter
-    (defaults, 2 g others, 1.5 s backups) the closest pair keeps R_c (measured 32.9 / 31.2 m: the filter lets
+    (defaults, 2 g others, 1.5 s backups) the closest pair keeps R_c (measured 32.2 / 31.4 m: the filter lets
     them come to the barrier, it does not add a buffer)."""
     seps = {}
     for on in (False, True):
