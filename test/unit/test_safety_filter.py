@@ -150,6 +150,52 @@ def _four_followers(root, **controller: object):
                                controller=dataclasses.replace(sc.controller, **controller))
 
 
+def _pursuit(own: np.ndarray, other: np.ndarray, n: float = 4.0) -> np.ndarray:
+    """Proportional navigation of ``other`` at ``own``: a_N = n closing-speed LOS-rate, at most 2 g, a_T = 0."""
+    dx, dy = own[0] - other[0], own[1] - other[1]
+    rho2 = max(dx * dx + dy * dy, 1e-6)
+    dvx = own[2] * math.cos(own[3]) - other[2] * math.cos(other[3])
+    dvy = own[2] * math.sin(own[3]) - other[2] * math.sin(other[3])
+    closing = -(dx * dvx + dy * dvy) / math.sqrt(rho2)
+    return np.array([0.0, float(np.clip(n * max(closing, 1.0) * (dx * dvy - dy * dvx) / rho2, -2 * G, 2 * G))])
+
+
+def _chased(speed: float, start: tuple[float, float], heading: float) -> tuple[float, int | None, int | None]:
+    """The follower (filter on, raw command 0, 30 m/s) chased for 40 s: (closest [m], first infeasible step,
+    first step below R_c)."""
+    own, other = state_from_velocity(30.0, 0.0, 0.0, 0.0), np.array([*start, speed, heading])
+    safe = _filter()
+    closest, first_inf, first_below = math.inf, None, None
+    for k in range(400):
+        pos, vel = _relative(own, other)
+        cmd, st = safe.filter(np.zeros(2), own[2:], pos, vel, np.zeros((1, 2, 2)))
+        if st.infeasible and first_inf is None:
+            first_inf = k
+        team = rk4_step(np.stack([own, other]), np.stack([cmd, _pursuit(own, other)]), 0.1)
+        own, other = team[0], team[1]
+        d = float(np.hypot(*(other[:2] - own[:2])))
+        closest = min(closest, d)
+        if d < R_C and first_below is None:
+            first_below = k
+    return closest, first_inf, first_below
+
+
+@pytest.mark.parametrize("speed", [25.0, 40.0, 60.0, 80.0])
+@pytest.mark.parametrize(("start", "heading"), [((800.0, 0.0), math.pi), ((0.0, 500.0), -math.pi / 2),
+                                                ((-400.0, 0.0), 0.0)], ids=["head-on", "abeam", "behind"])
+def test_an_intruder_that_steers_at_the_follower_at_2_g(speed: float, start: tuple[float, float],
+                                                      heading: float) -> None:
+    """The bound the filter assumes, used against it: proportional navigation at 2 g. Slower than the
+    follower's top speed (60 m/s) it is kept outside R_c from every side (measured 30.9-400 m; the raw
+    command is hit at 0-2.5 m); as fast or faster it can get in (head-on at 60 m/s: 17.0 m), but never
+    before the filter has said it cannot keep it out (infeasible 20 steps or more before)."""
+    closest, first_inf, first_below = _chased(speed, start, heading)
+    if speed < 60.0:
+        assert closest > R_C, closest
+    else:
+        assert first_below is None or (first_inf is not None and first_inf < first_below), (first_inf, first_below)
+
+
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
 def test_the_head_on_swap_without_the_collision_term_keeps_r_c_with_the_filter(root, mode: str) -> None:
     """four_followers.yaml to 110 s with mu = 0: F3 and F4 fly into each other (1.0 / 1.2 m); with the filter
