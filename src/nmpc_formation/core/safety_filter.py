@@ -122,30 +122,41 @@ def relative_tracks(polar: NDArray[np.float64], motion: NDArray[np.float64], own
     its time derivative rho_dot (cos, sin) lambda + rho lambda_dot (-sin, cos) lambda.
     """
     m = polar.shape[0]
-    rho, lam, rd, ld = polar[:, 0], polar[:, 1], polar[:, 2], polar[:, 3]
-    c, s = np.cos(lam), np.sin(lam)
-    pos = np.stack([rho * c, rho * s], axis=1)
-    vo = np.stack([motion[:, 0] * np.cos(motion[:, 1]), motion[:, 0] * np.sin(motion[:, 1])], axis=1)
-    vel = vo - np.array([own[0] * math.cos(own[1]), own[0] * math.sin(own[1])])
-    if cov is None:
-        return pos, vel, np.zeros((m, 2, 2)), np.zeros((m, 2, 2))
-    jp = np.zeros((m, 2, 4))
-    jp[:, 0, 0], jp[:, 0, 1], jp[:, 1, 0], jp[:, 1, 1] = c, -rho * s, s, rho * c
-    jv = np.empty((m, 2, 4))
-    jv[:, 0, 0], jv[:, 1, 0] = -ld * s, ld * c
-    jv[:, 0, 1], jv[:, 1, 1] = -rd * s - rho * ld * c, rd * c - rho * ld * s
-    jv[:, 0, 2], jv[:, 1, 2] = c, s
-    jv[:, 0, 3], jv[:, 1, 3] = -rho * s, rho * c
-    return pos, vel, jp @ cov @ jp.transpose(0, 2, 1), jv @ cov @ jv.transpose(0, 2, 1)
+    out = np.empty((m, 2)), np.empty((m, 2)), np.zeros((m, 2, 2)), np.zeros((m, 2, 2))
+    exact = cov is None
+    _relative_kernel(np.ascontiguousarray(polar, dtype=np.float64), np.ascontiguousarray(motion, dtype=np.float64),
+                     float(own[0]), float(own[1]), np.zeros((m, 4, 4)) if exact else np.ascontiguousarray(
+                         cov, dtype=np.float64), exact, *out)
+    return out
 
 
-def _sigma(cov: NDArray[np.float64], cap: float = 100.0) -> NDArray[np.float64]:
-    """(M,) square root of the largest eigenvalue of each (2, 2) covariance; ``cap`` if not finite, at most cap."""
-    a, b, d = cov[:, 0, 0], 0.5 * (cov[:, 0, 1] + cov[:, 1, 0]), cov[:, 1, 1]
-    with np.errstate(invalid="ignore", over="ignore"):
-        lam = 0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b)
-        sig = np.sqrt(np.maximum(lam, 0.0))
-    return np.where(np.isfinite(sig), np.minimum(sig, cap), cap)
+@njit(cache=True)
+def _relative_kernel(polar: NDArray[np.float64], motion: NDArray[np.float64], v_f: float,  # noqa: PLR0913
+                     gamma_f: float, cov: NDArray[np.float64], exact: bool, pos: NDArray[np.float64],
+                     vel: NDArray[np.float64], pcov: NDArray[np.float64], vcov: NDArray[np.float64]) -> None:
+    """``relative_tracks`` row by row: J P J' with J the (2, 4) Jacobians of position and velocity."""
+    jp, jv = np.zeros((2, 4)), np.zeros((2, 4))
+    for m in range(polar.shape[0]):
+        rho, lam, rd, ld = polar[m, 0], polar[m, 1], polar[m, 2], polar[m, 3]
+        c, s = math.cos(lam), math.sin(lam)
+        pos[m, 0], pos[m, 1] = rho * c, rho * s
+        vel[m, 0] = motion[m, 0] * math.cos(motion[m, 1]) - v_f * math.cos(gamma_f)
+        vel[m, 1] = motion[m, 0] * math.sin(motion[m, 1]) - v_f * math.sin(gamma_f)
+        if exact:
+            continue
+        jp[0, 0], jp[0, 1], jp[1, 0], jp[1, 1] = c, -rho * s, s, rho * c
+        jv[0, 0], jv[1, 0] = -ld * s, ld * c
+        jv[0, 1], jv[1, 1] = -rd * s - rho * ld * c, rd * c - rho * ld * s
+        jv[0, 2], jv[1, 2] = c, s
+        jv[0, 3], jv[1, 3] = -rho * s, rho * c
+        for jac, out in ((jp, pcov), (jv, vcov)):
+            for i in range(2):
+                for j in range(2):
+                    acc = 0.0
+                    for a in range(4):
+                        for b in range(4):
+                            acc += jac[i, a] * cov[m, a, b] * jac[j, b]
+                    out[m, i, j] = acc
 
 
 def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -163,11 +174,20 @@ class SafetyFilter:
         self._backups = np.array([[at, an] for an in levels for at in levels])  # (B, 2) [a_T, a_N]
         axis = np.linspace(-u, u, _GRID)
         self._grid = np.array([[at, an] for at in axis for an in axis])  # (G, 2)
-        self._n_first = max(int(math.ceil(s.dt / s.sample - 1e-9)), 1)  # sub-steps of the commanded step
+        self._n_first: int = max(int(math.ceil(s.dt / s.sample - 1e-9)), 1)  # sub-steps of the commanded step
         self._n_backup = max(int(math.ceil(s.horizon / s.sample - 1e-9)), 1)
         self._h_first = s.dt / self._n_first
         # times of the samples: the end of the commanded step, then every ``sample`` along the backup
         self._t = s.dt + s.sample * np.arange(self._n_backup + 1)  # (J,)
+        self._params = np.array([s.u_max, s.speed_min, s.speed_max, s.dt, s.collision_radius, s.sigma_k,
+                                 s.other_accel_max, s.sample, float(self._t[-1])])
+        self._zero_cov: dict[int, NDArray[np.float64]] = {}
+
+    def _zeros(self, m: int) -> NDArray[np.float64]:
+        """(m, 2, 2) zeros, made once per m (the kernel only reads them)."""
+        if m not in self._zero_cov:
+            self._zero_cov[m] = np.zeros((m, 2, 2))
+        return self._zero_cov[m]
 
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
                vel: NDArray[np.float64], cov: NDArray[np.float64],
@@ -183,42 +203,34 @@ class SafetyFilter:
         box abs(a_i) <= u_max; a_T never drives the speed out of [speed_min, speed_max] (nor further out).
         """
         s = self.settings
-        cmd = self._in_box(np.asarray(command, dtype=np.float64).reshape(2))
+        raw = np.ascontiguousarray(command, dtype=np.float64).reshape(2)
         v, gam = float(own[0]), float(own[1])
         if not (math.isfinite(v) and math.isfinite(gam)):
-            return cmd, SafetyStatus(active=False, infeasible=True, barrier=-math.inf)
+            return self._in_box(raw), SafetyStatus(active=False, infeasible=True, barrier=-math.inf)
         v = min(max(v, 0.0), VEL_CAP_MPS)
-        cmd = self._in_envelope(cmd, v)
-        pos = np.asarray(pos, dtype=np.float64).reshape(-1, 2)
-        vel = np.asarray(vel, dtype=np.float64).reshape(-1, 2)
-        ok = np.all(np.isfinite(pos), axis=1) & np.all(np.isfinite(vel), axis=1)
-        ignored = int((~ok).sum())
+        pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 2)
         m_all = pos.shape[0]
-        acc = np.full(m_all, s.other_accel_max) if accel_max is None else np.asarray(accel_max, dtype=np.float64)
-        acc = np.where(np.isfinite(acc), np.clip(acc, 0.0, 100.0), s.other_accel_max)
-        sig = _sigma(np.asarray(cov, dtype=np.float64).reshape(-1, 2, 2), SIGMA_CAP_M)
-        sig_v = np.zeros(m_all) if vel_cov is None else _sigma(
-            np.asarray(vel_cov, dtype=np.float64).reshape(-1, 2, 2), SIGMA_V_CAP_MPS)
-        growth = s.sigma_k * sig_v  # [m/s]: the k-sigma position error grows by this (std of p + v t <= sum)
-        p = np.clip(np.where(ok[:, None], pos, 0.0), -POS_CAP_M, POS_CAP_M)
-        vo = np.clip(np.where(ok[:, None], vel, 0.0), -VEL_CAP_MPS, VEL_CAP_MPS) + v * np.array(
-            [math.cos(gam), math.sin(gam)])  # the others' velocity in the frame where the follower starts at 0
-        radius = s.collision_radius + s.sigma_k * sig
-        # the dip of a distance between two samples: at most (closing speed x sample)^2 / (8 radius)
-        closing = np.hypot(vo[:, 0], vo[:, 1]) + max(v, s.speed_max) + acc * self._t[-1] + growth
-        radius = radius + (closing * s.sample) ** 2 / (8.0 * np.maximum(radius, 1.0))
-        # near: those the follower and they could bring within their radius over the horizon (a bound)
-        t_end = self._t[-1]
-        reach = ((np.hypot(vel[:, 0], vel[:, 1]).clip(max=VEL_CAP_MPS) + growth) * t_end
-                 + 0.5 * (acc + math.sqrt(2.0) * s.u_max) * t_end * t_end)
-        near = np.flatnonzero(ok & (np.hypot(p[:, 0], p[:, 1]) - radius <= reach))
-        if near.size == 0:
+        vel = np.ascontiguousarray(vel, dtype=np.float64).reshape(m_all, 2)
+        cov = np.ascontiguousarray(cov, dtype=np.float64).reshape(m_all, 2, 2)
+        vcov = self._zeros(m_all) if vel_cov is None else np.ascontiguousarray(vel_cov, dtype=np.float64).reshape(
+            m_all, 2, 2)
+        acc_in = (np.full(m_all, s.other_accel_max) if accel_max is None
+                  else np.ascontiguousarray(accel_max, dtype=np.float64).reshape(m_all))
+        cmd = np.empty(2)
+        p, vo, radius, acc, growth = (np.empty((m_all, 2)), np.empty((m_all, 2)), np.empty(m_all), np.empty(m_all),
+                                      np.empty(m_all))
+        near = np.empty(m_all, dtype=np.int64)
+        h0 = np.empty(1)
+        counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, self._n_first,
+                                self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0)
+        n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
+        near = near[:n_near]
+        if n_near == 0:
             return cmd, SafetyStatus(active=False, infeasible=False, barrier=math.inf, ignored=ignored)
-        others = (p[near], vo[near], radius[near], acc[near], growth[near])
-        h0, who0, _ = self._barrier(cmd[None], v, gam, others)
         if h0[0] >= 0.0:
             return cmd, SafetyStatus(active=False, infeasible=False, barrier=float(h0[0]),
-                                     vehicle=int(near[who0[0]]), near=int(near.size), ignored=ignored)
+                                     vehicle=who0, near=n_near, ignored=ignored)
+        others = (p[:n_near], vo[:n_near], radius[:n_near], acc[:n_near], growth[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
         return out, SafetyStatus(active=bool(np.any(out != cmd)), infeasible=infeasible, barrier=h,
                                  vehicle=int(near[who]), near=int(near.size), ignored=ignored)
@@ -229,19 +241,9 @@ class SafetyFilter:
         out = np.nan_to_num(cmd, nan=0.0, posinf=u, neginf=-u)
         return np.clip(out, -u, u)
 
-    def _in_envelope(self, cmd: NDArray[np.float64], v: float) -> NDArray[np.float64]:
-        """cmd with a_T limited so that one step does not take the speed v out of the envelope (or further)."""
-        s = self.settings
-        lo = (min(s.speed_min, v) - v) / s.dt
-        hi = (max(s.speed_max, v) - v) / s.dt
-        if lo <= cmd[0] <= hi:
-            return cmd
-        out = cmd.copy()
-        out[0] = min(max(cmd[0], lo), hi)
-        return out
-
     def _rows_in_envelope(self, cands: NDArray[np.float64], v: float) -> NDArray[np.float64]:
-        """``_in_envelope`` of each row of cands (C, 2) (a new array)."""
+        """cands (C, 2) with a_T limited so that one step does not take the speed v out of the envelope (or
+        further out); a new array."""
         s = self.settings
         out = cands.copy()
         out[:, 0] = np.clip(out[:, 0], (min(s.speed_min, v) - v) / s.dt, (max(s.speed_max, v) - v) / s.dt)
@@ -288,6 +290,70 @@ class SafetyFilter:
                         np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
                         np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept)
         return h, who, kept
+
+
+@njit(cache=True)
+def _sigma_max(c00: float, c01: float, c10: float, c11: float, cap: float) -> float:
+    """Square root of the largest eigenvalue of a (2, 2) covariance; ``cap`` if not finite, at most cap."""
+    b = 0.5 * (c01 + c10)
+    lam = 0.5 * (c00 + c11) + math.sqrt(0.25 * (c00 - c11) ** 2 + b * b)
+    sig = math.sqrt(max(lam, 0.0))
+    return min(sig, cap) if math.isfinite(sig) else cap
+
+
+@njit(cache=True)
+def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
+                   pos: NDArray[np.float64], vel: NDArray[np.float64], cov: NDArray[np.float64],
+                   vcov: NDArray[np.float64], acc_in: NDArray[np.float64], prm: NDArray[np.float64],
+                   backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int,
+                   cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
+                   radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
+                   near: NDArray[np.int64], h0: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
+    compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
+    against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0]."""
+    u_max, v_lo, v_hi, dt, r_c, k, a_def, sample, t_end = (prm[0], prm[1], prm[2], prm[3], prm[4], prm[5],
+                                                            prm[6], prm[7], prm[8])
+    for i in range(2):  # NaN -> 0, into the box; a value already in it is copied as it is
+        x = raw[i]
+        cmd[i] = 0.0 if math.isnan(x) else (u_max if x > u_max else (-u_max if x < -u_max else x))
+    lo_v, hi_v = min(v_lo, v), max(v_hi, v)
+    lo, hi = (lo_v - v) / dt, (hi_v - v) / dt
+    if not lo <= cmd[0] <= hi:
+        cmd[0] = min(max(cmd[0], lo), hi)
+    cg, sg = math.cos(gam), math.sin(gam)
+    n, ignored = 0, 0
+    for m in range(pos.shape[0]):
+        px, py, qx, qy = pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1]
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(qx) and math.isfinite(qy)):
+            ignored += 1
+            continue
+        a = acc_in[m]
+        a = min(max(a, 0.0), 100.0) if math.isfinite(a) else a_def
+        sig = _sigma_max(cov[m, 0, 0], cov[m, 0, 1], cov[m, 1, 0], cov[m, 1, 1], SIGMA_CAP_M)
+        grow = k * _sigma_max(vcov[m, 0, 0], vcov[m, 0, 1], vcov[m, 1, 0], vcov[m, 1, 1], SIGMA_V_CAP_MPS)
+        px, py = min(max(px, -POS_CAP_M), POS_CAP_M), min(max(py, -POS_CAP_M), POS_CAP_M)
+        ox = min(max(qx, -VEL_CAP_MPS), VEL_CAP_MPS) + v * cg
+        oy = min(max(qy, -VEL_CAP_MPS), VEL_CAP_MPS) + v * sg
+        r = r_c + k * sig
+        closing = math.hypot(ox, oy) + max(v, v_hi) + a * t_end + grow  # the dip between two samples
+        r = r + (closing * sample) ** 2 / (8.0 * max(r, 1.0))
+        reach = ((min(math.hypot(qx, qy), VEL_CAP_MPS) + grow) * t_end
+                 + 0.5 * (a + math.sqrt(2.0) * u_max) * t_end * t_end)
+        if math.hypot(px, py) - r > reach:
+            continue
+        p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
+        radius[n], acc[n], growth[n], near[n] = r, a, grow, m
+        n += 1
+    out = np.zeros(3, dtype=np.int64)
+    out[0], out[1] = n, ignored
+    if n > 0:
+        h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
+        _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, n_first, h_first, n_backup, sample, lo_v, hi_v,
+                        p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who, kept)
+        h0[0] = h[0]
+        out[2] = near[who[0]]
+    return out
 
 
 @njit(cache=True)
