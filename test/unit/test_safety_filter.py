@@ -278,3 +278,23 @@ def test_intruders_are_validated_like_every_other_vehicle(root) -> None:
         with pytest.raises(ScenarioError) as exc:
             parse_scenario(d, "paper.yaml")
         assert f"key '{key}'" in str(exc.value) and "\n" not in str(exc.value), str(exc.value)
+
+
+def test_a_failed_follower_flies_on_straight_and_its_neighbour_is_kept_clear(root) -> None:
+    """followers.F1.fails_at_s: 100 (mission III begins: F2 moves up from 140 m behind the leader to beside it):
+    F1 flies on straight with command 0 and sends nothing. F2 drifts into it without the collision term (9.9 m);
+    the filter keeps R_c (measured 30.96 m, 121 steps changed, none infeasible); with mu = 1e4 the NMPC alone
+    keeps 35.0 m and the filter stays idle."""
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["followers"]["F1"]["fails_at_s"] = 100.0
+    sep, changed = {}, {}
+    for mu, on in ((0.0, False), (0.0, True), (1e4, True)):
+        raw["controller"].update(mu=mu, safety_filter=on)
+        sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=120.0)
+        s = run_scenario(sc, "nmpcf-m")
+        assert np.all(s.commands[1000:, 1] == 0.0) and np.all(s.iterations[1000:, 0] == 0)
+        assert np.all(s.states[1000:, 1, 2] == s.states[1000, 1, 2])  # speed held
+        sep[(mu, on)] = float(np.hypot(*(s.states[:, 1, :2] - s.states[:, 2, :2]).T).min())
+        changed[(mu, on)] = s.meta["safety"].get("F2", {}).get("safety_interventions", 0)
+    assert sep[(0.0, False)] < 20.0 and sep[(0.0, True)] > R_C and sep[(1e4, True)] > R_C, sep
+    assert changed[(0.0, True)] > 0, changed  # (idle at mu = 1e4 here, but 35 m is where it can act: not pinned)

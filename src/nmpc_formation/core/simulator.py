@@ -165,6 +165,11 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                 if key in on_air:
                     mine[s] = on_air[key]
                     heard[k, i] += s != lead
+            fails_at = sc.followers[i].fails_at
+            if fails_at is not None and t >= fails_at - 1e-9:  # failed: flies on straight, solves and sends nothing
+                cmd[i + 1] = 0.0
+                iters[k, i], solve_t[k, i], cost[k, i], est[k, i], used[k, i] = 0, 0.0, np.nan, 0.0, False
+                continue
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
             out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
             cmd[i + 1] = out.command

@@ -23,6 +23,9 @@ class Vehicle:
     name: str
     initial: NDArray[np.float64] = field(compare=False)
     """(4,) [X (m), Y (m), V (m/s), gamma (rad)]."""
+    fails_at: float | None = None
+    """A follower that fails at this time [s] (``followers.<F>.fails_at_s``): from then on it flies on straight
+    (command 0: speed and heading held), solves nothing and sends no intent. None: never."""
 
 
 @dataclass(frozen=True)

@@ -190,7 +190,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         f = fn.child(fname)
         if fname == leader_name:
             f.fail(f.path, fname, "a name different from the leader's")
-        followers.append(_vehicle(f, str(fname), S.FOLLOWER[0]))
+        initial, fails_at = S.FOLLOWER
+        followers.append(Vehicle(str(fname), state_from_velocity(*f.read(initial)), f.read(fails_at)))
         f.done(S.names(S.FOLLOWER))
     fnames = {f.name for f in followers}
 

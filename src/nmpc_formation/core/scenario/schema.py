@@ -161,7 +161,9 @@ LEADER = (
     Key("initial", "state", text=_STATE),
     Key("acceleration", "section"),
 )
-FOLLOWER = (Key("initial", "state", text=_STATE),)
+FOLLOWER = (Key("initial", "state", text=_STATE),
+            Key("fails_at_s", "number_or_null", 0.0, MAX_DURATION_S, default=None,
+                text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null"))
 INTRUDER = (Key("initial", "state", text=_STATE), Key("acceleration", "section"))
 """intruders.<name>: its start and its acceleration profile (as the leader's; absent: none)."""
 AXIS = (Key("type", "choice", choices=("constant", "damped_sine", "piecewise_constant")),)
