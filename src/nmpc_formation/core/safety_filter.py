@@ -7,8 +7,9 @@ guarantees and under which assumptions. In short:
 * the follower is the point mass of ``core.dynamics`` ([X, Y, V, gamma], inputs [a_T, a_N] in the box
   abs(a_i) <= u_max of Eq. 17, 21-22) that cannot stop: its speed stays in [speed_min, speed_max];
 * another vehicle m is where its track says (relative position p_m, velocity v_m) within k sigma of its
-  position covariance, and may then accelerate in any direction by up to a_m (2 g when unknown): at time t it
-  is inside the disc of centre p_m + v_m t and radius R_m(t) = R_c + k sigma_m + a_m t^2 / 2;
+  position and velocity covariances, and may then accelerate in any direction by up to a_m (2 g when unknown):
+  at time t it is inside the disc of centre p_m + v_m t and radius R_m(t) = R_c + k (sigma_m + sigma_v,m t)
+  + a_m t^2 / 2;
 * a backup is one of nine constant-input manoeuvres (a_T, a_N in {-u_max, 0, u_max}: hard turns either way,
   straight on, each speeding up, holding or slowing within the speed envelope);
 * the barrier of a state x is h(x) = max over backups of min over others and over t in (0, T_b] of
@@ -17,9 +18,10 @@ guarantees and under which assumptions. In short:
 * the filter keeps h >= 0 one step ahead: the NMPC's command u is flown if h(x after u for dt) >= 0 (then it
   is returned bit for bit), else the nearest command that keeps it (an enumerated QP over a grid of the box,
   refined on the segment towards u), else - where no command can (an intruder faster or more agile than the
-  follower, seen too late) - the command with the largest h, flagged infeasible.
+  follower, seen too late) - the command whose backup stays clear longest, flagged infeasible.
 
-No rclpy, no solver: numpy only. Positions are relative to the follower at the time of the call.
+No rclpy, no solver: numpy, and numba for the loops (the screen and the backup paths). Positions are relative
+to the follower at the time of the call.
 """
 
 from __future__ import annotations
@@ -31,9 +33,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "G_ACCEL", "SIGMA_CAP_M",
-           "SIGMA_V_CAP_MPS",
-           "POS_CAP_M", "VEL_CAP_MPS"]
+__all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "dist_to", "G_ACCEL", "SIGMA_CAP_M",
+           "SIGMA_V_CAP_MPS", "POS_CAP_M", "VEL_CAP_MPS"]
 
 G_ACCEL = 9.81
 """Gravity [m/s^2] (the paper's)."""
