@@ -24,7 +24,7 @@ __all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "s
 
 @dataclass
 class Series:
-    """Time series of one run; V vehicles (leader first), F = V - 1 followers, M = V - 1 others each."""
+    """Time series of one run; V vehicles (the leader, F followers, then any intruders), M = V - 1 others each."""
 
     names: tuple[str, ...]
     dt: float
