@@ -134,11 +134,12 @@ def test_a_vehicle_seen_too_late_is_flagged_and_counted_by_the_follower() -> Non
     """A vehicle first measured 40 m ahead closing at 60 m/s: no manoeuvre keeps a 2 g one out; the follower's
     output says so and counts it."""
     solver = SolverSettings(safety_filter=True, horizon=10)
-    ctl = FollowerController(FollowerConfig("F1", ("leader", "X"), solver=solver, sigma_range=0.0, sigma_los=0.0))
-    polar = np.array([[200.0, math.pi, 0.0, 0.0], [40.0, 0.0, -60.0, 0.0]])
-    out = ctl.step(Measurement(t=0.0, own=np.array([30.0, 0.0]), polar=polar, valid=np.array([True, True])),
-                   rho_d=200.0, theta_d=0.0)
-    assert out.safety is not None and out.safety.infeasible and out.safety.vehicle == 1
+    ctl = FollowerController(FollowerConfig("F1", ("leader", "F2", "X"), solver=solver, sigma_range=0.0,
+                                            sigma_los=0.0))
+    polar = np.array([[200.0, math.pi, 0.0, 0.0], [np.nan] * 4, [40.0, 0.0, -60.0, 0.0]])  # F2 not measured
+    out = ctl.step(Measurement(t=0.0, own=np.array([30.0, 0.0]), polar=polar,
+                               valid=np.array([True, False, True])), rho_d=200.0, theta_d=0.0)
+    assert out.safety is not None and out.safety.infeasible and out.safety.vehicle == 2  # X, in config.others
     assert out.safety_infeasible == 1 and ctl.safety_infeasible == 1
     assert np.all(np.isfinite(out.command)) and np.all(np.abs(out.command) <= solver.u_max)
     assert out.intent.accel[0].tobytes() == out.command.tobytes()  # the others hear what is flown

@@ -14,6 +14,7 @@ the two fly the same numbers. Information modes (paper Sec. 2-4):
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Literal
@@ -289,6 +290,8 @@ class FollowerController:
         cov = None if self.tracker is None else self.tracker.p[seen, :4, :4]
         pos, vel, pcov, vcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
         out, status = self.safety.filter(cmd, own, pos, vel, pcov, vel_cov=vcov)
+        if status.vehicle >= 0:  # its index among the rows passed: among config.others instead
+            status = dataclasses.replace(status, vehicle=int(np.flatnonzero(seen)[status.vehicle]))
         self.safety_interventions += status.active
         self.safety_infeasible += status.infeasible
         return out, status

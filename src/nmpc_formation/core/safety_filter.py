@@ -104,7 +104,8 @@ class SafetyStatus:
     """h after the output command [m] (>= 0: a backup keeps R_c for T_b); +inf when no vehicle is near,
     -inf when the own state is not finite."""
     vehicle: int = -1
-    """Index of the vehicle that bounds ``barrier`` (-1: none)."""
+    """Index of the vehicle that bounds ``barrier`` (-1: none): a row of the call (in ``FollowerOutput.safety``
+    an index of ``FollowerConfig.others``)."""
     near: int = 0
     """Vehicles close enough to be checked this step."""
     ignored: int = 0
