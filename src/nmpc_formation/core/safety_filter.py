@@ -1,0 +1,408 @@
+"""Safety filter between the NMPC and the airframe: the smallest change to a command that keeps a backup.
+
+A backup-set barrier (Gurriet et al. 2020; for fixed wings Squires, Pierpaoli, Egerstedt, CCTA 2018), in
+discrete time, for one follower against M tracked vehicles; ``docs/safety_filter.md`` states what it
+guarantees and under which assumptions. In short:
+
+* the follower is the point mass of ``core.dynamics`` ([X, Y, V, gamma], inputs [a_T, a_N] in the box
+  abs(a_i) <= u_max of Eq. 17, 21-22) that cannot stop: its speed stays in [speed_min, speed_max];
+* another vehicle m is where its track says (relative position p_m, velocity v_m) within k sigma of its
+  position and velocity covariances, and may then accelerate in any direction by up to a_m (2 g when unknown):
+  at time t it is inside the disc of centre p_m + v_m t and radius R_m(t) = R_c + k (sigma_m + sigma_v,m t)
+  + a_m t^2 / 2;
+* a backup is one of nine constant-input manoeuvres (a_T, a_N in {-u_max, 0, u_max}: hard turns either way,
+  straight on, each speeding up, holding or slowing within the speed envelope);
+* the barrier of a state x is h(x) = max over backups of min over others and over t in (0, T_b] of
+  (distance from the backup's path to the disc's centre - R_m(t)) [m]: h(x) >= 0 means that some backup keeps
+  every vehicle outside R_c for the next T_b seconds whatever they do within their bounds;
+* the filter keeps h >= 0 one step ahead: the NMPC's command u is flown if h(x after u for dt) >= 0 (then it
+  is returned bit for bit), else the nearest command that keeps it (an enumerated QP over a grid of the box,
+  refined on the segment towards u), else - where no command can (an intruder faster or more agile than the
+  follower, seen too late) - the command whose backup stays clear longest, flagged infeasible.
+
+No rclpy, no solver: numpy, and numba for the loops (the screen and the backup paths). Positions are relative
+to the follower at the time of the call.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+__all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "dist_to", "G_ACCEL", "SIGMA_CAP_M",
+           "SIGMA_V_CAP_MPS", "POS_CAP_M", "VEL_CAP_MPS"]
+
+G_ACCEL = 9.81
+"""Gravity [m/s^2] (the paper's)."""
+SIGMA_CAP_M = 100.0
+"""1-sigma [m] taken for a track whose position covariance is not finite (and the largest used for any track)."""
+SIGMA_V_CAP_MPS = 50.0
+"""1-sigma [m/s] taken for a track whose velocity covariance is not finite (and the largest used)."""
+POS_CAP_M = 1.0e7
+"""abs(relative position) [m] beyond which a coordinate is clipped (the arithmetic stays finite)."""
+VEL_CAP_MPS = 1.0e4
+"""abs(relative velocity) [m/s] beyond which a component is clipped."""
+_GRID = 9
+"""Candidate commands per axis of the box when the NMPC's command is refused (spacing u_max / 4)."""
+_SEGMENT = 16
+"""Points on the segment from the refused command to the nearest safe grid point, per refinement round."""
+
+
+@dataclass(frozen=True)
+class SafetySettings:
+    """What the filter assumes of the follower and of the others."""
+
+    collision_radius: float
+    """R_c [m]: the separation to keep."""
+    u_max: float
+    """Input bound abs(a_T), abs(a_N) <= u_max [m/s^2] (Eq. 17)."""
+    speed_min: float
+    """The follower's lowest speed [m/s] (a fixed wing cannot stop)."""
+    speed_max: float
+    """Its highest speed [m/s]."""
+    dt: float
+    """The step the command is held for [s]."""
+    horizon: float = 1.5
+    """Backup horizon T_b [s]: how long a backup must keep every vehicle outside R_c."""
+    sigma_k: float = 3.0
+    """The radius grows by this many sigma of each track's position estimate."""
+    other_accel_max: float = 2.0 * G_ACCEL
+    """Acceleration bound of another vehicle when the caller gives none [m/s^2] (2 g)."""
+    sample: float = 0.1
+    """Sampling time of the backup paths [s]; the dip between samples is added to the radius."""
+
+    def __post_init__(self) -> None:
+        checks = [
+            (0.0 <= self.collision_radius < math.inf, "collision_radius", ">= 0 m, finite"),
+            (0.0 < self.u_max < math.inf, "u_max", "> 0 m/s^2, finite"),
+            (0.0 <= self.speed_min < self.speed_max < math.inf, "speed_min/speed_max", "0 <= speed_min < speed_max"),
+            (0.0 < self.dt < math.inf, "dt", "> 0 s, finite"),
+            (0.0 < self.horizon <= 60.0, "horizon", "in (0, 60] s"),
+            (0.0 <= self.sigma_k <= 10.0, "sigma_k", "in [0, 10]"),
+            (0.0 <= self.other_accel_max <= 100.0, "other_accel_max", "in [0, 100] m/s^2"),
+            (0.0 < self.sample <= 1.0, "sample", "in (0, 1] s"),
+        ]
+        for ok, key, allowed in checks:
+            if not ok:
+                msg = f"safety setting '{key}' = {getattr(self, key.split('/')[0])!r}: must be {allowed}"
+                raise ValueError(msg)
+
+
+@dataclass(frozen=True)
+class SafetyStatus:
+    """What the filter did with one command."""
+
+    active: bool
+    """The command was changed to keep the barrier (not for the envelope alone)."""
+    infeasible: bool
+    """No command keeps the barrier (or the own state is not finite): the output is the filter's best effort."""
+    barrier: float
+    """h after the output command [m] (>= 0: a backup keeps R_c for T_b); +inf when no vehicle is near,
+    -inf when the own state is not finite."""
+    vehicle: int = -1
+    """Index of the vehicle that bounds ``barrier`` (-1: none): a row of the call (in ``FollowerOutput.safety``
+    an index of ``FollowerConfig.others``)."""
+    near: int = 0
+    """Vehicles close enough to be checked this step."""
+    ignored: int = 0
+    """Rows refused for a non-finite position or velocity."""
+
+
+def relative_tracks(polar: NDArray[np.float64], motion: NDArray[np.float64], own: NDArray[np.float64],
+                    cov: NDArray[np.float64] | None = None) -> tuple[
+        NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Cartesian relative tracks from the follower's polar ones.
+
+    ``polar`` (M, 4) [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s)], ``motion`` (M, 2) [V_m (m/s),
+    gamma_m (rad)] (Eq. 7), ``own`` (2,) [V_F, gamma_F], ``cov`` (M, 4, 4) covariance of polar (None: exact).
+    Returns relative position (M, 2) [m], relative velocity (M, 2) [m/s] (the other's minus the follower's),
+    and their covariances (M, 2, 2) [m^2], [m^2/s^2]: J P J', J the Jacobian of rho (cos, sin) lambda and of
+    its time derivative rho_dot (cos, sin) lambda + rho lambda_dot (-sin, cos) lambda.
+    """
+    m = polar.shape[0]
+    out = np.empty((m, 2)), np.empty((m, 2)), np.zeros((m, 2, 2)), np.zeros((m, 2, 2))
+    exact = cov is None
+    _relative_kernel(np.ascontiguousarray(polar, dtype=np.float64), np.ascontiguousarray(motion, dtype=np.float64),
+                     float(own[0]), float(own[1]), np.zeros((m, 4, 4)) if exact else np.ascontiguousarray(
+                         cov, dtype=np.float64), exact, *out)
+    return out
+
+
+@njit(cache=True)
+def _relative_kernel(polar: NDArray[np.float64], motion: NDArray[np.float64], v_f: float,  # noqa: PLR0913
+                     gamma_f: float, cov: NDArray[np.float64], exact: bool, pos: NDArray[np.float64],
+                     vel: NDArray[np.float64], pcov: NDArray[np.float64], vcov: NDArray[np.float64]) -> None:
+    """``relative_tracks`` row by row: J P J' with J the (2, 4) Jacobians of position and velocity."""
+    jp, jv = np.zeros((2, 4)), np.zeros((2, 4))
+    for m in range(polar.shape[0]):
+        rho, lam, rd, ld = polar[m, 0], polar[m, 1], polar[m, 2], polar[m, 3]
+        c, s = math.cos(lam), math.sin(lam)
+        pos[m, 0], pos[m, 1] = rho * c, rho * s
+        vel[m, 0] = motion[m, 0] * math.cos(motion[m, 1]) - v_f * math.cos(gamma_f)
+        vel[m, 1] = motion[m, 0] * math.sin(motion[m, 1]) - v_f * math.sin(gamma_f)
+        if exact:
+            continue
+        jp[0, 0], jp[0, 1], jp[1, 0], jp[1, 1] = c, -rho * s, s, rho * c
+        jv[0, 0], jv[1, 0] = -ld * s, ld * c
+        jv[0, 1], jv[1, 1] = -rd * s - rho * ld * c, rd * c - rho * ld * s
+        jv[0, 2], jv[1, 2] = c, s
+        jv[0, 3], jv[1, 3] = -rho * s, rho * c
+        for jac, out in ((jp, pcov), (jv, vcov)):
+            for i in range(2):
+                for j in range(2):
+                    acc = 0.0
+                    for a in range(4):
+                        for b in range(4):
+                            acc += jac[i, a] * cov[m, a, b] * jac[j, b]
+                    out[m, i, j] = acc
+
+
+def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.float64]:
+    """(C,) distance of each candidate (C, 2) from cmd (2,) [m/s^2]."""
+    return np.asarray(np.hypot(cands[:, 0] - cmd[0], cands[:, 1] - cmd[1]))
+
+
+class SafetyFilter:
+    """Configured once; ``filter(command, own, pos, vel, cov, accel_max) -> (command, status)`` every step."""
+
+    def __init__(self, settings: SafetySettings) -> None:
+        self.settings = s = settings
+        u = s.u_max
+        levels = np.array([-u, 0.0, u])
+        self._backups = np.array([[at, an] for an in levels for at in levels])  # (B, 2) [a_T, a_N]
+        axis = np.linspace(-u, u, _GRID)
+        self._grid = np.array([[at, an] for at in axis for an in axis])  # (G, 2)
+        self._n_first: int = max(int(math.ceil(s.dt / s.sample - 1e-9)), 1)  # sub-steps of the commanded step
+        self._n_backup = max(int(math.ceil(s.horizon / s.sample - 1e-9)), 1)
+        self._h_first = s.dt / self._n_first
+        # times of the samples: the end of the commanded step, then every ``sample`` along the backup
+        self._t = s.dt + s.sample * np.arange(self._n_backup + 1)  # (J,)
+        self._params = np.array([s.u_max, s.speed_min, s.speed_max, s.dt, s.collision_radius, s.sigma_k,
+                                 s.other_accel_max, s.sample, float(self._t[-1])])
+        self._zero_cov: dict[int, NDArray[np.float64]] = {}
+
+    def _zeros(self, m: int) -> NDArray[np.float64]:
+        """(m, 2, 2) zeros, made once per m (the kernel only reads them)."""
+        if m not in self._zero_cov:
+            self._zero_cov[m] = np.zeros((m, 2, 2))
+        return self._zero_cov[m]
+
+    def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
+               vel: NDArray[np.float64], cov: NDArray[np.float64],
+               accel_max: NDArray[np.float64] | None = None,
+               vel_cov: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
+        """The command to fly and what was done to it.
+
+        ``command`` (2,) [a_T, a_N] [m/s^2] (the NMPC's); ``own`` (2,) [V_F (m/s), gamma_F (rad)]; per other
+        vehicle relative position ``pos`` (M, 2) [m], relative velocity ``vel`` (M, 2) [m/s], position
+        covariance ``cov`` (M, 2, 2) [m^2], acceleration bound ``accel_max`` (M,) [m/s^2] (None or non-finite:
+        ``other_accel_max``), velocity covariance ``vel_cov`` (M, 2, 2) [m^2/s^2] (None: exact; the disc's
+        radius grows by k sigma_v t). Never raises on values, never returns a non-finite command or one outside the
+        box abs(a_i) <= u_max; a_T never drives the speed out of [speed_min, speed_max] (nor further out).
+        """
+        s = self.settings
+        raw = np.ascontiguousarray(command, dtype=np.float64).reshape(2)
+        v, gam = float(own[0]), float(own[1])
+        if not (math.isfinite(v) and math.isfinite(gam)):
+            return self._in_box(raw), SafetyStatus(active=False, infeasible=True, barrier=-math.inf)
+        v = min(max(v, 0.0), VEL_CAP_MPS)
+        pos = np.ascontiguousarray(pos, dtype=np.float64).reshape(-1, 2)
+        m_all = pos.shape[0]
+        vel = np.ascontiguousarray(vel, dtype=np.float64).reshape(m_all, 2)
+        cov = np.ascontiguousarray(cov, dtype=np.float64).reshape(m_all, 2, 2)
+        vcov = self._zeros(m_all) if vel_cov is None else np.ascontiguousarray(vel_cov, dtype=np.float64).reshape(
+            m_all, 2, 2)
+        acc_in = (np.full(m_all, s.other_accel_max) if accel_max is None
+                  else np.ascontiguousarray(accel_max, dtype=np.float64).reshape(m_all))
+        cmd = np.empty(2)
+        p, vo, radius, acc, growth = (np.empty((m_all, 2)), np.empty((m_all, 2)), np.empty(m_all), np.empty(m_all),
+                                      np.empty(m_all))
+        near = np.empty(m_all, dtype=np.int64)
+        h0 = np.empty(1)
+        counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, self._n_first,
+                                self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0)
+        n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
+        near = near[:n_near]
+        if n_near == 0:
+            return cmd, SafetyStatus(active=False, infeasible=False, barrier=math.inf, ignored=ignored)
+        if h0[0] >= 0.0:
+            return cmd, SafetyStatus(active=False, infeasible=False, barrier=float(h0[0]),
+                                     vehicle=who0, near=n_near, ignored=ignored)
+        others = (p[:n_near], vo[:n_near], radius[:n_near], acc[:n_near], growth[:n_near])
+        out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
+        return out, SafetyStatus(active=bool(np.any(out != cmd)), infeasible=infeasible, barrier=h,
+                                 vehicle=int(near[who]), near=int(near.size), ignored=ignored)
+
+    def _in_box(self, cmd: NDArray[np.float64]) -> NDArray[np.float64]:
+        """cmd with NaN as 0 and every entry within [-u_max, u_max] (the same object's values if it is)."""
+        u = self.settings.u_max
+        out = np.nan_to_num(cmd, nan=0.0, posinf=u, neginf=-u)
+        return np.clip(out, -u, u)
+
+    def _rows_in_envelope(self, cands: NDArray[np.float64], v: float) -> NDArray[np.float64]:
+        """cands (C, 2) with a_T limited so that one step does not take the speed v out of the envelope (or
+        further out); a new array."""
+        s = self.settings
+        out = cands.copy()
+        out[:, 0] = np.clip(out[:, 0], (min(s.speed_min, v) - v) / s.dt, (max(s.speed_max, v) - v) / s.dt)
+        return out
+
+    def _nearest_safe(self, cmd: NDArray[np.float64], v: float, gam: float,
+                      others: tuple[NDArray[np.float64], ...]) -> tuple[
+            NDArray[np.float64], float, int, bool]:
+        """The refused command's nearest safe one: (command, its h, bounding vehicle, infeasible)."""
+        grid = self._rows_in_envelope(self._grid, v)
+        h, who, kept = self._barrier(grid, v, gam, others)
+        safe = h >= 0.0
+        if not safe.any():  # best effort: clear for the longest time, then the largest barrier
+            best = int(np.lexsort((-dist_to(grid, cmd), h, kept))[-1])
+            return grid[best].copy(), float(h[best]), int(who[best]), True
+        dist = dist_to(grid, cmd)
+        best = int(np.argmin(np.where(safe, dist, np.inf)))
+        lo, hi = 0.0, 1.0  # the segment cmd + f (grid[best] - cmd): unsafe at lo, safe at hi
+        out, h_out, who_out = grid[best].copy(), float(h[best]), int(who[best])
+        for _ in range(2):
+            f = np.linspace(lo, hi, _SEGMENT + 1)[1:-1]
+            seg = self._rows_in_envelope(cmd[None] + f[:, None] * (grid[best] - cmd)[None], v)
+            hs, ws, _ = self._barrier(seg, v, gam, others)
+            ok = np.flatnonzero(hs >= 0.0)
+            if ok.size == 0:
+                break
+            i = int(ok[0])
+            hi, lo = float(f[i]), float(f[i - 1]) if i > 0 else lo
+            out, h_out, who_out = seg[i].copy(), float(hs[i]), int(ws[i])
+        return self._in_box(out), h_out, who_out, False
+
+    def _barrier(self, cands: NDArray[np.float64], v: float, gam: float,
+                 others: tuple[NDArray[np.float64], ...]) -> tuple[
+            NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
+        """For each candidate command (C, 2): h (C,) [m], which of ``others`` bounds it (C,), and how many
+        samples (C,) its backup keeps clear before the first violation (J: all). The backup chosen is the one
+        clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
+        s = self.settings
+        p, vo, radius, acc, growth = others
+        n = cands.shape[0]
+        h, who, kept = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        _barrier_kernel(np.ascontiguousarray(cands), float(v), float(gam), self._backups, self._n_first,
+                        self._h_first, self._n_backup, s.sample, min(s.speed_min, v), max(s.speed_max, v),
+                        np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
+                        np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept)
+        return h, who, kept
+
+
+@njit(cache=True)
+def _sigma_max(c00: float, c01: float, c10: float, c11: float, cap: float) -> float:
+    """Square root of the largest eigenvalue of a (2, 2) covariance; ``cap`` if not finite, at most cap."""
+    b = 0.5 * (c01 + c10)
+    lam = 0.5 * (c00 + c11) + math.sqrt(0.25 * (c00 - c11) ** 2 + b * b)
+    sig = math.sqrt(max(lam, 0.0))
+    return min(sig, cap) if math.isfinite(sig) else cap
+
+
+@njit(cache=True)
+def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
+                   pos: NDArray[np.float64], vel: NDArray[np.float64], cov: NDArray[np.float64],
+                   vcov: NDArray[np.float64], acc_in: NDArray[np.float64], prm: NDArray[np.float64],
+                   backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int,
+                   cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
+                   radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
+                   near: NDArray[np.int64], h0: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
+    compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
+    against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0]."""
+    u_max, v_lo, v_hi, dt, r_c, k, a_def, sample, t_end = (prm[0], prm[1], prm[2], prm[3], prm[4], prm[5],
+                                                            prm[6], prm[7], prm[8])
+    for i in range(2):  # NaN -> 0, into the box; a value already in it is copied as it is
+        x = raw[i]
+        cmd[i] = 0.0 if math.isnan(x) else (u_max if x > u_max else (-u_max if x < -u_max else x))
+    lo_v, hi_v = min(v_lo, v), max(v_hi, v)
+    lo, hi = (lo_v - v) / dt, (hi_v - v) / dt
+    if not lo <= cmd[0] <= hi:
+        cmd[0] = min(max(cmd[0], lo), hi)
+    cg, sg = math.cos(gam), math.sin(gam)
+    n, ignored = 0, 0
+    for m in range(pos.shape[0]):
+        px, py, qx, qy = pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1]
+        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(qx) and math.isfinite(qy)):
+            ignored += 1
+            continue
+        a = acc_in[m]
+        a = min(max(a, 0.0), 100.0) if math.isfinite(a) else a_def
+        sig = _sigma_max(cov[m, 0, 0], cov[m, 0, 1], cov[m, 1, 0], cov[m, 1, 1], SIGMA_CAP_M)
+        grow = k * _sigma_max(vcov[m, 0, 0], vcov[m, 0, 1], vcov[m, 1, 0], vcov[m, 1, 1], SIGMA_V_CAP_MPS)
+        px, py = min(max(px, -POS_CAP_M), POS_CAP_M), min(max(py, -POS_CAP_M), POS_CAP_M)
+        ox = min(max(qx, -VEL_CAP_MPS), VEL_CAP_MPS) + v * cg
+        oy = min(max(qy, -VEL_CAP_MPS), VEL_CAP_MPS) + v * sg
+        r = r_c + k * sig
+        closing = math.hypot(ox, oy) + max(v, v_hi) + a * t_end + grow  # the dip between two samples
+        r = r + (closing * sample) ** 2 / (8.0 * max(r, 1.0))
+        reach = ((min(math.hypot(qx, qy), VEL_CAP_MPS) + grow) * t_end
+                 + 0.5 * (a + math.sqrt(2.0) * u_max) * t_end * t_end)
+        if math.hypot(px, py) - r > reach:
+            continue
+        p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
+        radius[n], acc[n], growth[n], near[n] = r, a, grow, m
+        n += 1
+    out = np.zeros(3, dtype=np.int64)
+    out[0], out[1] = n, ignored
+    if n > 0:
+        h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
+        _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, n_first, h_first, n_backup, sample, lo_v, hi_v,
+                        p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who, kept)
+        h0[0] = h[0]
+        out[2] = near[who[0]]
+    return out
+
+
+@njit(cache=True)
+def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h: float, lo: float,
+             hi: float) -> tuple[float, float, float, float]:
+    """One midpoint step of the point mass [X, Y, V, gamma] under [a_T, a_N] for h [s], V held in [lo, hi]."""
+    sp1 = min(max(sp + a_t * h, lo), hi)
+    vm = 0.5 * (sp + sp1)
+    g1 = g + a_n / max(vm, 1.0) * h
+    gm = 0.5 * (g + g1)
+    return x + vm * math.cos(gm) * h, y + vm * math.sin(gm) * h, sp1, g1
+
+
+@njit(cache=True)
+def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
+                    backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int, sample: float,
+                    lo: float, hi: float, p: NDArray[np.float64], vo: NDArray[np.float64],
+                    radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
+                    out_h: NDArray[np.float64],
+                    out_who: NDArray[np.int64], out_kept: NDArray[np.int64]) -> None:
+    """``SafetyFilter._barrier`` in scalar loops: each candidate held for dt, then each backup; the gap to
+    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup."""
+    n_o = p.shape[0]
+    dt = h_first * n_first
+    for c in range(cands.shape[0]):
+        x0, y0, sp0, g0 = 0.0, 0.0, v, gam
+        for _ in range(n_first):
+            x0, y0, sp0, g0 = _advance(x0, y0, sp0, g0, cands[c, 0], cands[c, 1], h_first, lo, hi)
+        best_kept, best_h, best_who = -1, -math.inf, 0
+        for b in range(backups.shape[0]):
+            x, y, sp, g = x0, y0, sp0, g0
+            worst, who, kept = math.inf, 0, n_backup + 1
+            for j in range(n_backup + 1):
+                if j > 0:
+                    x, y, sp, g = _advance(x, y, sp, g, backups[b, 0], backups[b, 1], sample, lo, hi)
+                t = dt + j * sample
+                for m in range(n_o):
+                    gap = math.hypot(x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t) - (
+                        radius[m] + growth[m] * t + 0.5 * acc[m] * t * t)
+                    if math.isnan(gap):  # counts as a violation
+                        gap = -math.inf
+                    if gap < 0.0 and kept > j:
+                        kept = j
+                    if gap < worst:
+                        worst, who = gap, m
+            if kept > best_kept or (kept == best_kept and worst > best_h):
+                best_kept, best_h, best_who = kept, worst, who
+        out_h[c] = best_h if best_kept > n_backup or best_h < 0.0 else -math.inf
+        out_who[c] = best_who
+        out_kept[c] = best_kept
