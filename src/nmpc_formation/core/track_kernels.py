@@ -30,14 +30,17 @@ def _mat_mul(a, b):
 
 @njit(cache=True)
 def _spd_inverse(a):
-    """Inverse and determinant of a small symmetric positive definite matrix (d <= 4) by Gauss-Jordan,
-    no pivoting needed."""
+    """Inverse, determinant and True of a small symmetric positive definite matrix (d <= 4) by Gauss-Jordan,
+    no pivoting needed; False (and no inverse) at the first pivot that is not finite and > 0, i.e. when ``a``
+    is not positive definite (also numerically: a covariance of 1e130 has absorbed R and can be exactly rank 1)."""
     d = a.shape[0]
     m = a.copy()
     inv = np.eye(d)
     det = 1.0
     for c in range(d):
         piv = m[c, c]
+        if not (piv > 0.0 and math.isfinite(piv)):  # numba raises on a division by exactly 0
+            return inv, 0.0, False
         det *= piv
         for j in range(d):
             m[c, j] /= piv
@@ -48,7 +51,7 @@ def _spd_inverse(a):
                 for j in range(d):
                     m[r, j] -= f * m[c, j]
                     inv[r, j] -= f * inv[c, j]
-    return inv, det
+    return inv, det, True
 
 
 @njit(cache=True)
@@ -144,11 +147,14 @@ def _mix(xs, ps, w, out_x, out_p):
 
 
 @njit(cache=True)
-def _predict(xr, pr, mu, x, p, active, v_f, gamma_f, u1, u2, steps, prm, q, trans):  # noqa: PLR0913 - a kernel
+def _predict(xr, pr, mu, x, p, active, v_f, gamma_f, u1, u2, steps, prm, q, trans,  # noqa: PLR0913 - a kernel
+             streak, restarts):
     """Propagate every active track over ``steps`` sampling times, each model r of xr (M, R, 6), pr (M, R, 6, 6)
     with acceleration density q[r]; with R > 1 the models are first mixed by the switching matrix trans (R, R)
     (IMM) and mu (M, R) becomes the predicted model probability. x (M, 6), p (M, 6, 6) get the combined moments.
-    prm = [dt, v_min, rho_min, model_sigma_range, model_sigma_rate]."""
+    prm = [dt, v_min, rho_min, model_sigma_range, model_sigma_rate]. A track that comes out not ``_sound`` (the
+    polar step diverges after the vehicles met: rho at the floor, lambda_dot of tens of rad/s, rho lambda_dot^2
+    feeding itself until it overflows) is ``_broken``: inactive, counted in ``restarts``."""
     dt, v_min, rho_min = prm[0], prm[1], prm[2]
     n_mod = xr.shape[1]
     out = np.empty(6)
@@ -190,6 +196,8 @@ def _predict(xr, pr, mu, x, p, active, v_f, gamma_f, u1, u2, steps, prm, q, tran
         for j in range(n_mod):
             xr[m, j, 1] = _wrap1(xr[m, j, 1])
         _combine(xr, pr, mu, x, p, m)
+        if not _sound(xr, pr, mu, x, p, m):
+            _broken(xr, pr, x, p, active, streak, restarts, m)
 
 
 @njit(cache=True)
@@ -200,6 +208,45 @@ def _combine(xr, pr, mu, x, p, m):
         p[m] = pr[m, 0]
     else:
         _mix(xr[m], pr[m], mu[m], x[m], p[m])
+
+
+@njit(cache=True)
+def _sound(xr, pr, mu, x, p, m):
+    """Whether track m's estimate is still one: every state, covariance and model probability finite, and so
+    what the solver is handed from it (the position variance var(rho) + rho^2 var(lambda), rho lambda_dot)."""
+    for j in range(xr.shape[1]):
+        if not math.isfinite(mu[m, j]):
+            return False
+        for a in range(6):
+            if not math.isfinite(xr[m, j, a]):
+                return False
+            for b in range(6):
+                if not math.isfinite(pr[m, j, a, b]):
+                    return False
+    for a in range(6):
+        if not math.isfinite(x[m, a]):
+            return False
+        for b in range(6):
+            if not math.isfinite(p[m, a, b]):
+                return False
+    return math.isfinite(p[m, 0, 0] + x[m, 0] * x[m, 0] * p[m, 1, 1]) and math.isfinite(x[m, 0] * x[m, 3])
+
+
+@njit(cache=True)
+def _broken(xr, pr, x, p, active, streak, restarts, m):
+    """Track m's estimate broke down: no longer a track (restarted from the next measurement), counted."""
+    active[m] = False
+    streak[m] = 0
+    restarts[m] += 1
+    for a in range(6):
+        x[m, a] = np.nan
+        for b in range(6):
+            p[m, a, b] = 0.0
+    for j in range(xr.shape[1]):
+        for a in range(6):
+            xr[m, j, a] = np.nan
+            for b in range(6):
+                pr[m, j, a, b] = 0.0
 
 
 @njit(cache=True)
@@ -252,7 +299,12 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
     """Measurement update of every valid row with z (M, 4) (first d columns used), R = diag(r[:d]), of every
     model; with R > 1 the model probabilities mu (M, R) follow the innovation likelihoods. A row that every
     model's chi-square gate refuses counts in ``refused``; ``reinit_after`` in a row restart the track with
-    model probabilities mu0 (R,). init_sigma = [speed_sigma0, accel_sigma0, rho_min]. Fills ``used`` (M,)."""
+    model probabilities mu0 (R,). init_sigma = [speed_sigma0, accel_sigma0, rho_min]. Fills ``used`` (M,).
+
+    A track whose innovation covariance is not positive definite (its covariance is no longer one: after the
+    vehicles met it reached 1e130 and S was exactly singular), whose chi-square is not finite, or that the
+    correction leaves not ``_sound``, restarts from the measurement, counted in ``restarts``; a measurement
+    that gives no sound track either (a range of 1e300 m) leaves the track ``_broken`` and the row unused."""
     n_mod = xr.shape[1]
     nus = np.empty((n_mod, d))
     s_invs = np.empty((n_mod, d, d))
@@ -270,6 +322,7 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
         restart = not active[i]
         if active[i]:
             chi2_min = math.inf
+            ok = True
             for j in range(n_mod):
                 for c in range(d):
                     nus[j, c] = z[i, c] - xr[i, j, c]
@@ -277,15 +330,23 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
                 s_mat = pr[i, j, :d, :d].copy()
                 for c in range(d):
                     s_mat[c, c] += r[c]
-                s_inv, det = _spd_inverse(s_mat)
+                s_inv, det, ok = _spd_inverse(s_mat)
+                if not ok:
+                    break
                 s_invs[j] = s_inv
                 chi2 = 0.0
                 for a in range(d):
                     for b in range(d):
                         chi2 += nus[j, a] * s_inv[a, b] * nus[j, b]
+                if not math.isfinite(chi2):
+                    ok = False
+                    break
                 loglik[j] = -0.5 * chi2 - 0.5 * math.log(max(det, 1e-300))
                 chi2_min = min(chi2_min, chi2)
-            if gate_chi2 > 0.0 and chi2_min > gate_chi2:
+            if not ok:  # no longer a track: start anew from the measurement
+                restarts[i] += 1
+                restart = True
+            elif gate_chi2 > 0.0 and chi2_min > gate_chi2:
                 refused[i] += 1
                 streak[i] += 1
                 if streak[i] < reinit_after:
@@ -303,17 +364,35 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
                     for j in range(n_mod):
                         mu[i, j] *= math.exp(loglik[j] - top)
                         total += mu[i, j]
-                    for j in range(n_mod):
-                        mu[i, j] = max(mu[i, j] / total, 1e-6)  # no model ever becomes impossible
+                    if total > 0.0 and math.isfinite(total):
+                        for j in range(n_mod):
+                            mu[i, j] = max(mu[i, j] / total, 1e-6)  # no model ever becomes impossible
+                    else:  # never from finite likelihoods (the top model alone gives total >= 1e-6): anew
+                        for j in range(n_mod):
+                            mu[i, j] = mu0[j]
                 streak[i] = 0
         if restart:  # first sight or restart: position (and rates) from the measurement
-            for j in range(n_mod):
-                _restart(xr[i, j], pr[i, j], z[i], d, r, init_sigma)
-                mu[i, j] = mu0[j]
-            active[i] = True
-            streak[i] = 0
+            _restart_all(xr, pr, mu, active, streak, z, d, r, init_sigma, mu0, i)
         _combine(xr, pr, mu, x, p, i)
+        if not _sound(xr, pr, mu, x, p, i):
+            if not restart:  # the correction broke it: start anew from the measurement
+                restarts[i] += 1
+                _restart_all(xr, pr, mu, active, streak, z, d, r, init_sigma, mu0, i)
+                _combine(xr, pr, mu, x, p, i)
+            if not _sound(xr, pr, mu, x, p, i):
+                _broken(xr, pr, x, p, active, streak, restarts, i)
+                continue
         used[i] = True
+
+
+@njit(cache=True)
+def _restart_all(xr, pr, mu, active, streak, z, d, r, init_sigma, mu0, i):  # noqa: PLR0913 - a kernel
+    """Track i anew from its measurement z[i], every model, model probabilities mu0."""
+    for j in range(xr.shape[1]):
+        _restart(xr[i, j], pr[i, j], z[i], d, r, init_sigma)
+        mu[i, j] = mu0[j]
+    active[i] = True
+    streak[i] = 0
 
 
 @njit(cache=True)

@@ -22,6 +22,11 @@ gives the single filter.
 A measurement whose innovation fails a chi-square gate in every model is refused for that vehicle
 (counted) and the track is predicted; ``reinit_after`` refusals in a row restart the track from the
 measurement.
+
+Degenerate geometry: when two vehicles really meet (range at the floor ``rho_min``, a LOS rate of tens of
+rad/s), the polar step diverges within a few steps. A track whose numbers stop being finite, or whose
+innovation covariance is not positive definite, is restarted from the next measurement and counted in
+``restarts``; no measurement or geometry makes ``predict`` or ``update`` raise.
 """
 
 from __future__ import annotations
@@ -133,7 +138,9 @@ class PolarTracker:
         self.refused = np.zeros(n_others, dtype=np.int64)
         """Measurements refused by the gate, per vehicle (total)."""
         self.restarts = np.zeros(n_others, dtype=np.int64)
-        """Tracks restarted after ``reinit_after`` refusals in a row, per vehicle."""
+        """Tracks restarted after ``reinit_after`` refusals in a row, per vehicle; also those whose estimate broke
+        down (not finite, or a covariance that is not positive definite: the polar step after two vehicles met),
+        which are restarted from the next measurement (inactive until then: not handed to the solver)."""
         self._streak = np.zeros(n_others, dtype=np.int64)
         self._r_floor = (max(s.sigma_range, 1e-4), max(s.sigma_los, 1e-7))
         sr, sl = self._r_floor
@@ -156,7 +163,7 @@ class PolarTracker:
     def predict(self, v_f: float, gamma_f: float, u: NDArray[np.float64], steps: int = 1) -> None:
         """Propagate every active track over ``steps`` sampling times with own state and command held."""
         _predict(self._xr, self._pr, self.mu, self.x, self.p, self.active, float(v_f), float(gamma_f), float(u[0]),
-                 float(u[1]), int(steps), self._prm, self._q, self._trans)
+                 float(u[1]), int(steps), self._prm, self._q, self._trans, self._streak, self.restarts)
 
     def update(self, z: NDArray[np.float64], valid: NDArray[np.bool_]) -> NDArray[np.bool_]:
         """Correct with measurements z (M, 4) [rho, lambda, rho_dot, lambda_dot] (rates used only when
