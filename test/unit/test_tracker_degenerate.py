@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pytest
 
+from nmpc_formation.core.follower import FollowerConfig, FollowerController, Measurement
 from nmpc_formation.core.tracker import PolarTracker, TrackerSettings
 
 
@@ -81,3 +82,35 @@ def test_a_track_whose_estimate_breaks_down_restarts_from_the_next_measurement(m
     used = tr.update(np.array([[48.0, 0.31, np.nan, np.nan]]), np.array([True]))
     assert used[0] and tr.active[0] and tr.restarts[0] == 1 and tr.x[0, 0] == pytest.approx(48.0, abs=1e-12)
     _finite(tr)
+
+
+def test_a_follower_whose_track_broke_down_steps_with_finite_margins() -> None:
+    ctl = FollowerController(FollowerConfig(name="F1", others=("L", "F2"), rates="estimated"))
+    polar = np.array([[70.0, 0.2, np.nan, np.nan], [40.0, -1.0, np.nan, np.nan]])
+    for k in range(5):
+        ctl.step(Measurement(0.1 * k, np.array([30.0, 0.0]), polar, np.array([True, True])), 70.0, 0.0)
+    assert ctl.tracker is not None
+    ctl.tracker._pr[1] = np.nan
+    ctl.tracker._xr[1, :, 2] = np.inf
+    for k in range(5, 10):
+        out = ctl.step(Measurement(0.1 * k, np.array([30.0, 0.0]), polar, np.array([True, True])), 70.0, 0.0)
+        assert out.margin is not None and np.isfinite(out.margin).all()
+        assert np.isfinite(out.command).all()
+    assert ctl.tracker.restarts[1] == 1 and ctl.tracker.active.all()
+
+
+def test_a_track_the_solver_cannot_be_handed_is_not_tracked(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Defence in depth in the follower: a track finite in every number whose snapshot is not (a relative speed
+    of 2e308 m/s overflows) is discarded, counted, and the solver gets the row of an unmeasured vehicle."""
+    ctl = FollowerController(FollowerConfig(name="F1", others=("L", "F2"), rates="estimated"))
+    polar = np.array([[70.0, 0.2, np.nan, np.nan], [40.0, -1.0, np.nan, np.nan]])
+    for k in range(5):
+        ctl.step(Measurement(0.1 * k, np.array([30.0, 0.0]), polar, np.array([True, True])), 70.0, 0.0)
+    tr = ctl.tracker
+    assert tr is not None
+    monkeypatch.setattr(tr, "predict", lambda *args, **kw: None)
+    tr.x[1] = [1.0, -1.0, 1.5e308, 1.5e308, 0.0, 0.0]
+    out = ctl.step(Measurement(0.5, np.array([30.0, 0.0]), polar, np.array([True, False])), 70.0, 0.0)
+    assert out.margin is not None and np.isfinite(out.margin).all() and out.margin[1] == 0.0
+    assert np.isfinite(out.command).all() and "F2" in out.lost
+    assert tr.restarts[1] == 1 and not tr.active[1]

@@ -210,6 +210,10 @@ class FollowerController:
         if lost.any():
             tr.drop(lost)
         init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
+        if not (np.isfinite(sigma).all() and np.isfinite(init).all()):  # the tracker's own checks make this rare
+            # a broken track gives the solver no NaN margin or state: it is not tracked, as an unmeasured vehicle
+            tr.discard(~(np.isfinite(sigma) & np.isfinite(init).all(axis=1)))
+            init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
         return init, used, ~tr.active, accel, sigma
 
     def step(self, meas: Measurement, rho_d: float, theta_d: float,

@@ -160,6 +160,12 @@ class PolarTracker:
         self._xr[rows] = np.nan
         self._streak[rows] = 0
 
+    def discard(self, rows: NDArray[np.bool_]) -> None:
+        """Drop the tracks of ``rows`` (M,) whose estimate broke down, counted in ``restarts`` (the next
+        measurement restarts them)."""
+        self.drop(rows)
+        self.restarts[rows] += 1
+
     def predict(self, v_f: float, gamma_f: float, u: NDArray[np.float64], steps: int = 1) -> None:
         """Propagate every active track over ``steps`` sampling times with own state and command held."""
         _predict(self._xr, self._pr, self.mu, self.x, self.p, self.active, float(v_f), float(gamma_f), float(u[0]),
