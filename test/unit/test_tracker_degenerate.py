@@ -11,13 +11,19 @@ asserted, no distances.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 from nmpc_formation.core.follower import FollowerConfig, FollowerController, Measurement
+from nmpc_formation.core.scenario import SensorModel, load_scenario
+from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.tracker import PolarTracker, TrackerSettings
+
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _tracker(models: float = 30.0) -> PolarTracker:
@@ -114,3 +120,16 @@ def test_a_track_the_solver_cannot_be_handed_is_not_tracked(monkeypatch: pytest.
     assert out.margin is not None and np.isfinite(out.margin).all() and out.margin[1] == 0.0
     assert np.isfinite(out.command).all() and "F2" in out.lost
     assert tr.restarts[1] == 1 and not tr.active[1]
+
+
+@pytest.mark.parametrize("seed", [2, 3, 6, 11])
+def test_vehicles_that_really_collide_fly_on(seed: int) -> None:
+    """mu = 0, noisy sensors without rates: these four seeds raised (2, 3: ZeroDivisionError in the update's
+    inverse; 6, 11: a NaN margin)."""
+    sc = load_scenario(ROOT / "config/scenarios/four_followers.yaml")
+    sensors = SensorModel(range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, rates="estimated")
+    sc = dataclasses.replace(sc, sensors=sensors, duration=110.0, controller=dataclasses.replace(sc.controller, mu=0.0))
+    series = run_scenario(sc, "nmpcf-m", seed=seed)
+    assert series.commands.shape[0] == sc.steps
+    assert np.isfinite(series.commands).all() and np.isfinite(series.states).all()
+    assert np.abs(series.commands).max() <= sc.controller.u_max
