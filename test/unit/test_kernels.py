@@ -126,3 +126,71 @@ def test_adjoint_gradient_with_a_bounded_prediction_is_a_descent_direction() -> 
     scratch = np.empty_like(u)
     step = 1e-3 / np.abs(g).max()
     assert K.cost_and_gradient(prob.own, prob.others, prob.accel, u - step * g, p, scratch) < j0
+
+
+_CUB = {"a_t_min": -0.5, "a_t_max": 0.7, "a_n_max": 9.81}
+"""An asymmetric envelope (the J3Cub's, config/scenarios/paper_jsbsim.yaml) [m/s^2]."""
+
+
+def test_adjoint_gradient_matches_finite_differences_on_an_asymmetric_envelope() -> None:
+    """The box of Eq. 21-22 per axis (issue 26) is in the parameter vector now: at inputs projected onto it, some
+    components on each of its faces, the adjoint gradient of J is still exact (the box bounds u, not J)."""
+    rng = np.random.default_rng(11)
+    settings = SolverSettings(horizon=20, **_CUB)
+    for trial in range(3):
+        prob, u = _problem(rng)
+        u *= 3.0  # about a third of a_N and most of a_T beyond the box
+        p = NmpcSolver(settings).params_for(prob)
+        K._project(u, p)
+        assert (u[:, 0] == 0.7).any() and (u[:, 0] == -0.5).any() and (np.abs(u[:, 1]) == 9.81).any()
+        g = np.empty_like(u)
+        K.cost_and_gradient(prob.own, prob.others, prob.accel, u, p, g)
+        fd = np.empty_like(u)
+        h = 1e-5
+        scratch = np.empty_like(u)
+        for i in range(u.shape[0]):
+            for c in range(2):
+                up = u.copy(); up[i, c] += h
+                um = u.copy(); um[i, c] -= h
+                fd[i, c] = (K.cost_and_gradient(prob.own, prob.others, prob.accel, up, p, scratch)
+                            - K.cost_and_gradient(prob.own, prob.others, prob.accel, um, p, scratch)) / (2 * h)
+        np.testing.assert_allclose(g, fd, atol=1e-5 * np.abs(fd).max(), err_msg=f"trial {trial}")
+
+
+@pytest.mark.parametrize("method", ["gradient", "bb", "lbfgs"])
+def test_every_method_stops_at_the_minimum_over_the_asymmetric_box(method: str) -> None:
+    """The solution is a minimum over the box, per axis: inside it, within the box, and where a component sits on a
+    face the gradient pushes it out through that face (upper face: dJ/du <= 0; lower: >= 0); a component inside
+    has a gradient small against the ones held at the faces."""
+    rng = np.random.default_rng(5)
+    settings = SolverSettings(horizon=20, method=method, max_iter=1000, tol=1e-12, **_CUB)
+    prob, _ = _problem(rng)
+    prob = Problem(prob.own, prob.others, prob.accel, rho_d=70.0, theta_d=0.4)
+    prob.others[0, 0] = 160.0  # the leader 90 m further than its slot: a_T wants far more than +0.7
+    res = NmpcSolver(settings).solve(prob, np.zeros((20, 2)))
+    u = res.inputs
+    assert (u[:, 0] >= -0.5).all() and (u[:, 0] <= 0.7).all() and (np.abs(u[:, 1]) <= 9.81).all()
+    assert u[0, 0] == 0.7  # asked beyond a_t_max, it comes out at a_t_max
+    g = np.empty_like(u)
+    K.cost_and_gradient(prob.own, prob.others, prob.accel, u, res.params, g)
+    lo = np.array([-0.5, -9.81]); hi = np.array([0.7, 9.81])
+    at_hi, at_lo = u >= hi, u <= lo
+    assert at_hi.any()
+    assert (g[at_hi] <= 0.0).all() and (g[at_lo] >= 0.0).all()
+    free = ~(at_hi | at_lo)
+    held = np.abs(g[at_hi | at_lo]).max()
+    assert np.abs(g[free]).max() < 0.05 * held, (np.abs(g[free]).max(), held)
+
+
+def test_the_default_box_is_u_max_on_each_axis() -> None:
+    """Without the envelope keys the box is +-u_max on both axes: the paper's Eq. 21-22, the same floats."""
+    prob, _ = _problem(np.random.default_rng(0))
+    p = NmpcSolver(SolverSettings(u_max=15.0)).params_for(prob)
+    assert [p[K.P_UT_LO], p[K.P_UT_HI], p[K.P_UN_LO], p[K.P_UN_HI]] == [-15.0, 15.0, -15.0, 15.0]
+    u = np.array([[20.0, -20.0], [-16.0, 16.0], [3.0, -4.0]])
+    K._project(u, p)
+    assert u.tolist() == [[15.0, -15.0], [-15.0, 15.0], [3.0, -4.0]]
+    q = NmpcSolver(SolverSettings(**_CUB)).params_for(prob)
+    v = np.array([[20.0, -20.0], [-16.0, 16.0], [0.3, -4.0]])
+    K._project(v, q)
+    assert v.tolist() == [[0.7, -9.81], [-0.5, 9.81], [0.3, -4.0]]

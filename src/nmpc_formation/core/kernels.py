@@ -38,7 +38,13 @@ P_RHOMIN = 11
 P_V_LO = 12
 P_V_HI = 13
 P_MU_V = 14
-N_PARAMS = 15
+P_UT_LO = 15
+"""The input box of Eq. 21-22 per axis (ours: the airframe's envelope, issue 26): a_T in [P_UT_LO, P_UT_HI],
+a_N in [P_UN_LO, P_UN_HI] [m/s^2]; +-P_UMAX on each axis unless the scenario narrows it."""
+P_UT_HI = 16
+P_UN_LO = 17
+P_UN_HI = 18
+N_PARAMS = 19
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITER = 1
@@ -288,15 +294,19 @@ def gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
 
 
 @njit(cache=_CACHE)
-def _project(u, umax):
-    """Saturation of Eq. 21-22, in place."""
+def _project(u, params):
+    """Saturation of Eq. 21-22 per axis, in place: u (N, 2) onto the box a_T in [P_UT_LO, P_UT_HI], a_N in
+    [P_UN_LO, P_UN_HI] (+-u_max by default: the same comparisons, the same floats, as the paper's symmetric
+    clip)."""
     n = u.shape[0]
-    for i in range(n):
-        for c in range(2):
-            if u[i, c] > umax:
-                u[i, c] = umax
-            elif u[i, c] < -umax:
-                u[i, c] = -umax
+    for c in range(2):
+        lo = params[P_UT_LO] if c == 0 else params[P_UN_LO]
+        hi = params[P_UT_HI] if c == 0 else params[P_UN_HI]
+        for i in range(n):
+            if u[i, c] > hi:
+                u[i, c] = hi
+            elif u[i, c] < lo:
+                u[i, c] = lo
 
 
 @njit(cache=_CACHE)
@@ -309,7 +319,6 @@ def solve_kernel(own0, oth0, acc, u, params, rc, method, tol, max_iter, step0, o
     """
     n = u.shape[0]
     m_count = oth0.shape[0]
-    umax = params[P_UMAX]
     grad = np.empty((n, 2))
     grad_old = np.empty((n, 2))
     u_old = np.empty((n, 2))
@@ -318,7 +327,7 @@ def solve_kernel(own0, oth0, acc, u, params, rc, method, tol, max_iter, step0, o
     lam_oth = np.empty((m_count, 6))
     own_try = np.empty_like(own_tr)
     oth_try = np.empty_like(oth_tr)
-    _project(u, umax)
+    _project(u, params)
     rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
     j = total_cost(u, own_tr, oth_tr, params, rc)
     gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth)
@@ -332,7 +341,7 @@ def solve_kernel(own0, oth0, acc, u, params, rc, method, tol, max_iter, step0, o
             for i in range(n):
                 u_try[i, 0] = u[i, 0] - step * grad[i, 0]
                 u_try[i, 1] = u[i, 1] - step * grad[i, 1]
-            _project(u_try, umax)
+            _project(u_try, params)
             rollout(own0, oth0, acc, u_try, params, own_try, oth_try)
             j_try = total_cost(u_try, own_try, oth_try, params, rc)
             if j_try < j:

@@ -6,8 +6,9 @@ badly conditioned, and the gradient / Barzilai-Borwein loops took their 200-iter
 the solves of a four-follower swap on noisy sensors, ending 1e-3 to 1e-1 (relative) above the minimum.
 Ten curvature pairs (s, y) of the iterates give a quasi-Newton direction that solved those same problems
 in 28-35 iterations to the minimum (README, "Solver"). The input bound |u_i| <= u_max (Eq. 21-22) is kept
-by projection; a component at its bound with the gradient pushing outward is held (not moved by the
-direction), as in L-BFGS-B's free-variable step, simplified.
+by projection, per axis onto the box of ``params`` (``K.P_UT_LO`` .. ``K.P_UN_HI``: +-u_max, or the airframe's
+envelope); a component at its bound with the gradient pushing outward is held (not moved by the direction),
+as in L-BFGS-B's free-variable step, simplified.
 
 Shapes as in ``kernels``: own0 (2,), oth0 (M, 6), acc (N, M, 2), u (N, 2) in place, rc (M,).
 """
@@ -31,21 +32,22 @@ ARMIJO = 1.0e-4
 
 
 @njit(cache=K._CACHE)
-def _held(u: float, g: float, umax: float) -> bool:
-    """A component at its bound that the gradient pushes further out."""
-    return (u >= umax and g < 0.0) or (u <= -umax and g > 0.0)
+def _held(u: float, g: float, lo: float, hi: float) -> bool:
+    """A component at its bound [lo, hi] that the gradient pushes further out."""
+    return (u >= hi and g < 0.0) or (u <= lo and g > 0.0)
 
 
 @njit(cache=K._CACHE)
 def _direction(u: Arr, g: Arr, s_hist: Arr, y_hist: Arr, rho_h: Arr, alpha: Arr, count: int, head: int,
-               gamma: float, umax: float, d: Arr) -> float:
-    """d (2N,) = -H g by the two-loop recursion over the last ``count`` pairs; returns g . d."""
+               gamma: float, box: Arr, d: Arr) -> float:
+    """d (2N,) = -H g by the two-loop recursion over the last ``count`` pairs; returns g . d. ``box`` (4,):
+    [a_T lo, a_T hi, a_N lo, a_N hi] [m/s^2]."""
     n = u.shape[0]
     mem = s_hist.shape[0]
     nv = 2 * n
     for i in range(n):
         for c in range(2):
-            d[2 * i + c] = 0.0 if _held(u[i, c], g[i, c], umax) else g[i, c]
+            d[2 * i + c] = 0.0 if _held(u[i, c], g[i, c], box[2 * c], box[2 * c + 1]) else g[i, c]
     for back in range(count):
         idx = (head - 1 - back) % mem
         a = 0.0
@@ -69,7 +71,7 @@ def _direction(u: Arr, g: Arr, s_hist: Arr, y_hist: Arr, rho_h: Arr, alpha: Arr,
     for i in range(n):
         for c in range(2):
             k = 2 * i + c
-            d[k] = 0.0 if _held(u[i, c], g[i, c], umax) else -d[k]
+            d[k] = 0.0 if _held(u[i, c], g[i, c], box[2 * c], box[2 * c + 1]) else -d[k]
             gd += g[i, c] * d[k]
     return gd
 
@@ -87,7 +89,11 @@ def solve_lbfgs(own0: Arr, oth0: Arr, acc: Arr, u: Arr, params: Arr, rc: Arr, to
     m_count = oth0.shape[0]
     nv = 2 * n
     mem = LBFGS_MEMORY
-    umax = params[K.P_UMAX]
+    box = np.empty(4)  # [a_T lo, a_T hi, a_N lo, a_N hi]: Eq. 21-22 per axis
+    box[0] = params[K.P_UT_LO]
+    box[1] = params[K.P_UT_HI]
+    box[2] = params[K.P_UN_LO]
+    box[3] = params[K.P_UN_HI]
     g = np.empty((n, 2))
     g_old = np.empty((n, 2))
     u_old = np.empty((n, 2))
@@ -101,7 +107,7 @@ def solve_lbfgs(own0: Arr, oth0: Arr, acc: Arr, u: Arr, params: Arr, rc: Arr, to
     rho_h = np.zeros(mem)
     alpha = np.zeros(mem)
     d = np.empty(nv)
-    K._project(u, umax)
+    K._project(u, params)
     K.rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
     j = K.total_cost(u, own_tr, oth_tr, params, rc)
     K.gradient(u, own_tr, oth_tr, acc, params, rc, g, lam_own, lam_oth)
@@ -119,7 +125,7 @@ def solve_lbfgs(own0: Arr, oth0: Arr, acc: Arr, u: Arr, params: Arr, rc: Arr, to
             if attempt == 1:
                 count = 0
                 gamma = step0
-            gd = _direction(u, g, s_hist, y_hist, rho_h, alpha, count, head, gamma, umax, d)
+            gd = _direction(u, g, s_hist, y_hist, rho_h, alpha, count, head, gamma, box, d)
             if gd >= 0.0:
                 continue
             t = 1.0
@@ -128,7 +134,7 @@ def solve_lbfgs(own0: Arr, oth0: Arr, acc: Arr, u: Arr, params: Arr, rc: Arr, to
                 for i in range(n):
                     for c in range(2):
                         v = u[i, c] + t * d[2 * i + c]
-                        v = min(max(v, -umax), umax)
+                        v = min(max(v, box[2 * c]), box[2 * c + 1])
                         u_try[i, c] = v
                         dec += g[i, c] * (u[i, c] - v)
                 K.rollout(own0, oth0, acc, u_try, params, own_try, oth_try)

@@ -32,6 +32,13 @@ class SolverSettings:
     """Prediction horizon N [steps]."""
     u_max: float = 2.0 * 9.81
     """Input bound |u_i| <= u_max [m/s^2] (Eq. 17, 21-22)."""
+    a_t_min: float | None = None
+    """The airframe's envelope (ours, issue 26): lower bound of the tangential command a_T [m/s^2], in
+    [-u_max, 0); None: -u_max (Eq. 21-22 as the paper has it)."""
+    a_t_max: float | None = None
+    """Upper bound of a_T [m/s^2], in (0, u_max]; None: u_max."""
+    a_n_max: float | None = None
+    """Bound of abs(a_N) [m/s^2] (symmetric: a turn either way), in (0, u_max]; None: u_max."""
     p0_diag: tuple[float, float] = (1.0, 5000.0)
     """Terminal weight P0 = rho_d * diag(p0_diag) (Table 3)."""
     collision_radius: float = 30.0
@@ -75,11 +82,31 @@ class SolverSettings:
     rho_min: float = 1.0
     """Range floor in the lambda-rate denominator of the prediction [m] (numerical guard)."""
 
+    @property
+    def envelope(self) -> tuple[float, float, float, float]:
+        """(a_T min, a_T max, a_N min, a_N max) [m/s^2]: the box the solver projects onto (Eq. 21-22 per
+        axis) and the simulator checks commands against; +-u_max on an axis whose bound is None."""
+        u = self.u_max
+        lo_t = -u if self.a_t_min is None else self.a_t_min
+        hi_t = u if self.a_t_max is None else self.a_t_max
+        n = u if self.a_n_max is None else self.a_n_max
+        return (lo_t, hi_t, -n, n)
+
     def __post_init__(self) -> None:
         checks = [
             (self.dt > 0, "dt", self.dt, "> 0 s"),
             (self.horizon >= 1, "horizon", self.horizon, "an integer >= 1"),
             (self.u_max > 0, "u_max", self.u_max, "> 0 m/s^2"),
+            (self.a_t_min is None or -self.u_max <= self.a_t_min < 0, "a_t_min", self.a_t_min,
+             f"in [-u_max, 0) = [{-self.u_max:.4g}, 0) m/s^2, or None"),
+            (self.a_t_max is None or 0 < self.a_t_max <= self.u_max, "a_t_max", self.a_t_max,
+             f"in (0, u_max] = (0, {self.u_max:.4g}] m/s^2, or None"),
+            (self.a_n_max is None or 0 < self.a_n_max <= self.u_max, "a_n_max", self.a_n_max,
+             f"in (0, u_max] = (0, {self.u_max:.4g}] m/s^2, or None"),
+            (not (self.safety_filter and self.envelope != (-self.u_max, self.u_max, -self.u_max, self.u_max)),
+             "safety_filter", self.safety_filter,
+             "false with an envelope narrower than u_max (a_t_min, a_t_max, a_n_max): the filter's backups "
+             "use the u_max box"),
             (all(w >= 0 for w in self.p0_diag) and len(self.p0_diag) == 2, "p0_diag", self.p0_diag,
              "two weights >= 0"),
             (self.collision_radius >= 0, "collision_radius", self.collision_radius, ">= 0 m"),
@@ -185,6 +212,7 @@ class NmpcSolver:
         p[K.P_MU] = s.mu
         p[K.P_RC] = s.collision_radius + s.collision_buffer  # where the penalty starts, before track margins
         p[K.P_UMAX] = s.u_max
+        p[K.P_UT_LO], p[K.P_UT_HI], p[K.P_UN_LO], p[K.P_UN_HI] = s.envelope
         p[K.P_VMIN] = s.v_min
         p[K.P_RHOMIN] = s.rho_min
         p[K.P_V_LO] = s.speed_min
