@@ -3,9 +3,11 @@
 The simulator stands in for the aircraft, so it takes only commands an aircraft could fly and only the one
 made for the step it waits for (issue 10, item 3). A command is refused when it is not finite, when
 abs(a_T) or abs(a_N) is beyond u_max (per axis: Eq. 17 of the paper, abs(u_1), abs(u_2) <= u_max, which is
-what the solver's projection enforces), when it is stamped for a step not yet reached (a burst pre-stamped
-for future steps), for a step already flown, or when the step already has one (a second writer on the
-topic). Each refusal is counted per vehicle and reason.
+what the solver's projection enforces) or beyond the airframe's envelope when the scenario narrows it
+(``controller.a_t_min_mps2`` <= a_T <= ``a_t_max_mps2``, abs(a_N) <= ``a_n_max_mps2``: the box the solver then
+projects onto; refused under the same code, ``beyond_u_max``, so counts and reports keep their names), when it
+is stamped for a step not yet reached (a burst pre-stamped for future steps), for a step already flown, or when
+the step already has one (a second writer on the topic). Each refusal is counted per vehicle and reason.
 
 Which writer's commands count (``CommandWriter``, issue 25): DDS authenticates no writer, and rclpy's message info
 names none, but each writer numbers what it writes (the publication sequence number, 1, 2, ...) and a vehicle's
@@ -46,12 +48,15 @@ from numpy.typing import NDArray
 from .hold import FRESH, HELD, STRAIGHT, CommandHold
 
 __all__ = ["COMMAND_REASONS", "FRESH", "HELD", "STRAIGHT", "CommandInbox", "CommandWriter", "Silence",
-           "beyond_u_max"]
+           "beyond_envelope", "beyond_u_max"]
+
+Envelope = tuple[float, float, float, float]
+"""(a_T min, a_T max, a_N min, a_N max) [m/s^2]: ``SolverSettings.envelope``."""
 
 COMMAND_REASONS: dict[str, str] = {
     "malformed": "not a readable command (frame, stamp off the step grid, a value not finite)",
     "not_finite": "a value not finite",
-    "beyond_u_max": "abs(a_T) or abs(a_N) beyond u_max (per axis, Eq. 17)",
+    "beyond_u_max": "abs(a_T) or abs(a_N) beyond u_max (per axis, Eq. 17), or beyond the airframe's envelope",
     "future_step": "stamped for a step the simulator has not reached",
     "past_step": "stamped for a step already flown",
     "second_for_step": "a second command for a step that already has one",
@@ -65,6 +70,17 @@ def beyond_u_max(cmd: NDArray[np.float64], u_max: float) -> NDArray[np.bool_]:
     """Per command [a_T, a_N] (..., 2) [m/s^2]: beyond ``u_max`` on either axis (Eq. 17, the rule of ``offer``;
     the scenario loader refuses a leader profile by it)."""
     over: NDArray[np.bool_] = np.any(np.abs(np.asarray(cmd, dtype=np.float64)) > u_max * (1.0 + 1e-12), axis=-1)
+    return over
+
+
+def beyond_envelope(cmd: NDArray[np.float64], envelope: Envelope) -> NDArray[np.bool_]:
+    """Per command [a_T, a_N] (..., 2) [m/s^2]: outside the box ``envelope`` (a_T min, a_T max, a_N min, a_N max)
+    on either axis, with the relative slack of ``beyond_u_max`` (with the box +-u_max the very same rule)."""
+    c = np.asarray(cmd, dtype=np.float64)
+    lo_t, hi_t, lo_n, hi_n = (float(x) for x in envelope)
+    tol = 1.0 + 1e-12
+    over: NDArray[np.bool_] = ((c[..., 0] > hi_t * tol) | (c[..., 0] < lo_t * tol)
+                               | (c[..., 1] > hi_n * tol) | (c[..., 1] < lo_n * tol))
     return over
 
 
@@ -105,12 +121,22 @@ class CommandWriter:
 class CommandInbox:
     """Commands of every vehicle between their arrival and the step that applies them."""
 
-    def __init__(self, names: Sequence[str], u_max: float, dt: float, hold_s: float, lockstep: bool) -> None:
+    def __init__(self, names: Sequence[str], u_max: float, dt: float, hold_s: float, lockstep: bool,
+                 envelope: Envelope | None = None) -> None:
         if not (u_max > 0 and math.isfinite(u_max)):
             msg = f"u_max = {u_max}: must be finite and > 0 m/s^2"
             raise ValueError(msg)
+        box = (-float(u_max), float(u_max), -float(u_max), float(u_max)) if envelope is None else tuple(
+            float(x) for x in envelope)
+        if not (len(box) == 4 and -u_max <= box[0] < 0.0 < box[1] <= u_max
+                and -u_max <= box[2] < 0.0 < box[3] <= u_max):
+            msg = f"envelope {box}: must be (a_T min, a_T max, a_N min, a_N max) with -u_max <= min < 0 < max <= u_max"
+            raise ValueError(msg)
         self.names = tuple(names)
         self.u_max, self.dt, self.hold_s, self.lockstep = float(u_max), float(dt), float(hold_s), lockstep
+        self.envelope: Envelope = (box[0], box[1], box[2], box[3])
+        """The box a command must be in [m/s^2] (``SolverSettings.envelope``; default +-u_max on each axis)."""
+        self._narrow = self.envelope != (-self.u_max, self.u_max, -self.u_max, self.u_max)
         self.pending: dict[str, dict[int, NDArray[np.float64]]] = {n: {} for n in self.names}
         """Accepted commands not applied yet, per vehicle by step."""
         self.hold = {n: CommandHold(dt, hold_s) for n in self.names}
@@ -144,7 +170,7 @@ class CommandInbox:
         reason = ""
         if not np.all(np.isfinite(c)):
             reason = "not_finite"
-        elif np.any(beyond_u_max(c, self.u_max)):
+        elif np.any(beyond_u_max(c, self.u_max)) or (self._narrow and np.any(beyond_envelope(c, self.envelope))):
             reason = "beyond_u_max"
         elif k > step:
             reason = "future_step"
@@ -166,6 +192,10 @@ class CommandInbox:
         """One line: which command was refused and why."""
         a_t, a_n = (float(x) for x in np.asarray(cmd, dtype=np.float64))
         what = f"cmd_accel of {vehicle} for step {k} (a_T {a_t:.6g}, a_N {a_n:.6g} m/s^2)"
+        if reason == "beyond_u_max" and self._narrow:
+            lo_t, hi_t, _, hi_n = self.envelope
+            return (f"{what}: beyond the envelope a_T in [{lo_t:.4g}, {hi_t:.4g}], abs(a_N) <= {hi_n:.4g} m/s^2 "
+                    f"(u_max = {self.u_max:.4g})")
         if reason == "beyond_u_max":
             return f"{what}: beyond u_max = {self.u_max:.4g} m/s^2 per axis"
         if reason in ("future_step", "past_step"):

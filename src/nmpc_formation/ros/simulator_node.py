@@ -96,7 +96,8 @@ class SimulatorNode(Node):
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
         self.cmd_stamp = np.full((self.steps, v), -1, dtype=np.int64)  # step the fresh command was made for, -1 none
         self.latency = StepLatency(self.names, self.steps, p.deadline_s)
-        self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep)
+        self.inbox = CommandInbox(self.names, sc.controller.u_max, self.dt, p.command_hold_s, self.lockstep,
+                                  sc.controller.envelope)
         # vehicles whose commands stopped (core rule); alive ones are waited for silent_wait_s per step
         self.silence = Silence(p.silent_wait_s if self.lockstep else 0.0, p.command_timeout_s)
         self.log_throttle = LogThrottle(5.0)

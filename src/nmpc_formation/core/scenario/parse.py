@@ -18,7 +18,7 @@ from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, Piecewis
 from ..solver import SolverSettings
 from . import schema as S
 from .aircraft import find_aircraft, jsbsim_root, shipped_aircraft
-from .model import EstimatorModel, Intruder, Mission, Scenario, SensorModel, TruthModel, Vehicle
+from .model import EstimatorModel, G, Intruder, Mission, Scenario, SensorModel, TruthModel, Vehicle
 from .physics import check_physics
 from .reader import Node, is_name
 
@@ -33,6 +33,13 @@ def _controller(cn: Node) -> SolverSettings:
     if not kw["speed_min"] < kw["speed_max"]:
         cn.fail(cn.key("speed_min_mps"), kw["speed_min"],
                 f"below controller.speed_max_mps ({kw['speed_max']:g} m/s)")
+    u_max = kw["u_max"]
+    for key, attr, sign in (("a_t_min_mps2", "a_t_min", -1.0), ("a_t_max_mps2", "a_t_max", 1.0),
+                            ("a_n_max_mps2", "a_n_max", 1.0)):
+        v = kw[attr]
+        if v is not None and abs(v) > u_max:
+            side = f"[{-u_max:.4g}, 0)" if sign < 0 else f"(0, {u_max:.4g}]"
+            cn.fail(cn.key(key), v, f"within u_max (controller.u_max_g = {u_max / G:g}): a number in {side} (m/s^2)")
     try:
         return SolverSettings(**kw)
     except ValueError as exc:

@@ -1,0 +1,173 @@
+"""The airframe's envelope in the controller (issue 26, item 3): controller.a_t_min_mps2, a_t_max_mps2,
+a_n_max_mps2. The keys and their one-line errors, the simulator's command check, the loader's check of the leader's
+profile."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import yaml
+
+from nmpc_formation.cli import sim
+from nmpc_formation.core.command_check import CommandInbox, beyond_envelope, beyond_u_max
+from nmpc_formation.core.errors import ScenarioError
+from nmpc_formation.core.scenario import parse_scenario
+from nmpc_formation.core.solver import SolverSettings
+from support.paths import PAPER
+
+U_MAX = 2.0 * 9.81
+BOX = (-0.5, 0.7, -9.81, 9.81)
+
+
+def _doc(**controller: Any) -> dict[str, Any]:
+    d = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+    d["controller"].update(controller)
+    return d
+
+
+def _refused(doc: dict[str, Any]) -> str:
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(doc, "x.yaml")
+    msg = str(err.value)
+    assert "\n" not in msg
+    return msg
+
+
+# --- the keys -------------------------------------------------------------------------------------------------
+
+
+def test_absent_keys_are_u_max_on_each_axis_and_the_keys_fill_the_settings() -> None:
+    paper = parse_scenario(_doc(), "x.yaml").controller
+    assert (paper.a_t_min, paper.a_t_max, paper.a_n_max) == (None, None, None)
+    assert paper.envelope == (-U_MAX, U_MAX, -U_MAX, U_MAX)
+    nulls = parse_scenario(_doc(a_t_min_mps2=None, a_t_max_mps2=None, a_n_max_mps2=None), "x.yaml").controller
+    assert nulls == paper
+    cub = parse_scenario(_doc(a_t_min_mps2=-3.5, a_t_max_mps2=3.5, a_n_max_mps2=9.81), "x.yaml").controller
+    assert cub.envelope == (-3.5, 3.5, -9.81, 9.81)
+    one = parse_scenario(_doc(a_t_max_mps2=5.0), "x.yaml").controller  # one axis narrowed, the others u_max
+    assert one.envelope == (-U_MAX, 5.0, -U_MAX, U_MAX)
+
+
+@pytest.mark.parametrize(("key", "value", "expected"), [
+    ("a_t_min_mps2", 0.5, "key 'controller.a_t_min_mps2' = 0.5: must be a number in [-u_max, 0) (m/s^2) or null"),
+    ("a_t_min_mps2", 0.0, "key 'controller.a_t_min_mps2' = 0.0: must be a number in [-u_max, 0)"),
+    ("a_t_min_mps2", -20.0, "key 'controller.a_t_min_mps2' = -20.0: must be within u_max (controller.u_max_g = 2): "
+                            "a number in [-19.62, 0) (m/s^2)"),
+    ("a_t_max_mps2", -0.7, "key 'controller.a_t_max_mps2' = -0.7: must be a number in (0, u_max] (m/s^2) or null"),
+    ("a_t_max_mps2", 19.7, "key 'controller.a_t_max_mps2' = 19.7: must be within u_max (controller.u_max_g = 2): "
+                           "a number in (0, 19.62] (m/s^2)"),
+    ("a_n_max_mps2", 0.0, "key 'controller.a_n_max_mps2' = 0.0: must be a number in (0, u_max] (m/s^2) or null"),
+    ("a_n_max_mps2", "tan", "key 'controller.a_n_max_mps2' = 'tan': must be a number in (0, u_max]"),
+    ("a_n_max_mps2", float("nan"), "key 'controller.a_n_max_mps2' = nan: must be a number in (0, u_max]"),
+    ("a_n_max_mps2", 1e300, "key 'controller.a_n_max_mps2' = 1e+300: must be a number in (0, u_max]"),
+])
+def test_bad_envelope_keys_are_refused_in_one_line_naming_the_key(key: str, value: Any, expected: str) -> None:
+    assert expected in _refused(_doc(**{key: value}))
+
+
+def test_the_envelope_is_checked_against_this_scenarios_u_max() -> None:
+    msg = _refused(_doc(u_max_g=1.0, a_n_max_mps2=10.0))
+    assert "key 'controller.a_n_max_mps2' = 10.0: must be within u_max (controller.u_max_g = 1): a number in " \
+           "(0, 9.81] (m/s^2)" in msg
+
+
+def test_the_safety_filter_with_an_envelope_is_refused_in_one_line() -> None:
+    """The filter's backups use the u_max box: with a narrower envelope they would be commands the simulator
+    refuses."""
+    msg = _refused(_doc(a_n_max_mps2=9.81, safety_filter=True))
+    assert "solver setting 'safety_filter' = True: must be false with an envelope narrower than u_max" in msg
+    parse_scenario(_doc(safety_filter=True), "x.yaml")  # without the envelope: as before
+
+
+def test_solver_settings_refuse_an_envelope_outside_u_max() -> None:
+    for kw in ({"a_t_min": 0.1}, {"a_t_min": -20.0}, {"a_t_max": 0.0}, {"a_t_max": 20.0}, {"a_n_max": -1.0}):
+        with pytest.raises(ValueError, match="solver setting 'a_"):
+            SolverSettings(**kw)
+
+
+def test_formation_sim_exits_2_on_a_bad_envelope_key_in_one_line(tmp_path: Path,
+                                                                 capsys: pytest.CaptureFixture[str]) -> None:
+    f = tmp_path / "bad.yaml"
+    f.write_text(yaml.safe_dump(_doc(a_t_max_mps2=-1.0)), encoding="utf-8")
+    rc = sim.main(["--scenario", str(f), "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "key 'controller.a_t_max_mps2' = -1.0" in err
+    assert "Traceback" not in err
+
+
+# --- the simulator's command check ----------------------------------------------------------------------------
+
+
+def test_beyond_envelope_is_beyond_u_max_with_the_u_max_box() -> None:
+    rng = np.random.default_rng(1)
+    cmd = rng.normal(0.0, 15.0, (1000, 2))
+    cmd[:10] = [[U_MAX, -U_MAX]] * 10  # on the bound: flyable
+    assert np.array_equal(beyond_envelope(cmd, (-U_MAX, U_MAX, -U_MAX, U_MAX)), beyond_u_max(cmd, U_MAX))
+
+
+@pytest.mark.parametrize(("cmd", "reason"), [
+    ([0.7, 9.81], ""),            # on the faces: flyable
+    ([-0.5, -9.81], ""),
+    ([0.0, 0.0], ""),
+    ([0.71, 0.0], "beyond_u_max"),   # beyond a_t_max
+    ([-0.51, 0.0], "beyond_u_max"),  # below a_t_min
+    ([0.0, 9.82], "beyond_u_max"),   # beyond a_n_max, either turn
+    ([0.0, -9.82], "beyond_u_max"),
+    ([0.0, 25.0], "beyond_u_max"),   # beyond u_max itself
+])
+def test_a_command_outside_the_envelope_is_refused_like_one_beyond_u_max(cmd: list[float], reason: str) -> None:
+    box = CommandInbox(["leader", "F1"], U_MAX, 0.1, 0.5, lockstep=True, envelope=BOX)
+    assert box.offer("F1", 3, np.array(cmd), 3) == reason
+    assert box.has("F1", 3) == (not reason)
+    if reason:
+        assert box.refused["F1"] == {"beyond_u_max": 1}
+        line = box.describe("F1", 3, np.array(cmd), 3, reason)
+        assert "beyond the envelope a_T in [-0.5, 0.7], abs(a_N) <= 9.81 m/s^2 (u_max = 19.62)" in line
+
+
+def test_without_an_envelope_the_inbox_is_what_it_was() -> None:
+    box = CommandInbox(["F1"], U_MAX, 0.1, 0.5, lockstep=True)
+    assert box.envelope == (-U_MAX, U_MAX, -U_MAX, U_MAX)
+    assert box.offer("F1", 0, np.array([5.0, -19.0]), 0) == ""
+    assert box.describe("F1", 1, np.array([20.0, 0.0]), 1, "beyond_u_max").endswith(
+        "beyond u_max = 19.62 m/s^2 per axis")
+
+
+@pytest.mark.parametrize("envelope", [(0.1, 0.7, -9.81, 9.81), (-0.5, -0.1, -9.81, 9.81), (-0.5, 0.7, -9.81, 25.0),
+                                      (-0.5, 0.7)])
+def test_the_inbox_refuses_an_envelope_that_is_not_a_box_inside_u_max(envelope: tuple[float, ...]) -> None:
+    with pytest.raises(ValueError, match="envelope"):
+        CommandInbox(["F1"], U_MAX, 0.1, 0.5, lockstep=True, envelope=envelope)  # type: ignore[arg-type]
+
+
+# --- the loader's check of the leader's profile ---------------------------------------------------------------
+
+
+def test_a_leader_profile_outside_the_envelope_is_refused_naming_the_axis_the_value_and_the_keys() -> None:
+    msg = _refused(_doc(a_t_min_mps2=-0.5, a_t_max_mps2=0.7))  # paper.yaml: a_LT = 3 e^(-t/10) sin t
+    assert ("leader leader: profile 'leader.acceleration.tangential' is 0.8604 m/s^2 at t = 0.3 s, outside the "
+            "envelope a_T in [-0.5, 0.7] m/s^2 (controller.a_t_min_mps2, a_t_max_mps2)") in msg
+    msg = _refused(_doc(a_n_max_mps2=5.0))  # a_LN = 1 + 10 e^(-t/10) sin t
+    assert "profile 'leader.acceleration.normal' is 5.56 m/s^2 at t = 0.5 s, outside the envelope abs(a_N) <= 5 " \
+           "m/s^2 (controller.a_n_max_mps2)" in msg
+
+
+def test_a_profile_on_the_faces_of_the_envelope_is_flown() -> None:
+    d = _doc(a_t_min_mps2=-0.5, a_t_max_mps2=0.7, a_n_max_mps2=9.81)
+    d["leader"]["acceleration"] = {"tangential": {"type": "piecewise_constant", "times_s": [0.0, 10.0],
+                                                  "values": [0.7, -0.5]},
+                                   "normal": {"type": "constant", "value": -9.81}}
+    parse_scenario(d, "x.yaml")
+    bad = copy.deepcopy(d)
+    bad["leader"]["acceleration"]["tangential"]["values"] = [0.7, -0.52]
+    assert "'leader.acceleration.tangential' is -0.52 m/s^2 at t = 10 s" in _refused(bad)
+
+
+def test_beyond_u_max_keeps_its_message_where_the_envelope_leaves_that_axis_at_u_max() -> None:
+    d = _doc(a_t_min_mps2=-3.5, a_t_max_mps2=3.5)
+    d["leader"]["acceleration"]["normal"]["amplitude"] = 100.0
+    assert "peaks at 86.86 m/s^2 (t = 1.5 s), beyond u_max = 19.62 m/s^2" in _refused(d)
