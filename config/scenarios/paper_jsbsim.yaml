@@ -2,9 +2,11 @@
 # at 300 m, everything else as paper.yaml but one change: the leader's tangential amplitude is 0.5 m/s^2, not
 # the paper's 3. A Cub in level flight at 30 m/s gains +0.7 m/s^2 at full throttle and loses 0.5 at idle
 # (docs/jsbsim.md): with 3 m/s^2 its intent (Eq. 37) would announce a speed it cannot fly. The normal
-# profile is the paper's (a_N up to 11 m/s^2: banks up to 47 deg, inside the autopilot's 50 deg). The
-# followers' controller is unchanged (u_max 2 g): no envelope in the OCP yet (issue 26). No reference block:
-# Table 4 is for the point mass and Eq. 37.
+# profile is the paper's (a_N up to 9.6 m/s^2: banks up to 44 deg, inside the autopilot's 50 deg). The
+# controller has the Cub's envelope (issue 26): the OCP projects a_T onto [-0.5, +0.7] m/s^2 and a_N onto
+# +-g tan(45 deg) = +-9.81 m/s^2 instead of +-2 g, the simulator refuses commands outside it and the loader a
+# leader profile outside it (docs/jsbsim.md, "The envelope in the controller"). No reference block: Table 4 is
+# for the point mass and Eq. 37.
 name: paper_jsbsim
 description: the paper's missions flown by J3Cubs (JSBSim), leader a_T amplitude scaled to 0.5 m/s^2
 duration_s: 150.0
@@ -26,6 +28,9 @@ controller:
   dt_s: 0.1                # not in the paper
   horizon_steps: 50        # 5 s; not in the paper
   u_max_g: 2.0             # Eq. 17
+  a_t_min_mps2: -0.5       # the Cub's envelope (ours): idle at 30 m/s loses 0.53 m/s^2 (docs/jsbsim.md)
+  a_t_max_mps2: 0.7        # full throttle at 30 m/s gains 0.74 m/s^2
+  a_n_max_mps2: 9.81       # g tan(45 deg): a 45 deg coordinated turn, inside the autopilot's 50 deg bank limit
   p0_diag: [1.0, 5000.0]   # Table 3: P0 = rho_d diag(1, 5000); R = rho(k)/rho_d diag(rho(k), rho(k))
   collision_radius_m: 30.0 # Sec. 4.2
   mu: 10000.0              # not in the paper

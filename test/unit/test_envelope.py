@@ -1,6 +1,7 @@
 """The airframe's envelope in the controller (issue 26, item 3): controller.a_t_min_mps2, a_t_max_mps2,
 a_n_max_mps2. The keys and their one-line errors, the simulator's command check, the loader's check of the leader's
-profile."""
+profile, and the paper's missions flown by J3Cubs with the Cub's envelope (bounds wide against the spread the four
+CPU paths of scripts/test_cpu_paths.sh gave: docs/jsbsim.md, "The envelope in the controller")."""
 
 from __future__ import annotations
 
@@ -15,10 +16,13 @@ import yaml
 from nmpc_formation.cli import sim
 from nmpc_formation.core.command_check import CommandInbox, beyond_envelope, beyond_u_max
 from nmpc_formation.core.errors import ScenarioError
-from nmpc_formation.core.scenario import parse_scenario
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.scenario import load_scenario, parse_scenario
+from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.solver import SolverSettings
 from support.paths import PAPER
 
+CUBS = PAPER.parent / "paper_jsbsim.yaml"
 U_MAX = 2.0 * 9.81
 BOX = (-0.5, 0.7, -9.81, 9.81)
 
@@ -171,3 +175,42 @@ def test_beyond_u_max_keeps_its_message_where_the_envelope_leaves_that_axis_at_u
     d = _doc(a_t_min_mps2=-3.5, a_t_max_mps2=3.5)
     d["leader"]["acceleration"]["normal"]["amplitude"] = 100.0
     assert "peaks at 86.86 m/s^2 (t = 1.5 s), beyond u_max = 19.62 m/s^2" in _refused(d)
+
+
+# --- the paper's missions on J3Cubs with the Cub's envelope ---------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def cub_flights() -> dict[str, Any]:
+    sc = load_scenario(CUBS)
+    return {"scenario": sc, **{mode: run_scenario(sc, mode) for mode in ("nmpcf", "nmpcf-m")}}
+
+
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_cubs_with_the_envelope_command_within_it_stay_clear_of_r_c_and_end_near_their_slots(
+        cub_flights: dict[str, Any], mode: str, margins) -> None:  # type: ignore[no-untyped-def]
+    """paper_jsbsim.yaml (150 s, every mission) with a_T in [-0.5, 0.7] and abs(a_N) <= 9.81 m/s^2. Measured on the
+    four CPU paths (docs/jsbsim.md): terminal abs(rho - rho_d) F1 / F2, nmpcf 17.80 / 1.38 (I), 0.23 / 0.04 (II),
+    1.55 / 2.05 (III) on all four; nmpcf-m 6.61 / 0.08, 0.05-0.10 / 0.28-0.31, 0.06-0.08 / 0.08; smallest
+    separation 39.2 m (nmpcf) and 35.1-35.7 m (nmpcf-m); RMS a_T 0.4-0.5 m/s^2; throttle at a limit 9-14 % of the
+    FDM steps. Without the envelope the same flights spread by up to 15 m over the paths. Mission I's F1 ends far
+    off because its join needs a braking the 5 s horizon does not see (docs/jsbsim.md): its bound is 25 m, the
+    others' 5 m, about 2.5 times the largest value."""
+    sc = cub_flights["scenario"]
+    s = cub_flights[mode]
+    lo_t, hi_t, lo_n, hi_n = sc.controller.envelope
+    assert (lo_t, hi_t, lo_n, hi_n) == BOX
+    a = s.commands[:, 1:, :]  # the followers' commands, every step
+    assert (a[..., 0] >= lo_t).all() and (a[..., 0] <= hi_t).all()
+    assert (a[..., 1] >= lo_n).all() and (a[..., 1] <= hi_n).all()
+    assert (a[..., 0] == hi_t).any() and (a[..., 0] == lo_t).any()  # the envelope is what holds them
+    ms = mission_metrics(sc, s.states, s.commands)
+    margins.above("team min distance", min(m["team_min_distance_m"] for m in ms), sc.controller.collision_radius)
+    for m in ms:
+        for f, e in m["followers"].items():
+            bound = 25.0 if (m["name"], f) == ("I", "F1") else 5.0
+            margins.below(f"{f} terminal range error {m['name']}", e["terminal_range_error_m"], bound, e)
+    for i, f in enumerate(("F1", "F2")):
+        margins.below(f"{f} RMS a_T commanded", float(np.sqrt(np.mean(a[:, i, 0] ** 2))), 2.0)
+        sat = s.meta["truth"]["vehicles"][f]["saturated_share"]["throttle"]
+        margins.below(f"{f} share of FDM steps at a throttle limit", sat, 0.4)

@@ -107,13 +107,17 @@ def test_formation_sim_exits_1_when_an_aircraft_hits_the_ground(tmp_path: Path,
 
 
 def test_paper_jsbsim_is_the_paper_but_for_the_cubs_and_the_leaders_a_t_amplitude() -> None:
-    """docs/jsbsim.md: the one change to the paper's scenario is the leader's tangential amplitude (3 -> 0.5 m/s^2)."""
+    """docs/jsbsim.md: the changes to the paper's scenario are the leader's tangential amplitude (3 -> 0.5 m/s^2)
+    and the Cub's envelope in the controller (a_T in [-0.5, 0.7], abs(a_N) <= 9.81 m/s^2)."""
     cubs = load_scenario(PAPER.parent / "paper_jsbsim.yaml")
     paper = load_scenario(PAPER)
     assert (cubs.truth.model, cubs.truth.aircraft, cubs.truth.altitude) == ("jsbsim", "J3Cub", 300.0)
     assert cubs.leader_profile.tangential.amplitude == 0.5 and paper.leader_profile.tangential.amplitude == 3.0
+    assert cubs.controller.envelope == (-0.5, 0.7, -9.81, 9.81) and paper.controller.a_t_min is None
     same = dataclasses.replace(cubs, name=paper.name, truth=paper.truth, source=paper.source,
-                               leader_profile=paper.leader_profile)
+                               leader_profile=paper.leader_profile,
+                               controller=dataclasses.replace(cubs.controller, a_t_min=None, a_t_max=None,
+                                                              a_n_max=None))
     assert same == paper and not cubs.reference
     assert all(np.array_equal(a.initial, b.initial) for a, b in zip(cubs.followers + (cubs.leader,),
                                                                    paper.followers + (paper.leader,)))
