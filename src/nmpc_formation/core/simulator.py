@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .metrics import intruder_approach
+from .noncooperative import has_failed, uncommanded
 from .scenario import Scenario
 from .slot_changes import in_process_schedule
 from .step_inputs import intent_step, listening, listens, step_using
@@ -151,8 +152,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         if on_air_at(k):
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
-        for j, x in enumerate(sc.intruders, start=nf + 1):
-            cmd[j] = x.profile.at(t)
+        uncommanded(sc, t, cmd)  # intruders by their profiles, failed followers straight on (core.noncooperative)
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
@@ -164,9 +164,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                 if key in on_air:
                     mine[s] = on_air[key]
                     heard[k, i] += s != lead
-            fails_at = sc.followers[i].fails_at
-            if fails_at is not None and t >= fails_at - 1e-9:  # failed: flies on straight, solves and sends nothing
-                cmd[i + 1] = 0.0
+            if has_failed(sc.followers[i].fails_at, t):  # failed: its command set above, solves and sends nothing
                 iters[k, i], solve_t[k, i], cost[k, i], est[k, i], used[k, i] = 0, 0.0, np.nan, 0.0, False
                 continue
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
