@@ -188,3 +188,25 @@ def test_diagnostic_statuses_from_cdr_are_rosbags_values() -> None:
                                       "est_leader_a_T_mps2": "-0.25"}), ("/F2/follower", {})]
     with pytest.raises(ValueError, match="not a serialized DiagnosticArray"):
         statuses_from_cdr(raw[:40], {"/F1/follower"})
+
+
+def test_an_intruder_is_shown_in_its_own_colour_and_label_with_no_slot_path_or_link() -> None:
+    """An intruder (last in the names): its arrow and R_c ring in INTRUDER_COLOUR, labelled "(intruder)", and
+    no slot, plan or radio link of its own; the followers' colours as without it."""
+    from nmpc_formation.core.scene import INTRUDER_COLOUR, vehicle_colour
+    from nmpc_formation.interfaces.foxglove_scene import scene_update
+
+    names = (*NAMES, "X1")
+    states = np.vstack([STATES, [[200.0, 10.0, 40.0, math.pi]]])
+    scene = build_scene(123, 0.1, names, states, SLOTS, 30.0, links={"F1": {"leader": "up", "F2": "up"}},
+                        modes={"F1": "nmpcf-m"}, intruders=("X1",))
+    assert scene.intruders == ("X1",) and [scene.colour(i) for i in range(4)] == [
+        vehicle_colour(0), vehicle_colour(1), vehicle_colour(2), INTRUDER_COLOUR]
+    assert INTRUDER_COLOUR not in [vehicle_colour(i) for i in range(10)]
+    arr = scene_msgs.markers_to_msg(NEW, scene, 0.1)
+    TS.serialize_cdr(arr, scene_msgs.MARKER_ARRAY)
+    (veh,) = [m for m in _by(arr, "vehicles") if m.id == 3]
+    assert (veh.pose.position.x, veh.color.r, veh.color.b) == (200.0, pytest.approx(0.85), pytest.approx(0.55))
+    assert {m.id: m.text for m in _by(arr, "labels")}[3] == "X1 (intruder)"
+    assert 3 not in {m.id for ns in ("slots", "predicted_paths", "links") for m in _by(arr, ns)}
+    assert scene_update(scene, 0.1) is not None  # the Foxglove scene takes the same colour and label

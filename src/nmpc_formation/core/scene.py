@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from .dynamics import rk4_step, slot_position
 
 __all__ = ["LINK_STATES", "Link", "Scene", "parse_link", "predicted_path", "circle", "slot_points", "output_errors",
-           "build_scene", "vehicle_colour", "LINK_COLOURS"]
+           "build_scene", "vehicle_colour", "LINK_COLOURS", "INTRUDER_COLOUR"]
 
 LINK_STATES = ("up", "lost", "off")
 """Radio link of a follower to another vehicle: intents arrive (up), expected but missing (lost), no radio (off)."""
@@ -31,6 +31,10 @@ LINK_COLOURS: dict[str, tuple[float, float, float, float]] = {
 _PALETTE = ((0.12, 0.47, 0.71), (1.0, 0.50, 0.05), (0.17, 0.63, 0.17), (0.84, 0.15, 0.16), (0.58, 0.40, 0.74),
             (0.55, 0.34, 0.29), (0.89, 0.47, 0.76), (0.50, 0.50, 0.50), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81))
 """matplotlib's tab10: follower i has the colour the report's figures give it (C{i-1})."""
+
+
+INTRUDER_COLOUR = (0.85, 0.0, 0.55, 1.0)
+"""RGBA of every intruder (magenta: no follower's colour), labelled "<name> (intruder)"."""
 
 
 def vehicle_colour(index: int) -> tuple[float, float, float, float]:
@@ -72,6 +76,20 @@ class Scene:
     links: tuple[Link, ...] = ()
     modes: dict[str, str] = field(default_factory=dict)
     """follower -> active mode (nmpcf, nmpcf-m, nmpcf-zero) from its /diagnostics, '' when not known yet."""
+    intruders: tuple[str, ...] = ()
+    """The names (last in ``names``) of the vehicles outside the formation (``intruders:``)."""
+
+    def colour(self, index: int) -> tuple[float, float, float, float]:
+        """RGBA of vehicle ``index`` of ``names``: ``INTRUDER_COLOUR`` for an intruder, else ``vehicle_colour``."""
+        return INTRUDER_COLOUR if self.names[index] in self.intruders else vehicle_colour(index)
+
+    def label(self, index: int) -> str:
+        """The text beside vehicle ``index``: its name, with its active mode or "(intruder)"."""
+        name = self.names[index]
+        if name in self.intruders:
+            return f"{name} (intruder)"
+        mode = self.modes.get(name, "")
+        return f"{name} ({mode})" if mode else name
 
 
 def parse_link(value: str, senders: Sequence[str]) -> dict[str, str]:
@@ -143,10 +161,11 @@ def build_scene(k: int, dt: float, names: Sequence[str], states: NDArray[np.floa
                 slots: Mapping[str, tuple[float, float]], collision_radius: float, *,
                 plans: Mapping[str, tuple[NDArray[np.float64], NDArray[np.float64]]] | None = None,
                 links: Mapping[str, Mapping[str, str]] | None = None,
-                modes: Mapping[str, str] | None = None) -> Scene:
-    """The scene of step k (t = k dt [s]): ``states`` (V, 4) of ``names`` (leader first), the mission's
-    ``slots`` (follower -> (rho_d, theta_d)), R_c [m]; ``plans`` follower -> (state (4,) at the plan's step,
-    planned accelerations (n, 2)); ``links`` follower -> sender -> state; ``modes`` follower -> active mode."""
+                modes: Mapping[str, str] | None = None, intruders: Sequence[str] = ()) -> Scene:
+    """The scene of step k (t = k dt [s]): ``states`` (V, 4) of ``names`` (leader first, any ``intruders``
+    last), the mission's ``slots`` (follower -> (rho_d, theta_d)), R_c [m]; ``plans`` follower -> (state (4,) at
+    the plan's step, planned accelerations (n, 2)); ``links`` follower -> sender -> state; ``modes`` follower ->
+    active mode."""
     st = np.asarray(states, dtype=np.float64)
     if st.shape != (len(names), 4):
         msg = f"build_scene: states of shape {st.shape}: must be ({len(names)}, 4), one row per vehicle"
@@ -155,4 +174,5 @@ def build_scene(k: int, dt: float, names: Sequence[str], states: NDArray[np.floa
     link_list = tuple(Link(f, o, s) for f, per in sorted((links or {}).items()) for o, s in per.items()
                       if s in LINK_STATES and o in names)
     return Scene(k=k, t=k * dt, names=tuple(names), states=st, slots=slot_points(st[0], slots),
-                 collision_radius=float(collision_radius), paths=paths, links=link_list, modes=dict(modes or {}))
+                 collision_radius=float(collision_radius), paths=paths, links=link_list, modes=dict(modes or {}),
+                 intruders=tuple(n for n in intruders if n in names))

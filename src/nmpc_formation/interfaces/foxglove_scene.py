@@ -40,7 +40,7 @@ from foxglove.messages import (
     Vector3,
 )
 
-from ..core.scene import LINK_COLOURS, Scene, circle, vehicle_colour
+from ..core.scene import LINK_COLOURS, Scene, circle
 from ..core.world import yaw_to_quaternion
 from . import topics
 from .codec import dt_ns
@@ -76,10 +76,9 @@ def scene_update(scene: Scene, dt: float) -> SceneUpdate:
     entities = []
     for i, name in enumerate(scene.names):
         x, y, _, g = (float(v) for v in scene.states[i])
-        rgba = vehicle_colour(i)
-        mode = scene.modes.get(name, "")
+        rgba = scene.colour(i)  # an intruder's its own (core.scene.INTRUDER_COLOUR)
         texts = [TextPrimitive(pose=_pose(x, y + 12.0), billboard=True, font_size=14.0, scale_invariant=True,
-                               color=_colour(rgba), text=f"{name} ({mode})" if mode else name)]
+                               color=_colour(rgba), text=scene.label(i))]
         lines = [_line(circle(scene.states[i, :2], scene.collision_radius, scene.circle_points), (*rgba[:3], 0.45))]
         spheres = []
         if name in scene.slots:

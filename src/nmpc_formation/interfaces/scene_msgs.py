@@ -106,13 +106,12 @@ def markers_to_msg(new: MessageFactory, scene: Scene, dt: float) -> Any:
     stamp = time_of(new, scene.k * dt_ns(dt))
     index = {n: i for i, n in enumerate(scene.names)}
     out = []
-    for i, name in enumerate(scene.names):
+    for i in range(len(scene.names)):
         x, y, _, g = (float(v) for v in scene.states[i])
-        rgba = vehicle_colour(i)
+        rgba = scene.colour(i)  # an intruder's its own (core.scene.INTRUDER_COLOUR)
         out.append(_marker(new, stamp, "vehicles", i, ARROW, rgba, _ARROW_M, x, y, g))
         label = _marker(new, stamp, "labels", i, TEXT, rgba, (0.0, 0.0, _TEXT_M), x, y + 12.0)
-        mode = scene.modes.get(name, "")
-        label.text = f"{name} ({mode})" if mode else name
+        label.text = scene.label(i)
         out.append(label)
         faded = (*rgba[:3], 0.45)
         ring = _marker(new, stamp, "collision_radius", i, LINE_STRIP, faded, (_LINE_M, 0.0, 0.0), x, y)

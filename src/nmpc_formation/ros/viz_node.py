@@ -71,7 +71,7 @@ class VizNode(Node):
         p = self.p = read_viz(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
-        self.names = sc.names
+        self.names = sc.all_names  # the team, then any intruders (their truth shown, another colour)
         self.followers = tuple(f.name for f in sc.followers)
         self.horizon = sc.controller.horizon
         self.partial: dict[int, tuple[NDArray[np.float64], set[int]]] = {}
@@ -267,10 +267,11 @@ class VizNode(Node):
         for f in self.followers:
             link = self.status.get(f, {}).get("link")
             if link is not None:
-                links[f] = parse_link(link, [n for n in self.names if n != f])
+                links[f] = parse_link(link, [n for n in self.sc.names if n != f])  # the team's radio only
         modes = {f: s.get("active_mode", "") for f, s in self.status.items()}
         return build_scene(k, self.dt, self.names, self.history[k], self.sc.mission_at(k * self.dt).slots,
-                           self.p.collision_radius_m, plans=plans, links=links, modes=modes)
+                           self.p.collision_radius_m, plans=plans, links=links, modes=modes,
+                           intruders=tuple(x.name for x in self.sc.intruders))
 
     def _on_timer(self) -> None:
         if self.newest <= self.shown:
