@@ -36,6 +36,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
+from ..core.noncooperative import has_failed
 from ..core.simulator import make_followers, plausibility_limits
 from ..core.slot_changes import PATIENCE_STEPS
 from ..core.step_clock import StepClock
@@ -82,6 +83,7 @@ class FollowerNode(Node):
         self.others = self.ctl.config.others
         self.leader = self.others[0]
         self.accel_limit = self.ctl.config.accel_limit
+        self.fails_at = next((f.fails_at for f in sc.followers if f.name == p.name), None)  # followers.<F>.fails_at_s
         self.gate = MeasurementGate(plausibility_limits(sc, p.max_speed_mps, p.max_range_m), len(self.others))
         self.senders: tuple[str, ...] = self.others if listens(p.communication, p.mode) else ()
         # first the vehicles it sees at the start (the leader always); core listening says which after each step
@@ -389,8 +391,8 @@ class FollowerNode(Node):
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
         self.gate.commit(t, None if predicted else own, polar, valid)
         rho_d, theta_d = self.slots.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
-        try:
-            out = self.ctl.step(meas, rho_d, theta_d, intents)
+        try:  # a failed follower (core noncooperative rule) solves and sends nothing: command 0, as in-process
+            out = None if has_failed(self.fails_at, t) else self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
             self.stats.solver_failures += 1
             self.log.error(f"t = {t:.1f} s: guidance failed ({exc}); flying straight",

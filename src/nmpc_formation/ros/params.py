@@ -164,9 +164,9 @@ class SimulatorParams:
 def read_simulator(node: Node) -> SimulatorParams:
     r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
-    if sc.intruders or any(f.fails_at is not None for f in sc.followers):  # refused rather than flown without them
-        r.fail("scenario", path, "a scenario without intruders and fails_at_s: those fly in-process only for now "
-               "(formation-sim; issue 27)")
+    if sc.intruders and sc.truth.model != "point_mass":  # (core make_truth's rule, said before the run)
+        r.fail("scenario", path, "a scenario without intruders when truth.model is not point_mass: JSBSim truth "
+               "flies the team only for now (issue 27)")
     wait = r.names("wait_for")
     factor, deadline = r.number("realtime_factor"), r.number("deadline_s")
     out = SimulatorParams(

@@ -54,13 +54,13 @@ class SensorEmulatorNode(Node):
         p = self.p = read_sensor_emulator(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
-        self.names = sc.names
+        self.names = sc.all_names  # every vehicle it measures: the team, then any intruders (range and LOS only)
         self.followers = tuple(f.name for f in sc.followers)
         self.six_dof = sc.truth.model != "point_mass"  # the truth's ground track in its twist (codec.truth_from_msg)
         # the order its sensors go out in (ros.follower_group: each group's first member first, launch.commands)
         self.order = [self.followers.index(f) for f in p.publish_order or self.followers]
         self.lockstep = p.timing == "lockstep"
-        self.emulator = SensorEmulator(sc.sensors, p.seed)
+        self.emulator = SensorEmulator(sc.sensors, p.seed, len(self.followers))  # as in-process: only followers measure
         warm_up_geometry()  # the compiled geometry loaded now, not in the first step
         self.buffer: dict[int, dict[str, tuple[np.ndarray, tuple[float, float, float, float]]]] = {}
         self.next_k = 0

@@ -12,6 +12,9 @@ truth was published to the arrival of each vehicle's command stamped k; late and
 per vehicle (/diagnostics, the report). At the end it writes the report (states, applied commands, the
 latency record) and exits 0. A truth that cannot go on (core TruthError: an aircraft that stalls, hits the ground)
 ends the run: one line in the log (``FLIGHT_FAILED``), exit 1, no report.
+Intruders (``intruders:``) are flown here, after the team, by their profiles, and a follower past its ``fails_at_s``
+flies straight on whatever it sends: core ``noncooperative.uncommanded``, the rule ``run_scenario`` flies. Their truth
+is published like every vehicle's; only the team's commands are read and waited for.
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from ..core.command_check import CommandInbox, Silence
 from ..core.dynamics import warm_up_geometry
 from ..core.errors import FLIGHT_FAILED, MeasurementError, TruthError
 from ..core.hold import FRESH
+from ..core.noncooperative import uncommanded
 from ..core.step_latency import StepLatency
 from ..core.truth import make_truth
 from ..interfaces import topics
@@ -80,9 +84,10 @@ class SimulatorNode(Node):
         p = self.p = read_simulator(self)
         sc = self.sc = p.scenario
         self.dt = sc.controller.dt
-        self.names = sc.names
+        self.names = sc.names  # the team: the vehicles whose commands it reads
+        self.all_names = sc.all_names  # the team, then the intruders: every truth it flies and publishes
         try:
-            self.truth = make_truth(sc)
+            self.truth = make_truth(sc, with_intruders=True)
         except TruthError as exc:  # an aircraft that does not trim: the flight cannot start
             self.log.error(f"{FLIGHT_FAILED}{exc}")
             raise SystemExit(1) from None
@@ -90,7 +95,7 @@ class SimulatorNode(Node):
         self.steps = sc.steps
         self.lockstep = p.timing == "lockstep"
         self.done: Future = Future()
-        v = len(self.names)
+        v = len(self.all_names)
         self.states = np.empty((self.steps + 1, v, 4))
         self.commands = np.empty((self.steps, v, 2))
         self.cmd_source = np.zeros((self.steps, v), dtype=np.int8)  # 0 fresh, 1 held, 2 straight
@@ -109,7 +114,7 @@ class SimulatorNode(Node):
         self.run_wall = 0.0
 
         rel = topics.relative  # the team's topics, relative to the node's namespace (root by default)
-        self.pub_truth = {n: self.create_publisher(Odometry, rel(topics.truth(n)), qos.STATE) for n in self.names}
+        self.pub_truth = {n: self.create_publisher(Odometry, rel(topics.truth(n)), qos.STATE) for n in self.all_names}
         self.pub_clock = self.create_publisher(Clock, rel(topics.CLOCK), qos.CLOCK)
         self.pub_scenario = self.create_publisher(String, rel(topics.SCENARIO), qos.SCENARIO)
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
@@ -138,7 +143,7 @@ class SimulatorNode(Node):
         self.poll = self.create_timer(0.05, self._on_poll)
         self.rt_timer = None
         self.pace_timer = None  # lockstep_pace: the one-shot wait for the earliest wall time of the next step
-        self.log.info(f"scenario {sc.name}: {len(self.names)} vehicles, {self.steps} steps of {self.dt} s, "
+        self.log.info(f"scenario {sc.name}: {len(self.all_names)} vehicles, {self.steps} steps of {self.dt} s, "
                       f"{p.timing}; waiting for {sorted(self.wait_set)}")
 
     def destroy_node(self) -> None:
@@ -308,11 +313,12 @@ class SimulatorNode(Node):
         if self.phase != "running" or k >= self.steps:
             return
         self.latency.applied(k, wall())  # commands of step k arriving from now on missed it
-        cmd = np.empty((len(self.names), 2))
+        cmd = np.empty((len(self.all_names), 2))
         for i, n in enumerate(self.names):
             cmd[i], self.cmd_source[k, i] = self._command_of(n, k)
             if self.cmd_source[k, i] == FRESH:
                 self.cmd_stamp[k, i] = self.inbox.last_stamp[n]
+        uncommanded(self.sc, self.truth.t, cmd)  # intruders' profiles, failed followers straight on (as in-process)
         self.commands[k] = cmd
         try:
             self.truth.step(cmd)
@@ -339,11 +345,11 @@ class SimulatorNode(Node):
         clock = convert.clock_cdr(k, self.dt)  # raw CDR: 5x cheaper than rclpy messages (interfaces.step_cdr)
         poses = self.truth.poses()  # None for the point mass: its messages are the ground track only
         msgs = [convert.truth_cdr(n, k, self.dt, self.truth.states[i], None if poses is None else poses[i])
-                for i, n in enumerate(self.names)]
+                for i, n in enumerate(self.all_names)]
         self.t_step = wall()  # P(k): the truth of step k leaves now (messages built before, not timed)
         self.latency.published(k, self.t_step)
         self.pub_clock.publish(clock)
-        for n, m in zip(self.names, msgs):
+        for n, m in zip(self.all_names, msgs):
             self.pub_truth[n].publish(m)
         if k % 10 == 0 or k == self.steps:
             self._publish_diag(OK if not self.silence.vehicles else WARN, "running" if k < self.steps else "done")
@@ -383,7 +389,7 @@ class SimulatorNode(Node):
             path = Path(self.p.report_path)
             path.parent.mkdir(parents=True, exist_ok=True)
             tmp = path.with_name(path.name + ".tmp.npz")
-            np.savez(tmp, names=np.array(self.names), dt=self.dt, states=self.states, commands=self.commands,
+            np.savez(tmp, names=np.array(self.all_names), dt=self.dt, states=self.states, commands=self.commands,
                      command_source=self.cmd_source, wall_time_s=run_wall, timing=self.p.timing,
                      scenario=self.sc.name, rejected=self.rejected,
                      refused_commands=json.dumps({n: r for n, r in self.inbox.refused.items() if r}),
