@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.metrics import format_table, outages
+from ..core.metrics import format_table, intruder_approach, outages
 from ..core.results import results_json
 from ..core.scenario import Scenario
 from ..core.simulator import Series
@@ -26,6 +26,8 @@ __all__ = ["EXIT_OK", "EXIT_NODE", "EXIT_USAGE", "EXIT_COLLISION", "SLOT_TOL_M",
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
 SLOT_TOL_M = 5.0
 """A follower back from an outage is "in its slot" once within this distance [m] of it."""
+SAFETY_COUNTS = ("safety_interventions", "safety_infeasible")
+"""The safety filter's counts a follower's report carries with the filter on (the JSON's ``safety.<F>``)."""
 
 
 def series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series, NDArray[np.int8], dict[str, Any]]:
@@ -53,10 +55,15 @@ def series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series,
             summaries[f.name] = {"unreadable": f"{type(exc).__name__}: {exc}"}
             continue
         summaries[f.name] = doc
-    series = Series(names=sc.names, dt=sc.controller.dt, t=sc.controller.dt * np.arange(steps + 1), states=states,
+    # as run_scenario's meta: the filter's counts per follower (from its report), each intruder's closest approach
+    safety = {f: {key: s[key] for key in SAFETY_COUNTS} for f, s in summaries.items()
+              if all(key in s for key in SAFETY_COUNTS)}
+    v = len(sc.all_names)
+    series = Series(names=sc.all_names, dt=sc.controller.dt, t=sc.controller.dt * np.arange(steps + 1), states=states,
                     commands=commands, iterations=iters, solve_time=solve, cost=np.zeros((steps, nf)),
-                    estimate=np.zeros((steps, nf, nf, 2)), intent_used=np.zeros((steps, nf), dtype=bool),
-                    meta={"mode": mode, "scenario": sc.name, "wall_time_s": float(rep["wall_time_s"])})
+                    estimate=np.zeros((steps, nf, v - 1, 2)), intent_used=np.zeros((steps, nf), dtype=bool),
+                    meta={"mode": mode, "scenario": sc.name, "wall_time_s": float(rep["wall_time_s"]),
+                          "safety": safety, "intruders": intruder_approach(states, nf, sc.all_names)})
     return series, np.asarray(rep["command_source"], dtype=np.int8), summaries
 
 
@@ -134,6 +141,10 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
                 f"{s['solve_time_p99_ms']:.2f} ms, rejected inputs {s['rejected_inputs']}")
         if timing == "realtime" and f in per_vehicle:
             line += f", {latency_text(per_vehicle[f])}"
+        if "safety_interventions" in s:
+            worst = s.get("safety_barrier_min_m")
+            line += (f", safety filter: {s['safety_interventions']} steps changed, {s['safety_infeasible']} infeasible"
+                     f", worst barrier {'-' if worst is None else f'{worst:.2f} m'}")
         print(line)
         # the follower's own record of its mode switches: complete, unlike the live /diagnostics lines
         # above, which the launcher's monitor can miss when its queue overflows on a busy machine
@@ -159,6 +170,9 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
             line += (f", not back within {SLOT_TOL_M:g} m of its slot" if slot is None else
                      f", within {SLOT_TOL_M:g} m of its slot at t = {slot:.1f} s")
         print(line)
+    for x, a in doc.get("intruders", {}).items():  # their separations are in the table's and the verdict's too
+        print(f"  intruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']} at "
+              f"t = {a['t_index'] * sc.controller.dt:.1f} s")
     verdict = "COLLISION" if team_min < r_c else "no collision"
     print(f"minimum separation {team_min:.2f} m, collision radius R_c = {r_c:g} m: {verdict}; "
           f"wall time {wall_s:.1f} s (simulator {series.meta['wall_time_s']:.1f} s)", flush=True)

@@ -3,10 +3,11 @@ node's state (``FollowerNode``); the node only publishes and writes them."""
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING, Any
 
 from .common import ERROR, OK, WARN, diagnostic, status
-from .follower_stats import gate_counts, solve_values
+from .follower_stats import gate_counts, safety_values, solve_values
 from .polled_reader import bell_counts
 
 if TYPE_CHECKING:
@@ -20,13 +21,17 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
     status rate says not now (one a second of simulated time, and on every change of level or counts)."""
     out, lost, stats = node.last_output, node.inbox.lost, node.stats
     level = OK
-    if lost or stats.rejected_total or stats.sensor_dropouts:
+    infeasible = out is not None and out.safety is not None and out.safety.infeasible
+    if lost or stats.rejected_total or stats.sensor_dropouts or infeasible:  # WARN while the filter is infeasible
         level = WARN
     if out is not None and out.leader_lost or stats.solver_failures:
         level = ERROR
-    message = f"{node.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
+    message = (f"{node.active_mode or 'waiting'}" + (f", link lost ({','.join(lost)})" if lost else "")
+               + (", safety filter infeasible" if infeasible else ""))
+    safety = safety_values(out, stats)
     if k >= 0 and not node.status_rate.due(k, (level, message, stats.rejected_total, stats.sensor_dropouts,
-                                               stats.skipped_steps)):
+                                               stats.skipped_steps, safety.get("safety_interventions"),
+                                               safety.get("safety_infeasible"))):
         return None
     vals: dict[str, Any] = {
         "ready": node.ready() if k < 0 else True, "step": k, "t_s": max(k, 0) * node.dt,
@@ -37,6 +42,7 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
     }
     if out is not None:
         vals.update(solve_values(out))
+        vals.update(safety)
         if out.position_sigma is not None:  # the tracking filter: gate refusals per vehicle
             vals.update(gate_counts(node.ctl.tracker, node.ctl.config.others))
     return diagnostic(k, node.dt, [status(node.get_fully_qualified_name(), node.p.name, level, message, vals)])
@@ -51,6 +57,10 @@ def follower_report(node: FollowerNode) -> dict[str, Any]:
             "slot_requests_pending": len(node.slots.check.pending),
             "slot_statuses_refused": node.slots.check.statuses_refused,
             "intents_replayed": node.hub.replayed.get(node._on_intent, 0),
+            **({"safety_interventions": node.ctl.safety_interventions, "safety_infeasible": node.ctl.safety_infeasible,
+                # the worst barrier of the flight [m]; None: nothing ever near (JSON has no infinity)
+                "safety_barrier_min_m": None if math.isinf(node.stats.safety_barrier_min)
+                else node.stats.safety_barrier_min} if node.ctl.safety is not None else {}),
             # the process's work left until its followers had answered (ros.slack): run so, or after MAX_WAIT_S
             **({"slack_runs": node.slack.runs, "slack_forced": node.slack.forced} if node.slack is not None else {}),
             **bell_counts([share.reader] if share is not None and share.reader is not None else [])}

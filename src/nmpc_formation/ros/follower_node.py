@@ -420,6 +420,7 @@ class FollowerNode(Node):
             self.inbox.forget_before(k)
         if out is not None:
             self.last_output = out
+            self.stats.record_safety(out.safety)
             if self.senders:
                 self._listen(k, out.lost)
             self.stats.iterations[k] = out.result.iterations

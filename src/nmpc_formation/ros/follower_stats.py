@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["FollowerStats", "gate_counts", "solve_values"]
+__all__ = ["FollowerStats", "gate_counts", "solve_values", "safety_values"]
 
 
 class FollowerStats:
@@ -27,6 +27,13 @@ class FollowerStats:
         self.switches: list[dict[str, Any]] = []
         self.listening_changes = 0
         """Steps after which the set of intents listened to changed (followers out of or back in sight)."""
+        self.safety_barrier_min = math.inf
+        """The safety filter's worst barrier h [m] of any step so far (+inf: none checked, or the filter off)."""
+
+    def record_safety(self, status: Any) -> None:
+        """A step's core ``SafetyStatus`` (None: the filter off): the worst barrier so far."""
+        if status is not None:
+            self.safety_barrier_min = min(self.safety_barrier_min, float(status.barrier))
 
     def receive(self, kind: str) -> None:
         self.received[kind] = self.received.get(kind, 0) + 1
@@ -93,6 +100,17 @@ def solve_values(out: Any) -> dict[str, Any]:
     if out.position_sigma is not None:  # the tracking filter: the leader's position uncertainty [m]
         vals["est_leader_sigma_m"] = float(out.position_sigma[0])
     return vals
+
+
+def safety_values(out: Any, stats: FollowerStats) -> dict[str, Any]:
+    """The safety filter's /diagnostics values after a step (a core ``FollowerOutput``; {} with the filter off):
+    the counts of steps it changed and found infeasible, whether it changed this one, this step's barrier and
+    the worst so far [m] (+inf: nothing near)."""
+    if out is None or out.safety is None:
+        return {}
+    return {"safety_interventions": out.safety_interventions, "safety_infeasible": out.safety_infeasible,
+            "safety_active": bool(out.safety.active), "safety_infeasible_now": bool(out.safety.infeasible),
+            "safety_barrier_m": float(out.safety.barrier), "safety_barrier_min_m": stats.safety_barrier_min}
 
 
 def gate_counts(tracker: Any, names: tuple[str, ...]) -> dict[str, int]:
