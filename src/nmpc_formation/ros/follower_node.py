@@ -85,7 +85,9 @@ class FollowerNode(Node):
         self.accel_limit = self.ctl.config.accel_limit
         self.fails_at = next((f.fails_at for f in sc.followers if f.name == p.name), None)  # followers.<F>.fails_at_s
         self.gate = MeasurementGate(plausibility_limits(sc, p.max_speed_mps, p.max_range_m), len(self.others))
-        self.senders: tuple[str, ...] = self.others if listens(p.communication, p.mode) else ()
+        # the team's radio: an intruder sends nothing (core.noncooperative), so none is listened to or waited for
+        self.senders: tuple[str, ...] = (tuple(n for n in self.others if n in sc.names)
+                                         if listens(p.communication, p.mode) else ())
         # first the vehicles it sees at the start (the leader always); core listening says which after each step
         seen = seen_at_start(sc)[p.name]
         first = tuple(s for s in self.senders if s == self.leader or s in seen)
