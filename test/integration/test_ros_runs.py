@@ -106,8 +106,9 @@ class _DiagListener:
     def _on(self, msg: Any) -> None:
         for st in msg.status:
             self.beacon.heard(st.name)
-            if st.name.endswith("/follower"):
-                self.statuses.append((st.name, {kv.key: kv.value for kv in st.values}))
+            if st.name.endswith("/follower"):  # its level under "_level" (0 OK, 1 WARN, 2 ERROR)
+                self.statuses.append((st.name, {"_level": str(ord(st.level)), **{kv.key: kv.value
+                                                                                for kv in st.values}}))
 
     def _spin(self) -> None:
         while not self.stop:
@@ -152,6 +153,111 @@ def test_comm_failure_at_20s_switches_to_nmpcf_m_within_one_step(domain_id: int,
                                          tmp_path / "ref.yaml"))
     ref = run_scenario(dataclasses.replace(sc, comm_failure_at=20.0), "auto")
     _assert_same_metrics(doc["missions"], mission_metrics(sc, ref.states, ref.commands))
+
+
+SCENARIOS = ROOT / "config" / "scenarios"
+
+
+def _intruder_scenario(tmp_path: Path, **controller: object) -> Path:
+    """intruder_head_on.yaml to 40 s (X1 passes F1 at 30 s), with ``controller`` keys changed."""
+    import yaml
+
+    path = Path(truncate_scenario(str(SCENARIOS / "intruder_head_on.yaml"), 40.0, tmp_path / "intruder.yaml"))
+    raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    raw["controller"].update(controller)
+    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+    return path
+
+
+def _assert_lockstep_is_in_process(sc: Any, run_dir: Path, doc: dict[str, Any]) -> Any:
+    """simulator.npz equals run_scenario bit for bit (states and applied commands, intruders included); the JSON's
+    separations, intruders and safety counts are the in-process document's. Returns the in-process Series."""
+    from nmpc_formation.core.results import results_json
+
+    ref = run_scenario(sc, "auto")
+    rep = np.load(run_dir / "simulator.npz")
+    assert tuple(rep["names"]) == sc.all_names == ref.names
+    assert np.array_equal(rep["states"], ref.states) and np.array_equal(rep["commands"], ref.commands)
+    want = results_json(sc, ref, "auto")
+    assert doc["intruders"] == want["intruders"] and doc["safety"] == want["safety"]
+    assert [m["team_min_distance_m"] for m in doc["missions"]] == [m["team_min_distance_m"] for m in want["missions"]]
+    return ref
+
+
+def test_lockstep_with_an_intruder_equals_in_process_bit_for_bit_and_records_it(domain_id: int,
+                                                                                 tmp_path: Path) -> None:
+    """intruder_head_on.yaml as shipped (mu = 1e4, filter on: the NMPC alone keeps X1 at 43.5 m): the simulator
+    flies X1, the emulator measures it for both followers, the recorder has its truth, the report its approach."""
+    path = _intruder_scenario(tmp_path)
+    out_json, bag = tmp_path / "metrics.json", tmp_path / "bag"
+    res = _run(["--scenario", str(path), "--json", str(out_json), "--record", str(bag)], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(path)
+    doc = json.loads(out_json.read_text())
+    ref = _assert_lockstep_is_in_process(sc, tmp_path, doc)
+    x1 = doc["intruders"]["X1"]
+    assert x1["follower"] == "F1" and x1["min_distance_m"] > 40.0, x1
+    # the separations count X1: mission I's closest pair is F1 and X1
+    assert doc["missions"][0]["team_min_distance_m"] == pytest.approx(x1["min_distance_m"])
+    assert f"intruder X1: closest approach {x1['min_distance_m']:.2f} m to F1" in res.stdout
+    assert ref.meta["safety"]["F1"]["safety_interventions"] == 0  # the filter idle, across processes too
+    assert "/X1/truth/odom" in (bag / "metadata.yaml").read_text(encoding="utf-8")
+    assert command_lines_of(str(tmp_path)) == []
+
+
+def test_the_safety_filter_status_is_on_the_followers_diagnostics_and_in_the_report(domain_id: int,
+                                                                                    tmp_path: Path) -> None:
+    """mu = 0: only the filter keeps X1 from F1 (in-process 30.9 m, 19 steps changed, 8 infeasible, auto):
+    F1's /diagnostics counts them, says WARN while infeasible, the launcher's report and JSON count them."""
+    path = _intruder_scenario(tmp_path, mu=0.0)
+    listener = _DiagListener(domain_id)
+    try:
+        out_json = tmp_path / "metrics.json"
+        res = _run(["--scenario", str(path), "--json", str(out_json), "--wait-for", _DiagListener.NAME],
+                   domain_id, tmp_path)
+    finally:
+        listener.close()
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(path)
+    doc = json.loads(out_json.read_text())
+    ref = _assert_lockstep_is_in_process(sc, tmp_path, doc)
+    counts = ref.meta["safety"]["F1"]
+    assert counts["safety_interventions"] > 0 and counts["safety_infeasible"] > 0, counts
+    assert doc["intruders"]["X1"]["min_distance_m"] > 30.0
+    f1 = [v for name, v in listener.statuses if name == "/F1/follower" and int(v["step"]) >= 0]
+    assert f1 and {"safety_interventions", "safety_infeasible", "safety_active", "safety_barrier_min_m"} <= set(f1[-1])
+    assert int(f1[-1]["safety_interventions"]) == counts["safety_interventions"]
+    assert int(f1[-1]["safety_infeasible"]) == counts["safety_infeasible"]
+    assert any(v["safety_active"] == "true" for v in f1)
+    assert all(v["_level"] != "0" for v in f1 if v["safety_infeasible_now"] == "true")  # WARN while infeasible
+    assert float(f1[-1]["safety_barrier_min_m"]) < 0.0  # the worst barrier: an infeasible step's
+    rep = doc["ros"]["followers"]["F1"]
+    assert (rep["safety_interventions"], rep["safety_infeasible"]) == (counts["safety_interventions"],
+                                                                        counts["safety_infeasible"])
+    assert ("F1: 400 steps" in res.stdout and f"safety filter: {counts['safety_interventions']} steps changed, "
+            f"{counts['safety_infeasible']} infeasible" in res.stdout)
+
+
+def test_a_failed_follower_across_processes_flies_as_in_process(domain_id: int, tmp_path: Path) -> None:
+    """paper.yaml with followers.F1.fails_at_s: 20 (to 30 s): from step 200 F1 flies straight (core.noncooperative),
+    its node solves and sends nothing; F2 loses its link to F1 and flies on; the flight equals run_scenario."""
+    import yaml
+
+    path = Path(truncate_scenario(str(SCENARIOS / "paper.yaml"), 30.0, tmp_path / "failed.yaml"))
+    raw = yaml.safe_load(path.read_text(encoding="utf-8"))
+    raw["followers"]["F1"]["fails_at_s"] = 20.0
+    path.write_text(yaml.safe_dump(raw, sort_keys=False), encoding="utf-8")
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--scenario", str(path), "--json", str(out_json)], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(path)
+    ref = run_scenario(sc, "auto")
+    rep = np.load(tmp_path / "simulator.npz")
+    assert np.array_equal(rep["states"], ref.states) and np.array_equal(rep["commands"], ref.commands)
+    assert np.all(rep["commands"][200:, 1] == 0.0) and np.any(rep["commands"][:200, 1] != 0.0)
+    doc = json.loads(out_json.read_text())
+    assert doc["ros"]["followers"]["F1"]["steps_solved"] == 200
+    assert doc["ros"]["held_commands"] == 0 and doc["ros"]["straight_commands"] == 0
 
 
 def test_four_followers_fly_without_collision(domain_id: int, tmp_path: Path) -> None:
