@@ -3,7 +3,7 @@
 # leader (range and LOS only, no intent); formation-sim --json reports its closest approach (intruders.X1).
 # Measured (NMPCF-M): the NMPC's collision term alone keeps 43.7 m and the safety filter stays idle; with mu = 0
 # X1 passes F1 at 0.1 m without the filter and at 30.9 m with it (docs/safety_filter.md).
-# In-process only for now: the ROS nodes do not fly or measure intruders.
+# Across processes too (scripts/run_formation.sh --scenario ...): lockstep equals in-process bit for bit (docs/ros.md).
 name: intruder_head_on
 description: Paper scenario with an intruder X1 flying head-on at 40 m/s through where F1 is at 30 s, safety filter on
 duration_s: 150.0

@@ -128,7 +128,8 @@ def main(argv: list[str] | None = None) -> int:
     r_c = sc.controller.collision_radius if args.collision_radius is None else args.collision_radius
     fail = args.comm_failure_at if args.comm_failure_at is not None else sc.comm_failure_at
     timing = "realtime" if args.realtime else "lockstep"
-    print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles, {sc.duration:g} s), mode {args.mode}, "
+    extra = f" + {len(sc.intruders)} intruders" if sc.intruders else ""  # flown by the simulator (issue 27)
+    print(f"run_formation: scenario {sc.name} ({len(sc.names)} vehicles{extra}, {sc.duration:g} s), mode {args.mode}, "
           f"{timing}, intents {'off' if args.no_intent else 'on'}"
           f"{'' if fail is None else f', radio failure at {fail:g} s'}, ROS_DOMAIN_ID={domain}", flush=True)
     for stale in ("simulator.npz", "processes.json", *NODE_REPORTS.values(),
