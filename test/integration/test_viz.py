@@ -187,3 +187,39 @@ def test_a_bad_parameter_or_a_busy_port_is_one_line_and_exit_2(domain_id: int, p
     lines = [x for x in r.stderr.splitlines() if x.startswith("viz:")]
     assert len(lines) == 1 and lines[0].startswith(want.format(busy=port)), r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_the_live_view_shows_an_intruder_in_its_own_colour(tmp_path: Path, domain_id: int) -> None:
+    """intruder_head_on.yaml to 40 s with --viz: /viz/markers (recorded) draws X1 where its truth is, magenta,
+    labelled "X1 (intruder)", with no slot or plan; the flight is still the in-process one."""
+    import numpy as np
+
+    from nmpc_formation.core.scenario import load_scenario
+    from nmpc_formation.core.scene import INTRUDER_COLOUR
+    from nmpc_formation.core.simulator import run_scenario
+    from nmpc_formation.launch import truncate_scenario
+
+    path = truncate_scenario(str(ROOT / "config" / "scenarios" / "intruder_head_on.yaml"), 40.0,
+                             tmp_path / "intruder.yaml")
+    bag, logs = tmp_path / "bag", tmp_path / "logs"
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain_id), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    res = subprocess.run([RUN, "--domain-id", str(domain_id), "--log-dir", str(logs), "--scenario", path, "--viz",
+                          "--record", str(bag)], env=env, cwd=str(ROOT), capture_output=True, text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    ref = run_scenario(load_scenario(path), "auto")
+    states = np.load(logs / "simulator.npz")["states"]
+    assert np.array_equal(states, ref.states)
+
+    from rosbags.highlevel import AnyReader
+
+    with AnyReader([bag]) as reader:
+        markers = [reader.deserialize(raw, c.msgtype) for c, _, raw in reader.messages(
+            [c for c in reader.connections if c.topic == "/viz/markers"])]
+    assert markers
+    last = markers[-1].markers
+    k = round((last[0].header.stamp.sec * 1e9 + last[0].header.stamp.nanosec) / 1e8)
+    (label,) = [m for m in last if m.ns == "labels" and m.text == "X1 (intruder)"]
+    (arrow,) = [m for m in last if m.ns == "vehicles" and m.id == label.id]
+    assert (arrow.color.r, arrow.color.g, arrow.color.b) == pytest.approx(INTRUDER_COLOUR[:3])
+    assert (arrow.pose.position.x, arrow.pose.position.y) == pytest.approx(tuple(states[k, 3, :2]), abs=1e-9)
+    assert label.id not in {m.id for m in last if m.ns in ("slots", "predicted_paths")}
