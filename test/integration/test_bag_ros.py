@@ -208,11 +208,13 @@ def test_replay_with_remap_offset_and_rate(tmp_path, ros_env):
     with open_bag(bag) as r:
         t = [ts for _, ts, _ in r.messages(["/t/truth/odom"])]
         start = r.info.start_ns
-    offset = (t[100] - start) * 1e-9 - 1e-4  # the 101st odometry message on
+    # the 101st odometry message on: the cut halfway between two receive times, not 0.1 ms before one (a loaded
+    # machine records two messages closer than that, and the cut then let one more through)
+    offset = ((t[99] + t[100]) / 2 - start) * 1e-9
     sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/moved/odom", "20", "100"], env=ros_env, stdout=subprocess.PIPE,
                            text=True)
     res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--remap", "/t/truth/odom:=/moved/odom",
-                          "--start-offset", f"{offset:.6f}", "--rate", "4", "--topics", "/t/truth/odom", "/scenario",
+                          "--start-offset", f"{offset:.9f}", "--rate", "4", "--topics", "/t/truth/odom", "/scenario",
                           "--wait-subscribers", "10"], env=ros_env, capture_output=True, text=True, timeout=60)
     assert res.returncode == 0, res.stderr
     assert "published" in res.stderr
@@ -228,7 +230,7 @@ def test_replay_with_remap_offset_and_rate(tmp_path, ros_env):
     span = (t[-1] - t[0]) * 1e-9
     sub = subprocess.Popen([PY, "-c", SUBSCRIBER, "/t/truth/odom", "20", "50"], env=ros_env, stdout=subprocess.PIPE,
                            text=True)
-    res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--clock", "--duration", f"{(t[49] - start) * 1e-9 + 1e-4:.6f}",
+    res = subprocess.run([str(ROOT / "scripts/replay.sh"), str(bag), "--clock", "--duration", f"{((t[49] + t[50]) / 2 - start) * 1e-9:.9f}",
                           "--topics", "/t/truth/odom", "--wait-subscribers", "10"], env=ros_env, capture_output=True,
                          text=True, timeout=60)
     assert res.returncode == 0, res.stderr
