@@ -46,6 +46,9 @@ def test_the_final_report_names_every_refusal_of_the_leader_and_the_simulator(tm
         res = subprocess.run([sys.executable, "-m", "nmpc_formation.launch", "--scenario", sc_path,
                               "--domain-id", str(d.id), "--wait-for", "/forger", "--wait-for", "/rogue",
                               "--log-dir", str(tmp_path / "run"),
+                              # steps spaced 0.1 s apart (the rogue's 30 commands take 0.3 s from step 10): a flat
+                              # out lockstep flight of 10 s had ended after 18 of them on a fast machine (and 29 before)
+                              "--pace", "1",
                               "--json", str(tmp_path / "out.json")],
                              env=d.env, capture_output=True, text=True, timeout=180, cwd=str(ROOT))
         sent = [json.loads(p.communicate(timeout=60)[0].strip().splitlines()[-1]) for p in procs]
