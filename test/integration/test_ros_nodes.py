@@ -85,7 +85,10 @@ def test_followers_subscribe_only_to_their_sensors_intents_and_clock(domain_id: 
             if intents:
                 want.update({"/leader/intent": "trajectory_msgs/msg/MultiDOFJointTrajectory",
                              f"/{other}/intent": "trajectory_msgs/msg/MultiDOFJointTrajectory",
-                             "/leader/slots": "sensor_msgs/msg/JointState"})  # the slot requests it relays
+                             "/leader/slots": "sensor_msgs/msg/JointState",  # the slot requests it relays
+                             # ... and the leader's status, which announces each relay: a relay it did not announce
+                             # is not flown (issue 25; docs/security.md). Read raw, the leader's status only
+                             "/diagnostics": "diagnostic_msgs/msg/DiagnosticArray"})
 
             def subs(f: str = f) -> dict[str, str]:
                 try:
