@@ -190,3 +190,30 @@ def test_a_base_scenario_the_loader_refuses_stops_the_campaign_before_any_flight
     assert len(err) == 1 and err[0].startswith(f"formation-campaign: campaign {camp}: 'scenario[0]': scenario "), err
     assert needle in err[0], err
     assert not (tmp_path / "out").exists()  # nothing flown, no result folder
+
+
+def test_a_ctrl_c_while_the_cluster_closes_is_noted_not_raised_into_the_close() -> None:
+    """Interrupting distributed's close printed a traceback from inside distributed (its sync cancel callback, seen
+    in CI and in a loaded run here) and could leave worker processes behind: the close now runs to its end and the
+    Ctrl-C is reported (the campaign exits 130, "run the same command again")."""
+    import os
+    import signal
+    import time
+
+    from nmpc_formation.campaign.execute import _close
+
+    class Part:
+        def __init__(self) -> None:
+            self.calls, self.finished = 0, 0
+
+        def close(self, timeout: float) -> None:
+            self.calls += 1
+            os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C while it closes
+            time.sleep(0.05)  # (the signal is handled meanwhile)
+            self.finished += 1
+
+    client, cluster = Part(), Part()
+    before = signal.getsignal(signal.SIGINT)
+    assert _close(client, cluster) is True  # type: ignore[arg-type]
+    assert (client.calls, client.finished, cluster.calls, cluster.finished) == (1, 1, 1, 1)
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is put back

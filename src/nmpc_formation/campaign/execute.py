@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -99,19 +101,31 @@ def run_campaign(campaign: Campaign, store: ResultStore, scheduler: str | None =
 
 def _close(client: Client, cluster: LocalCluster | None) -> bool:
     """Close the client, then the cluster (its worker processes); True when a Ctrl-C came meanwhile. A Ctrl-C
-    during a close does not skip it (it is tried once more), so no worker process is left behind; the rows are
-    saved already."""
+    during the close is noted, not raised (in the main thread): interrupting distributed's close left its worker
+    processes behind, or printed a traceback from inside distributed (``sync``'s cancel callback, a NameError: seen
+    in CI and here); the rows are saved already."""
     interrupted = False
-    for part in (client, cluster):
-        for _ in range(2):
-            if part is None:
-                break
-            try:
-                part.close(timeout=10)
-                break
-            except KeyboardInterrupt:
-                interrupted = True
-            except Exception as exc:  # noqa: BLE001 - closing must not hide the rows already saved
-                print(f"campaign: closing the cluster: {exc}", file=sys.stderr)
-                break
+
+    def note(_sig: int, _frame: object) -> None:
+        nonlocal interrupted
+        interrupted = True
+
+    main = threading.current_thread() is threading.main_thread()
+    old = signal.signal(signal.SIGINT, note) if main else None
+    try:
+        for part in (client, cluster):
+            for _ in range(2):  # a KeyboardInterrupt all the same (not the main thread): the close tried once more
+                if part is None:
+                    break
+                try:
+                    part.close(timeout=10)
+                    break
+                except KeyboardInterrupt:
+                    interrupted = True
+                except Exception as exc:  # noqa: BLE001 - closing must not hide the rows already saved
+                    print(f"campaign: closing the cluster: {exc}", file=sys.stderr)
+                    break
+    finally:
+        if main:
+            signal.signal(signal.SIGINT, old)
     return interrupted
