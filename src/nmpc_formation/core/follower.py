@@ -15,6 +15,7 @@ the two fly the same numbers. Information modes (paper Sec. 2-4):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -106,6 +107,12 @@ class FollowerConfig:
     lost_timeout: float = 1.0
     """A vehicle unmeasured for longer than this [s] is lost: dropped from the prediction; a lost leader
     puts the follower in its safe behaviour (no formation term: hold speed and heading, avoid the rest)."""
+    intent_max_age: float = math.inf
+    """The oldest intent [s] (t - its stamp t0) still used (scenario communication.intent_max_age_s)."""
+    intent_fade: float = 0.0
+    """auto: the intent's share in a vehicle's predicted acceleration falls from 1 to 0 over the last
+    ``intent_fade`` [s] before ``intent_max_age`` and rises back at most dt / intent_fade per step, the rest
+    being the estimate: the switch between intent and estimate is bumpless both ways (0: a hard switch)."""
 
 
 @dataclass
@@ -159,6 +166,7 @@ class FollowerController:
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
+        self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
         phi = 0.0 if math.isinf(config.maneuver_tau) else s.dt / config.maneuver_tau
         self._decay = np.exp(-phi * np.arange(s.horizon))[:, None]  # (N, 1) estimate's share at step i
 
@@ -197,6 +205,24 @@ class FollowerController:
         init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
         return init, used, ~tr.active, accel, sigma
 
+    def _shares(self, t: float, got: Sequence[Intent | None]) -> list[float]:
+        """auto: each vehicle's intent share at time ``t`` [s]: (intent_max_age - age) / intent_fade within [0, 1]
+        (0 without an intent), rising at most dt / intent_fade per step."""
+        cfg = self.config
+        fade = cfg.intent_fade
+        rise = cfg.solver.dt / fade if fade > 0.0 else math.inf
+        out = []
+        for j, g in enumerate(got):
+            if g is None:
+                target = 0.0
+            elif fade > 0.0:
+                target = min(max((cfg.intent_max_age - (t - g.t0)) / fade, 0.0), 1.0)
+            else:
+                target = 1.0 if t - g.t0 <= cfg.intent_max_age + 1e-9 else 0.0
+            out.append(min(target, float(self._share[j]) + rise))
+        self._share[:] = out
+        return out
+
     def step(self, meas: Measurement, rho_d: float, theta_d: float,
              intents: dict[str, Intent] | None = None) -> FollowerOutput:
         """Solve NMPCF at time meas.t for the slot (rho_d [m], theta_d [rad]); intents by vehicle name."""
@@ -212,6 +238,8 @@ class FollowerController:
         accel = np.zeros((n, m, 2))  # a lost vehicle's rows stay 0
         intents = intents or {}
         got = [intents.get(name) for name in cfg.others] if cfg.mode in ("nmpcf", "auto") else [None] * m
+        shares = self._shares(meas.t, got) if cfg.mode == "auto" else [0.0 if g is None else 1.0 for g in got]
+        got = [g if w > 0.0 else None for g, w in zip(got, shares)]
         without = "zero" if cfg.mode in ("nmpcf", "nmpcf-zero") else "estimate"  # NMPCF assumes zero (Sec. 4.1)
         sources = ["intent" if g is not None else without for g in got]
         lost_rows = lost.tolist()
@@ -221,6 +249,10 @@ class FollowerController:
         est = [j for j in range(m) if sources[j] == "estimate" and not lost_rows[j]]
         if est:  # (one product for all of them: 16 vehicles a row at a time took 86 us of a 600 us step)
             accel[:, est] = estimate[est][None] * self._decay[:, :, None]
+        fading = [j for j in range(m) if 0.0 < shares[j] < 1.0 and not lost_rows[j]]
+        if fading:  # auto, an intent ageing out or coming back: its share, the rest the estimate
+            w = np.array([shares[j] for j in fading])[None, :, None]
+            accel[:, fading] = w * accel[:, fading] + (1.0 - w) * estimate[fading][None] * self._decay[:, :, None]
         own = np.asarray(meas.own, dtype=np.float64)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
         steady = [j for j in range(1, m) if sources[j] == "estimate" and cfg.robust_estimates and not lost_rows[j]]

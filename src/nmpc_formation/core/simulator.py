@@ -13,9 +13,10 @@ from numpy.typing import NDArray
 
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
+from .radio import IntentReceiver, delay_steps
 from .scenario import Scenario
 from .slot_changes import in_process_schedule
-from .step_inputs import intent_step, listening, listens, step_using
+from .step_inputs import listening, listens, step_using
 from .truth import make_truth
 from .world import LeaderGuidance, SensorEmulator, canonical_states
 
@@ -66,6 +67,8 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
             "maneuver_tau": est.maneuver_tau, "margin_sigmas": est.margin_sigmas,
             "sigma_range": max(sc.sensors.range_noise, 0.1) if paper else sc.sensors.range_noise,
             "sigma_los": max(sc.sensors.los_noise, math.radians(0.05)) if paper else sc.sensors.los_noise}
+        if not sc.radio.ideal:  # an ideal radio's intents are those of the step: no age bound (as before)
+            settings.update(intent_max_age=sc.radio.intent_max_age_s, intent_fade=sc.radio.intent_fade_s)
         cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
                              rates=sc.sensors.rates,  # type: ignore[arg-type]
                              **{**settings, **options})  # type: ignore[arg-type]
@@ -139,6 +142,10 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     # as the leader relays them (None: while the radio is up); a follower that does not listen never has them
     schedule = in_process_schedule(sc, slot_requests, on_air=None if listens(True, mode) else False)
 
+    radios = [IntentReceiver(sc.radio, sc.seed if seed is None else seed, c.config.name, lead, ctrl.dt)
+              for c in followers]
+    delay = delay_steps(sc.radio.latency_s, ctrl.dt)
+
     def on_air_at(k: int) -> bool:  # the radio still carries what is sent for use at step k (as the nodes send it)
         return sc.comm_failure_at is None or k * ctrl.dt < sc.comm_failure_at
 
@@ -155,12 +162,15 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
             # ... from the vehicles it sees (core.step_inputs.listening: the leader, every follower not lost)
             prev = last[i]
-            mine: dict[str, Intent] = {}
-            for s in listening(ctl.config.others, lead, None if prev is None else prev.lost):
-                key = (s, intent_step(k, from_leader=s == lead))
-                if key in on_air:
-                    mine[s] = on_air[key]
-                    heard[k, i] += s != lead
+            # ... through the radio (core.radio: each link delays and loses; the newest arrived, if young enough)
+            senders = listening(ctl.config.others, lead, None if prev is None else prev.lost)
+            rx = radios[i]
+            if not on_air_at(k):
+                rx.clear()  # the radio failed: nothing it carried before is used either
+            keys = {s: (s, rx.arriving(k, s)) for s in senders}
+            arrived = {s: on_air[key] for s, key in keys.items() if key in on_air}
+            mine = rx.deliver(k, t, senders, arrived)
+            heard[k, i] += sum(s != lead for s in mine)
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
             out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
             cmd[i + 1] = out.command
@@ -171,7 +181,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             cost[k, i] = out.result.cost
             est[k, i] = out.estimate
             used[k, i] = out.sources[0] == "intent"
-        for key in [key for key in on_air if key[1] < k]:  # nothing uses them any more
+        for key in [key for key in on_air if key[1] < k - delay]:  # no radio carries them any more
             del on_air[key]
         commands[k] = cmd
         truth.step(cmd)

@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 from ..profiles import AccelProfile
 from ..solver import SolverSettings
 
-__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "TruthModel", "G"]
+__all__ = ["Scenario", "Vehicle", "Mission", "SensorModel", "EstimatorModel", "TruthModel", "Burst", "RadioModel", "G"]
 
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
@@ -84,6 +84,40 @@ class TruthModel:
 
 
 @dataclass(frozen=True)
+class Burst:
+    """Gilbert-Elliott loss bursts (``communication.burst``): per-intent transitions of a link's two-state chain."""
+
+    p_good_to_bad: float = 0.01
+    """Probability per intent that a good link turns bad."""
+    p_bad_to_good: float = 0.2
+    """Probability per intent that a bad link turns good (a bad spell lasts 1 / p_bad_to_good intents on average)."""
+    loss_bad: float = 1.0
+    """Loss probability of an intent in the bad state (the good state's is ``loss_probability``)."""
+
+
+@dataclass(frozen=True)
+class RadioModel:
+    """How the radio carries the intents (``communication:`` block besides ``failure_at_s``; ``core.radio``)."""
+
+    latency_s: float = 0.0
+    """Delay of every intent [s], rounded up to whole steps."""
+    loss_probability: float = 0.0
+    """Loss probability of each intent on each link (with ``burst``: in the good state)."""
+    burst: Burst | None = None
+    """Gilbert-Elliott bursts (None: independent losses)."""
+    intent_max_age_s: float = 1.0
+    """The oldest intent a follower still uses [s] (its time - the intent's stamp); older: its estimate."""
+    intent_fade_s: float = 0.5
+    """auto: over this last part of ``intent_max_age_s`` [s] an ageing intent's share falls to 0, the estimate
+    taking the rest; a fresh one's share rises back at the same rate (a bumpless switch)."""
+
+    @property
+    def ideal(self) -> bool:
+        """No delay and no loss: every intent arrives in the step that uses it."""
+        return self.latency_s == 0.0 and self.loss_probability == 0.0 and self.burst is None
+
+
+@dataclass(frozen=True)
 class Scenario:
     name: str
     duration: float
@@ -101,6 +135,8 @@ class Scenario:
     """How the followers estimate the others (NMPCF-M), see EstimatorModel."""
     truth: TruthModel = field(default_factory=TruthModel)
     """What flies the vehicles, see TruthModel."""
+    radio: RadioModel = field(default_factory=RadioModel)
+    """How the radio delays and loses the intents, see RadioModel."""
     reference: dict[str, Any] = field(default_factory=dict, compare=False)
     """Published results to print beside ours: mode -> mission -> follower -> metric -> value."""
     source: str = "<memory>"

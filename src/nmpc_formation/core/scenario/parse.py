@@ -18,7 +18,7 @@ from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, Piecewis
 from ..solver import SolverSettings
 from . import schema as S
 from .aircraft import find_aircraft, jsbsim_root, shipped_aircraft
-from .model import EstimatorModel, Mission, Scenario, SensorModel, TruthModel, Vehicle
+from .model import Burst, EstimatorModel, Mission, RadioModel, Scenario, SensorModel, TruthModel, Vehicle
 from .physics import check_physics
 from .reader import Node, is_name
 
@@ -38,6 +38,19 @@ def _controller(cn: Node) -> SolverSettings:
     except ValueError as exc:
         msg = f"scenario {cn.src}: key '{cn.path}': {exc}"
         raise ScenarioError(msg) from None
+
+
+def _communication(cn: Node) -> tuple[float | None, RadioModel]:
+    """communication: the radio failure time [s] (None: never) and how the radio delays and loses."""
+    failure_key, *radio_keys, burst_key = S.COMMUNICATION
+    failure = cn.read(failure_key)
+    kw = {k.attr: cn.read(k) for k in radio_keys}
+    burst = Burst(**cn.child(burst_key.name).read_all(S.BURST)) if burst_key.name in cn.data else None
+    cn.done(S.names(S.COMMUNICATION))
+    if kw["intent_fade_s"] > kw["intent_max_age_s"]:
+        cn.fail(cn.key("intent_fade_s"), kw["intent_fade_s"],
+                f"at most communication.intent_max_age_s ({kw['intent_max_age_s']:g} s)")
+    return failure, RadioModel(**kw, burst=burst)
 
 
 def _reference(node: Node, missions: tuple[str, ...], followers: set[str]) -> dict[str, Any]:
@@ -191,7 +204,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     estimator = EstimatorModel(**top.child("estimator", {}).read_all(S.ESTIMATOR))
     _duration(top, duration, controller.dt, len(followers))
     sensors = SensorModel(**top.child("sensors", {}).read_all(S.SENSORS))
-    (failure,) = top.child("communication", {}).read_all(S.COMMUNICATION).values()
+    failure, radio = _communication(top.child("communication", {}))
     missions = _missions(top, source, duration, fnames)
     substeps = top.read(_top("truth_substeps"))
     reference = top.read(_top("reference"), check=lambda v: isinstance(v, dict),
@@ -202,6 +215,6 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     sc = Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                   missions=missions, controller=controller, sensors=sensors, seed=seed,
                   comm_failure_at=failure, truth_substeps=substeps, estimator=estimator, truth=truth,
-                  reference=reference, source=source)
+                  radio=radio, reference=reference, source=source)
     check_physics(sc)
     return sc

@@ -15,11 +15,11 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from ..solver import SolverSettings
-from .model import EstimatorModel, G, Scenario, SensorModel, TruthModel
+from .model import Burst, EstimatorModel, G, RadioModel, Scenario, SensorModel, TruthModel
 
 __all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "AXIS", "PROFILES", "MISSION", "SLOT",
-           "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "TRUTH", "METRICS", "REF_MODES", "documented_keys",
-           "names",
+           "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "BURST", "TRUTH", "METRICS", "REF_MODES",
+           "documented_keys", "names",
            "MAX_DURATION_S", "MAX_STEPS", "MAX_FOLLOWER_STEPS", "MAX_FOLLOWERS", "MAX_LIST", "MAX_ACCEL",
            "MAX_SPEED_MPS", "MAX_POSITION_M", "MAX_RANGE_M", "MAX_COLLISION_RADIUS_M", "MAX_WEIGHT", "MAX_REFERENCE"]
 
@@ -238,6 +238,21 @@ SENSORS = (
 COMMUNICATION = (
     Key("failure_at_s", "number_or_null", 0.0, MAX_DURATION_S, text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null",
         default=_default(Scenario, "comm_failure_at")),
+    Key("latency_s", "number", 0.0, 60.0, unit="s", attr="latency_s", default=_default(RadioModel, "latency_s")),
+    Key("loss_probability", "number", 0.0, 1.0, attr="loss_probability",
+        default=_default(RadioModel, "loss_probability")),
+    Key("intent_max_age_s", "number", 0.0, 60.0, unit="s", attr="intent_max_age_s",
+        default=_default(RadioModel, "intent_max_age_s")),
+    Key("intent_fade_s", "number", 0.0, 60.0, unit="s", attr="intent_fade_s",
+        default=_default(RadioModel, "intent_fade_s")),
+    Key("burst", "section"),
+)
+"""failure_at_s fills Scenario.comm_failure_at, the others RadioModel (burst: BURST, absent: independent losses)."""
+BURST = (
+    Key("p_good_to_bad", "number", 0.0, 1.0, attr="p_good_to_bad", default=_default(Burst, "p_good_to_bad")),
+    Key("p_bad_to_good", "number", 0.0, 1.0, lo_open=True, attr="p_bad_to_good",
+        default=_default(Burst, "p_bad_to_good")),
+    Key("loss_bad", "number", 0.0, 1.0, attr="loss_bad", default=_default(Burst, "loss_bad")),
 )
 TRUTH = (
     Key("model", "choice", choices=("point_mass", "jsbsim"), attr="model", default=_default(TruthModel, "model"),
@@ -263,6 +278,7 @@ def documented_keys() -> dict[str, Key]:
         ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("leader.acceleration.<axis>.", AXIS),
         *[("leader.acceleration.<axis>.", keys) for keys in PROFILES.values()],
         ("missions[].", MISSION), ("missions[].slots.<follower>.", SLOT), ("controller.", CONTROLLER),
-        ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION), ("truth.", TRUTH),
+        ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION),
+        ("communication.burst.", BURST), ("truth.", TRUTH),
         ("reference.<mode>.<mission>.<follower>.", METRICS)]
     return {prefix + k.name: k for prefix, keys in groups for k in keys if k.kind != "section"}
