@@ -110,9 +110,10 @@ class FollowerConfig:
     intent_max_age: float = math.inf
     """The oldest intent [s] (t - its stamp t0) still used (scenario communication.intent_max_age_s)."""
     intent_fade: float = 0.0
-    """auto: the intent's share in a vehicle's predicted acceleration falls from 1 to 0 over the last
-    ``intent_fade`` [s] before ``intent_max_age`` and rises back at most dt / intent_fade per step, the rest
-    being the estimate: the switch between intent and estimate is bumpless both ways (0: a hard switch)."""
+    """auto: the intent's share in a vehicle's predicted acceleration falls linearly from 1 (age intent_max_age -
+    intent_fade) to 0 (one step past intent_max_age) and rises back at the same rate, dt / (intent_fade + dt) per
+    step, the rest being the estimate: the switch between intent and estimate is bumpless both ways (0: a hard
+    switch)."""
 
 
 @dataclass
@@ -206,20 +207,18 @@ class FollowerController:
         return init, used, ~tr.active, accel, sigma
 
     def _shares(self, t: float, got: Sequence[Intent | None]) -> list[float]:
-        """auto: each vehicle's intent share at time ``t`` [s]: (intent_max_age - age) / intent_fade within [0, 1]
-        (0 without an intent), rising at most dt / intent_fade per step."""
+        """auto: each vehicle's intent share at time ``t`` [s]: (intent_max_age + dt - age) / (intent_fade + dt)
+        within [0, 1] (0 without an intent: used while age <= intent_max_age), rising at most dt / (intent_fade + dt)
+        per step."""
         cfg = self.config
-        fade = cfg.intent_fade
-        rise = cfg.solver.dt / fade if fade > 0.0 else math.inf
+        dt = cfg.solver.dt
+        window = cfg.intent_fade + dt  # share dt / window at age intent_max_age, 0 one step later
         out = []
         for j, g in enumerate(got):
-            if g is None:
+            target = 0.0 if g is None else min(max((cfg.intent_max_age + dt - (t - g.t0)) / window, 0.0), 1.0)
+            if target < 1e-9:  # (the rounding of t - t0: an intent one step too old is not used)
                 target = 0.0
-            elif fade > 0.0:
-                target = min(max((cfg.intent_max_age - (t - g.t0)) / fade, 0.0), 1.0)
-            else:
-                target = 1.0 if t - g.t0 <= cfg.intent_max_age + 1e-9 else 0.0
-            out.append(min(target, float(self._share[j]) + rise))
+            out.append(min(target, float(self._share[j]) + dt / window))
         self._share[:] = out
         return out
 
