@@ -71,9 +71,14 @@ class IntentInbox:
     ``senders``: the vehicles it listens to (empty: none, ``listens`` is False); ``leader``: the leader's name;
     ``lockstep``: keep every step's intent (else only the newest per sender); ``grace_s``: lockstep wait for a
     missing intent [s, wall]; ``timeout_s``: realtime, the oldest intent still used [s, simulated].
+    ``arriving``: a radio that delays and loses (``core.radio.IntentReceiver.expected``): the step of a sender's
+    intent that step k takes, None when its link lost it (not waited for); ``keep``: its delay [steps].
     """
 
-    def __init__(self, senders: Iterable[str], leader: str, lockstep: bool, grace_s: float, timeout_s: float) -> None:
+    def __init__(self, senders: Iterable[str], leader: str, lockstep: bool, grace_s: float, timeout_s: float,
+                 arriving: Callable[[int, str], int | None] | None = None, keep: int = 0) -> None:
+        self.arriving = arriving
+        self.keep = keep
         self.senders = tuple(senders)
         self.leader = leader
         self.lockstep = lockstep
@@ -99,7 +104,10 @@ class IntentInbox:
         return added, dropped
 
     def wanted(self, k: int) -> list[tuple[str, int]]:
-        """(sender, step of its intent) that step ``k`` uses; none of a step before 0."""
+        """(sender, step of its intent) that step ``k`` uses; none of a step before 0 (nor one the radio lost)."""
+        if self.arriving is not None:
+            steps = [(s, self.arriving(k, s)) for s in self.senders]
+            return [(s, kk) for s, kk in steps if kk is not None]
         out = [(s, intent_step(k, s == self.leader)) for s in self.senders]
         return [(s, kk) for s, kk in out if kk >= 0]
 
@@ -151,9 +159,10 @@ class IntentInbox:
         return changed
 
     def forget_before(self, k: int) -> None:
-        """Drop the intents of steps before ``k`` (lockstep, after step k was solved: no later step uses them)."""
+        """Drop the intents of steps before ``k`` (lockstep, after step k was solved: no later step uses them; with
+        a radio's delay, before k - keep)."""
         for buf in self.buffers.values():
-            for old in [kk for kk in buf if kk < k]:
+            for old in [kk for kk in buf if kk < k - self.keep]:
                 del buf[old]
 
     @property

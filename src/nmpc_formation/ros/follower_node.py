@@ -36,6 +36,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from ..core.errors import FormationError, MeasurementError
 from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
+from ..core.radio import IntentReceiver
 from ..core.simulator import make_followers, plausibility_limits
 from ..core.step_clock import StepClock
 from ..core.step_inputs import EarlyMessages, IntentInbox, SensorInbox, listens
@@ -86,7 +87,12 @@ class FollowerNode(Node):
         # first the vehicles it sees at the start (the leader always); core listening says which after each step
         seen = seen_at_start(sc)[p.name]
         first = tuple(s for s in self.senders if s == self.leader or s in seen)
-        self.inbox = IntentInbox(first, self.leader, self.lockstep, p.intent_grace_s, p.intent_timeout_s)
+        # the scenario's radio (communication.latency_s, loss_probability, burst), drawn here, at the receiver, with the
+        # scenario's seed: per link, and a lost intent is known lost (not waited for), as in-process (core.radio)
+        self.radio = (IntentReceiver(sc.radio, sc.seed, p.name, self.leader, self.dt)
+                      if self.lockstep and self.senders and not sc.radio.ideal else None)
+        self.inbox = IntentInbox(first, self.leader, self.lockstep, p.intent_grace_s, p.intent_timeout_s,
+                                 *(() if self.radio is None else (self.radio.expected, self.radio.delay)))
         self.active_mode = ""
         self.sensors = SensorInbox(len(self.others), p.sensor_grace_s)
         self.next_k = 0
@@ -140,6 +146,9 @@ class FollowerNode(Node):
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
         self.log.info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
                       f"listening to {list(self.inbox.senders) or 'no intents'}")
+        if not sc.radio.ideal and self.senders and not self.lockstep:
+            self.log.warning("communication.latency_s / loss_probability / burst are flown in lockstep only: realtime "
+                             "flies the radio as it is (intent_timeout_s the age bound)")
 
     # --- inputs --------------------------------------------------------------------------------------
     def _listen(self, k: int, lost: tuple[str, ...]) -> None:
@@ -360,6 +369,10 @@ class FollowerNode(Node):
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
         self.gate.commit(t, None if predicted else own, polar, valid)
         rho_d, theta_d = self.slots.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
+        if self.radio is not None:  # the newest intent each link let through, if young enough (core.radio)
+            if self.p.comm_failure_at is not None and t >= self.p.comm_failure_at:
+                self.radio.clear()
+            intents = self.radio.deliver(k, t, self.inbox.senders, intents)
         try:
             out = self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
