@@ -2,13 +2,15 @@
 
     .venv/bin/python -m bench.radio_sweep --seeds 20 --json /tmp/radio_sweep.json
 
-Per scenario (the paper's, ideal sensors; paper_noisy) and radio setting (latency alone, independent loss alone,
-one Gilbert-Elliott burst setting), each mode over the seeds (the seed of the sensors' noise and of the radio's
-losses). NMPCF-M does not listen to the radio: flown once per seed. A setting without loss on ideal sensors is
-the same flight for every seed: flown once. Columns: mean and p90 over runs of the terminal |rho - rho_d| of
-every mission and follower (Table 4's terminal distance), the closest approach of any two vehicles over all
-runs, the share of steps flown with the leader's intent, and (auto) the largest change of a follower's command
-between two steps within 1 s of a switch intent <-> estimate, beside NMPCF-M's at the same steps.
+Per scenario (the paper's, ideal sensors; paper_noisy) and radio setting (latency alone with the default age
+bound intent_max_age_s = 1 s, and 2 s with a 3 s bound; independent loss alone; one Gilbert-Elliott burst
+setting), each mode over the seeds (the seed of the sensors' noise and of the radio's losses). NMPCF-M does not
+listen to the radio: flown once per seed. A setting without loss on ideal sensors is the same flight for every
+seed: flown once. Columns: mean and p90 over runs of the terminal |rho - rho_d| of every mission and follower
+(Table 4's terminal distance), the RMS distance to the slot over the whole flight, the closest approach of any
+two vehicles over all runs, the share of steps flown with the leader's intent, and (auto) the largest change of
+a follower's command between two steps within 1 s of a switch intent <-> estimate (not within 1 s of a slot
+change), beside NMPCF-M's at the same steps.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from nmpc_formation.core.simulator import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ("paper", "paper_noisy")
-LATENCIES = (0.0, 0.1, 0.3, 0.5, 1.0)
+LATENCIES = (0.0, 0.1, 0.3, 0.5, 1.0, 2.0)
 LOSSES = (0.1, 0.3, 0.5, 0.8)
 BURST = Burst(p_good_to_bad=0.02, p_bad_to_good=0.1, loss_bad=1.0)
 """Mean loss 1/6, spells of 10 intents (1 s) on average: as long as the age bound."""
@@ -38,6 +40,7 @@ BURST = Burst(p_good_to_bad=0.02, p_bad_to_good=0.1, loss_bad=1.0)
 def settings() -> list[tuple[str, RadioModel]]:
     """(label, radio) of every radio setting."""
     out = [(f"latency {v:g} s", RadioModel(latency_s=v)) for v in LATENCIES]
+    out.append(("latency 2 s, age bound 3 s", RadioModel(latency_s=2.0, intent_max_age_s=3.0)))
     out += [(f"loss {p:g}", RadioModel(loss_probability=p)) for p in LOSSES]
     out.append(("burst 0.02/0.1 (17 %, 1 s)", RadioModel(burst=BURST)))
     return out
@@ -55,6 +58,9 @@ def fly(sc: Scenario, mode: str, seed: int) -> dict[str, Any]:
     w = int(round(1.0 / sc.controller.dt))
     for k, f in zip(*np.nonzero(switch)):
         near[max(k - w, 0):k + w + 1, f] = True
+    for m in sc.missions[1:]:  # not the steps of a slot change: the command jumps there in every mode
+        km = int(round(m.start / sc.controller.dt))
+        near[max(km - w - 1, 0):km + w + 1] = False
     slot = slot_errors(sc, s.states)
     return {"terminal": terminal, "min_distance": min(m["team_min_distance_m"] for m in ms),
             "rms_slot": float(np.sqrt(np.nanmean(slot**2))),
