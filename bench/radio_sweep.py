@@ -9,8 +9,8 @@ listen to the radio: flown once per seed. A setting without loss on ideal sensor
 seed: flown once. Columns: mean and p90 over runs of the terminal |rho - rho_d| of every mission and follower
 (Table 4's terminal distance), the RMS distance to the slot over the whole flight, the closest approach of any
 two vehicles over all runs, the share of steps flown with the leader's intent, and (auto) the largest change of
-a follower's command between two steps within 1 s of a switch intent <-> estimate (not within 1 s of a slot
-change), beside NMPCF-M's at the same steps.
+a follower's command between two steps within 1 s of a switch intent <-> estimate (not in the first 2 s nor
+within 1 s of a slot change, where every mode's command jumps), beside NMPCF-M's at the same steps.
 """
 
 from __future__ import annotations
@@ -58,7 +58,8 @@ def fly(sc: Scenario, mode: str, seed: int) -> dict[str, Any]:
     w = int(round(1.0 / sc.controller.dt))
     for k, f in zip(*np.nonzero(switch)):
         near[max(k - w, 0):k + w + 1, f] = True
-    for m in sc.missions[1:]:  # not the steps of a slot change: the command jumps there in every mode
+    near[:2 * w] = False  # not the first 2 s (every mode's command jumps while the filters converge) ...
+    for m in sc.missions[1:]:  # ... nor the steps of a slot change
         km = int(round(m.start / sc.controller.dt))
         near[max(km - w - 1, 0):km + w + 1] = False
     slot = slot_errors(sc, s.states)

@@ -40,8 +40,7 @@ NODES = {  # config file -> (module, class, required extra parameters, exception
 
 BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refused
     "simulator": {
-        "scenario": ["/nonexistent/paper.yaml", "42",
-                     "config/scenarios/paper_jsbsim.yaml"],  # jsbsim truth: in-process only for now (issue 26)
+        "scenario": ["/nonexistent/paper.yaml", "42"],
         "timing": ["sometimes", "3"],
         "command_hold_s": ["-1.0", "abc", ".nan"],
         "command_timeout_s": ["0.0", "-2.0", ".inf"],
@@ -61,6 +60,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "intent_enabled": ["maybe", "1"],
         "comm_failure_at_s": ["-5.0", "abc", ".nan"],
         "report_path": ["42"],
+        "slot_min_interval_s": ["-1.0", "abc", ".nan"],
     },
     "follower": {
         "scenario": ["/nonexistent/paper.yaml"],

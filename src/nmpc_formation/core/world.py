@@ -20,7 +20,7 @@ from .scenario import Scenario, SensorModel
 from .truth.point_mass import PointMassTruth
 
 __all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
-           "canonical_states"]
+           "canonical_states", "euler_to_quaternion", "quaternion_to_euler", "canonical_yaw"]
 
 
 def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -34,12 +34,34 @@ def quaternion_to_yaw(x: float, y: float, z: float, w: float) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
+def canonical_yaw(yaw: float) -> float:
+    """``yaw`` [rad] as it comes back from its quaternion (``yaw_to_quaternion``), in (-pi, pi]."""
+    return quaternion_to_yaw(*yaw_to_quaternion(yaw))
+
+
+def euler_to_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """Unit quaternion (x, y, z, w) of the Z-Y-X rotation yaw, then pitch, then roll [rad] (REP 103: the body's
+    attitude in the world frame, x east, y north, z up; body x forward, y left, z up)."""
+    cr, sr = math.cos(0.5 * roll), math.sin(0.5 * roll)
+    cp, sp = math.cos(0.5 * pitch), math.sin(0.5 * pitch)
+    cy, sy = math.cos(0.5 * yaw), math.sin(0.5 * yaw)
+    return (sr * cp * cy - cr * sp * sy, cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy,
+            cr * cp * cy + sr * sp * sy)
+
+
+def quaternion_to_euler(x: float, y: float, z: float, w: float) -> tuple[float, float, float]:
+    """(roll, pitch, yaw) [rad] of a unit quaternion, Z-Y-X as ``euler_to_quaternion``; pitch in [-pi/2, pi/2]."""
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2.0 * (w * y - z * x))))
+    return roll, pitch, quaternion_to_yaw(x, y, z, w)
+
+
 def canonical_states(states: NDArray[np.float64]) -> NDArray[np.float64]:
     """States (V, 4) with gamma as it comes back from a quaternion, so that the sensors see the same
     floats in-process and across ROS (where the truth travels as nav_msgs/Odometry)."""
     out = np.array(states, dtype=np.float64)
     for i in range(out.shape[0]):
-        out[i, 3] = quaternion_to_yaw(*yaw_to_quaternion(out[i, 3]))
+        out[i, 3] = canonical_yaw(out[i, 3])
     return out
 
 
@@ -91,12 +113,15 @@ class SensorEmulator:
     own heading, is not measured (valid False, NaN), like a dropout.
     """
 
-    def __init__(self, model: SensorModel, seed: int) -> None:
+    def __init__(self, model: SensorModel, seed: int, followers: int | None = None) -> None:
         self.model = model
         self.rng = np.random.default_rng(seed)
+        self.followers = followers
+        """F: vehicles 1..F measure (None: every vehicle but the leader); those after them are intruders,
+        measured by every follower (as the leader, to ``max_range``), measuring nothing."""
 
     def measure_all(self, t: float, states: NDArray[np.float64]) -> list[Measurement]:
-        """One Measurement per follower (vehicles 1..V-1) from true states (V, 4)."""
+        """One Measurement per follower (vehicles 1..F) from true states (V, 4)."""
         return [m for _, m in self.measure_each(t, states)]
 
     def measure_each(self, t: float, states: NDArray[np.float64],
@@ -108,17 +133,20 @@ class SensorEmulator:
         gives the very same numbers."""
         v = states.shape[0]
         m = v - 1
+        nf = m if self.followers is None else self.followers
         if order is None:
-            order = range(m)
-        elif sorted(order) != list(range(m)):
-            msg = f"measurement order {list(order)}: must be every follower index 0..{m - 1} once"
+            order = range(nf)
+        elif sorted(order) != list(range(nf)):
+            msg = f"measurement order {list(order)}: must be every follower index 0..{nf - 1} once"
             raise ValueError(msg)
-        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(m)]
-        return ((i, self._measure(t, states, i + 1, *noise[i])) for i in order)
+        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
+        return ((i, self._measure(t, states, i + 1, *noise[i], nf)) for i in order)
 
     def _measure(self, t: float, states: NDArray[np.float64], f: int, nr: NDArray[np.float64],
-                 nl: NDArray[np.float64], drop: NDArray[np.float64]) -> Measurement:
-        """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts."""
+                 nl: NDArray[np.float64], drop: NDArray[np.float64], followers: int) -> Measurement:
+        """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts
+        (rows 1 .. followers - 1 are the other followers, to ``follower_range``; intruders after them, as the
+        leader, to ``max_range``)."""
         v = states.shape[0]
         others = [j for j in range(v) if j != f]
         polar = relative_polar(states[f], states[others])
@@ -127,7 +155,7 @@ class SensorEmulator:
         polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
         valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
         if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
-            valid[1:] &= polar[1:, 0] <= self.model.follower_range
+            valid[1:followers] &= polar[1:followers, 0] <= self.model.follower_range
         if self.model.fov < 2.0 * math.pi:
             valid &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * self.model.fov
         if self.model.rates == "estimated":

@@ -164,9 +164,9 @@ class SimulatorParams:
 def read_simulator(node: Node) -> SimulatorParams:
     r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
-    if sc.truth.model != "point_mass":  # refused rather than flown as a point mass: not wired here yet (issue 26)
-        r.fail("scenario", path, f"a scenario with truth.model point_mass: {sc.truth.model} is flown in-process "
-               "only for now (formation-sim)")
+    if sc.intruders or any(f.fails_at is not None for f in sc.followers):  # refused rather than flown without them
+        r.fail("scenario", path, "a scenario without intruders and fails_at_s: those fly in-process only for now "
+               "(formation-sim; issue 27)")
     wait = r.names("wait_for")
     factor, deadline = r.number("realtime_factor"), r.number("deadline_s")
     out = SimulatorParams(
@@ -192,6 +192,8 @@ class LeaderParams:
     """From this simulated time [s] on, no intent is sent (None: never)."""
     report_path: str = ""
     """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
+    slot_min_interval_s: float = 10.0
+    """Minimum simulated time [s] between the effective times of accepted formation changes (core ChangeRate)."""
 
 
 def read_leader(node: Node) -> LeaderParams:
@@ -199,7 +201,8 @@ def read_leader(node: Node) -> LeaderParams:
     path, sc = r.scenario()
     out = LeaderParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"), intent_enabled=r.boolean("intent_enabled"),
-        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"))
+        comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"),
+        slot_min_interval_s=r.number("slot_min_interval_s"))
     r.finish()
     return out
 

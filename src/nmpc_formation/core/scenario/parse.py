@@ -18,7 +18,7 @@ from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, Piecewis
 from ..solver import SolverSettings
 from . import schema as S
 from .aircraft import find_aircraft, jsbsim_root, shipped_aircraft
-from .model import Burst, EstimatorModel, Mission, RadioModel, Scenario, SensorModel, TruthModel, Vehicle
+from .model import Burst, EstimatorModel, Intruder, Mission, RadioModel, Scenario, SensorModel, TruthModel, Vehicle
 from .physics import check_physics
 from .reader import Node, is_name
 
@@ -92,6 +92,32 @@ def _axis(node: Node) -> AxisProfile:
         prof = PiecewiseConstant(times, node.read(values_key, check=lambda v: len(v) == len(times)))
     node.done(S.names(S.AXIS + S.PROFILES[kind]))
     return prof
+
+
+def _intruders(top: Node, taken: set[str]) -> tuple[Intruder, ...]:
+    """intruders: a mapping name -> {initial, acceleration (as the leader's; absent: none)}."""
+    if "intruders" not in top.data:
+        return ()
+    xn = top.child("intruders")
+    if len(xn.data) > S.MAX_FOLLOWERS:
+        xn.fail("intruders", f"{len(xn.data)} intruders", f"a mapping of at most {S.MAX_FOLLOWERS} names")
+    out = []
+    for name in list(xn.data):
+        if not is_name(name):
+            xn.fail(xn.key(str(name)), name, f"an intruder name that is {S.NAME_RULE}")
+        if name in taken:
+            xn.fail(xn.key(str(name)), name, "a name no other vehicle has")
+        x = xn.child(name)
+        initial = state_from_velocity(*x.read(S.INTRUDER[0]))
+        profile = AccelProfile(Constant(0.0), Constant(0.0))
+        if "acceleration" in x.data:
+            an = x.child("acceleration")
+            axes = {a: _axis(an.child(a)) if a in an.data else Constant(0.0) for a in ("tangential", "normal")}
+            an.done(("tangential", "normal"))
+            profile = AccelProfile(axes["tangential"], axes["normal"])
+        x.done(S.names(S.INTRUDER))
+        out.append(Intruder(str(name), initial, profile))
+    return tuple(out)
 
 
 def _top(name: str) -> S.Key:
@@ -196,7 +222,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
         f = fn.child(fname)
         if fname == leader_name:
             f.fail(f.path, fname, "a name different from the leader's")
-        followers.append(_vehicle(f, str(fname), S.FOLLOWER[0]))
+        initial, fails_at = S.FOLLOWER
+        followers.append(Vehicle(str(fname), state_from_velocity(*f.read(initial)), f.read(fails_at)))
         f.done(S.names(S.FOLLOWER))
     fnames = {f.name for f in followers}
 
@@ -211,10 +238,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
                          allowed="a mapping mode -> mission -> follower -> metrics") if "reference" in top.data else {}
     reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
     truth = _truth(top.child("truth", {}))
+    intruders = _intruders(top, fnames | {leader_name})
     top.done(S.names(S.TOP))
     sc = Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                   missions=missions, controller=controller, sensors=sensors, seed=seed,
                   comm_failure_at=failure, truth_substeps=substeps, estimator=estimator, truth=truth,
-                  radio=radio, reference=reference, source=source)
+                  radio=radio, reference=reference, source=source, intruders=intruders)
     check_physics(sc)
     return sc

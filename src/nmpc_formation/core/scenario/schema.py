@@ -17,7 +17,8 @@ from typing import Any, Literal
 from ..solver import SolverSettings
 from .model import Burst, EstimatorModel, G, RadioModel, Scenario, SensorModel, TruthModel
 
-__all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "AXIS", "PROFILES", "MISSION", "SLOT",
+__all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "INTRUDER",
+           "AXIS", "PROFILES", "MISSION", "SLOT",
            "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "BURST", "TRUTH", "METRICS", "REF_MODES",
            "documented_keys", "names",
            "MAX_DURATION_S", "MAX_STEPS", "MAX_FOLLOWER_STEPS", "MAX_FOLLOWERS", "MAX_LIST", "MAX_ACCEL",
@@ -52,8 +53,8 @@ MAX_REFERENCE = 1.0e6
 REQUIRED: Any = ...
 """The default of a key that must be given."""
 
-Kind = Literal["number", "integer", "label", "choice", "pair", "number_or_null", "name", "state", "times",
-               "values", "section"]
+Kind = Literal["number", "integer", "boolean", "label", "choice", "pair", "number_or_null", "name", "state",
+               "times", "values", "section"]
 
 
 @dataclass(frozen=True)
@@ -89,6 +90,8 @@ class Key:
             return "one of " + ", ".join(self.choices)
         if self.kind == "label":
             return "a string"
+        if self.kind == "boolean":
+            return "true or false"
         what = "an integer" if self.kind == "integer" else "a number"
         if math.isinf(self.lo) and math.isinf(self.hi):
             out = what
@@ -151,6 +154,7 @@ TOP = (
     Key("truth_substeps", "integer", 1, 100, default=_default(Scenario, "truth_substeps")),
     Key("reference", "section"),
     Key("truth", "section"),
+    Key("intruders", "section"),
 )
 _STATE = (f"a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed in (0, {MAX_SPEED_MPS:g}] m/s and abs(X), "
           f"abs(Y) <= {MAX_POSITION_M:g} m")
@@ -159,7 +163,11 @@ LEADER = (
     Key("initial", "state", text=_STATE),
     Key("acceleration", "section"),
 )
-FOLLOWER = (Key("initial", "state", text=_STATE),)
+FOLLOWER = (Key("initial", "state", text=_STATE),
+            Key("fails_at_s", "number_or_null", 0.0, MAX_DURATION_S, default=None,
+                text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null"))
+INTRUDER = (Key("initial", "state", text=_STATE), Key("acceleration", "section"))
+"""intruders.<name>: its start and its acceleration profile (as the leader's; absent: none)."""
 AXIS = (Key("type", "choice", choices=("constant", "damped_sine", "piecewise_constant")),)
 """The first key of a profile (leader.acceleration.tangential, .normal); PROFILES[type] are its others."""
 PROFILES: dict[str, tuple[Key, ...]] = {
@@ -205,6 +213,10 @@ CONTROLLER = (
     _solver("max_iterations", "max_iter", "integer", lo=1, hi=1000),
     _solver("method", "method", "choice", choices=("gradient", "bb", "lbfgs"),
             text="'gradient' (the paper's), 'bb' (Barzilai-Borwein) or 'lbfgs'"),
+    _solver("safety_filter", "safety_filter", "boolean"),
+    _solver("safety_horizon_s", "safety_horizon", "number", lo=0.0, hi=60.0, lo_open=True, unit="s"),
+    _solver("safety_sigma_k", "safety_sigma_k", "number", lo=0.0, hi=10.0),
+    _solver("safety_other_accel_max_mps2", "safety_other_accel_max", "number", lo=0.0, hi=MAX_ACCEL, unit="m/s^2"),
 )
 ESTIMATOR = (
     Key("type", "choice", choices=("ekf", "paper"), text="'ekf' (tracking filter) or 'paper' (Eq. 29-31)",
@@ -275,7 +287,8 @@ def names(keys: tuple[Key, ...]) -> tuple[str, ...]:
 def documented_keys() -> dict[str, Key]:
     """Every leaf key as config/scenarios/README.md spells its path (<...>: a name chosen in the file)."""
     groups: list[tuple[str, tuple[Key, ...]]] = [
-        ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("leader.acceleration.<axis>.", AXIS),
+        ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("intruders.<name>.", INTRUDER),
+        ("leader.acceleration.<axis>.", AXIS),
         *[("leader.acceleration.<axis>.", keys) for keys in PROFILES.values()],
         ("missions[].", MISSION), ("missions[].slots.<follower>.", SLOT), ("controller.", CONTROLLER),
         ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION),

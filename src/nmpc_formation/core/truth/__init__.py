@@ -8,18 +8,29 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import ScenarioError
 from ..scenario import Scenario
 from ..scenario.aircraft import find_aircraft
-from .base import Truth
+from .base import POSE_COLUMNS, Truth
 from .point_mass import PointMassTruth
 
-__all__ = ["Truth", "PointMassTruth", "make_truth"]
+__all__ = ["Truth", "PointMassTruth", "make_truth", "POSE_COLUMNS"]
 
 
-def make_truth(sc: Scenario) -> Truth:
-    """The truth of scenario ``sc`` at its start (k = 0), as ``sc.truth.model`` says."""
+def make_truth(sc: Scenario, with_intruders: bool = False) -> Truth:
+    """The truth of scenario ``sc`` at its start (k = 0), as ``sc.truth.model`` says; ``with_intruders``: the
+    scenario's intruders too, after the team (in-process: the nodes do not fly them yet, issue 27)."""
+    if with_intruders and sc.intruders and sc.truth.model != "point_mass":
+        msg = (f"scenario {sc.source}: key 'intruders': flown by the point-mass truth only for now (truth.model is "
+               f"{sc.truth.model})")
+        raise ScenarioError(msg)
     if sc.truth.model == "point_mass":
+        if with_intruders and sc.intruders:
+            team = PointMassTruth.from_scenario(sc)
+            init = np.concatenate([team.states, [x.initial for x in sc.intruders]])
+            return PointMassTruth(init, sc.controller.dt, sc.truth_substeps)
         return PointMassTruth.from_scenario(sc)
     if sc.truth.model == "jsbsim":
         from .jsbsim_truth import JsbsimTruth  # the FDM library only for the flights that use it
