@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -108,6 +109,13 @@ class FollowerConfig:
     lost_timeout: float = 1.0
     """A vehicle unmeasured for longer than this [s] is lost: dropped from the prediction; a lost leader
     puts the follower in its safe behaviour (no formation term: hold speed and heading, avoid the rest)."""
+    intent_max_age: float = math.inf
+    """The oldest intent [s] (t - its stamp t0) still used (scenario communication.intent_max_age_s)."""
+    intent_fade: float = 0.0
+    """auto: the intent's share in a vehicle's predicted acceleration falls linearly from 1 (age intent_max_age -
+    intent_fade) to 0 (one step past intent_max_age) and rises back at the same rate, dt / (intent_fade + dt) per
+    step, the rest being the estimate: the switch between intent and estimate is bumpless both ways (0: a hard
+    switch)."""
 
 
 @dataclass
@@ -167,6 +175,7 @@ class FollowerController:
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
+        self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
         self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
             collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
             dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max))
@@ -216,6 +225,22 @@ class FollowerController:
             init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
         return init, used, ~tr.active, accel, sigma
 
+    def _shares(self, t: float, got: Sequence[Intent | None]) -> list[float]:
+        """auto: each vehicle's intent share at time ``t`` [s]: (intent_max_age + dt - age) / (intent_fade + dt)
+        within [0, 1] (0 without an intent: used while age <= intent_max_age), rising at most dt / (intent_fade + dt)
+        per step."""
+        cfg = self.config
+        dt = cfg.solver.dt
+        window = cfg.intent_fade + dt  # share dt / window at age intent_max_age, 0 one step later
+        out = []
+        for j, g in enumerate(got):
+            target = 0.0 if g is None else min(max((cfg.intent_max_age + dt - (t - g.t0)) / window, 0.0), 1.0)
+            if target < 1e-9:  # (the rounding of t - t0: an intent one step too old is not used)
+                target = 0.0
+            out.append(min(target, float(self._share[j]) + dt / window))
+        self._share[:] = out
+        return out
+
     def step(self, meas: Measurement, rho_d: float, theta_d: float,
              intents: dict[str, Intent] | None = None) -> FollowerOutput:
         """Solve NMPCF at time meas.t for the slot (rho_d [m], theta_d [rad]); intents by vehicle name."""
@@ -231,6 +256,8 @@ class FollowerController:
         accel = np.zeros((n, m, 2))  # a lost vehicle's rows stay 0
         intents = intents or {}
         got = [intents.get(name) for name in cfg.others] if cfg.mode in ("nmpcf", "auto") else [None] * m
+        shares = self._shares(meas.t, got) if cfg.mode == "auto" else [0.0 if g is None else 1.0 for g in got]
+        got = [g if w > 0.0 else None for g, w in zip(got, shares)]
         without = "zero" if cfg.mode in ("nmpcf", "nmpcf-zero") else "estimate"  # NMPCF assumes zero (Sec. 4.1)
         sources = ["intent" if g is not None else without for g in got]
         lost_rows = lost.tolist()
@@ -240,6 +267,10 @@ class FollowerController:
         est = [j for j in range(m) if sources[j] == "estimate" and not lost_rows[j]]
         if est:  # (one product for all of them: 16 vehicles a row at a time took 86 us of a 600 us step)
             accel[:, est] = estimate[est][None] * self._decay[:, :, None]
+        fading = [j for j in range(m) if 0.0 < shares[j] < 1.0 and not lost_rows[j]]
+        if fading:  # auto, an intent ageing out or coming back: its share, the rest the estimate
+            w = np.array([shares[j] for j in fading])[None, :, None]
+            accel[:, fading] = w * accel[:, fading] + (1.0 - w) * estimate[fading][None] * self._decay[:, :, None]
         own = np.asarray(meas.own, dtype=np.float64)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
         steady = [j for j in range(1, m) if sources[j] == "estimate" and cfg.robust_estimates and not lost_rows[j]]
