@@ -47,7 +47,7 @@ from ..core.world import seen_at_start
 from ..interfaces import topics
 from . import convert, qos
 from .clock_share import ClockShare
-from .common import LogThrottle, StatusRate, sequence_number, wall, write_json
+from .common import LogThrottle, StatusRate, sequence_number, wall, while_up, write_json
 from .follower_diag import follower_report, follower_status
 from .follower_intents import IntentSubscriptions
 from .follower_slots import SlotRequests
@@ -460,20 +460,8 @@ class FollowerNode(Node):
             pub.publish(plan)
 
     # --- timers --------------------------------------------------------------------------------------
-    def _while_up(self, work: Callable[[], None]) -> None:
-        """A timer's ``work``, skipped once the context is shut down (SIGINT at the end of a run) and quiet if it
-        shuts down meanwhile: a publish then raises RCLError on the invalid context, which the EventsExecutor
-        logged as "[FATAL] Exception in 'timers' callback" (issue 25). While rclpy runs, an error still raises."""
-        if not self.context.ok():
-            return
-        try:
-            work()
-        except Exception:
-            if self.context.ok():
-                raise
-
     def _on_poll(self) -> None:
-        self._while_up(self._poll)
+        while_up(self, self._poll)
 
     def _poll(self) -> None:
         self._drain_clock()
@@ -485,7 +473,7 @@ class FollowerNode(Node):
             self._publish_diag(-1)
 
     def _on_watchdog(self) -> None:
-        self._while_up(self._watchdog)
+        while_up(self, self._watchdog)
 
     def _watchdog(self) -> None:
         if not self.lockstep and self.p.trigger == "timer":
