@@ -1,7 +1,8 @@
-"""The leader's, simulator's and sensor emulator's timers at shutdown (issue 25, as the follower's in
-test_follower_timers.py): a timer the executor runs after SIGINT shut the context down published on it (RCLError:
-the EventsExecutor logs that as "[FATAL] Exception in 'timers' callback", rclpy.spin leaves with it). Each node's
-timer callbacks do nothing on a shut-down context; while rclpy runs, an error still raises. One node per test."""
+"""Every node's timers at shutdown (issue 25): "[FATAL] Exception in 'timers' callback" in a follower log at the end
+of 2 of 32 flights, and the same path in the leader, simulator and sensor emulator. A timer the executor runs after
+SIGINT shut the context down published on it (RCLError: the EventsExecutor logs that as FATAL, rclpy.spin leaves
+with it). Each node's timer callbacks do nothing on a shut-down context; while rclpy runs, an error still raises.
+One node per test."""
 
 from __future__ import annotations
 
@@ -51,6 +52,31 @@ def emulator(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     from nmpc_formation.ros.sensor_emulator_node import SensorEmulatorNode
 
     yield from _node(monkeypatch, "sensor_emulator", SensorEmulatorNode, "executor:=events")
+
+
+@pytest.fixture()
+def follower(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
+    from nmpc_formation.ros.follower_node import FollowerNode
+
+    yield from _node(monkeypatch, "follower", FollowerNode, "name:=F1")
+
+
+def test_a_follower_timer_that_fires_after_the_context_is_shut_down_does_nothing_and_raises_nothing(
+        follower: Any) -> None:
+    follower._on_poll()  # before the first step: publishes its status
+    rclpy.shutdown()  # what SIGINT does; the executor may still run a timer that was ready
+    follower._on_poll()
+    follower._on_watchdog()
+
+
+def test_while_rclpy_runs_an_error_in_a_follower_timer_still_raises(follower: Any,
+                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    def broken(k: int) -> None:
+        raise ValueError("a bug")
+
+    monkeypatch.setattr(follower, "_publish_diag", broken)
+    with pytest.raises(ValueError, match="a bug"):
+        follower._on_poll()
 
 
 def test_leader_timer_after_shutdown_does_nothing(leader: Any) -> None:
