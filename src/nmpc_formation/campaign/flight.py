@@ -24,7 +24,8 @@ def row_axes(run: Run) -> dict[str, Any]:
     c = run.config
     nz, p = c["noise"], c["initial_perturbation"]
     return {"run_key": run.key, "campaign": c["campaign"], "scenario": str(c["scenario"].get("name", "?")),
-            "mode": c["mode"], "seed": int(c["seed"]), "noise": nz["name"], "range_noise_m": nz["range_noise_m"],
+            "variant": c["variant"]["name"] if "variant" in c else None, "mode": c["mode"], "seed": int(c["seed"]),
+            "noise": nz["name"], "range_noise_m": nz["range_noise_m"],
             "los_noise_deg": nz["los_noise_deg"], "dropout_probability": nz["dropout_probability"],
             "rates": nz["rates"], "comm_failure_at_s": c["comm_failure_at_s"],
             "collision_radius_m_axis": c["collision_radius_m"], "followers_axis": c["followers"],

@@ -26,9 +26,12 @@ MAX_RUNS = 1_000_000
 """More flights than any campaign needs (10^6 x 1 s is 12 core-days); a typo in a range stops here."""
 
 _TOP = {"name", "description", "scenario", "duration_s", "modes", "seeds", "noise", "comm_failure_at_s",
-        "collision_radius_m", "followers", "initial_perturbation", "sampling"}
+        "collision_radius_m", "followers", "initial_perturbation", "variants", "sampling"}
 _NOISE = {"name", "range_noise_m", "los_noise_deg", "dropout_probability", "rates"}
 _PERTURB = {"position_sigma_m", "heading_sigma_deg"}
+_VARIANT = {"name", "set"}
+MAX_VARIANT_KEYS = 100
+"""Scenario keys one variant may set (a variant is a handful of keys; a pasted scenario stops here)."""
 
 
 class CampaignError(FormationError, ValueError):
@@ -156,6 +159,16 @@ def parse_campaign(data: Any, source: str = "<memory>", base_dir: Path | None = 
     axes_values: dict[str, list[Any]] = {
         "scenario": documents, "noise": noise, "comm_failure_at_s": fails, "collision_radius_m": radii,
         "followers": followers, "initial_perturbation": perturb, "mode": modes}
+    if "variants" in top:  # only then in a run's config: the keys of campaigns without the axis stay as they were
+        variants = [_variant(w, i, v) for i, v in enumerate(w.items("variants", top["variants"], "variants"))]
+        labels = [v["name"] for v in variants]
+        if len(set(labels)) != len(labels):
+            raise w.fail("variants", labels, "variants with distinct names")
+        for i, doc in enumerate(documents):
+            for v in variants:
+                _base_loads(w, f"variants[{labels.index(v['name'])}] on scenario[{i}]", _with_variant(doc, v),
+                            duration, str(paths[i]))
+        axes_values = {"variant": variants, **axes_values}
     cells: list[tuple[Any, ...]] = list(itertools.product(*axes_values.values()))
     combos = _sample(w, top.get("sampling", "grid"), cells, seeds)
     runs = []
@@ -179,6 +192,44 @@ def _base_loads(w: _Where, key: str, doc: dict[str, Any], duration: float | None
         parse_scenario(flown, path)
     except FormationError as exc:
         raise CampaignError(f"campaign {w.source}: '{key}': {exc}") from None
+
+
+def _variant(w: _Where, i: int, value: Any) -> dict[str, Any]:
+    """``{name, set: {dotted.key: value}}``: the keys as paths into the scenario document."""
+    key = f"variants[{i}]"
+    v = w.mapping(key, value, _VARIANT)
+    name = v.get("name")
+    if not isinstance(name, str) or not name.strip():
+        raise w.fail(f"{key}.name", name, "a non-empty string (the variant's label)")
+    settings = v.get("set")
+    if not isinstance(settings, dict) or not settings or len(settings) > MAX_VARIANT_KEYS:
+        raise w.fail(f"{key}.set", settings,
+                     f"a mapping of 1 to {MAX_VARIANT_KEYS} dotted scenario keys to values (e.g. truth.model: jsbsim)")
+    for path in settings:
+        parts = str(path).split(".")
+        if not isinstance(path, str) or not all(p.strip() == p and p for p in parts):
+            raise w.fail(f"{key}.set", path, "dotted scenario keys such as controller.safety_filter")
+    try:  # the document travels as JSON: a value that is not JSON-able (a date, .nan) is refused here
+        json.dumps(settings, allow_nan=False)
+    except (TypeError, ValueError):
+        raise w.fail(f"{key}.set", settings,
+                     "plain values (numbers, strings, booleans, null, lists, mappings)") from None
+    return {"name": name, "set": json.loads(json.dumps(settings))}
+
+
+def _with_variant(doc: dict[str, Any], variant: dict[str, Any]) -> dict[str, Any]:
+    """A copy of the scenario document with the variant's keys set (intermediate mappings made as needed; a
+    key whose parent is not a mapping replaces it, which the loader then refuses with its own line)."""
+    out: dict[str, Any] = json.loads(json.dumps(doc))
+    for path, value in variant["set"].items():
+        *parents, leaf = path.split(".")
+        node = out
+        for p in parents:
+            if not isinstance(node.get(p), dict):
+                node[p] = {}
+            node = node[p]
+        node[leaf] = json.loads(json.dumps(value))
+    return out
 
 
 def _seeds(w: _Where, value: Any) -> list[int]:
@@ -257,6 +308,8 @@ def apply_axes(config: dict[str, Any]) -> dict[str, Any]:
             m["slots"] = {k: v for k, v in (m.get("slots") or {}).items() if k in keep}
         doc.pop("reference", None)  # the published values are for the whole team
     _perturb_initial(doc, config["initial_perturbation"], int(config["seed"]))
+    if "variant" in config:  # last: a variant's keys are what the run flies, whatever another axis set
+        doc = _with_variant(doc, config["variant"])
     return doc
 
 

@@ -19,7 +19,7 @@ __all__ = ["SCHEMA", "ResultStore"]
 
 _F, _I, _S = pa.float64(), pa.int64(), pa.string()
 SCHEMA = pa.schema([
-    ("run_key", _S), ("campaign", _S), ("scenario", _S), ("mode", _S), ("seed", _I), ("noise", _S),
+    ("run_key", _S), ("campaign", _S), ("scenario", _S), ("variant", _S), ("mode", _S), ("seed", _I), ("noise", _S),
     ("range_noise_m", _F), ("los_noise_deg", _F), ("dropout_probability", _F), ("rates", _S),
     ("comm_failure_at_s", _F), ("collision_radius_m_axis", _F), ("followers_axis", _I),
     ("position_sigma_m", _F), ("heading_sigma_deg", _F), ("duration_s", _F),

@@ -9,8 +9,8 @@ import numpy as np
 
 __all__ = ["CELL_COLUMNS", "summarise", "markdown", "plot"]
 
-CELL_COLUMNS = ("scenario", "noise", "mode", "comm_failure_at_s", "collision_radius_m_axis", "followers_axis",
-                "position_sigma_m", "heading_sigma_deg", "duration_s")
+CELL_COLUMNS = ("scenario", "variant", "noise", "mode", "comm_failure_at_s", "collision_radius_m_axis",
+                "followers_axis", "position_sigma_m", "heading_sigma_deg", "duration_s")
 """What makes a cell: every axis of a run but its seed."""
 
 
