@@ -3,6 +3,7 @@ receiver, so lockstep flies the in-process run (values asserted, not timing)."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 from pathlib import Path
@@ -44,3 +45,29 @@ def test_lockstep_with_a_late_bursty_radio_equals_in_process(domain_id: int, tmp
     rep = np.load(run_dir / "simulator.npz")
     assert np.abs(rep["states"] - ref.states).max() <= 1e-6
     assert np.abs(rep["commands"] - ref.commands).max() <= 1e-9
+
+
+def test_realtime_flies_the_radio_on_top_of_dds(domain_id: int, tmp_path: Path) -> None:
+    """Realtime: each follower judges every intent that came over DDS by the scenario's channel once its latency is
+    over on simulated time: the leader's intent it flies is never younger than the latency, and it lost what the
+    link model loses (core.radio.Link, the same draws as lockstep and in-process)."""
+    from nmpc_formation.core.radio import Link
+
+    doc = read_yaml(str(ROOT / "config" / "scenarios" / "paper.yaml"))
+    doc["communication"] = {"failure_at_s": None, "latency_s": 0.5, "loss_probability": 0.3, "intent_max_age_s": 2.0}
+    src = tmp_path / "radio.yaml"
+    src.write_text(yaml.safe_dump(doc, sort_keys=False), encoding="utf-8")
+    run_dir = tmp_path / "run"
+    res = _run(["--scenario", str(src), "--duration", "10", "--mode", "nmpcf", "--realtime"], domain_id, run_dir)
+    assert res.returncode == 0, res.stdout + res.stderr
+    assert "lockstep only" not in res.stdout + res.stderr
+    sc = load_scenario(run_dir / "scenario.yaml")
+    for name in ("F1", "F2"):
+        rep = json.loads((run_dir / f"follower_{name}.json").read_text())
+        ages = rep["radio_leader_intent_age_s"]
+        assert ages["steps"] >= 80 and ages["min"] >= 0.5 - 1e-9 and ages["median"] < 1.0, ages
+        link = Link(sc.radio, sc.seed, "leader", name)
+        judged = rep["steps_solved"] + rep["skipped_steps"] - 5  # steps 0 .. last - 5 were judged
+        expected = sum(link.lost(j) for j in range(judged))
+        assert expected >= 15 and abs(rep["radio_intents_lost"]["leader"] - expected) <= 2, (rep, expected)
+        assert rep["radio_buffer_overflow"] == 0

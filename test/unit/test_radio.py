@@ -88,6 +88,33 @@ def test_receiver_keeps_the_newest_arrived_and_drops_it_past_the_age_bound() -> 
     assert rx.deliver(8, 0.8, ["leader"], {}) == {}
 
 
+def test_realtime_buffered_intents_wait_for_their_latency_and_are_judged_once() -> None:
+    """Realtime across processes (deliver_buffered): an intent that came early waits for its step; each is judged by
+    its link once (the same losses as lockstep's), a late arrival newer than the held one is still used."""
+    model = RadioModel(latency_s=0.3, loss_probability=0.4, intent_max_age_s=10.0)
+    rx, ref = IntentReceiver(model, 7, "F1", "leader", 0.1), Link(model, 7, "leader", "F1")
+    sent = {j: Intent(0.1 * j, 0.1, np.full((5, 2), float(j))) for j in range(60)}
+    buffers: dict[str, dict[int, Intent]] = {"leader": {}}
+    used = []
+    for k in range(60):
+        buffers["leader"][k] = sent[k]  # DDS brings the leader's intent of step k at once
+        got = rx.deliver_buffered(k, 0.1 * k, ["leader"], buffers)
+        assert all(j > k - 3 for j in buffers["leader"])  # judged ones left, the 3 younger ones wait
+        used.append(round(got["leader"].t0 / 0.1) if "leader" in got else None)
+    for k, j in enumerate(used):  # the newest kept intent of a step <= k - 3, as a lockstep receiver holds
+        kept = [i for i in range(0, k - 2) if not ref.lost(i)]
+        assert j == (kept[-1] if kept else None), k
+    assert rx.lost_count["leader"] == sum(ref.lost(i) for i in range(57)) >= 10
+    rx = IntentReceiver(dataclasses.replace(model, loss_probability=0.0), 7, "F1", "leader", 0.1)
+    buffers = {"leader": {5: sent[5], 11: sent[11]}}  # 11 came early: it waits until step 14
+    assert rx.deliver_buffered(10, 1.0, ["leader"], buffers)["leader"] is sent[5] and list(buffers["leader"]) == [11]
+    buffers["leader"][8] = sent[8]  # step 8's came late (after step 11's): newer than the held 5, so used
+    assert rx.deliver_buffered(12, 1.2, ["leader"], buffers)["leader"] is sent[8]
+    buffers["leader"][6] = sent[6]  # older than the held one: judged, not used
+    assert rx.deliver_buffered(13, 1.3, ["leader"], buffers)["leader"] is sent[8]
+    assert rx.deliver_buffered(14, 1.4, ["leader"], buffers)["leader"] is sent[11] and buffers["leader"] == {}
+
+
 # --- in-process ---------------------------------------------------------------------------------------------------
 def _record(monkeypatch: pytest.MonkeyPatch) -> list[tuple[str, float, dict, object]]:
     """Every follower step of the next runs: (follower, t, intents given, output)."""

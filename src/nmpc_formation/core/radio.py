@@ -11,6 +11,10 @@ stays good: independent losses of ``loss_probability``.
 Deterministic: a link's losses are a pure function of (seed, sender, receiver, step), whatever the order in which
 steps are asked, so the in-process simulator and the follower nodes draw the same ones.
 
+Across processes in realtime the intents come over DDS whenever they come: ``deliver_buffered`` hands on an intent
+of step j once the receiver's step is one that the delay lets it reach (j <= ``arriving(k)``), judged once by its
+link (lost or kept), so the same channel sits on top of the real transport's own delay.
+
 A receiver keeps the newest intent that arrived from each sender and uses it, aligned to its own time
 (``follower.align_intent``), while its age (receiver time - the intent's stamp t0) is at most ``intent_max_age_s``;
 older, the follower flies its estimate (auto) or zero (nmpcf) for that vehicle. In auto the intent's share fades
@@ -136,6 +140,27 @@ class IntentReceiver:
                 self.lost_count[s] = self.lost_count.get(s, 0) + 1
             else:
                 self.held[s] = (j, arrived[s])
+        return self.intents(t, senders)
+
+    def deliver_buffered(self, k: int, t: float, senders: Iterable[str],
+                         buffers: Mapping[str, dict[int, Intent]]) -> dict[str, Intent]:
+        """Realtime step ``k`` at time ``t`` [s]: ``buffers`` hold every intent that came, by sender and its step.
+        Each one of a step j <= ``arriving(k, sender)`` (its latency is over) is judged by its link, once: a lost
+        one is counted, a kept one newer than the held becomes the held; judged ones leave the buffer (a later
+        one stays for a later step). Returns the intents the follower flies with (``intents``)."""
+        senders = tuple(senders)
+        for s in senders:
+            buf = buffers.get(s)
+            if not buf:
+                continue
+            limit = self.arriving(k, s)
+            held = self.held.get(s)
+            for j in sorted(x for x in buf if x <= limit):
+                intent = buf.pop(j)
+                if self.link(s).lost(j):
+                    self.lost_count[s] = self.lost_count.get(s, 0) + 1
+                elif held is None or j > held[0]:
+                    held = self.held[s] = (j, intent)
         return self.intents(t, senders)
 
     def intents(self, t: float, senders: Iterable[str]) -> dict[str, Intent]:

@@ -73,11 +73,20 @@ class IntentInbox:
     missing intent [s, wall]; ``timeout_s``: realtime, the oldest intent still used [s, simulated].
     ``arriving``: a radio that delays and loses (``core.radio.IntentReceiver.expected``): the step of a sender's
     intent that step k takes, None when its link lost it (not waited for); ``keep``: its delay [steps].
+    ``buffered``: realtime with such a radio: keep every intent by step (``IntentReceiver.deliver_buffered`` takes
+    them out), at most ``MAX_BUFFERED`` a sender (beyond, the oldest goes and ``overflow`` counts it).
     """
 
+    MAX_BUFFERED = 1024
+    """Intents held per sender for a realtime radio: 100 s of delay at dt = 0.1 s (the keys allow 60 s)."""
+
     def __init__(self, senders: Iterable[str], leader: str, lockstep: bool, grace_s: float, timeout_s: float,
-                 arriving: Callable[[int, str], int | None] | None = None, keep: int = 0) -> None:
+                 arriving: Callable[[int, str], int | None] | None = None, keep: int = 0,
+                 buffered: bool = False) -> None:
         self.arriving = arriving
+        self.buffered = buffered and not lockstep
+        self.overflow = 0
+        """Intents dropped unjudged because a sender's buffer was full (``buffered``)."""
         self.keep = keep
         self.senders = tuple(senders)
         self.leader = leader
@@ -117,6 +126,11 @@ class IntentInbox:
         buf = self.buffers[sender]
         if self.lockstep:
             buf[k] = intent
+        elif self.buffered:
+            buf[k] = intent
+            if len(buf) > self.MAX_BUFFERED:
+                del buf[min(buf)]
+                self.overflow += 1
         elif not buf or k >= max(buf):
             buf.clear()
             buf[k] = intent

@@ -40,6 +40,8 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
         **stats.diag_values(),
         "slot_requests": node.slots.accepted,
     }
+    if node.radio is not None:  # the scenario's radio model: the intents its links lost so far
+        vals["radio_intents_lost"] = sum(node.radio.lost_count.values())
     if out is not None:
         vals.update(solve_values(out))
         vals.update(safety)
@@ -63,4 +65,16 @@ def follower_report(node: FollowerNode) -> dict[str, Any]:
                 else node.stats.safety_barrier_min} if node.ctl.safety is not None else {}),
             # the process's work left until its followers had answered (ros.slack): run so, or after MAX_WAIT_S
             **({"slack_runs": node.slack.runs, "slack_forced": node.slack.forced} if node.slack is not None else {}),
+            **radio_values(node),
             **bell_counts([share.reader] if share is not None and share.reader is not None else [])}
+
+
+def radio_values(node: FollowerNode) -> dict[str, Any]:
+    """The report's radio figures ({} without a radio model): intents lost per link, intents dropped unjudged from a
+    full buffer, and the age of the leader's intent each step flew with [s] (min / median / max, steps)."""
+    if node.radio is None:
+        return {}
+    ages = sorted(node.leader_intent_ages)
+    return {"radio_intents_lost": dict(node.radio.lost_count), "radio_buffer_overflow": node.inbox.overflow,
+            "radio_leader_intent_age_s": ({"min": ages[0], "median": ages[len(ages) // 2], "max": ages[-1],
+                                           "steps": len(ages)} if ages else None)}

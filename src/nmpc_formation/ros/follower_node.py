@@ -94,10 +94,16 @@ class FollowerNode(Node):
         first = tuple(s for s in self.senders if s == self.leader or s in seen)
         # the scenario's radio (communication.latency_s, loss_probability, burst), drawn here, at the receiver, with the
         # scenario's seed: per link, and a lost intent is known lost (not waited for), as in-process (core.radio)
+        # (realtime: the same channel judges every intent that came over DDS once its latency is over, on sim time)
         self.radio = (IntentReceiver(sc.radio, sc.seed, p.name, self.leader, self.dt)
-                      if self.lockstep and self.senders and not sc.radio.ideal else None)
+                      if self.senders and not sc.radio.ideal else None)
+        lockstep_radio = self.radio if self.lockstep else None
         self.inbox = IntentInbox(first, self.leader, self.lockstep, p.intent_grace_s, p.intent_timeout_s,
-                                 *(() if self.radio is None else (self.radio.expected, self.radio.delay)))
+                                 arriving=None if lockstep_radio is None else lockstep_radio.expected,
+                                 keep=0 if lockstep_radio is None else lockstep_radio.delay,
+                                 buffered=self.radio is not None)
+        self.leader_intent_ages: list[float] = []
+        """Age [s] of the leader's intent each step flew with (its time - the intent's stamp), with a radio model."""
         self.active_mode = ""
         self.sensors = SensorInbox(len(self.others), p.sensor_grace_s)
         self.next_k = 0
@@ -154,9 +160,9 @@ class FollowerNode(Node):
         warm_up()  # load the cached numba kernels now (DDS discovery goes on meanwhile), not in the first step
         self.log.info(f"{p.name}: mode {p.mode}, {p.timing}, slot {p.slot}, "
                       f"listening to {list(self.inbox.senders) or 'no intents'}")
-        if not sc.radio.ideal and self.senders and not self.lockstep:
-            self.log.warning("communication.latency_s / loss_probability / burst are flown in lockstep only: realtime "
-                             "flies the radio as it is (intent_timeout_s the age bound)")
+        if self.radio is not None and not self.lockstep:
+            self.log.info(f"radio: latency {sc.radio.latency_s:g} s ({self.radio.delay} steps) and losses on top of "
+                          f"DDS, on simulated time; intents older than {sc.radio.intent_max_age_s:g} s not used")
 
     # --- inputs --------------------------------------------------------------------------------------
     def _listen(self, k: int, lost: tuple[str, ...]) -> None:
@@ -405,7 +411,10 @@ class FollowerNode(Node):
         if self.radio is not None:  # the newest intent each link let through, if young enough (core.radio)
             if self.p.comm_failure_at is not None and t >= self.p.comm_failure_at:
                 self.radio.clear()
-            intents = self.radio.deliver(k, t, self.inbox.senders, intents)
+            intents = (self.radio.deliver(k, t, self.inbox.senders, intents) if self.lockstep
+                       else self.radio.deliver_buffered(k, t, self.inbox.senders, self.inbox.buffers))
+            if self.leader in intents:
+                self.leader_intent_ages.append(t - intents[self.leader].t0)
         try:  # a failed follower (core noncooperative rule) solves and sends nothing: command 0, as in-process
             out = None if has_failed(self.fails_at, t) else self.ctl.step(meas, rho_d, theta_d, intents)
         except (FormationError, ValueError, FloatingPointError) as exc:
