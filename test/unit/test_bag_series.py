@@ -13,6 +13,7 @@ from nmpc_formation.bag.series import MODE_KEY
 from nmpc_formation.core.metrics import format_table, mission_metrics
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
+from nmpc_formation.core.world import canonical_states
 from nmpc_formation.interfaces import topics
 from support.paths import ROOT
 
@@ -87,3 +88,31 @@ def test_a_bag_keeps_the_sign_of_v_and_counts_refused_truth(tmp_path, run_nmpcf)
     assert (run.states[:, 1, 2] < 0).all()
     np.testing.assert_array_equal(run.states[..., :3], back.states[..., :3])
     assert run.refused == {}
+
+
+def test_a_jsbsim_run_goes_into_a_bag_with_its_poses_and_the_report_shows_the_airframes(tmp_path):
+    """Issue 26: a core run on J3Cubs records its 6-DOF pose per step (Series.poses); the bag carries it in the truth
+    messages as the ROS simulator writes them, load_run reads it back, and formation-report draws bank and altitude."""
+    from nmpc_formation.bag.report import write_report
+
+    data = yaml.safe_load((ROOT / "config/scenarios/paper_jsbsim.yaml").read_text(encoding="utf-8"))
+    data["duration_s"] = 6.0
+    data["controller"]["horizon_steps"] = 20
+    for i, m in enumerate(data["missions"]):
+        m["start_s"], m["end_s"] = 2.0 * i, 2.0 * (i + 1)
+    text = yaml.safe_dump(data, sort_keys=False)
+    sc = parse_scenario(yaml.safe_load(text))
+    series = run_scenario(sc, "nmpcf-m")
+    assert series.poses is not None and series.poses.shape == (61, 3, 10)
+    assert run_scenario(parse_scenario(yaml.safe_load(short_text())), "nmpcf").poses is None  # the point mass
+    bank = np.degrees(np.abs(series.poses[:, :, 1])).max()
+    assert bank > 5.0 and np.abs(series.poses[:, :, 0] - 300.0).max() < 10.0  # the leader turns; altitude held
+    run = load_run(series_to_bag(series, sc, text, tmp_path / "cubs"))
+    assert np.array_equal(run.states, np.stack([canonical_states(s) for s in series.states]))  # gamma as sensed
+    assert np.array_equal(run.commands, series.commands) and run.poses is not None
+    np.testing.assert_allclose(run.poses, series.poses, rtol=0, atol=1e-12)  # attitude through the quaternion
+    result = write_report([run], tmp_path / "report")
+    air = next(iter(result.values()))["airframes"]
+    assert set(air) == {"leader", "F1", "F2"}
+    assert max(a["bank_max_deg"] for a in air.values()) == pytest.approx(bank, abs=1e-9)
+    assert (tmp_path / "report" / "airframes_nmpcf-m.png").stat().st_size > 10_000

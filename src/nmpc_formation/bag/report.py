@@ -27,6 +27,8 @@ from ..core.dynamics import slot_position
 from ..core.metrics import format_table, mission_metrics
 from .errors import BagError
 from .report_figures import (
+    airframe_figure,
+    airframe_summary,
     estimate_figure,
     leader_estimates,
     mission_labels,
@@ -220,6 +222,9 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
         tables.append(f"{run.path}\n{format_table(run.scenario, missions, run.mode)}")
         result[lab] = {"bag": str(run.path), "mode": run.mode, "scenario": run.scenario.name,
                        "steps": int(run.states.shape[0] - 1), "missing": run.missing, "missions": missions}
+        airframes = airframe_summary(run)
+        if airframes is not None:  # a 6-DOF truth: what the flight asked of each airframe
+            result[lab]["airframes"] = airframes
     (out / "table.txt").write_text("\n\n".join(tables) + "\n", encoding="utf-8")
     (out / "metrics.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     figures = []
@@ -227,6 +232,10 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
         name = f"trajectories_{_safe(lab)}.png"
         _trajectories(plt, run, lab, out / name)
         figures.append(name)
+        if run.poses is not None:
+            name = f"airframes_{_safe(lab)}.png"
+            airframe_figure(plt, run, lab, out / name)
+            figures.append(name)
     _leader_accel(plt, runs[0], out / "leader_accel.png")
     figures.append("leader_accel.png")
     outs = [outputs(r) for r in runs]
@@ -292,8 +301,10 @@ def write_index(runs: Sequence[BagRun], result: dict[str, Any], out: Path, title
               (out / "table.txt").read_text(encoding="utf-8").rstrip(), "```", "", "## Figures", ""]
     warnings = [w for w in (truncation(r) for r in runs) if w]
     for name in files:
-        cap = _CAPTIONS.get(name, "Trajectories of every vehicle with the formation slots (I-frame and leader frame)."
-                            if name.startswith("trajectories_") else name)
+        default = ("Trajectories of every vehicle with the formation slots (I-frame and leader frame)."
+                   if name.startswith("trajectories_") else "Bank and altitude of every aircraft (6-DOF truth)."
+                   if name.startswith("airframes_") else name)
+        cap = _CAPTIONS.get(name, default)
         lines += [f"### {name[:-4]}", "", cap, ""]
         if name == "output_errors.png" or name.startswith("trajectories_"):  # terminal values
             lines += [f"**Warning:** {w}." for w in warnings] + ([""] if warnings else [])

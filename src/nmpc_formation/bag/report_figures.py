@@ -149,3 +149,40 @@ def output_errors_figure(plt: Any, runs: Sequence[BagRun], labels: list[str], ou
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return notes
+
+
+def airframe_summary(run: Any) -> dict[str, dict[str, float]] | None:
+    """Per vehicle of a 6-DOF bag (``run.poses``; None for the point mass): altitude band [m], largest bank and
+    pitch [deg], largest body rates [deg/s], over the recorded steps."""
+    poses = getattr(run, "poses", None)
+    if poses is None:
+        return None
+    out = {}
+    for i, name in enumerate(run.names):
+        p = poses[:, i]
+        ok = np.isfinite(p[:, 0])
+        if not ok.any():
+            continue
+        p = p[ok]
+        out[name] = {"altitude_min_m": float(p[:, 0].min()), "altitude_max_m": float(p[:, 0].max()),
+                     "bank_max_deg": float(np.degrees(np.abs(p[:, 1]).max())),
+                     "pitch_max_deg": float(np.degrees(np.abs(p[:, 2]).max())),
+                     "roll_rate_max_degps": float(np.degrees(np.abs(p[:, 4]).max()))}
+    return out
+
+
+def airframe_figure(plt: Any, run: Any, label: str, path: Any) -> None:
+    """Bank [deg] and altitude [m] of every aircraft of a 6-DOF bag against time, missions marked."""
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    for i, name in enumerate(run.names):
+        axes[0].plot(run.t, np.degrees(run.poses[:, i, 1]), lw=1, label=name)
+        axes[1].plot(run.t, run.poses[:, i, 0], lw=1, label=name)
+    axes[0].set(ylabel="bank (deg, right wing down +)", title=f"Airframes ({run.scenario.truth.aircraft}): {label}")
+    axes[1].set(xlabel="t (s)", ylabel="altitude (m)")
+    for ax in axes:
+        mission_labels(ax, run)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, ncol=4)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -84,6 +84,9 @@ class BagRun:
     """Topic -> steps without a message (within the recorded span)."""
     refused: dict[str, int] = field(default_factory=dict)
     """Topic -> messages the codec refused (another frame, a stamp off the grid, non-finite values): not used."""
+    poses: NDArray[np.float64] | None = None
+    """(K+1, V, 10) a 6-DOF truth's pose (core ``truth.POSE_COLUMNS``), NaN where none was recorded; None for the
+    point mass."""
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -131,6 +134,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
         k_max = sc.steps
         v = len(sc.names)
         states = np.full((k_max + 1, v, 4), np.nan)
+        poses = np.full((k_max + 1, v, 10), np.nan) if sc.truth.model != "point_mass" else None
         commands = np.full((k_max, v, 2), np.nan)
         truth_topic = {topics.truth(n): i for i, n in enumerate(sc.names)}
         six_dof = sc.truth.model != "point_mass"  # the ground track in the twist (codec.truth_from_msg)
@@ -149,8 +153,11 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
                 if conn.topic in truth_topic:
                     i = truth_topic[conn.topic]
                     k, state = codec.truth_from_msg(m, sc.names[i], dt, six_dof)
+                    pose = codec.truth_pose_from_msg(m, sc.names[i], dt)[1] if poses is not None else None
                     if k <= k_max:
                         states[k, i] = state
+                        if poses is not None:
+                            poses[k, i] = pose
                         last = max(last, k)
                 else:
                     i = cmd_topic[conn.topic]
@@ -176,7 +183,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
     counts = {name: s.count for name, s in info.topics.items()}
     return BagRun(path=p, scenario=sc, scenario_text=text, mode=mode or diag_mode or guess_mode(p, info),
                   t=dt * np.arange(last + 1, dtype=np.float64), states=states, commands=commands, counts=counts,
-                  missing=missing, refused=refused)
+                  missing=missing, refused=refused, poses=None if poses is None else poses[:last + 1])
 
 
 def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: str | Path, *,
@@ -184,13 +191,14 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
     """Write a core run as the ROS system would record it: /clock, /scenario, truth, cmd_accel, the
     leader's intent and (``sensors``) every follower's noise-free nav and polar measurements.
 
-    Receive times are the sim times; messages are written in step order, /scenario first. Point-mass scenarios
-    only: a 6-DOF truth's messages carry its pose (codec.pose_fields), which a Series does not hold.
+    Receive times are the sim times; messages are written in step order, /scenario first. A 6-DOF truth's
+    messages carry its pose (codec.pose_fields): ``series.poses``, as ``run_scenario`` records them.
     """
     p = Path(path)
-    if scenario.truth.model != "point_mass":
+    poses = series.poses
+    if scenario.truth.model != "point_mass" and poses is None:
         msg = (f"bag {p}: scenario {scenario.name} flies truth.model {scenario.truth.model}: its truth messages "
-               "carry the aircraft's pose, which a core run's series does not hold (record the ROS run instead)")
+               "carry the aircraft's pose, which this series does not hold (fly it with run_scenario)")
         raise BagError(msg)
     plugin = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}.get(storage)
     if plugin is None:
@@ -231,7 +239,8 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
         for k in range(k_end + 1):
             put(c_clock, k, codec.clock_to_msg(new, k, dt))
             for i in range(len(names)):
-                put(c_truth[i], k, codec.truth_to_msg(new, names[i], k, dt, series.states[k, i]))
+                put(c_truth[i], k, codec.truth_to_msg(new, names[i], k, dt, series.states[k, i],
+                                                      None if poses is None else poses[k, i]))
             for f in range(1, len(names)) if sensors else ():
                 s = series.states[k, f]
                 put(c_nav[f - 1], k, codec.nav_to_msg(new, names[f], k, dt, float(s[2]),

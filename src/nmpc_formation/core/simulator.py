@@ -48,6 +48,9 @@ class Series:
     intent_used: NDArray[np.bool_]
     """(K, F) whether the leader's intent was used."""
     meta: dict[str, object] = field(default_factory=dict)
+    poses: NDArray[np.float64] | None = None
+    """(K+1, V, 10) a 6-DOF truth's pose after each step (``truth.POSE_COLUMNS``: altitude, attitude, body rates,
+    ground velocity); None for the point mass."""
 
 
 def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerController]:
@@ -139,6 +142,10 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     used = np.zeros((n_steps, nf), dtype=bool)
     heard = np.zeros((n_steps, nf), dtype=np.int64)  # intents of other followers each step used
     states[0] = truth.states
+    pose0 = truth.poses()
+    poses = None if pose0 is None else np.empty((n_steps + 1, *pose0.shape))
+    if poses is not None:
+        poses[0] = pose0
     on_air: dict[tuple[str, int], Intent] = {}  # (sender, step) -> its intent of that step, as the radio carries it
     lead = sc.leader.name
     # as the leader relays them (None: while the radio is up); a follower that does not listen never has them
@@ -192,6 +199,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         commands[k] = cmd
         truth.step(cmd)
         states[k + 1] = truth.states
+        if poses is not None:
+            poses[k + 1] = truth.poses()
         if progress is not None:
             progress(k + 1, n_steps)
     t_axis: NDArray[np.float64] = ctrl.dt * np.arange(n_steps + 1, dtype=np.float64)
@@ -205,4 +214,4 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                         "safety": {c.config.name: {"safety_interventions": c.safety_interventions,
                                                    "safety_infeasible": c.safety_infeasible}
                                    for c in followers if c.safety is not None},
-                        "intruders": intruder_approach(states, nf, sc.all_names)})
+                        "intruders": intruder_approach(states, nf, sc.all_names)}, poses=poses)
