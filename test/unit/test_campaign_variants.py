@@ -77,3 +77,16 @@ def test_a_bad_variant_is_one_line_before_any_flight(root: Path, variants: list,
         _campaign(root, variants=variants)
     text = str(err.value)
     assert text.startswith("campaign t.yaml: ") and needle in text and "\n" not in text, text
+
+
+def test_a_sweep_over_variants_gets_its_figure(tmp_path: Path) -> None:
+    from nmpc_formation.campaign.summary import plot
+
+    rows = [{"status": "ok", "mode": m, "variant": v, "seed": s, "range_noise_m": 1.0, "collision_radius_m": 30.0,
+             "terminal_range_m": [0.5 * (i + 1) + 0.1 * s], "min_separation_m": 40.0 - i}
+            for i, v in enumerate(("calm", "light", "moderate")) for m in ("nmpcf", "nmpcf-m") for s in range(3)]
+    paths = plot(rows, tmp_path, None, ["calm", "light", "moderate", "severe"])  # severe: no rows, left out
+    assert tmp_path / "terminal_error_by_variant.png" in paths
+    assert (tmp_path / "terminal_error_by_variant.png").stat().st_size > 10_000
+    no_axis = [{**r, "variant": None} for r in rows]
+    assert tmp_path / "x" / "terminal_error_by_variant.png" not in plot(no_axis, tmp_path / "x")

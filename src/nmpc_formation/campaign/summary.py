@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -58,9 +59,12 @@ def markdown(summary: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def plot(rows: list[dict[str, Any]], folder: Path, worst_run: Any = None) -> list[Path]:
+def plot(rows: list[dict[str, Any]], folder: Path, worst_run: Any = None,
+         variants: Sequence[str] | None = None) -> list[Path]:
     """PNGs into ``folder``: CDF of the minimum separation per mode, terminal error p90 against range noise per
-    mode, and (given ``worst_run``, a campaign Run) the map of the run with the smallest separation."""
+    mode, with a ``variants`` axis (``variants``: their names in the campaign's order) the terminal error and the
+    smallest separation per variant and mode, and (given ``worst_run``, a campaign Run) the map of the run with
+    the smallest separation."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -90,9 +94,39 @@ def plot(rows: list[dict[str, Any]], folder: Path, worst_run: Any = None) -> lis
            title="Terminal error against noise")
     ax.legend()
     paths.append(_save(fig, folder / "terminal_error_vs_noise.png"))
+    names = [v for v in (variants or sorted({str(r["variant"]) for r in ok if r.get("variant")}))
+             if any(r.get("variant") == v for r in ok)]
+    if names:
+        paths.append(_variant_figure(ok, names, modes, folder / "terminal_error_by_variant.png", plt))
     if worst_run is not None:
         paths.append(_worst_map(worst_run, folder / "worst_run_map.png", plt))
     return paths
+
+
+def _variant_figure(ok: list[dict[str, Any]], names: list[str], modes: list[str], path: Path, plt: Any) -> Path:
+    """Per variant (x, in the campaign's order) and mode: terminal abs(rho - rho_d) p50 and p90 pooled over missions
+    and followers (left) and the smallest separation of the cell with R_c (right); a sweep's figure."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4))
+    x = np.arange(len(names))
+    for i, m in enumerate(modes):
+        cells = [[r for r in ok if r["mode"] == m and r.get("variant") == v] for v in names]
+        have = [j for j, c in enumerate(cells) if c]
+        if not have:
+            continue
+        term = [np.concatenate([np.asarray(r["terminal_range_m"], dtype=float) for r in cells[j]]) for j in have]
+        colour = f"C{i}"
+        ax.plot(x[have], [np.percentile(t, 90) for t in term], "o-", color=colour, label=f"{m} p90")
+        ax.plot(x[have], [np.median(t) for t in term], "s--", color=colour, alpha=0.6, label=f"{m} p50")
+        bx.plot(x[have], [min(r["min_separation_m"] for r in cells[j]) for j in have], "o-", color=colour, label=m)
+    bx.axhline(min(r["collision_radius_m"] for r in ok), color="k", ls="--", lw=1, label="R_c")
+    for a, title, ylabel in ((ax, "Terminal error by variant", "terminal abs(rho - rho_d) (m)"),
+                             (bx, "Smallest separation by variant", "smallest separation in the cell (m)")):
+        a.set_xticks(x, names, rotation=20, ha="right")
+        a.set(title=title, ylabel=ylabel)
+        a.grid(alpha=0.3)
+        a.legend(fontsize=7)
+    ax.set_yscale("symlog", linthresh=1.0)
+    return _save(fig, path)
 
 
 def _worst_map(run: Any, path: Path, plt: Any) -> Path:

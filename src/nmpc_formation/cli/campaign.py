@@ -104,7 +104,8 @@ def _report(args: argparse.Namespace, campaign: Campaign, store: ResultStore, ou
         ok = [r for r in rows if r["status"] == "ok"]
         worst = min(ok, key=lambda r: r["min_separation_m"])["run_key"] if ok else None
         run = next((r for r in campaign.runs if r.key == worst), None)
-        for p in plot(rows, args.out, run):
+        variants = list(dict.fromkeys(r.config["variant"]["name"] for r in campaign.runs if "variant" in r.config))
+        for p in plot(rows, args.out, run, variants):
             print(f"campaign {campaign.name}: wrote {p}", file=sys.stderr)
     return 0
 
