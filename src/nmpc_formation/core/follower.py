@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
 from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus, relative_tracks
+from .sensing import OwnHistory
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
 from .tracker import PolarTracker, TrackerSettings
 
@@ -71,6 +72,10 @@ class Measurement:
     """(M, 4) [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s)]; rates NaN when not measured."""
     valid: NDArray[np.bool_]
     """(M,) which rows were measured this step."""
+    polar_t: float | None = None
+    """Capture time [s] of ``polar`` (its stamp; None: t, captured now): a late measurement (``sensors.latency_s``)."""
+    fresh: bool = True
+    """False: no polar measurement arrived this step (``sensors.rate_hz``; polar NaN, valid False): predict only."""
 
 
 @dataclass(frozen=True)
@@ -111,6 +116,14 @@ class FollowerConfig:
     puts the follower in its safe behaviour (no formation term: hold speed and heading, avoid the rest)."""
     intent_max_age: float = math.inf
     """The oldest intent [s] (t - its stamp t0) still used (scenario communication.intent_max_age_s)."""
+    range_noise_ref: float | None = None
+    """'ekf': the range noise the filters assume grows beyond this range [m] as the sensor's
+    (``sensors.range_noise_ref_m``: sigma_range max(1, rho / ref)^range_noise_exponent; None: constant)."""
+    range_noise_exponent: float = 2.0
+    """'ekf': the exponent of that growth (``sensors.range_noise_exponent``)."""
+    latency_compensation: bool = True
+    """'ekf': a late measurement (``Measurement.polar_t`` < t) updates the filter at its capture time and the filter
+    is predicted forward to t with the own commands flown since (core.sensing); False: used as if taken at t."""
     intent_fade: float = 0.0
     """auto: the intent's share in a vehicle's predicted acceleration falls linearly from 1 (age intent_max_age -
     intent_fade) to 0 (one step past intent_max_age) and rises back at the same rate, dt / (intent_fade + dt) per
@@ -167,7 +180,13 @@ class FollowerController:
             measured = config.rates == "measured"
             self.tracker = PolarTracker(m, TrackerSettings(
                 dt=s.dt, sigma_range=config.sigma_range, sigma_los=config.sigma_los, rates_measured=measured,
-                jerk_psd=config.jerk_psd, maneuver_jerk_psd=config.maneuver_jerk_psd, v_min=s.v_min, rho_min=s.rho_min))
+                jerk_psd=config.jerk_psd, maneuver_jerk_psd=config.maneuver_jerk_psd, v_min=s.v_min, rho_min=s.rho_min,
+                range_noise_ref=config.range_noise_ref, range_noise_exponent=config.range_noise_exponent))
+        self._now = self.tracker  # the tracker as the solver saw it this step (a copy predicted on, when late)
+        self._history = OwnHistory(s.dt, int(math.ceil(12.0 / s.dt)) + 2)  # the own inputs over the latest 12 s
+        self._track_t: float | None = None  # the capture time [s] the tracker is at (None: no measurement yet)
+        self.stale_measurements = 0
+        """Measurements whose stamp was not newer than the filter's newest: refused (never reordered)."""
         self.estimator = AccelEstimator(m, s.dt, config.accel_limit, config.estimator_gain)
         paper_rates = config.rates == "estimated" and config.estimator == "paper"  # the EKF estimates its own rates
         self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if paper_rates else None
@@ -206,24 +225,40 @@ class FollowerController:
         """'ekf': (M, 6) initial states, rows measured (and not gated), lost vehicles, (M, 2) estimate,
         (M,) position sigma [m]."""
         assert self.tracker is not None
-        tr, dt = self.tracker, self.config.solver.dt
+        tr = self.tracker
         polar = np.array(meas.polar, dtype=np.float64)
         valid = np.array(meas.valid, dtype=bool) & np.all(np.isfinite(polar[:, :tr.dim_z]), axis=1)
-        if self._prev is not None:
-            t0, v0, g0, u0 = self._prev
-            steps = int(min(max(round((meas.t - t0) / dt), 1), 100))
-            tr.predict(v0, g0, u0, steps)
-        used = tr.update(polar, valid)
-        self._last_seen[used] = meas.t
+        # the tracker stays at its newest measurement's capture time; a late one is predicted to with the own inputs
+        # flown since (core.sensing.OwnHistory), and what the solver gets is a copy predicted on to now
+        t_c = meas.t if meas.polar_t is None or not self.config.latency_compensation else float(meas.polar_t)
+        used = np.zeros(valid.shape[0], dtype=bool)
+        fresh = meas.fresh
+        if fresh and self._track_t is not None and not t_c > self._track_t + 1e-9:
+            self.stale_measurements += 1  # older than (or as old as) the filter's newest: refused, counted
+            fresh = False
+        if fresh:
+            if self._track_t is not None:
+                self._history.advance(tr, self._track_t, t_c)
+            used = tr.update(polar, valid)
+            self._track_t = t_c
+            self._last_seen[used] = t_c
         lost = meas.t - self._last_seen > self.config.lost_timeout + 1e-9
         if lost.any():
             tr.drop(lost)
-        init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
+        now = tr
+        if self._track_t is not None and self._track_t < meas.t - 1e-9:  # not measured now: the copy predicted on
+            now = tr.copy()
+            self._history.advance(now, self._track_t, meas.t)
+        init, accel, sigma = now.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
         if not (np.isfinite(sigma).all() and np.isfinite(init).all()):  # the tracker's own checks make this rare
             # a broken track gives the solver no NaN margin or state: it is not tracked, as an unmeasured vehicle
-            tr.discard(~(np.isfinite(sigma) & np.isfinite(init).all(axis=1)))
-            init, accel, sigma = tr.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
-        return init, used, ~tr.active, accel, sigma
+            broken = ~(np.isfinite(sigma) & np.isfinite(init).all(axis=1))
+            tr.discard(broken)
+            if now is not tr:
+                now.discard(broken)
+            init, accel, sigma = now.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
+        self._now = now
+        return init, used, ~now.active, accel, sigma
 
     def _shares(self, t: float, got: Sequence[Intent | None]) -> list[float]:
         """auto: each vehicle's intent share at time ``t`` [s]: (intent_max_age + dt - age) / (intent_fade + dt)
@@ -303,6 +338,7 @@ class FollowerController:
         if self.safety is not None:
             cmd, safety = self._safe(cmd, own, init, lost)
         self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
+        self._history.record(*self._prev)
         if self.rates is not None:  # only the paper's rate filter uses the command in x, y
             g = float(own[1])
             self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
@@ -322,7 +358,7 @@ class FollowerController:
         """The NMPC's command through the safety filter, against every vehicle not lost (counted)."""
         assert self.safety is not None
         seen = ~np.asarray(lost, dtype=bool)
-        cov = None if self.tracker is None else self.tracker.p[seen, :4, :4]
+        cov = None if self._now is None else self._now.p[seen, :4, :4]
         pos, vel, pcov, vcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
         out, status = self.safety.filter(cmd, own, pos, vel, pcov, vel_cov=vcov)
         if status.vehicle >= 0:  # its index among the rows passed: among config.others instead

@@ -68,7 +68,9 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
             "maneuver_jerk_psd": est.maneuver_jerk_psd,
             "maneuver_tau": est.maneuver_tau, "margin_sigmas": est.margin_sigmas,
             "sigma_range": max(sc.sensors.range_noise, 0.1) if paper else sc.sensors.range_noise,
-            "sigma_los": max(sc.sensors.los_noise, math.radians(0.05)) if paper else sc.sensors.los_noise}
+            "sigma_los": max(sc.sensors.los_noise, math.radians(0.05)) if paper else sc.sensors.los_noise,
+            "range_noise_ref": sc.sensors.range_noise_ref, "range_noise_exponent": sc.sensors.range_noise_exponent,
+            "latency_compensation": sc.sensors.latency_compensation}  # (core.sensing; defaults: as they always were)
         if not sc.radio.ideal:  # an ideal radio's intents are those of the step: no age bound (as before)
             settings.update(intent_max_age=sc.radio.intent_max_age_s, intent_fade=sc.radio.intent_fade_s)
         cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
@@ -100,7 +102,8 @@ def screen(gate: MeasurementGate, meas: Measurement, last: FollowerOutput | None
     if check.refused:
         polar = meas.polar.copy()
         polar[~check.valid] = np.nan
-    out = Measurement(t=meas.t, own=meas.own if own is None else own, polar=polar, valid=check.valid & meas.valid)
+    out = Measurement(t=meas.t, own=meas.own if own is None else own, polar=polar, valid=check.valid & meas.valid,
+                      polar_t=meas.polar_t, fresh=meas.fresh)
     gate.commit(meas.t, None if nav else meas.own, out.polar, out.valid)
     return out, nav, [check.reasons[j] for j in check.refused]
 
@@ -123,7 +126,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     n_steps = sc.steps
     truth = make_truth(sc, with_intruders=True)  # intruders flown after the team, by their profiles
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
-    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed, len(sc.followers))
+    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed, len(sc.followers), ctrl.dt)
     followers = make_followers(sc, mode, **follower_options)
     limits = plausibility_limits(sc)
     gates = [MeasurementGate(limits, len(c.config.others)) for c in followers]

@@ -296,10 +296,11 @@ def _restart(xm, pm, z, d, r, init_sigma):
 @njit(cache=True)
 def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, init_sigma, mu0,  # noqa: PLR0913
             streak, refused, restarts, used):
-    """Measurement update of every valid row with z (M, 4) (first d columns used), R = diag(r[:d]), of every
-    model; with R > 1 the model probabilities mu (M, R) follow the innovation likelihoods. A row that every
-    model's chi-square gate refuses counts in ``refused``; ``reinit_after`` in a row restart the track with
-    model probabilities mu0 (R,). init_sigma = [speed_sigma0, accel_sigma0, rho_min]. Fills ``used`` (M,).
+    """Measurement update of every valid row i with z (M, 4) (first d columns used), R = diag(r[i, :d]) (r (M, 4):
+    per row, as a range noise that grows with range), of every model; with R > 1 the model probabilities mu (M, R)
+    follow the innovation likelihoods. A row that every model's chi-square gate refuses counts in ``refused``;
+    ``reinit_after`` in a row restart the track with model probabilities mu0 (R,).
+    init_sigma = [speed_sigma0, accel_sigma0, rho_min]. Fills ``used`` (M,).
 
     A track whose innovation covariance is not positive definite (its covariance is no longer one: after the
     vehicles met it reached 1e130 and S was exactly singular), whose chi-square is not finite, or that the
@@ -319,6 +320,7 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
                 finite = False
         if not finite:
             continue
+        ri = r[i]
         restart = not active[i]
         if active[i]:
             chi2_min = math.inf
@@ -329,7 +331,7 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
                 nus[j, 1] = _wrap1(nus[j, 1])
                 s_mat = pr[i, j, :d, :d].copy()
                 for c in range(d):
-                    s_mat[c, c] += r[c]
+                    s_mat[c, c] += ri[c]
                 s_inv, det, ok = _spd_inverse(s_mat)
                 if not ok:
                     break
@@ -355,7 +357,7 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
                 restart = True
             else:
                 for j in range(n_mod):
-                    _kalman(xr[i, j], pr[i, j], nus[j], s_invs[j], d, r)
+                    _kalman(xr[i, j], pr[i, j], nus[j], s_invs[j], d, ri)
                     xr[i, j, 0] = max(xr[i, j, 0], init_sigma[2])
                     xr[i, j, 1] = _wrap1(xr[i, j, 1])
                 if n_mod > 1:
@@ -372,12 +374,12 @@ def _update(xr, pr, mu, x, p, active, z, valid, d, r, gate_chi2, reinit_after, i
                             mu[i, j] = mu0[j]
                 streak[i] = 0
         if restart:  # first sight or restart: position (and rates) from the measurement
-            _restart_all(xr, pr, mu, active, streak, z, d, r, init_sigma, mu0, i)
+            _restart_all(xr, pr, mu, active, streak, z, d, ri, init_sigma, mu0, i)
         _combine(xr, pr, mu, x, p, i)
         if not _sound(xr, pr, mu, x, p, i):
             if not restart:  # the correction broke it: start anew from the measurement
                 restarts[i] += 1
-                _restart_all(xr, pr, mu, active, streak, z, d, r, init_sigma, mu0, i)
+                _restart_all(xr, pr, mu, active, streak, z, d, ri, init_sigma, mu0, i)
                 _combine(xr, pr, mu, x, p, i)
             if not _sound(xr, pr, mu, x, p, i):
                 _broken(xr, pr, x, p, active, streak, restarts, i)

@@ -85,6 +85,11 @@ class TrackerSettings:
     """Speed floor of the other vehicle in its flight-path-angle derivative [m/s]."""
     rho_min: float = 1.0
     """Range floor [m]."""
+    range_noise_ref: float | None = None
+    """Range [m] beyond which the range noise grows as the sensor's (``sensors.range_noise_ref_m``):
+    sigma_range max(1, rho / range_noise_ref)^range_noise_exponent at the track's predicted range (None: constant)."""
+    range_noise_exponent: float = 2.0
+    """The exponent of that growth."""
 
     def __post_init__(self) -> None:
         checks = [
@@ -146,6 +151,7 @@ class PolarTracker:
         sr, sl = self._r_floor
         self._prm = np.array([s.dt, s.v_min, s.rho_min, s.model_sigma_range, s.model_sigma_rate])
         self._r = np.array([sr * sr, sl * sl, max(s.sigma_rho_dot, 1e-6) ** 2, max(s.sigma_lambda_dot, 1e-9) ** 2])
+        self._r_rows = np.ascontiguousarray(np.tile(self._r, (n_others, 1)))  # (M, 4) R per row (constant noise)
         self._init_sigma = np.array([s.speed_sigma0, s.accel_sigma0, s.rho_min])
         self._gate = GATE_CHI2[self.dim_z] if s.gate else 0.0
 
@@ -177,9 +183,28 @@ class PolarTracker:
         used = np.zeros(self.x.shape[0], dtype=bool)
         z = np.ascontiguousarray(z, dtype=np.float64)
         _update(self._xr, self._pr, self.mu, self.x, self.p, self.active, z, np.asarray(valid, dtype=bool),
-                self.dim_z, self._r, self._gate, self.settings.reinit_after, self._init_sigma, self._mu0, self._streak,
-                self.refused, self.restarts, used)
+                self.dim_z, self._row_noise(z), self._gate, self.settings.reinit_after, self._init_sigma, self._mu0,
+                self._streak, self.refused, self.restarts, used)
         return used
+
+    def _row_noise(self, z: NDArray[np.float64]) -> NDArray[np.float64]:
+        """(M, 4) each row's measurement variances: the range's at the track's predicted range (the measured one for
+        a track that starts) when the noise grows with range, else the constant ones."""
+        s = self.settings
+        if s.range_noise_ref is None:
+            return self._r_rows
+        rho = np.where(self.active & np.isfinite(self.x[:, 0]), self.x[:, 0], z[:, 0])
+        rho = np.nan_to_num(rho, nan=0.0, posinf=0.0, neginf=0.0)
+        grow = np.maximum(rho / s.range_noise_ref, 1.0) ** s.range_noise_exponent
+        r = self._r_rows.copy()
+        r[:, 0] = (self._r_floor[0] * grow) ** 2
+        return r
+
+    def copy(self) -> PolarTracker:
+        """An independent copy (every estimate, covariance and count): predicted forward without touching this one."""
+        out = PolarTracker.__new__(PolarTracker)
+        out.__dict__.update({k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.__dict__.items()})
+        return out
 
     def snapshot(self, v_f: float, gamma_f: float, far: NDArray[np.float64]) -> tuple[
             NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:

@@ -7,6 +7,7 @@ emulator nodes, so that both ways of flying consume random numbers and floats in
 from __future__ import annotations
 
 import math
+from collections import deque
 from collections.abc import Iterator, Sequence
 
 import numpy as np
@@ -17,6 +18,7 @@ from .follower import Intent, Measurement
 from .measurement_check import wrap_angle
 from .profiles import AccelProfile
 from .scenario import Scenario, SensorModel
+from .sensing import SensorSchedule, range_sigma
 from .truth.point_mass import PointMassTruth
 
 __all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
@@ -113,12 +115,19 @@ class SensorEmulator:
     own heading, is not measured (valid False, NaN), like a dropout.
     """
 
-    def __init__(self, model: SensorModel, seed: int, followers: int | None = None) -> None:
+    def __init__(self, model: SensorModel, seed: int, followers: int | None = None, dt: float | None = None) -> None:
         self.model = model
         self.rng = np.random.default_rng(seed)
         self.followers = followers
         """F: vehicles 1..F measure (None: every vehicle but the leader); those after them are intruders,
         measured by every follower (as the leader, to ``max_range``), measuring nothing."""
+        self.schedule = None if dt is None else SensorSchedule(model, dt)
+        """Capture rate and latency in steps of dt (core.sensing); None (no dt): every step, delivered at once."""
+        if self.schedule is None and (model.latency_s > 0.0 or model.rate_hz is not None):
+            msg = "sensors.latency_s and rate_hz need the sampling time: SensorEmulator(..., dt=...)"
+            raise ValueError(msg)
+        self.pending: list[deque[tuple[int, Measurement]]] = []
+        """Per follower, the captured measurements on their way: (delivery step, measurement stamped at capture)."""
 
     def measure_all(self, t: float, states: NDArray[np.float64]) -> list[Measurement]:
         """One Measurement per follower (vehicles 1..F) from true states (V, 4)."""
@@ -139,8 +148,38 @@ class SensorEmulator:
         elif sorted(order) != list(range(nf)):
             msg = f"measurement order {list(order)}: must be every follower index 0..{nf - 1} once"
             raise ValueError(msg)
+        if self.schedule is not None and not self.schedule.ideal:
+            return self._delivered(t, states, order, nf)
         noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
         return ((i, self._measure(t, states, i + 1, *noise[i], nf)) for i in order)
+
+    def _delivered(self, t: float, states: NDArray[np.float64], order: Sequence[int],
+                   nf: int) -> Iterator[tuple[int, Measurement]]:
+        """``sensors.latency_s`` / ``rate_hz``: at a capture step every follower's polar is measured (noise drawn as
+        at every step without them) and sent on its way; each follower gets the own nav of now and every measurement
+        due by now, in capture order, stamped with its capture time (``polar_t``), or one that is not ``fresh``."""
+        assert self.schedule is not None
+        sch = self.schedule
+        k = int(round(t / sch.dt))
+        m = states.shape[0] - 1
+        if not self.pending:
+            self.pending = [deque() for _ in range(nf)]
+        if sch.captures(k):
+            noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
+            for i in range(nf):
+                self.pending[i].append((k + sch.delay, self._measure(t, states, i + 1, *noise[i], nf)))
+        out = []
+        for i in order:
+            own = states[i + 1, 2:4].copy()
+            q = self.pending[i]
+            due = []
+            while q and q[0][0] <= k:
+                due.append(q.popleft()[1])
+            if not due:
+                out.append((i, Measurement(t=t, own=own, polar=np.full((m, 4), np.nan), valid=np.zeros(m, dtype=bool),
+                                           fresh=False)))
+            out.extend((i, Measurement(t=t, own=own, polar=c.polar, valid=c.valid, polar_t=c.t)) for c in due)
+        return iter(out)
 
     def _measure(self, t: float, states: NDArray[np.float64], f: int, nr: NDArray[np.float64],
                  nl: NDArray[np.float64], drop: NDArray[np.float64], followers: int) -> Measurement:
@@ -151,7 +190,7 @@ class SensorEmulator:
         others = [j for j in range(v) if j != f]
         polar = relative_polar(states[f], states[others])
         m = len(others)
-        polar[:, 0] += self.model.range_noise * nr
+        polar[:, 0] += range_sigma(self.model, polar[:, 0]) * nr  # (constant noise: the float, as it always was)
         polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
         valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
         if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers

@@ -66,6 +66,21 @@ class SensorModel:
     reference): a follower measures, predicts and listens to the intents of the followers it sees."""
     fov: float = 2.0 * math.pi
     """Field of view [rad] about the own heading (2 pi: all round); a vehicle outside it is not measured."""
+    latency_s: float = 0.0
+    """Delay [s] from a polar measurement's capture to its delivery (stamped with the capture time), rounded up to
+    whole steps (core.sensing); the own nav (speed, heading) is not delayed."""
+    rate_hz: float | None = None
+    """Capture rate of the polar measurements [Hz] (None: every step, the control rate); 1 / rate_hz a whole number
+    of steps. Steps without a fresh measurement predict."""
+    range_noise_ref: float | None = None
+    """Range [m] beyond which the range noise grows: sigma(rho) = range_noise (rho / range_noise_ref)^exponent
+    (None: constant ``range_noise``)."""
+    range_noise_exponent: float = 2.0
+    """Exponent of that growth (2: an error that grows with the square of the range, as size- or spacing-based
+    ranging)."""
+    latency_compensation: bool = True
+    """The followers predict a late measurement forward to the step they solve (False: used as if it were taken
+    now, to measure what the compensation buys)."""
 
 
 @dataclass(frozen=True)

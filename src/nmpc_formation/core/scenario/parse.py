@@ -60,6 +60,19 @@ def _communication(cn: Node) -> tuple[float | None, RadioModel]:
     return failure, RadioModel(**kw, burst=burst)
 
 
+def _sensors(sn: Node, dt: float) -> SensorModel:
+    """sensors: the model; a capture rate whose period is a whole number of steps, at most the control rate."""
+    kw = sn.read_all(S.SENSORS)
+    rate = kw["rate_hz"]
+    if rate is not None:
+        period = 1.0 / (rate * dt)
+        if period < 1.0 - 1e-9 or abs(period - round(period)) > 1e-6:
+            rates = ", ".join(f"{1.0 / (n * dt):g}" for n in (1, 2, 3, 4, 5))
+            sn.fail(sn.key("rate_hz"), rate, f"a rate whose period 1/rate_hz is a whole number of sampling times "
+                    f"(controller.dt_s = {dt:g} s): {rates}, ... Hz, or null (every step)")
+    return SensorModel(**kw)
+
+
 def _reference(node: Node, missions: tuple[str, ...], followers: set[str]) -> dict[str, Any]:
     """The published values: mode -> mission -> follower -> {terminal_distance_m, min_distance_m} (m)."""
     out: dict[str, Any] = {}
@@ -237,7 +250,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     controller = _controller(top.child("controller", {}))
     estimator = EstimatorModel(**top.child("estimator", {}).read_all(S.ESTIMATOR))
     _duration(top, duration, controller.dt, len(followers))
-    sensors = SensorModel(**top.child("sensors", {}).read_all(S.SENSORS))
+    sensors = _sensors(top.child("sensors", {}), controller.dt)
     failure, radio = _communication(top.child("communication", {}))
     missions = _missions(top, source, duration, fnames)
     substeps = top.read(_top("truth_substeps"))

@@ -252,6 +252,16 @@ SENSORS = (
         default=_default(SensorModel, "follower_range")),
     Key("fov_deg", "number", 0.0, 360.0, lo_open=True, unit="deg", attr="fov", scale=_RAD,
         default=_default(SensorModel, "fov") / _RAD),
+    Key("latency_s", "number", 0.0, 10.0, unit="s", attr="latency_s", default=_default(SensorModel, "latency_s")),
+    Key("rate_hz", "number_or_null", 0.0, 1000.0, lo_open=True,
+        text="a rate in (0, 1000] (Hz) or null (every step)", attr="rate_hz", default=_default(SensorModel, "rate_hz")),
+    Key("range_noise_ref_m", "number_or_null", 0.0, MAX_RANGE_M, lo_open=True,
+        text=f"a range in (0, {MAX_RANGE_M:g}] (m) or null (constant noise)", attr="range_noise_ref",
+        default=_default(SensorModel, "range_noise_ref")),
+    Key("range_noise_exponent", "number", 0.0, 4.0, attr="range_noise_exponent",
+        default=_default(SensorModel, "range_noise_exponent")),
+    Key("latency_compensation", "boolean", attr="latency_compensation",
+        default=_default(SensorModel, "latency_compensation")),
 )
 COMMUNICATION = (
     Key("failure_at_s", "number_or_null", 0.0, MAX_DURATION_S, text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null",
