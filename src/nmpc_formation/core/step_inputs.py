@@ -171,15 +171,25 @@ class IntentInbox:
         return [s for s, up in self.link.items() if not up]
 
 
+def _always(k: int) -> bool:
+    """Every step gets a polar message (the sensors as they always were)."""
+    return True
+
+
 class SensorInbox:
     """The own state (nav) and polar rows each step got, and the lockstep dropout rule; ``n_others`` rows per polar,
     ``grace_s`` the wall time [s] a step's sensors may take after its first one came."""
 
-    def __init__(self, n_others: int, grace_s: float) -> None:
+    def __init__(self, n_others: int, grace_s: float, expects: Callable[[int], bool] | None = None) -> None:
         self.n_others = n_others
         self.grace_s = grace_s
+        self.expects = expects if expects is not None else _always
+        """Whether step k gets a polar message (``sensors.rate_hz``, ``latency_s``: core.sensing.SensorSchedule);
+        a step that gets none is made from its nav alone (not fresh: the filter predicts)."""
         self.nav: dict[int, NDArray[np.float64]] = {}
         self.polar: dict[int, Polar] = {}
+        self.stamps: dict[int, int] = {}
+        """Step -> the capture step its polar message was stamped with (delivered ``delay`` steps later)."""
         self.due: dict[int, float] = {}
         """Step -> wall time [s] its first sensor came (lockstep)."""
         self.predicted: set[int] = set()
@@ -201,12 +211,12 @@ class SensorInbox:
         self.due.setdefault(k, now)
 
     def complete(self, k: int) -> bool:
-        """Step ``k`` has its own state and a clean polar message."""
-        return k in self.nav and k in self.polar and self.polar[k][2]
+        """Step ``k`` has its own state and a clean polar message (or expects none)."""
+        return k in self.nav and ((k in self.polar and self.polar[k][2]) or not self.expects(k))
 
     def first_after(self, k: int) -> int | None:
         """The first step after ``k`` with both sensors in (clean or not): where a late lockstep follower catches up."""
-        later = [kk for kk in self.nav if kk in self.polar and kk > k]
+        later = [kk for kk in self.nav if (kk in self.polar or not self.expects(kk)) and kk > k]
         return min(later) if later else None
 
     def newest_complete_after(self, k: int) -> int | None:
@@ -233,7 +243,7 @@ class SensorInbox:
             self.nav[k] = own
             self.predicted.add(k)
             missing.append("nav")
-        if k not in self.polar:
+        if k not in self.polar and self.expects(k):
             m = self.n_others
             self.polar[k] = (np.full((m, 4), np.nan), np.zeros(m, dtype=bool), True)
             missing.append("polar")
@@ -242,14 +252,15 @@ class SensorInbox:
     def take(self, k: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], bool]:
         """Step ``k``'s (own state, polar, valid rows, own state predicted), removed from the inbox."""
         own = self.nav.pop(k)
-        polar, valid, _ = self.polar.pop(k)
+        m = self.n_others
+        polar, valid, _ = self.polar.pop(k, (np.full((m, 4), np.nan), np.zeros(m, dtype=bool), True))
         predicted = k in self.predicted
         self.predicted = {kk for kk in self.predicted if kk > k}
         return own, polar, valid, predicted
 
     def forget_through(self, k: int) -> None:
         """Drop every sensor of step ``k`` and before (solved: a later message of them is refused as old)."""
-        for buf in (self.nav, self.polar, self.due):
+        for buf in (self.nav, self.polar, self.due, self.stamps):
             for old in [kk for kk in buf if kk <= k]:
                 del buf[old]
 

@@ -39,6 +39,7 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
         "link": ("lost: " + ",".join(lost)) if lost else ("up" if node.senders else "off"),
         **stats.diag_values(),
         "slot_requests": node.slots.accepted,
+        "stale_measurements": node.ctl.stale_measurements,  # stamps not newer than the filter's: refused (core.sensing)
     }
     if out is not None:
         vals.update(solve_values(out))
@@ -53,6 +54,7 @@ def follower_report(node: FollowerNode) -> dict[str, Any]:
     share = node.clock_share
     return {"name": node.p.name, "slot": node.p.slot, "mode": node.p.mode, "timing": node.p.timing,
             **node.stats.summary(), **gate_counts(node.ctl.tracker, node.ctl.config.others),
+            "stale_measurements": node.ctl.stale_measurements,
             "slot_requests": node.slots.kept, "slot_requests_flown": node.slots.accepted,
             "slot_requests_pending": len(node.slots.check.pending),
             "slot_statuses_refused": node.slots.check.statuses_refused,

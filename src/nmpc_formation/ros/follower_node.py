@@ -20,6 +20,7 @@ slot request the leader relayed (topics.slots, read only when it listens to the 
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from typing import Any
 
@@ -38,6 +39,7 @@ from ..core.follower import FollowerOutput, Intent
 from ..core.measurement_check import MeasurementGate, wrap_angle
 from ..core.noncooperative import has_failed
 from ..core.radio import IntentReceiver
+from ..core.sensing import SensorSchedule
 from ..core.simulator import make_followers, plausibility_limits
 from ..core.slot_changes import PATIENCE_STEPS
 from ..core.step_clock import StepClock
@@ -99,7 +101,11 @@ class FollowerNode(Node):
         self.inbox = IntentInbox(first, self.leader, self.lockstep, p.intent_grace_s, p.intent_timeout_s,
                                  *(() if self.radio is None else (self.radio.expected, self.radio.delay)))
         self.active_mode = ""
-        self.sensors = SensorInbox(len(self.others), p.sensor_grace_s)
+        # late, rate-limited polar (sensors.latency_s, rate_hz: core.sensing): a polar stamped with its capture step j
+        # is step j + delay's; a step whose schedule has none is made from its nav alone, as in-process
+        self.schedule = SensorSchedule(sc.sensors, self.dt)
+        self.sensors = SensorInbox(len(self.others), p.sensor_grace_s,
+                                   None if self.schedule.ideal else lambda k: self.schedule.delivered(k) is not None)
         self.next_k = 0
         self.last_done = -1
         self.last_output: FollowerOutput | None = None
@@ -218,6 +224,7 @@ class FollowerNode(Node):
             else:
                 k, polar = convert.polar_rows_from_msg(convert.joint_state_view(data, f"polar of {self.p.name}"),
                                                        self.p.name, self.others, self.dt)
+            captured, k = k, k + self.schedule.delay  # stamped with its capture step: the step it is delivered at
             if self._early(k, lambda: self._on_polar(data, again=True)):
                 return
             self._check_step(k, "polar", True)
@@ -235,6 +242,7 @@ class FollowerNode(Node):
                 f"polar of step {k}: {what}; {len(check.refused)} of {len(self.others)} rows refused, the others used"))
         polar[~check.valid] = np.nan
         self.sensors.offer_polar(k, polar, check.valid, clean)
+        self.sensors.stamps[k] = captured
         self._due(k)
         self._try_step()
 
@@ -398,8 +406,12 @@ class FollowerNode(Node):
             msg = f"t = {t:.1f} s: link to {s} {'back' if up else 'lost'}" + ("" if up else f" ({why_lost})")
             self.log.warning(msg) if not up else self.log.info(msg)
             self.stats.switches.append({"t_s": t, "step": k, "link": s, "state": "up" if up else "lost"})
+        stamp = self.sensors.stamps.get(k)  # (before take: a polar of the step, or None)
         own, polar, valid, predicted = self.sensors.take(k)
         meas = convert.measurement_from(k, self.dt, own, polar, valid)
+        if not self.schedule.ideal:  # a late polar: its capture time; none this step: not fresh (core.sensing)
+            meas = dataclasses.replace(meas, polar_t=None if stamp is None else stamp * self.dt,
+                                       fresh=stamp is not None)
         self.gate.commit(t, None if predicted else own, polar, valid)
         rho_d, theta_d = self.slots.schedule.slot(k, self.p.slot)  # the mission in force or a later relayed request
         if self.radio is not None:  # the newest intent each link let through, if young enough (core.radio)

@@ -60,11 +60,13 @@ class SensorEmulatorNode(Node):
         # the order its sensors go out in (ros.follower_group: each group's first member first, launch.commands)
         self.order = [self.followers.index(f) for f in p.publish_order or self.followers]
         self.lockstep = p.timing == "lockstep"
-        self.emulator = SensorEmulator(sc.sensors, p.seed, len(self.followers))  # as in-process: only followers measure
+        # as in-process: only followers measure; late and rate-limited polar by the scenario's sensors (core.sensing)
+        self.emulator = SensorEmulator(sc.sensors, p.seed, len(self.followers), self.dt)
         warm_up_geometry()  # the compiled geometry loaded now, not in the first step
         self.buffer: dict[int, dict[str, tuple[np.ndarray, tuple[float, float, float, float]]]] = {}
         self.next_k = 0
         self.measured = 0
+        self.delivered = 0  # polar messages sent
         self.skipped = 0
         self.refusals = Refusals()
         self.received = 0  # truth messages delivered to the callbacks, forged or not: = refused + believed
@@ -158,10 +160,16 @@ class SensorEmulatorNode(Node):
         for old in [kk for kk in self.buffer if kk < k]:
             del self.buffer[old]
         states = np.stack([got[n][0] for n in self.names])
+        navs: set[int] = set()
         for i, meas in self.emulator.measure_each(k * self.dt, states, self.order):  # each out as it is measured
             f = self.followers[i]
-            self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), got[f][1]))
-            self.pub_polar[f].publish(self.polar_cdr[f].encode(k, self.dt, meas.polar))
+            if i not in navs:  # (one nav a step; a late polar may come with it, or more than one after a skip)
+                navs.add(i)
+                self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), got[f][1]))
+            if meas.fresh:  # stamped with its capture step (header.stamp = capture time)
+                j = k if meas.polar_t is None else int(round(meas.polar_t / self.dt))
+                self.pub_polar[f].publish(self.polar_cdr[f].encode(j, self.dt, meas.polar))
+                self.delivered += 1
         self.measured += 1
         self.next_k = k + 1
 
@@ -169,6 +177,7 @@ class SensorEmulatorNode(Node):
         for n in self.readers:  # (a truth whose bell rang before its reader had it)
             self._take(n)
         vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
+                "polar_delivered": self.delivered, "polar_in_flight": sum(map(len, self.emulator.pending)),
                 "skipped_steps": self.skipped, "rejected_inputs": self.refusals.total,
                 "received_truth": self.received, "believed_truth": self.believed, "buffered_steps": len(self.buffer),
                 "seed": self.p.seed, **self.refusals.diagnostic_values()}
