@@ -45,5 +45,6 @@ def test_lockstep_with_late_slow_range_dependent_sensing_equals_in_process(domai
     assert np.abs(rep["commands"] - ref.commands).max() <= 1e-9
     off = run_scenario(sc, "nmpcf-m", latency_compensation=False)  # the compensation changed the flight
     assert np.abs(off.commands - ref.commands).max() > 1e-3
-    reports = [json.loads(p.read_text()) for p in sorted(run_dir.glob("*.json")) if "stale_measurements" in p.read_text()]
+    reports = [json.loads(p.read_text()) for p in sorted(run_dir.glob("*.json"))
+               if "stale_measurements" in p.read_text()]
     assert len(reports) == 2 and all(r["stale_measurements"] == 0 for r in reports)  # lockstep: every stamp in order
