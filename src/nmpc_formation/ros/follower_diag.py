@@ -22,7 +22,8 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
     out, lost, stats = node.last_output, node.inbox.lost, node.stats
     level = OK
     infeasible = out is not None and out.safety is not None and out.safety.infeasible
-    if lost or stats.rejected_total or stats.sensor_dropouts or infeasible:  # WARN while the filter is infeasible
+    stale = node.ctl.stale_measurements  # polar stamps not newer than the filter's newest: refused (core.sensing)
+    if lost or stats.rejected_total or stats.sensor_dropouts or infeasible or stale:  # WARN: the filter infeasible
         level = WARN
     if out is not None and out.leader_lost or stats.solver_failures:
         level = ERROR
@@ -31,7 +32,7 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
     safety = safety_values(out, stats)
     if k >= 0 and not node.status_rate.due(k, (level, message, stats.rejected_total, stats.sensor_dropouts,
                                                stats.skipped_steps, safety.get("safety_interventions"),
-                                               safety.get("safety_infeasible"))):
+                                               safety.get("safety_infeasible"), stale)):
         return None
     vals: dict[str, Any] = {
         "ready": node.ready() if k < 0 else True, "step": k, "t_s": max(k, 0) * node.dt,
@@ -39,7 +40,7 @@ def follower_status(node: FollowerNode, k: int) -> Any | None:
         "link": ("lost: " + ",".join(lost)) if lost else ("up" if node.senders else "off"),
         **stats.diag_values(),
         "slot_requests": node.slots.accepted,
-        "stale_measurements": node.ctl.stale_measurements,  # stamps not newer than the filter's: refused (core.sensing)
+        "stale_measurements": stale,
     }
     if node.radio is not None:  # the scenario's radio model: the intents its links lost so far
         vals["radio_intents_lost"] = sum(node.radio.lost_count.values())
