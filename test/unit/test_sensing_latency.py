@@ -18,6 +18,7 @@ from nmpc_formation.core.scenario import SensorModel, load_scenario, parse_scena
 from nmpc_formation.core.sensing import OwnHistory, SensorSchedule, range_sigma
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.solver import SolverSettings
+from nmpc_formation.core.step_inputs import SensorInbox
 from nmpc_formation.core.tracker import PolarTracker, TrackerSettings
 from nmpc_formation.core.world import SensorEmulator
 from support.paths import ROOT
@@ -238,3 +239,17 @@ def test_a_bad_key_is_one_line_naming_key_value_and_what_is_allowed(key: str, va
     shown = float(value) if "period" in allowed else value  # (checked against dt once read: as a number)
     assert f"key 'sensors.{key}' = {shown!r}: must be " in text
     assert allowed in text
+
+
+def test_a_follower_nodes_inbox_makes_a_step_without_polar_from_its_nav_alone() -> None:
+    """5 Hz, 0.1 s late: polar is delivered at steps 1, 3, 5, ...; steps 0, 2, 4 are complete on their nav."""
+    sch = SensorSchedule(SensorModel(rate_hz=5.0, latency_s=0.1), DT)
+    inbox = SensorInbox(2, 1.0, lambda k: sch.delivered(k) is not None)
+    for k in range(4):
+        inbox.offer_nav(k, np.array([30.0, 0.0]))
+    assert [inbox.complete(k) for k in range(4)] == [True, False, True, False]
+    inbox.offer_polar(1, np.zeros((2, 4)), np.ones(2, dtype=bool), True)
+    assert inbox.complete(1)
+    own, polar, valid, _ = inbox.take(2)  # none expected: NaN rows, not valid
+    assert np.isnan(polar).all() and not valid.any()
+    assert inbox.dropout(3, 10.0, lambda k: None) is None  # (grace not started: wait)
