@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import math
 import sys
 import time
 from pathlib import Path
@@ -94,12 +95,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", type=int, default=10, help="seeds per cell (0 .. seeds-1)")
     ap.add_argument("--scenario", default=str(ROOT / "config/scenarios/paper_noisy.yaml"))
     ap.add_argument("--json", default="", help="write the rows here")
+    ap.add_argument("--modes", default=",".join(MODES), help="comma-separated modes")
+    ap.add_argument("--settings", default="", help="comma-separated indices into SETTINGS (default: all)")
+    ap.add_argument("--noise-1x", action="store_true",
+                    help="fly the scenario with 1x noise (1 m, 0.5 deg, dropout 0.1, rates estimated)")
     a = ap.parse_args(argv)
     base = load_scenario(Path(a.scenario))
+    if a.noise_1x:
+        base = with_sensors(base, range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1, rates="estimated")
+    chosen = [SETTINGS[int(i)] for i in a.settings.split(",")] if a.settings else list(SETTINGS)
     rows = []
     t0 = time.perf_counter()
-    for mode in MODES:
-        for label, kw in SETTINGS:
+    for mode in a.modes.split(","):
+        for label, kw in chosen:
             sc = with_sensors(base, **kw)
             runs = [fly(sc, mode, seed) for seed in range(a.seeds)]
             rows.append({"mode": mode, "setting": label, "sensors": kw, **cell(runs)})

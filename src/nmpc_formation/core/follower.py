@@ -121,6 +121,10 @@ class FollowerConfig:
     (``sensors.range_noise_ref_m``: sigma_range max(1, rho / ref)^range_noise_exponent; None: constant)."""
     range_noise_exponent: float = 2.0
     """'ekf': the exponent of that growth (``sensors.range_noise_exponent``)."""
+    sensor_period: float = 0.0
+    """Capture period of the polar measurements [s] (``sensors.rate_hz``; 0: every step): a vehicle is lost only after
+    max(lost_timeout, 3 periods) without a measurement arriving, so that a slow sensor's dropouts do not restart
+    tracks that a fast one's would not."""
     latency_compensation: bool = True
     """'ekf': a late measurement (``Measurement.polar_t`` < t) updates the filter at its capture time and the filter
     is predicted forward to t with the own commands flown since (core.sensing); False: used as if taken at t."""
@@ -241,8 +245,8 @@ class FollowerController:
                 self._history.advance(tr, self._track_t, t_c)
             used = tr.update(polar, valid)
             self._track_t = t_c
-            self._last_seen[used] = t_c
-        lost = meas.t - self._last_seen > self.config.lost_timeout + 1e-9
+            self._last_seen[used] = meas.t  # (when it arrived: the lost timeout does not shrink with the latency)
+        lost = meas.t - self._last_seen > max(self.config.lost_timeout, 3.0 * self.config.sensor_period) + 1e-9
         if lost.any():
             tr.drop(lost)
         now = tr

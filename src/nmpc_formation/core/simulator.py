@@ -70,7 +70,8 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
             "sigma_range": max(sc.sensors.range_noise, 0.1) if paper else sc.sensors.range_noise,
             "sigma_los": max(sc.sensors.los_noise, math.radians(0.05)) if paper else sc.sensors.los_noise,
             "range_noise_ref": sc.sensors.range_noise_ref, "range_noise_exponent": sc.sensors.range_noise_exponent,
-            "latency_compensation": sc.sensors.latency_compensation}  # (core.sensing; defaults: as they always were)
+            "latency_compensation": sc.sensors.latency_compensation,  # (core.sensing; defaults: as they always were)
+            "sensor_period": 0.0 if sc.sensors.rate_hz is None else 1.0 / sc.sensors.rate_hz}
         if not sc.radio.ideal:  # an ideal radio's intents are those of the step: no age bound (as before)
             settings.update(intent_max_age=sc.radio.intent_max_age_s, intent_fade=sc.radio.intent_fade_s)
         cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
