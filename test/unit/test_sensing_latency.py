@@ -253,3 +253,24 @@ def test_a_follower_nodes_inbox_makes_a_step_without_polar_from_its_nav_alone() 
     own, polar, valid, _ = inbox.take(2)  # none expected: NaN rows, not valid
     assert np.isnan(polar).all() and not valid.any()
     assert inbox.dropout(3, 10.0, lambda k: None) is None  # (grace not started: wait)
+
+
+@pytest.mark.parametrize(("period", "lost_after"), [(0.0, 1.1), (0.5, 1.6)])
+def test_a_vehicle_is_lost_after_three_capture_periods_of_a_slow_sensor(period: float, lost_after: float) -> None:
+    """Measured at t = 0 only, then nothing arrives: lost after lost_timeout = 1 s at the control rate, after
+    3 x 0.5 s at 2 Hz (two dropped captures in a row must not restart a track)."""
+    ctl = FollowerController(FollowerConfig(name="F1", others=("leader", "F2"), solver=SolverSettings(dt=DT),
+                                            sigma_range=1.0, sigma_los=0.01, sensor_period=period))
+    em = SensorEmulator(SensorModel(), seed=0, followers=2, dt=DT)
+    first = em.measure_all(0.0, _states(0.0))[0]
+    ctl._track(first)
+    gone = None
+    for k in range(1, 25):
+        t = k * DT
+        ctl._history.record((k - 1) * DT, 30.0, 0.0, np.zeros(2))
+        blank = dataclasses.replace(first, t=t, polar=np.full((2, 4), np.nan), valid=np.zeros(2, dtype=bool),
+                                    fresh=False)
+        _, _, lost, _, _ = ctl._track(blank)
+        if lost[0] and gone is None:
+            gone = t
+    assert gone == pytest.approx(lost_after)
