@@ -121,7 +121,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     """
     ctrl = sc.controller
     n_steps = sc.steps
-    truth = make_truth(sc, with_intruders=True)  # intruders flown after the team, by their profiles
+    truth = make_truth(sc, with_intruders=True, seed=seed)  # intruders flown after the team, by their profiles
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
     sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed, len(sc.followers))
     followers = make_followers(sc, mode, **follower_options)
@@ -160,7 +160,10 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
         uncommanded(sc, t, cmd)  # intruders by their profiles, failed followers straight on (core.noncooperative)
-        for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
+        own = truth.own()  # in wind each vehicle's air data; None: its ground track (core.truth.base)
+        seen = canonical_states(truth.states)
+        measured = sensors.measure_all(t, seen) if own is None else sensors.measure_all(t, seen, own)
+        for i, (ctl, meas) in enumerate(zip(followers, measured)):
             rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
             # ... from the vehicles it sees (core.step_inputs.listening: the leader, every follower not lost)

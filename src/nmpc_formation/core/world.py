@@ -120,12 +120,15 @@ class SensorEmulator:
         """F: vehicles 1..F measure (None: every vehicle but the leader); those after them are intruders,
         measured by every follower (as the leader, to ``max_range``), measuring nothing."""
 
-    def measure_all(self, t: float, states: NDArray[np.float64]) -> list[Measurement]:
-        """One Measurement per follower (vehicles 1..F) from true states (V, 4)."""
-        return [m for _, m in self.measure_each(t, states)]
+    def measure_all(self, t: float, states: NDArray[np.float64],
+                    own: NDArray[np.float64] | None = None) -> list[Measurement]:
+        """One Measurement per follower (vehicles 1..F) from true states (V, 4); ``own`` (V, 2): what each vehicle
+        measures of itself (``Truth.own()``: in wind its air data), None: its ground track ``states[:, 2:4]``."""
+        return [m for _, m in self.measure_each(t, states, own=own)]
 
     def measure_each(self, t: float, states: NDArray[np.float64],
-                     order: Sequence[int] | None = None) -> Iterator[tuple[int, Measurement]]:
+                     order: Sequence[int] | None = None,
+                     own: NDArray[np.float64] | None = None) -> Iterator[tuple[int, Measurement]]:
         """(i, Measurement of follower i) for i in ``order`` (0-based among the followers; default 0, 1, ...),
         each computed when asked for: a node can publish a follower's sensors before it measures the next one.
 
@@ -140,10 +143,11 @@ class SensorEmulator:
             msg = f"measurement order {list(order)}: must be every follower index 0..{nf - 1} once"
             raise ValueError(msg)
         noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
-        return ((i, self._measure(t, states, i + 1, *noise[i], nf)) for i in order)
+        return ((i, self._measure(t, states, i + 1, *noise[i], nf, own)) for i in order)
 
     def _measure(self, t: float, states: NDArray[np.float64], f: int, nr: NDArray[np.float64],
-                 nl: NDArray[np.float64], drop: NDArray[np.float64], followers: int) -> Measurement:
+                 nl: NDArray[np.float64], drop: NDArray[np.float64], followers: int,
+                 own: NDArray[np.float64] | None = None) -> Measurement:
         """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts
         (rows 1 .. followers - 1 are the other followers, to ``follower_range``; intruders after them, as the
         leader, to ``max_range``)."""
@@ -161,4 +165,5 @@ class SensorEmulator:
         if self.model.rates == "estimated":
             polar[:, 2:] = np.nan
         polar[~valid] = np.nan
-        return Measurement(t=t, own=states[f, 2:4].copy(), polar=polar, valid=valid)
+        mine = states[f, 2:4].copy() if own is None else np.array(own[f], dtype=np.float64)
+        return Measurement(t=t, own=mine, polar=polar, valid=valid)

@@ -53,8 +53,8 @@ class BlankingSensors(SensorEmulator):
     names: tuple[str, ...] = ()
     dt: float = 0.1
 
-    def measure_all(self, t: float, states: np.ndarray) -> list[Measurement]:
-        out = super().measure_all(t, states)
+    def measure_all(self, t: float, states: np.ndarray, own: np.ndarray | None = None) -> list[Measurement]:
+        out = super().measure_all(t, states, own)
         k = int(round(t / self.dt))
         followers = self.names[1:]
         for b in self.blanks:

@@ -13,7 +13,7 @@ from ..profiles import AccelProfile
 from ..solver import SolverSettings
 
 __all__ = ["Scenario", "Vehicle", "Intruder", "Mission", "SensorModel", "EstimatorModel", "TruthModel", "Burst",
-           "RadioModel", "G"]
+           "RadioModel", "G", "WindModel"]
 
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
@@ -99,6 +99,20 @@ class TruthModel:
 
 
 @dataclass(frozen=True)
+class WindModel:
+    """The air the vehicles fly in (``wind:`` block; ``core.truth.wind``); absent: still air (``Scenario.wind``
+    None)."""
+
+    north: float = 0.0
+    """Steady wind, north component of the air's velocity over the ground [m/s] (> 0: the air moves north, a wind
+    from the south)."""
+    east: float = 0.0
+    """Steady wind, east component [m/s] (> 0: the air moves east, a wind from the west)."""
+    turbulence: str = "none"
+    """MIL-F-8785C Dryden turbulence: 'none', 'light', 'moderate' or 'severe'."""
+
+
+@dataclass(frozen=True)
 class Burst:
     """Gilbert-Elliott loss bursts (``communication.burst``): per-intent transitions of a link's two-state chain."""
 
@@ -157,6 +171,8 @@ class Scenario:
     source: str = "<memory>"
     intruders: tuple[Intruder, ...] = ()
     """Vehicles outside the formation (``intruders:``), flown in-process after the followers."""
+    wind: WindModel | None = None
+    """The steady wind and turbulence (``wind:``), None: still air (every result as before the key)."""
 
     @property
     def names(self) -> tuple[str, ...]:

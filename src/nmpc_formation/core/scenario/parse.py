@@ -18,7 +18,19 @@ from ..profiles import AccelProfile, AxisProfile, Constant, DampedSine, Piecewis
 from ..solver import SolverSettings
 from . import schema as S
 from .aircraft import find_aircraft, jsbsim_root, shipped_aircraft
-from .model import Burst, EstimatorModel, G, Intruder, Mission, RadioModel, Scenario, SensorModel, TruthModel, Vehicle
+from .model import (
+    Burst,
+    EstimatorModel,
+    G,
+    Intruder,
+    Mission,
+    RadioModel,
+    Scenario,
+    SensorModel,
+    TruthModel,
+    Vehicle,
+    WindModel,
+)
 from .physics import check_physics
 from .reader import Node, is_name
 
@@ -246,10 +258,11 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
     truth = _truth(top.child("truth", {}))
     intruders = _intruders(top, fnames | {leader_name})
+    wind = WindModel(**top.child("wind").read_all(S.WIND)) if "wind" in top.data else None
     top.done(S.names(S.TOP))
     sc = Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                   missions=missions, controller=controller, sensors=sensors, seed=seed,
                   comm_failure_at=failure, truth_substeps=substeps, estimator=estimator, truth=truth,
-                  radio=radio, reference=reference, source=source, intruders=intruders)
+                  radio=radio, reference=reference, source=source, intruders=intruders, wind=wind)
     check_physics(sc)
     return sc

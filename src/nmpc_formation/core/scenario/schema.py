@@ -15,11 +15,11 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 from ..solver import SolverSettings
-from .model import Burst, EstimatorModel, G, RadioModel, Scenario, SensorModel, TruthModel
+from .model import Burst, EstimatorModel, G, RadioModel, Scenario, SensorModel, TruthModel, WindModel
 
 __all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "INTRUDER",
            "AXIS", "PROFILES", "MISSION", "SLOT",
-           "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "BURST", "TRUTH", "METRICS", "REF_MODES",
+           "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "BURST", "TRUTH", "WIND", "METRICS", "REF_MODES",
            "documented_keys", "names",
            "MAX_DURATION_S", "MAX_STEPS", "MAX_FOLLOWER_STEPS", "MAX_FOLLOWERS", "MAX_LIST", "MAX_ACCEL",
            "MAX_SPEED_MPS", "MAX_POSITION_M", "MAX_RANGE_M", "MAX_COLLISION_RADIUS_M", "MAX_WEIGHT", "MAX_REFERENCE"]
@@ -155,6 +155,7 @@ TOP = (
     Key("reference", "section"),
     Key("truth", "section"),
     Key("intruders", "section"),
+    Key("wind", "section"),
 )
 _STATE = (f"a list [Vx (m/s), Vy (m/s), X (m), Y (m)] with speed in (0, {MAX_SPEED_MPS:g}] m/s and abs(X), "
           f"abs(Y) <= {MAX_POSITION_M:g} m")
@@ -279,6 +280,17 @@ TRUTH = (
     Key("altitude_m", "number", 0.0, 20000.0, lo_open=True, unit="m above the ground", attr="altitude",
         default=_default(TruthModel, "altitude")),
 )
+MAX_WIND_MPS = 50.0
+"""abs(steady wind component) [m/s]: about 100 kt, beyond what a light aircraft flies in."""
+WIND = (
+    Key("north_mps", "number", -MAX_WIND_MPS, MAX_WIND_MPS, unit="m/s, > 0: the air moves north", attr="north",
+        default=_default(WindModel, "north")),
+    Key("east_mps", "number", -MAX_WIND_MPS, MAX_WIND_MPS, unit="m/s, > 0: the air moves east", attr="east",
+        default=_default(WindModel, "east")),
+    Key("turbulence", "choice", choices=("none", "light", "moderate", "severe"), attr="turbulence",
+        text="'none', 'light', 'moderate' or 'severe' (MIL-F-8785C)", default=_default(WindModel, "turbulence")),
+)
+"""wind: the steady wind (north, east components of the air's velocity) and the Dryden turbulence level."""
 REF_MODES = ("nmpcf", "nmpcf-m", "nmpcf-zero")
 METRICS = tuple(Key(k, "number", 0.0, MAX_REFERENCE, text=f"a number in [0, {MAX_REFERENCE:g}] (m) or absent",
                     default=None, shown="none") for k in ("terminal_distance_m", "min_distance_m"))
@@ -298,6 +310,6 @@ def documented_keys() -> dict[str, Key]:
         *[("leader.acceleration.<axis>.", keys) for keys in PROFILES.values()],
         ("missions[].", MISSION), ("missions[].slots.<follower>.", SLOT), ("controller.", CONTROLLER),
         ("estimator.", ESTIMATOR), ("sensors.", SENSORS), ("communication.", COMMUNICATION),
-        ("communication.burst.", BURST), ("truth.", TRUTH),
+        ("communication.burst.", BURST), ("truth.", TRUTH), ("wind.", WIND),
         ("reference.<mode>.<mission>.<follower>.", METRICS)]
     return {prefix + k.name: k for prefix, keys in groups for k in keys if k.kind != "section"}

@@ -49,7 +49,7 @@ class AirframeState(NamedTuple):
     beta: float
     """Sideslip [rad]."""
     speed: float
-    """Ground speed, horizontal [m/s] (the V of the NMPC's model)."""
+    """Ground speed, horizontal [m/s] (the V of the NMPC's model); in wind the horizontal airspeed (docs/wind.md)."""
     altitude: float
     """Altitude above the ground [m]."""
     climb_rate: float

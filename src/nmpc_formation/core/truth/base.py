@@ -45,6 +45,12 @@ class Truth(Protocol):
         point mass), whose ``states`` are all it has."""
         ...
 
+    def own(self) -> NDArray[np.float64] | None:
+        """(V, 2) [V, gamma] what each vehicle measures of itself, or None: its ground track ``states[:, 2:4]``
+        (GNSS; still air). In wind: the airspeed and heading (air data, AHRS), the frame the autopilot flies
+        (docs/wind.md)."""
+        ...
+
     def summary(self) -> dict[str, object]:
         """What the flight asked of the vehicles, JSON-ready ({"model": ...} and what the model can tell)."""
         ...

@@ -78,6 +78,19 @@ class P:
     ALPHA = Prop("aero/alpha-rad", "rad")
     BETA = Prop("aero/beta-rad", "rad")
     WOW = Prop("gear/wow", "1: a gear unit carries weight (on the ground)")
+    # wind and turbulence (FGWinds; the air's velocity over the ground, NED)
+    IC_WIND_MAG = Prop("ic/vw-mag-fps", "ft/s (keeps the ground velocity, sets the airspeed)", FT)
+    IC_WIND_DIR = Prop("ic/vw-dir-deg", "deg, where the air goes, clockwise from north", math.pi / 180.0)
+    IC_V_NORTH = Prop("ic/vn-fps", "ft/s over the ground (keeps the wind)", FT)
+    IC_V_EAST = Prop("ic/ve-fps", "ft/s over the ground (keeps the wind)", FT)
+    WIND_NORTH = Prop("atmosphere/wind-north-fps", "ft/s (steady)", FT)
+    WIND_EAST = Prop("atmosphere/wind-east-fps", "ft/s (steady)", FT)
+    TOTAL_WIND_NORTH = Prop("atmosphere/total-wind-north-fps", "ft/s (steady + turbulence)", FT)
+    TOTAL_WIND_EAST = Prop("atmosphere/total-wind-east-fps", "ft/s (steady + turbulence)", FT)
+    TURB_TYPE = Prop("atmosphere/turb-type", "0 none, 3 MIL-F-8785C / MIL-HDBK-1797 Dryden (ttMilspec), 4 Tustin")
+    TURB_W20 = Prop("atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps", "ft/s (below 1000 ft)", FT)
+    TURB_SEVERITY = Prop("atmosphere/turbulence/milspec/severity", "exceedance row 0..7 (above 2000 ft)")
+    TURB_SEED = Prop("atmosphere/randomseed", "int: the turbulence's own generator, seeded")
 
 
 class Trim(NamedTuple):
@@ -117,14 +130,16 @@ _LOGGER = _Logger()
 class JsbsimFdm:
     """An FGFDMExec of one aircraft at ``rate_hz``; ``run(surfaces)`` advances it one FDM step.
 
-    ``label`` (e.g. "F1 (J3Cub)") starts every error message.
+    ``label`` (e.g. "F1 (J3Cub)") starts every error message. ``air_data``: the autopilot's speed is the
+    airspeed (in wind, ``set_wind``), else the ground speed (still air: the same, and every result as before wind).
     """
 
-    def __init__(self, aircraft: AircraftFiles, dt: float, label: str) -> None:
+    def __init__(self, aircraft: AircraftFiles, dt: float, label: str, air_data: bool = False) -> None:
         jsbsim.set_logger(_LOGGER)  # per thread: the FDMs made in this thread are quiet
         _LOGGER.lines.clear()  # a load error quotes this FDM's messages, not an earlier one's
         self.label = label
         self.dt = dt
+        self.air_data = air_data
         self.fdm = jsbsim.FGFDMExec(str(aircraft.aircraft_path.parent))
         self.fdm.set_debug_level(0)
         try:
@@ -143,7 +158,8 @@ class JsbsimFdm:
         pm = self.fdm.get_property_manager()
         nodes = {}
         for prop in (P.AILERON, P.ELEVATOR, P.RUDDER, P.LAT, P.LON, P.H_AGL, P.V_NORTH, P.V_EAST, P.V_DOWN, P.VT,
-                     P.PHI, P.THETA, P.PSI, P.P_RATE, P.Q_RATE, P.R_RATE, P.ALPHA, P.BETA, P.WOW):
+                     P.PHI, P.THETA, P.PSI, P.P_RATE, P.Q_RATE, P.R_RATE, P.ALPHA, P.BETA, P.WOW,
+                     P.TOTAL_WIND_NORTH, P.TOTAL_WIND_EAST):
             node = pm.get_node(prop.name)
             if node is None:
                 msg = f"truth: {label}: the model has no property {prop.name}"
@@ -164,14 +180,22 @@ class JsbsimFdm:
     def _set(self, prop: Prop, value_si: float) -> None:
         self.fdm.set_property_value(prop.name, value_si / prop.si)
 
-    def start(self, x: float, y: float, speed: float, track: float, altitude: float) -> Trim:
+    def start(self, x: float, y: float, speed: float, track: float, altitude: float,
+              wind: tuple[float, float] = (0.0, 0.0)) -> Trim:
         """Place the aircraft at X, Y [m] (east, north), ``altitude`` [m] above the ground, flying level at
         ``speed`` [m/s] on ``track`` [rad, counter-clockwise from east]; trim it there (JSBSim's full trim:
-        throttle, elevator, ailerons, rudder, pitch). Returns the trim, whose surfaces the controls now hold."""
+        throttle, elevator, ailerons, rudder, pitch). Returns the trim, whose surfaces the controls now hold.
+        In a steady ``wind`` (north, east) [m/s], ``speed`` and ``track`` are the airspeed and heading (the
+        velocity over the ground is set to the air's plus the wind: no sideslip at the start)."""
         for prop, value in ((P.IC_TERRAIN, 0.0), (P.IC_LAT, y / WGS84_M0), (P.IC_LON, x / WGS84_A),
                             (P.IC_H_AGL, altitude), (P.IC_VT, speed), (P.IC_PSI, math.pi / 2.0 - track),
                             (P.IC_FLIGHT_PATH, 0.0), (P.IC_PHI, 0.0)):
             self._set(prop, value)
+        if wind != (0.0, 0.0):  # the wind keeps the ground velocity; the ground velocity then keeps the wind
+            self._set(P.IC_WIND_MAG, math.hypot(*wind))
+            self._set(P.IC_WIND_DIR, math.atan2(wind[1], wind[0]))
+            self._set(P.IC_V_NORTH, speed * math.sin(track) + wind[0])
+            self._set(P.IC_V_EAST, speed * math.cos(track) + wind[1])
         self.fdm.set_property_value(P.SET_RUNNING.name, -1)
         self.fdm.set_property_value(P.MIXTURE.name, 1.0)
         if not self.fdm.run_ic():
@@ -192,6 +216,25 @@ class JsbsimFdm:
             self.fdm.set_property_value(trim.name, 0.0)
         self.command(surfaces)
         return Trim(surfaces, self._get(P.THETA), self._get(P.VT))
+
+    def set_turbulence(self, w20_mps: float, severity: int, seed: int) -> None:
+        """MIL-F-8785C turbulence from now on (after the trim): JSBSim's ttMilspec Dryden model with the wind at
+        20 ft ``w20_mps`` [m/s] and exceedance row ``severity``, its generator seeded with ``seed`` (an int)."""
+        self.fdm.set_property_value(P.TURB_SEED.name, float(seed))
+        self.fdm.set_property_value(P.TURB_TYPE.name, 3.0)
+        self._set(P.TURB_W20, w20_mps)
+        self.fdm.set_property_value(P.TURB_SEVERITY.name, float(severity))
+
+    def air_velocity(self) -> tuple[float, float]:
+        """The horizontal velocity relative to the air, north, east [m/s]: over the ground minus the total wind."""
+        return (self._get(P.V_NORTH) - self._get(P.TOTAL_WIND_NORTH),
+                self._get(P.V_EAST) - self._get(P.TOTAL_WIND_EAST))
+
+    def own(self) -> tuple[float, float]:
+        """[V_a (m/s), psi (rad, counter-clockwise from east)]: the horizontal airspeed and the direction of the air
+        velocity (the heading plus the sideslip, which the autopilot holds near 0), what air data and an AHRS give."""
+        van, vae = self.air_velocity()
+        return math.hypot(van, vae), math.atan2(van, vae)
 
     def command(self, s: Surfaces) -> None:
         """Write the four controls (normalized; the throttle to every engine)."""
@@ -215,7 +258,7 @@ class JsbsimFdm:
 
     def airframe(self) -> AirframeState:
         """What the autopilot measures, SI."""
-        vn, ve = self._get(P.V_NORTH), self._get(P.V_EAST)
+        vn, ve = self.air_velocity() if self.air_data else (self._get(P.V_NORTH), self._get(P.V_EAST))
         return AirframeState(phi=self._get(P.PHI), theta=self._get(P.THETA), p=self._get(P.P_RATE),
                              q=self._get(P.Q_RATE), r=self._get(P.R_RATE), beta=self._get(P.BETA),
                              speed=math.hypot(vn, ve), altitude=self._get(P.H_AGL), climb_rate=-self._get(P.V_DOWN))

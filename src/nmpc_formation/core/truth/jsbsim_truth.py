@@ -17,8 +17,10 @@ from numpy.typing import NDArray
 from ..errors import TruthError
 from ..scenario import Scenario
 from ..scenario.aircraft import AircraftFiles
+from ..scenario.model import WindModel
 from .autopilot import AirframeState, Autopilot, AutopilotGains
 from .jsbsim_fdm import JsbsimFdm
+from .wind import LEVELS, vehicle_seed
 
 __all__ = ["JsbsimTruth", "FDM_RATE_HZ", "unflyable", "ALPHA_STALL_RAD", "STALL_SPEED_FRACTION"]
 
@@ -51,8 +53,10 @@ class JsbsimTruth:
     """True ground tracks of every vehicle (V, 4) [X, Y, V, gamma], leader first, from one FDM each."""
 
     def __init__(self, names: tuple[str, ...], aircraft: AircraftFiles, initial: NDArray[np.float64],
-                 altitude: float, dt: float, gains: AutopilotGains | None = None) -> None:
+                 altitude: float, dt: float, gains: AutopilotGains | None = None, wind: WindModel | None = None,
+                 seed: int = 0) -> None:
         self.names = names
+        self.wind = wind
         self.dt = dt
         self.substeps = max(1, round(dt * FDM_RATE_HZ))
         self.fdm_dt = dt / self.substeps
@@ -60,8 +64,11 @@ class JsbsimTruth:
         self.autopilots: list[Autopilot] = []
         self.trim_airspeed: list[float] = []
         for name, (x, y, v, gamma) in zip(names, np.asarray(initial, dtype=np.float64).tolist()):
-            fdm = JsbsimFdm(aircraft, self.fdm_dt, f"{name} ({aircraft.model})")
-            trim = fdm.start(x, y, v, gamma, altitude)
+            fdm = JsbsimFdm(aircraft, self.fdm_dt, f"{name} ({aircraft.model})", air_data=wind is not None)
+            trim = fdm.start(x, y, v, gamma, altitude, (0.0, 0.0) if wind is None else (wind.north, wind.east))
+            if wind is not None and wind.turbulence != "none":  # after the trim: a trim in gusts would not converge
+                level = LEVELS[wind.turbulence]
+                fdm.set_turbulence(level.w20_mps, level.poe_row, vehicle_seed(seed, len(self.fdms)))
             self.fdms.append(fdm)
             self.autopilots.append(Autopilot(trim.surfaces, trim.theta, altitude, v, gains))
             self.trim_airspeed.append(trim.airspeed)
@@ -75,9 +82,11 @@ class JsbsimTruth:
         self._fdm_steps = 0
 
     @classmethod
-    def from_scenario(cls, sc: Scenario, aircraft: AircraftFiles) -> JsbsimTruth:
+    def from_scenario(cls, sc: Scenario, aircraft: AircraftFiles, seed: int | None = None) -> JsbsimTruth:
+        """The team of ``sc``; in its ``wind``, the turbulence seeded from ``seed`` (None: ``sc.seed``)."""
         init = np.stack([sc.leader.initial] + [f.initial for f in sc.followers])
-        return cls(sc.names, aircraft, init, sc.truth.altitude, sc.controller.dt)
+        return cls(sc.names, aircraft, init, sc.truth.altitude, sc.controller.dt, wind=sc.wind,
+                   seed=sc.seed if seed is None else seed)
 
     @property
     def t(self) -> float:
@@ -119,6 +128,13 @@ class JsbsimTruth:
         body rates and the ground velocity whose horizontal part ``states`` reports as V and gamma."""
         return np.array([fdm.pose() for fdm in self.fdms], dtype=np.float64)
 
+    def own(self) -> NDArray[np.float64] | None:
+        """In wind (V, 2) [V_a, psi] every aircraft's horizontal airspeed and air-velocity direction
+        (``JsbsimFdm.own``); in still air None: the ground track of ``states``, as before wind."""
+        if self.wind is None:
+            return None
+        return np.array([fdm.own() for fdm in self.fdms], dtype=np.float64)
+
     def summary(self) -> dict[str, object]:
         """Per vehicle, what the flight asked of the airframe: altitude band [m], largest bank [deg], and the share
         of FDM steps each control (aileron, elevator, throttle, rudder) sat at a limit."""
@@ -129,4 +145,9 @@ class JsbsimTruth:
             per[name] = {"altitude_min_m": lo, "altitude_max_m": hi, "bank_max_deg": math.degrees(self._bank_max[i]),
                          "saturated_share": dict(zip(("aileron", "elevator", "throttle", "rudder"),
                                                      (c / n for c in self._saturated[i])))}
-        return {"model": "jsbsim", "aircraft": self.aircraft, "fdm_rate_hz": 1.0 / self.fdm_dt, "vehicles": per}
+        out: dict[str, object] = {"model": "jsbsim", "aircraft": self.aircraft, "fdm_rate_hz": 1.0 / self.fdm_dt,
+                                  "vehicles": per}
+        if self.wind is not None:
+            out["wind"] = {"north_mps": self.wind.north, "east_mps": self.wind.east,
+                           "turbulence": self.wind.turbulence}
+        return out

@@ -1,0 +1,100 @@
+"""The paper's missions in wind and turbulence, point mass and J3Cubs, in-process: what the air costs the formation.
+
+    .venv/bin/python -m bench.wind_table [--seeds 0 1 2 3 4] [--modes nmpcf nmpcf-m] [--truths point_mass jsbsim]
+
+Flies config/scenarios/paper.yaml (point mass) and config/scenarios/paper_jsbsim.yaml (J3Cubs, the Cub's envelope)
+per mode in four airs: calm (no ``wind`` key), a steady 5 m/s from the north (``wind.north_mps: -5``), light and
+moderate turbulence (MIL-F-8785C, in still air), each over the given seeds (ideal sensors: the seed draws the
+gusts only). Prints per (truth, mode, air): the terminal abs(rho - rho_d) over every mission and follower, p50 and
+p90 over the seeds' runs, and the worst; the team's smallest distance (the lowest over the seeds); for the Cubs the
+share of FDM steps a follower's throttle and bank sat at a limit (mean over followers and seeds; bank: at the
+autopilot's 50 deg); flights that ended in a TruthError (stall, upset, ground) are counted, not averaged.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from nmpc_formation.core.errors import TruthError
+from nmpc_formation.core.metrics import mission_metrics
+from nmpc_formation.core.scenario import Scenario, load_scenario
+from nmpc_formation.core.scenario.model import WindModel
+from nmpc_formation.core.simulator import run_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ROOT / "config" / "scenarios"
+AIRS: dict[str, WindModel | None] = {"calm": None, "5 m/s from N": WindModel(north=-5.0),
+                                     "light": WindModel(turbulence="light"),
+                                     "moderate": WindModel(turbulence="moderate")}
+
+
+def fly(sc: Scenario, mode: str, seed: int) -> dict[str, float]:
+    """One flight's figures: terminal range errors (every mission and follower), smallest distance, and for the
+    Cubs the followers' shares at a throttle and at the bank limit."""
+    s = run_scenario(sc, mode, seed=seed)
+    ms = mission_metrics(sc, s.states, s.commands)
+    terminal = [m["followers"][f.name]["terminal_range_error_m"] for m in ms for f in sc.followers]
+    out: dict[str, float] = {"team_min": min(m["team_min_distance_m"] for m in ms)}
+    out.update({f"t{i}": x for i, x in enumerate(terminal)})
+    truth = s.meta["truth"]
+    if truth["model"] == "jsbsim":
+        per = [truth["vehicles"][n] for n in sc.names[1:]]
+        out["throttle"] = float(np.mean([v["saturated_share"]["throttle"] for v in per]))
+        out["bank_max"] = max(v["bank_max_deg"] for v in per)
+        out["aileron"] = float(np.mean([v["saturated_share"]["aileron"] for v in per]))
+    return out
+
+
+def cell(sc: Scenario, mode: str, seeds: list[int]) -> str:
+    runs, failed = [], []
+    for seed in seeds:
+        try:
+            runs.append(fly(sc, mode, seed))
+        except TruthError as exc:
+            failed.append(f"seed {seed}: {exc}")
+    if not runs:
+        return f"| {len(seeds)} of {len(seeds)} failed | - | - | - | - | - |" + "".join(f"\n  {f}" for f in failed)
+    terminal = np.array([[v for k, v in r.items() if k.startswith("t") and k[1:].isdigit()] for r in runs])
+    p50, p90 = np.percentile(terminal, [50, 90])
+    team_min = min(r["team_min"] for r in runs)
+    if "throttle" in runs[0]:
+        thr = f"{100.0 * np.mean([r['throttle'] for r in runs]):.0f} %"
+        bank = f"{max(r['bank_max'] for r in runs):.0f} deg / {100.0 * np.mean([r['aileron'] for r in runs]):.1f} %"
+    else:
+        thr = bank = "-"
+    note = "".join(f"\n  {f}" for f in failed)
+    return (f"| {len(failed)} | {p50:.2f} | {p90:.2f} | {terminal.max():.2f} | {team_min:.1f} | {thr} | {bank} |"
+            + note)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog="wind_table", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
+    ap.add_argument("--modes", nargs="+", default=["nmpcf", "nmpcf-m"])
+    ap.add_argument("--truths", nargs="+", default=["point_mass", "jsbsim"], choices=["point_mass", "jsbsim"])
+    ap.add_argument("--airs", nargs="+", default=list(AIRS), choices=list(AIRS))
+    args = ap.parse_args(argv)
+    scenarios = {"point_mass": load_scenario(SCENARIOS / "paper.yaml"),
+                 "jsbsim": load_scenario(SCENARIOS / "paper_jsbsim.yaml")}
+    print(f"seeds {args.seeds}; terminal abs(rho - rho_d) over every mission and follower of every seed's run (m)")
+    print("| truth, scenario | mode | air | TruthError | terminal p50 (m) | p90 (m) | worst (m) "
+          "| smallest distance (m) | throttle at a limit | largest bank / aileron at a limit |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for truth in args.truths:
+        base = scenarios[truth]
+        label = "point mass, paper.yaml" if truth == "point_mass" else "J3Cubs, paper_jsbsim.yaml"
+        for mode in args.modes:
+            for air in args.airs:
+                sc = dataclasses.replace(base, wind=AIRS[air])
+                print(f"| {label} | {mode} | {air} " + cell(sc, mode, args.seeds), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
