@@ -258,6 +258,8 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     reference = _reference(Node(reference, "reference", source), tuple(m.name for m in missions), fnames)
     truth = _truth(top.child("truth", {}))
     intruders = _intruders(top, fnames | {leader_name})
+    if "wind" in top.data and top.data["wind"] is None:  # wind: null, still air as when absent (a campaign's calm)
+        del top.data["wind"]
     wind = WindModel(**top.child("wind").read_all(S.WIND)) if "wind" in top.data else None
     top.done(S.names(S.TOP))
     sc = Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),

@@ -12,7 +12,9 @@ pitch attitude, altitude with commanded pitch, airspeed with throttle):
   a PI-D pitch loop on the elevator with the turn's pitch rate and a 1/cos(phi) elevator term as feed-forward
   (a level turn at bank phi needs the load factor n = 1/cos(phi));
 - speed: a reference V_ref integrated from the commanded a_T, followed by a PI on the throttle with a_T as
-  feed-forward.
+  feed-forward; an underspeed protection (as TECS's): with the throttle full and the speed below
+  ``speed_protect_mps`` the pitch command comes down in proportion, the altitude yielding to the speed (in
+  turbulence the altitude loop otherwise pitched a J3Cub up into a stall, docs/wind.md).
 
 Every integrator has conditional anti-windup (it stops while its output is saturated in the direction the error
 pushes), every output is clipped to the FDM's normalized range, and V_ref stays within ``speed_lead_mps`` of
@@ -112,6 +114,10 @@ class AutopilotGains:
     """V_ref floor [m/s] (above the stall)."""
     speed_max_mps: float = 45.0
     """V_ref ceiling [m/s]."""
+    speed_protect_mps: float = 22.0
+    """Underspeed protection: below this speed [m/s] with the throttle full, the altitude yields to the speed."""
+    k_protect: float = 0.05
+    """Underspeed protection: pitch command taken off [rad] per m/s below ``speed_protect_mps``."""
 
 
 def bank_for(a_n: float, phi_max: float) -> float:
@@ -154,6 +160,8 @@ class Autopilot:
         self.i_v = 0.0
         self.phi_cmd = 0.0
         """The last bank commanded [rad] (for logs and plots)."""
+        self.last_throttle = trim.throttle
+        """The last throttle commanded (the underspeed protection's test)."""
 
     def step(self, a_t: float, a_n: float, s: AirframeState, dt: float) -> Surfaces:
         """Surfaces for commands a_t, a_n [m/s^2] in state ``s``, then the integrators advance by dt [s]."""
@@ -172,6 +180,11 @@ class Autopilot:
         e_h = self.altitude_ref - s.altitude
         theta_raw = g.kp_h * e_h + g.ki_h * self.i_h - g.kd_h * s.climb_rate
         theta_c = self.theta_trim + _clip(theta_raw, -g.theta_max, g.theta_max)
+        # underspeed protection (TECS's): throttle full and still too slow, the nose comes down, the altitude yields
+        deficit = g.speed_protect_mps - s.speed
+        protect = deficit > 0.0 and self.last_throttle >= 1.0
+        if protect:
+            theta_c -= g.k_protect * deficit
         e_theta = theta_c - s.theta
         cos_phi = max(math.cos(s.phi), 0.2)
         q_turn = G / v * math.sin(s.phi) * math.tan(s.phi)  # body pitch rate of the level turn
@@ -188,7 +201,8 @@ class Autopilot:
         self.i_phi = _integrate(self.i_phi, e_phi, dt, aileron_raw, -1.0, 1.0)
         self.i_beta = _integrate(self.i_beta, s.beta, dt, rudder_raw, -1.0, 1.0, sign=-1.0)
         self.i_theta = _integrate(self.i_theta, e_theta, dt, elevator_raw, -1.0, 1.0, sign=-1.0)
-        if abs(theta_raw) < g.theta_max and -1.0 < elevator_raw < 1.0:
+        if abs(theta_raw) < g.theta_max and -1.0 < elevator_raw < 1.0 and not protect:
             self.i_h += e_h * dt
         self.i_v = _integrate(self.i_v, e_v, dt, throttle_raw, 0.0, 1.0)
+        self.last_throttle = throttle
         return Surfaces(aileron, elevator, throttle, rudder)

@@ -159,7 +159,7 @@ class JsbsimFdm:
         nodes = {}
         for prop in (P.AILERON, P.ELEVATOR, P.RUDDER, P.LAT, P.LON, P.H_AGL, P.V_NORTH, P.V_EAST, P.V_DOWN, P.VT,
                      P.PHI, P.THETA, P.PSI, P.P_RATE, P.Q_RATE, P.R_RATE, P.ALPHA, P.BETA, P.WOW,
-                     P.TOTAL_WIND_NORTH, P.TOTAL_WIND_EAST):
+                     P.TOTAL_WIND_NORTH, P.TOTAL_WIND_EAST, P.WIND_NORTH, P.WIND_EAST):
             node = pm.get_node(prop.name)
             if node is None:
                 msg = f"truth: {label}: the model has no property {prop.name}"
@@ -231,10 +231,12 @@ class JsbsimFdm:
                 self._get(P.V_EAST) - self._get(P.TOTAL_WIND_EAST))
 
     def own(self) -> tuple[float, float]:
-        """[V_a (m/s), psi (rad, counter-clockwise from east)]: the horizontal airspeed and the direction of the air
-        velocity (the heading plus the sideslip, which the autopilot holds near 0), what air data and an AHRS give."""
-        van, vae = self.air_velocity()
-        return math.hypot(van, vae), math.atan2(van, vae)
+        """[V (m/s), gamma (rad, counter-clockwise from east)]: the horizontal velocity over the steady air mass, the
+        ground velocity (GNSS) minus the steady wind (an autopilot's slow wind estimate, taken as converged): in a
+        steady wind the airspeed and the air velocity's direction; the gusts' effect on the track stays in it."""
+        vn = self._get(P.V_NORTH) - self._get(P.WIND_NORTH)
+        ve = self._get(P.V_EAST) - self._get(P.WIND_EAST)
+        return math.hypot(vn, ve), math.atan2(vn, ve)
 
     def command(self, s: Surfaces) -> None:
         """Write the four controls (normalized; the throttle to every engine)."""
