@@ -17,6 +17,7 @@ import argparse
 import dataclasses
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -30,24 +31,44 @@ ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "config" / "scenarios"
 AIRS: dict[str, WindModel | None] = {"calm": None, "5 m/s from N": WindModel(north=-5.0),
                                      "light": WindModel(turbulence="light"),
-                                     "moderate": WindModel(turbulence="moderate")}
+                                     "moderate": WindModel(turbulence="moderate"),
+                                     "severe": WindModel(turbulence="severe")}
 
 
-def fly(sc: Scenario, mode: str, seed: int) -> dict[str, float]:
-    """One flight's figures: terminal range errors (every mission and follower), smallest distance, and for the
-    Cubs the followers' shares at a throttle and at the bank limit."""
+def fly(sc: Scenario, mode: str, seed: int) -> dict[str, Any]:
+    """One flight's figures: terminal range errors (every mission and follower), smallest distance, the share of
+    measurements the followers' trackers refused, Eq. 1's one-step residual of the followers' motion over the air
+    mass and over the ground, and for the Cubs the followers' shares at a throttle and aileron limit, their largest
+    bank and lowest airspeed."""
     s = run_scenario(sc, mode, seed=seed)
     ms = mission_metrics(sc, s.states, s.commands)
-    terminal = [m["followers"][f.name]["terminal_range_error_m"] for m in ms for f in sc.followers]
-    out: dict[str, float] = {"team_min": min(m["team_min_distance_m"] for m in ms)}
-    out.update({f"t{i}": x for i, x in enumerate(terminal)})
+    out_terminal = [m["followers"][f.name]["terminal_range_error_m"] for m in ms for f in sc.followers]
+    out: dict[str, Any] = {"team_min": min(m["team_min_distance_m"] for m in ms)}
+    refused = sum(sum(v.values()) for v in s.meta["gate_refusals"].values())
+    out["refused"] = refused / (s.commands.shape[0] * len(sc.followers) * len(sc.followers))
+    w = np.zeros(2) if sc.wind is None else np.array([sc.wind.east, sc.wind.north])
+    for frame, wind in (("air", w), ("ground", np.zeros(2))):
+        out[f"res_{frame}"] = residual(s.states[:, 1:], s.commands[:, 1:], wind, sc.controller.dt)
+    out["terminal"] = out_terminal
     truth = s.meta["truth"]
     if truth["model"] == "jsbsim":
         per = [truth["vehicles"][n] for n in sc.names[1:]]
         out["throttle"] = float(np.mean([v["saturated_share"]["throttle"] for v in per]))
         out["bank_max"] = max(v["bank_max_deg"] for v in per)
         out["aileron"] = float(np.mean([v["saturated_share"]["aileron"] for v in per]))
+        out["airspeed_min"] = min(v["airspeed_min_mps"] for v in per)
     return out
+
+
+def residual(states: np.ndarray, commands: np.ndarray, wind: np.ndarray, dt: float) -> tuple[float, float]:
+    """RMS over the followers and steps of what Eq. 1 with the commanded (a_T, a_N) misses of the followers' motion
+    in one step [m/s^2], tangential and normal, in the frame moving with ``wind`` (east, north; 0: the ground)."""
+    v = states[:, :, 2:3] * np.stack([np.cos(states[:, :, 3]), np.sin(states[:, :, 3])], axis=-1) - wind
+    speed, course = np.hypot(v[..., 0], v[..., 1]), np.arctan2(v[..., 1], v[..., 0])
+    a_t = np.diff(speed, axis=0) / dt
+    a_n = 0.5 * (speed[1:] + speed[:-1]) * np.angle(np.exp(1j * np.diff(course, axis=0))) / dt
+    return (float(np.sqrt(np.mean((a_t - commands[..., 0]) ** 2))),
+            float(np.sqrt(np.mean((a_n - commands[..., 1]) ** 2))))
 
 
 def cell(sc: Scenario, mode: str, seeds: list[int]) -> str:
@@ -57,19 +78,23 @@ def cell(sc: Scenario, mode: str, seeds: list[int]) -> str:
             runs.append(fly(sc, mode, seed))
         except TruthError as exc:
             failed.append(f"seed {seed}: {exc}")
+    note = "".join(f"\n  {f}" for f in failed)
     if not runs:
-        return f"| {len(seeds)} of {len(seeds)} failed | - | - | - | - | - |" + "".join(f"\n  {f}" for f in failed)
-    terminal = np.array([[v for k, v in r.items() if k.startswith("t") and k[1:].isdigit()] for r in runs])
+        return f"| {len(failed)} |" + " - |" * 9 + note
+    terminal = np.concatenate([r["terminal"] for r in runs])
     p50, p90 = np.percentile(terminal, [50, 90])
     team_min = min(r["team_min"] for r in runs)
+    refused = 100.0 * np.mean([r["refused"] for r in runs])
+    res = {f: np.mean([r[f"res_{f}"] for r in runs], axis=0) for f in ("air", "ground")}
     if "throttle" in runs[0]:
         thr = f"{100.0 * np.mean([r['throttle'] for r in runs]):.0f} %"
-        bank = f"{max(r['bank_max'] for r in runs):.0f} deg / {100.0 * np.mean([r['aileron'] for r in runs]):.1f} %"
+        bank = (f"{max(r['bank_max'] for r in runs):.0f} deg / {100.0 * np.mean([r['aileron'] for r in runs]):.1f} %"
+                f" / {min(r['airspeed_min'] for r in runs):.1f}")
     else:
         thr = bank = "-"
-    note = "".join(f"\n  {f}" for f in failed)
-    return (f"| {len(failed)} | {p50:.2f} | {p90:.2f} | {terminal.max():.2f} | {team_min:.1f} | {thr} | {bank} |"
-            + note)
+    return (f"| {len(failed)} | {p50:.2f} | {p90:.2f} | {terminal.max():.2f} | {team_min:.1f} | {refused:.1f} % "
+            f"| {res['air'][0]:.2f} / {res['air'][1]:.2f} | {res['ground'][0]:.2f} / {res['ground'][1]:.2f} "
+            f"| {thr} | {bank} |" + note)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -78,14 +103,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3, 4])
     ap.add_argument("--modes", nargs="+", default=["nmpcf", "nmpcf-m"])
     ap.add_argument("--truths", nargs="+", default=["point_mass", "jsbsim"], choices=["point_mass", "jsbsim"])
-    ap.add_argument("--airs", nargs="+", default=list(AIRS), choices=list(AIRS))
+    ap.add_argument("--airs", nargs="+", default=list(AIRS)[:4], choices=list(AIRS))
     args = ap.parse_args(argv)
     scenarios = {"point_mass": load_scenario(SCENARIOS / "paper.yaml"),
                  "jsbsim": load_scenario(SCENARIOS / "paper_jsbsim.yaml")}
     print(f"seeds {args.seeds}; terminal abs(rho - rho_d) over every mission and follower of every seed's run (m)")
     print("| truth, scenario | mode | air | TruthError | terminal p50 (m) | p90 (m) | worst (m) "
-          "| smallest distance (m) | throttle at a limit | largest bank / aileron at a limit |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
+          "| smallest distance (m) | tracker refusals | Eq. 1 residual over the air mass, a_T / a_N (m/s^2) "
+          "| over the ground | throttle at a limit | largest bank / aileron at a limit / lowest airspeed (m/s) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for truth in args.truths:
         base = scenarios[truth]
         label = "point mass, paper.yaml" if truth == "point_mass" else "J3Cubs, paper_jsbsim.yaml"

@@ -51,7 +51,8 @@ class AirframeState(NamedTuple):
     beta: float
     """Sideslip [rad]."""
     speed: float
-    """Ground speed, horizontal [m/s] (the V of the NMPC's model); in wind the horizontal airspeed (docs/wind.md)."""
+    """Ground speed, horizontal [m/s] (the V of the NMPC's model); in wind the speed over the steady air mass, the
+    ground velocity minus the steady wind: the airspeed less the gust (docs/wind.md)."""
     altitude: float
     """Altitude above the ground [m]."""
     climb_rate: float

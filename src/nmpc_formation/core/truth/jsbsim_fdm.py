@@ -130,8 +130,8 @@ _LOGGER = _Logger()
 class JsbsimFdm:
     """An FGFDMExec of one aircraft at ``rate_hz``; ``run(surfaces)`` advances it one FDM step.
 
-    ``label`` (e.g. "F1 (J3Cub)") starts every error message. ``air_data``: the autopilot's speed is the
-    airspeed (in wind, ``set_wind``), else the ground speed (still air: the same, and every result as before wind).
+    ``label`` (e.g. "F1 (J3Cub)") starts every error message. ``air_data`` (in wind): the autopilot's speed is the
+    speed over the steady air mass (``own``), else the ground speed (still air: the same, every result as before).
     """
 
     def __init__(self, aircraft: AircraftFiles, dt: float, label: str, air_data: bool = False) -> None:
@@ -260,7 +260,9 @@ class JsbsimFdm:
 
     def airframe(self) -> AirframeState:
         """What the autopilot measures, SI."""
-        vn, ve = self.air_velocity() if self.air_data else (self._get(P.V_NORTH), self._get(P.V_EAST))
+        vn, ve = self._get(P.V_NORTH), self._get(P.V_EAST)
+        if self.air_data:  # the velocity over the steady air mass: what the NMPC measures and commands
+            vn, ve = vn - self._get(P.WIND_NORTH), ve - self._get(P.WIND_EAST)
         return AirframeState(phi=self._get(P.PHI), theta=self._get(P.THETA), p=self._get(P.P_RATE),
                              q=self._get(P.Q_RATE), r=self._get(P.R_RATE), beta=self._get(P.BETA),
                              speed=math.hypot(vn, ve), altitude=self._get(P.H_AGL), climb_rate=-self._get(P.V_DOWN))
