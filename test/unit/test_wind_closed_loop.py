@@ -1,7 +1,7 @@
 """The paper's missions in turbulence, closed loop (docs/wind.md): the point mass and the J3Cubs in light
 turbulence end near their slots and clear of R_c, and the Cubs' autopilot keeps flying in moderate turbulence.
-Bounds wide against the spread over seeds (bench/wind_table.py) and the four CPU paths (scripts/test_cpu_paths.sh),
-both measured in docs/wind.md."""
+Bounds wide against the spread over seeds (bench/wind_table.py) and the four CPU paths (scripts/test_cpu_paths.sh:
+at most 0.42 m), both in docs/wind.md."""
 
 from __future__ import annotations
 
@@ -43,8 +43,8 @@ jsbsim = pytest.importorskip("jsbsim")
 def test_cubs_in_light_turbulence_fly_every_mission_and_end_near_their_slots(mode: str, later: float,
                                                                              margins: Any) -> None:
     """paper_jsbsim.yaml (J3Cubs, the Cub's envelope), light turbulence, seed 0; no stall or upset (a TruthError
-    would end the flight). The Cubs' loop turns a last-bit difference into a different join (docs/jsbsim.md), so a
-    CPU path is like another seed: the bounds cover every value over seeds 0-4 (docs/wind.md). Mission I (F1 joins
+    would end the flight). Seed 0 differs by at most 0.42 m over the four CPU paths (docs/wind.md), but the seeds
+    spread far more, so the bounds cover every value over seeds 0-4 (bench/wind_table.py). Mission I (F1 joins
     from 210 m behind, with a braking the 5 s horizon does not see): worst 28.4 m (nmpcf), 41.7 m (nmpcf-m), bound 60
     m; missions II and III: worst 8.3 and 2.2 m, bounds ``later``; the smallest distance: 22.8 m at worst (nmpcf-m,
     seed 1, in mission I's join: below R_c = 30 m), bound 15 m."""
