@@ -167,7 +167,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
         uncommanded(sc, t, cmd)  # intruders by their profiles, failed followers straight on (core.noncooperative)
-        own = truth.own()  # in wind each vehicle's air data; None: its ground track (core.truth.base)
+        own = truth.own()  # in wind each vehicle's velocity over the air mass; None: its ground track (core.truth.base)
         seen = canonical_states(truth.states)
         measured = sensors.measure_all(t, seen) if own is None else sensors.measure_all(t, seen, own)
         for i, (ctl, meas) in enumerate(zip(followers, measured)):
