@@ -126,16 +126,18 @@ def test_a_vehicle_commanded_nothing_drifts_with_the_steady_wind() -> None:
 
 def test_in_a_steady_wind_the_formation_flies_as_in_still_air_relative_to_it() -> None:
     """The followers measure airspeed and heading, the others' positions relative to their own: in a uniform
-    steady wind the whole closed loop is the still-air one in the moving air, so the terminal range errors and
-    the separations are the calm ones (to rounding), while every vehicle is carried 5 m/s x 150 s = 750 m south."""
+    steady wind the whole closed loop is the still-air one in the moving air, so the terminal range and slot errors
+    (the slot about the leader's heading) are the calm ones (to rounding), while every vehicle is carried 5 m/s x
+    150 s = 750 m south."""
     sc = load_scenario(PAPER)
+    windy_sc = dataclasses.replace(sc, wind=WindModel(north=-5.0))
     calm = run_scenario(sc, "nmpcf-m")
-    windy = run_scenario(dataclasses.replace(sc, wind=WindModel(north=-5.0)), "nmpcf-m")
+    windy = run_scenario(windy_sc, "nmpcf-m")
     for a, b in zip(mission_metrics(sc, calm.states, calm.commands),
-                    mission_metrics(sc, windy.states, windy.commands)):
+                    mission_metrics(windy_sc, windy.states, windy.commands)):
         for f in a["followers"]:
-            assert b["followers"][f]["terminal_range_error_m"] == pytest.approx(
-                a["followers"][f]["terminal_range_error_m"], abs=1e-6)
+            for key in ("terminal_range_error_m", "terminal_slot_error_m"):  # the slot about the heading
+                assert b["followers"][f][key] == pytest.approx(a["followers"][f][key], abs=1e-6)
     drift = windy.states[-1, :, :2] - calm.states[-1, :, :2]
     np.testing.assert_allclose(drift, np.tile([0.0, -5.0 * sc.duration], (drift.shape[0], 1)), atol=1e-4)
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -37,6 +38,16 @@ def intruder_approach(states: NDArray[np.float64], followers: int,
     return out
 
 
+def _slot_frame(sc: Scenario, leader: NDArray[np.float64]) -> NDArray[np.float64]:
+    """The leader's state (4,) whose gamma the slots turn with: its ground track in still air; in wind its velocity
+    over the steady air mass (its heading: what the followers fly their slots about, docs/wind.md)."""
+    if sc.wind is None:
+        return leader
+    vx = leader[2] * math.cos(leader[3]) - sc.wind.east
+    vy = leader[2] * math.sin(leader[3]) - sc.wind.north
+    return np.array([leader[0], leader[1], math.hypot(vx, vy), math.atan2(vy, vx)])
+
+
 def slot_errors(sc: Scenario, states: NDArray[np.float64]) -> NDArray[np.float64]:
     """(K+1, F) distance [m] from each follower to its slot of the mission flown at that step; NaN
     between missions. states (K+1, V, 4), leader first."""
@@ -48,7 +59,8 @@ def slot_errors(sc: Scenario, states: NDArray[np.float64]) -> NDArray[np.float64
         if m is None:
             continue
         for i, f in enumerate(sc.followers, start=1):
-            out[k, i - 1] = np.hypot(*(states[k, i, :2] - slot_position(states[k, 0], *m.slots[f.name])))
+            out[k, i - 1] = np.hypot(*(states[k, i, :2] - slot_position(_slot_frame(sc, states[k, 0]),
+                                                                        *m.slots[f.name])))
     return out
 
 
@@ -109,7 +121,7 @@ def mission_metrics(sc: Scenario, states: NDArray[np.float64], commands: NDArray
         for i, f in enumerate(sc.followers, start=1):
             rho_d, theta_d = m.slots[f.name]
             rho = float(np.hypot(*(lead[:2] - states[ke, i, :2])))
-            slot = slot_position(lead, rho_d, theta_d)
+            slot = slot_position(_slot_frame(sc, lead), rho_d, theta_d)
             entry: dict[str, Any] = {
                 "terminal_range_error_m": abs(rho - rho_d),
                 "terminal_slot_error_m": float(np.hypot(*(states[ke, i, :2] - slot))),
