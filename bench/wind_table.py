@@ -7,8 +7,9 @@ per mode in four airs: calm (no ``wind`` key), a steady 5 m/s from the north (``
 moderate turbulence (MIL-F-8785C, in still air), each over the given seeds (ideal sensors: the seed draws the
 gusts only). Prints per (truth, mode, air): the terminal abs(rho - rho_d) over every mission and follower, p50 and
 p90 over the seeds' runs, and the worst; the team's smallest distance (the lowest over the seeds); for the Cubs the
-share of FDM steps a follower's throttle and bank sat at a limit (mean over followers and seeds; bank: at the
-autopilot's 50 deg); flights that ended in a TruthError (stall, upset, ground) are counted, not averaged.
+share of FDM steps a follower's throttle sat at a limit, its largest bank, the share of control steps its bank
+command sat at the autopilot's 50 deg, the share of FDM steps its aileron sat at a limit (means over followers and
+seeds), the lowest true airspeed; flights that ended in a TruthError (stall, upset, ground) are counted, not averaged.
 """
 
 from __future__ import annotations
@@ -57,6 +58,7 @@ def fly(sc: Scenario, mode: str, seed: int) -> dict[str, Any]:
         out["bank_max"] = max(v["bank_max_deg"] for v in per)
         out["aileron"] = float(np.mean([v["saturated_share"]["aileron"] for v in per]))
         out["airspeed_min"] = min(v["airspeed_min_mps"] for v in per)
+        out["bank_limited"] = float(np.mean([v["bank_limited_share"] for v in per]))
     return out
 
 
@@ -88,8 +90,10 @@ def cell(sc: Scenario, mode: str, seeds: list[int]) -> str:
     res = {f: np.mean([r[f"res_{f}"] for r in runs], axis=0) for f in ("air", "ground")}
     if "throttle" in runs[0]:
         thr = f"{100.0 * np.mean([r['throttle'] for r in runs]):.0f} %"
-        bank = (f"{max(r['bank_max'] for r in runs):.0f} deg / {100.0 * np.mean([r['aileron'] for r in runs]):.1f} %"
-                f" / {min(r['airspeed_min'] for r in runs):.1f}")
+        limited = 100.0 * np.mean([r["bank_limited"] for r in runs])
+        aileron = 100.0 * np.mean([r["aileron"] for r in runs])
+        bank = (f"{max(r['bank_max'] for r in runs):.0f} deg / {limited:.1f} % / {aileron:.1f} % / "
+                f"{min(r['airspeed_min'] for r in runs):.1f}")
     else:
         thr = bank = "-"
     return (f"| {len(failed)} | {p50:.2f} | {p90:.2f} | {terminal.max():.2f} | {team_min:.1f} | {refused:.1f} % "
@@ -110,7 +114,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"seeds {args.seeds}; terminal abs(rho - rho_d) over every mission and follower of every seed's run (m)")
     print("| truth, scenario | mode | air | TruthError | terminal p50 (m) | p90 (m) | worst (m) "
           "| smallest distance (m) | tracker refusals | Eq. 1 residual over the air mass, a_T / a_N (m/s^2) "
-          "| over the ground | throttle at a limit | largest bank / aileron at a limit / lowest airspeed (m/s) |")
+          "| over the ground | throttle at a limit | largest bank / bank command at 50 deg / aileron at a limit "
+          "/ lowest airspeed (m/s) |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for truth in args.truths:
         base = scenarios[truth]

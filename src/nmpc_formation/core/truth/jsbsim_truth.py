@@ -79,6 +79,7 @@ class JsbsimTruth:
         self._h_range = [[math.inf, -math.inf] for _ in range(v)]  # per vehicle: lowest, highest altitude [m]
         self._bank_max = [0.0] * v  # per vehicle: largest abs(bank) [rad]
         self._airspeed_min = [math.inf] * v  # per vehicle: lowest true airspeed after a control step [m/s]
+        self._bank_limited = [0] * v  # per vehicle: control steps whose bank command sat at the autopilot's limit
         self._saturated = [[0, 0, 0, 0] for _ in range(v)]  # per vehicle: FDM steps at a limit: ail, ele, thr, rud
         self._fdm_steps = 0
 
@@ -116,6 +117,7 @@ class JsbsimTruth:
             self._h_range[i] = [h_lo, h_hi]
             self._bank_max[i] = bank
             self._saturated[i] = [ail, ele, thr, rud]
+            self._bank_limited[i] += abs(ap.phi_cmd) >= ap.gains.phi_max
             airspeed = fdm.airspeed()
             self._airspeed_min[i] = min(self._airspeed_min[i], airspeed)
             why = unflyable(fdm.airframe(), airspeed, fdm.alpha(), self.trim_airspeed[i], fdm.on_ground())
@@ -140,14 +142,15 @@ class JsbsimTruth:
 
     def summary(self) -> dict[str, object]:
         """Per vehicle, what the flight asked of the airframe: altitude band [m], largest bank [deg], lowest airspeed
-        [m/s] (after a control step), and the share
-        of FDM steps each control (aileron, elevator, throttle, rudder) sat at a limit."""
+        [m/s] (after a control step), the share of control steps whose bank command sat at the autopilot's limit,
+        and the share of FDM steps each control (aileron, elevator, throttle, rudder) sat at a limit."""
         n = max(self._fdm_steps, 1)
         per = {}
         for i, name in enumerate(self.names):
             lo, hi = self._h_range[i]
             per[name] = {"altitude_min_m": lo, "altitude_max_m": hi, "bank_max_deg": math.degrees(self._bank_max[i]),
                          "airspeed_min_mps": self._airspeed_min[i],
+                         "bank_limited_share": self._bank_limited[i] / max(self.k, 1),
                          "saturated_share": dict(zip(("aileron", "elevator", "throttle", "rudder"),
                                                      (c / n for c in self._saturated[i])))}
         out: dict[str, object] = {"model": "jsbsim", "aircraft": self.aircraft, "fdm_rate_hz": 1.0 / self.fdm_dt,
