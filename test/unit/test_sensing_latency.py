@@ -58,6 +58,17 @@ def test_a_measurement_taken_at_t_arrives_at_t_plus_latency_stamped_t_with_the_s
     assert sum(int(m.valid.sum()) for row in got[3:] for m in row) > 100
 
 
+def test_a_late_sensor_in_wind_gives_the_own_air_data_of_now() -> None:
+    """wind (issue 28 item 1) and sensors.latency_s (item 2) together: the own state a follower gets is what the truth
+    says it measures of itself now (``own``: over the air mass in wind), never delayed, at every step."""
+    late = SensorEmulator(SensorModel(latency_s=0.3, rate_hz=5.0), seed=4, followers=2, dt=DT)
+    for k in range(20):
+        st = _states(k * DT)
+        own = st[:, 2:4] + np.array([[1.5, -0.02]])  # an air data that is not the ground track
+        for f, m in enumerate(late.measure_all(k * DT, st, own)):
+            np.testing.assert_array_equal(m.own, own[f + 1])
+
+
 def test_latency_is_rounded_up_to_whole_steps() -> None:
     for lat, steps in ((0.0, 0), (0.1, 1), (0.15, 2), (0.3, 3), (0.30000000001, 3)):
         assert SensorSchedule(SensorModel(latency_s=lat), DT).delay == steps

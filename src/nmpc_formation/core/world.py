@@ -152,12 +152,12 @@ class SensorEmulator:
             msg = f"measurement order {list(order)}: must be every follower index 0..{nf - 1} once"
             raise ValueError(msg)
         if self.schedule is not None and not self.schedule.ideal:
-            return self._delivered(t, states, order, nf)
+            return self._delivered(t, states, order, nf, own)
         noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
         return ((i, self._measure(t, states, i + 1, *noise[i], nf, own)) for i in order)
 
-    def _delivered(self, t: float, states: NDArray[np.float64], order: Sequence[int],
-                   nf: int) -> Iterator[tuple[int, Measurement]]:
+    def _delivered(self, t: float, states: NDArray[np.float64], order: Sequence[int], nf: int,
+                   own_all: NDArray[np.float64] | None = None) -> Iterator[tuple[int, Measurement]]:
         """``sensors.latency_s`` / ``rate_hz``: at a capture step every follower's polar is measured (noise drawn as
         at every step without them) and sent on its way; each follower gets the own nav of now and every measurement
         due by now, in capture order, stamped with its capture time (``polar_t``), or one that is not ``fresh``."""
@@ -173,7 +173,7 @@ class SensorEmulator:
                 self.pending[i].append((k + sch.delay, self._measure(t, states, i + 1, *noise[i], nf)))
         out = []
         for i in order:
-            own = states[i + 1, 2:4].copy()
+            own = states[i + 1, 2:4].copy() if own_all is None else np.array(own_all[i + 1], dtype=np.float64)
             q = self.pending[i]
             due = []
             while q and q[0][0] <= k:
