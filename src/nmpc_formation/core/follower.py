@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
+from .offset_free import achieved_accel
 from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus, relative_tracks
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
 from .tracker import PolarTracker, TrackerSettings
@@ -183,7 +184,7 @@ class FollowerController:
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
         """Steps where no command kept the filter's barrier."""
-        phi = 0.0 if math.isinf(config.maneuver_tau) else s.dt / config.maneuver_tau
+        phi = 0.0 if math.isinf(config.maneuver_tau) or s.offset_free else s.dt / config.maneuver_tau
         self._decay = np.exp(-phi * np.arange(s.horizon))[:, None]  # (N, 1) estimate's share at step i
 
     def _initial_states(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
@@ -212,6 +213,8 @@ class FollowerController:
         if self._prev is not None:
             t0, v0, g0, u0 = self._prev
             steps = int(min(max(round((meas.t - t0) / dt), 1), 100))
+            if self.config.solver.offset_free:  # what the airframe flew, not what was asked (core.offset_free)
+                u0 = achieved_accel(v0, g0, float(meas.own[0]), float(meas.own[1]), meas.t - t0, u0)
             tr.predict(v0, g0, u0, steps)
         used = tr.update(polar, valid)
         self._last_seen[used] = meas.t

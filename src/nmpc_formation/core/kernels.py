@@ -45,6 +45,23 @@ P_UT_HI = 16
 P_UN_LO = 17
 P_UN_HI = 18
 N_PARAMS = 19
+"""Length of the paper formulation's vector; with offset-free tracking (``core.offset_free``, docs/offset_free.md)
+``params`` is longer: the entries P_OF_* below, then u_ref (N, 2) row by row from P_OF_UREF."""
+P_OF_ON_UREF = 19
+"""1.0: the control cost of Eq. 16 is on u - u_ref (the input that holds the slot) instead of u."""
+P_OF_W_BRAKE = 20
+"""Weight of the braking-aware terminal speed term (0: off) [cost / (m/s)^2]."""
+P_OF_V_S = 21
+"""The slot's speed at the horizon's end [m/s]."""
+P_OF_PSI_S = 22
+"""The slot's track angle at the horizon's end [rad]."""
+P_OF_D_SLOT = 23
+"""rho_d cos(gamma_L(N) - theta_d - psi_s): the slot's term of the along-track distance to it [m]."""
+P_OF_UREF = 24
+"""u_ref[i, c] is params[P_OF_UREF + 2 i + c]."""
+BRAKE_SPEED_FLOOR = 1.0
+"""c0 [m/s] of the braking term: the speed excess allowed at distance d is sqrt(2 a d + c0^2) - c0 (0 at d = 0,
+a finite slope there)."""
 
 STATUS_CONVERGED = 0
 STATUS_MAX_ITER = 1
@@ -130,6 +147,14 @@ def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
 
 
 @njit(cache=_CACHE)
+def _effort(u, params, i, c) -> float:
+    """What Eq. 16's control cost weighs at step i, axis c: u, or u - u_ref with offset-free tracking."""
+    if params.shape[0] > N_PARAMS and params[P_OF_ON_UREF] != 0.0:
+        return u[i, c] - params[P_OF_UREF + 2 * i + c]
+    return u[i, c]
+
+
+@njit(cache=_CACHE)
 def cost_of(u, oth_tr, params, rc) -> float:
     """J of Eq. 19 for a rolled-out trajectory: terminal cost + control cost + collision penalty."""
     n = u.shape[0]
@@ -139,7 +164,9 @@ def cost_of(u, oth_tr, params, rc) -> float:
     mu = params[P_MU]
     j = 0.0
     for i in range(n):
-        j += 0.5 * (r1 * u[i, 0] * u[i, 0] + r2 * u[i, 1] * u[i, 1])
+        e0 = _effort(u, params, i, 0)
+        e1 = _effort(u, params, i, 1)
+        j += 0.5 * (r1 * e0 * e0 + r2 * e1 * e1)
     for i in range(1, n + 1):
         for m in range(m_count):
             s = rc[m] - oth_tr[i, m, 0]
@@ -179,8 +206,47 @@ def _speed_cost_grad(v, params) -> float:
 
 
 @njit(cache=_CACHE)
+def _braking(own_tr, oth_tr, params):
+    """The braking-aware terminal speed term (offset-free tracking, ``core.offset_free``): with dv = V_F(N) - V_s
+    the speed excess over the slot's and d the along-track distance to the slot (> 0: the slot is ahead),
+    0.5 w (max(0, dv - s_b(d))^2 + max(0, -dv - s_a(-d))^2), s_b(d) = sqrt(2 abs(a_t_min) max(d, 0) + c0^2) - c0
+    the excess that can still be shed within d at the envelope's braking, s_a the same with a_t_max (the slot
+    behind). Returns (cost, dcost/dV_F(N), dcost/drho(N), dcost/dlambda(N)) of the leader's row."""
+    n = own_tr.shape[0] - 1
+    w = params[P_OF_W_BRAKE]
+    rho = oth_tr[n, 0, 0]
+    lam = oth_tr[n, 0, 1]
+    ca = math.cos(lam - params[P_OF_PSI_S])
+    d = rho * ca - params[P_OF_D_SLOT]
+    dv = own_tr[n, 0] - params[P_OF_V_S]
+    c0 = BRAKE_SPEED_FLOOR
+    j = 0.0
+    g_v = 0.0
+    g_d = 0.0
+    a_b = -params[P_UT_LO]
+    root = math.sqrt(2.0 * a_b * max(d, 0.0) + c0 * c0)
+    e = dv - (root - c0)
+    if e > 0.0:
+        j += 0.5 * w * e * e
+        g_v += w * e
+        if d > 0.0:
+            g_d -= w * e * a_b / root
+    a_a = params[P_UT_HI]
+    root = math.sqrt(2.0 * a_a * max(-d, 0.0) + c0 * c0)
+    e = -dv - (root - c0)
+    if e > 0.0:
+        j += 0.5 * w * e * e
+        g_v -= w * e
+        if d < 0.0:
+            g_d += w * e * a_a / root
+    return j, g_v, g_d * ca, -g_d * rho * math.sin(lam - params[P_OF_PSI_S])
+
+
+@njit(cache=_CACHE)
 def total_cost(u, own_tr, oth_tr, params, rc) -> float:
-    """Everything the solver minimises: Eq. 19 plus the speed envelope."""
+    """Everything the solver minimises: Eq. 19 plus the speed envelope (plus the braking term when on)."""
+    if params.shape[0] > N_PARAMS and params[P_OF_W_BRAKE] > 0.0:
+        return cost_of(u, oth_tr, params, rc) + speed_cost(own_tr, params) + _braking(own_tr, oth_tr, params)[0]
     return cost_of(u, oth_tr, params, rc) + speed_cost(own_tr, params)
 
 
@@ -208,14 +274,19 @@ def gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
         s = rc[m] - oth_tr[n, m, 0]
         if s > 0.0:
             lam_oth[m, 0] += -2.0 * mu * s
+    if params.shape[0] > N_PARAMS and params[P_OF_W_BRAKE] > 0.0:
+        _, b_v, b_rho, b_lam = _braking(own_tr, oth_tr, params)
+        lam_own[0] += b_v
+        lam_oth[0, 0] += b_rho
+        lam_oth[0, 1] += b_lam
     # Backward sweep, Eq. 26; lam currently holds lambda(i+1).
     for i in range(n - 1, -1, -1):
         vf = own_tr[i, 0]
         gf = own_tr[i, 1]
         u1 = u[i, 0]
         u2 = u[i, 1]
-        g1 = params[P_R1] * u1
-        g2 = params[P_R2] * u2
+        g1 = params[P_R1] * _effort(u, params, i, 0)
+        g2 = params[P_R2] * _effort(u, params, i, 1)
         new_own0 = lam_own[0]
         new_own1 = lam_own[1]
         vfc = max(vf, vmin)

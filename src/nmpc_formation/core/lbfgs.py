@@ -10,6 +10,10 @@ by projection, per axis onto the box of ``params`` (``K.P_UT_LO`` .. ``K.P_UN_HI
 envelope); a component at its bound with the gradient pushing outward is held (not moved by the direction),
 as in L-BFGS-B's free-variable step, simplified.
 
+The cost and gradient are ``kernels.total_cost`` and ``kernels.gradient`` whole: with offset-free tracking
+(``core.offset_free``) their extra terms come with them, nothing here changes. (numba's on-disk cache of this
+file does not see a change of ``kernels``: an edit there that this file must compile in needs a touch here.)
+
 Shapes as in ``kernels``: own0 (2,), oth0 (M, 6), acc (N, M, 2), u (N, 2) in place, rc (M,).
 """
 

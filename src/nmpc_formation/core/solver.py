@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from . import kernels as K
 from .lbfgs import solve_lbfgs
+from .offset_free import slot_reference
 
 __all__ = ["SolverSettings", "Problem", "SolveResult", "NmpcSolver", "STATUS_NAMES"]
 
@@ -77,6 +78,14 @@ class SolverSettings:
     """The filter's radius grows by this many sigma of each track's position estimate."""
     safety_other_accel_max: float = 2.0 * 9.81
     """Acceleration bound the filter assumes for every other vehicle [m/s^2] (2 g: unknown)."""
+    offset_free: bool = False
+    """Offset-free slot tracking (ours, issue 26 item 4; ``core.offset_free``, docs/offset_free.md): Eq. 16's
+    control cost on the deviation from the input that holds the slot along the leader's predicted path instead of
+    on the input itself. Off: the paper's formulation (Table 4)."""
+    terminal_braking_weight: float = 0.0
+    """Weight w of the braking-aware terminal speed term (ours, docs/offset_free.md), times rho_d as P0: at the
+    horizon's end, the follower's speed excess over the slot's beyond what it can still shed at the envelope's
+    a_t_min within its along-track distance to the slot. 0: off."""
     v_min: float = 1.0
     """Speed floor in the gamma-rate denominators of the prediction [m/s] (numerical guard)."""
     rho_min: float = 1.0
@@ -113,6 +122,8 @@ class SolverSettings:
             (self.collision_buffer >= 0, "collision_buffer", self.collision_buffer, ">= 0 m"),
             (0 <= self.closing_margin < math.inf, "closing_margin", self.closing_margin, "finite, >= 0 s"),
             (self.mu >= 0, "mu", self.mu, ">= 0"),
+            (0 <= self.terminal_braking_weight < math.inf, "terminal_braking_weight", self.terminal_braking_weight,
+             "finite, >= 0"),
             (0 <= self.speed_min < self.speed_max, "speed_min/speed_max", (self.speed_min, self.speed_max),
              "0 <= speed_min < speed_max (m/s)"),
             (self.mu_speed >= 0, "mu_speed", self.mu_speed, ">= 0"),
@@ -218,6 +229,26 @@ class NmpcSolver:
         p[K.P_V_LO] = s.speed_min
         p[K.P_V_HI] = s.speed_max
         p[K.P_MU_V] = s.mu_speed
+        if (s.offset_free or s.terminal_braking_weight > 0.0) and problem.track:
+            p = self._offset_free_params(problem, p)
+        return p
+
+    def _offset_free_params(self, problem: Problem, base: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``base`` extended by the offset-free entries (``kernels.P_OF_*``): the slot's input over the horizon,
+        its speed and track at the end (``core.offset_free``)."""
+        s = self.settings
+        lead = np.asarray(problem.others, dtype=np.float64)[0]
+        acc = np.asarray(problem.accel, dtype=np.float64)[:, 0]
+        u_ref, v_s, psi_s, g_l = slot_reference(lead[4], lead[5], acc, problem.rho_d, problem.theta_d, s.dt,
+                                                s.v_min)
+        p = np.zeros(K.P_OF_UREF + 2 * acc.shape[0])
+        p[:K.N_PARAMS] = base
+        p[K.P_OF_ON_UREF] = 1.0 if s.offset_free else 0.0
+        p[K.P_OF_W_BRAKE] = problem.rho_d * s.terminal_braking_weight
+        p[K.P_OF_V_S] = v_s
+        p[K.P_OF_PSI_S] = psi_s
+        p[K.P_OF_D_SLOT] = problem.rho_d * math.cos(g_l - problem.theta_d - psi_s)
+        p[K.P_OF_UREF:] = u_ref.ravel()
         return p
 
     def warm_start(self) -> NDArray[np.float64]:

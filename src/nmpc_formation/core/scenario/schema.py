@@ -220,6 +220,8 @@ CONTROLLER = (
     _solver("method", "method", "choice", choices=("gradient", "bb", "lbfgs"),
             text="'gradient' (the paper's), 'bb' (Barzilai-Borwein) or 'lbfgs'"),
     _solver("safety_filter", "safety_filter", "boolean"),
+    _solver("offset_free", "offset_free", "boolean"),
+    _solver("terminal_braking_weight", "terminal_braking_weight", "number", lo=0.0, hi=MAX_WEIGHT),
     _solver("safety_horizon_s", "safety_horizon", "number", lo=0.0, hi=60.0, lo_open=True, unit="s"),
     _solver("safety_sigma_k", "safety_sigma_k", "number", lo=0.0, hi=10.0),
     _solver("safety_other_accel_max_mps2", "safety_other_accel_max", "number", lo=0.0, hi=MAX_ACCEL, unit="m/s^2"),
