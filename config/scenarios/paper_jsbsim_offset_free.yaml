@@ -1,0 +1,57 @@
+# paper_jsbsim.yaml (the paper's missions flown by J3Cubs, the Cub's envelope in the controller) with offset-free
+# slot tracking (issue 26 item 4, docs/offset_free.md): controller.offset_free (the control cost on the deviation
+# from the input that holds the slot, estimates held over the horizon, the tracker fed the acceleration each Cub
+# flew) and controller.terminal_braking_weight (the envelope's join: a follower must not reach its slot faster than
+# it can brake at a_t_min). Everything else is paper_jsbsim.yaml's; measured beside it in docs/offset_free.md.
+# The paper's missions flown by JSBSim J3Cubs (every vehicle, the leader too) behind core/truth/autopilot.py,
+# at 300 m, everything else as paper.yaml but one change: the leader's tangential amplitude is 0.5 m/s^2, not
+# the paper's 3. A Cub in level flight at 30 m/s gains +0.7 m/s^2 at full throttle and loses 0.5 at idle
+# (docs/jsbsim.md): with 3 m/s^2 its intent (Eq. 37) would announce a speed it cannot fly. The normal
+# profile is the paper's (a_N up to 9.6 m/s^2: banks up to 44 deg, inside the autopilot's 50 deg). The
+# controller has the Cub's envelope (issue 26): the OCP projects a_T onto [-0.5, +0.7] m/s^2 and a_N onto
+# +-g tan(45 deg) = +-9.81 m/s^2 instead of +-2 g, the simulator refuses commands outside it and the loader a
+# leader profile outside it (docs/jsbsim.md, "The envelope in the controller"). No reference block: Table 4 is
+# for the point mass and Eq. 37.
+name: paper_jsbsim_offset_free
+description: paper_jsbsim with offset-free slot tracking and the braking-aware terminal speed term
+duration_s: 150.0
+seed: 0
+leader:
+  name: leader
+  initial: [30.0, 0.0, 120.0, 0.0]     # Table 2: [Vx (m/s), Vy (m/s), X (m), Y (m)]
+  acceleration:                        # Eq. 37 but a_LT = 0.5 e^(-t/10) sin t; a_LN = 1 + 10 e^(-t/10) sin t
+    tangential: {type: damped_sine, c: 0.0, amplitude: 0.5, tau_s: 10.0, omega_radps: 1.0, phi_rad: 0.0}  # paper: 3.0
+    normal:     {type: damped_sine, c: 1.0, amplitude: 10.0, tau_s: 10.0, omega_radps: 1.0, phi_rad: 0.0}
+followers:
+  F1: {initial: [30.0, 0.0, 50.0, -200.0]}
+  F2: {initial: [30.0, 0.0, 50.0, 200.0]}
+missions:                              # Table 1, slots in the L-frame: theta = gamma_L - lambda
+  - {name: I,   start_s: 0.0,   end_s: 40.0,  slots: {F1: {rho_d_m: 70.0, theta_d_deg: -45.0}, F2: {rho_d_m: 70.0,  theta_d_deg: 45.0}}}
+  - {name: II,  start_s: 40.0,  end_s: 100.0, slots: {F1: {rho_d_m: 70.0, theta_d_deg: 0.0},   F2: {rho_d_m: 140.0, theta_d_deg: 0.0}}}
+  - {name: III, start_s: 100.0, end_s: 150.0, slots: {F1: {rho_d_m: 70.0, theta_d_deg: 45.0},  F2: {rho_d_m: 70.0,  theta_d_deg: -45.0}}}
+controller:
+  dt_s: 0.1                # not in the paper
+  horizon_steps: 50        # 5 s; not in the paper
+  u_max_g: 2.0             # Eq. 17
+  a_t_min_mps2: -0.5       # the Cub's envelope (ours): idle at 30 m/s loses 0.53 m/s^2 (docs/jsbsim.md)
+  a_t_max_mps2: 0.7        # full throttle at 30 m/s gains 0.74 m/s^2
+  a_n_max_mps2: 9.81       # g tan(45 deg): a 45 deg coordinated turn, inside the autopilot's 50 deg bank limit
+  p0_diag: [1.0, 5000.0]   # Table 3: P0 = rho_d diag(1, 5000); R = rho(k)/rho_d diag(rho(k), rho(k))
+  collision_radius_m: 30.0 # Sec. 4.2
+  mu: 10000.0              # not in the paper
+  tolerance: 1.0e-7
+  max_iterations: 200
+  method: lbfgs
+  offset_free: true              # ours (docs/offset_free.md): off in paper_jsbsim.yaml
+  terminal_braking_weight: 1000.0  # ours: x rho_d; braking 10 m/s at 0.5 m/s^2 takes 100 m, beyond the 5 s horizon
+sensors:
+  range_noise_m: 0.0
+  los_noise_deg: 0.0
+  dropout_probability: 0.0
+  rates: measured
+communication:
+  failure_at_s: null
+truth:
+  model: jsbsim
+  aircraft: J3Cub          # trims at 30 m/s with throttle 0.57
+  altitude_m: 300.0
