@@ -1,7 +1,7 @@
 """Offset-free slot tracking measured (issue 26 item 4, docs/offset_free.md): the paper's missions with and without
 ``controller.offset_free`` and ``controller.terminal_braking_weight``, every mode, on both truths.
 
-    .venv/bin/python -m bench.offset_free_table [--modes nmpcf nmpcf-m auto] [--no-cubs] [--cause]
+    .venv/bin/python -m bench.offset_free_table [--modes nmpcf nmpcf-m auto] [--no-cubs] [--cause] [--noisy SEEDS]
 
 Flights (ideal sensors, one deterministic run each, in-process):
 - point mass, paper.yaml (Table 4's scenario): as it is, and with ``offset_free: true``;
@@ -53,9 +53,9 @@ def flights(cubs: bool) -> list[tuple[str, str, Scenario]]:
     out = [("point mass, paper.yaml", "off (Table 4)", paper),
            ("point mass, paper.yaml", "offset_free", paper_of),
            ("point mass, paper_jsbsim's envelope", "off", dataclasses.replace(jsb, truth=pm)),
-           ("point mass, paper_jsbsim's envelope", "offset_free + braking 1000", dataclasses.replace(jsb_of, truth=pm))]
+           ("point mass, paper_jsbsim's envelope", "offset_free + braking 3000", dataclasses.replace(jsb_of, truth=pm))]
     if cubs:
-        out += [("J3Cubs, paper_jsbsim", "off", jsb), ("J3Cubs, paper_jsbsim", "offset_free + braking 1000", jsb_of)]
+        out += [("J3Cubs, paper_jsbsim", "off", jsb), ("J3Cubs, paper_jsbsim", "offset_free + braking 3000", jsb_of)]
     return out
 
 
@@ -151,15 +151,47 @@ def slot_demand() -> None:
                       f"| {100 * out:.0f} % |")
 
 
+def noisy(seeds: int, modes: list[str]) -> None:
+    """paper.yaml with issue 26's noisy sensing (1 m, 0.5 deg, 10 % dropout) over ``seeds`` seeds, keys off and on:
+    median and p90 over seeds, followers and missions of the terminal range and slot errors, the smallest distance."""
+    paper = load_scenario(SCENARIOS / "paper.yaml")
+    sens = dataclasses.replace(paper.sensors, range_noise=1.0, los_noise=math.radians(0.5), dropout=0.1)
+    base = dataclasses.replace(paper, sensors=sens)
+    on = dataclasses.replace(base, controller=dataclasses.replace(base.controller, offset_free=True))
+    print(f"| mode | keys | terminal abs(rho - rho_d) p50 / p90 (m) | slot error p50 / p90 (m) | smallest distance (m) "
+          f"| runs below R_c (of {seeds}) |")
+    print("|---|---|---|---|---|---|")
+    for mode in modes:
+        for keys, sc in (("off", base), ("offset_free", on)):
+            rng_err, slot_err, mins = [], [], []
+            for seed in range(seeds):
+                s = run_scenario(sc, mode, seed=seed)
+                ms = mission_metrics(sc, s.states, s.commands)
+                for m in ms:
+                    for e in m["followers"].values():
+                        rng_err.append(e["terminal_range_error_m"])
+                        slot_err.append(e["terminal_slot_error_m"])
+                mins.append(min(m["team_min_distance_m"] for m in ms))
+            below = sum(x < sc.controller.collision_radius for x in mins)
+            print(f"| {mode} | {keys} | {np.median(rng_err):.2f} / {np.percentile(rng_err, 90):.2f} "
+                  f"| {np.median(slot_err):.2f} / {np.percentile(slot_err, 90):.2f} | {min(mins):.1f} | {below} |",
+                  flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="offset_free_table", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--modes", nargs="+", default=["nmpcf", "nmpcf-m", "auto"])
     ap.add_argument("--no-cubs", action="store_true", help="the point-mass flights only (no JSBSim)")
     ap.add_argument("--cause", action="store_true", help="the measurements that located the offset, then stop")
+    ap.add_argument("--noisy", type=int, metavar="SEEDS", default=0,
+                    help="paper.yaml with noisy sensing over SEEDS seeds, keys off and on, then stop")
     args = ap.parse_args(argv)
     if args.cause:
         cause()
+        return 0
+    if args.noisy:
+        noisy(args.noisy, args.modes)
         return 0
     print("| mode | truth, scenario | keys | I: F1 / F2 terminal abs(rho - rho_d), slot error (m) | II | III "
           "| smallest distance (m) |")

@@ -43,7 +43,7 @@ controller:
   max_iterations: 200
   method: lbfgs
   offset_free: true              # ours (docs/offset_free.md): off in paper_jsbsim.yaml
-  terminal_braking_weight: 1000.0  # ours: x rho_d; braking 10 m/s at 0.5 m/s^2 takes 100 m, beyond the 5 s horizon
+  terminal_braking_weight: 3000.0  # ours: x rho_d; braking 10 m/s at 0.5 m/s^2 takes 100 m, beyond the 5 s horizon
 sensors:
   range_noise_m: 0.0
   los_noise_deg: 0.0

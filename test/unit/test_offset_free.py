@@ -165,7 +165,7 @@ def test_the_keys_fill_the_settings_and_are_off_in_the_paper_scenario() -> None:
     sc = parse_scenario(_doc(offset_free=True, terminal_braking_weight=1000.0), "x.yaml")
     assert sc.controller.offset_free and sc.controller.terminal_braking_weight == 1000.0
     cubs = load_scenario(CUBS_OF).controller
-    assert cubs.offset_free and cubs.terminal_braking_weight == 1000.0 and cubs.a_t_min == -0.5
+    assert cubs.offset_free and cubs.terminal_braking_weight == 3000.0 and cubs.a_t_min == -0.5
 
 
 @pytest.mark.parametrize(("key", "value", "expected"), [
@@ -224,9 +224,11 @@ def cub_flights() -> dict[str, Any]:
 def test_cubs_with_offset_free_end_missions_ii_and_iii_in_their_slots(cub_flights: dict[str, Any], mode: str,
                                                                       margins) -> None:  # type: ignore[no-untyped-def]
     """paper_jsbsim_offset_free.yaml (J3Cubs, the Cub's envelope): issue 26's Cub targets, 1 m of range and 1.5 m of
-    slot, in missions II and III (paper_jsbsim without the keys: up to 2.05 m and 3.49 m); mission I, the join at the
-    envelope, is not within them (docs/offset_free.md: 2-11 m) and is held to what the keys gain there against
-    paper_jsbsim's 75 m (nmpcf) and 52 m (nmpcf-m) of F1's slot error: 20 m."""
+    slot, in missions II and III (paper_jsbsim without the keys: up to 2.05 m and 3.49 m; with them 0.01-0.06 m on
+    the four CPU paths). Mission I, the join at the envelope, is not within them: its 45 deg slots need an a_T beyond
+    the Cub's [-0.5, 0.7] m/s^2 half of the time until t = 35 s (docs/offset_free.md); with the keys its range errors
+    are 0.51-1.56 m and slot errors 0.64-2.85 m over the four CPU paths (spread <= 0.10 m), against paper_jsbsim's
+    75 m (nmpcf) and 52 m (nmpcf-m) of F1's slot error: bounds 3 m and 6 m."""
     sc = cub_flights["scenario"]
     s = cub_flights[mode]
     ms = mission_metrics(sc, s.states, s.commands)
@@ -234,7 +236,8 @@ def test_cubs_with_offset_free_end_missions_ii_and_iii_in_their_slots(cub_flight
     for m in ms:
         for f, e in m["followers"].items():
             if m["name"] == "I":
-                margins.below(f"{f} terminal slot error I", e["terminal_slot_error_m"], 20.0, e)
+                margins.below(f"{f} terminal range error I", e["terminal_range_error_m"], 3.0, e)
+                margins.below(f"{f} terminal slot error I", e["terminal_slot_error_m"], 6.0, e)
                 continue
             margins.below(f"{f} terminal range error {m['name']}", e["terminal_range_error_m"], 1.0, e)
             margins.below(f"{f} terminal slot error {m['name']}", e["terminal_slot_error_m"], 1.5, e)
