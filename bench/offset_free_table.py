@@ -1,13 +1,15 @@
 """Offset-free slot tracking measured (issue 26 item 4, docs/offset_free.md): the paper's missions with and without
 ``controller.offset_free`` and ``controller.terminal_braking_weight``, every mode, on both truths.
 
-    .venv/bin/python -m bench.offset_free_table [--modes nmpcf nmpcf-m auto] [--no-cubs] [--cause] [--noisy SEEDS]
+    .venv/bin/python -m bench.offset_free_table [--modes nmpcf nmpcf-m auto] [--no-cubs]
+    .venv/bin/python -m bench.offset_free_table --cause | --identify | --noisy SEEDS
 
 Flights (ideal sensors, one deterministic run each, in-process):
 - point mass, paper.yaml (Table 4's scenario): as it is, and with ``offset_free: true``;
 - point mass, paper_jsbsim's missions and the Cub's envelope (a_T in [-0.5, 0.7] m/s^2): paper_jsbsim.yaml with the
-  point-mass truth, and paper_jsbsim_offset_free.yaml (both keys) with the point-mass truth;
-- J3Cubs (JSBSim): paper_jsbsim.yaml and paper_jsbsim_offset_free.yaml.
+  point-mass truth, and paper_jsbsim_offset_free.yaml with the point-mass truth (without its command delay: the
+  point mass has none);
+- J3Cubs (JSBSim): paper_jsbsim.yaml, paper_jsbsim_offset_free.yaml without its command delay, and as it is.
 Per flight and mission, per follower: terminal abs(rho - rho_d) and the terminal slot error (the distance to the slot
 point, ``core.metrics.mission_metrics``), and the team's smallest distance.
 
@@ -50,12 +52,16 @@ def flights(cubs: bool) -> list[tuple[str, str, Scenario]]:
     jsb = load_scenario(SCENARIOS / "paper_jsbsim.yaml")
     jsb_of = load_scenario(SCENARIOS / "paper_jsbsim_offset_free.yaml")
     pm = TruthModel(model="point_mass")
+    no_delay = dataclasses.replace(jsb_of, controller=dataclasses.replace(jsb_of.controller, command_delay=0.0))
     out = [("point mass, paper.yaml", "off (Table 4)", paper),
            ("point mass, paper.yaml", "offset_free", paper_of),
            ("point mass, paper_jsbsim's envelope", "off", dataclasses.replace(jsb, truth=pm)),
-           ("point mass, paper_jsbsim's envelope", "offset_free + braking 3000", dataclasses.replace(jsb_of, truth=pm))]
+           ("point mass, paper_jsbsim's envelope", "offset_free + braking 3000",
+            dataclasses.replace(no_delay, truth=pm))]
     if cubs:
-        out += [("J3Cubs, paper_jsbsim", "off", jsb), ("J3Cubs, paper_jsbsim", "offset_free + braking 3000", jsb_of)]
+        out += [("J3Cubs, paper_jsbsim", "off", jsb),
+                ("J3Cubs, paper_jsbsim", "offset_free + braking 3000", no_delay),
+                ("J3Cubs, paper_jsbsim", "offset_free + braking 3000 + delay 0.3", jsb_of)]
     return out
 
 
@@ -178,12 +184,35 @@ def noisy(seeds: int, modes: list[str]) -> None:
                   flush=True)
 
 
+def identify(aircraft: str = "J3Cub") -> None:
+    """The autopilot's response to a step of a_N and of a_T (``core.truth.step_response``, trimmed at 30 m/s, 300 m):
+    the time it takes to reach half the step, and its mean delay (the integral of 1 - achieved / commanded after the
+    step, the delay of the pure-delay model with the same area)."""
+    from nmpc_formation.core.scenario.aircraft import find_aircraft
+    from nmpc_formation.core.truth.step_response import fly_step
+    files = find_aircraft(aircraft)
+    if files is None:
+        print(f"offset_free_table: no aircraft {aircraft!r}")
+        return
+    print(f"| {aircraft} step | half the step after (s) | mean delay (s) |")
+    print("|---|---|---|")
+    for label, a_t, a_n in (("a_N +0.5 g", 0.0, 4.905), ("a_N -0.5 g", 0.0, -4.905), ("a_T +0.3", 0.3, 0.0),
+                            ("a_T -0.3", -0.3, 0.0)):
+        r = fly_step(files, a_t, a_n, duration_s=12.0)
+        y, target = (r.a_n, a_n) if a_n else (r.a_t, a_t)
+        after = (r.t >= r.t_step) & np.isfinite(y)
+        dt = float(r.t[1] - r.t[0])
+        half = float(r.t[after][np.argmax(y[after] / target >= 0.5)] - r.t_step)
+        print(f"| {label} | {half:.2f} | {float(np.sum(1.0 - y[after] / target)) * dt:.2f} |", flush=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="offset_free_table", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--modes", nargs="+", default=["nmpcf", "nmpcf-m", "auto"])
     ap.add_argument("--no-cubs", action="store_true", help="the point-mass flights only (no JSBSim)")
     ap.add_argument("--cause", action="store_true", help="the measurements that located the offset, then stop")
+    ap.add_argument("--identify", action="store_true", help="the J3Cub autopilot's step delays, then stop")
     ap.add_argument("--noisy", type=int, metavar="SEEDS", default=0,
                     help="paper.yaml with noisy sensing over SEEDS seeds, keys off and on, then stop")
     args = ap.parse_args(argv)
@@ -192,6 +221,9 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if args.noisy:
         noisy(args.noisy, args.modes)
+        return 0
+    if args.identify:
+        identify()
         return 0
     print("| mode | truth, scenario | keys | I: F1 / F2 terminal abs(rho - rho_d), slot error (m) | II | III "
           "| smallest distance (m) |")

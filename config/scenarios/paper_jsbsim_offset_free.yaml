@@ -1,8 +1,9 @@
 # paper_jsbsim.yaml (the paper's missions flown by J3Cubs, the Cub's envelope in the controller) with offset-free
 # slot tracking (issue 26 item 4, docs/offset_free.md): controller.offset_free (the control cost on the deviation
 # from the input that holds the slot, estimates held over the horizon, the tracker fed the acceleration each Cub
-# flew) and controller.terminal_braking_weight (the envelope's join: a follower must not reach its slot faster than
-# it can brake at a_t_min). Everything else is paper_jsbsim.yaml's; measured beside it in docs/offset_free.md.
+# flew), controller.terminal_braking_weight (the envelope's join: a follower must not reach its slot faster than it
+# can brake at a_t_min) and controller.command_delay_s (the autopilot's lag, as a delay, in the prediction).
+# Everything else is paper_jsbsim.yaml's; measured beside it in docs/offset_free.md.
 # The paper's missions flown by JSBSim J3Cubs (every vehicle, the leader too) behind core/truth/autopilot.py,
 # at 300 m, everything else as paper.yaml but one change: the leader's tangential amplitude is 0.5 m/s^2, not
 # the paper's 3. A Cub in level flight at 30 m/s gains +0.7 m/s^2 at full throttle and loses 0.5 at idle
@@ -44,6 +45,7 @@ controller:
   method: lbfgs
   offset_free: true              # ours (docs/offset_free.md): off in paper_jsbsim.yaml
   terminal_braking_weight: 3000.0  # ours: x rho_d; braking 10 m/s at 0.5 m/s^2 takes 100 m, beyond the 5 s horizon
+  command_delay_s: 0.3            # ours: the Cub's a_N step reaches half its target after 0.32 s (autopilot lag)
 sensors:
   range_noise_m: 0.0
   los_noise_deg: 0.0

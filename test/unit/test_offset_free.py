@@ -131,6 +131,44 @@ def test_adjoint_gradient_with_the_offset_free_terms_matches_finite_differences(
     _fd_check(prob, u, p)
 
 
+def test_with_a_command_delay_the_airframe_flies_the_commands_already_sent_first() -> None:
+    """command_delay 0.3 s = 3 steps: the own speed follows the three past a_T, then u(0), u(1), ...; the inputs of the
+    last three steps fly beyond the horizon (only their effort counts)."""
+    n = 10
+    past = np.array([[0.5, 0.0], [-0.5, 1.0], [0.2, 0.0]])
+    u = np.column_stack([np.arange(1.0, n + 1.0), np.zeros(n)])
+    prob = Problem(np.array([30.0, 0.0]), np.array([[80.0, 0.1, 0.0, 0.0, 30.0, 0.0]]), np.zeros((n, 1, 2)), 70.0,
+                   0.2, past_inputs=past)
+    solver = NmpcSolver(SolverSettings(horizon=n, command_delay=0.3))
+    assert solver.delay_steps == 3
+    p = solver.params_for(prob)
+    own_tr = np.empty((n + 1, 2))
+    oth_tr = np.empty((n + 1, 1, 6))
+    K.rollout(prob.own, prob.others, prob.accel, u, p, own_tr, oth_tr)
+    flown = np.concatenate([past[:, 0], u[:n - 3, 0]])
+    np.testing.assert_allclose(np.diff(own_tr[:, 0]) / 0.1, flown, rtol=1e-12)
+    with pytest.raises(ValueError, match="past_inputs"):
+        solver.params_for(dataclasses.replace(prob, past_inputs=past[:2]))
+    for bad in (-0.1, 5.0, 6.0):  # 5 s is the whole 50-step horizon
+        with pytest.raises(ValueError, match="command_delay"):
+            SolverSettings(command_delay=bad)
+
+
+@pytest.mark.parametrize("delay", [0.1, 0.3])
+def test_adjoint_gradient_with_a_command_delay_matches_finite_differences(delay: float) -> None:
+    """Every offset-free term and the delay together (the braking term active), against central differences."""
+    rng = np.random.default_rng(11)
+    n = 20
+    oth = np.array([[110.0, 0.02, -2.0, 0.01, 30.0, 0.0], [60.0, 1.5, 1.0, -0.02, 28.0, 0.3]])
+    acc = rng.normal(0, 1, (n, 2, 2))
+    acc[:, 0, 0] = 0.0
+    past = rng.normal(0, 1, (int(round(delay / 0.1)), 2))
+    prob = Problem(np.array([36.0, 0.05]), oth, acc, rho_d=70.0, theta_d=0.0, past_inputs=past)
+    s = SolverSettings(horizon=n, a_t_min=-0.5, a_t_max=0.7, a_n_max=9.81, offset_free=True,
+                       terminal_braking_weight=10.0, command_delay=delay, collision_radius=60.0)
+    _fd_check(prob, rng.normal(0, 0.3, (n, 2)), NmpcSolver(s).params_for(prob))
+
+
 def test_without_the_keys_the_kernels_get_the_paper_s_parameter_vector() -> None:
     """Absent keys: the vector of 19 entries and the same cost to the bit; the terms off when the leader is lost."""
     rng = np.random.default_rng(1)
@@ -166,6 +204,7 @@ def test_the_keys_fill_the_settings_and_are_off_in_the_paper_scenario() -> None:
     assert sc.controller.offset_free and sc.controller.terminal_braking_weight == 1000.0
     cubs = load_scenario(CUBS_OF).controller
     assert cubs.offset_free and cubs.terminal_braking_weight == 3000.0 and cubs.a_t_min == -0.5
+    assert cubs.command_delay == 0.3 and load_scenario(PAPER).controller.command_delay == 0.0
 
 
 @pytest.mark.parametrize(("key", "value", "expected"), [
@@ -174,6 +213,10 @@ def test_the_keys_fill_the_settings_and_are_off_in_the_paper_scenario() -> None:
     ("terminal_braking_weight", -1.0, "key 'controller.terminal_braking_weight' = -1.0: must be"),
     ("terminal_braking_weight", float("nan"), "key 'controller.terminal_braking_weight' = nan: must be"),
     ("terminal_braking_weight", "x", "key 'controller.terminal_braking_weight' = 'x': must be"),
+    ("command_delay_s", -0.1, "key 'controller.command_delay_s' = -0.1: must be"),
+    ("command_delay_s", 6.0, "key 'controller.command_delay_s' = 6.0: must be"),
+    ("command_delay_s", 5.0, "key 'controller.command_delay_s' = 5.0: must be shorter than the horizon "
+                             "(controller.horizon_steps x dt_s = 5 s)"),
 ])
 def test_bad_keys_are_refused_in_one_line_naming_the_key(key: str, value: Any, expected: str) -> None:
     with pytest.raises(ScenarioError) as err:
@@ -223,12 +266,13 @@ def cub_flights() -> dict[str, Any]:
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
 def test_cubs_with_offset_free_end_missions_ii_and_iii_in_their_slots(cub_flights: dict[str, Any], mode: str,
                                                                       margins) -> None:  # type: ignore[no-untyped-def]
-    """paper_jsbsim_offset_free.yaml (J3Cubs, the Cub's envelope): issue 26's Cub targets, 1 m of range and 1.5 m of
-    slot, in missions II and III (paper_jsbsim without the keys: up to 2.05 m and 3.49 m; with them 0.01-0.06 m on
-    the four CPU paths). Mission I, the join at the envelope, is not within them: its 45 deg slots need an a_T beyond
-    the Cub's [-0.5, 0.7] m/s^2 half of the time until t = 35 s (docs/offset_free.md); with the keys its range errors
-    are 0.51-1.56 m and slot errors 0.64-2.85 m over the four CPU paths (spread <= 0.10 m), against paper_jsbsim's
-    75 m (nmpcf) and 52 m (nmpcf-m) of F1's slot error: bounds 3 m and 6 m."""
+    """paper_jsbsim_offset_free.yaml (J3Cubs, the Cub's envelope, the three keys): issue 26's Cub targets, 1 m of
+    range and 1.5 m of slot, in missions II and III (paper_jsbsim without the keys: up to 2.05 m and 3.49 m; with
+    them 0.00-0.25 m on the four CPU paths). Mission I, the join at the envelope, is held to 3 m and 6 m (about twice
+    the largest value): its 45 deg slots need an a_T beyond the Cub's [-0.5, 0.7] m/s^2 half of the time until
+    t = 35 s (docs/offset_free.md); measured on the four paths, nmpcf 0.53-0.76 m of range and 0.54-1.48 m of slot,
+    nmpcf-m 0.15-1.38 m and 0.63-2.36 m (spread <= 0.13 m), against paper_jsbsim's 75 m (nmpcf) and 52 m (nmpcf-m)
+    of F1's slot error."""
     sc = cub_flights["scenario"]
     s = cub_flights[mode]
     ms = mission_metrics(sc, s.states, s.commands)

@@ -176,6 +176,7 @@ class FollowerController:
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
+        self._sent: list[list[float]] = []  # the last commands flown, with a command delay (oldest first)
         self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
         self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
             collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
@@ -295,8 +296,13 @@ class FollowerController:
                 if shadow:
                     acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
                 acc_all = np.concatenate([acc_all, acc_extra], axis=1)
+        d = self.solver.delay_steps
+        past = None
+        if d:  # the commands the airframe still flies (settings' command_delay), oldest first; zeros before the start
+            sent = self._sent[-d:]
+            past = np.array([[0.0, 0.0]] * (d - len(sent)) + sent)
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
-                                           track=not lost_rows[0], margin=margin_all))
+                                           track=not lost_rows[0], margin=margin_all, past_inputs=past))
         pred_next = result.other_states[1, :m]
         if self.tracker is None:
             self.estimator.record_prediction(init, pred_next, accel[0], valid)
@@ -306,6 +312,8 @@ class FollowerController:
         if self.safety is not None:
             cmd, safety = self._safe(cmd, own, init, lost)
         self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
+        if d:
+            self._sent = (self._sent + [[float(cmd[0]), float(cmd[1])]])[-d:]
         if self.rates is not None:  # only the paper's rate filter uses the command in x, y
             g = float(own[1])
             self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),

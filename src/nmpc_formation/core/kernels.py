@@ -57,7 +57,10 @@ P_OF_PSI_S = 22
 """The slot's track angle at the horizon's end [rad]."""
 P_OF_D_SLOT = 23
 """rho_d cos(gamma_L(N) - theta_d - psi_s): the slot's term of the along-track distance to it [m]."""
-P_OF_UREF = 24
+P_OF_DELAY = 24
+"""The airframe's command delay d [steps] (0: none): the input flown at step i is u(i - d), for i < d the commands
+already sent, params[P_OF_UREF + 2 N + 2 i + c]."""
+P_OF_UREF = 25
 """u_ref[i, c] is params[P_OF_UREF + 2 i + c]."""
 BRAKE_SPEED_FLOOR = 1.0
 """c0 [m/s] of the braking term: the speed excess allowed at distance d is sqrt(2 a d + c0^2) - c0 (0 at d = 0,
@@ -111,11 +114,12 @@ def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
     for m in range(m_count):
         for s in range(6):
             oth_tr[0, m, s] = oth0[m, s]
+    d = _delay(params)
     for i in range(n):
         vf = own_tr[i, 0]
         gf = own_tr[i, 1]
-        u1 = u[i, 0]
-        u2 = u[i, 1]
+        u1 = _applied(u, params, i, 0, d)
+        u2 = _applied(u, params, i, 1, d)
         for m in range(m_count):
             rho = oth_tr[i, m, 0]
             lam = oth_tr[i, m, 1]
@@ -147,10 +151,30 @@ def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
 
 
 @njit(cache=_CACHE)
+def _delay(params) -> int:
+    """The command delay d [steps] of the prediction (0 without offset-free tracking)."""
+    if params.shape[0] > N_PARAMS:
+        return int(params[P_OF_DELAY])
+    return 0
+
+
+@njit(cache=_CACHE)
+def _applied(u, params, i, c, d) -> float:
+    """The input flown at step i, axis c, with a command delay of d steps: u(i - d), or a command already sent."""
+    if d == 0:
+        return u[i, c]
+    if i >= d:
+        return u[i - d, c]
+    return params[P_OF_UREF + 2 * u.shape[0] + 2 * i + c]
+
+
+@njit(cache=_CACHE)
 def _effort(u, params, i, c) -> float:
-    """What Eq. 16's control cost weighs at step i, axis c: u, or u - u_ref with offset-free tracking."""
+    """What Eq. 16's control cost weighs at step i, axis c: u, or u - u_ref with offset-free tracking (u_ref of the
+    step the input is flown at, with a command delay)."""
     if params.shape[0] > N_PARAMS and params[P_OF_ON_UREF] != 0.0:
-        return u[i, c] - params[P_OF_UREF + 2 * i + c]
+        k = min(i + int(params[P_OF_DELAY]), u.shape[0] - 1)
+        return u[i, c] - params[P_OF_UREF + 2 * k + c]
     return u[i, c]
 
 
@@ -279,14 +303,23 @@ def gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
         lam_own[0] += b_v
         lam_oth[0, 0] += b_rho
         lam_oth[0, 1] += b_lam
+    d = _delay(params)
+    if d > 0:  # the effort is u(i)'s, the dynamics' partials at step i are u(i - d)'s (added below)
+        for i in range(n):
+            grad[i, 0] = params[P_R1] * _effort(u, params, i, 0)
+            grad[i, 1] = params[P_R2] * _effort(u, params, i, 1)
     # Backward sweep, Eq. 26; lam currently holds lambda(i+1).
     for i in range(n - 1, -1, -1):
         vf = own_tr[i, 0]
         gf = own_tr[i, 1]
-        u1 = u[i, 0]
-        u2 = u[i, 1]
-        g1 = params[P_R1] * _effort(u, params, i, 0)
-        g2 = params[P_R2] * _effort(u, params, i, 1)
+        u1 = _applied(u, params, i, 0, d)
+        u2 = _applied(u, params, i, 1, d)
+        if d == 0:
+            g1 = params[P_R1] * _effort(u, params, i, 0)
+            g2 = params[P_R2] * _effort(u, params, i, 1)
+        else:
+            g1 = 0.0
+            g2 = 0.0
         new_own0 = lam_own[0]
         new_own1 = lam_own[1]
         vfc = max(vf, vmin)
@@ -360,8 +393,12 @@ def gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
             new_own0 += _speed_cost_grad(vf, params)
         lam_own[0] = new_own0
         lam_own[1] = new_own1
-        grad[i, 0] = g1
-        grad[i, 1] = g2
+        if d == 0:
+            grad[i, 0] = g1
+            grad[i, 1] = g2
+        elif i >= d:
+            grad[i - d, 0] += g1
+            grad[i - d, 1] += g2
 
 
 @njit(cache=_CACHE)

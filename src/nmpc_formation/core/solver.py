@@ -86,6 +86,9 @@ class SolverSettings:
     """Weight w of the braking-aware terminal speed term (ours, docs/offset_free.md), times rho_d as P0: at the
     horizon's end, the follower's speed excess over the slot's beyond what it can still shed at the envelope's
     a_t_min within its along-track distance to the slot. 0: off."""
+    command_delay: float = 0.0
+    """The airframe's response to a command as a pure delay [s] in the prediction (ours, docs/offset_free.md): the
+    input flown at step i is the one commanded round(command_delay / dt) steps earlier. 0: none (the paper's)."""
     v_min: float = 1.0
     """Speed floor in the gamma-rate denominators of the prediction [m/s] (numerical guard)."""
     rho_min: float = 1.0
@@ -122,6 +125,8 @@ class SolverSettings:
             (self.collision_buffer >= 0, "collision_buffer", self.collision_buffer, ">= 0 m"),
             (0 <= self.closing_margin < math.inf, "closing_margin", self.closing_margin, "finite, >= 0 s"),
             (self.mu >= 0, "mu", self.mu, ">= 0"),
+            (0 <= self.command_delay <= 5.0 and round(self.command_delay / self.dt) < self.horizon, "command_delay",
+             self.command_delay, "in [0, 5] s and shorter than the horizon"),
             (0 <= self.terminal_braking_weight < math.inf, "terminal_braking_weight", self.terminal_braking_weight,
              "finite, >= 0"),
             (0 <= self.speed_min < self.speed_max, "speed_min/speed_max", (self.speed_min, self.speed_max),
@@ -159,6 +164,9 @@ class Problem:
     """False when the leader is lost: no terminal cost (the follower holds speed and heading, avoids others)."""
     margin: NDArray[np.float64] | None = None
     """(M,) extra collision radius per other vehicle [m] (its track's uncertainty), on top of R_c + buffer."""
+    past_inputs: NDArray[np.float64] | None = None
+    """(d, 2) the commands already sent that the airframe flies over the first d steps (settings' command_delay;
+    oldest first), None: zeros."""
 
     def radii(self, settings: SolverSettings) -> NDArray[np.float64]:
         """(M,) radius the collision penalty acts at for each other vehicle [m]: R_c + buffer + closing margin
@@ -229,9 +237,14 @@ class NmpcSolver:
         p[K.P_V_LO] = s.speed_min
         p[K.P_V_HI] = s.speed_max
         p[K.P_MU_V] = s.mu_speed
-        if (s.offset_free or s.terminal_braking_weight > 0.0) and problem.track:
+        if (s.offset_free or s.terminal_braking_weight > 0.0 or s.command_delay > 0.0) and problem.track:
             p = self._offset_free_params(problem, p)
         return p
+
+    @property
+    def delay_steps(self) -> int:
+        """The command delay of the prediction [steps]."""
+        return int(round(self.settings.command_delay / self.settings.dt))
 
     def _offset_free_params(self, problem: Problem, base: NDArray[np.float64]) -> NDArray[np.float64]:
         """``base`` extended by the offset-free entries (``kernels.P_OF_*``): the slot's input over the horizon,
@@ -241,14 +254,23 @@ class NmpcSolver:
         acc = np.asarray(problem.accel, dtype=np.float64)[:, 0]
         u_ref, v_s, psi_s, g_l = slot_reference(lead[4], lead[5], acc, problem.rho_d, problem.theta_d, s.dt,
                                                 s.v_min)
-        p = np.zeros(K.P_OF_UREF + 2 * acc.shape[0])
+        d = self.delay_steps
+        n = acc.shape[0]
+        p = np.zeros(K.P_OF_UREF + 2 * n + 2 * d)
         p[:K.N_PARAMS] = base
+        p[K.P_OF_DELAY] = float(d)
+        if d and problem.past_inputs is not None:
+            past = np.asarray(problem.past_inputs, dtype=np.float64)
+            if past.shape != (d, 2):
+                msg = f"problem past_inputs shape {past.shape} must be (d={d}, 2)"
+                raise ValueError(msg)
+            p[K.P_OF_UREF + 2 * n:] = past.ravel()
         p[K.P_OF_ON_UREF] = 1.0 if s.offset_free else 0.0
         p[K.P_OF_W_BRAKE] = problem.rho_d * s.terminal_braking_weight
         p[K.P_OF_V_S] = v_s
         p[K.P_OF_PSI_S] = psi_s
         p[K.P_OF_D_SLOT] = problem.rho_d * math.cos(g_l - problem.theta_d - psi_s)
-        p[K.P_OF_UREF:] = u_ref.ravel()
+        p[K.P_OF_UREF:K.P_OF_UREF + 2 * n] = u_ref.ravel()
         return p
 
     def warm_start(self) -> NDArray[np.float64]:

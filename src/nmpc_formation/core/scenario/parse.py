@@ -33,6 +33,9 @@ def _controller(cn: Node) -> SolverSettings:
     if not kw["speed_min"] < kw["speed_max"]:
         cn.fail(cn.key("speed_min_mps"), kw["speed_min"],
                 f"below controller.speed_max_mps ({kw['speed_max']:g} m/s)")
+    if round(kw["command_delay"] / kw["dt"]) >= kw["horizon"]:
+        cn.fail(cn.key("command_delay_s"), kw["command_delay"],
+                f"shorter than the horizon (controller.horizon_steps x dt_s = {kw['horizon'] * kw['dt']:g} s)")
     u_max = kw["u_max"]
     for key, attr, sign in (("a_t_min_mps2", "a_t_min", -1.0), ("a_t_max_mps2", "a_t_max", 1.0),
                             ("a_n_max_mps2", "a_n_max", 1.0)):
