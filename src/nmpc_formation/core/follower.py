@@ -96,7 +96,8 @@ class FollowerConfig:
     maneuver_jerk_psd: float = 30.0
     """'ekf': jerk density of the IMM's manoeuvring model [m^2/s^5] (0: a single filter, core.tracker)."""
     maneuver_tau: float = 10.0
-    """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32)."""
+    """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32); with the
+    solver's ``offset_free`` the estimate is held whatever this is (``core.offset_free``)."""
     margin_sigmas: float = 3.0
     """'ekf': the collision radius around each vehicle grows by this many sigma of its position estimate."""
     accel_limit: float = 3.0 * 9.81
