@@ -180,6 +180,9 @@ def test_without_the_keys_the_kernels_get_the_paper_s_parameter_vector() -> None
     assert p.shape == (K.N_PARAMS,)
     lost = dataclasses.replace(prob, track=False)
     assert NmpcSolver(SolverSettings(horizon=n, offset_free=True)).params_for(lost).shape == (K.N_PARAMS,)
+    q = NmpcSolver(SolverSettings(horizon=n, offset_free=True, terminal_braking_weight=1.0,
+                                  command_delay=0.2)).params_for(lost)  # the delay stays, the slot's terms go
+    assert q[K.P_OF_DELAY] == 2.0 and q[K.P_OF_ON_UREF] == 0.0 and q[K.P_OF_W_BRAKE] == 0.0
     zero = NmpcSolver(SolverSettings(horizon=n, offset_free=True)).params_for(prob)
     zero[K.P_OF_ON_UREF] = 0.0  # the extended vector with both terms off costs what the paper's does, bit for bit
     g0, g1 = np.empty_like(u), np.empty_like(u)

@@ -237,8 +237,9 @@ class NmpcSolver:
         p[K.P_V_LO] = s.speed_min
         p[K.P_V_HI] = s.speed_max
         p[K.P_MU_V] = s.mu_speed
-        if (s.offset_free or s.terminal_braking_weight > 0.0 or s.command_delay > 0.0) and problem.track:
-            p = self._offset_free_params(problem, p)
+        slot = (s.offset_free or s.terminal_braking_weight > 0.0) and problem.track
+        if slot or s.command_delay > 0.0:
+            p = self._offset_free_params(problem, p, slot)
         return p
 
     @property
@@ -246,9 +247,10 @@ class NmpcSolver:
         """The command delay of the prediction [steps]."""
         return int(round(self.settings.command_delay / self.settings.dt))
 
-    def _offset_free_params(self, problem: Problem, base: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``base`` extended by the offset-free entries (``kernels.P_OF_*``): the slot's input over the horizon,
-        its speed and track at the end (``core.offset_free``)."""
+    def _offset_free_params(self, problem: Problem, base: NDArray[np.float64], slot: bool) -> NDArray[np.float64]:
+        """``base`` extended by the offset-free entries (``kernels.P_OF_*``): the command delay and the commands
+        already sent; with ``slot``, the slot's input over the horizon, its speed and track at the end
+        (``core.offset_free``; without, the u_ref and braking terms are off: the leader is lost)."""
         s = self.settings
         lead = np.asarray(problem.others, dtype=np.float64)[0]
         acc = np.asarray(problem.accel, dtype=np.float64)[:, 0]
@@ -265,8 +267,8 @@ class NmpcSolver:
                 msg = f"problem past_inputs shape {past.shape} must be (d={d}, 2)"
                 raise ValueError(msg)
             p[K.P_OF_UREF + 2 * n:] = past.ravel()
-        p[K.P_OF_ON_UREF] = 1.0 if s.offset_free else 0.0
-        p[K.P_OF_W_BRAKE] = problem.rho_d * s.terminal_braking_weight
+        p[K.P_OF_ON_UREF] = 1.0 if s.offset_free and slot else 0.0
+        p[K.P_OF_W_BRAKE] = problem.rho_d * s.terminal_braking_weight if slot else 0.0
         p[K.P_OF_V_S] = v_s
         p[K.P_OF_PSI_S] = psi_s
         p[K.P_OF_D_SLOT] = problem.rho_d * math.cos(g_l - problem.theta_d - psi_s)
