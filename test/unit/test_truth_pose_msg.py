@@ -143,13 +143,23 @@ def test_truths_say_what_pose_they_have() -> None:
         assert math.degrees(math.acos(float(np.clip(nose @ v, -1.0, 1.0)))) < 8.0, (pose, state)
 
 
-def test_a_core_series_of_a_jsbsim_scenario_is_not_written_as_a_bag(tmp_path: Path) -> None:
+def test_a_jsbsim_scenario_s_series_without_poses_is_not_written_as_a_bag(tmp_path: Path) -> None:
+    """A 6-DOF truth's messages carry its pose: a series that has none (a point-mass run, or one made by hand) is
+    refused for a jsbsim scenario in one line, and no bag is left (run_scenario's own Cub series have their poses:
+    test_bag_series.py writes and reads one)."""
+    import dataclasses
+
     from nmpc_formation.bag import series_to_bag
     from nmpc_formation.bag.errors import BagError
+    from nmpc_formation.core.simulator import run_scenario
 
     sc = load_scenario(ROOT / "config" / "scenarios" / "paper_jsbsim.yaml")
-    with pytest.raises(BagError, match="flies truth.model jsbsim: its truth messages carry the aircraft's pose"):
-        series_to_bag(None, sc, "", tmp_path / "bag")  # type: ignore[arg-type]  # refused before it is read
+    point = dataclasses.replace(sc, duration=0.2, truth=dataclasses.replace(sc.truth, model="point_mass"))
+    series = run_scenario(point, "nmpcf")
+    assert series.poses is None
+    with pytest.raises(BagError, match="flies truth.model jsbsim: its truth messages carry the aircraft's pose, which "
+                                       "this series does not hold"):
+        series_to_bag(series, sc, "", tmp_path / "bag")
     assert not (tmp_path / "bag").exists()
 
 

@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
+from .offset_free import achieved_accel
 from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus, relative_tracks
 from .sensing import OwnHistory
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
@@ -100,7 +101,8 @@ class FollowerConfig:
     maneuver_jerk_psd: float = 30.0
     """'ekf': jerk density of the IMM's manoeuvring model [m^2/s^5] (0: a single filter, core.tracker)."""
     maneuver_tau: float = 10.0
-    """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32)."""
+    """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32); with the
+    solver's ``offset_free`` the estimate is held whatever this is (``core.offset_free``)."""
     margin_sigmas: float = 3.0
     """'ekf': the collision radius around each vehicle grows by this many sigma of its position estimate."""
     accel_limit: float = 3.0 * 9.81
@@ -198,6 +200,7 @@ class FollowerController:
         self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
+        self._sent: list[list[float]] = []  # the last commands flown, with a command delay (oldest first)
         self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
         self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
             collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
@@ -206,7 +209,7 @@ class FollowerController:
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
         """Steps where no command kept the filter's barrier."""
-        phi = 0.0 if math.isinf(config.maneuver_tau) else s.dt / config.maneuver_tau
+        phi = 0.0 if math.isinf(config.maneuver_tau) or s.offset_free else s.dt / config.maneuver_tau
         self._decay = np.exp(-phi * np.arange(s.horizon))[:, None]  # (N, 1) estimate's share at step i
 
     def _initial_states(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
@@ -232,6 +235,11 @@ class FollowerController:
         tr = self.tracker
         polar = np.array(meas.polar, dtype=np.float64)
         valid = np.array(meas.valid, dtype=bool) & np.all(np.isfinite(polar[:, :tr.dim_z]), axis=1)
+        if self.config.solver.offset_free and self._history.entries:  # what the airframe flew over the last step,
+            t0, v0, g0, u0 = self._history.entries[-1]  # not what was asked (core.offset_free): from the own nav
+            if meas.t > t0 + 1e-9:
+                self._history.entries[-1] = (t0, v0, g0, achieved_accel(v0, g0, float(meas.own[0]), float(meas.own[1]),
+                                                                        meas.t - t0, u0))
         # the tracker stays at its newest measurement's capture time; a late one is predicted to with the own inputs
         # flown since (core.sensing.OwnHistory), and what the solver gets is a copy predicted on to now
         t_c = meas.t if meas.polar_t is None or not self.config.latency_compensation else float(meas.polar_t)
@@ -331,8 +339,13 @@ class FollowerController:
                 if shadow:
                     acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
                 acc_all = np.concatenate([acc_all, acc_extra], axis=1)
+        d = self.solver.delay_steps
+        past = None
+        if d:  # the commands the airframe still flies (settings' command_delay), oldest first; zeros before the start
+            sent = self._sent[-d:]
+            past = np.array([[0.0, 0.0]] * (d - len(sent)) + sent)
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
-                                           track=not lost_rows[0], margin=margin_all))
+                                           track=not lost_rows[0], margin=margin_all, past_inputs=past))
         pred_next = result.other_states[1, :m]
         if self.tracker is None:
             self.estimator.record_prediction(init, pred_next, accel[0], valid)
@@ -343,6 +356,8 @@ class FollowerController:
             cmd, safety = self._safe(cmd, own, init, lost)
         self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
         self._history.record(*self._prev)
+        if d:
+            self._sent = (self._sent + [[float(cmd[0]), float(cmd[1])]])[-d:]
         if self.rates is not None:  # only the paper's rate filter uses the command in x, y
             g = float(own[1])
             self._last_cmd_xy = np.array([cmd[0] * math.cos(g) - cmd[1] * math.sin(g),
