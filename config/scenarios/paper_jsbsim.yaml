@@ -5,8 +5,10 @@
 # profile is the paper's (a_N up to 9.6 m/s^2: banks up to 44 deg, inside the autopilot's 50 deg). The
 # controller has the Cub's envelope (issue 26): the OCP projects a_T onto [-0.5, +0.7] m/s^2 and a_N onto
 # +-g tan(45 deg) = +-9.81 m/s^2 instead of +-2 g, the simulator refuses commands outside it and the loader a
-# leader profile outside it (docs/jsbsim.md, "The envelope in the controller"). No reference block: Table 4 is
-# for the point mass and Eq. 37.
+# leader profile outside it (docs/jsbsim.md, "The envelope in the controller"). It also knows the Cub's response:
+# its prediction flies the commands through the inner loop's lag, and its collision penalty starts 15 m out
+# instead of 5 (docs/jsbsim.md, "The airframe's lag in the prediction"). No reference block: Table 4 is for the
+# point mass and Eq. 37.
 name: paper_jsbsim
 description: the paper's missions flown by J3Cubs (JSBSim), leader a_T amplitude scaled to 0.5 m/s^2
 duration_s: 150.0
@@ -33,6 +35,10 @@ controller:
   a_n_max_mps2: 9.81       # g tan(45 deg): a 45 deg coordinated turn, inside the autopilot's 50 deg bank limit
   p0_diag: [1.0, 5000.0]   # Table 3: P0 = rho_d diag(1, 5000); R = rho(k)/rho_d diag(rho(k), rho(k))
   collision_radius_m: 30.0 # Sec. 4.2
+  collision_buffer_m: 15.0 # ours (the point mass's: 5): a Cub turns at 19 deg/s at most and rolls for a second
+  airframe_lag_t_s: 0.6    # ours: the Cub's inner loop in the prediction, a first-order lag (docs/jsbsim.md)
+  airframe_lag_n_s: 0.7    #   a_N: it rolls into a turn; with noisy sensing and without these, 15 of 100 NMPCF-M
+                           #   flights came below R_c (6.7 m), with them none (38.7 m)
   mu: 10000.0              # not in the paper
   tolerance: 1.0e-7
   max_iterations: 200

@@ -63,6 +63,9 @@ controller:
   a_n_max_mps2: 9.81
   p0_diag: [1.0, 5000.0]
   collision_radius_m: 30.0
+  collision_buffer_m: 15.0
+  airframe_lag_t_s: 0.6
+  airframe_lag_n_s: 0.7
   mu: 10000.0
   tolerance: 1.0e-07
   max_iterations: 200

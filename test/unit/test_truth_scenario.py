@@ -107,17 +107,22 @@ def test_formation_sim_exits_1_when_an_aircraft_hits_the_ground(tmp_path: Path,
 
 
 def test_paper_jsbsim_is_the_paper_but_for_the_cubs_and_the_leaders_a_t_amplitude() -> None:
-    """docs/jsbsim.md: the changes to the paper's scenario are the leader's tangential amplitude (3 -> 0.5 m/s^2)
-    and the Cub's envelope in the controller (a_T in [-0.5, 0.7], abs(a_N) <= 9.81 m/s^2)."""
+    """docs/jsbsim.md: the changes to the paper's scenario are the leader's tangential amplitude (3 -> 0.5 m/s^2),
+    the Cub's envelope in the controller (a_T in [-0.5, 0.7], abs(a_N) <= 9.81 m/s^2), its response in the
+    prediction (a first-order lag, 0.6 s on a_T and 0.7 s on a_N) and the collision buffer (5 -> 15 m)."""
     cubs = load_scenario(PAPER.parent / "paper_jsbsim.yaml")
     paper = load_scenario(PAPER)
     assert (cubs.truth.model, cubs.truth.aircraft, cubs.truth.altitude) == ("jsbsim", "J3Cub", 300.0)
     assert cubs.leader_profile.tangential.amplitude == 0.5 and paper.leader_profile.tangential.amplitude == 3.0
     assert cubs.controller.envelope == (-0.5, 0.7, -9.81, 9.81) and paper.controller.a_t_min is None
+    c = cubs.controller
+    assert (c.airframe_lag_t, c.airframe_lag_n, c.collision_buffer) == (0.6, 0.7, 15.0)
+    assert (paper.controller.airframe_lag_n, paper.controller.collision_buffer) == (0.0, 5.0)
     same = dataclasses.replace(cubs, name=paper.name, truth=paper.truth, source=paper.source,
                                leader_profile=paper.leader_profile,
-                               controller=dataclasses.replace(cubs.controller, a_t_min=None, a_t_max=None,
-                                                              a_n_max=None))
+                               controller=dataclasses.replace(c, a_t_min=None, a_t_max=None, a_n_max=None,
+                                                              airframe_lag_t=0.0, airframe_lag_n=0.0,
+                                                              collision_buffer=paper.controller.collision_buffer))
     assert same == paper and not cubs.reference
     assert all(np.array_equal(a.initial, b.initial) for a, b in zip(cubs.followers + (cubs.leader,),
                                                                    paper.followers + (paper.leader,)))

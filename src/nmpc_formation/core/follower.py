@@ -201,6 +201,9 @@ class FollowerController:
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
         self._sent: list[list[float]] = []  # the last commands flown, with a command delay (oldest first)
+        self._flown: NDArray[np.float64] | None = np.zeros(2) if s.lagged else None
+        """With an airframe lag: the acceleration the airframe flies [a_T, a_N] (the lag's state, from the commands
+        flown; the tracker's own input)."""
         self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
         self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
             collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
@@ -345,7 +348,8 @@ class FollowerController:
             sent = self._sent[-d:]
             past = np.array([[0.0, 0.0]] * (d - len(sent)) + sent)
         result = self.solver.solve(Problem(own=own, others=others, accel=acc_all, rho_d=rho_d, theta_d=theta_d,
-                                           track=not lost_rows[0], margin=margin_all, past_inputs=past))
+                                           track=not lost_rows[0], margin=margin_all, past_inputs=past,
+                                           flown=self._flown))
         pred_next = result.other_states[1, :m]
         if self.tracker is None:
             self.estimator.record_prediction(init, pred_next, accel[0], valid)
@@ -354,7 +358,11 @@ class FollowerController:
         safety = None
         if self.safety is not None:
             cmd, safety = self._safe(cmd, own, init, lost)
-        self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy())
+        if self._flown is not None:  # the airframe's lag flies this command: what it flies over the coming step
+            a_t, a_n = self.solver.lag_coefficients
+            self._flown = np.array([a_t * self._flown[0] + (1.0 - a_t) * cmd[0],
+                                    a_n * self._flown[1] + (1.0 - a_n) * cmd[1]])
+        self._prev = (meas.t, float(own[0]), float(own[1]), cmd.copy() if self._flown is None else self._flown.copy())
         self._history.record(*self._prev)
         if d:
             self._sent = (self._sent + [[float(cmd[0]), float(cmd[1])]])[-d:]

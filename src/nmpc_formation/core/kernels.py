@@ -62,6 +62,12 @@ P_OF_DELAY = 24
 already sent, params[P_OF_UREF + 2 N + 2 i + c]."""
 P_OF_UREF = 25
 """u_ref[i, c] is params[P_OF_UREF + 2 i + c]."""
+LAG_LEN = 5
+"""With an airframe lag (``SolverSettings.airframe_lag_t/n``, docs/jsbsim.md) params has length
+P_OF_UREF + 2 N + LAG_LEN (no command delay: the two are exclusive), the last entries [1.0, a_T, a_N, flown a_T,
+flown a_N], a_c = exp(-dt / tau_c), and the acceleration the airframe flies at the step's start. The rollout then
+flies, in place of u, the first-order lag ue(i) = a ue(i-1) + (1 - a) u(i), ue(-1) the flown one: what an inner loop
+makes of the commands; the control cost stays on the commands."""
 BRAKE_SPEED_FLOOR = 1.0
 """c0 [m/s] of the braking term: the speed excess allowed at distance d is sqrt(2 a d + c0^2) - c0 (0 at d = 0,
 a finite slope there)."""
@@ -102,8 +108,47 @@ def _bounded(rho, rd, ld, vf, vm, rhomin):
 
 
 @njit(cache=_CACHE)
+def _lag_at(params, n):
+    """Index of the airframe-lag block in params (-1: no lag)."""
+    at = P_OF_UREF + 2 * n
+    if params.shape[0] == at + LAG_LEN and params[at] != 0.0:
+        return at
+    return -1
+
+
+@njit(cache=_CACHE)
+def flown_inputs(u, params, out):
+    """The accelerations the rollout flies (N, 2) into ``out``: u itself, or its first-order airframe lag."""
+    n = u.shape[0]
+    at = _lag_at(params, n)
+    if at < 0:
+        out[:, :] = u
+        return
+    e0 = params[at + 3]
+    e1 = params[at + 4]
+    a0 = params[at + 1]
+    a1 = params[at + 2]
+    for i in range(n):
+        e0 = a0 * e0 + (1.0 - a0) * u[i, 0]
+        e1 = a1 * e1 + (1.0 - a1) * u[i, 1]
+        out[i, 0] = e0
+        out[i, 1] = e1
+
+
+@njit(cache=_CACHE)
 def rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
-    """Euler rollout (Eq. 12) of the relative dynamics (Eq. 8) into own_tr (N+1,2), oth_tr (N+1,M,6)."""
+    """Euler rollout (Eq. 12) of the relative dynamics (Eq. 8) into own_tr (N+1,2), oth_tr (N+1,M,6); with an
+    airframe lag (``LAG_LEN``) of the lagged inputs."""
+    if _lag_at(params, u.shape[0]) >= 0:
+        ue = np.empty_like(u)
+        flown_inputs(u, params, ue)
+        _rollout(own0, oth0, acc, ue, params, own_tr, oth_tr)
+    else:
+        _rollout(own0, oth0, acc, u, params, own_tr, oth_tr)
+
+
+@njit(cache=_CACHE)
+def _rollout(own0, oth0, acc, u, params, own_tr, oth_tr):
     n = u.shape[0]
     m_count = oth0.shape[0]
     dt = params[P_DT]
@@ -276,7 +321,31 @@ def total_cost(u, own_tr, oth_tr, params, rc) -> float:
 
 @njit(cache=_CACHE)
 def gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
-    """Adjoint gradient dJ/du (Eq. 25-28) into grad (N,2); lam_* are (2,) and (M,6) work arrays."""
+    """Adjoint gradient dJ/du (Eq. 25-28) into grad (N,2); lam_* are (2,) and (M,6) work arrays. With an airframe
+    lag the sweep runs on the flown inputs ue, and the dynamics' share (the sweep's minus its control cost's, which
+    is the commands') goes back through the lag: dJ/du(i) = R e(u(i)) + (1 - a) r(i), r(i) = dJ_dyn/due(i) +
+    a r(i + 1)."""
+    n = u.shape[0]
+    at = _lag_at(params, n)
+    if at < 0:
+        _gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth)
+        return
+    ue = np.empty_like(u)
+    flown_inputs(u, params, ue)
+    _gradient(ue, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth)
+    r0 = 0.0
+    r1 = 0.0
+    a0 = params[at + 1]
+    a1 = params[at + 2]
+    for i in range(n - 1, -1, -1):
+        r0 = grad[i, 0] - params[P_R1] * _effort(ue, params, i, 0) + a0 * r0
+        r1 = grad[i, 1] - params[P_R2] * _effort(ue, params, i, 1) + a1 * r1
+        grad[i, 0] = params[P_R1] * _effort(u, params, i, 0) + (1.0 - a0) * r0
+        grad[i, 1] = params[P_R2] * _effort(u, params, i, 1) + (1.0 - a1) * r1
+
+
+@njit(cache=_CACHE)
+def _gradient(u, own_tr, oth_tr, acc, params, rc, grad, lam_own, lam_oth):
     n = u.shape[0]
     m_count = oth_tr.shape[1]
     dt = params[P_DT]

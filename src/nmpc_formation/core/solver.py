@@ -86,6 +86,12 @@ class SolverSettings:
     """Weight w of the braking-aware terminal speed term (ours, docs/offset_free.md), times rho_d as P0: at the
     horizon's end, the follower's speed excess over the slot's beyond what it can still shed at the envelope's
     a_t_min within its along-track distance to the slot. 0: off."""
+    airframe_lag_t: float = 0.0
+    """Time constant [s] of a first-order lag between the commanded and the flown a_T in the prediction (ours, issue
+    26: an airframe's inner loop, identified from its step response; docs/jsbsim.md). 0 (with airframe_lag_n 0):
+    none, the paper's point mass. Not with command_delay."""
+    airframe_lag_n: float = 0.0
+    """The same for a_N [s] (a fixed wing rolls into a turn: 0.7 s for the J3Cub)."""
     command_delay: float = 0.0
     """The airframe's response to a command as a pure delay [s] in the prediction (ours, docs/offset_free.md): the
     input flown at step i is the one commanded round(command_delay / dt) steps earlier. 0: none (the paper's)."""
@@ -93,6 +99,11 @@ class SolverSettings:
     """Speed floor in the gamma-rate denominators of the prediction [m/s] (numerical guard)."""
     rho_min: float = 1.0
     """Range floor in the lambda-rate denominator of the prediction [m] (numerical guard)."""
+
+    @property
+    def lagged(self) -> bool:
+        """Whether the prediction flies the commands through an airframe lag (``airframe_lag_t/n``)."""
+        return self.airframe_lag_t > 0.0 or self.airframe_lag_n > 0.0
 
     @property
     def envelope(self) -> tuple[float, float, float, float]:
@@ -125,6 +136,10 @@ class SolverSettings:
             (self.collision_buffer >= 0, "collision_buffer", self.collision_buffer, ">= 0 m"),
             (0 <= self.closing_margin < math.inf, "closing_margin", self.closing_margin, "finite, >= 0 s"),
             (self.mu >= 0, "mu", self.mu, ">= 0"),
+            (0 <= self.airframe_lag_t <= 10 and 0 <= self.airframe_lag_n <= 10, "airframe_lag_t/airframe_lag_n",
+             (self.airframe_lag_t, self.airframe_lag_n), "in [0, 10] s"),
+            (not (self.lagged and self.command_delay > 0.0), "command_delay", self.command_delay,
+             "0 with an airframe lag (airframe_lag_t/n: one model of the airframe's response)"),
             (0 <= self.command_delay <= 5.0 and round(self.command_delay / self.dt) < self.horizon, "command_delay",
              self.command_delay, "in [0, 5] s and shorter than the horizon"),
             (0 <= self.terminal_braking_weight < math.inf, "terminal_braking_weight", self.terminal_braking_weight,
@@ -164,6 +179,8 @@ class Problem:
     """False when the leader is lost: no terminal cost (the follower holds speed and heading, avoids others)."""
     margin: NDArray[np.float64] | None = None
     """(M,) extra collision radius per other vehicle [m] (its track's uncertainty), on top of R_c + buffer."""
+    flown: NDArray[np.float64] | None = None
+    """(2,) [a_T, a_N] the airframe flies at the start [m/s^2] (the airframe lag's state; None: zero)."""
     past_inputs: NDArray[np.float64] | None = None
     """(d, 2) the commands already sent that the airframe flies over the first d steps (settings' command_delay;
     oldest first), None: zeros."""
@@ -240,6 +257,26 @@ class NmpcSolver:
         slot = (s.offset_free or s.terminal_braking_weight > 0.0) and problem.track
         if slot or s.command_delay > 0.0:
             p = self._offset_free_params(problem, p, slot)
+        if s.lagged:
+            p = self._lag_params(problem, p)
+        return p
+
+    @property
+    def lag_coefficients(self) -> tuple[float, float]:
+        """(a_T, a_N) = exp(-dt / tau) of the airframe lag (0: none on that axis)."""
+        s = self.settings
+        a_t = math.exp(-s.dt / s.airframe_lag_t) if s.airframe_lag_t > 0.0 else 0.0
+        a_n = math.exp(-s.dt / s.airframe_lag_n) if s.airframe_lag_n > 0.0 else 0.0
+        return a_t, a_n
+
+    def _lag_params(self, problem: Problem, base: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``base`` (with or without the offset-free block: zeros where absent) and the lag block
+        (``kernels.LAG_LEN``): 1, a_T, a_N, the flown a_T, a_N."""
+        n = self.settings.horizon
+        p = np.zeros(K.P_OF_UREF + 2 * n + K.LAG_LEN)
+        p[:base.shape[0]] = base
+        flown = np.zeros(2) if problem.flown is None else np.asarray(problem.flown, dtype=np.float64)
+        p[K.P_OF_UREF + 2 * n:] = (1.0, *self.lag_coefficients, float(flown[0]), float(flown[1]))
         return p
 
     @property

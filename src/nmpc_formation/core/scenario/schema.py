@@ -224,6 +224,8 @@ CONTROLLER = (
     _solver("offset_free", "offset_free", "boolean"),
     _solver("terminal_braking_weight", "terminal_braking_weight", "number", lo=0.0, hi=MAX_WEIGHT),
     _solver("command_delay_s", "command_delay", "number", lo=0.0, hi=5.0, unit="s"),
+    _solver("airframe_lag_t_s", "airframe_lag_t", "number", lo=0.0, hi=10.0, unit="s"),
+    _solver("airframe_lag_n_s", "airframe_lag_n", "number", lo=0.0, hi=10.0, unit="s"),
     _solver("safety_horizon_s", "safety_horizon", "number", lo=0.0, hi=60.0, lo_open=True, unit="s"),
     _solver("safety_sigma_k", "safety_sigma_k", "number", lo=0.0, hi=10.0),
     _solver("safety_other_accel_max_mps2", "safety_other_accel_max", "number", lo=0.0, hi=MAX_ACCEL, unit="m/s^2"),
