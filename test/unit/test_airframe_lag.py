@@ -4,7 +4,6 @@ state from the commands it flew, and the noisy J3Cub flights that came below R_c
 
 from __future__ import annotations
 
-import dataclasses
 import math
 
 import numpy as np
