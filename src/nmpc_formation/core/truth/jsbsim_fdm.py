@@ -166,6 +166,12 @@ class JsbsimFdm:
                 raise TruthError(msg)
             nodes[prop.name] = node
         self._nodes = nodes
+        # the autopilot's inputs read at 120 Hz through bound getters, in one call (``airframe``): the same float
+        # products as ``_get``, without a dictionary and a method lookup each (issue 26: a third of the truth's time)
+        self._air = tuple((nodes[p.name].get_double_value, p.si) for p in (
+            P.PHI, P.THETA, P.P_RATE, P.Q_RATE, P.R_RATE, P.BETA, P.V_NORTH, P.V_EAST, P.H_AGL, P.V_DOWN))
+        self._controls = (nodes[P.AILERON.name].set_double_value, nodes[P.ELEVATOR.name].set_double_value,
+                          nodes[P.RUDDER.name].set_double_value)
         self._throttles = []
         for i in range(max(self.engines, 1)):
             throttle = pm.get_node(f"{P.THROTTLE.name}[{i}]", True)
@@ -240,9 +246,10 @@ class JsbsimFdm:
 
     def command(self, s: Surfaces) -> None:
         """Write the four controls (normalized; the throttle to every engine)."""
-        self._nodes[P.AILERON.name].set_double_value(s.aileron)
-        self._nodes[P.ELEVATOR.name].set_double_value(s.elevator)
-        self._nodes[P.RUDDER.name].set_double_value(s.rudder)
+        ail, ele, rud = self._controls
+        ail(s.aileron)
+        ele(s.elevator)
+        rud(s.rudder)
         for node in self._throttles:
             node.set_double_value(s.throttle)
 
@@ -260,12 +267,13 @@ class JsbsimFdm:
 
     def airframe(self) -> AirframeState:
         """What the autopilot measures, SI."""
-        vn, ve = self._get(P.V_NORTH), self._get(P.V_EAST)
+        (phi, s0), (theta, s1), (p, s2), (q, s3), (r, s4), (beta, s5), (vn, s6), (ve, s7), (h, s8), (vd, s9) = self._air
+        v_n, v_e = float(vn()) * s6, float(ve()) * s7
         if self.air_data:  # the velocity over the steady air mass: what the NMPC measures and commands
-            vn, ve = vn - self._get(P.WIND_NORTH), ve - self._get(P.WIND_EAST)
-        return AirframeState(phi=self._get(P.PHI), theta=self._get(P.THETA), p=self._get(P.P_RATE),
-                             q=self._get(P.Q_RATE), r=self._get(P.R_RATE), beta=self._get(P.BETA),
-                             speed=math.hypot(vn, ve), altitude=self._get(P.H_AGL), climb_rate=-self._get(P.V_DOWN))
+            v_n, v_e = v_n - self._get(P.WIND_NORTH), v_e - self._get(P.WIND_EAST)
+        return AirframeState(float(phi()) * s0, float(theta()) * s1, float(p()) * s2, float(q()) * s3,
+                             float(r()) * s4, float(beta()) * s5, math.hypot(v_n, v_e), float(h()) * s8,
+                             -(float(vd()) * s9))
 
     def track(self) -> tuple[float, float, float, float]:
         """The ground track [X (m, east), Y (m, north), V (m/s, ground speed), gamma (rad, track angle)]."""
