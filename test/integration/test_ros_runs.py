@@ -202,6 +202,14 @@ def test_lockstep_with_an_intruder_equals_in_process_bit_for_bit_and_records_it(
     assert f"intruder X1: closest approach {x1['min_distance_m']:.2f} m to F1" in res.stdout
     assert ref.meta["safety"]["F1"]["safety_interventions"] == 0  # the filter idle, across processes too
     assert "/X1/truth/odom" in (bag / "metadata.yaml").read_text(encoding="utf-8")
+    from nmpc_formation.bag import load_run
+    from nmpc_formation.core.metrics import intruder_approach
+
+    b = load_run(bag)  # read back, the bag has X1's truth and what it flew: the in-process run's
+    assert b.names == sc.all_names and b.missing == {}
+    assert np.array_equal(b.states[..., :3], ref.states[..., :3]) and np.array_equal(b.commands, ref.commands)
+    assert np.abs((b.states[..., 3] - ref.states[..., 3] + np.pi) % (2 * np.pi) - np.pi).max() < 1e-12  # quaternion
+    assert intruder_approach(b.states, len(sc.followers), b.names) == doc["intruders"]
     assert command_lines_of(str(tmp_path)) == []
 
 

@@ -87,3 +87,47 @@ def test_a_bag_keeps_the_sign_of_v_and_counts_refused_truth(tmp_path, run_nmpcf)
     assert (run.states[:, 1, 2] < 0).all()
     np.testing.assert_array_equal(run.states[..., :3], back.states[..., :3])
     assert run.refused == {}
+
+
+def test_a_bag_with_an_intruder_and_a_failed_follower_reads_back_as_the_core_run(tmp_path):
+    """intruder_head_on.yaml to 34 s (X1 passes F1 at 30 s) with F2 failing at 20 s: the bag holds X1's truth and
+    no command of X1; read back, the states and applied commands are the core run's (X1 by
+    its profile, F2 straight on, core.noncooperative), and formation-report counts X1 in the separations and
+    reports its closest approach as in-process (before: the bag's rows were the team's, X1 was not counted)."""
+    import json
+
+    from nmpc_formation.bag.report import main as report_main
+
+    data = yaml.safe_load((ROOT / "config/scenarios/intruder_head_on.yaml").read_text(encoding="utf-8"))
+    data["duration_s"] = 34.0
+    data["controller"]["horizon_steps"] = 20
+    data["missions"] = data["missions"][:1]
+    data["missions"][0]["end_s"] = 34.0
+    data["followers"]["F2"]["fails_at_s"] = 20.0
+    text = yaml.safe_dump(data, sort_keys=False)
+    sc = parse_scenario(yaml.safe_load(text))
+    series = run_scenario(sc, "nmpcf-m")
+    bag = series_to_bag(series, sc, text, tmp_path / "run")
+    with open_bag(bag) as r:
+        info = r.info
+    assert info.topics[topics.truth("X1")].count == sc.steps + 1
+    assert topics.cmd_accel("X1") not in info.topics and topics.nav("X1") not in info.topics
+    assert info.topics[topics.cmd_accel("F2")].count == sc.steps  # its command 0 after it failed, as its node
+    run = load_run(bag)
+    assert run.names == sc.all_names == series.names and run.missing == {}
+    np.testing.assert_array_equal(run.states[..., :3], series.states[..., :3])
+    np.testing.assert_array_equal(run.commands, series.commands)
+    ours = mission_metrics(run.scenario, run.states, run.commands)
+    core = mission_metrics(sc, series.states, series.commands)
+    assert ours[0]["team_min_distance_m"] == core[0]["team_min_distance_m"]
+    x1 = series.meta["intruders"]["X1"]
+    assert x1["follower"] == "F1" and 30.0 < x1["min_distance_m"] < 60.0, x1
+    assert core[0]["followers"]["F1"]["min_distance_m"] == x1["min_distance_m"]  # F1's nearest is X1
+    out = tmp_path / "report"
+    assert report_main([str(bag), "--out", str(out), "--index", "t"]) == 0
+    doc = json.loads((out / "metrics.json").read_text(encoding="utf-8"))
+    (got,) = doc.values()
+    assert got["intruders"] == {"X1": x1}
+    assert got["missions"][0]["followers"]["F1"]["min_distance_m"] == x1["min_distance_m"]
+    assert f"intruder X1: closest approach {x1['min_distance_m']:.2f} m to F1" in (out / "table.txt").read_text()
+    assert "intruder X1" in (out / "index.md").read_text(encoding="utf-8")

@@ -41,7 +41,8 @@ __all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main"]
 
 def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
     """Truth and commands of every vehicle, sensors of every follower, of the scenario in a /scenario
-    message: what ``ready`` waits for besides what it has seen (an unreadable scenario: nothing)."""
+    message, and the truth of every intruder (no command: no node flies one): what ``ready`` waits for besides
+    what it has seen (an unreadable scenario: nothing)."""
     import yaml
 
     try:
@@ -49,10 +50,12 @@ def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
         doc = yaml.safe_load(msg.data)
         leader = str(doc.get("leader", {}).get("name", "leader"))
         followers = [str(f) for f in doc.get("followers", {})]
+        intruders = [str(x) for x in (doc.get("intruders") or {})]
     except Exception:  # not our scenario format: readiness stays generic
         return ()
     out = [topics.truth(v) for v in [leader, *followers]] + [topics.cmd_accel(v) for v in [leader, *followers]]
     out += [topics.nav(f) for f in followers] + [topics.polar(f) for f in followers]
+    out += [topics.truth(x) for x in intruders]
     return tuple(out)
 
 

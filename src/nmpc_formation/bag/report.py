@@ -6,8 +6,9 @@ PNGs: trajectories with the formation slots (each labelled with its follower), t
 (Fig. 2), the output errors rho_d - rho and theta_d - theta of every bag with each mission's last 10 s zoomed
 beside the flight (Figs. 3-4), the followers' commands (Fig. 5), the output difference NMPCF - NMPCF-M (Fig. 6)
 when both are given, and the leader's acceleration as the followers estimated it against the truth (from the
-bags' /diagnostics; the NMPCF-M bag's when there is one). A truncated bag is said in red on every figure of
-terminal values (trajectories, output errors) and on stderr beside their names.
+bags' /diagnostics; the NMPCF-M bag's when there is one). Intruders (``intruders:``) count in every separation
+and each one's closest approach to a follower is in table.txt and metrics.json. A truncated bag is said in red
+on every figure of terminal values (trajectories, output errors) and on stderr beside their names.
 """
 
 from __future__ import annotations
@@ -24,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.dynamics import slot_position
-from ..core.metrics import format_table, mission_metrics
+from ..core.metrics import format_table, intruder_approach, mission_metrics
 from .errors import BagError
 from .report_figures import (
     estimate_figure,
@@ -48,7 +49,7 @@ def _wrap(a: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def outputs(run: BagRun) -> dict[str, NDArray[np.float64]]:
     """Per step and follower (K+1, F): rho, theta = gamma_L - lambda [rad], their desired values and errors."""
-    sc, s = run.scenario, run.states
+    sc, s = run.scenario, run.states[:, :len(run.scenario.names)]  # the team (intruders have no slot)
     d = s[:, :1, :2] - s[:, 1:, :2]  # follower -> leader
     rho = np.hypot(d[..., 0], d[..., 1])
     theta = _wrap(s[:, :1, 3] - np.arctan2(d[..., 1], d[..., 0]))
@@ -126,9 +127,11 @@ def _trajectories(plt: Any, run: BagRun, label: str, path: Path) -> None:
     fig, (ax, axl) = plt.subplots(1, 2, figsize=(13.5, 6.2), gridspec_kw={"width_ratios": [1.25, 1]})
     dt = sc.controller.dt
     marks = ["s", "^", "D", "v", "P", "*"]
-    for i, name in enumerate(sc.names):
-        col = "k" if i == 0 else f"C{i - 1}"
-        ax.plot(s[:, i, 0], s[:, i, 1], color=col, lw=1.6 if i == 0 else 1.2, label=name)
+    for i, name in enumerate(sc.all_names):  # intruders in magenta, dashed (as the live view draws them)
+        intruder = i >= len(sc.names)
+        col = "m" if intruder else "k" if i == 0 else f"C{i - 1}"
+        ax.plot(s[:, i, 0], s[:, i, 1], color=col, lw=1.6 if i == 0 else 1.2, ls="--" if intruder else "-",
+                label=f"{name} (intruder)" if intruder else name)
         ax.plot(s[0, i, 0], s[0, i, 1], "o", color=col, ms=5)
     g = s[:, 0, 3]
     for i, f in enumerate(sc.followers, start=1):
@@ -218,8 +221,13 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
     for run, lab in zip(runs, labels):
         missions = mission_metrics(run.scenario, run.states, run.commands)
         tables.append(f"{run.path}\n{format_table(run.scenario, missions, run.mode)}")
-        result[lab] = {"bag": str(run.path), "mode": run.mode, "scenario": run.scenario.name,
-                       "steps": int(run.states.shape[0] - 1), "missing": run.missing, "missions": missions}
+        sc = run.scenario  # the separations count the intruders (as in-process); each one's closest approach
+        result[lab] = {"bag": str(run.path), "mode": run.mode, "scenario": sc.name,
+                       "steps": int(run.states.shape[0] - 1), "missing": run.missing, "missions": missions,
+                       "intruders": intruder_approach(run.states, len(sc.followers), sc.all_names)}
+        for x, a in result[lab]["intruders"].items():
+            tables[-1] += (f"\nintruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']} at "
+                           f"t = {a['t_index'] * sc.controller.dt:.1f} s")
     (out / "table.txt").write_text("\n\n".join(tables) + "\n", encoding="utf-8")
     (out / "metrics.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     figures = []
@@ -233,7 +241,8 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
     output_errors_figure(plt, runs, labels, outs, [_style(r, i) for i, r in enumerate(runs)],
                          out / "output_errors.png")
     figures.append("output_errors.png")
-    _per_follower(plt, runs, labels, [[r.commands[:, 1:, 0], r.commands[:, 1:, 1]] for r in runs],
+    team = len(runs[0].scenario.names)  # the followers' commands (the intruders' rows follow)
+    _per_follower(plt, runs, labels, [[r.commands[:, 1:team, 0], r.commands[:, 1:team, 1]] for r in runs],
                   ("$a_{FT}$ (m/s$^2$)", "$a_{FN}$ (m/s$^2$)"),
                   "Followers' acceleration commands (Fig. 5)", out / "follower_commands.png")
     figures.append("follower_commands.png")
@@ -273,7 +282,10 @@ def write_index(runs: Sequence[BagRun], result: dict[str, Any], out: Path, title
     files = json.loads((out / "files.json").read_text(encoding="utf-8"))["figures"]
     lines = [f"# {title}", "", f"Made by `formation-report` from {len(runs)} bag(s) alone:", ""]
     lines += [f"- `{r.path}`: mode {r.mode}, scenario {r.scenario.name}, {r.states.shape[0] - 1} steps"
-              + (f", steps missing: {r.missing}" if r.missing else "") for r in runs]
+              + (f", steps missing: {r.missing}" if r.missing else "")
+              + "".join(f"; intruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']}"
+                        for x, a in data["intruders"].items())
+              for r, data in zip(runs, result.values())]
     lines += ["", "## Table 4: terminal |rho - rho_d| and minimum distance (m), ours (paper)", ""]
     sc = runs[0].scenario
     head = "| mode | follower | " + " | ".join(f"terminal {m.name}" for m in sc.missions) + " | " + \
@@ -317,7 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         ap.error(f"--mode given {len(modes)} times for {len(args.bags)} bags: give it once per bag or not at all")
     try:
         runs = [load_run(b, modes[i] if modes else None) for i, b in enumerate(args.bags)]
-        names = {r.scenario.names for r in runs}
+        names = {r.names for r in runs}
         if len(names) > 1:
             msg = f"bags {', '.join(map(str, args.bags))}: different vehicles ({' vs '.join(map(str, names))})"
             raise BagError(msg)

@@ -23,6 +23,7 @@ from rosbags.rosbag2.errors import WriterError
 
 from ..core.dynamics import relative_polar
 from ..core.errors import MeasurementError, ScenarioError
+from ..core.noncooperative import uncommanded
 from ..core.scenario import Scenario, parse_scenario
 from ..core.simulator import Series
 from ..core.world import LeaderGuidance, yaw_to_quaternion
@@ -75,9 +76,12 @@ class BagRun:
     t: NDArray[np.float64]
     """(K+1,) [s]."""
     states: NDArray[np.float64]
-    """(K+1, V, 4) true [X (m), Y (m), V (m/s), gamma (rad)], NaN where no truth was recorded."""
+    """(K+1, V, 4) true [X (m), Y (m), V (m/s), gamma (rad)], NaN where no truth was recorded; V as
+    ``names``: the leader, the followers, then any intruders (as ``core.simulator.Series``)."""
     commands: NDArray[np.float64]
-    """(K, V, 2) commanded [a_T, a_N] [m/s^2]; a step without one holds the previous (as the simulator)."""
+    """(K, V, 2) commanded [a_T, a_N] [m/s^2]; a step without one holds the previous (as the simulator). The
+    intruders' rows (no node commands them: no topic) and a follower's past its ``fails_at_s`` (whatever it sent)
+    are what the simulator flew them by (core ``noncooperative.uncommanded``)."""
     counts: dict[str, int] = field(default_factory=dict)
     """Messages per topic in the bag."""
     missing: dict[str, int] = field(default_factory=dict)
@@ -87,7 +91,8 @@ class BagRun:
 
     @property
     def names(self) -> tuple[str, ...]:
-        return self.scenario.names
+        """Every vehicle of ``states``: the team, then any intruders."""
+        return self.scenario.all_names
 
 
 def _scenario(reader: BagReader) -> tuple[Scenario, str]:
@@ -129,10 +134,10 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
         sc, text = _scenario(reader)
         dt = sc.controller.dt
         k_max = sc.steps
-        v = len(sc.names)
+        v = len(sc.all_names)  # the intruders' truth too (the simulator publishes it; no command topic)
         states = np.full((k_max + 1, v, 4), np.nan)
         commands = np.full((k_max, v, 2), np.nan)
-        truth_topic = {topics.truth(n): i for i, n in enumerate(sc.names)}
+        truth_topic = {topics.truth(n): i for i, n in enumerate(sc.all_names)}
         six_dof = sc.truth.model != "point_mass"  # the ground track in the twist (codec.truth_from_msg)
         cmd_topic = {topics.cmd_accel(n): i for i, n in enumerate(sc.names)}
         have = [t for t in truth_topic if t in info.topics]
@@ -148,7 +153,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
             try:
                 if conn.topic in truth_topic:
                     i = truth_topic[conn.topic]
-                    k, state = codec.truth_from_msg(m, sc.names[i], dt, six_dof)
+                    k, state = codec.truth_from_msg(m, sc.all_names[i], dt, six_dof)
                     if k <= k_max:
                         states[k, i] = state
                         last = max(last, k)
@@ -167,10 +172,18 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
     for t, i in truth_topic.items():
         if n := int(np.isnan(states[:, i, 0]).sum()):
             missing[t] = n
+    # what no node commands, as the simulator flew it: intruders by their profiles, failed followers straight on
+    flown = np.full((commands.shape[0], v, 2), np.nan)
+    uncommanded_rows = np.zeros((commands.shape[0], v), dtype=bool)
+    for k in range(commands.shape[0]):
+        failed = uncommanded(sc, k * dt, flown[k])
+        uncommanded_rows[k, len(sc.names):] = True
+        uncommanded_rows[k, list(failed)] = True
+    commands[uncommanded_rows] = flown[uncommanded_rows]
     for t, i in cmd_topic.items():
         if n := int(np.isnan(commands[:, i, 0]).sum()):
             missing[t] = n
-    for i in range(v):  # a step without a command: the simulator holds the last one (zero-order hold)
+    for i in range(len(sc.names)):  # a step without a command: the simulator holds the last one (zero-order hold)
         for j in np.flatnonzero(np.isnan(commands[:, i, 0])):
             commands[j, i] = commands[j - 1, i] if j > 0 else 0.0
     counts = {name: s.count for name, s in info.topics.items()}
@@ -181,8 +194,9 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
 
 def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: str | Path, *,
                   storage: str = "mcap", mode: str | None = None, sensors: bool = True) -> Path:
-    """Write a core run as the ROS system would record it: /clock, /scenario, truth, cmd_accel, the
-    leader's intent and (``sensors``) every follower's noise-free nav and polar measurements.
+    """Write a core run as the ROS system would record it: /clock, /scenario, truth (intruders' too), cmd_accel of
+    the team, the leader's intent and (``sensors``) every follower's
+    noise-free nav and polar measurements (of every other vehicle, intruders included).
 
     Receive times are the sim times; messages are written in step order, /scenario first. Point-mass scenarios
     only: a 6-DOF truth's messages carry its pose (codec.pose_fields), which a Series does not hold.
@@ -198,7 +212,8 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
         raise BagError(msg)
     ts = jazzy_typestore()
     new = TypestoreFactory(ts)
-    names = series.names
+    names = series.names  # the team, then any intruders (truth only: no node commands or senses for them)
+    team = len(scenario.names)
     dt = series.dt
     leader = LeaderGuidance(scenario.leader_profile, dt, scenario.controller.horizon)
     try:
@@ -220,10 +235,10 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
     c_clock = conn(topics.CLOCK, "rosgraph_msgs/msg/Clock")
     c_sc = conn(topics.SCENARIO, "std_msgs/msg/String", latched=True)
     c_truth = [conn(topics.truth(n), "nav_msgs/msg/Odometry") for n in names]
-    c_cmd = [conn(topics.cmd_accel(n), "geometry_msgs/msg/AccelStamped") for n in names]
+    c_cmd = [conn(topics.cmd_accel(n), "geometry_msgs/msg/AccelStamped") for n in names[:team]]
     c_int = conn(topics.intent(names[0]), "trajectory_msgs/msg/MultiDOFJointTrajectory")
-    c_nav = [conn(topics.nav(n), "nav_msgs/msg/Odometry") for n in names[1:]] if sensors else []
-    c_pol = [conn(topics.polar(n), "sensor_msgs/msg/JointState") for n in names[1:]] if sensors else []
+    c_nav = [conn(topics.nav(n), "nav_msgs/msg/Odometry") for n in names[1:team]] if sensors else []
+    c_pol = [conn(topics.polar(n), "sensor_msgs/msg/JointState") for n in names[1:team]] if sensors else []
 
     try:
         put(c_sc, 0, codec.scenario_to_msg(new, scenario_text))
@@ -232,7 +247,7 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
             put(c_clock, k, codec.clock_to_msg(new, k, dt))
             for i in range(len(names)):
                 put(c_truth[i], k, codec.truth_to_msg(new, names[i], k, dt, series.states[k, i]))
-            for f in range(1, len(names)) if sensors else ():
+            for f in range(1, team) if sensors else ():
                 s = series.states[k, f]
                 put(c_nav[f - 1], k, codec.nav_to_msg(new, names[f], k, dt, float(s[2]),
                                                       yaw_to_quaternion(float(s[3]))))
@@ -242,7 +257,7 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
             if k == k_end:
                 break
             put(c_int, k, codec.intent_to_msg(new, names[0], k, dt, leader.intent(float(series.t[k])).accel))
-            for i in range(len(names)):
+            for i in range(team):  # (a failed follower's node still sends its command 0 each step, as here)
                 put(c_cmd[i], k, codec.accel_to_msg(new, names[i], k, dt, series.commands[k, i]))
         writer.close()
     except BaseException:
