@@ -176,7 +176,7 @@ def load_run(path: str | Path, mode: str | None = None) -> BagRun:
     flown = np.full((commands.shape[0], v, 2), np.nan)
     uncommanded_rows = np.zeros((commands.shape[0], v), dtype=bool)
     for k in range(commands.shape[0]):
-        failed = uncommanded(sc, k * dt, flown[k])
+        failed = uncommanded(sc, k * dt, flown[k], states[k])  # (a pursuing intruder: of the recorded truth)
         uncommanded_rows[k, len(sc.names):] = True
         uncommanded_rows[k, list(failed)] = True
     commands[uncommanded_rows] = flown[uncommanded_rows]

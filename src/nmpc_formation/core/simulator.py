@@ -159,7 +159,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         if on_air_at(k):
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
-        uncommanded(sc, t, cmd)  # intruders by their profiles, failed followers straight on (core.noncooperative)
+        uncommanded(sc, t, cmd, truth.states)  # intruders by their profiles or pursuit, failed followers straight on
         for i, (ctl, meas) in enumerate(zip(followers, sensors.measure_all(t, canonical_states(truth.states)))):
             rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1

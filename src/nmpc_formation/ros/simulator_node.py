@@ -319,7 +319,7 @@ class SimulatorNode(Node):
             cmd[i], self.cmd_source[k, i] = self._command_of(n, k)
             if self.cmd_source[k, i] == FRESH:
                 self.cmd_stamp[k, i] = self.inbox.last_stamp[n]
-        uncommanded(self.sc, self.truth.t, cmd)  # intruders' profiles, failed followers straight on (as in-process)
+        uncommanded(self.sc, self.truth.t, cmd, self.truth.states)  # intruders, failed followers (as in-process)
         self.commands[k] = cmd
         try:
             self.truth.step(cmd)

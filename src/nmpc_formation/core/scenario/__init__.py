@@ -10,7 +10,7 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from .model import EstimatorModel, G, Intruder, Mission, Scenario, SensorModel, Vehicle
+from .model import EstimatorModel, G, Intruder, Mission, Pursuit, Scenario, SensorModel, Vehicle
 from .parse import parse_scenario
 from .schema import (
     MAX_ACCEL,
@@ -28,7 +28,7 @@ from .schema import (
 )
 from .yaml_io import MAX_FILE_BYTES, read_yaml
 
-__all__ = ["Scenario", "Vehicle", "Intruder", "Mission", "SensorModel", "EstimatorModel", "load_scenario",
+__all__ = ["Scenario", "Vehicle", "Intruder", "Pursuit", "Mission", "SensorModel", "EstimatorModel", "load_scenario",
            "parse_scenario", "truncate_document",
            "read_yaml", "G", "MAX_ACCEL", "MAX_COLLISION_RADIUS_M", "MAX_DURATION_S", "MAX_FOLLOWER_STEPS",
            "MAX_FOLLOWERS", "MAX_LIST", "MAX_POSITION_M", "MAX_RANGE_M", "MAX_REFERENCE", "MAX_SPEED_MPS",

@@ -12,8 +12,8 @@ from numpy.typing import NDArray
 from ..profiles import AccelProfile
 from ..solver import SolverSettings
 
-__all__ = ["Scenario", "Vehicle", "Intruder", "Mission", "SensorModel", "EstimatorModel", "TruthModel", "Burst",
-           "RadioModel", "G"]
+__all__ = ["Scenario", "Vehicle", "Intruder", "Pursuit", "Mission", "SensorModel", "EstimatorModel", "TruthModel",
+           "Burst", "RadioModel", "G"]
 
 G = 9.81
 """Gravity [m/s^2], as the paper gives it."""
@@ -38,6 +38,20 @@ class Intruder:
     """(4,) [X (m), Y (m), V (m/s), gamma (rad)]."""
     profile: AccelProfile = field(compare=False)
     """Its [a_T, a_N] over time, as the leader's."""
+    pursuit: Pursuit | None = None
+    """``intruders.<X>.pursuit``: it steers at the nearest follower instead (``profile`` unused). None: its profile."""
+
+
+@dataclass(frozen=True)
+class Pursuit:
+    """An adversarial intruder's guidance (``intruders.<X>.pursuit``, core ``noncooperative.pursuit_command``):
+    proportional navigation at the nearest follower's true position, a_N = gain x closing speed x LOS rate within
+    abs(a_N) <= accel, a_T = 0 (its speed held)."""
+
+    accel: float
+    """Its acceleration bound [m/s^2] (2 g: the bound the safety filter assumes of any other vehicle)."""
+    gain: float
+    """Navigation constant N (3-5 in missiles)."""
 
 
 @dataclass(frozen=True)

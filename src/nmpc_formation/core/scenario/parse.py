@@ -102,7 +102,9 @@ def _axis(node: Node) -> AxisProfile:
 
 
 def _intruders(top: Node, taken: set[str]) -> tuple[Intruder, ...]:
-    """intruders: a mapping name -> {initial, acceleration (as the leader's; absent: none)}."""
+    """intruders: a mapping name -> {initial, acceleration (as the leader's; absent: none) or pursuit}."""
+    from .model import Pursuit  # (issue 27: an intruder that steers at the nearest follower)
+
     if "intruders" not in top.data:
         return ()
     xn = top.child("intruders")
@@ -117,13 +119,21 @@ def _intruders(top: Node, taken: set[str]) -> tuple[Intruder, ...]:
         x = xn.child(name)
         initial = state_from_velocity(*x.read(S.INTRUDER[0]))
         profile = AccelProfile(Constant(0.0), Constant(0.0))
-        if "acceleration" in x.data:
+        had_profile = "acceleration" in x.data
+        if had_profile:
             an = x.child("acceleration")
             axes = {a: _axis(an.child(a)) if a in an.data else Constant(0.0) for a in ("tangential", "normal")}
             an.done(("tangential", "normal"))
             profile = AccelProfile(axes["tangential"], axes["normal"])
+        pursuit = None
+        if "pursuit" in x.data:  # adversarial: steers at the nearest follower (core.noncooperative)
+            if had_profile:
+                x.fail(x.key("pursuit"), x.data["pursuit"], "absent when acceleration is given (one guidance)")
+            pn = x.child("pursuit")
+            pursuit = Pursuit(accel=pn.read(S.PURSUIT[0]), gain=pn.read(S.PURSUIT[1]))
+            pn.done(S.names(S.PURSUIT))
         x.done(S.names(S.INTRUDER))
-        out.append(Intruder(str(name), initial, profile))
+        out.append(Intruder(str(name), initial, profile, pursuit))
     return tuple(out)
 
 

@@ -17,7 +17,7 @@ from typing import Any, Literal
 from ..solver import SolverSettings
 from .model import Burst, EstimatorModel, G, RadioModel, Scenario, SensorModel, TruthModel
 
-__all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "INTRUDER",
+__all__ = ["Key", "REQUIRED", "NAME_RULE", "TOP", "LEADER", "FOLLOWER", "INTRUDER", "PURSUIT",
            "AXIS", "PROFILES", "MISSION", "SLOT",
            "CONTROLLER", "ESTIMATOR", "SENSORS", "COMMUNICATION", "BURST", "TRUTH", "METRICS", "REF_MODES",
            "documented_keys", "names",
@@ -166,8 +166,11 @@ LEADER = (
 FOLLOWER = (Key("initial", "state", text=_STATE),
             Key("fails_at_s", "number_or_null", 0.0, MAX_DURATION_S, default=None,
                 text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null"))
-INTRUDER = (Key("initial", "state", text=_STATE), Key("acceleration", "section"))
-"""intruders.<name>: its start and its acceleration profile (as the leader's; absent: none)."""
+INTRUDER = (Key("initial", "state", text=_STATE), Key("acceleration", "section"), Key("pursuit", "section"))
+"""intruders.<name>: its start and its acceleration profile (as the leader's; absent: none), or its pursuit."""
+PURSUIT = (Key("accel_mps2", "number", 0.0, MAX_ACCEL, lo_open=True, unit="m/s^2", default=2.0 * G),
+           Key("gain", "number", 0.0, 100.0, lo_open=True, default=4.0))
+"""intruders.<name>.pursuit: proportional navigation at the nearest follower (core noncooperative)."""
 AXIS = (Key("type", "choice", choices=("constant", "damped_sine", "piecewise_constant")),)
 """The first key of a profile (leader.acceleration.tangential, .normal); PROFILES[type] are its others."""
 PROFILES: dict[str, tuple[Key, ...]] = {
@@ -294,6 +297,7 @@ def documented_keys() -> dict[str, Key]:
     """Every leaf key as config/scenarios/README.md spells its path (<...>: a name chosen in the file)."""
     groups: list[tuple[str, tuple[Key, ...]]] = [
         ("", TOP), ("leader.", LEADER), ("followers.<name>.", FOLLOWER), ("intruders.<name>.", INTRUDER),
+        ("intruders.<name>.pursuit.", PURSUIT),
         ("leader.acceleration.<axis>.", AXIS),
         *[("leader.acceleration.<axis>.", keys) for keys in PROFILES.values()],
         ("missions[].", MISSION), ("missions[].slots.<follower>.", SLOT), ("controller.", CONTROLLER),

@@ -1,0 +1,158 @@
+"""Encounters with vehicles that do not cooperate (issue 27): the shipped encounter scenarios, and an adversarial
+intruder that steers at the nearest follower at the bound the safety filter assumes (``intruders.<X>.pursuit``,
+core ``noncooperative.pursuit_command``). docs/safety_filter.md has the figures."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from nmpc_formation.core.errors import ScenarioError
+from nmpc_formation.core.follower import FollowerController
+from nmpc_formation.core.metrics import min_pair_distance
+from nmpc_formation.core.noncooperative import pursuit_command, uncommanded
+from nmpc_formation.core.scenario import Pursuit, load_scenario, parse_scenario
+from nmpc_formation.core.simulator import run_scenario
+
+G = 9.81
+R_C = 30.0
+U_MAX = 2.0 * G
+
+
+def _closest(sc, s) -> tuple[float, int]:
+    """(closest approach of any vehicle to a follower [m], follower-steps below R_c)."""
+    d = min_pair_distance(s.states)[:, 1:len(sc.followers) + 1]
+    return float(d.min()), int((d < sc.controller.collision_radius).sum())
+
+
+def _with(sc, **controller: object):
+    return dataclasses.replace(sc, controller=dataclasses.replace(sc.controller, **controller))
+
+
+# --- the guidance -------------------------------------------------------------------------------------------------
+
+def test_pursuit_turns_towards_the_nearest_follower_within_its_bound() -> None:
+    law = Pursuit(accel=2 * G, gain=4.0)
+    own = np.array([0.0, 0.0, 40.0, 0.0])  # east at 40 m/s
+    left = np.array([[300.0, 300.0, 30.0, 0.0], [-2000.0, 0.0, 30.0, 0.0]])  # the nearest ahead-left, flying east
+    a_t, a_n = pursuit_command(own, left, law)
+    assert a_t == 0.0 and 0.0 < a_n <= 2 * G  # turns left (counter-clockwise), speed held
+    right = left * np.array([1.0, -1.0, 1.0, 1.0])
+    assert pursuit_command(own, right, law)[1] == pytest.approx(-a_n)  # mirrored
+    near = np.array([[20.0, 20.0, 30.0, math.pi / 2]])  # close and crossing fast: the bound is what is flown
+    assert pursuit_command(own, near, law)[1] == 2 * G
+    assert pursuit_command(own, near, Pursuit(accel=5.0, gain=4.0))[1] == 5.0
+    assert pursuit_command(own, np.full((2, 4), np.nan), law) == (0.0, 0.0)  # nothing seen: straight on
+    assert pursuit_command(np.full(4, np.nan), left, law) == (0.0, 0.0)
+
+
+def test_pursuit_is_read_validated_and_flown_by_the_one_rule(root) -> None:
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["intruders"] = {"X1": {"initial": [40, 0, -500, 0], "pursuit": {}}}
+    (x,) = parse_scenario(raw, "paper.yaml").intruders
+    assert x.pursuit == Pursuit(accel=2 * G, gain=4.0)
+    for bad, key, value in (({"accel_mps2": 0}, "intruders.X1.pursuit.accel_mps2", 0),
+                            ({"gain": -1}, "intruders.X1.pursuit.gain", -1),
+                            ({"speed": 3}, "intruders.X1.pursuit.speed", None)):
+        raw["intruders"]["X1"]["pursuit"] = bad
+        with pytest.raises(ScenarioError) as exc:
+            parse_scenario(raw, "paper.yaml")
+        assert f"key '{key}'" in str(exc.value) and "\n" not in str(exc.value), str(exc.value)
+        if value is not None:
+            assert f"= {value!r}: must be" in str(exc.value)
+    raw["intruders"]["X1"] = {"initial": [40, 0, -500, 0], "pursuit": {},
+                              "acceleration": {"normal": {"type": "constant", "value": 1.0}}}
+    with pytest.raises(ScenarioError, match="intruders.X1.pursuit.*absent when acceleration is given"):
+        parse_scenario(raw, "paper.yaml")
+    raw["intruders"]["X1"].pop("acceleration")
+    sc = parse_scenario(raw, "paper.yaml")
+    states = np.array([[120.0, 0.0, 30.0, 0.0], [50.0, -200.0, 30.0, 0.0], [50.0, 200.0, 30.0, 0.0],
+                       [-500.0, 0.0, 40.0, 0.0]])
+    cmd = np.zeros((4, 2))
+    uncommanded(sc, 0.0, cmd, states)
+    assert cmd[3].tolist() == list(pursuit_command(states[3], states[1:3], x.pursuit))
+    with pytest.raises(ValueError, match="X1 pursues"):
+        uncommanded(sc, 0.0, cmd)
+
+
+# --- the shipped encounters ---------------------------------------------------------------------------------------
+
+ENCOUNTERS = ("intruder_head_on", "intruder_crossing", "intruder_overtaking", "intruder_pursuit", "failed_follower",
+              "four_followers_swap")
+
+
+@pytest.mark.parametrize("name", ENCOUNTERS)
+def test_each_shipped_encounter_keeps_r_c_as_shipped_and_with_the_filter_alone(root, name: str, margins) -> None:
+    """As shipped (mu = 1e4, the filter on) and with the filter alone (mu = 0), NMPCF-M, ideal sensors: no follower
+    below R_c (measured as shipped 34.9-43.7 m, the filter alone 30.9-31.7 m). Without either the encounter is one:
+    below R_c (0.0-9.9 m; the swap 1.2 m)."""
+    sc = load_scenario(root / "config" / "scenarios" / f"{name}.yaml")
+    assert sc.controller.safety_filter and sc.controller.mu == 1e4
+    closest, below = _closest(sc, run_scenario(sc, "nmpcf-m"))
+    assert below == 0
+    margins.above(f"{name} as shipped: closest to a follower (m)", closest, R_C + 3.0)
+    bare = _with(sc, mu=0.0)
+    s = run_scenario(bare, "nmpcf-m")
+    closest, below = _closest(bare, s)
+    assert below == 0 and sum(v["safety_interventions"] for v in s.meta["safety"].values()) > 0
+    margins.above(f"{name}, filter alone: closest to a follower (m)", closest, R_C)
+    closest, below = _closest(bare, run_scenario(_with(bare, safety_filter=False), "nmpcf-m"))
+    margins.below(f"{name}, neither: closest to a follower (m)", closest, 20.0)
+
+
+# --- the adversarial intruder ---------------------------------------------------------------------------------------
+
+def _pursued(root, speed: float, side: str, monkeypatch) -> tuple[object, object, list[int], float]:
+    """paper.yaml to 60 s, mu = 0 (the filter alone), X1 pursuing at 2 g at ``speed`` from ``side`` of the formation;
+    returns (scenario, series, steps at which some follower's filter was infeasible, the first step below R_c
+    (inf: none))."""
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["controller"].update(mu=0.0, safety_filter=True)
+    raw.pop("reference")
+    start = {"ahead": [-speed, 0.0, 900.0, 0.0], "abeam": [0.0, -speed, 400.0, 700.0],
+             "behind": [speed, 0.0, -500.0, 0.0], "crossing": [0.0, speed, 500.0, -700.0]}[side]
+    raw["intruders"] = {"X1": {"initial": start, "pursuit": {"accel_mps2": 2 * G}}}
+    sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=60.0)
+    infeasible: list[int] = []
+    step = FollowerController.step
+
+    def recording(self, meas, *args, **kwargs):  # the filter's own flag, step by step
+        out = step(self, meas, *args, **kwargs)
+        if out.safety is not None and out.safety.infeasible:
+            infeasible.append(int(round(meas.t / sc.controller.dt)))
+        return out
+
+    monkeypatch.setattr(FollowerController, "step", recording)
+    s = run_scenario(sc, "nmpcf-m")
+    d = min_pair_distance(s.states)[:, 1:3]
+    below = np.flatnonzero((d < R_C).any(axis=1))
+    return sc, s, infeasible, float(below[0]) if below.size else math.inf
+
+
+@pytest.mark.parametrize("speed", [30.0, 45.0, 55.0, 80.0])
+@pytest.mark.parametrize("side", ["ahead", "abeam", "behind", "crossing"])
+def test_an_adversarial_intruder_at_the_filters_bound(root, speed: float, side: str, monkeypatch, margins) -> None:
+    """X1 steers at the nearest follower by proportional navigation at 2 g (the bound the filter assumes of any
+    other vehicle), the NMPC's collision term off (mu = 0): only the filter keeps it out. Always: every command
+    finite and in the box, and no step below R_c before the filter has said it cannot keep R_c (infeasible,
+    counted). Where the assumptions hold - slower than a follower's top speed (60 m/s), from behind or abeam,
+    seen from 500-800 m - it is kept out (from behind with no infeasible step at all). Measured (docs/
+    safety_filter.md): kept out (30.8-31.1 m) in every case but head-on at 45 and 55 m/s (9.6 and 19.2 m) and
+    every side at 80 m/s (13.2-25.6 m), each flagged infeasible 1.9-2.5 s before the first step below R_c."""
+    sc, s, infeasible, first_below = _pursued(root, speed, side, monkeypatch)
+    u = s.commands[:, 1:3]
+    assert np.isfinite(u).all() and np.abs(u).max() <= U_MAX
+    counted = sum(v["safety_infeasible"] for v in s.meta["safety"].values())
+    assert counted == len(infeasible)
+    if math.isfinite(first_below):
+        assert infeasible and infeasible[0] < first_below, (infeasible[:3], first_below)
+        margins.above(f"{side} at {speed:g} m/s: infeasible steps before the first below R_c",
+                      first_below - infeasible[0], 0.0)
+    if speed < 60.0 and side in ("behind", "abeam"):
+        closest, below = _closest(sc, s)
+        assert below == 0 and (side == "abeam" or not infeasible), infeasible[:3]
+        margins.above(f"{side} at {speed:g} m/s: closest to a follower (m)", closest, R_C)
