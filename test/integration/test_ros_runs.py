@@ -213,6 +213,18 @@ def test_lockstep_with_an_intruder_equals_in_process_bit_for_bit_and_records_it(
     assert command_lines_of(str(tmp_path)) == []
 
 
+def test_lockstep_with_a_pursuing_intruder_equals_in_process_bit_for_bit(domain_id: int, tmp_path: Path) -> None:
+    """intruder_pursuit.yaml to 30 s: X1 steers at the nearest follower (core noncooperative.pursuit_command, of the
+    simulator's truth), so its command depends on the team's flight: lockstep flies it as run_scenario does."""
+    path = Path(truncate_scenario(str(SCENARIOS / "intruder_pursuit.yaml"), 30.0, tmp_path / "pursuit.yaml"))
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--scenario", str(path), "--json", str(out_json)], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(path)
+    ref = _assert_lockstep_is_in_process(sc, tmp_path, json.loads(out_json.read_text()))
+    assert np.any(ref.commands[:, 3, 1] != 0.0)  # it turned: a pursuit, not a straight line
+
+
 def test_the_safety_filter_status_is_on_the_followers_diagnostics_and_in_the_report(domain_id: int,
                                                                                     tmp_path: Path) -> None:
     """mu = 0: only the filter keeps X1 from F1 (in-process 30.9 m, 19 steps changed, 8 infeasible, auto):
