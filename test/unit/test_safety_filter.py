@@ -313,3 +313,20 @@ def test_noisy_head_on_swaps_without_the_collision_term_keep_r_c_with_the_filter
         s = run_scenario(sc, "nmpcf-m", seed=seed)
         seps.append(min(m["team_min_distance_m"] for m in mission_metrics(sc, s.states, s.commands)))
     assert min(seps) > R_C and np.median(seps) > R_C + 5.0, seps
+
+
+def test_a_command_limited_to_the_speed_envelope_is_counted_as_changed() -> None:
+    """eight_followers.yaml, NMPCF-M: F7 at 59.95 m/s is commanded a_T = 1.08 m/s^2 (the NMPC's speed bound is a
+    penalty: without the filter it flies 60.25 m/s); the filter limits a_T so the step ends at 60 m/s. That is a
+    change, and counted as one (before, it was flown silently: the flight differed with 0 interventions)."""
+    safe = _filter()
+    cmd = np.array([1.07894475, 2.40601941])
+    out, st = safe.filter(cmd, np.array([59.95460742354128, 0.3]), np.zeros((0, 2)), np.zeros((0, 2)),
+                          np.zeros((0, 2, 2)))
+    assert out[0] == pytest.approx((60.0 - 59.95460742354128) / 0.1) and out[1] == cmd[1]
+    assert st.active and st.envelope and not st.infeasible and st.barrier == math.inf
+    near = np.array([[60.0, 0.0]]), np.array([[0.0, 0.0]]), np.zeros((1, 2, 2))  # a neighbour checked, not in danger
+    out, st = safe.filter(cmd, np.array([59.95460742354128, 0.0]), *near)
+    assert st.active and st.envelope and st.near == 1 and st.barrier >= 0.0
+    out, st = safe.filter(cmd, np.array([30.0, 0.0]), *near)
+    assert out.tobytes() == cmd.tobytes() and not st.active and not st.envelope

@@ -97,7 +97,8 @@ class SafetyStatus:
     """What the filter did with one command."""
 
     active: bool
-    """The command was changed to keep the barrier (not for the envelope alone)."""
+    """The command was changed: to keep the barrier, or only to keep it finite, in the box and in the speed
+    envelope (``envelope``); counted either way (``FollowerOutput.safety_interventions``)."""
     infeasible: bool
     """No command keeps the barrier (or the own state is not finite): the output is the filter's best effort."""
     barrier: float
@@ -110,6 +111,9 @@ class SafetyStatus:
     """Vehicles close enough to be checked this step."""
     ignored: int = 0
     """Rows refused for a non-finite position or velocity."""
+    envelope: bool = False
+    """The command's a_T was limited so that one step keeps the speed in [speed_min, speed_max] (or no further
+    out): the NMPC's speed bound is a penalty, the airframe's is not."""
 
 
 def relative_tracks(polar: NDArray[np.float64], motion: NDArray[np.float64], own: NDArray[np.float64],
@@ -227,15 +231,18 @@ class SafetyFilter:
                                 self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0)
         n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
         near = near[:n_near]
+        changed = bool(np.any(cmd != raw))  # made finite, boxed or kept in the speed envelope (NaN != NaN)
+        envelope = bool(cmd[0] != self._in_box(raw)[0])
         if n_near == 0:
-            return cmd, SafetyStatus(active=False, infeasible=False, barrier=math.inf, ignored=ignored)
+            return cmd, SafetyStatus(active=changed, infeasible=False, barrier=math.inf, ignored=ignored,
+                                     envelope=envelope)
         if h0[0] >= 0.0:
-            return cmd, SafetyStatus(active=False, infeasible=False, barrier=float(h0[0]),
-                                     vehicle=who0, near=n_near, ignored=ignored)
+            return cmd, SafetyStatus(active=changed, infeasible=False, barrier=float(h0[0]),
+                                     vehicle=who0, near=n_near, ignored=ignored, envelope=envelope)
         others = (p[:n_near], vo[:n_near], radius[:n_near], acc[:n_near], growth[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
-        return out, SafetyStatus(active=bool(np.any(out != cmd)), infeasible=infeasible, barrier=h,
-                                 vehicle=int(near[who]), near=int(near.size), ignored=ignored)
+        return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
+                                 vehicle=int(near[who]), near=int(near.size), ignored=ignored, envelope=envelope)
 
     def _in_box(self, cmd: NDArray[np.float64]) -> NDArray[np.float64]:
         """cmd with NaN as 0 and every entry within [-u_max, u_max] (the same object's values if it is)."""
