@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from ..core.metrics import mission_metrics
+from ..core.metrics import min_pair_distance, mission_metrics
 from ..core.scenario import parse_scenario
 from ..core.simulator import run_scenario
 from .spec import Run, apply_axes
@@ -33,10 +33,23 @@ def row_axes(run: Run) -> dict[str, Any]:
             "duration_s": c["duration_s"]}
 
 
+def _safety(sc: Any, s: Any) -> dict[str, Any]:
+    """The safety filter's steps changed and infeasible, all followers (None: the filter off), and the closest any
+    vehicle came to a follower [m] (``min_separation_m`` also counts pairs without one: the leader and an intruder)."""
+    saf = s.meta.get("safety") or {}
+    on = bool(sc.controller.safety_filter)
+    nf = len(sc.followers)
+    near = min_pair_distance(s.states)[:, 1:nf + 1]
+    return {"safety_interventions": sum(int(v["safety_interventions"]) for v in saf.values()) if on else None,
+            "safety_infeasible": sum(int(v["safety_infeasible"]) for v in saf.values()) if on else None,
+            "follower_min_separation_m": float(near.min()) if near.size else None}
+
+
 def fly(run: Run) -> dict[str, Any]:
     """Fly ``run``; the row holds its axes, status ('ok' / 'failed'), error (one line) and the metrics of
     ``formation-sim --json``: per mission and follower terminal range and slot error, the smallest separation,
-    the largest |u_i|, solver iterations and solve-time percentiles, and the number of intent/estimate switches."""
+    the largest |u_i|, solver iterations and solve-time percentiles, the number of intent/estimate switches, the
+    safety filter's counts and the closest approach to a follower."""
     row = row_axes(run)
     t0 = time.perf_counter()
     try:
@@ -60,6 +73,7 @@ def fly(run: Run) -> dict[str, Any]:
                    at_cap=int((s.iterations >= sc.controller.max_iter).sum()), solves=int(s.iterations.size),
                    solve_ms_p50=float(np.median(st)), solve_ms_p99=float(np.percentile(st, 99)),
                    mode_switches=int(np.abs(np.diff(used, axis=0)).sum()))
+        row.update(_safety(sc, s))
     except Exception as exc:  # noqa: BLE001 - a flight that raises is a failed row, the campaign goes on
         where = traceback.extract_tb(exc.__traceback__)[-1] if exc.__traceback__ else None
         at = f" ({where.filename.rsplit('/', 1)[-1]}:{where.lineno})" if where else ""

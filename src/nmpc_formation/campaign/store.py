@@ -28,6 +28,7 @@ SCHEMA = pa.schema([
     ("min_separation_m", _F), ("max_abs_u_mps2", _F), ("iterations_mean", _F), ("iterations_max", _I),
     ("at_cap", _I), ("solves", _I), ("solve_ms_p50", _F), ("solve_ms_p99", _F), ("mode_switches", _I),
     ("wall_s", _F),
+    ("safety_interventions", _I), ("safety_infeasible", _I), ("follower_min_separation_m", _F),
 ])
 """One column per field of a row (campaign.flight.fly); metrics are null in a failed row."""
 

@@ -19,9 +19,18 @@ def _cell(row: dict[str, Any]) -> tuple[Any, ...]:
     return tuple(row[c] for c in CELL_COLUMNS)
 
 
+def _near(row: dict[str, Any]) -> float:
+    """The closest any vehicle came to a follower [m] (rows from before that column: the smallest separation,
+    the same without intruders)."""
+    near = row.get("follower_min_separation_m")
+    return float(row["min_separation_m"] if near is None else near)
+
+
 def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One entry per cell, in first-seen order: runs, failed, terminal range error p50/p90/p99/max [m] pooled
-    over missions and followers, the smallest separation [m], runs below R_c, share of solves at the cap."""
+    over missions and followers, the smallest separation [m], runs with a follower below R_c, share of solves at the
+    cap; with the safety filter on, the flights it changed a command in, its share of steps changed and its
+    infeasible steps (and flights with one)."""
     cells: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
     for r in rows:
         cells.setdefault(_cell(r), []).append(r)
@@ -34,10 +43,18 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
             term = np.concatenate([np.asarray(r["terminal_range_m"], dtype=float) for r in ok])
             entry.update(p50=float(np.median(term)), p90=float(np.percentile(term, 90)),
                          p99=float(np.percentile(term, 99)), max=float(term.max()),
-                         min_sep=min(r["min_separation_m"] for r in ok),
-                         below_rc=sum(r["min_separation_m"] < r["collision_radius_m"] for r in ok),
+                         min_sep=min(_near(r) for r in ok),
+                         below_rc=sum(_near(r) < r["collision_radius_m"] for r in ok),
                          cap_share=sum(r["at_cap"] for r in ok) / max(sum(r["solves"] for r in ok), 1),
                          solve_p99_ms=float(np.median([r["solve_ms_p99"] for r in ok])))
+            filtered = [r for r in ok if r.get("safety_interventions") is not None]
+            if filtered:  # the safety filter on: flights it acted in, steps changed and infeasible over all solves
+                solves = max(sum(r["solves"] for r in filtered), 1)
+                entry.update(filter_runs=len(filtered),
+                             filter_acting=sum(r["safety_interventions"] > 0 for r in filtered),
+                             filter_step_share=sum(r["safety_interventions"] for r in filtered) / solves,
+                             filter_infeasible=sum(r["safety_infeasible"] for r in filtered),
+                             filter_infeasible_runs=sum(r["safety_infeasible"] > 0 for r in filtered))
         out.append(entry)
     return out
 
@@ -47,6 +64,9 @@ def markdown(summary: list[dict[str, Any]]) -> str:
     varying = [c for c in CELL_COLUMNS if len({str(s[c]) for s in summary}) > 1 or c in ("noise", "mode")]
     head = varying + ["runs", "failed", "terminal p50 (m)", "p90", "p99", "max", "min separation (m)",
                       "runs below R_c", "solves at cap", "solve p99 (ms, median)"]
+    safety = any("filter_runs" in s for s in summary)  # columns of the safety filter only when it flew
+    if safety:
+        head += ["filter acted (flights)", "steps changed", "infeasible steps (flights)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in summary:
         cells = [str(s[c]) for c in varying] + [str(s["runs"]), str(s["failed"])]
@@ -55,6 +75,11 @@ def markdown(summary: list[dict[str, Any]]) -> str:
                       str(s["below_rc"]), f"{100 * s['cap_share']:.2f} %", f"{s['solve_p99_ms']:.2f}"]
         else:
             cells += ["-"] * 8
+        if safety and "filter_runs" in s:
+            cells += [f"{s['filter_acting']} of {s['filter_runs']}", f"{100 * s['filter_step_share']:.3f} %",
+                      f"{s['filter_infeasible']} ({s['filter_infeasible_runs']})"]
+        elif safety:
+            cells += ["off"] * 3
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
