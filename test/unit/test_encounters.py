@@ -142,7 +142,7 @@ def test_an_adversarial_intruder_at_the_filters_bound(root, speed: float, side: 
     counted). Where the assumptions hold - slower than a follower's top speed (60 m/s), from behind or abeam,
     seen from 500-800 m - it is kept out (from behind with no infeasible step at all). Measured (docs/
     safety_filter.md): kept out (30.8-31.1 m) in every case but head-on at 45 and 55 m/s (9.6 and 19.2 m) and
-    every side at 80 m/s (13.2-25.6 m), each flagged infeasible 1.9-2.5 s before the first step below R_c."""
+    every side at 80 m/s (13.2-25.6 m), each flagged infeasible 1.9-2.8 s before the first step below R_c."""
     sc, s, infeasible, first_below = _pursued(root, speed, side, monkeypatch)
     u = s.commands[:, 1:3]
     assert np.isfinite(u).all() and np.abs(u).max() <= U_MAX
