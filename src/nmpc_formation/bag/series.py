@@ -209,7 +209,7 @@ def series_to_bag(series: Series, scenario: Scenario, scenario_text: str, path: 
     messages carry its pose (codec.pose_fields): ``series.poses``, as ``run_scenario`` records them.
     """
     p = Path(path)
-    poses = series.poses
+    poses = getattr(series, "poses", None)  # (a JSBSim scenario without them is refused before the series is read)
     if scenario.truth.model != "point_mass" and poses is None:
         msg = (f"bag {p}: scenario {scenario.name} flies truth.model {scenario.truth.model}: its truth messages "
                "carry the aircraft's pose, which this series does not hold (fly it with run_scenario)")
