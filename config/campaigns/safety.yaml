@@ -1,9 +1,9 @@
 # The safety filter's evidence (issue 27, docs/safety_filter.md): the paper's scenario and the shipped encounters,
 # each as shipped (the NMPC's collision term mu = 1e4) with the filter on and off, on noisy sensors 1x, 2x and 3x
 # (range 1 m, LOS 0.5 deg, 10 % dropout, times 1, 2, 3; rates estimated), NMPCF-M, point mass.
-# 6 seeds a cell, not the issue's 100: 7 scenarios x 3 variants x 3 noise levels x 6 = 378 flights, about 7 min of CPU
-# on one worker (point mass); it took 40 min of wall time on the loaded machine it was flown on (load 7-11 on 2 cores),
-# which is why it was cut from 20 to 6 seeds. More seeds: raise seeds.stop (a rerun flies only the new ones). The variant 'filter alone' switches the NMPC's
+# 6 seeds a cell, not the issue's 100: 7 scenarios x 3 variants x 3 noise levels x 6 = 378 flights on one worker (point
+# mass); on the loaded machine it was flown on (load 7-11 on 2 cores) the flights' wall_s summed to 32 min, which is why
+# it was cut from 20 seeds to 6. More seeds: raise seeds.stop (a rerun flies only the new ones). The variant 'filter alone' switches the NMPC's
 # collision term off (mu = 0): only the filter keeps the vehicles apart.
 name: safety
 description: paper and the issue 27 encounters; filter on / off / alone (mu = 0); noise 1x / 2x / 3x; nmpcf-m
