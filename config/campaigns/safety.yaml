@@ -1,9 +1,9 @@
 # The safety filter's evidence (issue 27, docs/safety_filter.md): the paper's scenario and the shipped encounters,
 # each as shipped (the NMPC's collision term mu = 1e4) with the filter on and off, on noisy sensors 1x, 2x and 3x
 # (range 1 m, LOS 0.5 deg, 10 % dropout, times 1, 2, 3; rates estimated), NMPCF-M, point mass.
-# 6 seeds a cell, not the issue's 100: 7 scenarios x 3 variants x 3 noise levels x 6 = 378 flights on one worker (point
-# mass); on the loaded machine it was flown on (load 7-11 on 2 cores) the flights' wall_s summed to 32 min, which is why
-# it was cut from 20 seeds to 6. More seeds: raise seeds.stop (a rerun flies only the new ones). The variant 'filter alone' switches the NMPC's
+# 10 seeds a cell, not the issue's 100: 7 scenarios x 3 variants x 3 noise levels x 10 = 630 flights on one worker
+# (point mass); on the loaded machine it was flown on (load 7-11 on 2 cores) the flights' wall_s summed to 36.5 min.
+# More seeds: raise seeds.stop (a rerun flies only the new ones). The variant 'filter alone' switches the NMPC's
 # collision term off (mu = 0): only the filter keeps the vehicles apart.
 name: safety
 description: paper and the issue 27 encounters; filter on / off / alone (mu = 0); noise 1x / 2x / 3x; nmpcf-m
@@ -11,7 +11,7 @@ scenario: [../scenarios/paper.yaml, ../scenarios/intruder_head_on.yaml, ../scena
            ../scenarios/intruder_overtaking.yaml, ../scenarios/intruder_pursuit.yaml, ../scenarios/failed_follower.yaml,
            ../scenarios/four_followers_swap.yaml]
 modes: [nmpcf-m]
-seeds: {start: 0, stop: 6}
+seeds: {start: 0, stop: 10}
 noise:
   - {name: 1x, range_noise_m: 1.0, los_noise_deg: 0.5, dropout_probability: 0.1, rates: estimated}
   - {name: 2x, range_noise_m: 2.0, los_noise_deg: 1.0, dropout_probability: 0.2, rates: estimated}
