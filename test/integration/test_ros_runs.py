@@ -202,7 +202,27 @@ def test_lockstep_with_an_intruder_equals_in_process_bit_for_bit_and_records_it(
     assert f"intruder X1: closest approach {x1['min_distance_m']:.2f} m to F1" in res.stdout
     assert ref.meta["safety"]["F1"]["safety_interventions"] == 0  # the filter idle, across processes too
     assert "/X1/truth/odom" in (bag / "metadata.yaml").read_text(encoding="utf-8")
+    from nmpc_formation.bag import load_run
+    from nmpc_formation.core.metrics import intruder_approach
+
+    b = load_run(bag)  # read back, the bag has X1's truth and what it flew: the in-process run's
+    assert b.names == sc.all_names and b.missing == {}
+    assert np.array_equal(b.states[..., :3], ref.states[..., :3]) and np.array_equal(b.commands, ref.commands)
+    assert np.abs((b.states[..., 3] - ref.states[..., 3] + np.pi) % (2 * np.pi) - np.pi).max() < 1e-12  # quaternion
+    assert intruder_approach(b.states, len(sc.followers), b.names) == doc["intruders"]
     assert command_lines_of(str(tmp_path)) == []
+
+
+def test_lockstep_with_a_pursuing_intruder_equals_in_process_bit_for_bit(domain_id: int, tmp_path: Path) -> None:
+    """intruder_pursuit.yaml to 30 s: X1 steers at the nearest follower (core noncooperative.pursuit_command, of the
+    simulator's truth), so its command depends on the team's flight: lockstep flies it as run_scenario does."""
+    path = Path(truncate_scenario(str(SCENARIOS / "intruder_pursuit.yaml"), 30.0, tmp_path / "pursuit.yaml"))
+    out_json = tmp_path / "metrics.json"
+    res = _run(["--scenario", str(path), "--json", str(out_json)], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(path)
+    ref = _assert_lockstep_is_in_process(sc, tmp_path, json.loads(out_json.read_text()))
+    assert np.any(ref.commands[:, 3, 1] != 0.0)  # it turned: a pursuit, not a straight line
 
 
 def test_the_safety_filter_status_is_on_the_followers_diagnostics_and_in_the_report(domain_id: int,

@@ -170,7 +170,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         if on_air_at(k):
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
-        uncommanded(sc, t, cmd)  # intruders by their profiles, failed followers straight on (core.noncooperative)
+        uncommanded(sc, t, cmd, truth.states)  # intruders by their profiles or pursuit, failed followers straight on
         own = truth.own()  # in wind each vehicle's velocity over the air mass; None: its ground track (core.truth.base)
         seen = canonical_states(truth.states)
         measured = sensors.measure_all(t, seen) if own is None else sensors.measure_all(t, seen, own)
