@@ -1,0 +1,13 @@
+# Issue 28's target cell: the paper's missions on J3Cubs (paper_jsbsim.yaml: envelope, lag, 15 m buffer), light
+# turbulence, 0.1 s of sensing latency, 1x noise (1 m, 0.5 deg, 10 % dropout, estimated rates), NMPCF-M, seeds 0-99;
+# with the latency compensated (the default) and not: 200 flights (ROBUSTNESS.md, "A flight test's cell").
+name: flight_test
+description: J3Cubs, light turbulence, 0.1 s sensing latency with and without compensation, 1x noise, nmpcf-m, seeds 0-99
+scenario: ../scenarios/paper_jsbsim.yaml
+modes: [nmpcf-m]
+seeds: {start: 0, stop: 100}
+noise:
+  - {name: 1x, range_noise_m: 1.0, los_noise_deg: 0.5, dropout_probability: 0.1, rates: estimated}
+variants:
+  - {name: "light, 0.1 s compensated", set: {wind: {north_mps: 0.0, east_mps: 0.0, turbulence: light}, sensors.latency_s: 0.1}}
+  - {name: "light, 0.1 s uncompensated", set: {wind: {north_mps: 0.0, east_mps: 0.0, turbulence: light}, sensors.latency_s: 0.1, sensors.latency_compensation: false}}
