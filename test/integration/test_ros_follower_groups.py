@@ -20,7 +20,7 @@ from nmpc_formation.launch import truncate_scenario
 from support.faults.observer import Observer
 from support.faults.system import Domain
 from support.paths import ROOT
-from support.procs import command_lines_of
+from support.procs import command_lines_of, run_formation
 
 pytestmark = pytest.mark.ros
 
@@ -28,9 +28,7 @@ RUN = str(ROOT / "scripts" / "run_formation.sh")
 
 
 def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 400.0) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return subprocess.run([RUN, "--domain-id", str(dom), "--log-dir", str(run_dir), *args], env=env,
-                          capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+    return run_formation(args, dom, run_dir, timeout)
 
 
 def test_two_followers_in_one_process_equal_the_in_process_flight(domain_id: int, tmp_path: Path) -> None:

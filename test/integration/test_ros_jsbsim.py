@@ -5,8 +5,6 @@ the FDM's altitude, attitude and body rates; a truth that cannot go on ends the 
 from __future__ import annotations
 
 import math
-import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -23,18 +21,14 @@ from nmpc_formation.core.world import canonical_states  # noqa: E402
 from nmpc_formation.interfaces import codec, topics  # noqa: E402
 from nmpc_formation.launch import truncate_scenario  # noqa: E402
 from support.paths import ROOT  # noqa: E402
-from support.procs import command_lines_of  # noqa: E402
+from support.procs import command_lines_of, run_formation  # noqa: E402
 
 pytestmark = pytest.mark.ros
 
-RUN = str(ROOT / "scripts" / "run_formation.sh")
 JSBSIM = ROOT / "config" / "scenarios" / "paper_jsbsim.yaml"
 
 
-def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return subprocess.run([RUN, "--domain-id", str(dom), "--log-dir", str(run_dir), *args], env=env,
-                          capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+_run = run_formation
 
 
 def test_lockstep_cubs_equal_in_process_and_the_truth_topic_carries_the_bank(domain_id: int, tmp_path: Path) -> None:

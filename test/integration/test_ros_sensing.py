@@ -5,8 +5,6 @@ is delivered at and compensate, so lockstep flies the in-process run (values ass
 from __future__ import annotations
 
 import json
-import os
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -17,16 +15,13 @@ from nmpc_formation.core.scenario import load_scenario
 from nmpc_formation.core.scenario.yaml_io import read_yaml
 from nmpc_formation.core.simulator import run_scenario
 from support.paths import ROOT
+from support.procs import run_formation
 
 pytestmark = pytest.mark.ros
 
-RUN = str(ROOT / "scripts" / "run_formation.sh")
 
 
-def _run(args: list[str], dom: int, run_dir: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
-    return subprocess.run([RUN, "--domain-id", str(dom), "--log-dir", str(run_dir), *args], env=env,
-                          capture_output=True, text=True, timeout=timeout, cwd=str(ROOT))
+_run = run_formation
 
 
 def test_lockstep_with_late_slow_range_dependent_sensing_equals_in_process(domain_id: int, tmp_path: Path) -> None:

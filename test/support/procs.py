@@ -6,7 +6,7 @@ import os
 import subprocess
 from pathlib import Path
 
-__all__ = ["processes", "pids_of", "command_lines_of", "wait_until_ready"]
+__all__ = ["processes", "pids_of", "command_lines_of", "wait_until_ready", "run_formation"]
 
 
 def processes() -> dict[int, str]:
@@ -39,3 +39,14 @@ def wait_until_ready(proc: subprocess.Popen[str]) -> None:
     while "every node ready" not in line:
         line = proc.stdout.readline()
         assert line, "run_formation.sh ended before every node was ready"
+
+
+def run_formation(args: list[str], dom: int, run_dir: Path, timeout: float = 240.0) -> subprocess.CompletedProcess[str]:
+    """``scripts/run_formation.sh`` on ROS domain ``dom`` (localhost discovery only) with its logs in ``run_dir``;
+    its stdout and stderr captured."""
+    from .paths import ROOT
+
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST")
+    return subprocess.run([str(ROOT / "scripts" / "run_formation.sh"), "--domain-id", str(dom), "--log-dir",
+                           str(run_dir), *args], env=env, capture_output=True, text=True, timeout=timeout,
+                          cwd=str(ROOT))
