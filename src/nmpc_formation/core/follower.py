@@ -238,11 +238,11 @@ class FollowerController:
         tr = self.tracker
         polar = np.array(meas.polar, dtype=np.float64)
         valid = np.array(meas.valid, dtype=bool) & np.all(np.isfinite(polar[:, :tr.dim_z]), axis=1)
-        if self.config.solver.offset_free and self._history.entries:  # what the airframe flew over the last step,
-            t0, v0, g0, u0 = self._history.entries[-1]  # not what was asked (core.offset_free): from the own nav
-            if meas.t > t0 + 1e-9:
-                self._history.entries[-1] = (t0, v0, g0, achieved_accel(v0, g0, float(meas.own[0]), float(meas.own[1]),
-                                                                        meas.t - t0, u0))
+        last = self._history.last()
+        if self.config.solver.offset_free and last is not None and meas.t > last[0] + 1e-9:
+            t0, v0, g0, u0 = last  # what the airframe flew over the last step, not what was asked (core.offset_free)
+            self._history.replace_last_input(achieved_accel(v0, g0, float(meas.own[0]), float(meas.own[1]),
+                                                            meas.t - t0, u0))
         # the tracker stays at its newest measurement's capture time; a late one is predicted to with the own inputs
         # flown since (core.sensing.OwnHistory), and what the solver gets is a copy predicted on to now
         t_c = meas.t if meas.polar_t is None or not self.config.latency_compensation else float(meas.polar_t)

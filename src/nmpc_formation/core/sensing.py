@@ -77,6 +77,15 @@ class OwnHistory:
         """Step at time ``t`` flew command ``u`` from own state (v, gamma)."""
         self.entries.append((t, v, gamma, u))
 
+    def last(self) -> tuple[float, float, float, NDArray[np.float64]] | None:
+        """The latest step recorded (t, v, gamma, u), None before the first."""
+        return self.entries[-1] if self.entries else None
+
+    def replace_last_input(self, u: NDArray[np.float64]) -> None:
+        """The latest step flew ``u`` after all (what the airframe did, known one step later)."""
+        t, v, gamma, _ = self.entries[-1]
+        self.entries[-1] = (t, v, gamma, u)
+
     def advance(self, filt: Predictor, t_from: float, t_to: float) -> None:
         """Predict ``filt`` from time ``t_from`` to ``t_to`` [s]: each stretch with the own state and command of the
         latest step solved at or before its start (the earliest known before any), in one call per stretch."""
