@@ -16,6 +16,7 @@ import yaml
 from nmpc_formation.cli import sim
 from nmpc_formation.core.command_check import CommandInbox, beyond_envelope, beyond_u_max
 from nmpc_formation.core.errors import ScenarioError
+from nmpc_formation.core.follower import FollowerConfig, FollowerController
 from nmpc_formation.core.metrics import mission_metrics
 from nmpc_formation.core.scenario import load_scenario, parse_scenario
 from nmpc_formation.core.simulator import run_scenario
@@ -79,11 +80,16 @@ def test_the_envelope_is_checked_against_this_scenarios_u_max() -> None:
            "(0, 9.81] (m/s^2)" in msg
 
 
-def test_the_safety_filter_with_an_envelope_is_refused_in_one_line() -> None:
-    """The filter's backups use the u_max box: with a narrower envelope they would be commands the simulator
-    refuses."""
-    msg = _refused(_doc(a_n_max_mps2=9.81, safety_filter=True))
-    assert "solver setting 'safety_filter' = True: must be false with an envelope narrower than u_max" in msg
+def test_the_safety_filter_takes_the_envelope_and_the_lag_of_the_controller() -> None:
+    """Refused at load before the filter honoured the envelope (issue 27); now its box is the envelope's and its
+    backups fly the airframe's lag (docs/safety_filter.md)."""
+    doc = yaml.safe_load(CUBS.read_text(encoding="utf-8"))
+    doc["controller"]["safety_filter"] = True
+    sc = parse_scenario(doc, "x.yaml")
+    fc = FollowerController(FollowerConfig(name="F1", others=("leader",), solver=sc.controller))
+    assert fc.safety is not None
+    assert fc.safety.settings.box == (-0.5, 0.7, 9.81)
+    assert (fc.safety.settings.lag_t, fc.safety.settings.lag_n) == (0.6, 0.7)
     parse_scenario(_doc(safety_filter=True), "x.yaml")  # without the envelope: as before
 
 

@@ -207,7 +207,8 @@ class FollowerController:
         self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
         self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
             collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
-            dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max))
+            dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max,
+            a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n))
         self.safety_interventions = 0
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
@@ -387,7 +388,7 @@ class FollowerController:
         seen = ~np.asarray(lost, dtype=bool)
         cov = None if self._now is None else self._now.p[seen, :4, :4]
         pos, vel, pcov, vcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
-        out, status = self.safety.filter(cmd, own, pos, vel, pcov, vel_cov=vcov)
+        out, status = self.safety.filter(cmd, own, pos, vel, pcov, vel_cov=vcov, flown=self._flown)
         if status.vehicle >= 0:  # its index among the rows passed: among config.others instead
             status = dataclasses.replace(status, vehicle=int(np.flatnonzero(seen)[status.vehicle]))
         self.safety_interventions += status.active

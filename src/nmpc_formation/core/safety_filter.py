@@ -10,8 +10,11 @@ guarantees and under which assumptions. In short:
   position and velocity covariances, and may then accelerate in any direction by up to a_m (2 g when unknown):
   at time t it is inside the disc of centre p_m + v_m t and radius R_m(t) = R_c + k (sigma_m + sigma_v,m t)
   + a_m t^2 / 2;
-* a backup is one of nine constant-input manoeuvres (a_T, a_N in {-u_max, 0, u_max}: hard turns either way,
-  straight on, each speeding up, holding or slowing within the speed envelope);
+* a backup is one of nine constant-input manoeuvres (a_T in {a_T min, 0, a_T max}, a_N in {-a_N max, 0,
+  a_N max}: hard turns either way, straight on, each speeding up, holding or slowing within the speed envelope);
+  the box is the airframe's envelope when it has one (``a_t_min``, ``a_t_max``, ``a_n_max``), else abs(a_i) <=
+  u_max; with an airframe lag (``lag_t``, ``lag_n``) the commands are flown through it from the lag's state, as
+  the NMPC's prediction flies them;
 * the barrier of a state x is h(x) = max over backups of min over others and over t in (0, T_b] of
   (distance from the backup's path to the disc's centre - R_m(t)) [m]: h(x) >= 0 means that some backup keeps
   every vehicle outside R_c for the next T_b seconds whatever they do within their bounds;
@@ -74,6 +77,36 @@ class SafetySettings:
     """Acceleration bound of another vehicle when the caller gives none [m/s^2] (2 g)."""
     sample: float = 0.1
     """Sampling time of the backup paths [s]; the dip between samples is added to the radius."""
+    a_t_min: float | None = None
+    """The airframe's envelope: lowest a_T [m/s^2], in [-u_max, 0) (None: -u_max). The candidates, backups and
+    output stay in the envelope's box."""
+    a_t_max: float | None = None
+    """Highest a_T [m/s^2], in (0, u_max] (None: u_max)."""
+    a_n_max: float | None = None
+    """Bound of abs(a_N) [m/s^2], in (0, u_max] (None: u_max)."""
+    lag_t: float = 0.0
+    """Time constant [s] of the airframe's first-order lag on a_T (0: none): the command is flown as the NMPC's
+    prediction flies it, flown(k) = a flown(k - 1) + (1 - a) command(k), a = exp(-step / lag_t), held over the
+    step (``core.kernels``)."""
+    lag_n: float = 0.0
+    """The same for a_N [s]."""
+
+    @property
+    def box(self) -> tuple[float, float, float]:
+        """(a_T min, a_T max, a_N max) [m/s^2]: the command box (abs(a_N) <= a_N max)."""
+        u = self.u_max
+        return (-u if self.a_t_min is None else self.a_t_min, u if self.a_t_max is None else self.a_t_max,
+                u if self.a_n_max is None else self.a_n_max)
+
+    @property
+    def lagged(self) -> bool:
+        """Whether commands are flown through an airframe lag."""
+        return self.lag_t > 0.0 or self.lag_n > 0.0
+
+    def lag_coefficients(self, step: float) -> tuple[float, float]:
+        """(a_T, a_N) = exp(-step / tau) of the lag over ``step`` [s] (0 on an axis without one)."""
+        return (math.exp(-step / self.lag_t) if self.lag_t > 0.0 else 0.0,
+                math.exp(-step / self.lag_n) if self.lag_n > 0.0 else 0.0)
 
     def __post_init__(self) -> None:
         checks = [
@@ -85,6 +118,11 @@ class SafetySettings:
             (0.0 <= self.sigma_k <= 10.0, "sigma_k", "in [0, 10]"),
             (0.0 <= self.other_accel_max <= 100.0, "other_accel_max", "in [0, 100] m/s^2"),
             (0.0 < self.sample <= 1.0, "sample", "in (0, 1] s"),
+            (self.a_t_min is None or -self.u_max <= self.a_t_min < 0.0, "a_t_min", "in [-u_max, 0) m/s^2 or None"),
+            (self.a_t_max is None or 0.0 < self.a_t_max <= self.u_max, "a_t_max", "in (0, u_max] m/s^2 or None"),
+            (self.a_n_max is None or 0.0 < self.a_n_max <= self.u_max, "a_n_max", "in (0, u_max] m/s^2 or None"),
+            (0.0 <= self.lag_t <= 10.0, "lag_t", "in [0, 10] s"),
+            (0.0 <= self.lag_n <= 10.0, "lag_n", "in [0, 10] s"),
         ]
         for ok, key, allowed in checks:
             if not ok:
@@ -175,18 +213,22 @@ class SafetyFilter:
 
     def __init__(self, settings: SafetySettings) -> None:
         self.settings = s = settings
-        u = s.u_max
-        levels = np.array([-u, 0.0, u])
-        self._backups = np.array([[at, an] for an in levels for at in levels])  # (B, 2) [a_T, a_N]
-        axis = np.linspace(-u, u, _GRID)
-        self._grid = np.array([[at, an] for at in axis for an in axis])  # (G, 2)
+        lo_t, hi_t, n_max = s.box
+        self._backups = np.array([[at, an] for an in (-n_max, 0.0, n_max)
+                                  for at in (lo_t, 0.0, hi_t)])  # (B, 2) [a_T, a_N]
+        axis_t, axis_n = np.linspace(lo_t, hi_t, _GRID), np.linspace(-n_max, n_max, _GRID)
+        self._grid = np.array([[at, an] for at in axis_t for an in axis_n])  # (G, 2)
         self._n_first: int = max(int(math.ceil(s.dt / s.sample - 1e-9)), 1)  # sub-steps of the commanded step
         self._n_backup = max(int(math.ceil(s.horizon / s.sample - 1e-9)), 1)
         self._h_first = s.dt / self._n_first
         # times of the samples: the end of the commanded step, then every ``sample`` along the backup
         self._t = s.dt + s.sample * np.arange(self._n_backup + 1)  # (J,)
+        # the own acceleration's bound in the screen (sqrt(2) x the box's largest: u_max's as before without one)
+        own_acc = math.sqrt(2.0) * max(-lo_t, hi_t, n_max)
         self._params = np.array([s.u_max, s.speed_min, s.speed_max, s.dt, s.collision_radius, s.sigma_k,
-                                 s.other_accel_max, s.sample, float(self._t[-1])])
+                                 s.other_accel_max, s.sample, float(self._t[-1]), lo_t, hi_t, n_max, own_acc])
+        # the lag: its coefficient over the commanded step and over a backup's sample, per axis
+        self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
         self._zero_cov: dict[int, NDArray[np.float64]] = {}
 
     def _zeros(self, m: int) -> NDArray[np.float64]:
@@ -198,15 +240,18 @@ class SafetyFilter:
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
                vel: NDArray[np.float64], cov: NDArray[np.float64],
                accel_max: NDArray[np.float64] | None = None,
-               vel_cov: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
+               vel_cov: NDArray[np.float64] | None = None,
+               flown: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
         """The command to fly and what was done to it.
 
         ``command`` (2,) [a_T, a_N] [m/s^2] (the NMPC's); ``own`` (2,) [V_F (m/s), gamma_F (rad)]; per other
         vehicle relative position ``pos`` (M, 2) [m], relative velocity ``vel`` (M, 2) [m/s], position
         covariance ``cov`` (M, 2, 2) [m^2], acceleration bound ``accel_max`` (M,) [m/s^2] (None or non-finite:
         ``other_accel_max``), velocity covariance ``vel_cov`` (M, 2, 2) [m^2/s^2] (None: exact; the disc's
-        radius grows by k sigma_v t). Never raises on values, never returns a non-finite command or one outside the
-        box abs(a_i) <= u_max; a_T never drives the speed out of [speed_min, speed_max] (nor further out).
+        radius grows by k sigma_v t), ``flown`` (2,) [a_T, a_N] [m/s^2] the airframe lag's state, what it flew
+        over the last step (None or non-finite: 0; used only with a lag). Never raises on values, never returns a
+        non-finite command or one outside the box (the envelope's, else abs(a_i) <= u_max); a_T never drives the
+        speed out of [speed_min, speed_max] (nor further out).
         """
         s = self.settings
         raw = np.ascontiguousarray(command, dtype=np.float64).reshape(2)
@@ -227,8 +272,10 @@ class SafetyFilter:
                                       np.empty(m_all))
         near = np.empty(m_all, dtype=np.int64)
         h0 = np.empty(1)
+        self._flown = self._lag_state(flown)
         counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, self._n_first,
-                                self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0)
+                                self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0,
+                                self._lag, self._flown, s.lagged)
         n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
         near = near[:n_near]
         changed = bool(np.any(cmd != raw))  # made finite, boxed or kept in the speed envelope (NaN != NaN)
@@ -244,11 +291,21 @@ class SafetyFilter:
         return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
                                  vehicle=int(near[who]), near=int(near.size), ignored=ignored, envelope=envelope)
 
+    def _lag_state(self, flown: NDArray[np.float64] | None) -> NDArray[np.float64]:
+        """(2,) the lag's state as the kernels take it: finite, within abs(a) <= u_max (zeros without a lag)."""
+        s = self.settings
+        if flown is None or not s.lagged:
+            return np.zeros(2)
+        f = np.nan_to_num(np.asarray(flown, dtype=np.float64).reshape(2), nan=0.0, posinf=0.0, neginf=0.0)
+        return np.clip(f, -s.u_max, s.u_max)
+
     def _in_box(self, cmd: NDArray[np.float64]) -> NDArray[np.float64]:
-        """cmd with NaN as 0 and every entry within [-u_max, u_max] (the same object's values if it is)."""
-        u = self.settings.u_max
-        out = np.nan_to_num(cmd, nan=0.0, posinf=u, neginf=-u)
-        return np.clip(out, -u, u)
+        """cmd with NaN as 0 and every entry within the box (a_T in [a_T min, a_T max], abs(a_N) <= a_N max; the
+        same values if it is)."""
+        lo_t, hi_t, n_max = self.settings.box
+        lo, hi = np.array([lo_t, -n_max]), np.array([hi_t, n_max])
+        out = np.nan_to_num(cmd, nan=0.0, posinf=hi, neginf=lo)
+        return np.clip(out, lo, hi)
 
     def _rows_in_envelope(self, cands: NDArray[np.float64], v: float) -> NDArray[np.float64]:
         """cands (C, 2) with a_T limited so that one step does not take the speed v out of the envelope (or
@@ -297,7 +354,8 @@ class SafetyFilter:
         _barrier_kernel(np.ascontiguousarray(cands), float(v), float(gam), self._backups, self._n_first,
                         self._h_first, self._n_backup, s.sample, min(s.speed_min, v), max(s.speed_max, v),
                         np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
-                        np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept)
+                        np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept,
+                        self._lag, self._flown, s.lagged)
         return h, who, kept
 
 
@@ -317,15 +375,16 @@ def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
                    backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int,
                    cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
                    radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
-                   near: NDArray[np.int64], h0: NDArray[np.float64]) -> NDArray[np.int64]:
+                   near: NDArray[np.int64], h0: NDArray[np.float64], lag: NDArray[np.float64],
+                   flown: NDArray[np.float64], lagged: bool) -> NDArray[np.int64]:
     """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
     compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
     against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0]."""
-    u_max, v_lo, v_hi, dt, r_c, k, a_def, sample, t_end = (prm[0], prm[1], prm[2], prm[3], prm[4], prm[5],
-                                                            prm[6], prm[7], prm[8])
+    v_lo, v_hi, dt, r_c, k, a_def, sample, t_end = prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8]
+    box_lo, box_hi, own_acc = (prm[9], -prm[11]), (prm[10], prm[11]), prm[12]
     for i in range(2):  # NaN -> 0, into the box; a value already in it is copied as it is
-        x = raw[i]
-        cmd[i] = 0.0 if math.isnan(x) else (u_max if x > u_max else (-u_max if x < -u_max else x))
+        x, lo_i, hi_i = raw[i], box_lo[i], box_hi[i]
+        cmd[i] = 0.0 if math.isnan(x) else (hi_i if x > hi_i else (lo_i if x < lo_i else x))
     lo_v, hi_v = min(v_lo, v), max(v_hi, v)
     lo, hi = (lo_v - v) / dt, (hi_v - v) / dt
     if not lo <= cmd[0] <= hi:
@@ -348,7 +407,7 @@ def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
         closing = math.hypot(ox, oy) + max(v, v_hi) + a * t_end + grow  # the dip between two samples
         r = r + (closing * sample) ** 2 / (8.0 * max(r, 1.0))
         reach = ((min(math.hypot(qx, qy), VEL_CAP_MPS) + grow) * t_end
-                 + 0.5 * (a + math.sqrt(2.0) * u_max) * t_end * t_end)
+                 + 0.5 * (a + own_acc) * t_end * t_end)
         if math.hypot(px, py) - r > reach:
             continue
         p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
@@ -359,7 +418,7 @@ def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
     if n > 0:
         h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
         _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, n_first, h_first, n_backup, sample, lo_v, hi_v,
-                        p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who, kept)
+                        p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who, kept, lag, flown, lagged)
         h0[0] = h[0]
         out[2] = near[who[0]]
     return out
@@ -381,23 +440,35 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                     backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int, sample: float,
                     lo: float, hi: float, p: NDArray[np.float64], vo: NDArray[np.float64],
                     radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
-                    out_h: NDArray[np.float64],
-                    out_who: NDArray[np.int64], out_kept: NDArray[np.int64]) -> None:
+                    out_h: NDArray[np.float64], out_who: NDArray[np.int64], out_kept: NDArray[np.int64],
+                    lag: NDArray[np.float64], flown: NDArray[np.float64], lagged: bool) -> None:
     """``SafetyFilter._barrier`` in scalar loops: each candidate held for dt, then each backup; the gap to
-    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup."""
+    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup.
+    ``lagged``: the airframe flies each command through its lag from ``flown`` [a_T, a_N], over the commanded
+    step a = lag[0:2] (flown' = a flown + (1 - a) command, held over the step), over each sample lag[2:4]."""
     n_o = p.shape[0]
     dt = h_first * n_first
     for c in range(cands.shape[0]):
         x0, y0, sp0, g0 = 0.0, 0.0, v, gam
+        ft, fn = cands[c, 0], cands[c, 1]
+        if lagged:
+            ft = lag[0] * flown[0] + (1.0 - lag[0]) * cands[c, 0]
+            fn = lag[1] * flown[1] + (1.0 - lag[1]) * cands[c, 1]
         for _ in range(n_first):
-            x0, y0, sp0, g0 = _advance(x0, y0, sp0, g0, cands[c, 0], cands[c, 1], h_first, lo, hi)
+            x0, y0, sp0, g0 = _advance(x0, y0, sp0, g0, ft, fn, h_first, lo, hi)
         best_kept, best_h, best_who = -1, -math.inf, 0
         for b in range(backups.shape[0]):
             x, y, sp, g = x0, y0, sp0, g0
+            bt, bn = ft, fn
             worst, who, kept = math.inf, 0, n_backup + 1
             for j in range(n_backup + 1):
                 if j > 0:
-                    x, y, sp, g = _advance(x, y, sp, g, backups[b, 0], backups[b, 1], sample, lo, hi)
+                    if lagged:
+                        bt = lag[2] * bt + (1.0 - lag[2]) * backups[b, 0]
+                        bn = lag[3] * bn + (1.0 - lag[3]) * backups[b, 1]
+                    else:
+                        bt, bn = backups[b, 0], backups[b, 1]
+                    x, y, sp, g = _advance(x, y, sp, g, bt, bn, sample, lo, hi)
                 t = dt + j * sample
                 for m in range(n_o):
                     gap = math.hypot(x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t) - (

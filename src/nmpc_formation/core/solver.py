@@ -126,10 +126,6 @@ class SolverSettings:
              f"in (0, u_max] = (0, {self.u_max:.4g}] m/s^2, or None"),
             (self.a_n_max is None or 0 < self.a_n_max <= self.u_max, "a_n_max", self.a_n_max,
              f"in (0, u_max] = (0, {self.u_max:.4g}] m/s^2, or None"),
-            (not (self.safety_filter and self.envelope != (-self.u_max, self.u_max, -self.u_max, self.u_max)),
-             "safety_filter", self.safety_filter,
-             "false with an envelope narrower than u_max (a_t_min, a_t_max, a_n_max): the filter's backups "
-             "use the u_max box"),
             (all(w >= 0 for w in self.p0_diag) and len(self.p0_diag) == 2, "p0_diag", self.p0_diag,
              "two weights >= 0"),
             (self.collision_radius >= 0, "collision_radius", self.collision_radius, ">= 0 m"),
