@@ -303,9 +303,9 @@ class SafetyFilter:
         """cmd with NaN as 0 and every entry within the box (a_T in [a_T min, a_T max], abs(a_N) <= a_N max; the
         same values if it is)."""
         lo_t, hi_t, n_max = self.settings.box
-        lo, hi = np.array([lo_t, -n_max]), np.array([hi_t, n_max])
-        out = np.nan_to_num(cmd, nan=0.0, posinf=hi, neginf=lo)
-        return np.clip(out, lo, hi)
+        a_t = np.clip(np.nan_to_num(cmd[0:1], nan=0.0, posinf=hi_t, neginf=lo_t), lo_t, hi_t)
+        a_n = np.clip(np.nan_to_num(cmd[1:2], nan=0.0, posinf=n_max, neginf=-n_max), -n_max, n_max)
+        return np.concatenate([a_t, a_n])
 
     def _rows_in_envelope(self, cands: NDArray[np.float64], v: float) -> NDArray[np.float64]:
         """cands (C, 2) with a_T limited so that one step does not take the speed v out of the envelope (or
