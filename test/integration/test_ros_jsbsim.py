@@ -75,6 +75,25 @@ def test_lockstep_cubs_equal_in_process_and_the_truth_topic_carries_the_bank(dom
     assert [math.atan2(vn, ve) for ve, vn in lead[:, 7:9]] == ref.states[:, 0, 3].tolist()
 
 
+
+def test_lockstep_intruder_cub_equals_in_process(domain_id: int, tmp_path: Path) -> None:
+    """intruder_crossing_jsbsim cut to 31 s (X1, a J3Cub of its own, crosses F1's path at 30 s): the simulator node
+    flies the intruder's FDM as run_scenario does, states and commands bit for bit, and its report gives X1's
+    closest approach as the in-process flight's meta."""
+    src = ROOT / "config" / "scenarios" / "intruder_crossing_jsbsim.yaml"
+    res = _run(["--scenario", str(src), "--duration", "31", "--mode", "nmpcf-m"], domain_id, tmp_path / "run")
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(truncate_scenario(str(src), 31.0, tmp_path / "ref.yaml"))
+    assert sc.truth.model == "jsbsim" and sc.all_names[-1] == "X1"
+    ref = run_scenario(sc, "nmpcf-m")
+    rep = np.load(tmp_path / "run" / "simulator.npz")
+    assert rep["states"].shape == ref.states.shape == (311, 4, 4)
+    assert np.array_equal(rep["states"], ref.states)
+    assert np.array_equal(rep["commands"], ref.commands)
+    assert abs(float(ref.states[:, -1, 2].min()) - 40.0) < 0.5  # X1 flew at its own speed
+    assert command_lines_of(str(tmp_path)) == []
+
+
 def test_a_cub_flown_into_the_ground_ends_the_run_in_one_line(domain_id: int, tmp_path: Path) -> None:
     """truth.altitude_m 3: the leader's turn puts it on the ground within seconds: run_formation.sh exits 1 with one
     line naming the vehicle, the other nodes are stopped, no traceback anywhere."""

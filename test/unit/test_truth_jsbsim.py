@@ -114,3 +114,31 @@ def test_an_aircraft_file_jsbsim_cannot_read_is_one_line_with_jsbsims_reason(tmp
         JsbsimFdm(junk, 1.0 / 120.0, "F1 (Junk)")
     text = str(err.value)
     assert "\n" not in text and text.startswith("truth: F1 (Junk): JSBSim cannot load") and "XML parse error" in text
+
+
+def _cub_crossing(duration: float, **controller: Any) -> Scenario:
+    d = yaml.safe_load((PAPER.parent / "intruder_crossing_jsbsim.yaml").read_text(encoding="utf-8"))
+    d["controller"].update(controller)
+    truncate_document(d, duration)
+    return parse_scenario(d)
+
+
+def test_an_intruder_cub_flies_straight_at_its_speed_and_the_nmpc_sees_it(margins) -> None:
+    """intruder_crossing_jsbsim.yaml to 31 s, NMPCF-M, ideal sensors: X1 is a J3Cub of its own (trimmed at 40 m/s,
+    commanded (0, 0): its autopilot holds its speed and track), aimed where F1 is at t = 30 s when F1 does not avoid.
+    With mu = 0 and no filter it meets F1 there (1.5 m on this machine); with the NMPC's collision term it passes
+    well outside R_c (48.7 m over the whole flight)."""
+    sc = _cub_crossing(31.0, mu=0.0, safety_filter=False)
+    assert sc.all_names[-1] == "X1" and sc.truth.model == "jsbsim"
+    truth = make_truth(sc, with_intruders=True)
+    assert isinstance(truth, JsbsimTruth) and truth.names == sc.all_names
+    s = run_scenario(sc, "nmpcf-m")
+    x1 = s.states[:, -1]
+    assert np.abs(x1[:, 2] - 40.0).max() < 0.5  # speed held by its own autopilot [m/s]
+    assert np.degrees(np.abs(x1[:, 3] - x1[0, 3])).max() < 1.0  # track held [deg]
+    sep = np.hypot(*(x1[:, :2] - s.states[:, 1, :2]).T)  # X1 to F1 [m]
+    margins.below("Cub intruder, mu = 0, no filter: closest to F1 (m)", float(sep.min()), 10.0)
+    assert s.meta["intruders"]["X1"]["follower"] == "F1"  # type: ignore[index]
+    ok = run_scenario(_cub_crossing(31.0, safety_filter=False), "nmpcf-m")
+    closest = float(ok.meta["intruders"]["X1"]["min_distance_m"])  # type: ignore[index]
+    margins.above("Cub intruder, mu = 1e4: closest to a follower (m)", closest, 30.0 + 5.0)

@@ -164,9 +164,6 @@ class SimulatorParams:
 def read_simulator(node: Node) -> SimulatorParams:
     r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
-    if sc.intruders and sc.truth.model != "point_mass":  # (core make_truth's rule, said before the run)
-        r.fail("scenario", path, "a scenario without intruders when truth.model is not point_mass: JSBSim truth "
-               "flies the team only for now (issue 27)")
     if sc.wind is not None:  # the nodes would fly the wind but measure the ground track (docs/wind.md)
         r.fail("scenario", path, "a scenario without 'wind': wind and turbulence are flown in-process only for now "
                "(formation-sim, formation-campaign)")

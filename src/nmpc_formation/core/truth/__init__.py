@@ -21,12 +21,9 @@ __all__ = ["Truth", "PointMassTruth", "WindPointMassTruth", "make_truth", "POSE_
 
 def make_truth(sc: Scenario, with_intruders: bool = False, seed: int | None = None) -> Truth:
     """The truth of scenario ``sc`` at its start (k = 0), as ``sc.truth.model`` says; ``with_intruders``: the
-    scenario's intruders too, after the team (in-process: the nodes do not fly them yet, issue 27); ``seed``: the
+    scenario's intruders too, after the team (with jsbsim each one an aircraft of ``truth.aircraft`` trimmed at its
+    own initial speed, behind its own autopilot); ``seed``: the
     flight's (its turbulence; None: ``sc.seed``), as ``run_scenario``'s."""
-    if with_intruders and sc.intruders and sc.truth.model != "point_mass":
-        msg = (f"scenario {sc.source}: key 'intruders': flown by the point-mass truth only for now (truth.model is "
-               f"{sc.truth.model})")
-        raise ScenarioError(msg)
     if sc.truth.model == "point_mass" and sc.wind is not None:  # in moving air (core.truth.wind)
         if with_intruders and sc.intruders:
             init = np.concatenate([np.stack([sc.leader.initial] + [f.initial for f in sc.followers]),
@@ -47,6 +44,6 @@ def make_truth(sc: Scenario, with_intruders: bool = False, seed: int | None = No
         if aircraft is None:  # the loader checked it; the file may have gone since
             msg = f"scenario {sc.source}: key 'truth.aircraft' = {sc.truth.aircraft!r}: no such JSBSim aircraft"
             raise ScenarioError(msg)
-        return JsbsimTruth.from_scenario(sc, aircraft, seed)
+        return JsbsimTruth.from_scenario(sc, aircraft, seed, with_intruders=with_intruders)
     msg = f"scenario {sc.source}: key 'truth.model' = {sc.truth.model!r}: must be point_mass or jsbsim"
     raise ScenarioError(msg)

@@ -84,10 +84,16 @@ class JsbsimTruth:
         self._fdm_steps = 0
 
     @classmethod
-    def from_scenario(cls, sc: Scenario, aircraft: AircraftFiles, seed: int | None = None) -> JsbsimTruth:
-        """The team of ``sc``; in its ``wind``, the turbulence seeded from ``seed`` (None: ``sc.seed``)."""
-        init = np.stack([sc.leader.initial] + [f.initial for f in sc.followers])
-        return cls(sc.names, aircraft, init, sc.truth.altitude, sc.controller.dt, wind=sc.wind,
+    def from_scenario(cls, sc: Scenario, aircraft: AircraftFiles, seed: int | None = None,
+                      with_intruders: bool = False) -> JsbsimTruth:
+        """The team of ``sc`` (with ``with_intruders`` its intruders after it, the same aircraft, each trimmed at its
+        own initial speed); in its ``wind``, the turbulence seeded from ``seed`` (None: ``sc.seed``)."""
+        rows = [sc.leader.initial] + [f.initial for f in sc.followers]
+        names = sc.names
+        if with_intruders and sc.intruders:
+            rows += [x.initial for x in sc.intruders]
+            names = sc.all_names
+        return cls(names, aircraft, np.stack(rows), sc.truth.altitude, sc.controller.dt, wind=sc.wind,
                    seed=sc.seed if seed is None else seed)
 
     @property
