@@ -4,11 +4,14 @@
 (the filter's model is the truth), mu = 0 (the filter alone), X1 straight through F1's position at 30 s (head-on and
 across at 30 m/s, from behind at 45 m/s), for the filter's bound on the others (2 g, a Cub's 9.84 m/s^2, 2 m/s^2)
 and backup horizon (1.5 s, 3 s). ``--swap``: JSBSim Cubs, mission II swapping F1 and F2 sides at 70 m, mu = 0.
+``--crossing``: config/scenarios/intruder_crossing_jsbsim.yaml (a Cub X1 across F1's path on JSBSim truth) in auto
+as shipped (mu = 1e4) and in NMPCF-M with mu = 0, without the filter and with it.
 Prints per flight: closest approach to a follower, steps below R_c, the filter's steps changed and infeasible, the
 first infeasible step and the first below R_c. Ideal sensors: one deterministic flight each (no timing claims).
 
     .venv/bin/python bench/safety_envelope.py --intruders
     .venv/bin/python bench/safety_envelope.py --swap
+    .venv/bin/python bench/safety_envelope.py --crossing
 """
 
 from __future__ import annotations
@@ -42,8 +45,8 @@ def _doc(truth: str, duration: float, **controller: Any) -> dict[str, Any]:
     return d
 
 
-def _fly(doc: dict[str, Any]) -> str:
-    sc = parse_scenario(doc, str(CUB))
+def _fly(doc: dict[str, Any], mode: str = "nmpcf-m", source: Path = CUB) -> str:
+    sc = parse_scenario(doc, str(source))
     infeasible: list[int] = []
     step = FollowerController.step
 
@@ -55,7 +58,7 @@ def _fly(doc: dict[str, Any]) -> str:
 
     FollowerController.step = recording  # type: ignore[method-assign]
     try:
-        s = run_scenario(sc, "nmpcf-m")
+        s = run_scenario(sc, mode)
     finally:
         FollowerController.step = step  # type: ignore[method-assign]
     d = min_pair_distance(s.states)[:, 1:len(sc.followers) + 1]
@@ -71,6 +74,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--intruders", action="store_true")
     ap.add_argument("--swap", action="store_true")
+    ap.add_argument("--crossing", action="store_true")
     args = ap.parse_args(argv)
     head = "closest (m) | follower-steps below R_c | steps changed | infeasible steps | first infeasible | first below"
     if args.intruders:
@@ -93,6 +97,16 @@ def main(argv: list[str] | None = None) -> int:
             doc = _doc("jsbsim", 80.0, mu=0.0, **keys)
             doc["missions"][1]["slots"] = slots
             print(f"| swap | {label} | {_fly(doc)} |", flush=True)
+    if args.crossing:
+        print(f"| intruder_crossing_jsbsim | filter | {head} |")
+        path = CUB.parent / "intruder_crossing_jsbsim.yaml"
+        for mode, mu in (("auto", 1.0e4), ("nmpcf-m", 0.0)):
+            for label, keys in (("no filter", {}), ("2 g, 1.5 s", {"safety_filter": True}),
+                                ("9.84, 3 s", {"safety_filter": True, "safety_other_accel_max_mps2": 9.84,
+                                               "safety_horizon_s": 3.0})):
+                doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+                doc["controller"].update(mu=mu, **keys)
+                print(f"| {mode}, mu = {mu:g} | {label} | {_fly(doc, mode, path)} |", flush=True)
     return 0
 
 
