@@ -1,6 +1,6 @@
 # Issue 27: the safety filter on the J3Cub's envelope in the calm cell of jsbsim.yaml (its first variant, J3Cub:
 # paper_jsbsim.yaml on JSBSim, 1x noise, no wind, no latency), NMPCF-M only, seeds 0-99: without the filter (the
-# same flights as jsbsim.yaml's J3Cub nmpcf-m rows), with it (2 g assumed of every other vehicle), and with it
+# configuration of jsbsim.yaml's J3Cub nmpcf-m cell), with it (2 g assumed of every other vehicle), and with it
 # bounding the others at the Cub's envelope, hypot(0.7, 9.81) = 9.84 m/s^2, with 1.5 s and 3 s backups: 400 flights
 # (docs/safety_filter.md, "On the airframe's envelope").
 name: jsbsim_safety
