@@ -130,7 +130,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     n_steps = sc.steps
     truth = make_truth(sc, with_intruders=True, seed=seed)  # intruders flown after the team, by their profiles
     leader = LeaderGuidance(sc.leader_profile, ctrl.dt, ctrl.horizon)
-    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed, len(sc.followers), ctrl.dt)
+    # in wind each follower's own state is its velocity over the steady air mass (core.world.own_states)
+    sensors = SensorEmulator(sc.sensors, sc.seed if seed is None else seed, len(sc.followers), ctrl.dt, sc.wind)
     followers = make_followers(sc, mode, **follower_options)
     limits = plausibility_limits(sc)
     gates = [MeasurementGate(limits, len(c.config.others)) for c in followers]
@@ -171,9 +172,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             on_air[(lead, k)] = leader.intent(t)
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
         uncommanded(sc, t, cmd, truth.states)  # intruders by their profiles or pursuit, failed followers straight on
-        own = truth.own()  # in wind each vehicle's velocity over the air mass; None: its ground track (core.truth.base)
-        seen = canonical_states(truth.states)
-        measured = sensors.measure_all(t, seen) if own is None else sensors.measure_all(t, seen, own)
+        measured = sensors.measure_all(t, canonical_states(truth.states))  # the floats the nodes see
         for i, (ctl, meas) in enumerate(zip(followers, measured)):
             rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1

@@ -18,11 +18,13 @@ from .follower import Intent, Measurement
 from .measurement_check import wrap_angle
 from .profiles import AccelProfile
 from .scenario import Scenario, SensorModel
+from .scenario.model import WindModel
 from .sensing import SensorSchedule, range_sigma
 from .truth.point_mass import PointMassTruth
 
 __all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
-           "canonical_states", "euler_to_quaternion", "quaternion_to_euler", "canonical_yaw"]
+           "canonical_states", "euler_to_quaternion", "quaternion_to_euler", "canonical_yaw", "air_mass_velocity",
+           "own_states", "nav_orientation"]
 
 
 def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -65,6 +67,38 @@ def canonical_states(states: NDArray[np.float64]) -> NDArray[np.float64]:
     for i in range(out.shape[0]):
         out[i, 3] = canonical_yaw(out[i, 3])
     return out
+
+
+def air_mass_velocity(states: NDArray[np.float64], wind: WindModel) -> list[tuple[float, float]]:
+    """Per vehicle (speed [m/s], direction [rad] in (-pi, pi], math.atan2) of its velocity over the steady air mass:
+    its ground track ``states`` (V, 4) [X, Y, V, gamma] (as the sensors see it: ``canonical_states``) minus the
+    scenario's steady wind, the autopilot's wind estimate taken as converged (docs/wind.md). Python floats, row by
+    row: the same floats in every process that has the same states."""
+    out = []
+    for v, g in np.asarray(states, dtype=np.float64)[:, 2:4].tolist():
+        ve, vn = v * math.cos(g) - wind.east, v * math.sin(g) - wind.north
+        out.append((math.hypot(ve, vn), math.atan2(vn, ve)))
+    return out
+
+
+def own_states(states: NDArray[np.float64], wind: WindModel | None) -> NDArray[np.float64] | None:
+    """(V, 2) [V, gamma] what each vehicle's navigation gives it of itself, or None in still air (its ground track
+    ``states[:, 2:4]``, as before wind). In wind its velocity over the steady air mass (``air_mass_velocity``),
+    gamma as it comes back from the quaternion its nav message carries (``nav_orientation``): the floats a follower
+    node decodes."""
+    if wind is None:
+        return None
+    return np.array([(v, canonical_yaw(g)) for v, g in air_mass_velocity(states, wind)], dtype=np.float64)
+
+
+def nav_orientation(track: tuple[float, float, float, float], state: NDArray[np.float64],
+                    wind: WindModel | None) -> tuple[float, float, float, float]:
+    """The quaternion (x, y, z, w) a follower's nav message carries as its heading: in still air ``track``, the
+    yaw quaternion of its truth message's ground track (as before wind); in wind that of the direction of its
+    velocity over the steady air mass (its own ``state`` (4,) as the sensors see it), whose yaw ``own_states`` has."""
+    if wind is None:
+        return track
+    return yaw_to_quaternion(air_mass_velocity(np.asarray(state, dtype=np.float64)[None, :], wind)[0][1])
 
 
 TeamTruth = PointMassTruth
@@ -112,11 +146,15 @@ class SensorEmulator:
     every row, also for a vehicle that is not measured. As a sensor does it, the noisy LOS is an angle
     in (-pi, pi], and a vehicle whose measured range is beyond ``model.max_range`` (or not > 0), another
     follower beyond ``model.follower_range``, or a vehicle outside the field of view ``model.fov`` about the
-    own heading, is not measured (valid False, NaN), like a dropout.
+    own heading, is not measured (valid False, NaN), like a dropout. In ``wind`` a follower's own state is its
+    velocity over the steady air mass (``own_states``), and its field of view is centred on that heading.
     """
 
-    def __init__(self, model: SensorModel, seed: int, followers: int | None = None, dt: float | None = None) -> None:
+    def __init__(self, model: SensorModel, seed: int, followers: int | None = None, dt: float | None = None,
+                 wind: WindModel | None = None) -> None:
         self.model = model
+        self.wind = wind
+        """The scenario's air (None: still air): what each follower takes off its ground velocity (``own_states``)."""
         self.rng = np.random.default_rng(seed)
         self.followers = followers
         """F: vehicles 1..F measure (None: every vehicle but the leader); those after them are intruders,
@@ -132,7 +170,8 @@ class SensorEmulator:
     def measure_all(self, t: float, states: NDArray[np.float64],
                     own: NDArray[np.float64] | None = None) -> list[Measurement]:
         """One Measurement per follower (vehicles 1..F) from true states (V, 4); ``own`` (V, 2): what each vehicle
-        measures of itself (``Truth.own()``: in wind its air data), None: its ground track ``states[:, 2:4]``."""
+        measures of itself, None: ``own_states`` of the emulator's wind (in still air its ground track
+        ``states[:, 2:4]``)."""
         return [m for _, m in self.measure_each(t, states, own=own)]
 
     def measure_each(self, t: float, states: NDArray[np.float64],
@@ -143,6 +182,8 @@ class SensorEmulator:
 
         The noise of every follower is drawn here, at once and in the fixed order, so any order (and measure_all)
         gives the very same numbers."""
+        if own is None:
+            own = own_states(states, self.wind)
         v = states.shape[0]
         m = v - 1
         nf = m if self.followers is None else self.followers
@@ -170,7 +211,7 @@ class SensorEmulator:
         if sch.captures(k):
             noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
             for i in range(nf):
-                self.pending[i].append((k + sch.delay, self._measure(t, states, i + 1, *noise[i], nf)))
+                self.pending[i].append((k + sch.delay, self._measure(t, states, i + 1, *noise[i], nf, own_all)))
         out = []
         for i in order:
             own = states[i + 1, 2:4].copy() if own_all is None else np.array(own_all[i + 1], dtype=np.float64)
@@ -199,8 +240,9 @@ class SensorEmulator:
         valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
         if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
             valid[1:followers] &= polar[1:followers, 0] <= self.model.follower_range
-        if self.model.fov < 2.0 * math.pi:
-            valid &= np.abs(wrap_angle(polar[:, 1] - states[f, 3])) <= 0.5 * self.model.fov
+        if self.model.fov < 2.0 * math.pi:  # about the heading: in wind over the air mass, else the ground track
+            heading = states[f, 3] if own is None else own[f, 1]
+            valid &= np.abs(wrap_angle(polar[:, 1] - heading)) <= 0.5 * self.model.fov
         if self.model.rates == "estimated":
             polar[:, 2:] = np.nan
         polar[~valid] = np.nan

@@ -167,9 +167,6 @@ def read_simulator(node: Node) -> SimulatorParams:
     if sc.intruders and sc.truth.model != "point_mass":  # (core make_truth's rule, said before the run)
         r.fail("scenario", path, "a scenario without intruders when truth.model is not point_mass: JSBSim truth "
                "flies the team only for now (issue 27)")
-    if sc.wind is not None:  # the nodes would fly the wind but measure the ground track (docs/wind.md)
-        r.fail("scenario", path, "a scenario without 'wind': wind and turbulence are flown in-process only for now "
-               "(formation-sim, formation-campaign)")
     wait = r.names("wait_for")
     factor, deadline = r.number("realtime_factor"), r.number("deadline_s")
     out = SimulatorParams(

@@ -3,7 +3,9 @@
 Calls core ``SensorEmulator.measure_each`` once per step, steps in order, so the random numbers are
 drawn exactly as in-process; a follower's sensors are written as soon as it is measured, in the order of
 ``publish_order`` (the launcher's: each process's first follower first, then each one's second, ...). The nav
-message carries the follower's speed and the very quaternion of its truth message (heading); the polar message the
+message carries the follower's speed and the very quaternion of its truth message (heading); in the scenario's
+``wind`` its velocity over the steady air mass instead, speed and the quaternion of its direction (core
+``world.own_states`` and ``nav_orientation``: the floats run_scenario's followers get); the polar message the
 ranges and LOS angles of every other vehicle.
 """
 
@@ -20,7 +22,7 @@ from sensor_msgs.msg import JointState
 from ..core.dynamics import warm_up_geometry
 from ..core.errors import MeasurementError
 from ..core.step_clock import StepClock
-from ..core.world import SensorEmulator
+from ..core.world import SensorEmulator, nav_orientation
 from ..interfaces import topics
 from . import convert, qos
 from .common import (
@@ -61,7 +63,8 @@ class SensorEmulatorNode(Node):
         self.order = [self.followers.index(f) for f in p.publish_order or self.followers]
         self.lockstep = p.timing == "lockstep"
         # as in-process: only followers measure; late and rate-limited polar by the scenario's sensors (core.sensing)
-        self.emulator = SensorEmulator(sc.sensors, p.seed, len(self.followers), self.dt)
+        # ... in wind each follower's own state is its velocity over the steady air mass (core.world.own_states)
+        self.emulator = SensorEmulator(sc.sensors, p.seed, len(self.followers), self.dt, sc.wind)
         warm_up_geometry()  # the compiled geometry loaded now, not in the first step
         self.buffer: dict[int, dict[str, tuple[np.ndarray, tuple[float, float, float, float]]]] = {}
         self.next_k = 0
@@ -165,7 +168,8 @@ class SensorEmulatorNode(Node):
             f = self.followers[i]
             if i not in navs:  # (one nav a step; a late polar may come with it, or more than one after a skip)
                 navs.add(i)
-                self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), got[f][1]))
+                heading = nav_orientation(got[f][1], states[i + 1], self.sc.wind)  # in wind: over the air mass
+                self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), heading))
             if meas.fresh:  # stamped with its capture step (header.stamp = capture time)
                 j = k if meas.polar_t is None else int(round(meas.polar_t / self.dt))
                 self.pub_polar[f].publish(self.polar_cdr[f].encode(j, self.dt, meas.polar))

@@ -46,9 +46,10 @@ class Truth(Protocol):
         ...
 
     def own(self) -> NDArray[np.float64] | None:
-        """(V, 2) [V, gamma] what each vehicle measures of itself, or None: its ground track ``states[:, 2:4]``
-        (GNSS; still air). In wind: the airspeed and heading (air data, AHRS), the frame the autopilot flies
-        (docs/wind.md)."""
+        """(V, 2) [V, gamma] each vehicle's velocity over the steady air mass as the model has it, or None: its
+        ground track ``states[:, 2:4]`` (still air). What a follower measures is computed by the sensor emulator
+        from the ground track it sees and the steady wind (core ``world.own_states``, in-process and across processes
+        alike), equal to this to rounding (test/unit/test_wind_own.py; docs/wind.md)."""
         ...
 
     def summary(self) -> dict[str, object]:
