@@ -52,7 +52,8 @@ def main() -> None:
     for name in ("paper_jsbsim", "paper"):
         for noisy in (False, True):
             for mission, f, et, en, an in errors(ROOT / "config" / "scenarios" / f"{name}.yaml", noisy, args.seed):
-                print(f"| {name} | {'1x noise' if noisy else 'ideal'} | {mission} | {f} | {et:.2f} / {en:.2f} | {an:.2f} |")
+                sensors = "1x noise" if noisy else "ideal"
+                print(f"| {name} | {sensors} | {mission} | {f} | {et:.2f} / {en:.2f} | {an:.2f} |")
 
 
 if __name__ == "__main__":
