@@ -4,6 +4,7 @@ subscription taken while SIGINT shuts the context down is not a traceback."""
 
 from __future__ import annotations
 
+import signal
 import sys
 from collections.abc import Callable
 from typing import Any, Protocol, TypeVar
@@ -18,6 +19,21 @@ __all__ = ["run_node", "spin_events", "spin_by_parameter"]
 
 SPIN_PERIOD_S = 0.1
 """The EventsExecutor's spin_once timeout [s]: only a bound on how late a shutdown is seen."""
+
+_spinning = False
+"""Set while ``run_node`` spins: SIGINT then only shuts rclpy down (``_on_sigint``)."""
+
+
+def _on_sigint(signum: int, frame: Any) -> None:
+    """Python's SIGINT handler under rclpy's (which shuts every context down and then calls this one).
+
+    Python runs it at the next bytecode of the main thread. While the node spins, that is mostly the first line
+    of whichever callback the executor runs next, where the KeyboardInterrupt of Python's default handler became
+    "[FATAL] Exception in 'timers' callback" in the node's log at the end of a run (a race seen under load in
+    test_ros_jsbsim, 3 of 20 runs). Spinning, the shutdown rclpy has started ends the spin loop; before and after,
+    Ctrl-C interrupts as usual."""
+    if not _spinning:
+        raise KeyboardInterrupt
 
 
 
@@ -78,12 +94,18 @@ def run_node(prog: str, make: Callable[[], N], args: list[str] | None = None, *,
     FormationError from ``make`` or ``spin`` prints ``prog: <error>`` and exits 2; Ctrl-C and an external shutdown
     end quietly; a RuntimeError is re-raised unless rclpy is already shutting down.
     """
+    global _spinning  # noqa: PLW0603 - one flag of the process's one node main
+    signal.signal(signal.SIGINT, _on_sigint)  # before rclpy.init: rclpy's handler calls it after its own
     rclpy.init(args=args)
     node: N | None = None
     code = 0
     try:
         node = make()
-        code = spin(node)
+        _spinning = True
+        try:
+            code = spin(node)
+        finally:
+            _spinning = False
     except FormationError as exc:
         fatal(prog, exc)
     except (KeyboardInterrupt, ExternalShutdownException):
