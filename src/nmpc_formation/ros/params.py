@@ -164,9 +164,6 @@ class SimulatorParams:
 def read_simulator(node: Node) -> SimulatorParams:
     r = _Reader(node, SIMULATOR)
     path, sc = r.scenario()
-    if sc.wind is not None:  # the nodes would fly the wind but measure the ground track (docs/wind.md)
-        r.fail("scenario", path, "a scenario without 'wind': wind and turbulence are flown in-process only for now "
-               "(formation-sim, formation-campaign)")
     wait = r.names("wait_for")
     factor, deadline = r.number("realtime_factor"), r.number("deadline_s")
     out = SimulatorParams(
