@@ -29,7 +29,7 @@ _TOP = {"name", "description", "scenario", "duration_s", "modes", "seeds", "nois
         "collision_radius_m", "followers", "initial_perturbation", "variants", "sampling"}
 _NOISE = {"name", "range_noise_m", "los_noise_deg", "dropout_probability", "rates"}
 _PERTURB = {"position_sigma_m", "heading_sigma_deg"}
-_VARIANT = {"name", "set"}
+_VARIANT = {"name", "set", "modes"}
 MAX_VARIANT_KEYS = 100
 """Scenario keys one variant may set (a variant is a handful of keys; a pasted scenario stops here)."""
 
@@ -164,16 +164,22 @@ def parse_campaign(data: Any, source: str = "<memory>", base_dir: Path | None = 
         labels = [v["name"] for v in variants]
         if len(set(labels)) != len(labels):
             raise w.fail("variants", labels, "variants with distinct names")
+        for i, v in enumerate(top["variants"]):  # a variant's own modes: a subset of the campaign's
+            if "modes" in v:
+                variants[i]["modes"] = _variant_modes(w, i, v["modes"], modes)
         for i, doc in enumerate(documents):
             for v in variants:
                 _base_loads(w, f"variants[{labels.index(v['name'])}] on scenario[{i}]", _with_variant(doc, v),
                             duration, str(paths[i]))
         axes_values = {"variant": variants, **axes_values}
-    cells: list[tuple[Any, ...]] = list(itertools.product(*axes_values.values()))
+    cells: list[tuple[Any, ...]] = [c for c in itertools.product(*axes_values.values())
+                                    if _flies(dict(zip(axes_values, c)))]
     combos = _sample(w, top.get("sampling", "grid"), cells, seeds)
     runs = []
     for cell, seed in combos:
         values = dict(zip(axes_values, cell))
+        if "variant" in values:  # its modes only select cells: the run's configuration is its name and keys
+            values["variant"] = {k: values["variant"][k] for k in ("name", "set")}
         mode, _, at = values["mode"].partition("@")
         if at:  # this mode's own radio loss replaces the comm_failure_at_s axis
             values.update(mode=mode, comm_failure_at_s=float(at))
@@ -215,6 +221,23 @@ def _variant(w: _Where, i: int, value: Any) -> dict[str, Any]:
         raise w.fail(f"{key}.set", settings,
                      "plain values (numbers, strings, booleans, null, lists, mappings)") from None
     return {"name": name, "set": json.loads(json.dumps(settings))}
+
+
+def _variant_modes(w: _Where, i: int, value: Any, modes: list[str]) -> list[str]:
+    """A variant's ``modes``: the campaign's modes it is flown in (e.g. ``[nmpcf-m]`` alone where the radio's
+    keys do not change it); the others skip that variant."""
+    key = f"variants[{i}].modes"
+    chosen = [str(m) for m in w.items(key, value, "modes")]
+    for m in chosen:
+        if m not in modes:
+            raise w.fail(key, m, f"one of the campaign's modes ({', '.join(modes)})")
+    return chosen
+
+
+def _flies(values: dict[str, Any]) -> bool:
+    """False for a cell whose variant is not flown in its mode (the variant's ``modes``)."""
+    v = values.get("variant")
+    return v is None or "modes" not in v or values["mode"] in v["modes"]
 
 
 def _with_variant(doc: dict[str, Any], variant: dict[str, Any]) -> dict[str, Any]:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -85,11 +85,12 @@ def markdown(summary: list[dict[str, Any]]) -> str:
 
 
 def plot(rows: list[dict[str, Any]], folder: Path, worst_run: Any = None,
-         variants: Sequence[str] | None = None) -> list[Path]:
+         variants: Sequence[str] | None = None, radio: Mapping[tuple[str, str], Any] | None = None) -> list[Path]:
     """PNGs into ``folder``: CDF of the minimum separation per mode, terminal error p90 against range noise per
     mode, with a ``variants`` axis (``variants``: their names in the campaign's order) the terminal error and the
-    smallest separation per variant and mode, and (given ``worst_run``, a campaign Run) the map of the run with
-    the smallest separation."""
+    smallest separation per variant and mode, given ``radio`` (``radio_figure.radio_settings``: a sweep of the radio)
+    one ``radio_<scenario>.png`` per scenario (p90 and runs below R_c against latency and loss), and (given
+    ``worst_run``, a campaign Run) the map of the run with the smallest separation."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -123,6 +124,12 @@ def plot(rows: list[dict[str, Any]], folder: Path, worst_run: Any = None,
              if any(r.get("variant") == v for r in ok)]
     if names:
         paths.append(_variant_figure(ok, names, modes, folder / "terminal_error_by_variant.png", plt))
+    if radio:
+        from .radio_figure import radio_figure
+
+        summary = summarise(ok)
+        for scenario in dict.fromkeys(sc for sc, _ in radio):
+            paths.append(radio_figure(summary, radio, scenario, folder / f"radio_{scenario}.png"))
     if worst_run is not None:
         paths.append(_worst_map(worst_run, folder / "worst_run_map.png", plt))
     return paths

@@ -24,6 +24,7 @@ from ..campaign import (
     summarise,
 )
 from ..campaign.execute import pending
+from ..campaign.radio_figure import radio_markdown, radio_settings
 from ..core.errors import FormationError
 
 
@@ -93,7 +94,11 @@ def _report(args: argparse.Namespace, campaign: Campaign, store: ResultStore, ou
         print(f"campaign {campaign.name}: interrupted, {len(rows)} of {out.total} flights saved in {store.folder}; "
               "run the same command again to resume", file=sys.stderr)
         return 130
-    table = markdown(summarise(rows))
+    summary = summarise(rows)
+    table = markdown(summary)
+    radio = radio_settings(campaign)
+    if radio:  # a sweep of the radio: its table by mode too
+        table += "\n\n" + radio_markdown(summary, radio)
     (args.out / "summary.md").write_text(f"# Campaign {campaign.name}\n\n{table}\n", encoding="utf-8")
     print(table)
     failed = [r for r in rows if r["status"] != "ok"]
@@ -105,7 +110,7 @@ def _report(args: argparse.Namespace, campaign: Campaign, store: ResultStore, ou
         worst = min(ok, key=lambda r: r["min_separation_m"])["run_key"] if ok else None
         run = next((r for r in campaign.runs if r.key == worst), None)
         variants = list(dict.fromkeys(r.config["variant"]["name"] for r in campaign.runs if "variant" in r.config))
-        for p in plot(rows, args.out, run, variants):
+        for p in plot(rows, args.out, run, variants, radio):
             print(f"campaign {campaign.name}: wrote {p}", file=sys.stderr)
     return 0
 
