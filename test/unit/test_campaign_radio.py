@@ -23,7 +23,7 @@ def _campaign(root: Path, **over: object):
 
 
 @pytest.mark.parametrize(("name", "scenarios", "variants", "seeds"), [
-    ("radio", ["paper_noisy"], 7, 100), ("radio_scenarios", ["crossing", "four_followers"], 5, 40),
+    ("radio", ["paper_noisy"], 7, 81), ("radio_scenarios", ["crossing", "four_followers"], 5, 40),
     ("radio_jsbsim", ["paper_jsbsim"], 4, 40)])
 def test_the_radio_campaigns_expand_as_documented(root: Path, name: str, scenarios: list[str], variants: int,
                                                   seeds: int) -> None:
@@ -109,6 +109,9 @@ def test_a_radio_campaign_plots_one_radio_figure_per_scenario(root: Path, tmp_pa
     paths = plot(rows, tmp_path, variants=["perfect", "lossy"], radio=settings)
     assert {p.name for p in paths} >= {"radio_paper_noisy.png", "radio_crossing.png", "terminal_error_by_variant.png"}
     assert len(summarise(rows)) == 6
+    table = radio_markdown(summarise(rows), settings).splitlines()[2:]  # grouped by scenario, variants in order
+    assert [ln.split(" | ")[:2] for ln in table] == [["| paper_noisy", "perfect"], ["| paper_noisy", "lossy"],
+                                                    ["| crossing", "perfect"], ["| crossing", "lossy"]]
     no_sweep = _campaign(root, variants=[{"name": "a", "set": {"controller.horizon_steps": 50}},
                                          {"name": "b", "set": {"controller.horizon_steps": 40}}])
     assert radio_settings(no_sweep) == {} and radio_settings(_campaign(root)) == {}
