@@ -65,8 +65,9 @@ def _cells(summary: list[dict[str, Any]], scenario: str) -> dict[tuple[str, str]
 
 
 def radio_markdown(summary: list[dict[str, Any]], settings: Mapping[tuple[str, str], RadioPoint]) -> str:
-    """One line per scenario and variant (grouped by scenario), one column group per mode: terminal abs(rho - rho_d) p50 / p90 [m] and
-    runs below R_c (a mode not flown in a variant: '-'); ``summary`` from ``summarise``."""
+    """One line per scenario and variant (grouped by scenario), one column group per mode: terminal
+    abs(rho - rho_d) p50 / p90 [m] and runs below R_c (a mode not flown in a variant: '-'); ``summary`` from
+    ``summarise``."""
     modes = list(dict.fromkeys(s["mode"] for s in summary))
     head = ["scenario", "radio", "runs a cell"] + [f"{m}: p50 / p90 (m)" for m in modes] + \
         [f"{m}: below R_c" for m in modes] + ["closest (m)"]
