@@ -2,8 +2,11 @@
 # with an intruder: X1, a J3Cub too (truth.aircraft; trimmed at its own 40 m/s, behind its own autopilot), flies
 # straight across F1's path, at right angles from F1's right, through the point where F1 is at t = 30 s in this
 # scenario's NMPCF-M flight with ideal sensors when F1 does not avoid (mu = 0): intruder_crossing.yaml on the Cubs.
-# No intent, no reaction; every follower measures X1 like the leader (range and LOS only). The safety filter is off
-# (it does not know an envelope yet). Measured: docs/safety_filter.md, "Intruders".
+# No intent, no reaction; every follower measures X1 like the leader (range and LOS only). The safety filter is on,
+# with what a team of Cubs needs (docs/safety_filter.md, "On the airframe's envelope"): the others bounded at a Cub's
+# 9.84 m/s^2 and 3 s backups. Measured (ideal sensors, whole flight): X1's closest approach 49.6-52.3 m as shipped in
+# every mode; the filter alone (mu = 0) 30.1-37.3 m; neither 1.5-5.0 m; the NMPC alone in auto 29.7 m (below R_c).
+# docs/safety_filter.md, "Intruders".
 name: intruder_crossing_jsbsim
 description: paper_jsbsim with an intruder J3Cub X1 crossing F1's path at right angles at 40 m/s, at 30 s
 duration_s: 150.0
@@ -38,7 +41,9 @@ controller:
   tolerance: 1.0e-7
   max_iterations: 200
   method: lbfgs
-  safety_filter: false    # the filter on the envelope: docs/safety_filter.md
+  safety_filter: true     # core/safety_filter.py, docs/safety_filter.md
+  safety_other_accel_max_mps2: 9.84  # a Cub's: hypot(0.7, 9.81) (the default 2 g: a teammate's disc a Cub cannot leave)
+  safety_horizon_s: 3.0    # a Cub's hardest turn moves it 6 m off its line in 1.6 s: 1.5 s backups are too short
 sensors:
   range_noise_m: 0.0
   los_noise_deg: 0.0

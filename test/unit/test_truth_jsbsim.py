@@ -142,3 +142,17 @@ def test_an_intruder_cub_flies_straight_at_its_speed_and_the_nmpc_sees_it(margin
     ok = run_scenario(_cub_crossing(31.0, safety_filter=False), "nmpcf-m")
     closest = float(ok.meta["intruders"]["X1"]["min_distance_m"])  # type: ignore[index]
     margins.above("Cub intruder, mu = 1e4: closest to a follower (m)", closest, 30.0 + 5.0)
+
+
+def test_the_cub_crossing_as_shipped_keeps_x1_out_with_the_filter_on_the_envelope(margins) -> None:
+    """intruder_crossing_jsbsim.yaml as shipped (the filter on the Cub's envelope and lag, the others at 9.84 m/s^2,
+    3 s backups) to 40 s, auto: X1 passes F1 at 52 m (the NMPC alone: 29.7 m); the filter alone (mu = 0) keeps it at
+    30.1 m where nothing gets 5.0 m: asserted with a margin the CPU paths leave, not at R_c."""
+    s = run_scenario(_cub_crossing(40.0), "auto")
+    assert s.meta["safety"]["F1"]["safety_interventions"] > 0  # type: ignore[index]
+    closest = float(s.meta["intruders"]["X1"]["min_distance_m"])  # type: ignore[index]
+    margins.above("Cub crossing as shipped, auto: X1's closest (m)", closest, 30.0 + 10.0)
+    alone = run_scenario(_cub_crossing(40.0, mu=0.0), "auto")
+    margins.above("Cub crossing, the filter alone, auto: X1's closest (m)",
+                  float(alone.meta["intruders"]["X1"]["min_distance_m"]), 20.0)  # type: ignore[index]
+
