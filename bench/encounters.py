@@ -17,7 +17,6 @@ from pathlib import Path
 import numpy as np
 import yaml
 
-from nmpc_formation.core.follower import FollowerController
 from nmpc_formation.core.metrics import min_pair_distance
 from nmpc_formation.core.scenario import load_scenario, parse_scenario
 from nmpc_formation.core.simulator import run_scenario
@@ -55,21 +54,8 @@ def pursuit(speed: float, side: str, mu: float) -> tuple[object, object, list[in
              "behind": [speed, 0.0, -500.0, 0.0], "across": [0.0, speed, 500.0, -700.0]}[side]
     raw["intruders"] = {"X1": {"initial": start, "pursuit": {"accel_mps2": 19.62}}}
     sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=60.0)
-    infeasible: list[int] = []
-    inner = FollowerController.step
-
-    def recording(self, meas, *args, **kwargs):  # type: ignore[no-untyped-def]
-        out = inner(self, meas, *args, **kwargs)
-        if out.safety is not None and out.safety.infeasible:
-            infeasible.append(int(round(meas.t / sc.controller.dt)))
-        return out
-
-    FollowerController.step = recording  # type: ignore[method-assign]
-    try:
-        s = run_scenario(sc, "nmpcf-m")
-    finally:
-        FollowerController.step = inner  # type: ignore[method-assign]
-    return sc, s, infeasible
+    s = run_scenario(sc, "nmpcf-m")
+    return sc, s, s.infeasible_steps()
 
 
 def pursuits(mu: float) -> None:

@@ -24,7 +24,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from nmpc_formation.core.follower import FollowerController
 from nmpc_formation.core.metrics import min_pair_distance
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
@@ -47,20 +46,8 @@ def _doc(truth: str, duration: float, **controller: Any) -> dict[str, Any]:
 
 def _fly(doc: dict[str, Any], mode: str = "nmpcf-m", source: Path = CUB) -> str:
     sc = parse_scenario(doc, str(source))
-    infeasible: list[int] = []
-    step = FollowerController.step
-
-    def recording(self: FollowerController, meas: Any, *args: Any, **kwargs: Any) -> Any:
-        out = step(self, meas, *args, **kwargs)
-        if out.safety is not None and out.safety.infeasible:
-            infeasible.append(int(round(meas.t / sc.controller.dt)))
-        return out
-
-    FollowerController.step = recording  # type: ignore[method-assign]
-    try:
-        s = run_scenario(sc, mode)
-    finally:
-        FollowerController.step = step  # type: ignore[method-assign]
+    s = run_scenario(sc, mode)
+    infeasible = s.infeasible_steps()
     d = min_pair_distance(s.states)[:, 1:len(sc.followers) + 1]
     below = np.flatnonzero((d < R_C).any(axis=1))
     changed = sum(v["safety_interventions"] for v in s.meta.get("safety", {}).values())

@@ -12,7 +12,6 @@ import pytest
 import yaml
 
 from nmpc_formation.core.errors import ScenarioError
-from nmpc_formation.core.follower import FollowerController
 from nmpc_formation.core.metrics import min_pair_distance
 from nmpc_formation.core.noncooperative import pursuit_command, uncommanded
 from nmpc_formation.core.scenario import Pursuit, load_scenario, parse_scenario
@@ -106,7 +105,7 @@ def test_each_shipped_encounter_keeps_r_c_as_shipped_and_with_the_filter_alone(r
 
 # --- the adversarial intruder ---------------------------------------------------------------------------------------
 
-def _pursued(root, speed: float, side: str, monkeypatch) -> tuple[object, object, list[int], float]:
+def _pursued(root, speed: float, side: str) -> tuple[object, object, list[int], float]:
     """paper.yaml to 60 s, mu = 0 (the filter alone), X1 pursuing at 2 g at ``speed`` from ``side`` of the formation;
     returns (scenario, series, steps at which some follower's filter was infeasible, the first step below R_c
     (inf: none))."""
@@ -117,25 +116,15 @@ def _pursued(root, speed: float, side: str, monkeypatch) -> tuple[object, object
              "behind": [speed, 0.0, -500.0, 0.0], "crossing": [0.0, speed, 500.0, -700.0]}[side]
     raw["intruders"] = {"X1": {"initial": start, "pursuit": {"accel_mps2": 2 * G}}}
     sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=60.0)
-    infeasible: list[int] = []
-    step = FollowerController.step
-
-    def recording(self, meas, *args, **kwargs):  # the filter's own flag, step by step
-        out = step(self, meas, *args, **kwargs)
-        if out.safety is not None and out.safety.infeasible:
-            infeasible.append(int(round(meas.t / sc.controller.dt)))
-        return out
-
-    monkeypatch.setattr(FollowerController, "step", recording)
     s = run_scenario(sc, "nmpcf-m")
     d = min_pair_distance(s.states)[:, 1:3]
     below = np.flatnonzero((d < R_C).any(axis=1))
-    return sc, s, infeasible, float(below[0]) if below.size else math.inf
+    return sc, s, s.infeasible_steps(), float(below[0]) if below.size else math.inf
 
 
 @pytest.mark.parametrize("speed", [30.0, 45.0, 55.0, 80.0])
 @pytest.mark.parametrize("side", ["ahead", "abeam", "behind", "crossing"])
-def test_an_adversarial_intruder_at_the_filters_bound(root, speed: float, side: str, monkeypatch, margins) -> None:
+def test_an_adversarial_intruder_at_the_filters_bound(root, speed: float, side: str, margins) -> None:
     """X1 steers at the nearest follower by proportional navigation at 2 g (the bound the filter assumes of any
     other vehicle), the NMPC's collision term off (mu = 0): only the filter keeps it out. Always: every command
     finite and in the box, and no step below R_c before the filter has said it cannot keep R_c (infeasible,
@@ -143,7 +132,7 @@ def test_an_adversarial_intruder_at_the_filters_bound(root, speed: float, side: 
     seen from 500-800 m - it is kept out (from behind with no infeasible step at all). Measured (docs/
     safety_filter.md): kept out (30.8-31.1 m) in every case but head-on at 45 and 55 m/s (9.6 and 19.2 m) and
     every side at 80 m/s (13.2-25.6 m), each flagged infeasible 1.9-2.8 s before the first step below R_c."""
-    sc, s, infeasible, first_below = _pursued(root, speed, side, monkeypatch)
+    sc, s, infeasible, first_below = _pursued(root, speed, side)
     u = s.commands[:, 1:3]
     assert np.isfinite(u).all() and np.abs(u).max() <= U_MAX
     counted = sum(v["safety_infeasible"] for v in s.meta["safety"].values())

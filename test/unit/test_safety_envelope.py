@@ -13,7 +13,6 @@ import numpy as np
 import pytest
 import yaml
 
-from nmpc_formation.core.follower import FollowerController
 from nmpc_formation.core.metrics import min_pair_distance
 from nmpc_formation.core.safety_filter import SafetyFilter, SafetySettings
 from nmpc_formation.core.scenario import parse_scenario
@@ -129,21 +128,11 @@ def _cub_doc(truth: str, duration: float, **controller: Any) -> dict[str, Any]:
     return d
 
 
-def _fly(doc: dict[str, Any], monkeypatch: pytest.MonkeyPatch) -> tuple[Any, Any, list[int], float]:
+def _fly(doc: dict[str, Any]) -> tuple[Any, Any, list[int], float]:
     """(scenario, series, steps at which some follower's filter was infeasible, closest approach to a follower [m])."""
     sc = parse_scenario(doc, str(CUB_SCENARIO))
-    infeasible: list[int] = []
-    step = FollowerController.step
-
-    def recording(self: FollowerController, meas: Any, *args: Any, **kwargs: Any) -> Any:
-        out = step(self, meas, *args, **kwargs)
-        if out.safety is not None and out.safety.infeasible:
-            infeasible.append(int(round(meas.t / sc.controller.dt)))
-        return out
-
-    monkeypatch.setattr(FollowerController, "step", recording)
     s = run_scenario(sc, "nmpcf-m")
-    monkeypatch.setattr(FollowerController, "step", step)
+    infeasible = s.infeasible_steps()
     d = min_pair_distance(s.states)[:, 1:len(sc.followers) + 1]
     u = s.commands[:, 1:len(sc.followers) + 1]
     assert np.isfinite(u).all() and u[..., 0].min() >= LO_T and u[..., 0].max() <= HI_T
@@ -158,8 +147,7 @@ def _first_below(s: Any, n_followers: int) -> float:
 
 
 @pytest.mark.parametrize("kind", sorted(INTRUDERS))
-def test_an_intruder_on_the_cubs_envelope_point_mass_truth(kind: str, monkeypatch: pytest.MonkeyPatch,
-                                                           margins: Any) -> None:
+def test_an_intruder_on_the_cubs_envelope_point_mass_truth(kind: str, margins: Any) -> None:
     """paper_jsbsim.yaml's missions on the point-mass truth with the Cub's envelope (no lag: the filter's model is
     the truth), the NMPC's collision term off (mu = 0), X1 flying straight through F1's path. Without the filter:
     0.08-0.15 m. With it as a team of Cubs needs it (others at 9.84 m/s^2, 3 s backups): kept out (30.4-32.5 m
@@ -169,23 +157,22 @@ def test_an_intruder_on_the_cubs_envelope_point_mass_truth(kind: str, monkeypatc
     lagless = {"mu": 0.0, "airframe_lag_t_s": 0.0, "airframe_lag_n_s": 0.0}
     doc = _cub_doc("point_mass", 60.0, **lagless, **ENVELOPE_FILTER)
     doc["intruders"] = intruder
-    _, s, _, closest = _fly(doc, monkeypatch)
+    _, s, _, closest = _fly(doc)
     margins.above(f"{kind}, Cub filter: closest to a follower (m)", closest, R_C)
     assert s.meta["safety"]["F1"]["safety_interventions"] > 0
     doc = _cub_doc("point_mass", 60.0, **lagless, safety_filter=True)
     doc["intruders"] = intruder
-    _, s, infeasible, closest = _fly(doc, monkeypatch)
+    _, s, infeasible, closest = _fly(doc)
     first = _first_below(s, 2)
     if math.isfinite(first):
         assert infeasible and infeasible[0] < first, (infeasible[:3], first)
         margins.above(f"{kind}, 2 g / 1.5 s: infeasible steps before the first below R_c", first - infeasible[0], 0.0)
     doc = _cub_doc("point_mass", 60.0, **lagless, safety_filter=False)
     doc["intruders"] = intruder
-    margins.below(f"{kind}, neither: closest to a follower (m)", _fly(doc, monkeypatch)[3], 10.0)
+    margins.below(f"{kind}, neither: closest to a follower (m)", _fly(doc)[3], 10.0)
 
 
-def test_two_cubs_swapping_sides_on_jsbsim_truth_are_kept_apart(monkeypatch: pytest.MonkeyPatch,
-                                                                margins: Any) -> None:
+def test_two_cubs_swapping_sides_on_jsbsim_truth_are_kept_apart(margins: Any) -> None:
     """JSBSim J3Cubs (the lag in the filter's backups is the identified model of the autopilot's response, not its
     truth), mission II swapping F1 and F2 sides at 70 m (+-45 deg), mu = 0. Without the filter they pass at 25.8 m;
     with it kept apart: 48.1 m (2 g, 1.5 s), 47.7 m (others as Cubs, 3 s backups) measured."""
@@ -196,8 +183,8 @@ def test_two_cubs_swapping_sides_on_jsbsim_truth_are_kept_apart(monkeypatch: pyt
         d["missions"][1]["slots"] = slots
         return d
 
-    margins.below("Cub swap, neither: closest pair (m)", _fly(swap(), monkeypatch)[3], 29.0)
+    margins.below("Cub swap, neither: closest pair (m)", _fly(swap())[3], 29.0)
     for label, keys in (("2 g, 1.5 s", {"safety_filter": True}), ("others as Cubs, 3 s", ENVELOPE_FILTER)):
-        _, s, _, closest = _fly(swap(**keys), monkeypatch)
+        _, s, _, closest = _fly(swap(**keys))
         margins.above(f"Cub swap, filter {label}: closest pair (m)", closest, R_C)
         assert sum(v["safety_interventions"] for v in s.meta["safety"].values()) > 0

@@ -52,6 +52,13 @@ class Series:
     """(K+1, V, 10) a 6-DOF truth's pose after each step (``truth.POSE_COLUMNS``: altitude, attitude, body rates,
     ground velocity); None for the point mass."""
 
+    def infeasible_steps(self) -> list[int]:
+        """The steps k at which some follower's safety filter found no command that keeps its barrier, once per
+        follower and step, in time order ([] with the filter off)."""
+        per = self.meta.get("safety_infeasible_steps", {})
+        assert isinstance(per, dict)
+        return sorted(k for steps in per.values() for k in steps)
+
 
 def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerController]:
     """One controller per follower of the scenario, others ordered leader first then followers.
@@ -144,6 +151,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     solve_t = np.empty((n_steps, nf))
     cost = np.empty((n_steps, nf))
     est = np.empty((n_steps, nf, v - 1, 2))
+    infeasible_at: list[list[int]] = [[] for _ in followers]  # per follower: steps its safety filter was infeasible
     used = np.zeros((n_steps, nf), dtype=bool)
     heard = np.zeros((n_steps, nf), dtype=np.int64)  # intents of other followers each step used
     states[0] = truth.states
@@ -193,6 +201,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
             out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
             cmd[i + 1] = out.command
+            if out.safety is not None and out.safety.infeasible:
+                infeasible_at[i].append(k)
             if on_air_at(step_using(k, from_leader=False)):
                 on_air[(ctl.config.name, k)] = out.intent
             iters[k, i] = out.result.iterations
@@ -220,4 +230,6 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                         "safety": {c.config.name: {"safety_interventions": c.safety_interventions,
                                                    "safety_infeasible": c.safety_infeasible}
                                    for c in followers if c.safety is not None},
+                        "safety_infeasible_steps": {c.config.name: infeasible_at[i]  # the steps k of those counts
+                                                    for i, c in enumerate(followers) if c.safety is not None},
                         "intruders": intruder_approach(states, nf, sc.all_names)}, poses=poses)
