@@ -29,12 +29,18 @@ from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 
 CUB = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper_jsbsim.yaml"
-INTRUDERS = {"head_on": [-9.53, -28.45, 1055.12, 1454.23], "crossing": [-28.45, 9.53, 1622.52, 314.91],
-             "overtaking": [14.3, 42.67, 340.22, -679.17]}  # as test/unit/test_safety_envelope.py
+INTRUDERS = {  # straight on through F1's position at t = 30 s of paper_jsbsim on the point mass with mu = 0
+    "head_on": [-9.53, -28.45, 1055.12, 1454.23],  # at 30 m/s
+    "crossing": [-28.45, 9.53, 1622.52, 314.91],  # at 30 m/s, at right angles
+    "overtaking": [14.3, 42.67, 340.22, -679.17],  # at 45 m/s from behind, along F1's heading
+}
+"""[Vx, Vy, X, Y] of each intruder (also test/unit/test_safety_envelope.py's)."""
 R_C = 30.0
 
 
-def _doc(truth: str, duration: float, **controller: Any) -> dict[str, Any]:
+def cub_doc(truth: str, duration: float, **controller: Any) -> dict[str, Any]:
+    """paper_jsbsim.yaml's document cut to ``duration`` s (missions I and II), on ``truth`` (point_mass or jsbsim),
+    with ``controller`` keys set."""
     d = yaml.safe_load(CUB.read_text(encoding="utf-8"))
     d["controller"].update(controller)
     d["truth"] = {"model": "point_mass"} if truth == "point_mass" else {**d["truth"], "model": truth}
@@ -71,7 +77,7 @@ def main(argv: list[str] | None = None) -> int:
             for label, keys in [("no filter", {"safety_filter": False})] + [
                     (f"{am:g}, {tb:g}", {"safety_filter": True, "safety_other_accel_max_mps2": am,
                                          "safety_horizon_s": tb}) for am in (19.62, 9.84, 2.0) for tb in (1.5, 3.0)]:
-                doc = _doc("point_mass", 60.0, **lagless, **keys)
+                doc = cub_doc("point_mass", 60.0, **lagless, **keys)
                 doc["intruders"] = {"X1": {"initial": initial}}
                 print(f"| {kind} | {label} | {_fly(doc)} |", flush=True)
     if args.swap:
@@ -81,7 +87,7 @@ def main(argv: list[str] | None = None) -> int:
                             ("9.84, 1.5 s", {"safety_filter": True, "safety_other_accel_max_mps2": 9.84}),
                             ("9.84, 3 s", {"safety_filter": True, "safety_other_accel_max_mps2": 9.84,
                                            "safety_horizon_s": 3.0})):
-            doc = _doc("jsbsim", 80.0, mu=0.0, **keys)
+            doc = cub_doc("jsbsim", 80.0, mu=0.0, **keys)
             doc["missions"][1]["slots"] = slots
             print(f"| swap | {label} | {_fly(doc)} |", flush=True)
     if args.crossing:

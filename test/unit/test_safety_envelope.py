@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-import yaml
+from bench.safety_envelope import INTRUDERS, cub_doc
 
 from nmpc_formation.core.metrics import min_pair_distance
 from nmpc_formation.core.safety_filter import SafetyFilter, SafetySettings
@@ -109,23 +109,8 @@ def test_the_backups_fly_the_airframes_lag_from_its_state() -> None:
 # --- closed loop ----------------------------------------------------------------------------------------------------
 
 CUB_SCENARIO = Path(__file__).resolve().parents[2] / "config" / "scenarios" / "paper_jsbsim.yaml"
-INTRUDERS = {  # straight on through F1's position at t = 30 s of paper_jsbsim on the point mass with mu = 0
-    "head_on": [-9.53, -28.45, 1055.12, 1454.23],  # at 30 m/s
-    "crossing": [-28.45, 9.53, 1622.52, 314.91],  # at 30 m/s, at right angles
-    "overtaking": [14.3, 42.67, 340.22, -679.17],  # at 45 m/s from behind, along F1's heading
-}
 ENVELOPE_FILTER = {"safety_filter": True, "safety_other_accel_max_mps2": CUB_ACCEL, "safety_horizon_s": 3.0}
 """The filter as a team of Cubs needs it: the others bounded at a Cub's acceleration, 3 s backups."""
-
-
-def _cub_doc(truth: str, duration: float, **controller: Any) -> dict[str, Any]:
-    d = yaml.safe_load(CUB_SCENARIO.read_text(encoding="utf-8"))
-    d["controller"].update(controller)
-    d["truth"] = {"model": "point_mass"} if truth == "point_mass" else {**d["truth"], "model": truth}
-    d["duration_s"] = duration
-    d["missions"] = d["missions"][:2]
-    d["missions"][1]["end_s"] = duration
-    return d
 
 
 def _fly(doc: dict[str, Any]) -> tuple[Any, Any, list[int], float]:
@@ -155,19 +140,19 @@ def test_an_intruder_on_the_cubs_envelope_point_mass_truth(kind: str, margins: A
     disc within 1.5 s and X1 gets in (18-29 m), but never before the filter has said it cannot keep R_c."""
     intruder = {"X1": {"initial": INTRUDERS[kind]}}
     lagless = {"mu": 0.0, "airframe_lag_t_s": 0.0, "airframe_lag_n_s": 0.0}
-    doc = _cub_doc("point_mass", 60.0, **lagless, **ENVELOPE_FILTER)
+    doc = cub_doc("point_mass", 60.0, **lagless, **ENVELOPE_FILTER)
     doc["intruders"] = intruder
     _, s, _, closest = _fly(doc)
     margins.above(f"{kind}, Cub filter: closest to a follower (m)", closest, R_C)
     assert s.meta["safety"]["F1"]["safety_interventions"] > 0
-    doc = _cub_doc("point_mass", 60.0, **lagless, safety_filter=True)
+    doc = cub_doc("point_mass", 60.0, **lagless, safety_filter=True)
     doc["intruders"] = intruder
     _, s, infeasible, closest = _fly(doc)
     first = _first_below(s, 2)
     if math.isfinite(first):
         assert infeasible and infeasible[0] < first, (infeasible[:3], first)
         margins.above(f"{kind}, 2 g / 1.5 s: infeasible steps before the first below R_c", first - infeasible[0], 0.0)
-    doc = _cub_doc("point_mass", 60.0, **lagless, safety_filter=False)
+    doc = cub_doc("point_mass", 60.0, **lagless, safety_filter=False)
     doc["intruders"] = intruder
     margins.below(f"{kind}, neither: closest to a follower (m)", _fly(doc)[3], 10.0)
 
@@ -179,7 +164,7 @@ def test_two_cubs_swapping_sides_on_jsbsim_truth_are_kept_apart(margins: Any) ->
     slots = {"F1": {"rho_d_m": 70.0, "theta_d_deg": 45.0}, "F2": {"rho_d_m": 70.0, "theta_d_deg": -45.0}}
 
     def swap(**controller: Any) -> dict[str, Any]:
-        d = _cub_doc("jsbsim", 80.0, mu=0.0, **controller)
+        d = cub_doc("jsbsim", 80.0, mu=0.0, **controller)
         d["missions"][1]["slots"] = slots
         return d
 
