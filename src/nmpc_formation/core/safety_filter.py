@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -203,9 +204,29 @@ def _relative_kernel(polar: NDArray[np.float64], motion: NDArray[np.float64], v_
                     out[m, i, j] = acc
 
 
+def _clamp(x: float, lo: float, hi: float) -> float:
+    """x within [lo, hi], NaN as 0 and an infinity as its bound (numpy's nan_to_num then clip, on a float: a
+    quarter of the filter's pass cost went into the two on 1-element arrays)."""
+    return min(max(0.0 if math.isnan(x) else x, lo), hi)
+
+
 def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.float64]:
     """(C,) distance of each candidate (C, 2) from cmd (2,) [m/s^2]."""
     return np.asarray(np.hypot(cands[:, 0] - cmd[0], cands[:, 1] - cmd[1]))
+
+
+class _Work(NamedTuple):
+    """The screen kernel's inputs and outputs for m others (``SafetyFilter._work``)."""
+
+    default_acc: NDArray[np.float64]
+    """(m,) ``other_accel_max`` for each (read only)."""
+    p: NDArray[np.float64]
+    vo: NDArray[np.float64]
+    radius: NDArray[np.float64]
+    acc: NDArray[np.float64]
+    growth: NDArray[np.float64]
+    near: NDArray[np.int64]
+    h0: NDArray[np.float64]
 
 
 class SafetyFilter:
@@ -230,6 +251,15 @@ class SafetyFilter:
         # the lag: its coefficient over the commanded step and over a backup's sample, per axis
         self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
         self._zero_cov: dict[int, NDArray[np.float64]] = {}
+        self._buffers: dict[int, _Work] = {}
+
+    def _work(self, m: int) -> _Work:
+        """The screen's buffers for m others, made once per m (every call overwrites them; nothing returned refers
+        to them)."""
+        if m not in self._buffers:
+            self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.empty((m, 2)), np.empty((m, 2)),
+                                     np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1))
+        return self._buffers[m]
 
     def _zeros(self, m: int) -> NDArray[np.float64]:
         """(m, 2, 2) zeros, made once per m (the kernel only reads them)."""
@@ -265,13 +295,11 @@ class SafetyFilter:
         cov = np.ascontiguousarray(cov, dtype=np.float64).reshape(m_all, 2, 2)
         vcov = self._zeros(m_all) if vel_cov is None else np.ascontiguousarray(vel_cov, dtype=np.float64).reshape(
             m_all, 2, 2)
-        acc_in = (np.full(m_all, s.other_accel_max) if accel_max is None
-                  else np.ascontiguousarray(accel_max, dtype=np.float64).reshape(m_all))
-        cmd = np.empty(2)
-        p, vo, radius, acc, growth = (np.empty((m_all, 2)), np.empty((m_all, 2)), np.empty(m_all), np.empty(m_all),
-                                      np.empty(m_all))
-        near = np.empty(m_all, dtype=np.int64)
-        h0 = np.empty(1)
+        work = self._work(m_all)
+        acc_in = work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64).reshape(
+            m_all)
+        cmd = np.empty(2)  # returned: its own array every step
+        p, vo, radius, acc, growth, near, h0 = work.p, work.vo, work.radius, work.acc, work.growth, work.near, work.h0
         self._flown = self._lag_state(flown)
         counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, self._n_first,
                                 self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0,
@@ -279,7 +307,7 @@ class SafetyFilter:
         n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
         near = near[:n_near]
         changed = bool(np.any(cmd != raw))  # made finite, boxed or kept in the speed envelope (NaN != NaN)
-        envelope = bool(cmd[0] != self._in_box(raw)[0])
+        envelope = bool(cmd[0] != _clamp(float(raw[0]), self.settings.box[0], self.settings.box[1]))
         if n_near == 0:
             return cmd, SafetyStatus(active=changed, infeasible=False, barrier=math.inf, ignored=ignored,
                                      envelope=envelope)
@@ -303,9 +331,7 @@ class SafetyFilter:
         """cmd with NaN as 0 and every entry within the box (a_T in [a_T min, a_T max], abs(a_N) <= a_N max; the
         same values if it is)."""
         lo_t, hi_t, n_max = self.settings.box
-        a_t = np.clip(np.nan_to_num(cmd[0:1], nan=0.0, posinf=hi_t, neginf=lo_t), lo_t, hi_t)
-        a_n = np.clip(np.nan_to_num(cmd[1:2], nan=0.0, posinf=n_max, neginf=-n_max), -n_max, n_max)
-        return np.concatenate([a_t, a_n])
+        return np.array([_clamp(float(cmd[0]), lo_t, hi_t), _clamp(float(cmd[1]), -n_max, n_max)])
 
     def _rows_in_envelope(self, cands: NDArray[np.float64], v: float) -> NDArray[np.float64]:
         """cands (C, 2) with a_T limited so that one step does not take the speed v out of the envelope (or
