@@ -220,6 +220,8 @@ class _Work(NamedTuple):
 
     default_acc: NDArray[np.float64]
     """(m,) ``other_accel_max`` for each (read only)."""
+    zero_cov: NDArray[np.float64]
+    """(m, 2, 2) zeros: the velocity covariance of exact tracks (read only)."""
     p: NDArray[np.float64]
     vo: NDArray[np.float64]
     radius: NDArray[np.float64]
@@ -250,22 +252,16 @@ class SafetyFilter:
                                  s.other_accel_max, s.sample, float(self._t[-1]), lo_t, hi_t, n_max, own_acc])
         # the lag: its coefficient over the commanded step and over a backup's sample, per axis
         self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
-        self._zero_cov: dict[int, NDArray[np.float64]] = {}
         self._buffers: dict[int, _Work] = {}
 
     def _work(self, m: int) -> _Work:
-        """The screen's buffers for m others, made once per m (every call overwrites them; nothing returned refers
-        to them)."""
+        """The screen's inputs of defaults and its buffers for m others, made once per m (the kernel overwrites the
+        buffers every call; nothing returned refers to them)."""
         if m not in self._buffers:
-            self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.empty((m, 2)), np.empty((m, 2)),
+            self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.zeros((m, 2, 2)),
+                                     np.empty((m, 2)), np.empty((m, 2)),
                                      np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1))
         return self._buffers[m]
-
-    def _zeros(self, m: int) -> NDArray[np.float64]:
-        """(m, 2, 2) zeros, made once per m (the kernel only reads them)."""
-        if m not in self._zero_cov:
-            self._zero_cov[m] = np.zeros((m, 2, 2))
-        return self._zero_cov[m]
 
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
                vel: NDArray[np.float64], cov: NDArray[np.float64],
@@ -293,9 +289,9 @@ class SafetyFilter:
         m_all = pos.shape[0]
         vel = np.ascontiguousarray(vel, dtype=np.float64).reshape(m_all, 2)
         cov = np.ascontiguousarray(cov, dtype=np.float64).reshape(m_all, 2, 2)
-        vcov = self._zeros(m_all) if vel_cov is None else np.ascontiguousarray(vel_cov, dtype=np.float64).reshape(
-            m_all, 2, 2)
         work = self._work(m_all)
+        vcov = work.zero_cov if vel_cov is None else np.ascontiguousarray(vel_cov, dtype=np.float64).reshape(
+            m_all, 2, 2)
         acc_in = work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64).reshape(
             m_all)
         cmd = np.empty(2)  # returned: its own array every step
