@@ -128,3 +128,16 @@ def viz_output_error(follower: str) -> str:
 def viz_leader_estimate(follower: str) -> str:
     """geometry_msgs/AccelStamped, viz: the follower's estimate of the leader's a_T, a_N [m/s^2] (from /diagnostics)."""
     return f"/viz/{follower}/leader_accel_estimate"
+
+
+def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
+    """Fully qualified names of the nodes a run waits for: leader, sensor emulator, followers (of namespace
+    ``team``, '' = root)."""
+    t = team.rstrip("/")
+    return (f"{t}/leader", f"{t}/sensor_emulator") + tuple(f"{t}/{f}/follower" for f in follower_names)
+
+
+def observed_names(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
+    """The status names an observer of the run hears before it says ready (``ros.ready_beacon``): the wait set's
+    nodes and the simulator."""
+    return (*default_wait_set(follower_names, team), f"{team.rstrip('/')}/simulator")

@@ -41,6 +41,7 @@ from ..core.step_latency import StepLatency
 from ..core.truth import make_truth
 from ..interfaces import topics
 from ..interfaces.diagnostics_cdr import statuses_from_cdr
+from ..interfaces.topics import default_wait_set, observed_names  # (the nodes' names: spelled in topics)
 from . import convert, qos
 from .common import ERROR, OK, READY_KEY, WARN, LogThrottle, diagnostic, sequence_number, status, wall, while_up
 from .node_log import NodeLog
@@ -62,19 +63,6 @@ class _Writers:
         self.graph_count = -1  # writers in the ROS graph then
         self.sole = False  # the vehicle's own node alone
         self.most = 0  # the most writers seen at once (report, /diagnostics)
-
-
-def default_wait_set(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
-    """Fully qualified names of the nodes a run waits for: leader, sensor emulator, followers (of namespace
-    ``team``, '' = root)."""
-    t = team.rstrip("/")
-    return (f"{t}/leader", f"{t}/sensor_emulator") + tuple(f"{t}/{f}/follower" for f in follower_names)
-
-
-def observed_names(follower_names: tuple[str, ...], team: str = "") -> tuple[str, ...]:
-    """The status names an observer of the run hears before it says ready (``ros.ready_beacon``): the wait set's
-    nodes and the simulator."""
-    return (*default_wait_set(follower_names, team), f"{team.rstrip('/')}/simulator")
 
 
 class SimulatorNode(Node):
