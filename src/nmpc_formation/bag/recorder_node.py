@@ -5,8 +5,11 @@ period), each with a QoS that matches all its publishers (RELIABLE when they are
 history; the offered QoS of every publisher goes into metadata.yaml. SIGINT or SIGTERM stops
 taking new samples only after the queues are drained, then closes the bag so that it is readable.
 Every 0.5 s it reports on /diagnostics (status '/recorder', key 'subscribed' = every wanted topic
-that has a publisher is subscribed and matched; key 'ready' instead with -p announce_ready:=true,
-so that a lockstep start can wait for it). Every flush_period_s (0.5 s) what was written is flushed, so
+that has a publisher is subscribed and matched, on the writers' side too (``core.recording.WriterProof``: every
+writer's node heard on a reader made after the others); key 'ready' instead with -p announce_ready:=true, so that a
+lockstep start can wait for it; 'readers' = its own side of that, 'unproven' = the writers' nodes it still waits
+for; 'missed' = the messages it can prove it did not get, from the writers' sequence numbers, also in metadata.yaml's
+custom_data and said when it closes). Every flush_period_s (0.5 s) what was written is flushed, so
 a SIGKILL loses at most that (``formation-bag reindex`` makes the rest readable); max_bag_duration_s /
 max_bag_size_mib split the bag into several data files; compression:=zstd compresses it (``bag.sink``).
 
@@ -28,21 +31,25 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.signals import SignalHandlerOptions
 
+from ..core.recording import MISSED_KEY, MISSED_TOPICS_KEY, SequenceGaps, WriterProof, format_missed
 from ..interfaces import codec, qos, topics
 from ..interfaces.codec import READY_KEY
+from ..interfaces.diagnostics_cdr import statuses_from_cdr
 from ..interfaces.qos import subscription_spec
 from ..interfaces.rclpy_adapter import RCLPY, message_class, qos_profile, qos_spec
 from ..interfaces.rosbags_adapter import bag_qos
+from ..ros.common import sequence_number
 from .errors import BagError
 from .recorder_params import RecorderParams, read_recorder_params
 from .sink import BagSink
 
-__all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main"]
+__all__ = ["RecorderNode", "RecorderParams", "read_recorder_params", "main", "MISSED_KEY", "MISSED_TOPICS_KEY"]
 
-def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
+
+def _scenario_topics(sink: BagSink, data: bytes, team: str = "") -> tuple[str, ...]:
     """Truth and commands of every vehicle, sensors of every follower, of the scenario in a /scenario
-    message, and the truth of every intruder (no command: no node flies one): what ``ready`` waits for besides
-    what it has seen (an unreadable scenario: nothing)."""
+    message, and the truth of every intruder (no command: no node flies one), of namespace ``team`` ('' = root): what
+    ``ready`` waits for besides what it has seen (an unreadable scenario: nothing)."""
     import yaml
 
     try:
@@ -56,7 +63,32 @@ def _scenario_topics(sink: BagSink, data: bytes) -> tuple[str, ...]:
     out = [topics.truth(v) for v in [leader, *followers]] + [topics.cmd_accel(v) for v in [leader, *followers]]
     out += [topics.nav(f) for f in followers] + [topics.polar(f) for f in followers]
     out += [topics.truth(x) for x in intruders]
-    return tuple(out)
+    return tuple(team + t for t in out)
+
+
+def _scenario_nodes(sink: BagSink, data: bytes, team: str = "") -> tuple[str, ...]:
+    """The run's own nodes (fully qualified names) of the scenario in a /scenario message: the simulator, the leader,
+    the sensor emulator and every follower, of namespace ``team`` ('' = root; unreadable: none)."""
+    import yaml
+
+    try:
+        msg: Any = sink.typestore.deserialize_cdr(data, "std_msgs/msg/String")
+        followers = tuple(str(f) for f in yaml.safe_load(msg.data).get("followers", {}))
+    except Exception:  # not our scenario format: only the nodes that speak are waited for
+        return ()
+    return topics.observed_names(followers, team)
+
+
+def _team_of_scenario(topic: str) -> str | None:
+    """The team's namespace ('' = root) of a team's /scenario topic ('/team2/scenario' -> '/team2'), else None."""
+    if topic == topics.SCENARIO or topic.endswith(topics.SCENARIO):
+        return topic[: -len(topics.SCENARIO)]
+    return None
+
+
+def _fqn(info: Any) -> str:
+    """Fully qualified node name of an endpoint info of the ROS graph."""
+    return f"{info.node_namespace.rstrip('/')}/{info.node_name}"
 
 
 class RecorderNode(Node):
@@ -80,6 +112,15 @@ class RecorderNode(Node):
         self._gids: dict[str, set[Any]] = {}
         self._warned: set[str] = set()
         self._expected: tuple[str, ...] = ()  # from /scenario: topics every formation run has
+        self._formation: tuple[str, ...] = ()  # from /scenario: the run's own nodes, which must prove their writers
+        self._writer_nodes: dict[str, set[str]] = {}  # recorded topic -> nodes of its writers (the ROS graph)
+        self.proof = WriterProof()
+        self.gaps = SequenceGaps()
+        self._probe: Any = None  # the /diagnostics reader made after every recorded reader (WriterProof)
+        self._said_ready = False  # ready was said once (then /diagnostics is no longer read for speakers)
+        self._scenario_topic = ""  # the /scenario topic (of a team's namespace) whose scenario arrived
+        self._t0 = time.monotonic()  # wall time [s] of the start
+        self._readers_at: float | None = None  # wall time [s] the readers' side of ready held since
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos_profile(qos.DIAGNOSTICS))
         self.discover()
         self.timer = self.create_timer(period, self.discover)
@@ -101,13 +142,16 @@ class RecorderNode(Node):
             self.get_logger().warning(text)
 
     def discover(self) -> None:
-        """Subscribe to every wanted topic that has a publisher; note the QoS of new publishers."""
+        """Subscribe to every wanted topic that has a publisher; note the QoS and the nodes of new publishers; after
+        new readers, a new probe (``WriterProof``)."""
+        made = False
         for topic, types in self.get_topic_names_and_types():
             if not self._wanted(topic):
                 continue
             pubs = self.get_publishers_info_by_topic(topic)
             if not pubs:
                 continue
+            self._writer_nodes[topic] = {_fqn(p) for p in pubs}
             if topic in self._subs:
                 for p in pubs:
                     gid = bytes(p.endpoint_gid)
@@ -133,11 +177,65 @@ class RecorderNode(Node):
             self._subs[topic] = self.create_subscription(
                 cls, topic, lambda data, info, t=topic: self._on_message(t, data, info),
                 qos_profile(subscription_spec(offered, self.depth)), raw=True)
+            made = True
             self.get_logger().debug(f"recording {topic} [{msgtype}]")
+        if made:
+            self._new_probe()
+        if not self._said_ready and self.ready():
+            self.publish_status()  # now, not at the next period: the start waits for it
+
+    def _new_probe(self) -> None:
+        """A /diagnostics reader made after every recorded reader: a status heard on it proves that its node's
+        process has matched its writers to all of them (``core.recording.WriterProof``)."""
+        if self._probe is not None:
+            self.destroy_subscription(self._probe)
+        g = self.proof.new_probe()
+        self._probe = self.create_subscription(DiagnosticArray, topics.DIAGNOSTICS,
+                                               lambda data, g=g: self._on_probe(data, g),
+                                               qos_profile(qos.DIAGNOSTICS), raw=True)
+
+    def _status_names(self, data: bytes) -> list[str]:
+        """Names of the statuses in a /diagnostics message that are writers' nodes ([] for bytes that are not a
+        DiagnosticArray)."""
+        names = set().union(*self._writer_nodes.values(), self._formation)
+        try:
+            return [name for name, _ in statuses_from_cdr(data, names)[1]]
+        except (ValueError, IndexError, UnicodeDecodeError):
+            return []
+
+    def _on_probe(self, data: bytes, generation: int) -> None:
+        for name in self._status_names(data):
+            self.proof.heard(name, generation)
+
+    def unproven(self) -> list[str]:
+        """Nodes of writers of recorded topics not yet proven to reach the recorder (``WriterProof.unproven``)."""
+        me = self.get_fully_qualified_name()
+        writers = {n for t, nodes in self._writer_nodes.items() if t in self._subs for n in nodes} - {me}
+        return self.proof.unproven(writers, self._formation)
 
     def ready(self) -> bool:
         """Every wanted topic that has a publisher is subscribed and matched, and once a /scenario arrived
-        also every truth, command and sensor topic of its vehicles (the lockstep start may go)."""
+        also every truth, command and sensor topic of its vehicles; matched on the writers' side too: every writer's
+        node heard on the probe (``unproven``). With announce_ready and /scenario recorded, not before a scenario
+        came (the lockstep start may go)."""
+        if not self._readers_ready():
+            self._readers_at = None
+            return False
+        if self._readers_at is None:
+            self._readers_at = time.monotonic()
+        if self.unproven():
+            return False
+        if not self._said_ready:
+            self._said_ready = True
+            now = time.monotonic()
+            self.get_logger().info(f"ready {now - self._t0:.2f} s after start: every writer's node proven "
+                                   f"{now - self._readers_at:.2f} s after the readers were matched")
+        return True
+
+    def _readers_ready(self) -> bool:
+        """The readers' side of ``ready``: subscribed and matched (and with announce_ready a scenario came)."""
+        if self._ready_key == READY_KEY and self._wanted(topics.SCENARIO) and not self._scenario_topic:
+            return False
         if self.selected and any(t not in self._subs for t in self.selected):
             return False
         if any(t not in self._subs for t in self._expected if self._wanted(t)):
@@ -154,10 +252,15 @@ class RecorderNode(Node):
     def publish_status(self) -> None:
         """/diagnostics status '<fqn>' with ready, topics and messages (the run launcher may wait for it)."""
         n = sum(self.sink.counts.values())
-        st = codec.status(RCLPY, self.get_fully_qualified_name(), "recorder", DiagnosticStatus.OK,
-                          f"recording {len(self._subs)} topics",
-                          {self._ready_key: self.ready(), "topics": len(self._subs), "messages": n,
-                           "path": str(self.sink.path)})
+        missed = self.missed()
+        ready = self.ready()
+        text = f"recording {len(self._subs)} topics" + (f", missed {sum(missed.values())}" if missed else "")
+        st = codec.status(RCLPY, self.get_fully_qualified_name(), "recorder",
+                          DiagnosticStatus.WARN if missed else DiagnosticStatus.OK, text,
+                          {self._ready_key: ready, "readers": self._readers_at is not None,
+                           "topics": len(self._subs), "messages": n,
+                           "path": str(self.sink.path), "unproven": "" if ready else ",".join(self.unproven()),
+                           "missed": sum(missed.values()), "missed_topics": format_missed(missed)})
         self.pub_diag.publish(codec.diagnostic(RCLPY, -1, 1.0, [st]))
 
     def _on_message(self, topic: str, data: bytes, info: dict[str, int]) -> None:
@@ -165,14 +268,37 @@ class RecorderNode(Node):
         executor got round to it: across topics that keeps the causal order of a lockstep run."""
         ts = int(info.get(self._stamp_key, 0) or 0) if isinstance(info, dict) else 0
         self.sink.write(topic, ts if ts > 0 else time.time_ns(), data)
-        if topic == topics.SCENARIO and not self._expected:
-            self._expected = _scenario_topics(self.sink, data)
+        sub = self._subs.get(topic)
+        lost = self.gaps.seen(topic, sequence_number(info), sub.get_publisher_count() if sub is not None else 0)
+        if lost and (topic in self._expected or self.gaps.topics[topic].skipped):
+            self._warn_once(f"missed {topic}", f"topic {topic}: missed {lost} messages (by the writer's sequence "
+                            "numbers; counted in /diagnostics 'missed' and in the bag's metadata)")
+        if topic == topics.DIAGNOSTICS and not self._said_ready:
+            for name in self._status_names(data):
+                self.proof.spoke(name)
+        team = _team_of_scenario(topic) if not self._scenario_topic else None
+        if team is not None:
+            self._scenario_topic = topic
+            self._expected = _scenario_topics(self.sink, data, team)
+            self._formation = _scenario_nodes(self.sink, data, team)
+
+    def missed(self) -> dict[str, int]:
+        """Messages the recorder can prove it missed, per topic (``SequenceGaps.missed``; the numbers before the
+        first recorded message count on the run's truth, command and sensor topics, where nothing comes before)."""
+        return self.gaps.missed(self._expected)
 
     def close(self) -> None:
+        missed = self.missed()
+        self.sink.custom_data[MISSED_KEY] = str(sum(missed.values()))
+        if missed:
+            self.sink.custom_data[MISSED_TOPICS_KEY] = format_missed(missed)
         self.sink.close()
         n = sum(self.sink.counts.values())
         self.get_logger().info(f"wrote {n} messages on {len(self.sink.counts)} topics to {self.sink.path} "
                                f"({len(self.sink.files)} data file{'s' if len(self.sink.files) != 1 else ''})")
+        if missed:
+            self.get_logger().warning(f"missed {sum(missed.values())} messages (the writers' sequence numbers skip "
+                                      f"them): {format_missed(missed)}")
 
 
 def main(args: list[str] | None = None) -> None:

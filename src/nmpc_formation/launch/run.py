@@ -153,9 +153,28 @@ def _say_bag(path: Path, storage: str) -> None:
     """The recorded bag's path on stdout (and whether it is closed: a killed recorder leaves no metadata.yaml)."""
     if (path / "metadata.yaml").is_file():
         print(f"run_formation: bag {path} ({storage})", flush=True)
+        missed = _bag_missed(path)
+        if missed:
+            _say(f"the recorder missed messages that the writers numbered (the bag lacks them): {missed}")
     elif path.is_dir():
         _say(f"bag {path} ({storage}) was not closed (the recorder died): formation-bag reindex {path} "
              "makes it readable")
+
+
+def _bag_missed(path: Path) -> str:
+    """What the recorder wrote into metadata.yaml of the messages it can prove it missed ('' for none or unknown)."""
+    import yaml
+
+    from ..core.recording import MISSED_KEY, MISSED_TOPICS_KEY
+
+    try:
+        doc = yaml.safe_load((path / "metadata.yaml").read_text(encoding="utf-8"))
+        custom = doc["rosbag2_bagfile_information"].get("custom_data") or {}
+    except (OSError, yaml.YAMLError, KeyError, TypeError, AttributeError):
+        return ""
+    if str(custom.get(MISSED_KEY, "0")) == "0":
+        return ""
+    return f"{custom.get(MISSED_KEY)} ({custom.get(MISSED_TOPICS_KEY, '')})"
 
 
 def _fly(args: argparse.Namespace, plan: _Plan, env: dict[str, str],
