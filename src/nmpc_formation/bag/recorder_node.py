@@ -36,9 +36,8 @@ from ..interfaces import codec, qos, topics
 from ..interfaces.codec import READY_KEY
 from ..interfaces.diagnostics_cdr import statuses_from_cdr
 from ..interfaces.qos import subscription_spec
-from ..interfaces.rclpy_adapter import RCLPY, message_class, qos_profile, qos_spec
+from ..interfaces.rclpy_adapter import RCLPY, message_class, qos_profile, qos_spec, sequence_number
 from ..interfaces.rosbags_adapter import bag_qos
-from ..ros.common import sequence_number
 from .errors import BagError
 from .recorder_params import RecorderParams, read_recorder_params
 from .sink import BagSink

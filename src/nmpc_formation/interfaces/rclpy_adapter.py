@@ -1,4 +1,5 @@
-"""The rclpy side of the interfaces: message classes by type name, and QoS specs as rclpy profiles.
+"""The rclpy side of the interfaces: message classes by type name, QoS specs as rclpy profiles, a MessageInfo's
+publication sequence number.
 
 rclpy and the message packages are imported on first use, so that this package imports without them.
 """
@@ -6,13 +7,14 @@ rclpy and the message packages are imported on first use, so that this package i
 from __future__ import annotations
 
 import importlib
+from collections.abc import Mapping
 from functools import cache
 from typing import Any
 
 from . import codec
 from .qos import Durability, History, Liveliness, QosSpec, Reliability
 
-__all__ = ["RCLPY", "message_class", "qos_profile", "qos_spec"]
+__all__ = ["RCLPY", "message_class", "qos_profile", "qos_spec", "sequence_number"]
 
 
 @cache
@@ -57,3 +59,13 @@ def qos_spec(profile: Any) -> QosSpec:
                    _enum(Durability, profile.durability), int(profile.deadline.nanoseconds),
                    int(profile.lifespan.nanoseconds), _enum(Liveliness, profile.liveliness),
                    int(profile.liveliness_lease_duration.nanoseconds), bool(profile.avoid_ros_namespace_conventions))
+
+
+def sequence_number(info: Any) -> int | None:
+    """The writer's publication sequence number in an rclpy MessageInfo (a dict), or None when the rmw gives none.
+
+    (rmw's RMW_MESSAGE_INFO_SEQUENCE_NUMBER_UNSUPPORTED is UINT64_MAX; 0 is never a sample's number.)"""
+    seq = info.get("publication_sequence_number") if isinstance(info, Mapping) else None
+    if not isinstance(seq, int) or isinstance(seq, bool) or seq <= 0 or seq >= 2**64 - 1:
+        return None
+    return seq

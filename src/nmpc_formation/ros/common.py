@@ -17,7 +17,7 @@ from ..core.errors import MeasurementError
 from ..core.step_clock import StepClock
 from ..interfaces import codec
 from ..interfaces.codec import READY_KEY, fmt, is_ready_status
-from ..interfaces.rclpy_adapter import RCLPY
+from ..interfaces.rclpy_adapter import RCLPY, sequence_number  # (sequence_number: of every node's MessageInfo)
 
 __all__ = ["diagnostic", "status", "fatal", "wall", "READY_KEY", "is_ready_status", "fmt", "sequence_number",
            "Refusals", "StepRefused", "offer_step", "write_json", "LogThrottle", "while_up"]
@@ -42,16 +42,6 @@ def while_up(node: Any, work: Callable[[], None]) -> None:
     except Exception:
         if node.context.ok():
             raise
-
-
-def sequence_number(info: Any) -> int | None:
-    """The writer's publication sequence number in an rclpy MessageInfo (a dict), or None when the rmw gives none.
-
-    (rmw's RMW_MESSAGE_INFO_SEQUENCE_NUMBER_UNSUPPORTED is UINT64_MAX; 0 is never a sample's number.)"""
-    seq = info.get("publication_sequence_number") if isinstance(info, Mapping) else None
-    if not isinstance(seq, int) or isinstance(seq, bool) or seq <= 0 or seq >= 2**64 - 1:
-        return None
-    return seq
 
 
 def status(name: str, hardware_id: str, level: bytes, message: str, values: Mapping[str, Any]) -> DiagnosticStatus:
