@@ -37,9 +37,11 @@ def _refused(d: dict[str, Any]) -> str:
 
 
 def test_the_truth_block_defaults_to_the_point_mass_and_reads_every_key() -> None:
-    sc = parse_scenario(_doc(model="jsbsim", aircraft="c172p", altitude_m=500.0))
-    assert (sc.truth.model, sc.truth.aircraft, sc.truth.altitude) == ("jsbsim", "c172p", 500.0)
+    sc = parse_scenario(_doc(model="jsbsim", aircraft="c172p", altitude_m=500.0, energy_band_m=25.0))
+    assert (sc.truth.model, sc.truth.aircraft, sc.truth.altitude, sc.truth.energy_band) == ("jsbsim", "c172p", 500.0,
+                                                                                            25.0)
     assert parse_scenario(_doc()).truth.model == "point_mass"
+    assert parse_scenario(_doc(model="jsbsim")).truth.energy_band == 0.0
 
 
 @pytest.mark.parametrize(("truth", "expected"), [
@@ -49,7 +51,9 @@ def test_the_truth_block_defaults_to_the_point_mass_and_reads_every_key() -> Non
     ({"model": "jsbsim", "aircraft": "./no/such/dir"}, "key 'truth.aircraft' = './no/such/dir': must be a JSBSim"),
     ({"model": "jsbsim", "altitude_m": -5}, "key 'truth.altitude_m' = -5: must be a number in (0, 20000] (m above"),
     ({"model": "jsbsim", "altitude_m": "high"}, "key 'truth.altitude_m' = 'high'"),
-    ({"model": "jsbsim", "rate_hz": 60}, "unknown key 'truth.rate_hz' (allowed here: model, aircraft, altitude_m)"),
+    ({"model": "jsbsim", "energy_band_m": -1}, "key 'truth.energy_band_m' = -1: must be a number in [0, 500] (m, 0"),
+    ({"model": "jsbsim", "rate_hz": 60}, "unknown key 'truth.rate_hz' (allowed here: model, aircraft, altitude_m, "
+                                         "energy_band_m)"),
 ])
 def test_bad_truth_keys_are_refused_in_one_line_naming_the_key(truth: dict[str, Any], expected: str) -> None:
     assert expected in _refused(_doc(**truth))
@@ -128,6 +132,18 @@ def test_paper_jsbsim_is_the_paper_but_for_the_cubs_and_the_leaders_a_t_amplitud
                                                                    paper.followers + (paper.leader,)))
 
 
+def test_paper_jsbsim_energy_is_paper_jsbsim_but_for_the_energy_trade_and_its_envelope() -> None:
+    """docs/jsbsim.md, "Trading height for speed": 40 m of height, the controller's a_T within +-1.0 m/s^2."""
+    cubs = load_scenario(PAPER.parent / "paper_jsbsim.yaml")
+    trade = load_scenario(PAPER.parent / "paper_jsbsim_energy.yaml")
+    assert trade.truth.energy_band == 40.0 and cubs.truth.energy_band == 0.0
+    assert trade.controller.envelope == (-1.0, 1.0, -9.81, 9.81)
+    same = dataclasses.replace(trade, name=cubs.name, source=cubs.source,
+                               truth=cubs.truth, controller=dataclasses.replace(trade.controller, a_t_min=-0.5,
+                                                                                a_t_max=0.7))
+    assert same == cubs
+
+
 def test_formation_sim_json_carries_what_the_flight_asked_of_each_airframe(tmp_path: Path) -> None:
     d = _doc(model="jsbsim")
     d["duration_s"] = 10.0
@@ -141,3 +157,17 @@ def test_formation_sim_json_carries_what_the_flight_asked_of_each_airframe(tmp_p
     f1 = truth["vehicles"]["F1"]
     assert 280.0 < f1["altitude_min_m"] <= f1["altitude_max_m"] < 320.0
     assert set(f1["saturated_share"]) == {"aileron", "elevator", "throttle", "rudder"}
+
+
+def test_the_progress_meter_shows_on_a_terminal_only(monkeypatch: pytest.MonkeyPatch,
+                                                     capsys: pytest.CaptureFixture[str]) -> None:
+    """A slow flight (a JSBSim step on a loaded machine) once put the meter's line before a one-line error."""
+    clock = iter([0.0, 5.0, 0.0, 9.0])  # each meter reads its start, then one step
+    monkeypatch.setattr(sim.time, "perf_counter", lambda: next(clock))
+    quiet = sim._Progress()  # capsys: stderr is not a terminal
+    quiet(1, 10)
+    assert capsys.readouterr().err == "" and not quiet.shown
+    monkeypatch.setattr(sim.sys.stderr, "isatty", lambda: True)
+    shown = sim._Progress()
+    shown(10, 10)
+    assert capsys.readouterr().err == "\r  step 10/10 (100 %), 9.0 s\n" and shown.shown

@@ -40,16 +40,18 @@ def write_csv(path: Path, series: Series) -> None:
 
 
 class _Progress:
-    """Progress on stderr for runs that take more than a couple of seconds."""
+    """Progress on stderr, when it is a terminal, for runs that take more than a couple of seconds (in a log or a
+    pipe a carriage-return meter is noise, and it would put a second line before a one-line error)."""
 
     def __init__(self) -> None:
         self.t0 = time.perf_counter()
         self.last = 0.0
         self.shown = False
+        self.enabled = sys.stderr.isatty()
 
     def __call__(self, k: int, n: int) -> None:
         now = time.perf_counter() - self.t0
-        if now > 2.0 and (now - self.last > 1.0 or k == n):
+        if self.enabled and now > 2.0 and (now - self.last > 1.0 or k == n):
             self.last = now
             self.shown = True
             sys.stderr.write(f"\r  step {k}/{n} ({100 * k / n:.0f} %), {now:.1f} s")
