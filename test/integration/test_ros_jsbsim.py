@@ -76,6 +76,27 @@ def test_lockstep_cubs_equal_in_process_and_the_truth_topic_carries_the_bank(dom
 
 
 
+def test_lockstep_cubs_trading_height_for_speed_equal_in_process(domain_id: int, tmp_path: Path) -> None:
+    """paper_jsbsim_energy cut to 8 s: F1 dives to join (the autopilot's energy trade, inside the simulator node's
+    truth as in-process); states and commands bit for bit, and the truth topic's altitude shows the dive."""
+    energy = JSBSIM.parent / "paper_jsbsim_energy.yaml"
+    bag = tmp_path / "bag"
+    res = _run(["--scenario", str(energy), "--duration", "8", "--record", str(bag)], domain_id, tmp_path / "run")
+    assert res.returncode == 0, res.stdout + res.stderr
+    sc = load_scenario(truncate_scenario(str(energy), 8.0, tmp_path / "ref.yaml"))
+    assert sc.truth.energy_band == 40.0
+    ref = run_scenario(sc, "auto")
+    rep = np.load(tmp_path / "run" / "simulator.npz")
+    assert np.array_equal(rep["states"], ref.states) and np.array_equal(rep["commands"], ref.commands)
+    assert ref.commands[:, 1, 0].max() > 0.9  # F1 asks more a_T than the Cub's throttle gives (0.7)
+    with open_bag(bag) as r:
+        h = [codec.truth_pose_from_msg(r.decode(raw, conn.msgtype), "F1", sc.controller.dt)[1][0]
+             for conn, _, raw in r.messages([topics.truth("F1")])]
+    # measured 6.2 m below by 8 s: it dived for it, within the 40 m band
+    assert len(h) == sc.steps + 1 and 300.0 - min(h) > 3.0
+    assert 300.0 - min(h) < 40.0 + 3.0
+
+
 def test_lockstep_intruder_cub_equals_in_process(domain_id: int, tmp_path: Path) -> None:
     """intruder_crossing_jsbsim cut to 31 s (X1, a J3Cub of its own, crosses F1's path at 30 s): the simulator node
     flies the intruder's FDM as run_scenario does, states and commands bit for bit, and its report gives X1's

@@ -125,6 +125,9 @@ class TruthModel:
     """'jsbsim': a model the jsbsim wheel ships, or a directory of one's own (relative to the scenario file)."""
     altitude: float = 300.0
     """'jsbsim': the altitude every vehicle starts at and holds [m above the ground]."""
+    energy_band: float = 0.0
+    """'jsbsim': the height [m] each autopilot may trade for speed above or below ``altitude`` (TECS's split,
+    ``AutopilotGains.energy_band_m``); 0: the altitude is held."""
 
 
 @dataclass(frozen=True)

@@ -297,6 +297,8 @@ TRUTH = (
     Key("aircraft", "label", attr="aircraft", default=_default(TruthModel, "aircraft")),
     Key("altitude_m", "number", 0.0, 20000.0, lo_open=True, unit="m above the ground", attr="altitude",
         default=_default(TruthModel, "altitude")),
+    Key("energy_band_m", "number", 0.0, 500.0, unit="m, 0: off", attr="energy_band",
+        default=_default(TruthModel, "energy_band")),
 )
 MAX_WIND_MPS = 50.0
 """abs(steady wind component) [m/s]: about 100 kt, beyond what a light aircraft flies in."""

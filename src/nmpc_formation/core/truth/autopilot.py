@@ -14,7 +14,14 @@ pitch attitude, altitude with commanded pitch, airspeed with throttle):
 - speed: a reference V_ref integrated from the commanded a_T, followed by a PI on the throttle with a_T as
   feed-forward; an underspeed protection (as TECS's): with the throttle full and the speed below
   ``speed_protect_mps`` the pitch command comes down in proportion, the altitude yielding to the speed (in
-  turbulence the altitude loop otherwise pitched a J3Cub up into a stall, docs/wind.md).
+  turbulence the altitude loop otherwise pitched a J3Cub up into a stall, docs/wind.md);
+- energy trade (TECS's split, optional: ``energy_band_m`` > 0): the part of a commanded a_T the throttle alone
+  cannot give (beyond ``a_t_throttle_min`` / ``a_t_throttle_max``) comes from height: the held altitude moves at
+  h_dot = -(a_T - a_T,throttle) V / g, within +-``energy_band_m`` of the trim's altitude and ``climb_rate_max_mps``,
+  with the flight-path angle h_dot / V as the pitch's feed-forward; the throttle is asked for the total energy
+  rate, a_T + g h_dot / V. When the command is inside the throttle's range the height borrowed is paid back
+  (time constant ``energy_return_s``) with what the throttle has left. A dive gains speed, a zoom climb sheds it:
+  a join at +-1.5 m/s^2 instead of the J3Cub's +0.7 / -0.5 (docs/jsbsim.md, "Trading height for speed").
 
 Every integrator has conditional anti-windup (it stops while its output is saturated in the direction the error
 pushes), every output is clipped to the FDM's normalized range, and V_ref stays within ``speed_lead_mps`` of
@@ -119,6 +126,17 @@ class AutopilotGains:
     """Underspeed protection: below this speed [m/s] with the throttle full, the altitude yields to the speed."""
     k_protect: float = 0.05
     """Underspeed protection: pitch command taken off [rad] per m/s below ``speed_protect_mps``."""
+    energy_band_m: float = 0.0
+    """Energy trade: the height [m] above or below the trim's altitude the speed may borrow; 0: off, the altitude
+    held (every result before the trade)."""
+    a_t_throttle_min: float = -0.5
+    """Energy trade: the a_T [m/s^2] idle gives in level flight (the J3Cub at 30 m/s: -0.53)."""
+    a_t_throttle_max: float = 0.7
+    """Energy trade: the a_T [m/s^2] full throttle gives in level flight (the J3Cub at 30 m/s: +0.74)."""
+    climb_rate_max_mps: float = 4.0
+    """Energy trade: the largest climb or sink rate [m/s] it asks."""
+    energy_return_s: float = 10.0
+    """Energy trade: the time constant [s] of the return to the trim's altitude, with the throttle's margin."""
 
 
 def bank_for(a_n: float, phi_max: float) -> float:
@@ -153,6 +171,10 @@ class Autopilot:
         self.trim = trim
         self.theta_trim = theta_trim
         self.altitude_ref = altitude_m
+        self.altitude_hold = altitude_m
+        """The trim's altitude [m]; with the energy trade ``altitude_ref`` moves within the band about it."""
+        self.climb_ref = 0.0
+        """The climb rate [m/s] the energy trade asks (0 without it)."""
         self.speed_ref = speed_mps
         self.i_phi = 0.0
         self.i_beta = 0.0
@@ -178,9 +200,14 @@ class Autopilot:
                       + g.kr_yaw * (s.r - r_turn))
         rudder = _clip(rudder_raw, -1.0, 1.0)
         # longitudinal: altitude -> pitch (PI with climb-rate damping) -> elevator (PI-D, turn feed-forward)
+        a_t_energy = a_t
+        if g.energy_band_m > 0.0:
+            a_t_energy = self._trade(a_t, v, dt)
         e_h = self.altitude_ref - s.altitude
-        theta_raw = g.kp_h * e_h + g.ki_h * self.i_h - g.kd_h * s.climb_rate
+        theta_raw = g.kp_h * e_h + g.ki_h * self.i_h - g.kd_h * (s.climb_rate - self.climb_ref)
         theta_c = self.theta_trim + _clip(theta_raw, -g.theta_max, g.theta_max)
+        if g.energy_band_m > 0.0:
+            theta_c += self.climb_ref / v  # the flight-path angle of the climb asked
         # underspeed protection (TECS's): throttle full and still too slow, the nose comes down, the altitude yields
         deficit = g.speed_protect_mps - s.speed
         protect = deficit > 0.0 and self.last_throttle >= 1.0
@@ -196,7 +223,7 @@ class Autopilot:
         self.speed_ref = _clip(self.speed_ref + a_t * dt, max(g.speed_min_mps, s.speed - g.speed_lead_mps),
                                min(g.speed_max_mps, s.speed + g.speed_lead_mps))
         e_v = self.speed_ref - s.speed
-        throttle_raw = self.trim.throttle + g.k_at * a_t + g.kp_v * e_v + g.ki_v * self.i_v
+        throttle_raw = self.trim.throttle + g.k_at * a_t_energy + g.kp_v * e_v + g.ki_v * self.i_v
         throttle = _clip(throttle_raw, 0.0, 1.0)
         # integrators, each frozen while its output is saturated the way its error pushes
         self.i_phi = _integrate(self.i_phi, e_phi, dt, aileron_raw, -1.0, 1.0)
@@ -207,3 +234,23 @@ class Autopilot:
         self.i_v = _integrate(self.i_v, e_v, dt, throttle_raw, 0.0, 1.0)
         self.last_throttle = throttle
         return Surfaces(aileron, elevator, throttle, rudder)
+
+    def _trade(self, a_t: float, v: float, dt: float) -> float:
+        """The energy trade's step: moves ``altitude_ref`` and ``climb_ref``; returns the a_T [m/s^2] the throttle
+        is asked for (the total energy rate over V)."""
+        g = self.gains
+        if a_t > g.a_t_throttle_max and v < g.speed_max_mps:  # more than full throttle gives: dive for the rest
+            climb = -(a_t - g.a_t_throttle_max) * v / G
+        elif a_t < g.a_t_throttle_min and v > g.speed_protect_mps:  # more braking than idle: climb for the rest
+            climb = -(a_t - g.a_t_throttle_min) * v / G
+        else:  # pay the height back with the throttle's margin (none beyond the speed limits)
+            a = _clip(a_t, g.a_t_throttle_min, g.a_t_throttle_max)
+            climb = _clip(-(self.altitude_ref - self.altitude_hold) / g.energy_return_s,
+                          (g.a_t_throttle_min - a) * v / G, (g.a_t_throttle_max - a) * v / G)
+        climb = _clip(climb, -g.climb_rate_max_mps, g.climb_rate_max_mps)
+        lo, hi = self.altitude_hold - g.energy_band_m, self.altitude_hold + g.energy_band_m
+        if (self.altitude_ref <= lo and climb < 0.0) or (self.altitude_ref >= hi and climb > 0.0):
+            climb = 0.0
+        self.altitude_ref = _clip(self.altitude_ref + climb * dt, lo, hi)
+        self.climb_ref = climb
+        return a_t + G * climb / v

@@ -93,7 +93,8 @@ class JsbsimTruth:
         if with_intruders and sc.intruders:
             rows += [x.initial for x in sc.intruders]
             names = sc.all_names
-        return cls(names, aircraft, np.stack(rows), sc.truth.altitude, sc.controller.dt, wind=sc.wind,
+        gains = AutopilotGains(energy_band_m=sc.truth.energy_band) if sc.truth.energy_band > 0.0 else None
+        return cls(names, aircraft, np.stack(rows), sc.truth.altitude, sc.controller.dt, gains=gains, wind=sc.wind,
                    seed=sc.seed if seed is None else seed)
 
     @property

@@ -51,9 +51,9 @@ class StepResponse:
 
 def fly_step(aircraft: AircraftFiles, a_t: float, a_n: float, duration_s: float = 20.0, t_step: float = 2.0,
              speed_mps: float = 30.0, altitude_m: float = 300.0, window_s: float = 0.1,
-             gains: AutopilotGains | None = None) -> StepResponse:
+             gains: AutopilotGains | None = None, t_off: float | None = None) -> StepResponse:
     """Trim ``aircraft`` level at ``speed_mps``, ``altitude_m``, command (0, 0) until ``t_step`` [s], then (a_t,
-    a_n) [m/s^2] until ``duration_s``."""
+    a_n) [m/s^2] until ``t_off`` (None: ``duration_s``), then (0, 0) again."""
     dt = 1.0 / FDM_RATE_HZ
     fdm = JsbsimFdm(aircraft, dt, aircraft.model)
     trim = fdm.start(0.0, 0.0, speed_mps, 0.0, altitude_m)
@@ -64,7 +64,7 @@ def fly_step(aircraft: AircraftFiles, a_t: float, a_n: float, duration_s: float 
     s = fdm.airframe()
     rows[0] = (0.0, 0.0, 0.0, track[2], track[3], 0.0, s.phi, s.altitude, trim.surfaces.throttle)
     for i in range(n):
-        on = (i * dt) >= t_step - 1e-9
+        on = (i * dt) >= t_step - 1e-9 and (t_off is None or (i * dt) < t_off - 1e-9)
         cmd_t, cmd_n = (a_t, a_n) if on else (0.0, 0.0)
         s = fdm.airframe()
         surfaces = ap.step(cmd_t, cmd_n, s, dt)
