@@ -4,8 +4,10 @@
 # of the throttle's -0.5 / +0.7: mission I's join, which takes the whole 40 s on the throttle alone, ends within 3 m
 # (docs/jsbsim.md, "Trading height for speed"). With the wider envelope the joins close faster, and the braking-aware
 # terminal term (docs/offset_free.md) keeps them from overshooting: without it one NMPCF-M flight of 100 came within
-# 23 m of the leader under noise. Everything else, the leader too, as paper_jsbsim.yaml: the leader's profile asks no
-# more than the throttle gives and so never trades.
+# 23 m of the leader under noise. In light turbulence with 0.1 s of sensing latency the two followers, braking at
+# -1.0 m/s^2 into mission II's trail from either side, closed at 40 m/s and passed 3.7 m apart: the collision penalty
+# now grows with the closing speed (closing_margin_s: 0.5). Everything else, the leader too, as paper_jsbsim.yaml:
+# the leader's profile asks no more than the throttle gives and so never trades.
 name: paper_jsbsim_energy
 description: paper_jsbsim with the Cubs trading height for speed (a_T envelope +-1.0 m/s^2, 40 m of height)
 duration_s: 150.0
@@ -37,6 +39,7 @@ controller:
   airframe_lag_n_s: 0.7    #   a_N: it rolls into a turn; with noisy sensing and without these, 15 of 100 NMPCF-M
                            #   flights came below R_c (6.7 m), with them none (38.7 m)
   terminal_braking_weight: 1000.0  # ours (docs/offset_free.md): x rho_d; off in paper_jsbsim.yaml
+  closing_margin_s: 0.5    # ours: the penalty radius grows by 0.5 s x the closing speed (40 m/s: 20 m)
   mu: 10000.0              # not in the paper
   tolerance: 1.0e-7
   max_iterations: 200

@@ -134,12 +134,14 @@ def test_paper_jsbsim_is_the_paper_but_for_the_cubs_and_the_leaders_a_t_amplitud
 
 def test_paper_jsbsim_energy_is_paper_jsbsim_but_for_the_energy_trade_and_its_envelope() -> None:
     """docs/jsbsim.md, "Trading height for speed": 40 m of height, the controller's a_T within +-1.0 m/s^2 and the
-    braking-aware terminal term (1000 x rho_d)."""
+    braking-aware terminal term (1000 x rho_d), the closing margin (0.5 s)."""
     cubs = load_scenario(PAPER.parent / "paper_jsbsim.yaml")
     trade = load_scenario(PAPER.parent / "paper_jsbsim_energy.yaml")
     assert trade.truth.energy_band == 40.0 and cubs.truth.energy_band == 0.0
     assert trade.controller.envelope == (-1.0, 1.0, -9.81, 9.81) and trade.controller.terminal_braking_weight == 1000.0
-    throttle_only = dataclasses.replace(trade.controller, a_t_min=-0.5, a_t_max=0.7, terminal_braking_weight=0.0)
+    assert trade.controller.closing_margin == 0.5
+    throttle_only = dataclasses.replace(trade.controller, a_t_min=-0.5, a_t_max=0.7, terminal_braking_weight=0.0,
+                                        closing_margin=0.0)
     same = dataclasses.replace(trade, name=cubs.name, source=cubs.source, truth=cubs.truth, controller=throttle_only)
     assert same == cubs
 
