@@ -220,3 +220,35 @@ def test_cubs_with_the_envelope_command_within_it_stay_clear_of_r_c_and_end_near
         margins.below(f"{f} RMS a_T commanded", float(np.sqrt(np.mean(a[:, i, 0] ** 2))), 2.0)
         sat = s.meta["truth"]["vehicles"][f]["saturated_share"]["throttle"]
         margins.below(f"{f} share of FDM steps at a throttle limit", sat, 0.4)
+
+
+# --- the J3Cubs trading height for speed (docs/jsbsim.md, "Trading height for speed") ------------------------------
+
+
+@pytest.fixture(scope="module")
+def energy_flights() -> dict[str, Any]:
+    sc = load_scenario(CUBS.parent / "paper_jsbsim_energy.yaml")
+    return {"scenario": sc, **{mode: run_scenario(sc, mode) for mode in ("nmpcf", "nmpcf-m")}}
+
+
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_cubs_trading_height_for_speed_end_every_mission_within_3_m(
+        energy_flights: dict[str, Any], mode: str, margins) -> None:  # type: ignore[no-untyped-def]
+    """paper_jsbsim_energy.yaml, ideal sensors: issue 26's floor (abs(rho - rho_d) <= 3 m at every mission's end, never
+    below R_c), which mission I's join missed on the throttle alone (5.5 m NMPCF-M, 18.2 m NMPCF, the test above).
+    Measured on the four CPU paths: worst 2.23-2.24 m (nmpcf, I, F2) and 1.11 m (nmpcf-m, III, F2); smallest separation
+    53.4-53.5 / 51.6 m; F1 dives 10.9 m (nmpcf) to join, the band (40 m) never reached."""
+    sc = energy_flights["scenario"]
+    s = energy_flights[mode]
+    a = s.commands[:, 1:, :]
+    assert sc.controller.envelope[:2] == (-1.0, 1.0) and sc.truth.energy_band == 40.0
+    assert (a[..., 0] >= -1.0).all() and (a[..., 0] <= 1.0).all()
+    assert (a[..., 0] > 0.7).any() and (a[..., 0] < -0.5).any()  # beyond the throttle's own range, both ways
+    ms = mission_metrics(sc, s.states, s.commands)
+    margins.above("team min distance", min(m["team_min_distance_m"] for m in ms), sc.controller.collision_radius)
+    for m in ms:
+        for f, e in m["followers"].items():
+            margins.below(f"{f} terminal range error {m['name']}", e["terminal_range_error_m"], 3.0, e)
+    h = s.meta["truth"]["vehicles"]["F1"]
+    margins.above("F1 height traded (m)", sc.truth.altitude - h["altitude_min_m"], 3.0)
+    margins.below("F1 lowest altitude below the band (m)", sc.truth.altitude - h["altitude_min_m"], 40.0 + 3.0)
