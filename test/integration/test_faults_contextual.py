@@ -66,16 +66,23 @@ def test_contextual_bad_input_refused(tmp_path: Path, domain: Domain, kind: str)
     np.testing.assert_array_equal(res.commands, ref.commands)
 
 
+ROGUE_STEP = 50
+"""The step after which the rogue sends its one future-stamped intent (t ~ 5 s)."""
+
+
 def test_one_future_stamped_intent_does_not_cut_the_radio_link_realtime(tmp_path: Path, domain: Domain) -> None:
     """Realtime: ONE well-formed leader intent stamped 1000 steps ahead, sent at t ~ 5 s by a rogue process.
     The follower keeps only intents not older than its newest (follower_node._on_intent), so every true
-    intent after it is dropped: wanted, the link to the leader stays up."""
+    intent after it is dropped: wanted, the link to the leader stays up. The link comes up when the leader's
+    first intents arrive: on a quiet machine no switch at all, in a loaded CI run once lost at step 0 and up at step 21
+    (DDS discovery); what is asserted is that it was up when the rogue's intent came (step 50) and never switched
+    after it."""
     from support.faults.system import FormationRun, python_module
     sc_path = truncate_scenario(PAPER, 15.0, tmp_path / "scenario.yaml")
     run = FormationRun(sc_path, tmp_path, domain.env, timing="realtime",
                        extra_procs=[("rogue", python_module("support.faults.rogue", "--scenario", sc_path,
                                                             "--mode", "plausible", "--count", "1", "--stamp-offset",
-                                                            "1000", "--after-step", "50", "--wait-s", "60",
+                                                            "1000", "--after-step", str(ROGUE_STEP), "--wait-s", "60",
                                                             "--matches", "2"))])
     try:
         run.start()
@@ -88,4 +95,6 @@ def test_one_future_stamped_intent_does_not_cut_the_radio_link_realtime(tmp_path
     for f in ("F1", "F2"):
         leader_links = [s for s in rep.followers[f]["switches"] if s.get("link") == "leader"]
         print(f, "leader link switches:", leader_links)
-        assert [s for s in leader_links if s["step"] >= 10] == [], leader_links  # (realtime start: steps 0-1)
+        before = [s["state"] for s in leader_links if s["step"] < ROGUE_STEP]
+        assert (before or ["up"])[-1] == "up", leader_links  # up when the rogue's intent came (no switch: up throughout)
+        assert [s for s in leader_links if s["step"] >= ROGUE_STEP] == [], leader_links  # and never lost after it
