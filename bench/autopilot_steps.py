@@ -134,6 +134,20 @@ def energy_figure(name: str, out: Path) -> list[str]:
     return rows
 
 
+STEPS_HEADER = ("step", "target (m/s^2)", "settling time (s)", "overshoot", "steady (last 5 s)",
+                "max altitude change (m)", "bank at the end (deg)")
+ENERGY_HEADER = ("a_T commanded 2-10 s (m/s^2)", "autopilot", "a_T achieved, mean 3-8 s", "height borrowed (m)",
+                 "left at 50 s (m)", "speed at 10 s (m/s)")
+
+
+def _print_table(title: str, path: Path, header: tuple[str, ...], rows: list[str]) -> None:
+    """One figure's Markdown table on stdout, under its title and the figure's path."""
+    print(f"\n{title} ({path.relative_to(ROOT) if path.is_relative_to(ROOT) else path})\n")
+    print("| " + " | ".join(header) + " |")
+    print("|" + "---|" * len(header))
+    print("\n".join(rows))
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="autopilot_steps", description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -143,20 +157,10 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     for name in args.aircraft:
         path = args.out / f"autopilot_steps_{name}.png"
-        rows = figure(name, path)
-        print(f"\n{name} ({path.relative_to(ROOT) if path.is_relative_to(ROOT) else path})\n")
-        print("| step | target (m/s^2) | settling time (s) | overshoot | steady (last 5 s) | max altitude change (m) "
-              "| bank at the end (deg) |")
-        print("|---|---|---|---|---|---|---|")
-        print("\n".join(rows))
+        _print_table(f"{name}", path, STEPS_HEADER, figure(name, path))
     for name in args.energy_aircraft:
         path = args.out / f"autopilot_energy_{name}.png"
-        rows = energy_figure(name, path)
-        print(f"\n{name}, energy trade ({path.relative_to(ROOT) if path.is_relative_to(ROOT) else path})\n")
-        print("| a_T commanded 2-10 s (m/s^2) | autopilot | a_T achieved, mean 3-8 s | height borrowed (m) "
-              "| left at 50 s (m) | speed at 10 s (m/s) |")
-        print("|---|---|---|---|---|---|")
-        print("\n".join(rows))
+        _print_table(f"{name}, energy trade", path, ENERGY_HEADER, energy_figure(name, path))
     return 0
 
 
