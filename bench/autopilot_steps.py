@@ -28,7 +28,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from nmpc_formation.core.scenario.aircraft import find_aircraft  # noqa: E402
+from nmpc_formation.core.scenario.aircraft import AircraftFiles, find_aircraft  # noqa: E402
 from nmpc_formation.core.truth.autopilot import AutopilotGains, G  # noqa: E402
 from nmpc_formation.core.truth.step_response import StepResponse, fly_step, settling_time  # noqa: E402
 
@@ -50,12 +50,18 @@ def _row(label: str, r: StepResponse, a_t: float, a_n: float) -> str:
             f"{dh:.2f} | {math.degrees(float(r.phi[-1])):+.1f} |")
 
 
-def figure(name: str, out: Path) -> list[str]:
-    """Fly every step on aircraft ``name``, draw them to ``out``; the table rows."""
+def _aircraft(name: str) -> AircraftFiles:
+    """The JSBSim aircraft ``name``, or exit with one line."""
     aircraft = find_aircraft(name)
     if aircraft is None:
         msg = f"no JSBSim aircraft {name!r}"
         raise SystemExit(msg)
+    return aircraft
+
+
+def figure(name: str, out: Path) -> list[str]:
+    """Fly every step on aircraft ``name``, draw them to ``out``; the table rows."""
+    aircraft = _aircraft(name)
     flights = [(label, a_t, a_n, fly_step(aircraft, a_t, a_n)) for label, a_t, a_n in STEPS]
     fig, ax = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     for i, (label, _, a_n, r) in enumerate(flights):
@@ -97,10 +103,7 @@ ENERGY = AutopilotGains(energy_band_m=40.0)
 
 def energy_figure(name: str, out: Path) -> list[str]:
     """a_T steps of +-1.0 m/s^2 for 8 s, with and without the energy trade, on aircraft ``name``; the table rows."""
-    aircraft = find_aircraft(name)
-    if aircraft is None:
-        msg = f"no JSBSim aircraft {name!r}"
-        raise SystemExit(msg)
+    aircraft = _aircraft(name)
     fig, ax = plt.subplots(3, 1, figsize=(10, 9), sharex=True)
     rows = []
     for i, a_t in enumerate((1.0, -1.0)):

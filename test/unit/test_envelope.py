@@ -186,10 +186,15 @@ def test_beyond_u_max_keeps_its_message_where_the_envelope_leaves_that_axis_at_u
 # --- the paper's missions on J3Cubs with the Cub's envelope ---------------------------------------------------
 
 
+def _both_modes(path: Path) -> dict[str, Any]:
+    """The scenario at ``path`` and its flights in nmpcf and nmpcf-m."""
+    sc = load_scenario(path)
+    return {"scenario": sc, **{mode: run_scenario(sc, mode) for mode in ("nmpcf", "nmpcf-m")}}
+
+
 @pytest.fixture(scope="module")
 def cub_flights() -> dict[str, Any]:
-    sc = load_scenario(CUBS)
-    return {"scenario": sc, **{mode: run_scenario(sc, mode) for mode in ("nmpcf", "nmpcf-m")}}
+    return _both_modes(CUBS)
 
 
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
@@ -227,8 +232,7 @@ def test_cubs_with_the_envelope_command_within_it_stay_clear_of_r_c_and_end_near
 
 @pytest.fixture(scope="module")
 def energy_flights() -> dict[str, Any]:
-    sc = load_scenario(CUBS.parent / "paper_jsbsim_energy.yaml")
-    return {"scenario": sc, **{mode: run_scenario(sc, mode) for mode in ("nmpcf", "nmpcf-m")}}
+    return _both_modes(CUBS.parent / "paper_jsbsim_energy.yaml")
 
 
 @pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])

@@ -205,9 +205,8 @@ class Autopilot:
             a_t_energy = self._trade(a_t, v, dt)
         e_h = self.altitude_ref - s.altitude
         theta_raw = g.kp_h * e_h + g.ki_h * self.i_h - g.kd_h * (s.climb_rate - self.climb_ref)
-        theta_c = self.theta_trim + _clip(theta_raw, -g.theta_max, g.theta_max)
-        if g.energy_band_m > 0.0:
-            theta_c += self.climb_ref / v  # the flight-path angle of the climb asked
+        # + the flight-path angle of the climb the energy trade asks (0 without it)
+        theta_c = self.theta_trim + _clip(theta_raw, -g.theta_max, g.theta_max) + self.climb_ref / v
         # underspeed protection (TECS's): throttle full and still too slow, the nose comes down, the altitude yields
         deficit = g.speed_protect_mps - s.speed
         protect = deficit > 0.0 and self.last_throttle >= 1.0
