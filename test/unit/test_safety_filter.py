@@ -115,6 +115,44 @@ def test_the_output_is_finite_and_in_the_envelope_for_random_and_adversarial_inp
     assert np.all(np.isfinite(out)) and st.infeasible and st.barrier == -math.inf
 
 
+@pytest.mark.parametrize("kw", [{}, {"a_t_min": -0.5, "a_t_max": 0.7, "a_n_max": 9.81, "lag_t": 0.6, "lag_n": 0.7}])
+def test_the_followers_one_call_is_the_filter_on_its_relative_tracks_bit_for_bit(kw: dict[str, float]) -> None:
+    """``filter_tracks`` (the follower's every step: polar tracks in, one compiled call) against ``filter`` on
+    ``relative_tracks`` of the rows not lost: the same command bytes and status, the vehicle a row of the tracks;
+    formation neighbours, intruders at any range, lost rows, exact and noisy tracks, poisoned entries."""
+    from nmpc_formation.core.safety_filter import relative_tracks
+
+    rng = np.random.default_rng(11)
+    safe = _filter(**kw)
+    bad = [np.nan, np.inf, -np.inf, 0.0, 1e300]
+    acted = near = 0
+    for i in range(400):
+        m = int(rng.integers(1, 6))
+        states = np.column_stack([rng.uniform(0.0, 160.0, m), rng.uniform(-4, 4, m), rng.normal(0, 20, m),
+                                  rng.normal(0, 0.3, m), rng.uniform(15, 45, m), rng.uniform(-4, 4, m)])
+        root = rng.normal(0, 1.5, (m, 6, 6))
+        cov = None if i % 4 == 0 else root @ root.transpose(0, 2, 1)
+        lost = rng.uniform(size=m) < 0.25
+        cmd = rng.normal(0, 8, 2)
+        flown = rng.normal(0, 3, 2)
+        if i % 5 == 0:
+            flat = states.reshape(-1)
+            flat[int(rng.integers(0, flat.size))] = bad[int(rng.integers(0, len(bad)))]
+        own = np.array([rng.uniform(10, 70), rng.uniform(-4, 4)])
+        out, st = safe.filter_tracks(cmd, own, states, cov, lost, flown=flown)
+        seen = ~lost
+        pos, vel, pcov, vcov = relative_tracks(states[seen, :4], states[seen, 4:6], own,
+                                               None if cov is None else cov[seen, :4, :4])
+        ref, rst = safe.filter(cmd, own, pos, vel, pcov, vel_cov=vcov, flown=flown)
+        assert out.tobytes() == ref.tobytes(), i
+        rows = np.flatnonzero(seen)
+        assert st._replace(vehicle=-1) == rst._replace(vehicle=-1), (i, st, rst)
+        assert st.vehicle == (-1 if rst.vehicle < 0 else int(rows[rst.vehicle])), i
+        acted += st.active
+        near += st.near > 0
+    assert acted > 40 and near > 200, (acted, near)  # both paths of the filter compared, not only the pass
+
+
 def test_zero_range_is_flagged_infeasible_and_its_best_effort_is_in_the_envelope() -> None:
     out, st = _filter().filter(np.zeros(2), np.array([30.0, 0.0]), np.zeros((1, 2)), np.zeros((1, 2)),
                                np.zeros((1, 2, 2)))

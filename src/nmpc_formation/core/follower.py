@@ -14,7 +14,6 @@ the two fly the same numbers. Information modes (paper Sec. 2-4):
 
 from __future__ import annotations
 
-import dataclasses
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -26,7 +25,7 @@ from numpy.typing import NDArray
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
 from .offset_free import achieved_accel
-from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus, relative_tracks
+from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus
 from .sensing import OwnHistory
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
 from .tracker import PolarTracker, TrackerSettings
@@ -385,12 +384,8 @@ class FollowerController:
               lost: NDArray[np.bool_]) -> tuple[NDArray[np.float64], SafetyStatus]:
         """The NMPC's command through the safety filter, against every vehicle not lost (counted)."""
         assert self.safety is not None
-        seen = ~np.asarray(lost, dtype=bool)
-        cov = None if self._now is None else self._now.p[seen, :4, :4]
-        pos, vel, pcov, vcov = relative_tracks(init[seen, :4], init[seen, 4:6], own, cov)
-        out, status = self.safety.filter(cmd, own, pos, vel, pcov, vel_cov=vcov, flown=self._flown)
-        if status.vehicle >= 0:  # its index among the rows passed: among config.others instead
-            status = dataclasses.replace(status, vehicle=int(np.flatnonzero(seen)[status.vehicle]))
+        out, status = self.safety.filter_tracks(cmd, own, init, None if self._now is None else self._now.p, lost,
+                                                flown=self._flown)
         self.safety_interventions += status.active
         self.safety_infeasible += status.infeasible
         return out, status

@@ -131,9 +131,9 @@ class SafetySettings:
                 raise ValueError(msg)
 
 
-@dataclass(frozen=True)
-class SafetyStatus:
-    """What the filter did with one command."""
+class SafetyStatus(NamedTuple):
+    """What the filter did with one command (a named tuple: made every step, it costs a third of a frozen
+    dataclass)."""
 
     active: bool
     """The command was changed: to keep the barrier, or only to keep it finite, in the box and in the speed
@@ -179,29 +179,42 @@ def relative_tracks(polar: NDArray[np.float64], motion: NDArray[np.float64], own
 def _relative_kernel(polar: NDArray[np.float64], motion: NDArray[np.float64], v_f: float,  # noqa: PLR0913
                      gamma_f: float, cov: NDArray[np.float64], exact: bool, pos: NDArray[np.float64],
                      vel: NDArray[np.float64], pcov: NDArray[np.float64], vcov: NDArray[np.float64]) -> None:
-    """``relative_tracks`` row by row: J P J' with J the (2, 4) Jacobians of position and velocity."""
+    """``relative_tracks`` row by row (``_relative_row``)."""
     jp, jv = np.zeros((2, 4)), np.zeros((2, 4))
     for m in range(polar.shape[0]):
-        rho, lam, rd, ld = polar[m, 0], polar[m, 1], polar[m, 2], polar[m, 3]
-        c, s = math.cos(lam), math.sin(lam)
-        pos[m, 0], pos[m, 1] = rho * c, rho * s
-        vel[m, 0] = motion[m, 0] * math.cos(motion[m, 1]) - v_f * math.cos(gamma_f)
-        vel[m, 1] = motion[m, 0] * math.sin(motion[m, 1]) - v_f * math.sin(gamma_f)
-        if exact:
-            continue
-        jp[0, 0], jp[0, 1], jp[1, 0], jp[1, 1] = c, -rho * s, s, rho * c
-        jv[0, 0], jv[1, 0] = -ld * s, ld * c
-        jv[0, 1], jv[1, 1] = -rd * s - rho * ld * c, rd * c - rho * ld * s
-        jv[0, 2], jv[1, 2] = c, s
-        jv[0, 3], jv[1, 3] = -rho * s, rho * c
-        for jac, out in ((jp, pcov), (jv, vcov)):
-            for i in range(2):
-                for j in range(2):
-                    acc = 0.0
-                    for a in range(4):
-                        for b in range(4):
-                            acc += jac[i, a] * cov[m, a, b] * jac[j, b]
-                    out[m, i, j] = acc
+        pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1] = _relative_row(
+            polar[m, 0], polar[m, 1], polar[m, 2], polar[m, 3], motion[m, 0], motion[m, 1], v_f, gamma_f, cov, m,
+            exact, jp, jv, pcov[m], vcov[m])
+
+
+@njit(cache=True)
+def _relative_row(rho: float, lam: float, rd: float, ld: float, v_m: float,  # noqa: PLR0913 - a kernel
+                  gamma_m: float, v_f: float, gamma_f: float, cov: NDArray[np.float64], m: int, exact: bool,
+                  jp: NDArray[np.float64], jv: NDArray[np.float64], pc: NDArray[np.float64],
+                  vc: NDArray[np.float64]) -> tuple[float, float, float, float]:
+    """One track's relative position and velocity (returned: x, y, v_x, v_y) and, unless ``exact``, their (2, 2)
+    covariances J P J' into pc and vc (P: cov[m, :4, :4]; J the (2, 4) Jacobians of position and velocity; jp, jv
+    scratch)."""
+    c, s = math.cos(lam), math.sin(lam)
+    px, py = rho * c, rho * s
+    qx = v_m * math.cos(gamma_m) - v_f * math.cos(gamma_f)
+    qy = v_m * math.sin(gamma_m) - v_f * math.sin(gamma_f)
+    if exact:
+        return px, py, qx, qy
+    jp[0, 0], jp[0, 1], jp[1, 0], jp[1, 1] = c, -rho * s, s, rho * c
+    jv[0, 0], jv[1, 0] = -ld * s, ld * c
+    jv[0, 1], jv[1, 1] = -rd * s - rho * ld * c, rd * c - rho * ld * s
+    jv[0, 2], jv[1, 2] = c, s
+    jv[0, 3], jv[1, 3] = -rho * s, rho * c
+    for jac, out in ((jp, pc), (jv, vc)):
+        for i in range(2):
+            for j in range(2):
+                acc = 0.0
+                for a in range(4):
+                    for b in range(4):
+                        acc += jac[i, a] * cov[m, a, b] * jac[j, b]
+                out[i, j] = acc
+    return px, py, qx, qy
 
 
 def _clamp(x: float, lo: float, hi: float) -> float:
@@ -222,6 +235,8 @@ class _Work(NamedTuple):
     """(m,) ``other_accel_max`` for each (read only)."""
     zero_cov: NDArray[np.float64]
     """(m, 2, 2) zeros: the velocity covariance of exact tracks (read only)."""
+    zero_cov4: NDArray[np.float64]
+    """(m, 4, 4) zeros: the polar covariance of exact tracks (read only)."""
     p: NDArray[np.float64]
     vo: NDArray[np.float64]
     radius: NDArray[np.float64]
@@ -249,17 +264,19 @@ class SafetyFilter:
         # the own acceleration's bound in the screen (sqrt(2) x the box's largest: u_max's as before without one)
         own_acc = math.sqrt(2.0) * max(-lo_t, hi_t, n_max)
         self._params = np.array([s.u_max, s.speed_min, s.speed_max, s.dt, s.collision_radius, s.sigma_k,
-                                 s.other_accel_max, s.sample, float(self._t[-1]), lo_t, hi_t, n_max, own_acc])
+                                 s.other_accel_max, s.sample, float(self._t[-1]), lo_t, hi_t, n_max, own_acc,
+                                 float(self._n_first), self._h_first, float(self._n_backup), float(s.lagged)])
         # the lag: its coefficient over the commanded step and over a backup's sample, per axis
         self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
         self._buffers: dict[int, _Work] = {}
+        self._no_lag = np.zeros(2)  # the lag's state without one (read only: the kernels do not write it)
 
     def _work(self, m: int) -> _Work:
         """The screen's inputs of defaults and its buffers for m others, made once per m (the kernel overwrites the
         buffers every call; nothing returned refers to them)."""
         if m not in self._buffers:
             self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.zeros((m, 2, 2)),
-                                     np.empty((m, 2)), np.empty((m, 2)),
+                                     np.zeros((m, 4, 4)), np.empty((m, 2)), np.empty((m, 2)),
                                      np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1))
         return self._buffers[m]
 
@@ -279,7 +296,6 @@ class SafetyFilter:
         non-finite command or one outside the box (the envelope's, else abs(a_i) <= u_max); a_T never drives the
         speed out of [speed_min, speed_max] (nor further out).
         """
-        s = self.settings
         raw = np.ascontiguousarray(command, dtype=np.float64).reshape(2)
         v, gam = float(own[0]), float(own[1])
         if not (math.isfinite(v) and math.isfinite(gam)):
@@ -297,29 +313,62 @@ class SafetyFilter:
         cmd = np.empty(2)  # returned: its own array every step
         p, vo, radius, acc, growth, near, h0 = work.p, work.vo, work.radius, work.acc, work.growth, work.near, work.h0
         self._flown = self._lag_state(flown)
-        counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, self._n_first,
-                                self._h_first, self._n_backup, cmd, p, vo, radius, acc, growth, near, h0,
-                                self._lag, self._flown, s.lagged)
+        counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, cmd, p, vo,
+                                radius, acc, growth, near, h0, self._lag, self._flown)
+        return self._decide(raw, cmd, v, gam, counts, near, h0)
+
+    def filter_tracks(self, command: NDArray[np.float64], own: NDArray[np.float64], states: NDArray[np.float64],
+                      cov: NDArray[np.float64] | None, lost: NDArray[np.bool_],
+                      flown: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
+        """``filter`` on the follower's polar tracks, converted as ``relative_tracks`` converts them, in one
+        compiled call: the follower's every step (a step that passes the command on costs the solve little).
+
+        ``states`` (M, >= 6) [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s), V_m (m/s), gamma_m (rad)],
+        ``cov`` (M, >= 4, >= 4) their covariance (the first four; None: exact), ``lost`` (M,) the rows not to check
+        (tracks lost). The same command and status as ``filter`` on the other rows, bit for bit, except that
+        ``status.vehicle`` is a row of ``states``.
+        """
+        raw = np.ascontiguousarray(command, dtype=np.float64).reshape(2)
+        v, gam = float(own[0]), float(own[1])
+        if not (math.isfinite(v) and math.isfinite(gam)):
+            return self._in_box(raw), SafetyStatus(active=False, infeasible=True, barrier=-math.inf)
+        v = min(max(v, 0.0), VEL_CAP_MPS)
+        states = np.ascontiguousarray(states, dtype=np.float64)
+        m_all = states.shape[0]
+        exact = cov is None
+        work = self._work(m_all)
+        cmd = np.empty(2)  # returned: its own array every step
+        self._flown = self._lag_state(flown)
+        counts = _tracks_kernel(raw, v, gam, states, work.zero_cov4 if exact else np.ascontiguousarray(
+            cov, dtype=np.float64), exact, np.ascontiguousarray(lost, dtype=np.bool_), work.default_acc,
+            self._params, self._backups, cmd, work.p, work.vo, work.radius, work.acc, work.growth, work.near,
+            work.h0, self._lag, self._flown)
+        return self._decide(raw, cmd, v, gam, counts, work.near, work.h0)
+
+    def _decide(self, raw: NDArray[np.float64], cmd: NDArray[np.float64], v: float, gam: float,
+                counts: NDArray[np.int64], near: NDArray[np.int64], h0: NDArray[np.float64]) -> tuple[
+            NDArray[np.float64], SafetyStatus]:
+        """After the screen: cmd as it is where it keeps the barrier (or no vehicle is near), else the nearest
+        safe one. ``counts`` [near, ignored, bounding vehicle, changed, envelope] (the screen kernel's)."""
         n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
-        near = near[:n_near]
-        changed = bool(np.any(cmd != raw))  # made finite, boxed or kept in the speed envelope (NaN != NaN)
-        envelope = bool(cmd[0] != _clamp(float(raw[0]), self.settings.box[0], self.settings.box[1]))
+        changed, envelope = bool(counts[3]), bool(counts[4])
         if n_near == 0:
             return cmd, SafetyStatus(active=changed, infeasible=False, barrier=math.inf, ignored=ignored,
                                      envelope=envelope)
         if h0[0] >= 0.0:
             return cmd, SafetyStatus(active=changed, infeasible=False, barrier=float(h0[0]),
                                      vehicle=who0, near=n_near, ignored=ignored, envelope=envelope)
-        others = (p[:n_near], vo[:n_near], radius[:n_near], acc[:n_near], growth[:n_near])
+        work = self._buffers[near.shape[0]]
+        others = (work.p[:n_near], work.vo[:n_near], work.radius[:n_near], work.acc[:n_near], work.growth[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
         return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
-                                 vehicle=int(near[who]), near=int(near.size), ignored=ignored, envelope=envelope)
+                                 vehicle=int(near[who]), near=n_near, ignored=ignored, envelope=envelope)
 
     def _lag_state(self, flown: NDArray[np.float64] | None) -> NDArray[np.float64]:
         """(2,) the lag's state as the kernels take it: finite, within abs(a) <= u_max (zeros without a lag)."""
         s = self.settings
         if flown is None or not s.lagged:
-            return np.zeros(2)
+            return self._no_lag
         f = np.nan_to_num(np.asarray(flown, dtype=np.float64).reshape(2), nan=0.0, posinf=0.0, neginf=0.0)
         return np.clip(f, -s.u_max, s.u_max)
 
@@ -391,59 +440,117 @@ def _sigma_max(c00: float, c01: float, c10: float, c11: float, cap: float) -> fl
 
 
 @njit(cache=True)
-def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
-                   pos: NDArray[np.float64], vel: NDArray[np.float64], cov: NDArray[np.float64],
-                   vcov: NDArray[np.float64], acc_in: NDArray[np.float64], prm: NDArray[np.float64],
-                   backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int,
-                   cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
-                   radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
-                   near: NDArray[np.int64], h0: NDArray[np.float64], lag: NDArray[np.float64],
-                   flown: NDArray[np.float64], lagged: bool) -> NDArray[np.int64]:
-    """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
-    compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
-    against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0]."""
-    v_lo, v_hi, dt, r_c, k, a_def, sample, t_end = prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7], prm[8]
-    box_lo, box_hi, own_acc = (prm[9], -prm[11]), (prm[10], prm[11]), prm[12]
-    for i in range(2):  # NaN -> 0, into the box; a value already in it is copied as it is
+def _command_in_envelope(raw: NDArray[np.float64], v: float, prm: NDArray[np.float64],
+                         cmd: NDArray[np.float64]) -> float:
+    """raw into cmd, NaN as 0, in the box and a_T in the speed envelope (a value already in them copied as it is);
+    returns a_T as boxed, before the speed envelope."""
+    box_lo, box_hi = (prm[9], -prm[11]), (prm[10], prm[11])
+    for i in range(2):
         x, lo_i, hi_i = raw[i], box_lo[i], box_hi[i]
         cmd[i] = 0.0 if math.isnan(x) else (hi_i if x > hi_i else (lo_i if x < lo_i else x))
-    lo_v, hi_v = min(v_lo, v), max(v_hi, v)
-    lo, hi = (lo_v - v) / dt, (hi_v - v) / dt
+    boxed_t: float = cmd[0]
+    lo, hi = (min(prm[1], v) - v) / prm[3], (max(prm[2], v) - v) / prm[3]
     if not lo <= cmd[0] <= hi:
         cmd[0] = min(max(cmd[0], lo), hi)
-    cg, sg = math.cos(gam), math.sin(gam)
-    n, ignored = 0, 0
-    for m in range(pos.shape[0]):
-        px, py, qx, qy = pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1]
-        if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(qx) and math.isfinite(qy)):
-            ignored += 1
-            continue
-        a = acc_in[m]
-        a = min(max(a, 0.0), 100.0) if math.isfinite(a) else a_def
-        sig = _sigma_max(cov[m, 0, 0], cov[m, 0, 1], cov[m, 1, 0], cov[m, 1, 1], SIGMA_CAP_M)
-        grow = k * _sigma_max(vcov[m, 0, 0], vcov[m, 0, 1], vcov[m, 1, 0], vcov[m, 1, 1], SIGMA_V_CAP_MPS)
-        px, py = min(max(px, -POS_CAP_M), POS_CAP_M), min(max(py, -POS_CAP_M), POS_CAP_M)
-        ox = min(max(qx, -VEL_CAP_MPS), VEL_CAP_MPS) + v * cg
-        oy = min(max(qy, -VEL_CAP_MPS), VEL_CAP_MPS) + v * sg
-        r = r_c + k * sig
-        closing = math.hypot(ox, oy) + max(v, v_hi) + a * t_end + grow  # the dip between two samples
-        r = r + (closing * sample) ** 2 / (8.0 * max(r, 1.0))
-        reach = ((min(math.hypot(qx, qy), VEL_CAP_MPS) + grow) * t_end
-                 + 0.5 * (a + own_acc) * t_end * t_end)
-        if math.hypot(px, py) - r > reach:
-            continue
-        p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
-        radius[n], acc[n], growth[n], near[n] = r, a, grow, m
-        n += 1
-    out = np.zeros(3, dtype=np.int64)
+    return boxed_t
+
+
+@njit(cache=True)
+def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64],  # noqa: PLR0913 - a kernel
+              vc: NDArray[np.float64], a: float, v: float, cg: float, sg: float, prm: NDArray[np.float64], m: int,
+              n: int, p: NDArray[np.float64], vo: NDArray[np.float64], radius: NDArray[np.float64],
+              acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64]) -> int:
+    """Vehicle m's disc from its relative position, velocity, their (2, 2) covariances pc, vc and its acceleration
+    bound, made finite and screened: -1 ignored (a non-finite position or velocity), 0 too far to matter, 1 near
+    (written to row n of p, vo, radius, acc, growth, and m to near[n])."""
+    if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(qx) and math.isfinite(qy)):
+        return -1
+    sig = _sigma_max(pc[0, 0], pc[0, 1], pc[1, 0], pc[1, 1], SIGMA_CAP_M)
+    grow = prm[5] * _sigma_max(vc[0, 0], vc[0, 1], vc[1, 0], vc[1, 1], SIGMA_V_CAP_MPS)
+    v_hi, r_c, k, a_def, sample, t_end, own_acc = prm[2], prm[4], prm[5], prm[6], prm[7], prm[8], prm[12]
+    a = min(max(a, 0.0), 100.0) if math.isfinite(a) else a_def
+    px, py = min(max(px, -POS_CAP_M), POS_CAP_M), min(max(py, -POS_CAP_M), POS_CAP_M)
+    ox = min(max(qx, -VEL_CAP_MPS), VEL_CAP_MPS) + v * cg
+    oy = min(max(qy, -VEL_CAP_MPS), VEL_CAP_MPS) + v * sg
+    r = r_c + k * sig
+    closing = math.hypot(ox, oy) + max(v, v_hi) + a * t_end + grow  # the dip between two samples
+    r = r + (closing * sample) ** 2 / (8.0 * max(r, 1.0))
+    reach = ((min(math.hypot(qx, qy), VEL_CAP_MPS) + grow) * t_end
+             + 0.5 * (a + own_acc) * t_end * t_end)
+    if math.hypot(px, py) - r > reach:
+        return 0
+    p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
+    radius[n], acc[n], growth[n], near[n] = r, a, grow, m
+    return 1
+
+
+@njit(cache=True)
+def _screen_end(raw: NDArray[np.float64], cmd: NDArray[np.float64], boxed_t: float,  # noqa: PLR0913 - a kernel
+                v: float, gam: float, n: int, ignored: int, prm: NDArray[np.float64], backups: NDArray[np.float64],
+                p: NDArray[np.float64], vo: NDArray[np.float64], radius: NDArray[np.float64],
+                acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64],
+                h0: NDArray[np.float64], lag: NDArray[np.float64], flown: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The barrier of cmd against the n near vehicles (h0[0]) and the screen's counts (``_screen_kernel``)."""
+    out = np.zeros(5, dtype=np.int64)
     out[0], out[1] = n, ignored
+    # made finite, boxed or kept in the speed envelope (NaN != NaN); a_T limited by the speed envelope
+    out[3], out[4] = cmd[0] != raw[0] or cmd[1] != raw[1], cmd[0] != boxed_t
     if n > 0:
         h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
-        _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, n_first, h_first, n_backup, sample, lo_v, hi_v,
-                        p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who, kept, lag, flown, lagged)
+        _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, int(prm[13]), prm[14], int(prm[15]), prm[7],
+                        min(prm[1], v), max(prm[2], v), p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who,
+                        kept, lag, flown, prm[16] > 0.0)
         h0[0] = h[0]
         out[2] = near[who[0]]
     return out
+
+
+@njit(cache=True)
+def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
+                   pos: NDArray[np.float64], vel: NDArray[np.float64], cov: NDArray[np.float64],
+                   vcov: NDArray[np.float64], acc_in: NDArray[np.float64], prm: NDArray[np.float64],
+                   backups: NDArray[np.float64], cmd: NDArray[np.float64], p: NDArray[np.float64],
+                   vo: NDArray[np.float64], radius: NDArray[np.float64], acc: NDArray[np.float64],
+                   growth: NDArray[np.float64], near: NDArray[np.int64], h0: NDArray[np.float64],
+                   lag: NDArray[np.float64], flown: NDArray[np.float64]) -> NDArray[np.int64]:
+    """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
+    compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
+    against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0, command
+    changed, a_T limited by the speed envelope]."""
+    boxed_t = _command_in_envelope(raw, v, prm, cmd)
+    cg, sg = math.cos(gam), math.sin(gam)
+    n, ignored = 0, 0
+    for m in range(pos.shape[0]):
+        row = _disc_row(pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1], cov[m], vcov[m], acc_in[m], v, cg, sg, prm, m,
+                        n, p, vo, radius, acc, growth, near)
+        ignored, n = ignored + (row < 0), n + (row > 0)
+    return _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, p, vo, radius, acc, growth, near, h0,
+                       lag, flown)
+
+
+@njit(cache=True)
+def _tracks_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
+                   states: NDArray[np.float64], cov: NDArray[np.float64], exact: bool, lost: NDArray[np.bool_],
+                   acc_in: NDArray[np.float64], prm: NDArray[np.float64], backups: NDArray[np.float64],
+                   cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
+                   radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
+                   near: NDArray[np.int64], h0: NDArray[np.float64], lag: NDArray[np.float64],
+                   flown: NDArray[np.float64]) -> NDArray[np.int64]:
+    """``_screen_kernel`` on the rows of ``states`` not lost, converted as ``relative_tracks`` converts them (the same
+    arithmetic, ``_relative_row``); the vehicle indices (counts[2], near) are rows of ``states``."""
+    boxed_t = _command_in_envelope(raw, v, prm, cmd)
+    cg, sg = math.cos(gam), math.sin(gam)
+    jp, jv, pc, vc = np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 2)), np.zeros((2, 2))
+    n, ignored = 0, 0
+    for m in range(states.shape[0]):
+        if lost[m]:
+            continue
+        px, py, qx, qy = _relative_row(states[m, 0], states[m, 1], states[m, 2], states[m, 3], states[m, 4],
+                                       states[m, 5], v, gam, cov, m, exact, jp, jv, pc, vc)
+        row = _disc_row(px, py, qx, qy, pc, vc, acc_in[m], v, cg, sg, prm, m, n, p, vo, radius, acc, growth, near)
+        ignored, n = ignored + (row < 0), n + (row > 0)
+    return _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, p, vo, radius, acc, growth, near, h0,
+                       lag, flown)
 
 
 @njit(cache=True)
@@ -501,6 +608,10 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                         kept = j
                     if gap < worst:
                         worst, who = gap, m
+                # kept and worst only fall: a backup that can no longer beat the best so far is left (the same
+                # best, its h and who, as flying it to its end)
+                if kept < best_kept or (kept == best_kept and worst <= best_h):
+                    break
             if kept > best_kept or (kept == best_kept and worst > best_h):
                 best_kept, best_h, best_who = kept, worst, who
         out_h[c] = best_h if best_kept > n_backup or best_h < 0.0 else -math.inf
