@@ -1,13 +1,13 @@
 # radio.yaml's question on the crossing and four-follower scenarios (crossing.yaml: mission I's slots swapped;
 # four_followers.yaml: V, trail and wings, the V mirrored), 1x noise, five radio settings (perfect, latency 1 / 2 s,
 # loss 0.5, the Gilbert-Elliott burst), nmpcf and auto on each, nmpcf-m once (the radio does not change it).
-# Seeds 0-8: 9 a cell, what a loaded 2-core machine flew in 17 minutes (a four-follower flight took ~7 s), not the
-# issue's 100; raise stop and rerun to add seeds (the flown ones are skipped). 22 cells, 198 flights (ROBUSTNESS.md).
+# Seeds 0-99, the issue's 100 a cell: 22 cells, 2200 flights, 45 minutes with two workers on a quiet 2-core
+# machine (ROBUSTNESS.md).
 name: radio_scenarios
-description: crossing, four_followers; 1x noise; nmpcf / auto over perfect, latency 1 / 2 s, loss 0.5, burst; nmpcf-m once; seeds 0-8
+description: crossing, four_followers; 1x noise; nmpcf / auto over perfect, latency 1 / 2 s, loss 0.5, burst; nmpcf-m once; seeds 0-99
 scenario: [../scenarios/crossing.yaml, ../scenarios/four_followers.yaml]
 modes: [nmpcf, nmpcf-m, auto]
-seeds: {start: 0, stop: 9}
+seeds: {start: 0, stop: 100}
 noise:
   - {name: 1x, range_noise_m: 1.0, los_noise_deg: 0.5, dropout_probability: 0.1, rates: estimated}
 variants:
