@@ -106,6 +106,12 @@ class VizNode(Node):
                                       lambda m, f=f: self._on_intent(f, m), qos.VIZ_READER, raw=True)
                             for f in self.followers]
         self.status_names = {topics.in_team(ns, f"/{f}/follower"): f for f in self.followers}  # its team's
+        # ready only once the simulator's status came in on a reader made after the truth readers: the simulator's
+        # participant then knows them too, and its truth reaches them (the recorder's proof, core.recording; a
+        # publisher count above 0 is a graph fact that came 0.9 s before the first truth in one CI run)
+        self.simulator = topics.in_team(ns, "/simulator")
+        self.simulator_heard = False
+        self.diag_names = {*self.status_names, self.simulator}
         self.sub_diag = self._sub(DiagnosticArray, topics.DIAGNOSTICS, self._on_diag, qos.VIZ_READER, raw=True)
         self.pub_markers = self._pub(MarkerArray, rel(topics.VIZ_MARKERS), qos.VIZ)
         self.pub_paths = [self._pub(Path, rel(topics.viz_path(n)), qos.VIZ) for n in self.names]
@@ -221,11 +227,14 @@ class VizNode(Node):
 
     def _on_diag(self, data: bytes) -> None:
         try:
-            _, statuses = statuses_from_cdr(data, self.status_names)
+            _, statuses = statuses_from_cdr(data, self.diag_names)
         except ValueError as exc:
             self._refuse("/diagnostics", exc)
             return
         for name, values in statuses:
+            if name == self.simulator:
+                self.simulator_heard = True
+                continue
             f = self.status_names[name]
             vals = {key: v for key, v in values.items() if key in _DIAG_KEYS}
             self.status[f] = vals
@@ -289,7 +298,7 @@ class VizNode(Node):
         self.scenes += 1
 
     def _publish_diag(self) -> None:
-        ready = all(s.get_publisher_count() > 0 for s in self.subs)
+        ready = self.simulator_heard and all(s.get_publisher_count() > 0 for s in self.subs)
         vals: dict[str, Any] = {"ready": ready, "step": self.newest, "scenes": self.scenes, "refused": self.refused,
                                 "tf": self.pub_tf is not None, "cpu_s": time.process_time() - self.cpu0}
         if self.fox is not None:
