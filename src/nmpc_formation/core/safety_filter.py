@@ -315,7 +315,7 @@ class SafetyFilter:
         self._flown = self._lag_state(flown)
         counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, cmd, p, vo,
                                 radius, acc, growth, near, h0, self._lag, self._flown)
-        return self._decide(raw, cmd, v, gam, counts, near, h0)
+        return self._decide(raw, cmd, v, gam, counts, work)
 
     def filter_tracks(self, command: NDArray[np.float64], own: NDArray[np.float64], states: NDArray[np.float64],
                       cov: NDArray[np.float64] | None, lost: NDArray[np.bool_],
@@ -343,26 +343,25 @@ class SafetyFilter:
             cov, dtype=np.float64), exact, np.ascontiguousarray(lost, dtype=np.bool_), work.default_acc,
             self._params, self._backups, cmd, work.p, work.vo, work.radius, work.acc, work.growth, work.near,
             work.h0, self._lag, self._flown)
-        return self._decide(raw, cmd, v, gam, counts, work.near, work.h0)
+        return self._decide(raw, cmd, v, gam, counts, work)
 
     def _decide(self, raw: NDArray[np.float64], cmd: NDArray[np.float64], v: float, gam: float,
-                counts: NDArray[np.int64], near: NDArray[np.int64], h0: NDArray[np.float64]) -> tuple[
-            NDArray[np.float64], SafetyStatus]:
+                counts: NDArray[np.int64], work: _Work) -> tuple[NDArray[np.float64], SafetyStatus]:
         """After the screen: cmd as it is where it keeps the barrier (or no vehicle is near), else the nearest
-        safe one. ``counts`` [near, ignored, bounding vehicle, changed, envelope] (the screen kernel's)."""
+        safe one. ``counts`` [near, ignored, bounding vehicle, changed, envelope] (the screen kernel's), ``work``
+        the buffers it filled."""
         n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
         changed, envelope = bool(counts[3]), bool(counts[4])
         if n_near == 0:
             return cmd, SafetyStatus(active=changed, infeasible=False, barrier=math.inf, ignored=ignored,
                                      envelope=envelope)
-        if h0[0] >= 0.0:
-            return cmd, SafetyStatus(active=changed, infeasible=False, barrier=float(h0[0]),
+        if work.h0[0] >= 0.0:
+            return cmd, SafetyStatus(active=changed, infeasible=False, barrier=float(work.h0[0]),
                                      vehicle=who0, near=n_near, ignored=ignored, envelope=envelope)
-        work = self._buffers[near.shape[0]]
         others = (work.p[:n_near], work.vo[:n_near], work.radius[:n_near], work.acc[:n_near], work.growth[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
         return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
-                                 vehicle=int(near[who]), near=n_near, ignored=ignored, envelope=envelope)
+                                 vehicle=int(work.near[who]), near=n_near, ignored=ignored, envelope=envelope)
 
     def _lag_state(self, flown: NDArray[np.float64] | None) -> NDArray[np.float64]:
         """(2,) the lag's state as the kernels take it: finite, within abs(a) <= u_max (zeros without a lag)."""
