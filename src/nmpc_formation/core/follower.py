@@ -102,6 +102,9 @@ class FollowerConfig:
     maneuver_tau: float = 10.0
     """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32); with the
     solver's ``offset_free`` the estimate is held whatever this is (``core.offset_free``)."""
+    others_maneuver_tau: float | None = None
+    """The decay time constant [s] of every other vehicle's but the leader's estimated acceleration (None:
+    ``maneuver_tau``). Their predictions enter only the collision terms; the leader's is the slot's reference."""
     margin_sigmas: float = 3.0
     """'ekf': the collision radius around each vehicle grows by this many sigma of its position estimate."""
     accel_limit: float = 3.0 * 9.81
@@ -176,9 +179,10 @@ class FollowerController:
         if config.estimator not in ESTIMATORS:
             msg = f"estimator {config.estimator!r}: must be one of {', '.join(ESTIMATORS)}"
             raise ValueError(msg)
-        if not config.maneuver_tau > 0 or not config.margin_sigmas >= 0:
-            msg = (f"maneuver_tau {config.maneuver_tau!r} s must be > 0 and margin_sigmas "
-                   f"{config.margin_sigmas!r} >= 0")
+        others_tau = config.maneuver_tau if config.others_maneuver_tau is None else config.others_maneuver_tau
+        if not config.maneuver_tau > 0 or not others_tau > 0 or not config.margin_sigmas >= 0:
+            msg = (f"maneuver_tau {config.maneuver_tau!r} s and others_maneuver_tau {others_tau!r} s must be > 0 "
+                   f"and margin_sigmas {config.margin_sigmas!r} >= 0")
             raise ValueError(msg)
         self.tracker: PolarTracker | None = None
         if config.estimator == "ekf":
@@ -212,8 +216,10 @@ class FollowerController:
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
         """Steps where no command kept the filter's barrier."""
-        phi = 0.0 if math.isinf(config.maneuver_tau) or s.offset_free else s.dt / config.maneuver_tau
-        self._decay = np.exp(-phi * np.arange(s.horizon))[:, None]  # (N, 1) estimate's share at step i
+        decay = [np.exp(-(0.0 if math.isinf(tau) or s.offset_free else s.dt / tau) * np.arange(s.horizon))
+                 for tau in (config.maneuver_tau, others_tau)]
+        self._decay = np.stack([decay[0]] + [decay[1]] * (m - 1), axis=1)
+        """(N, M) each vehicle's estimate's share at step i (the leader's column first)."""
 
     def _initial_states(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_]]:
         """(M, 6) prediction initial states, which rows were measured, which vehicles are lost."""
@@ -316,11 +322,11 @@ class FollowerController:
                 accel[:, j] = align_intent(intent, meas.t, n)
         est = [j for j in range(m) if sources[j] == "estimate" and not lost_rows[j]]
         if est:  # (one product for all of them: 16 vehicles a row at a time took 86 us of a 600 us step)
-            accel[:, est] = estimate[est][None] * self._decay[:, :, None]
+            accel[:, est] = estimate[est][None] * self._decay[:, est, None]
         fading = [j for j in range(m) if 0.0 < shares[j] < 1.0 and not lost_rows[j]]
         if fading:  # auto, an intent ageing out or coming back: its share, the rest the estimate
             w = np.array([shares[j] for j in fading])[None, :, None]
-            accel[:, fading] = w * accel[:, fading] + (1.0 - w) * estimate[fading][None] * self._decay[:, :, None]
+            accel[:, fading] = w * accel[:, fading] + (1.0 - w) * estimate[fading][None] * self._decay[:, fading, None]
         own = np.asarray(meas.own, dtype=np.float64)
         shadow = [j for j in range(1, m) if sources[j] == "intent" and cfg.robust_intents and not lost_rows[j]]
         steady = [j for j in range(1, m) if sources[j] == "estimate" and cfg.robust_estimates and not lost_rows[j]]
@@ -340,7 +346,7 @@ class FollowerController:
             if extra:
                 acc_extra = np.zeros((n, len(extra), 2))
                 if shadow:
-                    acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, :, None]
+                    acc_extra[:, :len(shadow)] = estimate[shadow][None] * self._decay[:, shadow, None]
                 acc_all = np.concatenate([acc_all, acc_extra], axis=1)
         d = self.solver.delay_steps
         past = None

@@ -76,7 +76,8 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
         settings: dict[str, object] = {
             "estimator": est.kind, "estimator_gain": est.gain, "jerk_psd": est.jerk_psd,
             "maneuver_jerk_psd": est.maneuver_jerk_psd,
-            "maneuver_tau": est.maneuver_tau, "margin_sigmas": est.margin_sigmas,
+            "maneuver_tau": est.maneuver_tau, "others_maneuver_tau": est.others_maneuver_tau,
+            "margin_sigmas": est.margin_sigmas,
             "sigma_range": max(sc.sensors.range_noise, 0.1) if paper else sc.sensors.range_noise,
             "sigma_los": max(sc.sensors.los_noise, math.radians(0.05)) if paper else sc.sensors.los_noise,
             "range_noise_ref": sc.sensors.range_noise_ref, "range_noise_exponent": sc.sensors.range_noise_exponent,

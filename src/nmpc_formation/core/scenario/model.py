@@ -111,6 +111,9 @@ class EstimatorModel:
     """'ekf': jerk density of the manoeuvring model of the two-model IMM [m^2/s^5]; 0: one filter."""
     maneuver_tau: float = 10.0
     """Decay time constant of an estimated acceleration over the horizon [s] (inf: held, Eq. 32)."""
+    others_maneuver_tau: float | None = None
+    """The same for every vehicle but the leader [s], whose predictions enter only the collision terms (None:
+    ``maneuver_tau``); the leader's prediction is the formation's reference and keeps ``maneuver_tau``."""
     margin_sigmas: float = 3.0
     """'ekf': collision radius grows by this many sigma of each track's position estimate."""
 

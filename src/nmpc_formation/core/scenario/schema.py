@@ -244,6 +244,9 @@ ESTIMATOR = (
         default=_default(EstimatorModel, "maneuver_jerk_psd")),
     Key("maneuver_tau_s", "number", 0.0, lo_open=True, text="a number > 0 (s), .inf to hold the estimate (Eq. 32)",
         attr="maneuver_tau", default=_default(EstimatorModel, "maneuver_tau")),
+    Key("others_maneuver_tau_s", "number_or_null", 0.0, lo_open=True,
+        text="a number > 0 (s), .inf to hold, or null (as maneuver_tau_s)", attr="others_maneuver_tau",
+        default=_default(EstimatorModel, "others_maneuver_tau")),
     Key("margin_sigmas", "number", 0.0, 10.0, attr="margin_sigmas", default=_default(EstimatorModel, "margin_sigmas")),
 )
 SENSORS = (

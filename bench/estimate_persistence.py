@@ -1,0 +1,87 @@
+"""How long a follower's estimate of another vehicle's acceleration stays true: the basis of
+``estimator.others_maneuver_tau_s`` (issue 27, docs/safety_filter.md).
+
+    .venv/bin/python bench/estimate_persistence.py [--noise 1 2] [--seeds 4]
+
+The paper's scenario, NMPCF-M, range / LOS / dropout noise of 1 m / 0.5 deg / 10 % times the factor, rates estimated,
+whole flights. Every step each follower's tracker estimates the others' [a_T, a_N]; on the point mass what they flew
+is their command. Printed per factor, for the leader and for the teammate, pooled over both followers and the seeds,
+from 5 s into the flight on:
+
+- the autocorrelation of the estimate's error e = a_hat - a at lags 0-5 s: how long an error persists;
+- c(s) = sum(a_hat(t) . a(t + s)) / sum(|a_hat(t)|^2): the share of today's estimate that is flown s later (the
+  least-squares gain of a predictor that scales it; 1 for a perfect, held estimate).
+
+In-process, about 2 s a flight on a quiet 2-core VM.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+import yaml
+
+from nmpc_formation.core import follower as follower_module
+from nmpc_formation.core.scenario import parse_scenario
+from nmpc_formation.core.simulator import run_scenario
+
+PAPER = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper.yaml"
+LAGS_S = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0)
+SKIP_S = 5.0
+
+
+def _flight(noise: float, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+    """Each follower's estimates (T, M, 2) by name, the commands flown (T, V, 2) and dt [s]."""
+    doc = yaml.safe_load(PAPER.read_text(encoding="utf-8"))
+    doc["sensors"] = {"range_noise_m": noise, "los_noise_deg": 0.5 * noise, "dropout_probability": 0.1 * noise,
+                      "rates": "estimated"}
+    sc = parse_scenario(doc, str(PAPER))
+    seen: dict[str, list[np.ndarray]] = {}
+    step = follower_module.FollowerController.step
+
+    def recording(self, meas, rho_d, theta_d, intents=None):  # type: ignore[no-untyped-def]
+        out = step(self, meas, rho_d, theta_d, intents)
+        seen.setdefault(self.config.name, []).append(out.estimate.copy())
+        return out
+
+    follower_module.FollowerController.step = recording  # type: ignore[method-assign]
+    try:
+        s = run_scenario(sc, "nmpcf-m", seed=seed)
+    finally:
+        follower_module.FollowerController.step = step  # type: ignore[method-assign]
+    return {k: np.array(v) for k, v in seen.items()}, s.commands, sc.controller.dt
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--noise", type=float, nargs="+", default=[1.0, 2.0], help="noise factors (1: 1 m, 0.5 deg, 10 %%)")
+    ap.add_argument("--seeds", type=int, default=4, help="noise seeds 0 .. N-1")
+    a = ap.parse_args()
+    for noise in a.noise:
+        err = {k: np.zeros(len(LAGS_S)) for k in ("leader", "teammate")}
+        num = {k: np.zeros(len(LAGS_S)) for k in err}
+        den = dict.fromkeys(err, 0.0)
+        for seed in range(a.seeds):
+            est, cmd, dt = _flight(noise, seed)
+            lags = [int(round(s / dt)) for s in LAGS_S]
+            start, stop = int(round(SKIP_S / dt)), cmd.shape[0] - max(lags)
+            for name, rows in (("F1", (0, 2)), ("F2", (0, 1))):  # others: the leader, the other follower
+                for row, vehicle, kind in ((0, rows[0], "leader"), (1, rows[1], "teammate")):
+                    a_hat, flown = est[name][:, row], cmd[:, vehicle]
+                    e = a_hat - flown
+                    for i, lag in enumerate(lags):
+                        err[kind][i] += (e[start:stop] * e[start + lag:stop + lag]).sum()
+                        num[kind][i] += (a_hat[start:stop] * flown[start + lag:stop + lag]).sum()
+                    den[kind] += (a_hat[start:stop] ** 2).sum()
+        for kind in err:
+            r, c = err[kind] / err[kind][0], num[kind] / den[kind]
+            print(f"noise {noise:g}x, {kind:8s}: error autocorrelation "
+                  + ", ".join(f"{s:g} s {v:+.2f}" for s, v in zip(LAGS_S, r)))
+            print(f"noise {noise:g}x, {kind:8s}: c(s) share flown later      "
+                  + ", ".join(f"{s:g} s {v:+.2f}" for s, v in zip(LAGS_S, c)))
+
+
+if __name__ == "__main__":
+    main()
