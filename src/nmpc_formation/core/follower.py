@@ -83,6 +83,9 @@ class FollowerConfig:
     name: str
     others: tuple[str, ...]
     """Names of the other vehicles, the leader first."""
+    teammates: int | None = None
+    """How many of ``others`` fly the formation (the leader and the other followers, first); the rest are
+    intruders. None: all of them (the safety filter's ``safety_teammate_accel_max``)."""
     mode: Mode = "nmpcf-m"
     solver: SolverSettings = field(default_factory=SolverSettings)
     rates: Literal["measured", "estimated"] = "measured"
@@ -211,7 +214,11 @@ class FollowerController:
         self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
             collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
             dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max,
+            teammate_accel_max=s.safety_teammate_accel_max,
             a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n))
+        self.safety_bounds = None if self.safety is None else self.safety.teammate_bounds(
+            m, m if config.teammates is None else config.teammates)
+        """(M,) the filter's bound on each other vehicle [m/s^2] (None: all at ``safety_other_accel_max``)."""
         self.safety_interventions = 0
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
@@ -391,7 +398,7 @@ class FollowerController:
         """The NMPC's command through the safety filter, against every vehicle not lost (counted)."""
         assert self.safety is not None
         out, status = self.safety.filter_tracks(cmd, own, init, None if self._now is None else self._now.p, lost,
-                                                flown=self._flown)
+                                                flown=self._flown, accel_max=self.safety_bounds)
         self.safety_interventions += status.active
         self.safety_infeasible += status.infeasible
         return out, status

@@ -76,6 +76,11 @@ class SafetySettings:
     """The radius grows by this many sigma of each track's position estimate."""
     other_accel_max: float = 2.0 * G_ACCEL
     """Acceleration bound of another vehicle when the caller gives none [m/s^2] (2 g)."""
+    teammate_accel_max: float | None = None
+    """What the filter assumes a teammate (the leader, another follower: a vehicle that flies the formation) may
+    fly from the end of the commanded step on [m/s^2]; over the commanded step itself every vehicle keeps
+    ``other_accel_max``, so that the step's end is kept clear whatever a teammate does (docs/safety_filter.md).
+    None: teammates are bounded as any other vehicle."""
     sample: float = 0.1
     """Sampling time of the backup paths [s]; the dip between samples is added to the radius."""
     a_t_min: float | None = None
@@ -118,6 +123,8 @@ class SafetySettings:
             (0.0 < self.horizon <= 60.0, "horizon", "in (0, 60] s"),
             (0.0 <= self.sigma_k <= 10.0, "sigma_k", "in [0, 10]"),
             (0.0 <= self.other_accel_max <= 100.0, "other_accel_max", "in [0, 100] m/s^2"),
+            (self.teammate_accel_max is None or 0.0 <= self.teammate_accel_max <= self.other_accel_max,
+             "teammate_accel_max", "in [0, other_accel_max] m/s^2 or None"),
             (0.0 < self.sample <= 1.0, "sample", "in (0, 1] s"),
             (self.a_t_min is None or -self.u_max <= self.a_t_min < 0.0, "a_t_min", "in [-u_max, 0) m/s^2 or None"),
             (self.a_t_max is None or 0.0 < self.a_t_max <= self.u_max, "a_t_max", "in (0, u_max] m/s^2 or None"),
@@ -265,11 +272,23 @@ class SafetyFilter:
         own_acc = math.sqrt(2.0) * max(-lo_t, hi_t, n_max)
         self._params = np.array([s.u_max, s.speed_min, s.speed_max, s.dt, s.collision_radius, s.sigma_k,
                                  s.other_accel_max, s.sample, float(self._t[-1]), lo_t, hi_t, n_max, own_acc,
-                                 float(self._n_first), self._h_first, float(self._n_backup), float(s.lagged)])
+                                 float(self._n_first), self._h_first, float(self._n_backup), float(s.lagged),
+                                 0.0 if s.teammate_accel_max is None else s.other_accel_max])
         # the lag: its coefficient over the commanded step and over a backup's sample, per axis
         self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
         self._buffers: dict[int, _Work] = {}
         self._no_lag = np.zeros(2)  # the lag's state without one (read only: the kernels do not write it)
+
+    def teammate_bounds(self, others: int, teammates: int) -> NDArray[np.float64] | None:
+        """(others,) the bound of each of a follower's others [m/s^2]: the first ``teammates`` rows (the leader and
+        the other followers) at ``teammate_accel_max``, the rest (intruders) at ``other_accel_max``; None without a
+        teammate bound (every row at ``other_accel_max``)."""
+        s = self.settings
+        if s.teammate_accel_max is None:
+            return None
+        out = np.full(others, s.other_accel_max)
+        out[:min(max(teammates, 0), others)] = s.teammate_accel_max
+        return out
 
     def _work(self, m: int) -> _Work:
         """The screen's inputs of defaults and its buffers for m others, made once per m (the kernel overwrites the
@@ -319,14 +338,16 @@ class SafetyFilter:
 
     def filter_tracks(self, command: NDArray[np.float64], own: NDArray[np.float64], states: NDArray[np.float64],
                       cov: NDArray[np.float64] | None, lost: NDArray[np.bool_],
-                      flown: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
+                      flown: NDArray[np.float64] | None = None,
+                      accel_max: NDArray[np.float64] | None = None) -> tuple[NDArray[np.float64], SafetyStatus]:
         """``filter`` on the follower's polar tracks, converted as ``relative_tracks`` converts them, in one
         compiled call: the follower's every step (a step that passes the command on costs the solve little).
 
         ``states`` (M, >= 6) [rho (m), lambda (rad), rho_dot (m/s), lambda_dot (rad/s), V_m (m/s), gamma_m (rad)],
         ``cov`` (M, >= 4, >= 4) their covariance (the first four; None: exact), ``lost`` (M,) the rows not to check
-        (tracks lost). The same command and status as ``filter`` on the other rows, bit for bit, except that
-        ``status.vehicle`` is a row of ``states``.
+        (tracks lost), ``accel_max`` (M,) each row's acceleration bound [m/s^2] (None: ``other_accel_max``; the
+        follower's ``teammate_bounds``). The same command and status as ``filter`` on the other rows, bit for bit,
+        except that ``status.vehicle`` is a row of ``states``.
         """
         raw = np.ascontiguousarray(command, dtype=np.float64).reshape(2)
         v, gam = float(own[0]), float(own[1])
@@ -340,7 +361,8 @@ class SafetyFilter:
         cmd = np.empty(2)  # returned: its own array every step
         self._flown = self._lag_state(flown)
         counts = _tracks_kernel(raw, v, gam, states, work.zero_cov4 if exact else np.ascontiguousarray(
-            cov, dtype=np.float64), exact, np.ascontiguousarray(lost, dtype=np.bool_), work.default_acc,
+            cov, dtype=np.float64), exact, np.ascontiguousarray(lost, dtype=np.bool_),
+            work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64),
             self._params, self._backups, cmd, work.p, work.vo, work.radius, work.acc, work.growth, work.near,
             work.h0, self._lag, self._flown)
         return self._decide(raw, cmd, v, gam, counts, work)
@@ -468,10 +490,15 @@ def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64
     grow = prm[5] * _sigma_max(vc[0, 0], vc[0, 1], vc[1, 0], vc[1, 1], SIGMA_V_CAP_MPS)
     v_hi, r_c, k, a_def, sample, t_end, own_acc = prm[2], prm[4], prm[5], prm[6], prm[7], prm[8], prm[12]
     a = min(max(a, 0.0), 100.0) if math.isfinite(a) else a_def
+    # with a teammate bound: over the commanded step (dt) the vehicle may still fly prm[17] (other_accel_max), and
+    # the speed it gains there stays: for t >= dt, a1 dt^2 / 2 + a1 dt (t - dt) + a (t - dt)^2 / 2 = a t^2 / 2 +
+    # (a1 - a) dt t - (a1 - a) dt^2 / 2 (the disc at the step's end as at a1; 0 without a teammate bound: bit for bit)
+    first = max(prm[17] - a, 0.0) * prm[3]
+    grow = grow + first
     px, py = min(max(px, -POS_CAP_M), POS_CAP_M), min(max(py, -POS_CAP_M), POS_CAP_M)
     ox = min(max(qx, -VEL_CAP_MPS), VEL_CAP_MPS) + v * cg
     oy = min(max(qy, -VEL_CAP_MPS), VEL_CAP_MPS) + v * sg
-    r = r_c + k * sig
+    r = r_c + k * sig - 0.5 * first * prm[3]
     closing = math.hypot(ox, oy) + max(v, v_hi) + a * t_end + grow  # the dip between two samples
     r = r + (closing * sample) ** 2 / (8.0 * max(r, 1.0))
     reach = ((min(math.hypot(qx, qy), VEL_CAP_MPS) + grow) * t_end

@@ -86,6 +86,7 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
         if not sc.radio.ideal:  # an ideal radio's intents are those of the step: no age bound (as before)
             settings.update(intent_max_age=sc.radio.intent_max_age_s, intent_fade=sc.radio.intent_fade_s)
         cfg = FollowerConfig(name=f.name, others=others, mode=mode, solver=sc.controller,  # type: ignore[arg-type]
+                             teammates=len(sc.followers),  # the leader and the other followers, then intruders
                              rates=sc.sensors.rates,  # type: ignore[arg-type]
                              **{**settings, **options})  # type: ignore[arg-type]
         out.append(FollowerController(cfg))

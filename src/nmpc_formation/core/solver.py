@@ -78,6 +78,9 @@ class SolverSettings:
     """The filter's radius grows by this many sigma of each track's position estimate."""
     safety_other_accel_max: float = 2.0 * 9.81
     """Acceleration bound the filter assumes for every other vehicle [m/s^2] (2 g: unknown)."""
+    safety_teammate_accel_max: float | None = None
+    """The bound the filter assumes for a teammate (the leader, another follower) from the end of the commanded
+    step on [m/s^2] (None: ``safety_other_accel_max``); over the commanded step it keeps ``safety_other_accel_max``."""
     offset_free: bool = False
     """Offset-free slot tracking (ours, issue 26 item 4; ``core.offset_free``, docs/offset_free.md): Eq. 16's
     control cost on the deviation from the input that holds the slot along the leader's predicted path instead of

@@ -55,6 +55,10 @@ def _controller(cn: Node) -> SolverSettings:
         if v is not None and abs(v) > u_max:
             side = f"[{-u_max:.4g}, 0)" if sign < 0 else f"(0, {u_max:.4g}]"
             cn.fail(cn.key(key), v, f"within u_max (controller.u_max_g = {u_max / G:g}): a number in {side} (m/s^2)")
+    team = kw["safety_teammate_accel_max"]
+    if team is not None and team > kw["safety_other_accel_max"]:
+        cn.fail(cn.key("safety_teammate_accel_max_mps2"), team,
+                f"at most controller.safety_other_accel_max_mps2 ({kw['safety_other_accel_max']:g} m/s^2)")
     try:
         return SolverSettings(**kw)
     except ValueError as exc:

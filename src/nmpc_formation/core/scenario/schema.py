@@ -232,6 +232,8 @@ CONTROLLER = (
     _solver("safety_horizon_s", "safety_horizon", "number", lo=0.0, hi=60.0, lo_open=True, unit="s"),
     _solver("safety_sigma_k", "safety_sigma_k", "number", lo=0.0, hi=10.0),
     _solver("safety_other_accel_max_mps2", "safety_other_accel_max", "number", lo=0.0, hi=MAX_ACCEL, unit="m/s^2"),
+    _solver("safety_teammate_accel_max_mps2", "safety_teammate_accel_max", "number_or_null", lo=0.0, hi=MAX_ACCEL,
+            text="a number in [0, safety_other_accel_max_mps2] (m/s^2) or null (as any other vehicle)"),
 )
 ESTIMATOR = (
     Key("type", "choice", choices=("ekf", "paper"), text="'ekf' (tracking filter) or 'paper' (Eq. 29-31)",
