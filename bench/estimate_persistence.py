@@ -1,7 +1,9 @@
 """How long a follower's estimate of another vehicle's acceleration stays true: the basis of
-``estimator.others_maneuver_tau_s`` (issue 27, docs/safety_filter.md).
+``estimator.others_maneuver_tau_s``; and what teammates fly: the basis of ``safety_teammate_accel_max_mps2``
+(issue 27, docs/safety_filter.md).
 
     .venv/bin/python bench/estimate_persistence.py [--noise 1 2] [--seeds 4]
+    .venv/bin/python bench/estimate_persistence.py --flown [--seeds 20]
 
 The paper's scenario, NMPCF-M, range / LOS / dropout noise of 1 m / 0.5 deg / 10 % times the factor, rates estimated,
 whole flights. Every step each follower's tracker estimates the others' [a_T, a_N]; on the point mass what they flew
@@ -11,6 +13,10 @@ from 5 s into the flight on:
 - the autocorrelation of the estimate's error e = a_hat - a at lags 0-5 s: how long an error persists;
 - c(s) = sum(a_hat(t) . a(t + s)) / sum(|a_hat(t)|^2): the share of today's estimate that is flown s later (the
   least-squares gain of a predictor that scales it; 1 for a perfect, held estimate).
+
+``--flown``: the magnitude of the commands the followers and the leader flew in config/campaigns/no_false_alarms.yaml's
+second variant (2x noise, perturbed starts, auto@20, the others' estimates fading in 1 s, the filter off), seeds
+0 .. N-1: percentiles and the share of follower steps above 1 g.
 
 In-process, about 2 s a flight on a quiet 2-core VM.
 """
@@ -28,6 +34,7 @@ from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 
 PAPER = Path(__file__).resolve().parents[1] / "config" / "scenarios" / "paper.yaml"
+NO_FALSE_ALARMS = Path(__file__).resolve().parents[1] / "config" / "campaigns" / "no_false_alarms.yaml"
 LAGS_S = (0.0, 0.5, 1.0, 2.0, 3.0, 5.0)
 SKIP_S = 5.0
 
@@ -54,11 +61,39 @@ def _flight(noise: float, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray,
     return {k: np.array(v) for k, v in seen.items()}, s.commands, sc.controller.dt
 
 
+def flown_table(seeds: int) -> None:
+    """Print what the vehicles flew in no_false_alarms.yaml's second variant, seeds 0 .. seeds - 1."""
+    import copy
+
+    from nmpc_formation.campaign.spec import apply_axes, load_campaign
+
+    runs = [r for r in load_campaign(NO_FALSE_ALARMS).runs
+            if r.config["variant"]["name"] == "others tau 1 s" and r.config["seed"] < seeds]
+    lead, team = [], []
+    for run in runs:
+        sc = parse_scenario(apply_axes(copy.deepcopy(run.config)), str(NO_FALSE_ALARMS))
+        u = run_scenario(sc, run.config["mode"], seed=run.config["seed"]).commands
+        size = np.hypot(u[..., 0], u[..., 1])
+        lead.append(size[:, 0])
+        team.append(size[:, 1:].ravel())
+    ld, tm = np.concatenate(lead), np.concatenate(team)
+    q = (50, 90, 99, 99.9)
+    print(f"{len(runs)} flights; followers |u| p50/p90/p99/p99.9 " + "/".join(f"{v:.2f}" for v in np.percentile(tm, q))
+          + f", max {tm.max():.2f} m/s^2, {100 * (tm > 9.81).mean():.2f} % of steps above 9.81")
+    print("leader |u| p50/p90/p99/p99.9 " + "/".join(f"{v:.2f}" for v in np.percentile(ld, q))
+          + f", max {ld.max():.2f}")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--noise", type=float, nargs="+", default=[1.0, 2.0], help="noise factors (1: 1 m, 0.5 deg, 10 %%)")
-    ap.add_argument("--seeds", type=int, default=4, help="noise seeds 0 .. N-1")
+    ap.add_argument("--seeds", type=int, default=None, help="noise seeds 0 .. N-1 (4; with --flown 20)")
+    ap.add_argument("--flown", action="store_true", help="what the vehicles flew (see above)")
     a = ap.parse_args()
+    if a.flown:
+        flown_table(20 if a.seeds is None else a.seeds)
+        return
+    a.seeds = 4 if a.seeds is None else a.seeds
     for noise in a.noise:
         err = {k: np.zeros(len(LAGS_S)) for k in ("leader", "teammate")}
         num = {k: np.zeros(len(LAGS_S)) for k in err}
