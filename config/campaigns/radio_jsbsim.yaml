@@ -1,12 +1,12 @@
 # radio.yaml's question on J3Cubs (paper_jsbsim.yaml: JSBSim truth, the Cub's envelope, the airframe lag, the 15 m
 # buffer), 1x noise, four radio settings (perfect, latency 1 s, loss 0.5, the Gilbert-Elliott burst), nmpcf and auto
-# on each, nmpcf-m once (the radio does not change it). Seeds 0-18: 19 a cell, what a loaded 2-core machine flew in
-# 10 minutes, not the issue's 100; raise stop and rerun to add seeds. 9 cells, 171 flights (ROBUSTNESS.md).
+# on each, nmpcf-m once (the radio does not change it). Seeds 0-99: the issue's 100 a cell, 9 cells, 900 flights,
+# about 35 min on two workers of a 2-core VM (ROBUSTNESS.md).
 name: radio_jsbsim
-description: paper_jsbsim (J3Cubs); 1x noise; nmpcf / auto over perfect, latency 1 s, loss 0.5, burst; nmpcf-m once; seeds 0-18
+description: paper_jsbsim (J3Cubs); 1x noise; nmpcf / auto over perfect, latency 1 s, loss 0.5, burst; nmpcf-m once; seeds 0-99
 scenario: ../scenarios/paper_jsbsim.yaml
 modes: [nmpcf, nmpcf-m, auto]
-seeds: {start: 0, stop: 19}
+seeds: {start: 0, stop: 100}
 noise:
   - {name: 1x, range_noise_m: 1.0, los_noise_deg: 0.5, dropout_probability: 0.1, rates: estimated}
 variants:

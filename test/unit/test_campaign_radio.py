@@ -24,7 +24,7 @@ def _campaign(root: Path, **over: object):
 
 @pytest.mark.parametrize(("name", "scenarios", "variants", "seeds"), [
     ("radio", ["paper_noisy"], 7, 100), ("radio_scenarios", ["crossing", "four_followers"], 5, 100),
-    ("radio_jsbsim", ["paper_jsbsim"], 4, 19)])
+    ("radio_jsbsim", ["paper_jsbsim"], 4, 100)])
 def test_the_radio_campaigns_expand_as_documented(root: Path, name: str, scenarios: list[str], variants: int,
                                                   seeds: int) -> None:
     """nmpcf and auto in every radio setting, nmpcf-m (no intents) in the perfect one only, every seed a cell."""
