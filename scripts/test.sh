@@ -13,10 +13,9 @@ if [[ $# -gt 0 ]]; then
   exec "$py" -m pytest -q -p no:cacheprovider --durations=15 "$@"
 fi
 workers="$("$py" -c 'import os; print(max(1, min(len(os.sched_getaffinity(0)), 8)))')"
-rc=0
+rc=0 rc2=0
 "$py" -m pytest -q -p no:cacheprovider --durations=15 test/integration || rc=$?
 "$py" -m pytest -q -p no:cacheprovider --durations=15 -n "$workers" test/unit || rc2=$?
-rc2="${rc2:-0}"
 echo "scripts/test.sh: test/integration exit $rc, test/unit exit $rc2 ($workers workers)"
 if [[ $rc -ne 0 ]]; then exit "$rc"; fi
 exit "$rc2"

@@ -10,9 +10,9 @@ import numpy as np
 import pytest
 import yaml
 
-from nmpc_formation.campaign.spec import apply_axes, load_campaign
+from nmpc_formation.campaign.flight import fly
+from nmpc_formation.campaign.spec import Run, load_campaign
 from nmpc_formation.core.errors import ScenarioError
-from nmpc_formation.core.metrics import min_pair_distance, mission_metrics
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 from nmpc_formation.core.solver import NmpcSolver, Problem
@@ -66,17 +66,16 @@ def test_the_leaders_estimate_keeps_its_tau_and_the_others_fade_with_theirs(monk
 
 def _issue_flight(tau: float | None) -> tuple[float, float]:
     """Issue 27's case (paper, 20 m / 5 deg perturbed starts, 2x noise, 20 % dropout, auto@20, seed 5, the filter
-    off): the largest terminal range error of any mission [m] and the closest approach to a follower [m]."""
+    off), flown by the campaign's own ``fly``: the largest terminal range error of any mission [m] and the closest
+    approach to a follower [m]."""
     camp = load_campaign(ROOT / "config" / "campaigns" / "safety_false_alarms.yaml")
     run = next(r for r in camp.runs if r.config["seed"] == 5 and r.config["variant"]["name"] == "filter off")
-    doc = apply_axes(copy.deepcopy(run.config))
+    config = copy.deepcopy(run.config)
     if tau is not None:
-        doc.setdefault("estimator", {})["others_maneuver_tau_s"] = tau
-    sc = parse_scenario(doc, "issue 27, seed 5")
-    s = run_scenario(sc, run.config["mode"], seed=5)
-    worst = max(e["terminal_range_error_m"] for m in mission_metrics(sc, s.states, s.commands)
-                for e in m["followers"].values())
-    return worst, float(min_pair_distance(s.states)[:, 1:].min())
+        config["scenario"].setdefault("estimator", {})["others_maneuver_tau_s"] = tau
+    row = fly(Run(run.key, config))
+    assert row["status"] == "ok", row["error"]
+    return max(row["terminal_range_m"]), row["follower_min_separation_m"]
 
 
 def test_the_issues_excursion_is_gone_when_the_teammates_braking_fades_in_a_second(margins) -> None:

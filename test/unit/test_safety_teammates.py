@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 import yaml
 
-from nmpc_formation.campaign.spec import apply_axes, load_campaign
+from nmpc_formation.campaign.flight import fly
+from nmpc_formation.campaign.spec import Run, load_campaign
 from nmpc_formation.core.errors import ScenarioError
-from nmpc_formation.core.metrics import min_pair_distance, mission_metrics
 from nmpc_formation.core.safety_filter import SafetyFilter, SafetySettings
 from nmpc_formation.core.scenario import load_scenario, parse_scenario
 from nmpc_formation.core.simulator import make_followers, run_scenario
@@ -118,15 +118,12 @@ def test_the_issues_case_with_the_filter_on_ends_within_5_m_when_teammates_are_b
     run = next(r for r in camp.runs
                if r.config["seed"] == 22 and r.config["variant"]["name"] == "others tau 1 s + filter")
     out = {}
-    for team in (None, TEAM):
-        doc = apply_axes(copy.deepcopy(run.config))
-        doc["controller"]["safety_teammate_accel_max_mps2"] = team
-        sc = parse_scenario(doc, "no_false_alarms seed 22")
-        s = run_scenario(sc, run.config["mode"], seed=22)
-        worst = max(e["terminal_range_error_m"] for m in mission_metrics(sc, s.states, s.commands)
-                    for e in m["followers"].values())
-        acted = sum(int(v["safety_interventions"]) for v in s.meta["safety"].values())
-        out[team] = (worst, float(min_pair_distance(s.states)[:, 1:].min()), acted)
+    for team in (None, TEAM):  # flown by the campaign's own ``fly``
+        config = copy.deepcopy(run.config)
+        config["scenario"]["controller"]["safety_teammate_accel_max_mps2"] = team
+        row = fly(Run(run.key, config))
+        assert row["status"] == "ok", row["error"]
+        out[team] = (max(row["terminal_range_m"]), row["follower_min_separation_m"], row["safety_interventions"])
     margins.above("worst terminal range error, teammates at 2 g", out[None][0], 7.0)
     margins.below("worst terminal range error, teammates at 1 g", out[TEAM][0], 5.0)
     margins.above("closest approach to a follower, teammates at 1 g", out[TEAM][1], 45.0)
