@@ -228,8 +228,10 @@ def test_lockstep_with_a_pursuing_intruder_equals_in_process_bit_for_bit(domain_
 def test_the_safety_filter_status_is_on_the_followers_diagnostics_and_in_the_report(domain_id: int,
                                                                                     tmp_path: Path) -> None:
     """mu = 0: only the filter keeps X1 from F1 (in-process 30.9 m, 19 steps changed, 8 infeasible, auto):
-    F1's /diagnostics counts them, says WARN while infeasible, the launcher's report and JSON count them."""
-    path = _intruder_scenario(tmp_path, mu=0.0)
+    F1's /diagnostics counts them, says WARN while infeasible, the launcher's report and JSON count them. Teammates
+    bounded at 1 g: the leader's intent plans harder at times (F1 33 steps, F2 69 raised to 2 g; X1 is at 2 g
+    throughout, so the filter's own counts are those without the bound), and the monitor's count crosses too."""
+    path = _intruder_scenario(tmp_path, mu=0.0, safety_teammate_accel_max_mps2=9.81)
     listener = _DiagListener(domain_id)
     try:
         out_json = tmp_path / "metrics.json"
@@ -243,19 +245,21 @@ def test_the_safety_filter_status_is_on_the_followers_diagnostics_and_in_the_rep
     ref = _assert_lockstep_is_in_process(sc, tmp_path, doc)
     counts = ref.meta["safety"]["F1"]
     assert counts["safety_interventions"] > 0 and counts["safety_infeasible"] > 0, counts
+    assert counts["safety_raised"] > 0 and ref.meta["safety"]["F2"]["safety_raised"] > 0, ref.meta["safety"]
     assert doc["intruders"]["X1"]["min_distance_m"] > 30.0
     f1 = [v for name, v in listener.statuses if name == "/F1/follower" and int(v["step"]) >= 0]
     assert f1 and {"safety_interventions", "safety_infeasible", "safety_active", "safety_barrier_min_m"} <= set(f1[-1])
     assert int(f1[-1]["safety_interventions"]) == counts["safety_interventions"]
     assert int(f1[-1]["safety_infeasible"]) == counts["safety_infeasible"]
+    assert int(f1[-1]["safety_raised"]) == counts["safety_raised"]
     assert any(v["safety_active"] == "true" for v in f1)
     assert all(v["_level"] != "0" for v in f1 if v["safety_infeasible_now"] == "true")  # WARN while infeasible
     assert float(f1[-1]["safety_barrier_min_m"]) < 0.0  # the worst barrier: an infeasible step's
     rep = doc["ros"]["followers"]["F1"]
-    assert (rep["safety_interventions"], rep["safety_infeasible"]) == (counts["safety_interventions"],
-                                                                        counts["safety_infeasible"])
+    assert (rep["safety_interventions"], rep["safety_infeasible"], rep["safety_raised"]) == (
+        counts["safety_interventions"], counts["safety_infeasible"], counts["safety_raised"])
     assert ("F1: 400 steps" in res.stdout and f"safety filter: {counts['safety_interventions']} steps changed, "
-            f"{counts['safety_infeasible']} infeasible" in res.stdout)
+            f"{counts['safety_infeasible']} infeasible, {counts['safety_raised']} with a teammate at 2 g" in res.stdout)
 
 
 def test_a_failed_follower_across_processes_flies_as_in_process(domain_id: int, tmp_path: Path) -> None:

@@ -255,7 +255,8 @@ def test_the_filter_never_acts_in_the_papers_scenario(paper, mode: str) -> None:
     """Table 4 with the filter on: 0 interventions, every state and command bit for bit the same."""
     on = dataclasses.replace(paper, controller=dataclasses.replace(paper.controller, safety_filter=True))
     a, b = run_scenario(paper, mode), run_scenario(on, mode)
-    assert all(v == {"safety_interventions": 0, "safety_infeasible": 0} for v in b.meta["safety"].values())
+    assert all(v == {"safety_interventions": 0, "safety_infeasible": 0, "safety_raised": 0}
+               for v in b.meta["safety"].values())
     assert a.states.tobytes() == b.states.tobytes() and a.commands.tobytes() == b.commands.tobytes()
 
 

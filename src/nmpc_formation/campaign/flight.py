@@ -34,14 +34,16 @@ def row_axes(run: Run) -> dict[str, Any]:
 
 
 def _safety(sc: Any, s: Any) -> dict[str, Any]:
-    """The safety filter's steps changed and infeasible, all followers (None: the filter off), and the closest any
-    vehicle came to a follower [m] (``min_separation_m`` also counts pairs without one: the leader and an intruder)."""
+    """The safety filter's steps changed, infeasible and with a teammate raised to 2 g, all followers (None: the
+    filter off), and the closest any vehicle came to a follower [m] (``min_separation_m`` also counts pairs without
+    one: the leader and an intruder)."""
     saf = s.meta.get("safety") or {}
     on = bool(sc.controller.safety_filter)
     nf = len(sc.followers)
     near = min_pair_distance(s.states)[:, 1:nf + 1]
     return {"safety_interventions": sum(int(v["safety_interventions"]) for v in saf.values()) if on else None,
             "safety_infeasible": sum(int(v["safety_infeasible"]) for v in saf.values()) if on else None,
+            "safety_raised": sum(int(v.get("safety_raised", 0)) for v in saf.values()) if on else None,
             "follower_min_separation_m": float(near.min()) if near.size else None}
 
 

@@ -29,8 +29,10 @@ SCHEMA = pa.schema([
     ("at_cap", _I), ("solves", _I), ("solve_ms_p50", _F), ("solve_ms_p99", _F), ("mode_switches", _I),
     ("wall_s", _F),
     ("safety_interventions", _I), ("safety_infeasible", _I), ("follower_min_separation_m", _F),
+    ("safety_raised", _I),
 ])
-"""One column per field of a row (campaign.flight.fly); metrics are null in a failed row."""
+"""One column per field of a row (campaign.flight.fly); metrics are null in a failed row (and a column added after a
+part was written is null in its rows: ``safety_raised``)."""
 
 
 class ResultStore:

@@ -30,7 +30,8 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """One entry per cell, in first-seen order: runs, failed, terminal range error p50/p90/p99/max [m] pooled
     over missions and followers, the smallest separation [m], runs with a follower below R_c, share of solves at the
     cap; with the safety filter on, the flights it changed a command in, its share of steps changed and its
-    infeasible steps (and flights with one)."""
+    infeasible steps (and flights with one), and the steps a teammate seen flying harder than its bound was bounded
+    at 2 g (``core.teammate_monitor``; and flights with one)."""
     cells: dict[tuple[Any, ...], list[dict[str, Any]]] = {}
     for r in rows:
         cells.setdefault(_cell(r), []).append(r)
@@ -54,7 +55,9 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                              filter_acting=sum(r["safety_interventions"] > 0 for r in filtered),
                              filter_step_share=sum(r["safety_interventions"] for r in filtered) / solves,
                              filter_infeasible=sum(r["safety_infeasible"] for r in filtered),
-                             filter_infeasible_runs=sum(r["safety_infeasible"] > 0 for r in filtered))
+                             filter_infeasible_runs=sum(r["safety_infeasible"] > 0 for r in filtered),
+                             filter_raised=sum(r.get("safety_raised") or 0 for r in filtered),
+                             filter_raised_runs=sum((r.get("safety_raised") or 0) > 0 for r in filtered))
         out.append(entry)
     return out
 
@@ -65,8 +68,10 @@ def markdown(summary: list[dict[str, Any]]) -> str:
     head = varying + ["runs", "failed", "terminal p50 (m)", "p90", "p99", "max", "min separation (m)",
                       "runs below R_c", "solves at cap", "solve p99 (ms, median)"]
     safety = any("filter_runs" in s for s in summary)  # columns of the safety filter only when it flew
+    raised = any(s.get("filter_raised") for s in summary)  # a teammate bound that the monitor raised somewhere
     if safety:
         head += ["filter acted (flights)", "steps changed", "infeasible steps (flights)"]
+        head += ["teammate at 2 g: steps (flights)"] if raised else []
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in summary:
         cells = [str(s[c]) for c in varying] + [str(s["runs"]), str(s["failed"])]
@@ -78,8 +83,9 @@ def markdown(summary: list[dict[str, Any]]) -> str:
         if safety and "filter_runs" in s:
             cells += [f"{s['filter_acting']} of {s['filter_runs']}", f"{100 * s['filter_step_share']:.3f} %",
                       f"{s['filter_infeasible']} ({s['filter_infeasible_runs']})"]
+            cells += [f"{s['filter_raised']} ({s['filter_raised_runs']})"] if raised else []
         elif safety:
-            cells += ["off"] * 3
+            cells += ["off"] * (3 + raised)
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

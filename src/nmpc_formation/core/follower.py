@@ -28,6 +28,7 @@ from .offset_free import achieved_accel
 from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus
 from .sensing import OwnHistory
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
+from .teammate_monitor import TeammateMonitor
 from .tracker import PolarTracker, TrackerSettings
 
 __all__ = ["Mode", "MODES", "Intent", "Measurement", "FollowerConfig", "FollowerOutput", "FollowerController",
@@ -169,6 +170,9 @@ class FollowerOutput:
     """Steps so far whose command the safety filter changed."""
     safety_infeasible: int = 0
     """Steps so far where no command kept the filter's barrier (its best effort was flown)."""
+    safety_raised: int = 0
+    """Steps so far at which a teammate seen flying harder than ``safety_teammate_accel_max`` had the others' bound
+    (``core.teammate_monitor``; 0 without a teammate bound)."""
 
 
 class FollowerController:
@@ -219,6 +223,11 @@ class FollowerController:
         self.safety_bounds = None if self.safety is None else self.safety.teammate_bounds(
             m, m if config.teammates is None else config.teammates)
         """(M,) the filter's bound on each other vehicle [m/s^2] (None: all at ``safety_other_accel_max``)."""
+        team = s.safety_teammate_accel_max
+        self.monitor = None if self.safety_bounds is None or team is None else TeammateMonitor(
+            self.safety_bounds, team, s.safety_other_accel_max, s.safety_horizon,
+            int(math.ceil((s.dt + s.safety_horizon) / s.dt - 1e-9)) + 1)
+        """Raises a teammate seen flying harder than its bound to the others' (None without a teammate bound)."""
         self.safety_interventions = 0
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
@@ -370,7 +379,8 @@ class FollowerController:
         cmd = result.inputs[0].copy()
         safety = None
         if self.safety is not None:
-            cmd, safety = self._safe(cmd, own, init, lost)
+            bounds = self.safety_bounds if self.monitor is None else self.monitor.bounds(meas.t, estimate, accel)
+            cmd, safety = self._safe(cmd, own, init, lost, bounds)
         if self._flown is not None:  # the airframe's lag flies this command: what it flies over the coming step
             a_t, a_n = self.solver.lag_coefficients
             self._flown = np.array([a_t * self._flown[0] + (1.0 - a_t) * cmd[0],
@@ -391,14 +401,19 @@ class FollowerController:
                               lost=tuple(n for n, gone in zip(cfg.others, lost) if gone), leader_lost=bool(lost[0]),
                               position_sigma=sigma, margin=margin, safety=safety,
                               safety_interventions=self.safety_interventions,
-                              safety_infeasible=self.safety_infeasible)
+                              safety_infeasible=self.safety_infeasible, safety_raised=self.safety_raised)
+
+    @property
+    def safety_raised(self) -> int:
+        """Steps at which the filter bounded a teammate at 2 g because it was seen flying harder than its bound."""
+        return 0 if self.monitor is None else self.monitor.raised_steps
 
     def _safe(self, cmd: NDArray[np.float64], own: NDArray[np.float64], init: NDArray[np.float64],
-              lost: NDArray[np.bool_]) -> tuple[NDArray[np.float64], SafetyStatus]:
+              lost: NDArray[np.bool_], bounds: NDArray[np.float64] | None) -> tuple[NDArray[np.float64], SafetyStatus]:
         """The NMPC's command through the safety filter, against every vehicle not lost (counted)."""
         assert self.safety is not None
         out, status = self.safety.filter_tracks(cmd, own, init, None if self._now is None else self._now.p, lost,
-                                                flown=self._flown, accel_max=self.safety_bounds)
+                                                flown=self._flown, accel_max=bounds)
         self.safety_interventions += status.active
         self.safety_infeasible += status.infeasible
         return out, status

@@ -230,7 +230,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                         "gate_refusals": {c.config.name: dict(zip(c.config.others, c.tracker.refused.tolist()))
                                           for c in followers if c.tracker is not None},
                         "safety": {c.config.name: {"safety_interventions": c.safety_interventions,
-                                                   "safety_infeasible": c.safety_infeasible}
+                                                   "safety_infeasible": c.safety_infeasible,
+                                                   "safety_raised": c.safety_raised}
                                    for c in followers if c.safety is not None},
                         "safety_infeasible_steps": {c.config.name: infeasible_at[i]  # the steps k of those counts
                                                     for i, c in enumerate(followers) if c.safety is not None},

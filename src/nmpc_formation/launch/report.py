@@ -26,7 +26,7 @@ __all__ = ["EXIT_OK", "EXIT_NODE", "EXIT_USAGE", "EXIT_COLLISION", "SLOT_TOL_M",
 EXIT_OK, EXIT_NODE, EXIT_USAGE, EXIT_COLLISION = 0, 1, 2, 3
 SLOT_TOL_M = 5.0
 """A follower back from an outage is "in its slot" once within this distance [m] of it."""
-SAFETY_COUNTS = ("safety_interventions", "safety_infeasible")
+SAFETY_COUNTS = ("safety_interventions", "safety_infeasible", "safety_raised")
 """The safety filter's counts a follower's report carries with the filter on (the JSON's ``safety.<F>``)."""
 
 
@@ -144,7 +144,8 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
         if "safety_interventions" in s:
             worst = s.get("safety_barrier_min_m")
             line += (f", safety filter: {s['safety_interventions']} steps changed, {s['safety_infeasible']} infeasible"
-                     f", worst barrier {'-' if worst is None else f'{worst:.2f} m'}")
+                     + (f", {s['safety_raised']} with a teammate at 2 g" if s.get("safety_raised") else "")
+                     + f", worst barrier {'-' if worst is None else f'{worst:.2f} m'}")
         print(line)
         # the follower's own record of its mode switches: complete, unlike the live /diagnostics lines
         # above, which the launcher's monitor can miss when its queue overflows on a busy machine

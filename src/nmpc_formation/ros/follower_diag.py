@@ -63,6 +63,7 @@ def follower_report(node: FollowerNode) -> dict[str, Any]:
             "slot_statuses_refused": node.slots.check.statuses_refused,
             "intents_replayed": node.hub.replayed.get(node._on_intent, 0),
             **({"safety_interventions": node.ctl.safety_interventions, "safety_infeasible": node.ctl.safety_infeasible,
+                "safety_raised": node.ctl.safety_raised,
                 # the worst barrier of the flight [m]; None: nothing ever near (JSON has no infinity)
                 "safety_barrier_min_m": None if math.isinf(node.stats.safety_barrier_min)
                 else node.stats.safety_barrier_min} if node.ctl.safety is not None else {}),

@@ -104,11 +104,12 @@ def solve_values(out: Any) -> dict[str, Any]:
 
 def safety_values(out: Any, stats: FollowerStats) -> dict[str, Any]:
     """The safety filter's /diagnostics values after a step (a core ``FollowerOutput``; {} with the filter off):
-    the counts of steps it changed and found infeasible, whether it changed this one, this step's barrier and
-    the worst so far [m] (+inf: nothing near)."""
+    the counts of steps it changed, found infeasible and raised a teammate's bound at (``core.teammate_monitor``),
+    whether it changed this one, this step's barrier and the worst so far [m] (+inf: nothing near)."""
     if out is None or out.safety is None:
         return {}
     return {"safety_interventions": out.safety_interventions, "safety_infeasible": out.safety_infeasible,
+            "safety_raised": out.safety_raised,
             "safety_active": bool(out.safety.active), "safety_infeasible_now": bool(out.safety.infeasible),
             "safety_barrier_m": float(out.safety.barrier), "safety_barrier_min_m": stats.safety_barrier_min}
 

@@ -1,0 +1,107 @@
+"""``core.teammate_monitor``: the safety filter's bound on teammates is held only while nothing says a teammate flies
+harder; seen flying harder (its estimate, the intent flown for it), it has 2 g again for T_b (docs/safety_filter.md,
+"Teammates")."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import yaml
+
+from nmpc_formation.core.metrics import min_pair_distance
+from nmpc_formation.core.scenario import parse_scenario
+from nmpc_formation.core.simulator import make_followers, run_scenario
+from nmpc_formation.core.teammate_monitor import TeammateMonitor
+from support.paths import ROOT
+
+G = 9.81
+TEAM, OTHER, HOLD, DT = 9.81, 2 * G, 1.5, 0.1
+
+
+def _monitor(m: int = 3, teammates: int = 2) -> TeammateMonitor:
+    static = np.full(m, OTHER)
+    static[:teammates] = TEAM
+    return TeammateMonitor(static, TEAM, OTHER, HOLD, 17)
+
+
+def _quiet(m: int = 3, n: int = 50) -> tuple[np.ndarray, np.ndarray]:
+    return np.full((m, 2), 1.0), np.full((n, m, 2), 1.0)
+
+
+def test_quiet_teammates_keep_their_bound_and_the_static_array_itself() -> None:
+    mon = _monitor()
+    est, acc = _quiet()
+    for k in range(30):
+        assert mon.bounds(k * DT, est, acc) is mon.static
+    assert mon.raised_steps == 0 and mon.static.tolist() == [TEAM, TEAM, OTHER]
+
+
+def test_an_estimate_above_the_bound_raises_that_teammate_for_the_hold_then_it_comes_back() -> None:
+    mon = _monitor()
+    est, acc = _quiet()
+    est[1] = [8.0, 7.0]  # |a| 10.6 > 9.81
+    assert mon.bounds(1.0, est, acc).tolist() == [TEAM, OTHER, OTHER]
+    est, _ = _quiet()
+    held = [mon.bounds(1.0 + k * DT, est, acc)[1] for k in range(1, 20)]
+    n_held = int(round(HOLD / DT))
+    assert held[:n_held - 1] == [OTHER] * (n_held - 1)  # (the step at exactly t + T_b may go either way in floats)
+    assert held[n_held + 1:] == [TEAM] * (len(held) - n_held - 1)
+    assert n_held - 1 <= mon.raised_steps - 1 <= n_held + 1
+
+
+def test_an_intent_that_plans_harder_within_the_window_raises_it_and_beyond_the_window_does_not() -> None:
+    mon = _monitor()
+    est, acc = _quiet()
+    acc[16, 0] = [0.0, 15.0]  # the leader's plan: 1.5 g 1.6 s ahead (row 16 of a 17-row window)
+    assert mon.bounds(0.0, est, acc).tolist() == [OTHER, TEAM, OTHER]
+    mon = _monitor()
+    est, acc = _quiet()
+    acc[17:, 0] = [0.0, 15.0]  # beyond the disc's T_b: not the filter's business
+    assert mon.bounds(0.0, est, acc) is mon.static
+
+
+def test_a_non_finite_estimate_is_taken_as_flying_harder_and_intruders_never_change() -> None:
+    mon = _monitor()
+    est, acc = _quiet()
+    est[0] = [math.nan, 0.0]
+    est[2] = [50.0, 50.0]  # the intruder's row: at 2 g whatever it flies
+    acc[:, 2] = math.inf
+    assert mon.bounds(0.0, est, acc).tolist() == [OTHER, TEAM, OTHER]
+
+
+def _swap(team: float | None) -> tuple[float, dict[str, dict[str, int]]]:
+    path = ROOT / "config" / "scenarios" / "four_followers_swap.yaml"
+    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    doc.setdefault("controller", {}).update(safety_filter=True, safety_teammate_accel_max_mps2=team)
+    sc = parse_scenario(doc, str(path))
+    s = run_scenario(sc, "nmpcf")
+    return float(min_pair_distance(s.states)[:, 1:len(sc.followers) + 1].min()), s.meta["safety"]
+
+
+def test_in_the_head_on_swap_the_monitor_sees_the_teammates_fly_harder_and_gives_them_2_g(margins) -> None:
+    """four_followers_swap.yaml (two pairs cross head-on, each follower's NMPC flying up to 2 g), NMPCF (the intents
+    say what the teammates plan), filter on, teammates bounded at 1 g: every follower sees teammates plan harder and
+    bounds them at 2 g for tens of steps; the filter then acts where it must; without a teammate bound nothing is
+    raised. Separation is kept either way."""
+    near, saf = _swap(TEAM)
+    near_2g, saf_2g = _swap(None)
+    raised = {f: v["safety_raised"] for f, v in saf.items()}
+    assert min(raised.values()) >= 10, raised
+    assert sum(v["safety_raised"] for v in saf_2g.values()) == 0
+    assert sum(v["safety_interventions"] for v in saf.values()) > 0, saf
+    margins.above("swap closest, teammates at 1 g and monitored", near, 32.0)
+    margins.above("swap closest, every vehicle at 2 g", near_2g, 32.0)
+
+
+def test_without_a_teammate_bound_there_is_no_monitor_and_the_count_stays_zero() -> None:
+    path = ROOT / "config" / "scenarios" / "intruder_head_on.yaml"
+    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    doc.setdefault("controller", {}).update(safety_filter=True, mu=0.0)  # mu = 0: the filter alone acts
+    sc = parse_scenario(doc, str(path))
+    ctl = make_followers(sc, "nmpcf-m")
+    assert all(c.monitor is None for c in ctl)
+    s = run_scenario(dataclasses.replace(sc, duration=40.0), "nmpcf-m")
+    assert s.meta["safety"]["F1"]["safety_interventions"] > 0
+    assert [v["safety_raised"] for v in s.meta["safety"].values()] == [0] * len(sc.followers)
