@@ -217,3 +217,24 @@ def test_a_ctrl_c_while_the_cluster_closes_is_noted_not_raised_into_the_close() 
     assert _close(client, cluster) is True  # type: ignore[arg-type]
     assert (client.calls, client.finished, cluster.calls, cluster.finished) == (1, 1, 1, 1)
     assert signal.getsignal(signal.SIGINT) is before  # the handler is put back
+
+
+def test_a_cluster_lost_mid_campaign_is_one_line_naming_the_store_and_exit_2(
+        tmp_path: Path, root: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """A LocalCluster whose workers were stopped (SIGSTOP for minutes) and resumed lost its comms: the campaign said
+    'cannot reach the Dask scheduler None'. It now says which cluster, that the flights done are kept, and how to go
+    on."""
+    from distributed.comm.core import CommClosedError
+
+    from nmpc_formation.cli import campaign as cli
+
+    def lost(*_a: object, **_k: object) -> None:
+        raise CommClosedError("in <TCP (closed) ConnectionPool.register_worker_plugin>: Stream is closed")
+
+    monkeypatch.setattr(cli, "run_campaign", lost)
+    camp = _base(tmp_path, root, lambda doc: None)
+    assert cli.main([str(camp), "--out", str(tmp_path / "out"), "--no-plots"]) == 2
+    err = [line for line in capsys.readouterr().err.splitlines() if line.startswith("formation-campaign:")]
+    assert len(err) == 1, err
+    assert err[0].startswith("formation-campaign: the local Dask cluster could not be reached or was lost: in <TCP")
+    assert f"every flight finished before is in {tmp_path / 'out' / 'runs'}: run the same command again" in err[0]

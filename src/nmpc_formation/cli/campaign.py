@@ -73,8 +73,10 @@ def main(argv: list[str] | None = None) -> int:
     try:
         out = run_campaign(campaign, store, scheduler=args.scheduler, workers=args.workers,
                            retry_failed=args.retry_failed, progress=_Progress(campaign.name, todo))
-    except (OSError, TimeoutError) as exc:
-        print(f"\nformation-campaign: cannot reach the Dask scheduler {args.scheduler!r}: {exc}", file=sys.stderr)
+    except (OSError, TimeoutError) as exc:  # (a local cluster too: its workers stopped or killed under it)
+        where = f"the Dask scheduler {args.scheduler!r}" if args.scheduler else "the local Dask cluster"
+        print(f"\nformation-campaign: {where} could not be reached or was lost: {exc}; every flight finished before "
+              f"is in {store.folder}: run the same command again to fly the rest", file=sys.stderr)
         return 2
     try:
         return _report(args, campaign, store, out)
