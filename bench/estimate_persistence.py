@@ -4,6 +4,7 @@
 
     .venv/bin/python bench/estimate_persistence.py [--noise 1 2] [--seeds 4]
     .venv/bin/python bench/estimate_persistence.py --flown [--seeds 20]
+    .venv/bin/python bench/estimate_persistence.py --watch [--seeds 5]
 
 The paper's scenario, NMPCF-M, range / LOS / dropout noise of 1 m / 0.5 deg / 10 % times the factor, rates estimated,
 whole flights. Every step each follower's tracker estimates the others' [a_T, a_N]; on the point mass what they flew
@@ -13,6 +14,11 @@ from 5 s into the flight on:
 - the autocorrelation of the estimate's error e = a_hat - a at lags 0-5 s: how long an error persists;
 - c(s) = sum(a_hat(t) . a(t + s)) / sum(|a_hat(t)|^2): the share of today's estimate that is flown s later (the
   least-squares gain of a predictor that scales it; 1 for a perfect, held estimate).
+
+``--watch``: what ``core.teammate_monitor`` can see of it where teammates fly hard: four_followers_swap.yaml, NMPCF-M
+(the estimate alone), the filter on with teammates at 1 g, 1x and 2x noise, seeds 0 .. N-1 (5): the teammates' flown
+|u| and each follower's estimate of them, and how many of the steps flown above 1 g the estimate saw above 1 g within
+a second.
 
 ``--flown``: the magnitude of the commands the followers and the leader flew in config/campaigns/no_false_alarms.yaml's
 second variant (2x noise, perturbed starts, auto@20, the others' estimates fading in 1 s, the filter off), seeds
@@ -25,6 +31,7 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import yaml
@@ -45,6 +52,12 @@ def _flight(noise: float, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray,
     doc["sensors"] = {"range_noise_m": noise, "los_noise_deg": 0.5 * noise, "dropout_probability": 0.1 * noise,
                       "rates": "estimated"}
     sc = parse_scenario(doc, str(PAPER))
+    seen, s = _recorded(sc, seed)
+    return seen, s.commands, sc.controller.dt
+
+
+def _recorded(sc: Any, seed: int) -> tuple[dict[str, np.ndarray], Any]:
+    """Fly ``sc`` with NMPCF-M: each follower's estimates (T, M, 2) by name, and the Series."""
     seen: dict[str, list[np.ndarray]] = {}
     step = follower_module.FollowerController.step
 
@@ -58,7 +71,7 @@ def _flight(noise: float, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray,
         s = run_scenario(sc, "nmpcf-m", seed=seed)
     finally:
         follower_module.FollowerController.step = step  # type: ignore[method-assign]
-    return {k: np.array(v) for k, v in seen.items()}, s.commands, sc.controller.dt
+    return {k: np.array(v) for k, v in seen.items()}, s
 
 
 def flown_table(seeds: int) -> None:
@@ -84,12 +97,47 @@ def flown_table(seeds: int) -> None:
           + f", max {ld.max():.2f}")
 
 
+def watch_table(seeds: int) -> None:
+    """Print what the followers' estimates see of teammates flying above 1 g in the head-on swap."""
+    path = PAPER.with_name("four_followers_swap.yaml")
+    for noise in (1.0, 2.0):
+        est_all, flown_all = [], []
+        for seed in range(seeds):
+            doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+            doc["sensors"] = {"range_noise_m": noise, "los_noise_deg": 0.5 * noise,
+                              "dropout_probability": 0.1 * noise, "rates": "estimated"}
+            doc["controller"].update(safety_filter=True, safety_teammate_accel_max_mps2=9.81)
+            sc = parse_scenario(doc, str(path))
+            seen, s = _recorded(sc, seed)
+            names = list(sc.all_names)
+            start = int(round(SKIP_S / sc.controller.dt))
+            for f, est in seen.items():  # est: (T, M, 2)
+                others = [n for n in names if n != f]
+                for j, other in enumerate(others[1:], start=1):  # the teammates (no intruder here)
+                    v = names.index(other)
+                    est_all.append(np.hypot(est[start:, j, 0], est[start:, j, 1]))
+                    flown_all.append(np.hypot(s.commands[start:, v, 0], s.commands[start:, v, 1]))
+        e, u = np.concatenate(est_all), np.concatenate(flown_all)
+        seen_within = sum(bool((es[k:k + 10] > 9.81).any()) for es, fl in zip(est_all, flown_all)
+                          for k in np.flatnonzero(fl > 9.81))
+        q = (50, 99, 99.9)
+        print(f"noise {noise:g}x, {seeds} flights: teammates flew |u| p50/p99/p99.9 "
+              + "/".join(f"{x:.1f}" for x in np.percentile(u, q)) + f" m/s^2, {100 * (u > 9.81).mean():.2f} % of steps "
+              f"above 1 g; estimated p50/p99/p99.9 " + "/".join(f"{x:.1f}" for x in np.percentile(e, q))
+              + f", {100 * (e > 9.81).mean():.2f} % above 1 g; of the {int((u > 9.81).sum())} steps flown above 1 g, "
+              f"{seen_within} seen above 1 g within 1 s")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--noise", type=float, nargs="+", default=[1.0, 2.0], help="noise factors (1: 1 m, 0.5 deg, 10 %%)")
     ap.add_argument("--seeds", type=int, default=None, help="noise seeds 0 .. N-1 (4; with --flown 20)")
     ap.add_argument("--flown", action="store_true", help="what the vehicles flew (see above)")
+    ap.add_argument("--watch", action="store_true", help="what the estimates see of a hard-flying teammate (above)")
     a = ap.parse_args()
+    if a.watch:
+        watch_table(5 if a.seeds is None else a.seeds)
+        return
     if a.flown:
         flown_table(20 if a.seeds is None else a.seeds)
         return
