@@ -45,7 +45,7 @@ class TeammateMonitor:
         (N, M, 2) accelerations the NMPC predicted them with [m/s^2]; ``static`` itself when none is raised."""
         w = min(self.window, accel.shape[0])
         seen = np.hypot(estimate[:, 0], estimate[:, 1])
-        planned = np.hypot(accel[:w, :, 0], accel[:w, :, 1]).max(axis=0) if w else np.zeros_like(seen)
+        planned = np.hypot(accel[:w, :, 0], accel[:w, :, 1]).max(axis=0)  # (w >= 1: a horizon has a step)
         harder = self._team & ~((seen <= self.teammate) & (planned <= self.teammate))  # (not finite: harder)
         if harder.any():
             self._until[harder] = t + self.hold
