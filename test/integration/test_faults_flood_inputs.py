@@ -111,10 +111,32 @@ def test_lockstep_flies_on_through_a_1khz_flood_on_every_follower_input(tmp_path
         ref = run_scenario(sc, "auto")
         np.testing.assert_array_equal(rep["commands"], ref.commands)
         np.testing.assert_array_equal(rep["states"], ref.states)
-    else:  # a follower that reads less than the flood brings (CPU) loses true samples with the false ones: each one
-        # is a sensor dropout or a step flown on the rows it has (docs/security.md), never a held command
+    else:  # a follower that reads less than the flood brings (CPU) loses true samples with the false ones, never a
+        # held command (asserted above): a lost nav or polar is a sensor dropout (docs/security.md); a lost intent is
+        # a step flown without it, its link logged lost and back (CI, 2026-12-24: F1 lost 3 of the leader's intents
+        # and 3 of F2's from its 500-deep intent reader, F2 3 and 2)
         for fo in FOLLOWERS:
-            assert set(lost[fo]) <= {"nav", "polar"}, lost
+            for k, n in lost[fo].items():
+                if not k.startswith("intent:"):
+                    continue
+                sender = k.split(":", 1)[1]
+                without = _steps_without(f["followers"][fo]["switches"], sender, sc.steps)
+                # each lost intent is a step flown without one (a follower's last intent is never wanted: one less)
+                assert without >= n - (0 if sender == "leader" else 1), (fo, sender, n, without)
+                assert [e["state"] for e in f["followers"][fo]["switches"] if e.get("link") == sender][-1:] in (
+                    [], ["up"]), (fo, sender)  # and the link came back
+
+
+def _steps_without(switches: list[dict], sender: str, steps: int) -> int:
+    """Steps flown without ``sender``'s intent, from a follower's link switches (lost at step a, back at b)."""
+    n, since = 0, None
+    for e in switches:
+        if e.get("link") == sender:
+            if e["state"] == "lost" and since is None:
+                since = e["step"]
+            elif e["state"] == "up" and since is not None:
+                n, since = n + e["step"] - since, None
+    return n + (steps - since if since is not None else 0)
 
 
 def test_realtime_commands_again_after_a_1khz_flood_on_every_follower_input(tmp_path: Path) -> None:

@@ -225,7 +225,8 @@ def fly(i: int, scenario: str, duration: float, timing: str, flood: str, run_dir
                                                             or {}).items()}  # the simulator's, per step
         out["followers"] = {f: {**{k: s.get(k) for k in ("steps_solved", "skipped_steps", "sensor_dropout_steps",
                                                           "solver_failures", "rejected_inputs", "received_by_input",
-                                                          "dropped_by_input")}, "missed_deadlines": missed.get(f)}
+                                                          "dropped_by_input", "switches")},
+                                "missed_deadlines": missed.get(f)}
                             for f, s in doc["ros"]["followers"].items()}
     except (OSError, ValueError, KeyError):
         out["refusals"] = {}
