@@ -16,9 +16,14 @@ closer than ``--near`` (150 m: where a conflict can form within the filter's hor
 
 Cells (``--cells``): ``1x`` / ``2x`` / ``3x`` the campaigns' noise levels (1 m, 0.5 deg, 10 % dropout, times 1-3,
 rates estimated), ``lat0.1`` / ``lat0.3`` 1x with that sensing latency (compensated), ``lat0.3raw`` without the
-compensation, ``light`` / ``moderate`` 1x in that turbulence. NMPCF-M, the filter off (what the tracker sees does not
-depend on it, except through the flight). In-process, point mass; about 10 s a four_followers flight on a quiet
+compensation, ``light`` / ``moderate`` 1x in that turbulence. NMPCF-M, the filter off (what the tracker sees does
+not depend on it, except through the flight). In-process, point mass; about 10 s a four_followers flight on a quiet
 2-core VM.
+
+``--process``: the tracker's process alone (``core.tracker.process``, a second-order step in polar coordinates) on
+a synthetic pass: two vehicles at 15 m/s or 30 m/s each, head-on, 26 m apart abeam, both flying a_N = +-2 g flipped
+every step (the other also a_T +2 g then -2 g), each start 0-2.6 s, predicted 1 and 3 steps ahead with the true
+accelerations and with the other's held at its first step's; the largest position error against RK4 truth [m].
 """
 
 from __future__ import annotations
@@ -111,6 +116,39 @@ def _flight(sc: Any, seed: int, near: float) -> tuple[np.ndarray, float]:
     return np.array(rows).reshape(-1, 10), float(min_pair_distance(s.states).min())
 
 
+def process_check() -> None:
+    """Print the ``--process`` table."""
+    from nmpc_formation.core.dynamics import relative_polar, rk4_step, state_from_velocity
+    from nmpc_formation.core.tracker import process
+
+    dt, g2 = 0.1, 2 * 9.81
+    print("| speed each (m/s) | closest (m) | 1 step, true accel | 3 steps, true accel | 3 steps, other's held |")
+    print("|---|---|---|---|---|")
+    for v in (15.0, 30.0):
+        s = np.array([state_from_velocity(v, 0.0, 0.0, 0.0), state_from_velocity(-v, 0.0, 3.0 * v, 26.0)])
+        states, cmds = [s], []
+        for k in range(30):
+            a = np.array([[0.0, g2 if k % 2 else -g2], [g2 if k < 15 else -g2, -g2 if k % 2 else g2]])
+            cmds.append(a)
+            s = rk4_step(s, a, dt, 4)
+            states.append(s)
+        worst = {(1, False): 0.0, (3, False): 0.0, (3, True): 0.0}
+        for k in range(27):
+            for n, held in worst:
+                x = np.append(relative_polar(states[k][0], states[k][1][None])[0], cmds[k][1])[None]
+                for j in range(n):
+                    if not held:
+                        x[0, 4:6] = cmds[k + j][1]
+                    o = states[k + j][0]
+                    x, _ = process(x, float(o[2]), float(o[3]), cmds[k + j][0], dt)
+                q = relative_polar(states[k + n][0], states[k + n][1][None])[0]
+                e = np.hypot(x[0, 0] * np.cos(x[0, 1]) - q[0] * np.cos(q[1]),
+                             x[0, 0] * np.sin(x[0, 1]) - q[0] * np.sin(q[1]))
+                worst[(n, held)] = max(worst[(n, held)], float(e))
+        closest = min(float(np.hypot(*(x[1, :2] - x[0, :2]))) for x in states)
+        print(f"| {v:g} | {closest:.1f} | {worst[(1, False)]:.2f} | {worst[(3, False)]:.2f} | {worst[(3, True)]:.2f} |")
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--scenario", default="four_followers", help="a file in config/scenarios, without .yaml")
@@ -121,7 +159,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--worst", type=int, default=0, help="also list the N largest position errors of each cell")
     ap.add_argument("--cells", nargs="+", default=["1x", "2x", "lat0.1", "lat0.3", "lat0.3raw", "light"],
                     choices=sorted(CELLS))
+    ap.add_argument("--process", action="store_true", help="only the process on a synthetic pass (see above)")
     a = ap.parse_args(argv)
+    if a.process:
+        process_check()
+        return
     print(f"{a.scenario}, NMPCF-M, seeds 0-{a.seeds - 1}, pairs closer than {a.near:g} m, k = {K:g}"
           f"{', ' + ', '.join(a.set) if a.set else ''}\n")
     print("| cell | pair-steps | pos > 3 sigma | vel > 3 sigma_v | pos err / sigma p99, max | vel err / sigma_v p99, "

@@ -172,3 +172,61 @@ def test_the_imm_stays_quiet_in_straight_flight() -> None:
     rms = [float(np.sqrt(np.mean(np.square(a)))) for a in acc]
     print(f"acceleration rms single {rms[0]:.3f}, IMM {rms[1]:.3f} m/s^2")
     assert rms[1] < 1.7 * rms[0]
+
+
+def _bang_bang(tracker: PolarTracker, rows: int, seed: int = 0) -> np.ndarray:
+    """A vehicle 60 m ahead and 30 m abeam of a straight-flying follower (both 30 m/s) flies a_T = a_N = +2 g for
+    1 s from t = 2 s, then -2 g for 1 s (the swap's bang-bang: 4 g of change at once); 1 m / 0.5 deg noise, the
+    same measurement in each of ``rows`` rows. Returns each row's position error [m] (T, rows) from t = 2 s of the
+    track predicted 0.3 s on (as a follower with 0.3 s sensing latency flies it), against the truth then."""
+    rng = np.random.default_rng(seed)
+    dt, v = 0.1, 30.0
+    own, other, heading, speed = np.array([0.0, 0.0]), np.array([60.0, 30.0]), 0.0, v
+    path = []
+    for k in range(64):  # the truth first: (own, other) at each step
+        t = k * dt
+        path.append((own.copy(), other.copy()))
+        sign = 1.0 if 2.0 <= t < 3.0 else -1.0 if 3.0 <= t < 4.0 else 0.0
+        turn, acc = sign * 2 * 9.81 / speed, sign * 2 * 9.81
+        own = own + dt * np.array([v, 0.0])
+        mid = heading + 0.5 * turn * dt
+        other = other + dt * (speed + 0.5 * acc * dt) * np.array([math.cos(mid), math.sin(mid)])
+        heading, speed = heading + turn * dt, speed + acc * dt
+    out = []
+    for k in range(60):
+        if k:
+            tracker.predict(v, 0.0, np.zeros(2))
+        rel = path[k][1] - path[k][0]
+        z = np.array([math.hypot(*rel) + rng.normal(0.0, 1.0),
+                      math.atan2(rel[1], rel[0]) + rng.normal(0.0, math.radians(0.5)), np.nan, np.nan])
+        tracker.update(np.tile(z, (rows, 1)), np.ones(rows, dtype=bool))
+        if k * dt >= 2.0:
+            ahead = tracker.copy()
+            ahead.predict(v, 0.0, np.zeros(2), steps=3)
+            est = ahead.x[:, 0:1] * np.stack([np.cos(ahead.x[:, 1]), np.sin(ahead.x[:, 1])], axis=-1)
+            out.append(np.linalg.norm(est - (path[k + 3][1] - path[k + 3][0]), axis=1))
+    return np.array(out)
+
+
+def test_the_others_manoeuvring_density_leaves_the_leaders_track_alone_and_keeps_a_bang_bang_teammate() -> None:
+    """``others_maneuver_jerk_psd``: row 0 (the leader) keeps the shipped model bit for bit, the other rows fly the
+    given one, exactly as a tracker built with it. On a teammate flying the swap's bang-bang 2 g (``_bang_bang``)
+    the shipped 30 m^2/s^5 lags until the gate refuses the true measurements and the track restarts (measured,
+    seeds 0-4: 5, 5, 0, 1, 5 refused; 0.3 s ahead 9.1-22.9 m off); 300 m^2/s^5 refuses none (6.8-9.4 m): the case
+    of air_scenarios.yaml's one flight below R_c (docs/safety_filter.md, "Is the track's sigma true?")."""
+    base = dict(dt=0.1, sigma_range=1.0, sigma_los=math.radians(0.5))
+    refused_shipped = 0
+    for seed in range(5):
+        trs = [PolarTracker(2, TrackerSettings(**base, **kw)) for kw in (
+            {}, {"others_maneuver_jerk_psd": 300.0}, {"maneuver_jerk_psd": 300.0})]
+        shipped, split, agile = (_bang_bang(tr, 2, seed) for tr in trs)
+        np.testing.assert_array_equal(split[:, 0], shipped[:, 0])  # the leader's row: as shipped
+        np.testing.assert_array_equal(split[:, 1], agile[:, 1])  # the others': the given model
+        print(f"seed {seed}: 0.3 s ahead, largest error shipped {shipped[:, 1].max():.1f} m, agile "
+              f"{agile[:, 1].max():.1f} m; refused {trs[0].refused[1]} / {trs[2].refused[1]}")
+        assert trs[1].refused[1] == 0 and trs[2].refused[1] == 0
+        assert agile[:, 1].max() < min(shipped[:, 1].max(), 12.0)
+        refused_shipped += int(trs[0].refused[1])
+    assert refused_shipped >= 10  # the shipped model loses that teammate (what the key is for)
+    with pytest.raises(ValueError, match="others_maneuver_jerk_psd"):
+        TrackerSettings(**base, maneuver_jerk_psd=0.0, others_maneuver_jerk_psd=300.0)

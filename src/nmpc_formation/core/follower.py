@@ -103,6 +103,9 @@ class FollowerConfig:
     """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5]."""
     maneuver_jerk_psd: float = 30.0
     """'ekf': jerk density of the IMM's manoeuvring model [m^2/s^5] (0: a single filter, core.tracker)."""
+    others_maneuver_jerk_psd: float | None = None
+    """'ekf': the same for every track but the leader's [m^2/s^5] (None: ``maneuver_jerk_psd``): a teammate or an
+    intruder flying bang-bang 2 g at close range outruns a 30 m^2/s^5 model (docs/safety_filter.md)."""
     maneuver_tau: float = 10.0
     """Time constant [s] with which an estimated acceleration decays over the horizon (inf: held, Eq. 32); with the
     solver's ``offset_free`` the estimate is held whatever this is (``core.offset_free``)."""
@@ -196,7 +199,8 @@ class FollowerController:
             measured = config.rates == "measured"
             self.tracker = PolarTracker(m, TrackerSettings(
                 dt=s.dt, sigma_range=config.sigma_range, sigma_los=config.sigma_los, rates_measured=measured,
-                jerk_psd=config.jerk_psd, maneuver_jerk_psd=config.maneuver_jerk_psd, v_min=s.v_min, rho_min=s.rho_min,
+                jerk_psd=config.jerk_psd, maneuver_jerk_psd=config.maneuver_jerk_psd,
+                others_maneuver_jerk_psd=config.others_maneuver_jerk_psd, v_min=s.v_min, rho_min=s.rho_min,
                 range_noise_ref=config.range_noise_ref, range_noise_exponent=config.range_noise_exponent))
         self._now = self.tracker  # the tracker as the solver saw it this step (a copy predicted on, when late)
         self._history = OwnHistory(s.dt, int(math.ceil(12.0 / s.dt)) + 2)  # the own inputs over the latest 12 s

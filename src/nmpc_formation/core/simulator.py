@@ -75,7 +75,7 @@ def make_followers(sc: Scenario, mode: str, **options: object) -> list[FollowerC
         paper = est.kind == "paper"  # the paper's rate filter needs a floor under an ideal sensor; the EKF does not
         settings: dict[str, object] = {
             "estimator": est.kind, "estimator_gain": est.gain, "jerk_psd": est.jerk_psd,
-            "maneuver_jerk_psd": est.maneuver_jerk_psd,
+            "maneuver_jerk_psd": est.maneuver_jerk_psd, "others_maneuver_jerk_psd": est.others_maneuver_jerk_psd,
             "maneuver_tau": est.maneuver_tau, "others_maneuver_tau": est.others_maneuver_tau,
             "margin_sigmas": est.margin_sigmas,
             "sigma_range": max(sc.sensors.range_noise, 0.1) if paper else sc.sensors.range_noise,

@@ -150,8 +150,9 @@ def _mix(xs, ps, w, out_x, out_p):
 def _predict(xr, pr, mu, x, p, active, v_f, gamma_f, u1, u2, steps, prm, q, trans,  # noqa: PLR0913 - a kernel
              streak, restarts):
     """Propagate every active track over ``steps`` sampling times, each model r of xr (M, R, 6), pr (M, R, 6, 6)
-    with acceleration density q[r]; with R > 1 the models are first mixed by the switching matrix trans (R, R)
-    (IMM) and mu (M, R) becomes the predicted model probability. x (M, 6), p (M, 6, 6) get the combined moments.
+    with acceleration density q[m, r] (q (M, R)); with R > 1 the models are first mixed by the switching matrix
+    trans (R, R) (IMM) and mu (M, R) becomes the predicted model probability. x (M, 6), p (M, 6, 6) get the
+    combined moments.
     prm = [dt, v_min, rho_min, model_sigma_range, model_sigma_rate]. A track that comes out not ``_sound`` (the
     polar step diverges after the vehicles met: rho at the floor, lambda_dot of tens of rad/s, rho lambda_dot^2
     feeding itself until it overflows) is ``_broken``: inactive, counted in ``restarts``."""
@@ -189,8 +190,8 @@ def _predict(xr, pr, mu, x, p, active, v_f, gamma_f, u1, u2, steps, prm, q, tran
                 pm[1, 1] += (prm[3] / rr) ** 2
                 pm[2, 2] += prm[4] ** 2
                 pm[3, 3] += (prm[4] / rr) ** 2
-                pm[4, 4] += q[j] * dt  # random-walk acceleration
-                pm[5, 5] += q[j] * dt
+                pm[4, 4] += q[m, j] * dt  # random-walk acceleration
+                pm[5, 5] += q[m, j] * dt
                 xr[m, j] = out
                 pr[m, j] = pm
         for j in range(n_mod):

@@ -73,6 +73,9 @@ class TrackerSettings:
     """Per-step process noise on rho_dot [m/s] and, over rho, on lambda_dot."""
     maneuver_jerk_psd: float = 30.0
     """Jerk density of the IMM's manoeuvring model [m^2/s^5] (1.7 m/s^2 per step at 30); 0: no IMM."""
+    others_maneuver_jerk_psd: float | None = None
+    """The manoeuvring model's jerk density of every track but the first (a follower's leader) [m^2/s^5]; None:
+    ``maneuver_jerk_psd``. Needs the IMM (``maneuver_jerk_psd`` > 0)."""
     maneuver_enter: float = 0.01
     """Per-step probability that a quiet vehicle starts manoeuvring (IMM)."""
     maneuver_leave: float = 0.1
@@ -98,6 +101,9 @@ class TrackerSettings:
             (self.accel_sigma0 > 0, "accel_sigma0", "> 0 m/s^2"), (self.speed_sigma0 > 0, "speed_sigma0", "> 0 m/s"),
             (self.reinit_after >= 1, "reinit_after", "an integer >= 1"),
             (self.maneuver_jerk_psd >= 0, "maneuver_jerk_psd", ">= 0 m^2/s^5 (0: no IMM)"),
+            (self.others_maneuver_jerk_psd is None
+             or (self.maneuver_jerk_psd > 0 and self.others_maneuver_jerk_psd > 0),
+             "others_maneuver_jerk_psd", "None, or > 0 m^2/s^5 with the IMM (maneuver_jerk_psd > 0)"),
             (0 < self.maneuver_enter < 1, "maneuver_enter", "in (0, 1)"),
             (0 < self.maneuver_leave < 1, "maneuver_leave", "in (0, 1)"),
         ]
@@ -135,7 +141,11 @@ class PolarTracker:
         """(M, R) model probabilities (IMM: [quiet, manoeuvring])."""
         self._xr = np.full((n_others, self.models, 6), np.nan)
         self._pr = np.zeros((n_others, self.models, 6, 6))
-        self._q = np.array([s.jerk_psd, s.maneuver_jerk_psd] if imm else [s.jerk_psd])
+        q = [s.jerk_psd, s.maneuver_jerk_psd] if imm else [s.jerk_psd]
+        self._q = np.tile(np.array(q), (n_others, 1))
+        """(M, R) each track's acceleration density per model (the manoeuvring one of rows 1.. may differ)."""
+        if imm and s.others_maneuver_jerk_psd is not None:
+            self._q[1:, 1] = s.others_maneuver_jerk_psd
         e, lv = s.maneuver_enter, s.maneuver_leave
         self._trans = np.array([[1 - e, e], [lv, 1 - lv]]) if imm else np.ones((1, 1))
         self._mu0 = np.array([lv / (e + lv), e / (e + lv)]) if imm else np.ones(1)  # the chain's stationary share

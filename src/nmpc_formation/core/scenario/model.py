@@ -109,6 +109,9 @@ class EstimatorModel:
     """'ekf': density of the other vehicles' acceleration random walk [m^2/s^5] (the quiet model)."""
     maneuver_jerk_psd: float = 30.0
     """'ekf': jerk density of the manoeuvring model of the two-model IMM [m^2/s^5]; 0: one filter."""
+    others_maneuver_jerk_psd: float | None = None
+    """'ekf': the manoeuvring model's jerk density of every track but the leader's [m^2/s^5] (None:
+    ``maneuver_jerk_psd``); those tracks feed only the collision terms and the safety filter."""
     maneuver_tau: float = 10.0
     """Decay time constant of an estimated acceleration over the horizon [s] (inf: held, Eq. 32)."""
     others_maneuver_tau: float | None = None

@@ -277,7 +277,12 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     fnames = {f.name for f in followers}
 
     controller = _controller(top.child("controller", {}))
-    estimator = EstimatorModel(**top.child("estimator", {}).read_all(S.ESTIMATOR))
+    en = top.child("estimator", {})
+    estimator = EstimatorModel(**en.read_all(S.ESTIMATOR))
+    if estimator.others_maneuver_jerk_psd is not None and not estimator.maneuver_jerk_psd > 0:
+        en.fail(en.key("others_maneuver_jerk_psd_m2ps5"), estimator.others_maneuver_jerk_psd,
+                "null with a single filter per track (estimator.maneuver_jerk_psd_m2ps5 0): it sets the IMM's "
+                "manoeuvring model")
     _duration(top, duration, controller.dt, len(followers))
     sensors = _sensors(top.child("sensors", {}), controller.dt)
     failure, radio = _communication(top.child("communication", {}))
