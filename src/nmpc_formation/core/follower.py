@@ -25,17 +25,16 @@ from numpy.typing import NDArray
 from .dynamics import other_motion_from_polar
 from .estimator import AccelEstimator, RateEstimator
 from .offset_free import achieved_accel
-from .safety_filter import SafetyFilter, SafetySettings, SafetyStatus
+from .safety_filter import SafetyFilter, SafetyStatus, safety_parts
 from .sensing import OwnHistory
 from .solver import NmpcSolver, Problem, SolveResult, SolverSettings
 from .teammate_monitor import TeammateMonitor
 from .tracker import PolarTracker, TrackerSettings
+from .tracks import FAR_AWAY as _FAR_AWAY
+from .tracks import Tracks
 
 __all__ = ["Mode", "MODES", "Intent", "Measurement", "FollowerConfig", "FollowerOutput", "FollowerController",
            "align_intent"]
-
-_FAR_AWAY = np.array([1.0e6, 0.0, 0.0, 0.0, 30.0, 0.0])
-"""Prediction row of a vehicle that is not seen: far outside every collision radius, not moving."""
 
 Mode = Literal["nmpcf", "nmpcf-m", "nmpcf-zero", "auto"]
 MODES: tuple[str, ...] = ("nmpcf", "nmpcf-m", "nmpcf-zero", "auto")
@@ -195,6 +194,9 @@ class FollowerController:
                    f"and margin_sigmas {config.margin_sigmas!r} >= 0")
             raise ValueError(msg)
         self.tracker: PolarTracker | None = None
+        self._history = OwnHistory(s.dt, int(math.ceil(12.0 / s.dt)) + 2)  # the own inputs over the latest 12 s
+        self.tracks: Tracks | None = None
+        """'ekf': the others' tracks as the NMPC and the safety filter get them each step (core.tracks)."""
         if config.estimator == "ekf":
             measured = config.rates == "measured"
             self.tracker = PolarTracker(m, TrackerSettings(
@@ -202,16 +204,13 @@ class FollowerController:
                 jerk_psd=config.jerk_psd, maneuver_jerk_psd=config.maneuver_jerk_psd,
                 others_maneuver_jerk_psd=config.others_maneuver_jerk_psd, v_min=s.v_min, rho_min=s.rho_min,
                 range_noise_ref=config.range_noise_ref, range_noise_exponent=config.range_noise_exponent))
-        self._now = self.tracker  # the tracker as the solver saw it this step (a copy predicted on, when late)
-        self._history = OwnHistory(s.dt, int(math.ceil(12.0 / s.dt)) + 2)  # the own inputs over the latest 12 s
-        self._track_t: float | None = None  # the capture time [s] the tracker is at (None: no measurement yet)
-        self.stale_measurements = 0
-        """Measurements whose stamp was not newer than the filter's newest: refused (never reordered)."""
+            self.tracks = Tracks(self.tracker, self._history, config.lost_timeout, config.sensor_period,
+                                 config.latency_compensation)
         self.estimator = AccelEstimator(m, s.dt, config.accel_limit, config.estimator_gain)
         paper_rates = config.rates == "estimated" and config.estimator == "paper"  # the EKF estimates its own rates
         self.rates = RateEstimator(s.dt, config.sigma_range, config.sigma_los) if paper_rates else None
         self._last_pred = np.tile(_FAR_AWAY, (m, 1))  # (M, 6) dead-reckoned states for step k+1
-        self._last_seen = np.full(m, -math.inf)  # time [s] each vehicle was last measured
+        self._last_seen = np.full(m, -math.inf)  # 'paper': time [s] each vehicle was last measured
         self._last_cmd_xy = np.zeros(2)
         self._prev: tuple[float, float, float, NDArray[np.float64]] | None = None  # t, V_F, gamma_F, command
         self._sent: list[list[float]] = []  # the last commands flown, with a command delay (oldest first)
@@ -219,19 +218,14 @@ class FollowerController:
         """With an airframe lag: the acceleration the airframe flies [a_T, a_N] (the lag's state, from the commands
         flown; the tracker's own input)."""
         self._share = np.ones(m)  # auto: each vehicle's intent share of the last step (core.radio's bumpless switch)
-        self.safety = None if not s.safety_filter else SafetyFilter(SafetySettings(
-            collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
-            dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max,
-            teammate_accel_max=s.safety_teammate_accel_max,
-            a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n))
-        self.safety_bounds = None if self.safety is None else self.safety.teammate_bounds(
-            m, m if config.teammates is None else config.teammates)
+        self.safety: SafetyFilter | None = None
+        self.safety_bounds: NDArray[np.float64] | None = None
         """(M,) the filter's bound on each other vehicle [m/s^2] (None: all at ``safety_other_accel_max``)."""
-        team = s.safety_teammate_accel_max
-        self.monitor = None if self.safety_bounds is None or team is None else TeammateMonitor(
-            self.safety_bounds, team, s.safety_other_accel_max, s.safety_horizon,
-            int(math.ceil((s.dt + s.safety_horizon) / s.dt - 1e-9)) + 1)
+        self.monitor: TeammateMonitor | None = None
         """Raises a teammate seen flying harder than its bound to the others' (None without a teammate bound)."""
+        if s.safety_filter:
+            self.safety, self.safety_bounds, self.monitor = safety_parts(
+                s, m, m if config.teammates is None else config.teammates)
         self.safety_interventions = 0
         """Steps whose command the safety filter changed."""
         self.safety_infeasible = 0
@@ -260,46 +254,28 @@ class FollowerController:
                                                   NDArray[np.float64], NDArray[np.float64]]:
         """'ekf': (M, 6) initial states, rows measured (and not gated), lost vehicles, (M, 2) estimate,
         (M,) position sigma [m]."""
-        assert self.tracker is not None
-        tr = self.tracker
-        polar = np.array(meas.polar, dtype=np.float64)
-        valid = np.array(meas.valid, dtype=bool) & np.all(np.isfinite(polar[:, :tr.dim_z]), axis=1)
+        assert self.tracks is not None
         last = self._history.last()
         if self.config.solver.offset_free and last is not None and meas.t > last[0] + 1e-9:
             t0, v0, g0, u0 = last  # what the airframe flew over the last step, not what was asked (core.offset_free)
             self._history.replace_last_input(achieved_accel(v0, g0, float(meas.own[0]), float(meas.own[1]),
                                                             meas.t - t0, u0))
-        # the tracker stays at its newest measurement's capture time; a late one is predicted to with the own inputs
-        # flown since (core.sensing.OwnHistory), and what the solver gets is a copy predicted on to now
-        t_c = meas.t if meas.polar_t is None or not self.config.latency_compensation else float(meas.polar_t)
-        used = np.zeros(valid.shape[0], dtype=bool)
-        fresh = meas.fresh
-        if fresh and self._track_t is not None and not t_c > self._track_t + 1e-9:
-            self.stale_measurements += 1  # older than (or as old as) the filter's newest: refused, counted
-            fresh = False
-        if fresh:
-            if self._track_t is not None:
-                self._history.advance(tr, self._track_t, t_c)
-            used = tr.update(polar, valid)
-            self._track_t = t_c
-            self._last_seen[used] = meas.t  # (when it arrived: the lost timeout does not shrink with the latency)
-        lost = meas.t - self._last_seen > max(self.config.lost_timeout, 3.0 * self.config.sensor_period) + 1e-9
-        if lost.any():
-            tr.drop(lost)
-        now = tr
-        if self._track_t is not None and self._track_t < meas.t - 1e-9:  # not measured now: the copy predicted on
-            now = tr.copy()
-            self._history.advance(now, self._track_t, meas.t)
-        init, accel, sigma = now.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
-        if not (np.isfinite(sigma).all() and np.isfinite(init).all()):  # the tracker's own checks make this rare
-            # a broken track gives the solver no NaN margin or state: it is not tracked, as an unmeasured vehicle
-            broken = ~(np.isfinite(sigma) & np.isfinite(init).all(axis=1))
-            tr.discard(broken)
-            if now is not tr:
-                now.discard(broken)
-            init, accel, sigma = now.snapshot(float(meas.own[0]), float(meas.own[1]), _FAR_AWAY)
-        self._now = now
-        return init, used, ~now.active, accel, sigma
+        return self.tracks.update(meas)
+
+    @property
+    def stale_measurements(self) -> int:
+        """Measurements whose stamp was not newer than the filter's newest: refused (never reordered)."""
+        return 0 if self.tracks is None else self.tracks.stale  # ('paper': no tracks, none refused)
+
+    @property
+    def _track_t(self) -> float | None:
+        """The capture time [s] the tracker is at (None: no measurement yet, or no tracker)."""
+        return None if self.tracks is None else self.tracks.t
+
+    @property
+    def _now(self) -> PolarTracker | None:
+        """The tracker as the solver saw it this step (a copy predicted on, when late); None without one."""
+        return None if self.tracks is None else self.tracks.now
 
     def _shares(self, t: float, got: Sequence[Intent | None]) -> list[float]:
         """auto: each vehicle's intent share at time ``t`` [s]: (intent_max_age + dt - age) / (intent_fade + dt)

@@ -31,14 +31,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import TYPE_CHECKING, NamedTuple
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "relative_tracks", "dist_to", "G_ACCEL", "SIGMA_CAP_M",
-           "SIGMA_V_CAP_MPS", "POS_CAP_M", "VEL_CAP_MPS"]
+from .teammate_monitor import TeammateMonitor
+
+if TYPE_CHECKING:
+    from .solver import SolverSettings
+
+__all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "safety_parts", "relative_tracks", "dist_to", "G_ACCEL",
+           "SIGMA_CAP_M", "SIGMA_V_CAP_MPS", "POS_CAP_M", "VEL_CAP_MPS"]
 
 G_ACCEL = 9.81
 """Gravity [m/s^2] (the paper's)."""
@@ -643,3 +648,22 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
         out_h[c] = best_h if best_kept > n_backup or best_h < 0.0 else -math.inf
         out_who[c] = best_who
         out_kept[c] = best_kept
+
+
+def safety_parts(s: SolverSettings, others: int, teammates: int) -> tuple[SafetyFilter, NDArray[np.float64] | None,
+                                                                         TeammateMonitor | None]:
+    """The filter of a vehicle flying with the controller's settings ``s`` (its ``safety_*`` keys, its envelope and
+    lag) against ``others`` tracked vehicles, the first ``teammates`` of them teammates: the filter, the (others,)
+    static bounds (``SafetyFilter.teammate_bounds``: None without a teammate bound) and the monitor that raises a
+    teammate seen flying harder (None without a teammate bound). A follower's and the leader's (core.leader_guard)."""
+    filt = SafetyFilter(SafetySettings(
+        collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
+        dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max,
+        teammate_accel_max=s.safety_teammate_accel_max,
+        a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n))
+    bounds = filt.teammate_bounds(others, teammates)
+    team = s.safety_teammate_accel_max
+    monitor = None if bounds is None or team is None else TeammateMonitor(
+        bounds, team, s.safety_other_accel_max, s.safety_horizon,
+        int(math.ceil((s.dt + s.safety_horizon) / s.dt - 1e-9)) + 1)
+    return filt, bounds, monitor
