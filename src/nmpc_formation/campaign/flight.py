@@ -35,16 +35,21 @@ def row_axes(run: Run) -> dict[str, Any]:
 
 def _safety(sc: Any, s: Any) -> dict[str, Any]:
     """The safety filter's steps changed, infeasible and with a teammate raised to 2 g, all followers (None: the
-    filter off), and the closest any vehicle came to a follower [m] (``min_separation_m`` also counts pairs without
-    one: the leader and an intruder)."""
+    filter off), the leader's (``leader.safety_filter``; None: off), the closest any vehicle came to a follower and to
+    the leader [m] (``min_separation_m`` also counts the pairs of the leader and an intruder)."""
     saf = s.meta.get("safety") or {}
     on = bool(sc.controller.safety_filter)
     nf = len(sc.followers)
-    near = min_pair_distance(s.states)[:, 1:nf + 1]
+    nearest = min_pair_distance(s.states)
+    near = nearest[:, 1:nf + 1]
+    lead = s.meta.get("leader_safety")
     return {"safety_interventions": sum(int(v["safety_interventions"]) for v in saf.values()) if on else None,
             "safety_infeasible": sum(int(v["safety_infeasible"]) for v in saf.values()) if on else None,
             "safety_raised": sum(int(v.get("safety_raised", 0)) for v in saf.values()) if on else None,
-            "follower_min_separation_m": float(near.min()) if near.size else None}
+            "follower_min_separation_m": float(near.min()) if near.size else None,
+            "leader_safety_interventions": None if lead is None else int(lead["safety_interventions"]),
+            "leader_safety_infeasible": None if lead is None else int(lead["safety_infeasible"]),
+            "leader_min_separation_m": float(nearest[:, 0].min()) if nearest.shape[1] > 1 else None}
 
 
 def fly(run: Run) -> dict[str, Any]:

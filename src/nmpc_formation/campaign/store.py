@@ -30,9 +30,10 @@ SCHEMA = pa.schema([
     ("wall_s", _F),
     ("safety_interventions", _I), ("safety_infeasible", _I), ("follower_min_separation_m", _F),
     ("safety_raised", _I),
+    ("leader_safety_interventions", _I), ("leader_safety_infeasible", _I), ("leader_min_separation_m", _F),
 ])
 """One column per field of a row (campaign.flight.fly); metrics are null in a failed row (and a column added after a
-part was written is null in its rows: ``safety_raised``)."""
+part was written is null in its rows: ``safety_raised``, the ``leader_*`` columns)."""
 
 
 class ResultStore:

@@ -58,6 +58,17 @@ def summarise(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
                              filter_infeasible_runs=sum(r["safety_infeasible"] > 0 for r in filtered),
                              filter_raised=sum(r.get("safety_raised") or 0 for r in filtered),
                              filter_raised_runs=sum((r.get("safety_raised") or 0) > 0 for r in filtered))
+            near_leader = [float(r["leader_min_separation_m"]) for r in ok
+                           if r.get("leader_min_separation_m") is not None]
+            if near_leader:  # the closest any vehicle came to the leader (shown with leader.safety_filter somewhere)
+                entry.update(leader_min_sep=min(near_leader))
+            guarded = [r for r in ok if r.get("leader_safety_interventions") is not None]
+            if guarded:  # leader.safety_filter: its steps changed and infeasible
+                entry.update(leader_runs=len(guarded),
+                             leader_changed=sum(r["leader_safety_interventions"] for r in guarded),
+                             leader_acting=sum(r["leader_safety_interventions"] > 0 for r in guarded),
+                             leader_infeasible=sum(r["leader_safety_infeasible"] for r in guarded),
+                             leader_infeasible_runs=sum(r["leader_safety_infeasible"] > 0 for r in guarded))
         out.append(entry)
     return out
 
@@ -72,6 +83,9 @@ def markdown(summary: list[dict[str, Any]]) -> str:
     if safety:
         head += ["filter acted (flights)", "steps changed", "infeasible steps (flights)"]
         head += ["teammate at 2 g: steps (flights)"] if raised else []
+    guarded = any("leader_runs" in s for s in summary)  # leader.safety_filter somewhere
+    if guarded:
+        head += ["closest to the leader (m)", "leader's filter: steps changed (flights)", "leader infeasible (flights)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for s in summary:
         cells = [str(s[c]) for c in varying] + [str(s["runs"]), str(s["failed"])]
@@ -86,6 +100,11 @@ def markdown(summary: list[dict[str, Any]]) -> str:
             cells += [f"{s['filter_raised']} ({s['filter_raised_runs']})"] if raised else []
         elif safety:
             cells += ["off"] * (3 + raised)
+        if guarded:
+            cells += [f"{s['leader_min_sep']:.1f}" if "leader_min_sep" in s else "-"]
+            cells += ([f"{s['leader_changed']} ({s['leader_acting']})",
+                       f"{s['leader_infeasible']} ({s['leader_infeasible_runs']})"] if "leader_runs" in s
+                      else ["off", "off"])
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

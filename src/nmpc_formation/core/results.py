@@ -18,7 +18,8 @@ __all__ = ["results_json", "unwritable"]
 
 def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
     """The JSON document of a run: scenario, mode, settings, per-mission metrics, solver statistics; with the safety
-    filter on its counters per follower (``safety``), with intruders each one's closest approach to any follower
+    filter on its counters per follower (``safety``), with the leader's (``leader.safety_filter``) its counters and
+    infeasible steps (``leader_safety``), with intruders each one's closest approach to any follower
     (``intruders.<X>.min_distance_m``, ``.follower``, ``.t_index``)."""
     missions = mission_metrics(sc, series.states, series.commands, series.iterations, series.solve_time)
     st = series.solve_time * 1e3
@@ -32,7 +33,7 @@ def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
         "wall_time_s": series.meta.get("wall_time_s"),
         "truth": series.meta.get("truth"),
         # only when there is something to say (the filter on, intruders flown): other documents stay as they were
-        **{key: series.meta[key] for key in ("safety", "intruders") if series.meta.get(key)},
+        **{key: series.meta[key] for key in ("safety", "leader_safety", "intruders") if series.meta.get(key)},
     }
 
 

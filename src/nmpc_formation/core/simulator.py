@@ -12,6 +12,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .follower import MODES, FollowerConfig, FollowerController, FollowerOutput, Intent, Measurement
+from .leader_guard import LeaderGuard
 from .measurement_check import MeasurementGate, PlausibilityLimits, wrap_angle
 from .metrics import intruder_approach
 from .noncooperative import has_failed, uncommanded
@@ -20,7 +21,7 @@ from .scenario import Scenario
 from .slot_changes import in_process_schedule
 from .step_inputs import listening, listens, step_using
 from .truth import make_truth
-from .world import LeaderGuidance, SensorEmulator, canonical_states
+from .world import LeaderGuidance, SensorEmulator, canonical_states, leader_sensors
 
 __all__ = ["Series", "run_scenario", "make_followers", "plausibility_limits", "screen"]
 
@@ -169,6 +170,10 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     radios = [IntentReceiver(sc.radio, sc.seed if seed is None else seed, c.config.name, lead, ctrl.dt)
               for c in followers]
     delay = delay_steps(sc.radio.latency_s, ctrl.dt)
+    # leader.safety_filter: the leader sees (its own sensor draws) and avoids (core.leader_guard)
+    guard = LeaderGuard.from_scenario(sc) if sc.leader_safety_filter else None
+    eyes = None if guard is None else leader_sensors(sc, seed)
+    leader_infeasible: list[int] = []
 
     def on_air_at(k: int) -> bool:  # the radio still carries what is sent for use at step k (as the nodes send it)
         return sc.comm_failure_at is None or k * ctrl.dt < sc.comm_failure_at
@@ -178,11 +183,17 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         t = truth.t
         cmd = np.empty((v, 2))
         cmd[0] = leader.command(t)
+        seen = canonical_states(truth.states)  # the floats the nodes see
+        if guard is not None and eyes is not None:
+            (lm,) = eyes.measure_all(t, seen)
+            cmd[0], ls = guard.step(lm, cmd[0])
+            if ls.infeasible:
+                leader_infeasible.append(k)
         if on_air_at(k):
-            on_air[(lead, k)] = leader.intent(t)
+            on_air[(lead, k)] = leader.intent(t) if guard is None else leader.intent(t, cmd[0])
         slots = schedule.slots_at(k)  # the scenario's mission in force, or a later relayed request
         uncommanded(sc, t, cmd, truth.states)  # intruders by their profiles or pursuit, failed followers straight on
-        measured = sensors.measure_all(t, canonical_states(truth.states))  # the floats the nodes see
+        measured = sensors.measure_all(t, seen)
         for i, (ctl, meas) in enumerate(zip(followers, measured)):
             rho_d, theta_d = slots[ctl.config.name]
             # the step-input rule of the nodes (core.step_inputs.intent_step): the leader's of k, the others' of k-1
@@ -235,4 +246,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                                    for c in followers if c.safety is not None},
                         "safety_infeasible_steps": {c.config.name: infeasible_at[i]  # the steps k of those counts
                                                     for i, c in enumerate(followers) if c.safety is not None},
+                        **({} if guard is None else {"leader_safety": {
+                            "safety_interventions": guard.interventions, "safety_infeasible": guard.infeasible,
+                            "safety_raised": guard.raised, "infeasible_steps": leader_infeasible}}),
                         "intruders": intruder_approach(states, nf, sc.all_names)}, poses=poses)

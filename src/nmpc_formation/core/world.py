@@ -24,7 +24,7 @@ from .truth.point_mass import PointMassTruth
 
 __all__ = ["TeamTruth", "LeaderGuidance", "SensorEmulator", "yaw_to_quaternion", "quaternion_to_yaw",
            "canonical_states", "euler_to_quaternion", "quaternion_to_euler", "canonical_yaw", "air_mass_velocity",
-           "own_states", "nav_orientation"]
+           "own_states", "nav_orientation", "leader_sensors", "LEADER_SENSOR_STREAM"]
 
 
 def yaw_to_quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -114,8 +114,26 @@ class LeaderGuidance:
     def command(self, t: float) -> NDArray[np.float64]:
         return self.profile.at(t)
 
-    def intent(self, t: float) -> Intent:
-        return Intent(t, self.dt, self.profile.horizon(t, self.dt, self.horizon))
+    def intent(self, t: float, now: NDArray[np.float64] | None = None) -> Intent:
+        """Its intent at ``t`` [s]: the profile over the horizon, with ``now`` (2,) [m/s^2] as its first entry
+        when given (what the leader flies instead: its see-and-avoid, core.leader_guard)."""
+        accel = self.profile.horizon(t, self.dt, self.horizon)
+        if now is not None:
+            accel = np.array(accel, dtype=np.float64)
+            accel[0] = now
+        return Intent(t, self.dt, accel)
+
+
+LEADER_SENSOR_STREAM = 1
+"""The leader's own sensor draws come from ``default_rng([seed, LEADER_SENSOR_STREAM])``: the followers' (from
+``default_rng(seed)``) stay as they were without it."""
+
+
+def leader_sensors(sc: Scenario, seed: int | None = None) -> SensorEmulator:
+    """The leader's passive sensor (``leader.safety_filter``): the followers' model, its own random stream."""
+    base = sc.seed if seed is None else seed
+    return SensorEmulator(sc.sensors, [base, LEADER_SENSOR_STREAM], len(sc.followers),
+                          sc.controller.dt, sc.wind, observers=(0,))
 
 
 def seen_at_start(sc: Scenario) -> dict[str, tuple[str, ...]]:
@@ -150,15 +168,19 @@ class SensorEmulator:
     velocity over the steady air mass (``own_states``), and its field of view is centred on that heading.
     """
 
-    def __init__(self, model: SensorModel, seed: int, followers: int | None = None, dt: float | None = None,
-                 wind: WindModel | None = None) -> None:
+    def __init__(self, model: SensorModel, seed: int | Sequence[int], followers: int | None = None,
+                 dt: float | None = None, wind: WindModel | None = None,
+                 observers: Sequence[int] | None = None) -> None:
         self.model = model
         self.wind = wind
         """The scenario's air (None: still air): what each follower takes off its ground velocity (``own_states``)."""
         self.rng = np.random.default_rng(seed)
         self.followers = followers
-        """F: vehicles 1..F measure (None: every vehicle but the leader); those after them are intruders,
-        measured by every follower (as the leader, to ``max_range``), measuring nothing."""
+        """F: vehicles 1..F are the followers (None: every vehicle but the leader); those after them are intruders,
+        measured by every observer (as the leader, to ``max_range``), measuring nothing."""
+        self.observers = None if observers is None else tuple(int(o) for o in observers)
+        """The vehicles that measure, in draw order (None: the followers 1..F). The leader's see-and-avoid
+        (core.leader_guard) has an emulator of its own with (0,) and its own seed: the followers' draws stay."""
         self.schedule = None if dt is None else SensorSchedule(model, dt)
         """Capture rate and latency in steps of dt (core.sensing); None (no dt): every step, delivered at once."""
         if self.schedule is None and (model.latency_s > 0.0 or model.rate_hz is not None):
@@ -177,7 +199,8 @@ class SensorEmulator:
     def measure_each(self, t: float, states: NDArray[np.float64],
                      order: Sequence[int] | None = None,
                      own: NDArray[np.float64] | None = None) -> Iterator[tuple[int, Measurement]]:
-        """(i, Measurement of follower i) for i in ``order`` (0-based among the followers; default 0, 1, ...),
+        """(i, Measurement of observer i) for i in ``order`` (0-based among the observers: the followers unless
+        ``observers`` says otherwise; default 0, 1, ...),
         each computed when asked for: a node can publish a follower's sensors before it measures the next one.
 
         The noise of every follower is drawn here, at once and in the fixed order, so any order (and measure_all)
@@ -187,18 +210,22 @@ class SensorEmulator:
         v = states.shape[0]
         m = v - 1
         nf = m if self.followers is None else self.followers
+        obs = tuple(range(1, nf + 1)) if self.observers is None else self.observers
+        n_obs = len(obs)
         if order is None:
-            order = range(nf)
-        elif sorted(order) != list(range(nf)):
-            msg = f"measurement order {list(order)}: must be every follower index 0..{nf - 1} once"
+            order = range(n_obs)
+        elif sorted(order) != list(range(n_obs)):
+            who = "follower" if self.observers is None else "observer"
+            msg = f"measurement order {list(order)}: must be every {who} index 0..{n_obs - 1} once"
             raise ValueError(msg)
         if self.schedule is not None and not self.schedule.ideal:
-            return self._delivered(t, states, order, nf, own)
-        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
-        return ((i, self._measure(t, states, i + 1, *noise[i], nf, own)) for i in order)
+            return self._delivered(t, states, order, nf, own, obs)
+        noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in obs]
+        return ((i, self._measure(t, states, obs[i], *noise[i], nf, own)) for i in order)
 
     def _delivered(self, t: float, states: NDArray[np.float64], order: Sequence[int], nf: int,
-                   own_all: NDArray[np.float64] | None = None) -> Iterator[tuple[int, Measurement]]:
+                   own_all: NDArray[np.float64] | None = None,
+                   obs: Sequence[int] | None = None) -> Iterator[tuple[int, Measurement]]:
         """``sensors.latency_s`` / ``rate_hz``: at a capture step every follower's polar is measured (noise drawn as
         at every step without them) and sent on its way; each follower gets the own nav of now and every measurement
         due by now, in capture order, stamped with its capture time (``polar_t``), or one that is not ``fresh``."""
@@ -206,15 +233,18 @@ class SensorEmulator:
         sch = self.schedule
         k = int(round(t / sch.dt))
         m = states.shape[0] - 1
+        if obs is None:
+            obs = tuple(range(1, nf + 1))
         if not self.pending:
-            self.pending = [deque() for _ in range(nf)]
+            self.pending = [deque() for _ in obs]
         if sch.captures(k):
-            noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in range(nf)]
-            for i in range(nf):
-                self.pending[i].append((k + sch.delay, self._measure(t, states, i + 1, *noise[i], nf, own_all)))
+            noise = [(self.rng.standard_normal(m), self.rng.standard_normal(m), self.rng.random(m)) for _ in obs]
+            for i, f in enumerate(obs):
+                self.pending[i].append((k + sch.delay, self._measure(t, states, f, *noise[i], nf, own_all)))
         out = []
         for i in order:
-            own = states[i + 1, 2:4].copy() if own_all is None else np.array(own_all[i + 1], dtype=np.float64)
+            f = obs[i]
+            own = states[f, 2:4].copy() if own_all is None else np.array(own_all[f], dtype=np.float64)
             q = self.pending[i]
             due = []
             while q and q[0][0] <= k:
@@ -229,8 +259,8 @@ class SensorEmulator:
                  nl: NDArray[np.float64], drop: NDArray[np.float64], followers: int,
                  own: NDArray[np.float64] | None = None) -> Measurement:
         """Vehicle f's polar measurements of every other vehicle with the drawn range and LOS noise and dropouts
-        (rows 1 .. followers - 1 are the other followers, to ``follower_range``; intruders after them, as the
-        leader, to ``max_range``)."""
+        (the followers other than f to ``follower_range``: for a follower rows 1 .. followers - 1, for the leader
+        rows 0 .. followers - 1; intruders after them, and the leader, to ``max_range``)."""
         v = states.shape[0]
         others = [j for j in range(v) if j != f]
         polar = relative_polar(states[f], states[others])
@@ -238,8 +268,9 @@ class SensorEmulator:
         polar[:, 0] += range_sigma(self.model, polar[:, 0]) * nr  # (constant noise: the float, as it always was)
         polar[:, 1] = wrap_angle(polar[:, 1] + self.model.los_noise * nl)
         valid = (drop >= self.model.dropout) & (polar[:, 0] > 0.0) & (polar[:, 0] <= self.model.max_range)
-        if self.model.follower_range < self.model.max_range and m > 1:  # rows 1.. are the other followers
-            valid[1:followers] &= polar[1:followers, 0] <= self.model.follower_range
+        if self.model.follower_range < self.model.max_range and m > 1:  # the rows of the other followers
+            team = slice(1, followers) if f > 0 else slice(0, followers)
+            valid[team] &= polar[team, 0] <= self.model.follower_range
         if self.model.fov < 2.0 * math.pi:  # about the heading: in wind over the air mass, else the ground track
             heading = states[f, 3] if own is None else own[f, 1]
             valid &= np.abs(wrap_angle(polar[:, 1] - heading)) <= 0.5 * self.model.fov

@@ -17,6 +17,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from ..core.errors import FormationError
+from ..core.leader_guard import IN_PROCESS_ONLY
 from ..core.node_params import FOLLOWER, LEADER, SENSOR_EMULATOR, SIMULATOR, TIMINGS, VIZ, Param, table
 from ..core.scenario import Scenario, load_scenario
 from ..interfaces import topics
@@ -196,6 +197,8 @@ class LeaderParams:
 def read_leader(node: Node) -> LeaderParams:
     r = _Reader(node, LEADER)
     path, sc = r.scenario()
+    if sc.leader_safety_filter:
+        raise ParamError(f"parameter 'scenario' = {path!r}: {IN_PROCESS_ONLY}")
     out = LeaderParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"), intent_enabled=r.boolean("intent_enabled"),
         comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"),

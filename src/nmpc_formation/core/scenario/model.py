@@ -211,6 +211,9 @@ class Scenario:
     """Vehicles outside the formation (``intruders:``), flown in-process after the followers."""
     wind: WindModel | None = None
     """The steady wind and turbulence (``wind:``), None: still air (every result as before the key)."""
+    leader_safety_filter: bool = False
+    """``leader.safety_filter``: the leader sees and avoids (core.leader_guard): its own passive sensor and the
+    followers' safety filter on its profile's command. False: it flies its profile whatever comes (as before)."""
 
     @property
     def names(self) -> tuple[str, ...]:

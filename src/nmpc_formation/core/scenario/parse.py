@@ -258,6 +258,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     an = ln.child("acceleration")
     profile = AccelProfile(_axis(an.child("tangential")), _axis(an.child("normal")))
     an.done(("tangential", "normal"))
+    leader_avoids = ln.read(S.LEADER[3])
     ln.done(S.names(S.LEADER))
 
     fn = top.child("followers")
@@ -300,6 +301,7 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     sc = Scenario(name=name, duration=duration, leader=leader, leader_profile=profile, followers=tuple(followers),
                   missions=missions, controller=controller, sensors=sensors, seed=seed,
                   comm_failure_at=failure, truth_substeps=substeps, estimator=estimator, truth=truth,
-                  radio=radio, reference=reference, source=source, intruders=intruders, wind=wind)
+                  radio=radio, reference=reference, source=source, intruders=intruders, wind=wind,
+                  leader_safety_filter=leader_avoids)
     check_physics(sc)
     return sc

@@ -163,7 +163,9 @@ LEADER = (
     Key("name", "name", text=NAME_RULE, default="leader"),
     Key("initial", "state", text=_STATE),
     Key("acceleration", "section"),
+    Key("safety_filter", "boolean", default=False),
 )
+"""leader.safety_filter: the leader sees and avoids (core.leader_guard): its profile through the followers' filter."""
 FOLLOWER = (Key("initial", "state", text=_STATE),
             Key("fails_at_s", "number_or_null", 0.0, MAX_DURATION_S, default=None,
                 text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null"))
