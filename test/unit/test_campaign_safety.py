@@ -42,3 +42,23 @@ def test_a_summary_without_the_filter_keeps_its_columns(root: Path) -> None:
     (row,) = (fly(r) for r in camp.runs)
     assert row["follower_min_separation_m"] == row["min_separation_m"]  # no intruder: the same pairs
     assert "filter" not in markdown(summarise([row])).splitlines()[0]
+
+
+def test_the_leaders_columns_count_its_filter_and_the_closest_to_it(root: Path) -> None:
+    """failed_follower_leader (F1 fails in the leader's path): blind, the row's leader_* counts are null and F1 comes
+    within R_c of the leader; avoiding, the leader's steps are counted and the closest to it is beyond R_c; the
+    summary shows the leader's columns only where some cell flew the key."""
+    camp = _campaign(root, "failed_follower_leader", [{"name": "blind", "set": {"leader.safety_filter": False}},
+                                                      {"name": "avoids", "set": {"leader.safety_filter": True}}],
+                     duration=20.0)
+    blind, avoids = (fly(r) for r in camp.runs)
+    assert {"leader_safety_interventions", "leader_safety_infeasible", "leader_min_separation_m"} <= set(SCHEMA.names)
+    assert blind["leader_safety_interventions"] is None and blind["leader_safety_infeasible"] is None
+    assert blind["leader_min_separation_m"] < 30.0 < avoids["leader_min_separation_m"]
+    assert avoids["leader_safety_interventions"] > 0 and avoids["leader_safety_infeasible"] == 0
+    cells = {s["variant"]: s for s in summarise([blind, avoids])}
+    assert "leader_runs" not in cells["blind"] and cells["avoids"]["leader_changed"] == avoids[
+        "leader_safety_interventions"]
+    head = markdown(list(cells.values())).splitlines()[0]
+    assert "closest to the leader (m)" in head and "leader's filter: steps changed (flights)" in head
+    assert "closest to the leader" not in markdown(summarise([blind])).splitlines()[0]
