@@ -36,7 +36,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from nmpc_formation.core import follower as follower_module
 from nmpc_formation.core.scenario import parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 
@@ -59,18 +58,11 @@ def _flight(noise: float, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray,
 def _recorded(sc: Any, seed: int) -> tuple[dict[str, np.ndarray], Any]:
     """Fly ``sc`` with NMPCF-M: each follower's estimates (T, M, 2) by name, and the Series."""
     seen: dict[str, list[np.ndarray]] = {}
-    step = follower_module.FollowerController.step
 
-    def recording(self, meas, rho_d, theta_d, intents=None):  # type: ignore[no-untyped-def]
-        out = step(self, meas, rho_d, theta_d, intents)
-        seen.setdefault(self.config.name, []).append(out.estimate.copy())
-        return out
+    def recording(ctl: Any, meas: Any, out: Any) -> None:
+        seen.setdefault(ctl.config.name, []).append(out.estimate.copy())
 
-    follower_module.FollowerController.step = recording  # type: ignore[method-assign]
-    try:
-        s = run_scenario(sc, "nmpcf-m", seed=seed)
-    finally:
-        follower_module.FollowerController.step = step  # type: ignore[method-assign]
+    s = run_scenario(sc, "nmpcf-m", seed=seed, observe=recording)
     return {k: np.array(v) for k, v in seen.items()}, s
 
 

@@ -35,7 +35,6 @@ from typing import Any
 import numpy as np
 import yaml
 
-from nmpc_formation.core import follower as follower_module
 from nmpc_formation.core.metrics import min_pair_distance
 from nmpc_formation.core.safety_filter import relative_tracks
 from nmpc_formation.core.scenario import parse_scenario
@@ -78,26 +77,19 @@ def _flight(sc: Any, seed: int, near: float) -> tuple[np.ndarray, float]:
     error [m/s], its sigma [m/s], true range [m], true range rate [m/s], seed, step, follower and other (indices in
     ``sc.all_names``); and the closest two vehicles came [m]."""
     seen: list[tuple[int, int, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
-    step = follower_module.FollowerController.step
     names = sc.all_names
     dt = sc.controller.dt
 
-    def recording(self, meas, rho_d, theta_d, intents=None):  # type: ignore[no-untyped-def]
-        out = step(self, meas, rho_d, theta_d, intents)
-        now = self._now
+    def recording(ctl: Any, meas: Any, out: Any) -> None:
+        now = ctl._now
         if now is not None:
             own = np.asarray(meas.own[:2], dtype=np.float64)
             init, _, _ = now.snapshot(float(own[0]), float(own[1]), np.zeros(6))
             pos, vel, pcov, vcov = relative_tracks(init[:, :4], init[:, 4:6], own, now.p[:, :4, :4])
-            seen.append((int(round(meas.t / dt)), names.index(self.config.name), now.active.copy(), pos, vel,
+            seen.append((int(round(meas.t / dt)), names.index(ctl.config.name), now.active.copy(), pos, vel,
                          pcov, vcov))
-        return out
 
-    follower_module.FollowerController.step = recording  # type: ignore[method-assign]
-    try:
-        s = run_scenario(sc, "nmpcf-m", seed=seed)
-    finally:
-        follower_module.FollowerController.step = step  # type: ignore[method-assign]
+    s = run_scenario(sc, "nmpcf-m", seed=seed, observe=recording)
     rows = []
     for k, i, active, pos, vel, pcov, vcov in seen:
         x = s.states[k]

@@ -71,6 +71,24 @@ def test_runs_are_deterministic_even_with_noise(paper: Scenario) -> None:
     assert not np.array_equal(a.states, c.states)  # the seed is what fixes the noise
 
 
+def test_observe_sees_every_follower_step_as_flown_and_changes_nothing(paper: Scenario) -> None:
+    """``run_scenario(observe=...)``: one call per follower and step, in order, with the output whose command the
+    Series records; the flight is the one without it, bit for bit."""
+    sc = dataclasses.replace(paper, duration=5.0,
+                             sensors=SensorModel(range_noise=1.0, los_noise=np.radians(0.5), dropout=0.1,
+                                                 rates="estimated"))
+    calls: list[tuple[str, float, np.ndarray]] = []
+    s = run_scenario(sc, "nmpcf-m", observe=lambda ctl, meas, out: calls.append(
+        (ctl.config.name, meas.t, out.command.copy())))
+    plain = run_scenario(sc, "nmpcf-m")
+    np.testing.assert_array_equal(s.states, plain.states)
+    assert len(calls) == sc.steps * len(sc.followers)
+    assert [c[0] for c in calls[:4]] == ["F1", "F2", "F1", "F2"]
+    flown = np.array([c[2] for c in calls]).reshape(sc.steps, len(sc.followers), 2)
+    np.testing.assert_array_equal(flown, s.commands[:, 1:])
+    assert calls[-1][1] == pytest.approx((sc.steps - 1) * sc.controller.dt)
+
+
 def test_four_followers_fly_without_collision(root, margins) -> None:
     """Mission III swaps F3 and F4 head-on: the hard case for collision avoidance."""
     sc = load_scenario(root / "config" / "scenarios" / "four_followers.yaml")

@@ -125,8 +125,13 @@ def screen(gate: MeasurementGate, meas: Measurement, last: FollowerOutput | None
 def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                  progress: Callable[[int, int], None] | None = None,
                  slot_requests: Sequence[tuple[float, Mapping[str, tuple[float, float]]]] = (),
+                 observe: Callable[[FollowerController, Measurement, FollowerOutput], None] | None = None,
                  **follower_options: object) -> Series:
     """Fly the scenario in lockstep with every follower in ``mode``; returns the full time series.
+
+    ``observe``: called after each follower's step with its controller, the measurement it was given (as screened)
+    and its output, to record what a ``Series`` does not keep (benches: a follower's estimates, its tracks); it must
+    not change them.
 
     ``slot_requests``: a ground station's formation changes (t_s, {follower: (rho_d [m], theta_d [rad])}) that
     reach the leader before the flight, flown by the nodes' rule (``core.slot_changes``): relayed while the radio
@@ -213,6 +218,8 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
                 continue
             meas, _, _ = screen(gates[i], meas, last[i])  # as the follower node does: implausible input refused
             out = last[i] = ctl.step(meas, rho_d, theta_d, mine)
+            if observe is not None:
+                observe(ctl, meas, out)
             cmd[i + 1] = out.command
             if out.safety is not None and out.safety.infeasible:
                 infeasible_at[i].append(k)
