@@ -178,6 +178,7 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
     # leader.safety_filter: the leader sees (its own sensor draws) and avoids (core.leader_guard)
     guard = LeaderGuard.from_scenario(sc) if sc.leader_safety_filter else None
     eyes = None if guard is None else leader_sensors(sc, seed)
+    leader_gate = None if guard is None else MeasurementGate(limits, v - 1)  # screened as the leader node screens
     leader_infeasible: list[int] = []
 
     def on_air_at(k: int) -> bool:  # the radio still carries what is sent for use at step k (as the nodes send it)
@@ -189,8 +190,9 @@ def run_scenario(sc: Scenario, mode: str, seed: int | None = None,
         cmd = np.empty((v, 2))
         cmd[0] = leader.command(t)
         seen = canonical_states(truth.states)  # the floats the nodes see
-        if guard is not None and eyes is not None:
+        if guard is not None and eyes is not None and leader_gate is not None:
             (lm,) = eyes.measure_all(t, seen)
+            lm, _, _ = screen(leader_gate, lm, None)
             cmd[0], ls = guard.step(lm, cmd[0])
             if ls.infeasible:
                 leader_infeasible.append(k)
