@@ -7,3 +7,4 @@ leader:
     comm_failure_at_s: -1.0   # radio failure time [s]: -1 the scenario's, .inf never
     report_path: ""           # final counts (JSON: what it refused, per input and reason), written at exit; "" for none
     slot_min_interval_s: 10.0  # formation changes at least this far apart [s, simulated] (issue 25; 0: no limit)
+    sensor_grace_s: 1.0       # leader.safety_filter, lockstep: wall wait for a step's sensors before it is flown as a dropout [s]

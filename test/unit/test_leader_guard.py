@@ -128,14 +128,3 @@ def test_absent_the_leader_flies_blind_as_before(root) -> None:
     raw = _raw(root)
     raw["leader"]["safety_filter"] = True
     assert parse_scenario(raw, "x.yaml").leader_safety_filter
-
-
-def test_across_processes_the_key_is_refused_before_any_node_in_one_line(root, capsys) -> None:
-    """The leader node has no sensor topics yet: scripts/run_formation.sh refuses leader.safety_filter with one line
-    and exit 2, rather than fly the leader blind."""
-    from nmpc_formation.launch.run import main
-
-    scenario = root / "config" / "scenarios" / "failed_follower_leader.yaml"
-    assert main(["--scenario", str(scenario)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "leader.safety_filter: true is flown in-process only" in err

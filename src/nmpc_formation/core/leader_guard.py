@@ -28,11 +28,7 @@ from .solver import SolverSettings
 from .tracker import PolarTracker, TrackerSettings
 from .tracks import Tracks
 
-__all__ = ["LeaderGuard", "IN_PROCESS_ONLY"]
-
-IN_PROCESS_ONLY = ("leader.safety_filter: true is flown in-process only for now (formation-sim, formation-campaign): "
-                   "the leader node has no sensor topics yet (docs/safety_filter.md, 'The leader')")
-"""Why a run across processes refuses the key (the launcher and the leader node, exit 2), rather than fly blind."""
+__all__ = ["LeaderGuard"]
 
 
 class LeaderGuard:

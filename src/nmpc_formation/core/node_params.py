@@ -78,6 +78,7 @@ LEADER = (
     _COMM_FAILURE,
     Param("report_path", "path", "", "final counts JSON path"),
     _nonneg("slot_min_interval_s", MIN_CHANGE_INTERVAL_S, "sim time between accepted formation changes [s]"),
+    _pos("sensor_grace_s", 1.0, "leader.safety_filter, lockstep: wall wait for a step's sensors [s]"),
 )
 FOLLOWER = (
     _SCENARIO,

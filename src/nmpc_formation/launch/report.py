@@ -58,13 +58,24 @@ def series_from_reports(sc: Scenario, run_dir: Path, mode: str) -> tuple[Series,
     # as run_scenario's meta: the filter's counts per follower (from its report), each intruder's closest approach
     safety = {f: {key: s[key] for key in SAFETY_COUNTS} for f, s in summaries.items()
               if all(key in s for key in SAFETY_COUNTS)}
+    lead = _leader_safety(run_dir) if sc.leader_safety_filter else None
     v = len(sc.all_names)
     series = Series(names=sc.all_names, dt=sc.controller.dt, t=sc.controller.dt * np.arange(steps + 1), states=states,
                     commands=commands, iterations=iters, solve_time=solve, cost=np.zeros((steps, nf)),
                     estimate=np.zeros((steps, nf, v - 1, 2)), intent_used=np.zeros((steps, nf), dtype=bool),
                     meta={"mode": mode, "scenario": sc.name, "wall_time_s": float(rep["wall_time_s"]),
-                          "safety": safety, "intruders": intruder_approach(states, nf, sc.all_names)})
+                          "safety": safety, **({} if lead is None else {"leader_safety": lead}),
+                          "intruders": intruder_approach(states, nf, sc.all_names)})
     return series, np.asarray(rep["command_source"], dtype=np.int8), summaries
+
+
+def _leader_safety(run_dir: Path) -> dict[str, Any] | None:
+    """leader.safety_filter: the leader's filter counts and sensor dropouts from its report (None: none readable)."""
+    try:
+        doc = json.loads((run_dir / NODE_REPORTS["leader"]).read_text(encoding="utf-8"))
+        return {key: int(doc[key]) for key in (*SAFETY_COUNTS, "sensor_dropouts", "guard_failures")}
+    except (OSError, ValueError, TypeError, KeyError):
+        return None
 
 
 def latency_of(run_dir: Path) -> dict[str, Any] | None:

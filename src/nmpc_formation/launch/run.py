@@ -30,7 +30,6 @@ from pathlib import Path
 from typing import Any
 
 from ..core.errors import FLIGHT_FAILED, FormationError
-from ..core.leader_guard import IN_PROCESS_ONLY
 from ..core.scenario import Scenario, load_scenario
 from ..core.slot_changes import parse_slot_change
 from .args import check_outputs, parse_args
@@ -72,8 +71,6 @@ def _plan(args: argparse.Namespace) -> _Plan | str:
         sc = load_scenario(scenario)
     except FormationError as exc:
         return str(exc)
-    if sc.leader_safety_filter:
-        return f"{scenario}: {IN_PROCESS_ONLY}"
     if args.duration is not None and args.duration < sc.duration:
         steps = args.duration / sc.controller.dt
         if round(steps) < 1 or abs(steps - round(steps)) > 1e-6:

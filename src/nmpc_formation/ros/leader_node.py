@@ -26,6 +26,8 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from ..core.errors import FormationError, MeasurementError
+from ..core.follower import Measurement
+from ..core.leader_guard import LeaderGuard
 from ..core.slot_changes import (
     ANNOUNCED,
     MAX_KEPT,
@@ -37,6 +39,7 @@ from ..core.slot_changes import (
     validate_slots,
 )
 from ..core.step_clock import StepClock
+from ..core.warmup import warm_up
 from ..core.world import LeaderGuidance
 from ..interfaces import topics
 from . import convert, qos
@@ -53,6 +56,7 @@ from .common import (
     while_up,
     write_json,
 )
+from .leader_sensing import LeaderSensing
 from .node_log import NodeLog
 from .params import read_leader
 from .run import run_node
@@ -93,9 +97,18 @@ class LeaderNode(Node):
         self.pub_slots = self.create_publisher(JointState, rel(topics.slots(self.vehicle)), qos.SLOTS)
         self.sub_slots = self.create_subscription(JointState, rel(topics.FORMATION_SLOTS), self._on_slots, qos.SLOTS,
                                                   raw=True)  # (raw: its size is checked before it is decoded)
+        # leader.safety_filter: it sees (its own nav and polar, ros.leader_sensing) and avoids (core.leader_guard)
+        self.guard = LeaderGuard.from_scenario(sc) if sc.leader_safety_filter else None
+        self.sensing = None if self.guard is None else LeaderSensing(
+            self, sc, p.timing == "lockstep", p.sensor_grace_s, self.refusals, self._advance)
+        self.guard_failures = 0  # steps whose filter raised: flown on the profile, counted
+        self.guard_timer = None if self.sensing is None else self.create_timer(0.05, self._advance)
+        if self.guard is not None:
+            warm_up()  # the tracker's and the filter's cached kernels loaded now, not in the first step
 
     def _ready(self) -> bool:
-        return self.sub_clock.get_publisher_count() > 0 and self.pub_cmd.get_subscription_count() > 0
+        return (self.sub_clock.get_publisher_count() > 0 and self.pub_cmd.get_subscription_count() > 0
+                and (self.sensing is None or self.sensing.ready()))
 
     def _on_switch(self, req: SetBool.Request, resp: SetBool.Response) -> SetBool.Response:
         self.enabled = bool(req.data)
@@ -115,8 +128,21 @@ class LeaderNode(Node):
                 self.log.warning(f"rejected ({n} so far): {exc}")
             return
         self.clock_k = k
-        if k > self.done_k:
+        if self.sensing is not None:
+            self.sensing.clock_k = k
+            self._advance()
+        elif k > self.done_k:
             self._fly(k)
+
+    def _advance(self) -> None:
+        """leader.safety_filter: fly the /clock step once its sensors are in (or their grace is over)."""
+        assert self.sensing is not None
+        k = self.clock_k
+        if k <= self.done_k or k >= self.sc.steps:
+            return
+        meas = self.sensing.measurement(k)
+        if meas is not None:
+            self._fly(k, meas)
 
     def _on_slots(self, data: bytes) -> None:
         """A ground station's slot request: refused when too large (before decoding), invalid or too soon after the
@@ -161,14 +187,24 @@ class LeaderNode(Node):
             self.intent_state = on
         return on
 
-    def _fly(self, k: int) -> None:
+    def _fly(self, k: int, meas: Measurement | None = None) -> None:
         if k >= self.sc.steps:
             return
         t = k * self.dt
+        cmd = self.guidance.command(t)
+        if self.guard is not None and self.sensing is not None and meas is not None:
+            try:  # the profile through the filter (core.leader_guard), as run_scenario flies it
+                cmd, _ = self.guard.step(meas, cmd)
+            except (FormationError, ValueError, FloatingPointError) as exc:
+                self.guard_failures += 1
+                self.log.error(f"t = {t:.1f} s: see-and-avoid failed ({exc}); flying the profile",
+                               throttle_duration_sec=5.0)
+            self.sensing.flown(k, meas, cmd)
         if self._intent_on(k):
-            self.pub_intent.publish(convert.intent_cdr(self.vehicle, k, self.dt, self.guidance.intent(t).accel))
+            intent = self.guidance.intent(t) if self.guard is None else self.guidance.intent(t, cmd)
+            self.pub_intent.publish(convert.intent_cdr(self.vehicle, k, self.dt, intent.accel))
             self.intents_sent += 1
-        self.pub_cmd.publish(convert.accel_cdr(self.vehicle, k, self.dt, self.guidance.command(t)))
+        self.pub_cmd.publish(convert.accel_cdr(self.vehicle, k, self.dt, cmd))
         self.done_k = k
 
     def _publish_diag(self) -> None:
@@ -176,10 +212,18 @@ class LeaderNode(Node):
                 "intent_on_air": bool(self.intent_state), "intents_sent": self.intents_sent,
                 "slot_requests_relayed": self.slots_relayed, "slot_requests_not_relayed": self.slots_not_relayed,
                 **({"slot_relays_announced": announcement(self.announced)} if self.announced else {}),
-                "rejected_inputs": self.refusals.total, **self.refusals.diagnostic_values()}
+                "rejected_inputs": self.refusals.total, **self.refusals.diagnostic_values(), **self._guard_counts()}
         self.pub_diag.publish(diagnostic(self.done_k, self.dt, [status(
             self.get_fully_qualified_name(), self.vehicle, OK if self.intent_state else WARN,
             "intent on air" if self.intent_state else "no intent", vals)]))
+
+    def _guard_counts(self) -> dict[str, Any]:
+        """leader.safety_filter: its filter's counts and its sensors' dropouts (nothing without the key)."""
+        if self.guard is None or self.sensing is None:
+            return {}
+        return {"safety_interventions": self.guard.interventions, "safety_infeasible": self.guard.infeasible,
+                "safety_raised": self.guard.raised, "sensor_dropouts": self.sensing.dropouts,
+                "guard_failures": self.guard_failures}
 
     def write_report(self) -> None:
         """The final counts (``report_path``, JSON): what the launcher's report lists as refused by the leader."""
@@ -189,7 +233,8 @@ class LeaderNode(Node):
                                             "refused_by_input": self.refusals.as_dict(),
                                             "slot_relays": self.slot_relays,
                                             "slot_requests_relayed": self.slots_relayed,
-                                            "slot_requests_not_relayed": self.slots_not_relayed})
+                                            "slot_requests_not_relayed": self.slots_not_relayed,
+                                            **self._guard_counts()})
 
 
 def main(args: list[str] | None = None) -> None:

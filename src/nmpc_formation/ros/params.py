@@ -17,7 +17,6 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from ..core.errors import FormationError
-from ..core.leader_guard import IN_PROCESS_ONLY
 from ..core.node_params import FOLLOWER, LEADER, SENSOR_EMULATOR, SIMULATOR, TIMINGS, VIZ, Param, table
 from ..core.scenario import Scenario, load_scenario
 from ..interfaces import topics
@@ -192,17 +191,18 @@ class LeaderParams:
     """Where to write the final counts (JSON: what it refused, per input and reason) at exit; '' for none."""
     slot_min_interval_s: float = 10.0
     """Minimum simulated time [s] between the effective times of accepted formation changes (core ChangeRate)."""
+    sensor_grace_s: float = 1.0
+    """leader.safety_filter, lockstep: wall time [s] a step's sensors may take after the first came, then it flies
+    on what is there (ros.leader_sensing)."""
 
 
 def read_leader(node: Node) -> LeaderParams:
     r = _Reader(node, LEADER)
     path, sc = r.scenario()
-    if sc.leader_safety_filter:
-        raise ParamError(f"parameter 'scenario' = {path!r}: {IN_PROCESS_ONLY}")
     out = LeaderParams(
         scenario_path=path, scenario=sc, timing=r.string("timing"), intent_enabled=r.boolean("intent_enabled"),
         comm_failure_at=comm_failure_time(sc, r.number("comm_failure_at_s")), report_path=r.report_path("report_path"),
-        slot_min_interval_s=r.number("slot_min_interval_s"))
+        slot_min_interval_s=r.number("slot_min_interval_s"), sensor_grace_s=r.number("sensor_grace_s"))
     r.finish()
     return out
 

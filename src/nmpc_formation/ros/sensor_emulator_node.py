@@ -22,7 +22,7 @@ from sensor_msgs.msg import JointState
 from ..core.dynamics import warm_up_geometry
 from ..core.errors import MeasurementError
 from ..core.step_clock import StepClock
-from ..core.world import SensorEmulator, nav_orientation
+from ..core.world import SensorEmulator, leader_sensors, nav_orientation
 from ..interfaces import topics
 from . import convert, qos
 from .common import (
@@ -65,6 +65,10 @@ class SensorEmulatorNode(Node):
         # as in-process: only followers measure; late and rate-limited polar by the scenario's sensors (core.sensing)
         # ... in wind each follower's own state is its velocity over the steady air mass (core.world.own_states)
         self.emulator = SensorEmulator(sc.sensors, p.seed, len(self.followers), self.dt, sc.wind)
+        # leader.safety_filter: the leader measures too, with draws of its own (core.world.leader_sensors)
+        self.leader = sc.leader.name
+        self.eyes = leader_sensors(sc, p.seed) if sc.leader_safety_filter else None
+        observers = (*self.followers, *((self.leader,) if self.eyes is not None else ()))
         warm_up_geometry()  # the compiled geometry loaded now, not in the first step
         self.buffer: dict[int, dict[str, tuple[np.ndarray, tuple[float, float, float, float]]]] = {}
         self.next_k = 0
@@ -77,11 +81,10 @@ class SensorEmulatorNode(Node):
         self.log_throttle = LogThrottle(5.0)
         sensor_qos = qos.sensor(self.lockstep)
         rel = topics.relative  # the team's topics, relative to the node's namespace (root by default)
-        self.pub_nav = {f: self.create_publisher(Odometry, rel(topics.nav(f)), sensor_qos) for f in self.followers}
-        self.pub_polar = {f: self.create_publisher(JointState, rel(topics.polar(f)), sensor_qos)
-                          for f in self.followers}
-        # raw CDR with each follower's names cached (interfaces.polar_cdr): rclpy built 2M names a message
-        self.polar_cdr = {f: convert.PolarCdr([n for n in self.names if n != f]) for f in self.followers}
+        self.pub_nav = {f: self.create_publisher(Odometry, rel(topics.nav(f)), sensor_qos) for f in observers}
+        self.pub_polar = {f: self.create_publisher(JointState, rel(topics.polar(f)), sensor_qos) for f in observers}
+        # raw CDR with each observer's names cached (interfaces.polar_cdr): rclpy built 2M names a message
+        self.polar_cdr = {f: convert.PolarCdr([n for n in self.names if n != f]) for f in observers}
         self.pub_diag = self.create_publisher(DiagnosticArray, topics.DIAGNOSTICS, qos.DIAGNOSTICS)
         self.clocks = {n: StepClock(f"truth of {n}") for n in self.names}
         self.polled: PolledNode | None = None
@@ -166,22 +169,33 @@ class SensorEmulatorNode(Node):
         navs: set[int] = set()
         for i, meas in self.emulator.measure_each(k * self.dt, states, self.order):  # each out as it is measured
             f = self.followers[i]
-            if i not in navs:  # (one nav a step; a late polar may come with it, or more than one after a skip)
-                navs.add(i)
-                heading = nav_orientation(got[f][1], states[i + 1], self.sc.wind)  # in wind: over the air mass
-                self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), heading))
-            if meas.fresh:  # stamped with its capture step (header.stamp = capture time)
-                j = k if meas.polar_t is None else int(round(meas.polar_t / self.dt))
-                self.pub_polar[f].publish(self.polar_cdr[f].encode(j, self.dt, meas.polar))
-                self.delivered += 1
+            self._send(k, f, states[i + 1], got[f][1], meas, i not in navs)
+            navs.add(i)  # (one nav a step; a late polar may come with it, or more than one after a skip)
+        if self.eyes is not None:  # the leader's own sensor, after the followers' (its draws are its own)
+            for n, (_, meas) in enumerate(self.eyes.measure_each(k * self.dt, states)):
+                self._send(k, self.leader, states[0], got[self.leader][1], meas, n == 0)
         self.measured += 1
         self.next_k = k + 1
+
+    def _send(self, k: int, f: str, state: np.ndarray, track: tuple[float, float, float, float], meas: Any,
+              nav: bool) -> None:
+        """Vehicle ``f``'s sensors of step ``k``: its nav (when ``nav``: once a step) and, if fresh, its polar
+        stamped with its capture step (header.stamp = capture time)."""
+        if nav:
+            heading = nav_orientation(track, state, self.sc.wind)  # in wind: over the air mass
+            self.pub_nav[f].publish(convert.nav_cdr(f, k, self.dt, float(meas.own[0]), heading))
+        if meas.fresh:
+            j = k if meas.polar_t is None else int(round(meas.polar_t / self.dt))
+            self.pub_polar[f].publish(self.polar_cdr[f].encode(j, self.dt, meas.polar))
+            self.delivered += 1
 
     def _publish_diag(self) -> None:
         for n in self.readers:  # (a truth whose bell rang before its reader had it)
             self._take(n)
         vals = {"ready": self._ready(), "step": self.next_k - 1, "measured_steps": self.measured,
-                "polar_delivered": self.delivered, "polar_in_flight": sum(map(len, self.emulator.pending)),
+                "polar_delivered": self.delivered,
+                "polar_in_flight": sum(map(len, self.emulator.pending)) + (
+                    0 if self.eyes is None else sum(map(len, self.eyes.pending))),
                 "skipped_steps": self.skipped, "rejected_inputs": self.refusals.total,
                 "received_truth": self.received, "believed_truth": self.believed, "buffered_steps": len(self.buffer),
                 "seed": self.p.seed, **self.refusals.diagnostic_values()}
