@@ -45,13 +45,22 @@ from ..interfaces.step_cdr import (
     truth_cdr,
 )
 
-__all__ = ["dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg", "truth_pose_from_msg",
-           "track_orientation", "nav_to_msg",
+__all__ = ["polar_of", "dt_ns", "stamp_of", "step_of", "time_ns", "truth_to_msg", "truth_from_msg",
+           "truth_pose_from_msg", "track_orientation", "nav_to_msg",
            "nav_from_msg", "polar_to_msg", "polar_from_msg", "polar_rows_from_msg", "polar_names", "accel_to_msg",
            "accel_from_msg", "intent_to_msg", "intent_from_msg", "intent_from_cdr", "intent_cdr_limit",
            "slots_to_msg", "slots_from_msg", "slots_from_cdr",
            "measurement_from", "STAMP_TOLERANCE_NS", "truth_cdr", "nav_cdr", "accel_cdr", "intent_cdr", "clock_cdr",
            "odometry_view", "accel_view", "joint_state_view", "clock_view", "PolarCdr"]
+
+
+def polar_of(cdr: PolarCdr, data: bytes, vehicle: str, others: Any, dt: float) -> tuple[int, NDArray[np.float64]]:
+    """(capture step, polar (M, 4)) of ``vehicle``'s raw polar message: read as views when it has the emulator's
+    exact layout (``cdr``, its names cached), else decoded in full; a malformed one raises MeasurementError."""
+    fast = cdr.decode(data)
+    if fast is not None:
+        return step_of(fast[0], dt, f"polar of {vehicle} stamp"), fast[1]
+    return polar_rows_from_msg(joint_state_view(data, f"polar of {vehicle}"), vehicle, others, dt)
 
 
 def stamp_of(k: int, dt: float) -> Any:

@@ -224,12 +224,7 @@ class FollowerNode(Node):
             self._drain_clock()
             self.stats.receive("polar")
         try:
-            fast = self.polar_cdr.decode(data)  # (None: not the emulator's exact layout, read in full below)
-            if fast is not None:
-                k, polar = convert.step_of(fast[0], self.dt, f"polar of {self.p.name} stamp"), fast[1]
-            else:
-                k, polar = convert.polar_rows_from_msg(convert.joint_state_view(data, f"polar of {self.p.name}"),
-                                                       self.p.name, self.others, self.dt)
+            k, polar = convert.polar_of(self.polar_cdr, data, self.p.name, self.others, self.dt)
             captured, k = k, k + self.schedule.delay  # stamped with its capture step: the step it is delivered at
             if self._early(k, lambda: self._on_polar(data, again=True)):
                 return

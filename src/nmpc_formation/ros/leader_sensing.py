@@ -91,12 +91,7 @@ class LeaderSensing:
 
     def _on_polar(self, data: bytes) -> None:
         try:
-            fast = self.polar_cdr.decode(data)  # (None: not the emulator's exact layout, read in full below)
-            if fast is not None:
-                k, polar = convert.step_of(fast[0], self.dt, f"polar of {self.name} stamp"), fast[1]
-            else:
-                k, polar = convert.polar_rows_from_msg(convert.joint_state_view(data, f"polar of {self.name}"),
-                                                       self.name, list(self.others), self.dt)
+            k, polar = convert.polar_of(self.polar_cdr, data, self.name, list(self.others), self.dt)
             captured, k = k, k + self.schedule.delay  # stamped with its capture step: the step it is delivered at
             self._check_step(k, "polar")
         except MeasurementError as exc:
