@@ -61,6 +61,7 @@ BAD: dict[str, dict[str, list[str]]] = {  # -p values (YAML) that must be refuse
         "comm_failure_at_s": ["-5.0", "abc", ".nan"],
         "report_path": ["42"],
         "slot_min_interval_s": ["-1.0", "abc", ".nan"],
+        "sensor_grace_s": ["-1.0", "0.0", "abc"],
     },
     "follower": {
         "scenario": ["/nonexistent/paper.yaml"],
