@@ -129,7 +129,7 @@ class LeaderNode(Node):
             return
         self.clock_k = k
         if self.sensing is not None:
-            self.sensing.clock_k = k
+            self.sensing.at_clock(k)
             self._advance()
         elif k > self.done_k:
             self._fly(k)

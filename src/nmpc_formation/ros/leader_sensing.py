@@ -63,6 +63,12 @@ class LeaderSensing:
         self.sub_polar = node.create_subscription(JointState, rel(topics.polar(self.name)), self._on_polar, reader,
                                                   raw=True)
 
+    def at_clock(self, k: int) -> None:
+        """/clock is at step ``k``: only step k can fly now (the node flies the /clock step), so the sensors of
+        older steps are forgotten (the inbox stays within the steps still to come, whatever the writers send)."""
+        self.clock_k = k
+        self.inbox.forget_through(k - 1)
+
     def _check_step(self, k: int, what: str) -> None:
         if k <= self.done_k:
             raise MeasurementError(f"{what} of step {k}: step {self.done_k} is already flown (out of order or "
