@@ -68,3 +68,20 @@ def test_noisy_late_sensing_of_the_leader_across_processes_equals_in_process(dom
     lead = json.loads((tmp_path / "leader.json").read_text())
     assert lead["safety_interventions"] == ref.meta["leader_safety"]["safety_interventions"]
     assert lead["sensor_dropouts"] == 0
+
+
+def test_a_pursuer_at_the_leader_is_avoided_across_processes_as_in_process(domain_id: int, tmp_path: Path) -> None:
+    """intruder_pursuit_leader.yaml: the simulator node flies X1's pursuit of the leader by the core's rule, the
+    leader node avoids it as run_scenario's leader does, every state and command; the launcher says what the
+    leader's filter did and how close X1 came to the leader."""
+    path = ROOT / "config" / "scenarios" / "intruder_pursuit_leader.yaml"
+    res = _run(["--scenario", str(path), "--mode", "nmpcf-m"], domain_id, tmp_path)
+    assert res.returncode == 0, res.stdout + res.stderr
+    ref = run_scenario(load_scenario(path), "nmpcf-m")
+    rep = np.load(tmp_path / "simulator.npz")
+    assert np.array_equal(rep["states"], ref.states) and np.array_equal(rep["commands"], ref.commands)
+    saf, x1 = ref.meta["leader_safety"], ref.meta["intruders"]["X1"]
+    assert x1["leader_distance_m"] > 30.0 and saf["safety_interventions"] > 0
+    assert (f"leader: safety filter: {saf['safety_interventions']} steps changed, {saf['safety_infeasible']} "
+            "infeasible, sensor dropouts 0") in res.stdout, res.stdout
+    assert f"; to the leader {x1['leader_distance_m']:.2f} m at t = " in res.stdout, res.stdout

@@ -145,3 +145,90 @@ def test_an_adversarial_intruder_at_the_filters_bound(root, speed: float, side: 
         closest, below = _closest(sc, s)
         assert below == 0 and (side == "abeam" or not infeasible), infeasible[:3]
         margins.above(f"{side} at {speed:g} m/s: closest to a follower (m)", closest, R_C)
+
+
+# --- the pursuer at the leader (leader.safety_filter) ----------------------------------------------------------------
+
+def test_a_pursuers_target_is_read_validated_and_chooses_its_rows(root) -> None:
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["intruders"] = {"X1": {"initial": [40, 0, -500, 0], "pursuit": {"target": "nobody"}}}
+    with pytest.raises(ScenarioError) as exc:
+        parse_scenario(raw, "paper.yaml")
+    msg = str(exc.value)
+    assert "key 'intruders.X1.pursuit.target' = 'nobody': must be one of followers, leader, everyone" in msg, msg
+    assert "\n" not in msg
+    # the leader at 120 m ahead of X1, F1 at 90 m, F2 far: each target picks its own nearest
+    states = np.array([[120.0, 0.0, 30.0, 0.0], [-410.0, 0.0, 30.0, 0.3], [50.0, 2000.0, 30.0, 0.0],
+                       [-500.0, 0.0, 40.0, 0.0]])
+    for target, rows in (("followers", states[1:3]), ("leader", states[:1]), ("everyone", states[:3])):
+        raw["intruders"]["X1"]["pursuit"] = {"target": target}
+        sc = parse_scenario(raw, "paper.yaml")
+        assert sc.intruders[0].pursuit == Pursuit(accel=2 * G, gain=4.0, target=target)
+        cmd = np.zeros((4, 2))
+        uncommanded(sc, 0.0, cmd, states)
+        assert cmd[3].tolist() == list(pursuit_command(states[3], rows, sc.intruders[0].pursuit))
+    assert pursuit_command(states[3], states[:1], Pursuit(2 * G, 4.0)) != pursuit_command(
+        states[3], states[1:2], Pursuit(2 * G, 4.0))  # (the two targets are not steered at alike)
+    raw["intruders"]["X1"]["pursuit"] = {}
+    assert parse_scenario(raw, "paper.yaml").intruders[0].pursuit.target == "followers"  # absent: as before
+
+
+def _pursuing_the_leader(root, speed: float, side: str, avoids: bool):  # type: ignore[no-untyped-def]
+    """paper.yaml to 60 s, the followers' filter on (mu = 1e4), X1 pursuing the leader at 2 g from ``side``."""
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["controller"].update(safety_filter=True)
+    raw["leader"]["safety_filter"] = avoids
+    raw.pop("reference")
+    start = {"ahead": [-speed, 0.0, 900.0, 0.0], "abeam": [0.0, -speed, 400.0, 700.0],
+             "behind": [speed, 0.0, -500.0, 0.0], "crossing": [0.0, speed, 500.0, -700.0]}[side]
+    raw["intruders"] = {"X1": {"initial": start, "pursuit": {"accel_mps2": 2 * G, "target": "leader"}}}
+    sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=60.0)
+    return sc, run_scenario(sc, "nmpcf-m")
+
+
+def test_the_shipped_pursuer_at_the_leader_is_kept_out_only_by_the_leaders_filter(root, margins) -> None:
+    """intruder_pursuit_leader.yaml (X1 at 45 m/s from behind, at the leader, 2 g), NMPCF-M, ideal sensors: as
+    shipped the leader keeps X1 out with no infeasible step (measured 34.63 m, 81 commands changed) and the
+    followers stay clear (34.57 m); blind (leader.safety_filter off) X1 reaches it (0.58 m): the followers' filters
+    protect only the followers. The JSON's intruder entry says both approaches."""
+    sc = load_scenario(root / "config" / "scenarios" / "intruder_pursuit_leader.yaml")
+    assert sc.leader_safety_filter and sc.intruders[0].pursuit.target == "leader"
+    s = run_scenario(sc, "nmpcf-m")
+    d = min_pair_distance(s.states)
+    saf = s.meta["leader_safety"]
+    assert saf["safety_interventions"] > 0 and saf["safety_infeasible"] == 0
+    margins.above("shipped: closest to the leader (m)", float(d[:, 0].min()), R_C)
+    margins.above("shipped: closest to a follower (m)", float(d[:, 1:3].min()), R_C)
+    x1 = s.meta["intruders"]["X1"]
+    assert x1["leader_distance_m"] == pytest.approx(float(np.hypot(*(s.states[:, 0, :2] - s.states[:, 3, :2]).T).min()))
+    blind = run_scenario(dataclasses.replace(sc, leader_safety_filter=False), "nmpcf-m")
+    assert "leader_safety" not in blind.meta
+    margins.below("blind leader: closest to the leader (m)", blind.meta["intruders"]["X1"]["leader_distance_m"], 10.0)
+
+
+@pytest.mark.parametrize("speed", [30.0, 45.0, 55.0, 80.0])
+@pytest.mark.parametrize("side", ["ahead", "abeam", "behind", "crossing"])
+def test_an_adversarial_intruder_at_the_leader(root, speed: float, side: str, margins) -> None:
+    """X1 steers at the leader at 2 g; the leader has no NMPC, so its filter is the one layer. The same invariants
+    as a follower's: the leader's command finite and in the box, no step below R_c before its filter has said it
+    cannot keep R_c (counted). Where the assumptions hold - slower than the leader's top speed (60 m/s), from behind
+    or across, seen from 500-700 m - kept out with no infeasible step; abeam at 30-45 m/s through a few. Measured
+    (bench/encounters.py --pursuit --target leader): kept out (30.9-34.6 m) in every case but head-on and abeam at
+    55 m/s (19.7, 17.6 m) and every side at 80 m/s (9.5-26.6 m), each flagged infeasible 1.9-3.0 s before the
+    first step below R_c; the followers kept 32.7 m or more throughout."""
+    sc, s = _pursuing_the_leader(root, speed, side, avoids=True)
+    u = s.commands[:, 0]
+    assert np.isfinite(u).all() and np.abs(u).max() <= U_MAX
+    saf = s.meta["leader_safety"]
+    infeasible = saf["infeasible_steps"]
+    assert saf["safety_infeasible"] == len(infeasible)
+    d = min_pair_distance(s.states)
+    below = np.flatnonzero(d[:, 0] < R_C)
+    if below.size:
+        assert infeasible and infeasible[0] < below[0], (infeasible[:3], below[:3])
+        margins.above(f"leader, {side} at {speed:g} m/s: infeasible steps before the first below R_c",
+                      float(below[0] - infeasible[0]), 0.0)
+    if speed < 60.0 and side in ("behind", "crossing") or (side == "abeam" and speed < 50.0):
+        assert not below.size and (side == "abeam" or not infeasible), infeasible[:3]
+        margins.above(f"leader, {side} at {speed:g} m/s: closest to the leader (m)", float(d[:, 0].min()), R_C)
+        margins.above(f"leader, {side} at {speed:g} m/s: closest to a follower (m)", float(d[:, 1:3].min()), R_C)

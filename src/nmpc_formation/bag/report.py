@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from ..core.dynamics import slot_position
-from ..core.metrics import format_table, intruder_approach, mission_metrics
+from ..core.metrics import approach_line, format_table, intruder_approach, mission_metrics
 from .errors import BagError
 from .report_figures import (
     airframe_figure,
@@ -228,8 +228,7 @@ def write_report(runs: Sequence[BagRun], out: Path) -> dict[str, Any]:
                        "steps": int(run.states.shape[0] - 1), "missing": run.missing, "missions": missions,
                        "intruders": intruder_approach(run.states, len(sc.followers), sc.all_names)}
         for x, a in result[lab]["intruders"].items():
-            tables[-1] += (f"\nintruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']} at "
-                           f"t = {a['t_index'] * sc.controller.dt:.1f} s")
+            tables[-1] += "\n" + approach_line(x, a, sc.controller.dt)
         airframes = airframe_summary(run)
         if airframes is not None:  # a 6-DOF truth: what the flight asked of each airframe
             result[lab]["airframes"] = airframes
@@ -292,8 +291,8 @@ def write_index(runs: Sequence[BagRun], result: dict[str, Any], out: Path, title
     lines = [f"# {title}", "", f"Made by `formation-report` from {len(runs)} bag(s) alone:", ""]
     lines += [f"- `{r.path}`: mode {r.mode}, scenario {r.scenario.name}, {r.states.shape[0] - 1} steps"
               + (f", steps missing: {r.missing}" if r.missing else "")
-              + "".join(f"; intruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']}"
-                        for x, a in data["intruders"].items())
+              + "".join(f"; intruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']}, "
+                        f"{a['leader_distance_m']:.2f} m to the leader" for x, a in data["intruders"].items())
               for r, data in zip(runs, result.values())]
     lines += ["", "## Table 4: terminal |rho - rho_d| and minimum distance (m), ours (paper)", ""]
     sc = runs[0].scenario

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..core.errors import FormationError, TruthError
 from ..core.follower import MODES
-from ..core.metrics import format_table
+from ..core.metrics import approach_line, format_table
 from ..core.results import results_json, unwritable
 from ..core.scenario import load_scenario
 from ..core.simulator import Series, run_scenario
@@ -96,6 +96,12 @@ def main(argv: list[str] | None = None) -> int:
         s = doc["solver"]
         print(f"solver: {s['iterations_mean']:.1f} iterations mean, median {s['solve_time_median_ms']:.3f} ms, "
               f"p99 {s['solve_time_p99_ms']:.3f} ms per follower step; wall {doc['wall_time_s']:.2f} s")
+        for x, a in doc.get("intruders", {}).items():
+            print(approach_line(x, a, sc.controller.dt))
+        if "leader_safety" in doc:
+            ls = doc["leader_safety"]
+            print(f"leader's safety filter: {ls['safety_interventions']} commands changed, "
+                  f"{ls['safety_infeasible']} steps infeasible, {ls['safety_raised']} with a teammate at 2 g")
     try:
         if args.json is not None:
             args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -11,7 +11,8 @@ from numpy.typing import NDArray
 from .dynamics import slot_position
 from .scenario import Scenario
 
-__all__ = ["mission_metrics", "format_table", "min_pair_distance", "slot_errors", "outages", "intruder_approach"]
+__all__ = ["mission_metrics", "format_table", "min_pair_distance", "slot_errors", "outages", "intruder_approach",
+           "approach_line"]
 
 
 def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -25,8 +26,9 @@ def min_pair_distance(states: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def intruder_approach(states: NDArray[np.float64], followers: int,
                       names: tuple[str, ...]) -> dict[str, dict[str, object]]:
-    """Each intruder's closest approach to any follower over a run: states (K+1, V, 4), the leader first, then
-    ``followers`` followers, then the intruders; {intruder: {min_distance_m, follower, t_index}}."""
+    """Each intruder's closest approach to any follower over a run, and to the leader: states (K+1, V, 4), the leader
+    first, then ``followers`` followers, then the intruders; {intruder: {min_distance_m, follower, t_index,
+    leader_distance_m, leader_t_index}} (distances in m, t_index the step)."""
     out: dict[str, dict[str, object]] = {}
     team = states[:, 1:followers + 1, :2]
     for j in range(followers + 1, states.shape[1]):
@@ -34,8 +36,21 @@ def intruder_approach(states: NDArray[np.float64], followers: int,
             break
         d = np.hypot(*(team - states[:, j:j + 1, :2]).transpose(2, 0, 1))  # (K+1, F)
         k, f = np.unravel_index(int(np.argmin(d)), d.shape)
-        out[names[j]] = {"min_distance_m": float(d[k, f]), "follower": names[1 + int(f)], "t_index": int(k)}
+        to_leader = np.hypot(*(states[:, 0, :2] - states[:, j, :2]).T)  # (K+1,)
+        kl = int(np.argmin(to_leader))
+        out[names[j]] = {"min_distance_m": float(d[k, f]), "follower": names[1 + int(f)], "t_index": int(k),
+                         "leader_distance_m": float(to_leader[kl]), "leader_t_index": kl}
     return out
+
+
+def approach_line(name: str, approach: dict[str, Any], dt: float) -> str:
+    """One intruder's closest approaches as the reports print them (``approach``: an ``intruder_approach`` entry;
+    ``dt`` [s] the step)."""
+    line = (f"intruder {name}: closest approach {approach['min_distance_m']:.2f} m to {approach['follower']} at "
+            f"t = {approach['t_index'] * dt:.1f} s")
+    if "leader_distance_m" in approach:  # (a launcher's JSON written before it had none)
+        line += f"; to the leader {approach['leader_distance_m']:.2f} m at t = {approach['leader_t_index'] * dt:.1f} s"
+    return line
 
 
 def _slot_frame(sc: Scenario, leader: NDArray[np.float64]) -> NDArray[np.float64]:

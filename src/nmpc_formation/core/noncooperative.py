@@ -1,7 +1,7 @@
 """The vehicles that do not cooperate, one rule for in-process and across processes (issue 27): intruders fly their
-acceleration profiles (or, with ``pursuit``, steer at the nearest follower), a follower past its ``fails_at_s`` flies
-on straight. ``run_scenario`` and the simulator node both call ``uncommanded``; the follower node and
-``run_scenario`` ask ``has_failed`` whether to solve at all."""
+acceleration profiles (or, with ``pursuit``, steer at the nearest follower or the leader), a follower past its
+``fails_at_s`` flies on straight. ``run_scenario`` and the simulator node both call ``uncommanded``; the follower
+node and ``run_scenario`` ask ``has_failed`` whether to solve at all."""
 
 from __future__ import annotations
 
@@ -46,12 +46,17 @@ def pursuit_command(own: NDArray[np.float64], targets: NDArray[np.float64], law:
     return 0.0, float(min(max(a_n, -law.accel), law.accel))
 
 
+def _target_rows(target: str, nf: int) -> slice:
+    """The rows of the states (leader, ``nf`` followers, intruders) a pursuer's ``target`` chooses among."""
+    return {"followers": slice(1, nf + 1), "leader": slice(0, 1), "everyone": slice(0, nf + 1)}[target]
+
+
 def uncommanded(sc: Scenario, t: float, cmd: NDArray[np.float64],
                 states: NDArray[np.float64] | None = None) -> tuple[int, ...]:
     """Write into ``cmd`` (V, 2) (rows as ``sc.all_names``: leader, followers, intruders) the commands at ``t`` [s]
-    of the vehicles no node commands: each intruder its profile's (or its pursuit's, of the true ``states`` (V, 4)
-    at ``t``: needed then), each failed follower ``FAILED_COMMAND``. Returns the rows of the failed followers
-    (their own commands, if any arrive, are not flown)."""
+    of the vehicles no node commands: each intruder its profile's (or its pursuit's at its target, of the true
+    ``states`` (V, 4) at ``t``: needed then), each failed follower ``FAILED_COMMAND``. Returns the rows of the failed
+    followers (their own commands, if any arrive, are not flown)."""
     nf = len(sc.followers)
     for j, x in enumerate(sc.intruders, start=nf + 1):
         if x.pursuit is None:
@@ -60,7 +65,7 @@ def uncommanded(sc: Scenario, t: float, cmd: NDArray[np.float64],
             msg = f"intruder {x.name} pursues: its command needs the true states at t = {t:g} s"
             raise ValueError(msg)
         else:
-            cmd[j] = pursuit_command(states[j], states[1:nf + 1], x.pursuit)
+            cmd[j] = pursuit_command(states[j], states[_target_rows(x.pursuit.target, nf)], x.pursuit)
     failed = tuple(i for i, f in enumerate(sc.followers, start=1) if has_failed(f.fails_at, t))
     for i in failed:
         cmd[i] = FAILED_COMMAND

@@ -20,7 +20,8 @@ def results_json(sc: Scenario, series: Series, mode: str) -> dict[str, Any]:
     """The JSON document of a run: scenario, mode, settings, per-mission metrics, solver statistics; with the safety
     filter on its counters per follower (``safety``), with the leader's (``leader.safety_filter``) its counters and
     infeasible steps (``leader_safety``), with intruders each one's closest approach to any follower
-    (``intruders.<X>.min_distance_m``, ``.follower``, ``.t_index``)."""
+    (``intruders.<X>.min_distance_m``, ``.follower``, ``.t_index``) and to the leader (``.leader_distance_m``,
+    ``.leader_t_index``)."""
     missions = mission_metrics(sc, series.states, series.commands, series.iterations, series.solve_time)
     st = series.solve_time * 1e3
     return {

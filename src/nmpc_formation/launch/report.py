@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..core.metrics import format_table, intruder_approach, outages
+from ..core.metrics import approach_line, format_table, intruder_approach, outages
 from ..core.results import results_json
 from ..core.scenario import Scenario
 from ..core.simulator import Series
@@ -163,6 +163,11 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
         for e in s.get("switches", []):
             if "mode_to" in e:
                 print(f"    t = {e['t_s']:.1f} s (step {e['step']}): {f} {e['mode_from']} -> {e['mode_to']}")
+    lead = doc.get("leader_safety")
+    if lead is not None:  # leader.safety_filter: it sees and avoids (its own report's counts)
+        print(f"  leader: safety filter: {lead['safety_interventions']} steps changed, {lead['safety_infeasible']} "
+              f"infeasible" + (f", {lead['safety_raised']} with a teammate at 2 g" if lead.get("safety_raised") else "")
+              + f", sensor dropouts {lead.get('sensor_dropouts', 0)}, filter failures {lead.get('guard_failures', 0)}")
     for line in refusal_lines(refusals):
         print(line)
     if doc["ros"]["processes"]:
@@ -183,8 +188,7 @@ def report(sc: Scenario, args: argparse.Namespace, run_dir: Path, r_c: float, fa
                      f", within {SLOT_TOL_M:g} m of its slot at t = {slot:.1f} s")
         print(line)
     for x, a in doc.get("intruders", {}).items():  # their separations are in the table's and the verdict's too
-        print(f"  intruder {x}: closest approach {a['min_distance_m']:.2f} m to {a['follower']} at "
-              f"t = {a['t_index'] * sc.controller.dt:.1f} s")
+        print(f"  {approach_line(x, a, sc.controller.dt)}")
     verdict = "COLLISION" if team_min < r_c else "no collision"
     print(f"minimum separation {team_min:.2f} m, collision radius R_c = {r_c:g} m: {verdict}; "
           f"wall time {wall_s:.1f} s (simulator {series.meta['wall_time_s']:.1f} s)", flush=True)

@@ -39,19 +39,21 @@ class Intruder:
     profile: AccelProfile = field(compare=False)
     """Its [a_T, a_N] over time, as the leader's."""
     pursuit: Pursuit | None = None
-    """``intruders.<X>.pursuit``: it steers at the nearest follower instead (``profile`` unused). None: its profile."""
+    """``intruders.<X>.pursuit``: it steers at its target instead (``profile`` unused). None: its profile."""
 
 
 @dataclass(frozen=True)
 class Pursuit:
     """An adversarial intruder's guidance (``intruders.<X>.pursuit``, core ``noncooperative.pursuit_command``):
-    proportional navigation at the nearest follower's true position, a_N = gain x closing speed x LOS rate within
-    abs(a_N) <= accel, a_T = 0 (its speed held)."""
+    proportional navigation at the nearest target's true position (``target``: followers, the leader or both),
+    a_N = gain x closing speed x LOS rate within abs(a_N) <= accel, a_T = 0 (its speed held)."""
 
     accel: float
     """Its acceleration bound [m/s^2] (2 g: the bound the safety filter assumes of any other vehicle)."""
     gain: float
     """Navigation constant N (3-5 in missiles)."""
+    target: str = "followers"
+    """What it steers at (``schema.PURSUIT_TARGETS``): the nearest follower, the leader, or the nearest of both."""
 
 
 @dataclass(frozen=True)

@@ -158,11 +158,11 @@ def _intruders(top: Node, taken: set[str]) -> tuple[Intruder, ...]:
             an.done(("tangential", "normal"))
             profile = AccelProfile(axes["tangential"], axes["normal"])
         pursuit = None
-        if "pursuit" in x.data:  # adversarial: steers at the nearest follower (core.noncooperative)
+        if "pursuit" in x.data:  # adversarial: steers at its target (core.noncooperative)
             if had_profile:
                 x.fail(x.key("pursuit"), x.data["pursuit"], "absent when acceleration is given (one guidance)")
             pn = x.child("pursuit")
-            pursuit = Pursuit(accel=pn.read(S.PURSUIT[0]), gain=pn.read(S.PURSUIT[1]))
+            pursuit = Pursuit(accel=pn.read(S.PURSUIT[0]), gain=pn.read(S.PURSUIT[1]), target=pn.read(S.PURSUIT[2]))
             pn.done(S.names(S.PURSUIT))
         x.done(S.names(S.INTRUDER))
         out.append(Intruder(str(name), initial, profile, pursuit))

@@ -169,11 +169,14 @@ LEADER = (
 FOLLOWER = (Key("initial", "state", text=_STATE),
             Key("fails_at_s", "number_or_null", 0.0, MAX_DURATION_S, default=None,
                 text=f"a time in [0, {MAX_DURATION_S:g}] (s) or null"))
+PURSUIT_TARGETS = ("followers", "leader", "everyone")
+"""What a pursuer steers at: the nearest follower, the leader, or the nearest of the leader and the followers."""
 INTRUDER = (Key("initial", "state", text=_STATE), Key("acceleration", "section"), Key("pursuit", "section"))
 """intruders.<name>: its start and its acceleration profile (as the leader's; absent: none), or its pursuit."""
 PURSUIT = (Key("accel_mps2", "number", 0.0, MAX_ACCEL, lo_open=True, unit="m/s^2", default=2.0 * G),
-           Key("gain", "number", 0.0, 100.0, lo_open=True, default=4.0))
-"""intruders.<name>.pursuit: proportional navigation at the nearest follower (core noncooperative)."""
+           Key("gain", "number", 0.0, 100.0, lo_open=True, default=4.0),
+           Key("target", "choice", choices=PURSUIT_TARGETS, default="followers"))
+"""intruders.<name>.pursuit: proportional navigation at the nearest of its targets (core noncooperative)."""
 AXIS = (Key("type", "choice", choices=("constant", "damped_sine", "piecewise_constant")),)
 """The first key of a profile (leader.acceleration.tangential, .normal); PROFILES[type] are its others."""
 PROFILES: dict[str, tuple[Key, ...]] = {
