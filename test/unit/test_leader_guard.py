@@ -49,6 +49,26 @@ def test_the_leader_avoids_a_failed_follower_in_its_path(root, mode: str, margin
     assert np.array_equal(s.commands[:changed.min(), 0], profile[:changed.min()])  # the profile bit for bit till then
 
 
+@pytest.mark.parametrize("mode", ["nmpcf", "nmpcf-m"])
+def test_a_cub_leader_avoids_a_failed_cub_in_its_path_within_the_envelope(root, mode: str, margins) -> None:
+    """failed_follower_leader_jsbsim.yaml (J3Cubs, JSBSim truth): blind, the leader passes F1 at 7.4 m (NMPCF) /
+    16.0 m (NMPCF-M); avoiding, its filter on the Cub's envelope and lag keeps R_c (measured 50.8 / 48.9 m), never
+    infeasible, every command it flies within the Cub's box (a_T in [-0.5, 0.7], abs(a_N) <= 9.81 m/s^2)."""
+    sc = load_scenario(root / "config" / "scenarios" / "failed_follower_leader_jsbsim.yaml")
+    assert sc.leader_safety_filter and sc.truth.model == "jsbsim"
+    blind = run_scenario(dataclasses.replace(sc, leader_safety_filter=False), mode)
+    margins.below(f"Cubs, {mode}, blind: closest leader - F1 (m)", float(_leader_to_f1(blind.states).min()), 20.0)
+    s = run_scenario(sc, mode)
+    margins.above(f"Cubs, {mode}, avoiding: closest leader - F1 (m)", float(_leader_to_f1(s.states).min()), R_C)
+    lead = s.meta["leader_safety"]
+    assert lead["safety_infeasible"] == 0 and lead["safety_interventions"] > 0
+    c = sc.controller
+    u = s.commands[:, 0]
+    assert np.isfinite(u).all()
+    assert u[:, 0].min() >= c.a_t_min - 1e-12 and u[:, 0].max() <= c.a_t_max + 1e-12
+    assert np.abs(u[:, 1]).max() <= c.a_n_max + 1e-12
+
+
 def test_the_papers_scenario_is_the_same_bit_for_bit_with_the_leader_guard(paper) -> None:
     """Table 4 (ideal sensors, the followers 55-70 m from the leader): the leader's filter never acts, and every
     state and command is the flight without it."""
