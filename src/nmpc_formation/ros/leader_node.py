@@ -100,7 +100,7 @@ class LeaderNode(Node):
         # leader.safety_filter: it sees (its own nav and polar, ros.leader_sensing) and avoids (core.leader_guard)
         self.guard = LeaderGuard.from_scenario(sc) if sc.leader_safety_filter else None
         self.sensing = None if self.guard is None else LeaderSensing(
-            self, sc, p.timing == "lockstep", p.sensor_grace_s, self.refusals, self._advance)
+            self, sc, p.timing == "lockstep", p.sensor_grace_s, self.refusals, self._advance, self._warn)
         self.guard_failures = 0  # steps whose filter raised: flown on the profile, counted
         self.guard_timer = None if self.sensing is None else self.create_timer(0.05, self._advance)
         if self.guard is not None:
@@ -116,6 +116,11 @@ class LeaderNode(Node):
         resp.message = f"intent {'on' if self.enabled else 'off'}"
         self.log.info(f"t = {max(self.clock_k, 0) * self.dt:.1f} s: {resp.message} (service)")
         return resp
+
+    def _warn(self, key: str, line: str) -> None:
+        """A refusal's log line, at most one per input and 5 s (LogThrottle)."""
+        if self.log_throttle.due(key):
+            self.log.warning(line)
 
     def _on_clock(self, data: bytes, info: Any) -> None:
         """Fly each /clock step the core StepClock believes (from the writer that has been publishing /clock)."""

@@ -2,10 +2,11 @@
 node reads its own, and each step's measurement for the core ``LeaderGuard`` once they are in.
 
 The sensor emulator publishes them after the followers' (core ``world.leader_sensors``: the leader's own draws). A
-malformed message, one of a step already flown or too far ahead, and an implausible nav or polar row are refused
-and counted (``Refusals``), never used. In lockstep a step waits for its nav and, when the schedule delivers one, its
-polar (core ``step_inputs.SensorInbox``) at most ``sensor_grace_s`` of wall time after the first came; then it flies
-on what is there (a missing nav: the last one dead-reckoned with the last command; counted as a dropout).
+malformed message, one of a step already flown or too far ahead, and an implausible nav or polar row are refused,
+counted (``Refusals``) and logged as they come (one line per input at most every 5 s), never used. In lockstep a
+step waits for its nav and, when the schedule delivers one, its polar (core ``step_inputs.SensorInbox``) at most
+``sensor_grace_s`` of wall time after the first came; then it flies on what is there (a missing nav: the last one
+dead-reckoned with the last command; counted as a dropout).
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ class LeaderSensing:
     """The leader's nav and polar subscriptions; ``measurement(k)`` when step k may fly."""
 
     def __init__(self, node: Node, sc: Scenario, lockstep: bool, grace_s: float, refusals: Refusals,
-                 on_input: Callable[[], None]) -> None:
+                 on_input: Callable[[], None], warn: Callable[[str, str], None] = lambda key, line: None) -> None:
         self.dt = sc.controller.dt
         self.name = sc.leader.name
         self.others = tuple(n for n in sc.all_names if n != self.name)
@@ -49,6 +50,8 @@ class LeaderSensing:
                                  None if sch.ideal else lambda k: sch.delivered(k) is not None)
         self.gate = MeasurementGate(plausibility_limits(sc), len(self.others))
         self.refusals = refusals
+        self.warn = warn
+        """warn(key, line): a refusal's log line (the node throttles it per key), as a follower logs its own."""
         self.on_input = on_input
         self.lockstep = lockstep
         self.clock_k = -1
@@ -77,8 +80,9 @@ class LeaderSensing:
             raise MeasurementError(f"{what} of step {k}: more than {EARLY_STEPS + 1} steps past /clock "
                                    f"(step {self.clock_k})")
 
-    def _refuse(self, kind: str, exc: MeasurementError) -> None:
-        self.refusals.count(f"{kind}:{self.name}", getattr(exc, "reason", "malformed"))
+    def _refuse(self, kind: str, exc: MeasurementError, reason: str | None = None) -> None:
+        n = self.refusals.count(f"{kind}:{self.name}", reason or str(getattr(exc, "reason", "malformed")))
+        self.warn(kind, f"rejected {kind} ({n} refusals so far): {exc}")
 
     def _on_nav(self, data: bytes) -> None:
         try:
@@ -105,7 +109,11 @@ class LeaderSensing:
             return
         check = self.gate.check_rows(k * self.dt, polar)
         if check.refused:  # the message counts once; its refused rows are not used, the others are
-            self.refusals.count(f"polar:{self.name}", "implausible rows")
+            j = check.refused[0]
+            what = self.gate.describe(polar, j, check.reasons[j], self.others[j])
+            self._refuse("polar", MeasurementError(f"polar of step {k}: {what}; {len(check.refused)} of "
+                                                   f"{len(self.others)} rows refused, the others used"),
+                         "implausible rows")
         polar[~check.valid] = np.nan
         self.inbox.offer_polar(k, polar, check.valid, not check.refused)
         self.inbox.stamps[k] = captured
