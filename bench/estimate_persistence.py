@@ -18,7 +18,8 @@ from 5 s into the flight on:
 ``--watch``: what ``core.teammate_monitor`` can see of it where teammates fly hard: four_followers_swap.yaml, NMPCF-M
 (the estimate alone), the filter on with teammates at 1 g, 1x and 2x noise, seeds 0 .. N-1 (5): the teammates' flown
 |u| and each follower's estimate of them, and how many of the steps flown above 1 g the estimate saw above 1 g within
-a second.
+a second, the tracks' IMM above ``--imm`` (0.2: ``controller.safety_teammate_maneuver_probability``) within a
+second, or either; and how often the IMM is above it in the paper's formation flight (its false alarms).
 
 ``--flown``: the magnitude of the commands the followers and the leader flew in config/campaigns/no_false_alarms.yaml's
 second variant (2x noise, perturbed starts, auto@20, the others' estimates fading in 1 s, the filter off), seeds
@@ -55,12 +56,16 @@ def _flight(noise: float, seed: int) -> tuple[dict[str, np.ndarray], np.ndarray,
     return seen, s.commands, sc.controller.dt
 
 
-def _recorded(sc: Any, seed: int) -> tuple[dict[str, np.ndarray], Any]:
-    """Fly ``sc`` with NMPCF-M: each follower's estimates (T, M, 2) by name, and the Series."""
+def _recorded(sc: Any, seed: int, imm: dict[str, list[np.ndarray]] | None = None) -> tuple[
+        dict[str, np.ndarray], Any]:
+    """Fly ``sc`` with NMPCF-M: each follower's estimates (T, M, 2) by name, and the Series; with ``imm`` (a dict to
+    fill) also each follower's (M,) IMM manoeuvring probabilities per step."""
     seen: dict[str, list[np.ndarray]] = {}
 
     def recording(ctl: Any, meas: Any, out: Any) -> None:
         seen.setdefault(ctl.config.name, []).append(out.estimate.copy())
+        if imm is not None and ctl.tracks is not None and ctl.tracks.maneuvering is not None:
+            imm.setdefault(ctl.config.name, []).append(ctl.tracks.maneuvering.copy())
 
     s = run_scenario(sc, "nmpcf-m", seed=seed, observe=recording)
     return {k: np.array(v) for k, v in seen.items()}, s
@@ -89,35 +94,55 @@ def flown_table(seeds: int) -> None:
           + f", max {ld.max():.2f}")
 
 
-def watch_table(seeds: int) -> None:
-    """Print what the followers' estimates see of teammates flying above 1 g in the head-on swap."""
+def watch_table(seeds: int, imm_p: float) -> None:
+    """Print what the followers' estimates, and their tracks' IMM, see of teammates flying above 1 g in the head-on
+    swap, and how often the IMM calls a teammate manoeuvring in the paper's formation flight (its false alarms)."""
     path = PAPER.with_name("four_followers_swap.yaml")
     for noise in (1.0, 2.0):
-        est_all, flown_all = [], []
+        est_all, imm_all, flown_all = [], [], []
         for seed in range(seeds):
-            doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-            doc["sensors"] = {"range_noise_m": noise, "los_noise_deg": 0.5 * noise,
-                              "dropout_probability": 0.1 * noise, "rates": "estimated"}
-            doc["controller"].update(safety_filter=True, safety_teammate_accel_max_mps2=9.81)
-            sc = parse_scenario(doc, str(path))
-            seen, s = _recorded(sc, seed)
+            sc = _noisy(path, noise)
+            probs: dict[str, list[np.ndarray]] = {}
+            seen, s = _recorded(sc, seed, probs)
             names = list(sc.all_names)
             start = int(round(SKIP_S / sc.controller.dt))
             for f, est in seen.items():  # est: (T, M, 2)
+                mu = np.array(probs[f])
                 others = [n for n in names if n != f]
                 for j, other in enumerate(others[1:], start=1):  # the teammates (no intruder here)
                     v = names.index(other)
                     est_all.append(np.hypot(est[start:, j, 0], est[start:, j, 1]))
+                    imm_all.append(mu[start:, j])
                     flown_all.append(np.hypot(s.commands[start:, v, 0], s.commands[start:, v, 1]))
         e, u = np.concatenate(est_all), np.concatenate(flown_all)
-        seen_within = sum(bool((es[k:k + 10] > 9.81).any()) for es, fl in zip(est_all, flown_all)
-                          for k in np.flatnonzero(fl > 9.81))
+        hard = [(es, im, k) for es, im, fl in zip(est_all, imm_all, flown_all) for k in np.flatnonzero(fl > 9.81)]
+        by_est = sum(bool((es[k:k + 10] > 9.81).any()) for es, _, k in hard)
+        by_imm = sum(bool((im[k:k + 10] > imm_p).any()) for _, im, k in hard)
+        either = sum(bool((es[k:k + 10] > 9.81).any() or (im[k:k + 10] > imm_p).any()) for es, im, k in hard)
+        calm = []
+        for seed in range(seeds):
+            probs = {}
+            _recorded(_noisy(PAPER, noise), seed, probs)
+            calm += [np.array(v)[int(round(SKIP_S / 0.1)):, 1:].ravel() for v in probs.values()]
         q = (50, 99, 99.9)
         print(f"noise {noise:g}x, {seeds} flights: teammates flew |u| p50/p99/p99.9 "
               + "/".join(f"{x:.1f}" for x in np.percentile(u, q)) + f" m/s^2, {100 * (u > 9.81).mean():.2f} % of steps "
               f"above 1 g; estimated p50/p99/p99.9 " + "/".join(f"{x:.1f}" for x in np.percentile(e, q))
-              + f", {100 * (e > 9.81).mean():.2f} % above 1 g; of the {int((u > 9.81).sum())} steps flown above 1 g, "
-              f"{seen_within} seen above 1 g within 1 s")
+              + f", {100 * (e > 9.81).mean():.2f} % above 1 g; of the {len(hard)} steps flown above 1 g, seen within "
+              f"1 s: {by_est} by the estimate above 1 g, {by_imm} by the IMM above {imm_p:g}, {either} by either; "
+              f"the paper's formation flight: IMM above {imm_p:g} in "
+              f"{100 * float(np.mean(np.concatenate(calm) > imm_p)):.2f} % of teammate-steps", flush=True)
+
+
+def _noisy(path: Path, noise: float) -> Any:
+    """``path`` with noisy sensing (``noise`` x 1 m, 0.5 deg, 10 % dropout, rates estimated), the filter on with
+    teammates at 1 g (the monitor's setting)."""
+    doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    doc["sensors"] = {"range_noise_m": noise, "los_noise_deg": 0.5 * noise, "dropout_probability": 0.1 * noise,
+                      "rates": "estimated"}
+    doc["controller"].update(safety_filter=True, safety_teammate_accel_max_mps2=9.81)
+    doc.pop("reference", None)
+    return parse_scenario(doc, str(path))
 
 
 def main() -> None:
@@ -126,9 +151,10 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=None, help="noise seeds 0 .. N-1 (4; with --flown 20)")
     ap.add_argument("--flown", action="store_true", help="what the vehicles flew (see above)")
     ap.add_argument("--watch", action="store_true", help="what the estimates see of a hard-flying teammate (above)")
+    ap.add_argument("--imm", type=float, default=0.2, help="with --watch: the IMM manoeuvring probability threshold")
     a = ap.parse_args()
     if a.watch:
-        watch_table(5 if a.seeds is None else a.seeds)
+        watch_table(5 if a.seeds is None else a.seeds, a.imm)
         return
     if a.flown:
         flown_table(20 if a.seeds is None else a.seeds)

@@ -105,3 +105,51 @@ def test_without_a_teammate_bound_there_is_no_monitor_and_the_count_stays_zero()
     s = run_scenario(dataclasses.replace(sc, duration=40.0), "nmpcf-m")
     assert s.meta["safety"]["F1"]["safety_interventions"] > 0
     assert [v["safety_raised"] for v in s.meta["safety"].values()] == [0] * len(sc.followers)
+
+
+# --- the IMM's manoeuvring probability (controller.safety_teammate_maneuver_probability) ----------------------------
+
+def test_a_track_the_imm_calls_manoeuvring_raises_that_teammate_before_its_estimate_does() -> None:
+    static = np.array([TEAM, TEAM, OTHER])
+    mon = TeammateMonitor(static, TEAM, OTHER, HOLD, 17, maneuver_probability=0.2)
+    est, acc = _quiet()
+    assert mon.bounds(0.0, est, acc, np.array([0.05, 0.2, 0.9])) is mon.static  # at the threshold: quiet
+    assert mon.bounds(0.1, est, acc, np.array([0.05, 0.21, 0.9])).tolist() == [TEAM, OTHER, OTHER]  # row 1 raised
+    mon = TeammateMonitor(static, TEAM, OTHER, HOLD, 17, maneuver_probability=0.2)
+    assert mon.bounds(0.0, est, acc, np.array([np.nan, 0.0, 0.0])).tolist() == [OTHER, TEAM, OTHER]  # not finite
+    mon = TeammateMonitor(static, TEAM, OTHER, HOLD, 17, maneuver_probability=0.2)
+    assert mon.bounds(0.0, est, acc, None) is mon.static  # a single filter per track: no probabilities
+    off = TeammateMonitor(static, TEAM, OTHER, HOLD, 17)  # without the key the probabilities are not read
+    assert off.bounds(0.0, est, acc, np.array([1.0, 1.0, 1.0])) is off.static
+
+
+def test_the_maneuver_probability_key_is_refused_in_one_line_where_it_cannot_watch(root) -> None:
+    from nmpc_formation.core.errors import ScenarioError
+
+    raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
+    raw["controller"].update(safety_filter=True, safety_teammate_maneuver_probability=0.2)
+    for extra, key, why in (({}, "controller.safety_teammate_maneuver_probability", "without a teammate bound"),
+                            ({"safety_teammate_accel_max_mps2": TEAM, "safety_teammate_maneuver_probability": 0.0},
+                             "controller.safety_teammate_maneuver_probability", "a probability in (0, 1]"),
+                            ({"safety_teammate_accel_max_mps2": TEAM, "safety_teammate_maneuver_probability": 1.5},
+                             "controller.safety_teammate_maneuver_probability", "a probability in (0, 1]")):
+        doc = yaml.safe_load(yaml.safe_dump(raw))
+        doc["controller"].update(extra)
+        try:
+            parse_scenario(doc, "paper.yaml")
+        except ScenarioError as exc:
+            assert f"key '{key}'" in str(exc) and why in str(exc) and "\n" not in str(exc), str(exc)
+        else:
+            raise AssertionError(f"{extra} was accepted")
+    doc = yaml.safe_load(yaml.safe_dump(raw))
+    doc["controller"]["safety_teammate_accel_max_mps2"] = TEAM
+    doc["estimator"] = {"maneuver_jerk_psd_m2ps5": 0.0}
+    try:
+        parse_scenario(doc, "paper.yaml")
+    except ScenarioError as exc:
+        assert "single filter per track" in str(exc) and "\n" not in str(exc)
+    else:
+        raise AssertionError("accepted with a single filter per track")
+    doc["estimator"] = {}
+    sc = parse_scenario(doc, "paper.yaml")
+    assert sc.controller.safety_teammate_maneuver_probability == 0.2

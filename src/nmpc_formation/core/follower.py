@@ -359,7 +359,8 @@ class FollowerController:
         cmd = result.inputs[0].copy()
         safety = None
         if self.safety is not None:
-            bounds = self.safety_bounds if self.monitor is None else self.monitor.bounds(meas.t, estimate, accel)
+            bounds = self.safety_bounds if self.monitor is None else self.monitor.bounds(
+                meas.t, estimate, accel, None if self.tracks is None else self.tracks.maneuvering)
             cmd, safety = self._safe(cmd, own, init, lost, bounds)
         if self._flown is not None:  # the airframe's lag flies this command: what it flies over the coming step
             a_t, a_n = self.solver.lag_coefficients

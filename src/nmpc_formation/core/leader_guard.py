@@ -74,7 +74,8 @@ class LeaderGuard:
         """The command [a_T, a_N] [m/s^2] the leader flies at ``meas.t`` instead of its profile's ``command`` (the
         same array values whenever the filter does not act), and what the filter did."""
         init, _, lost, estimate, _ = self.tracks.update(meas)
-        bounds = self.bounds if self.monitor is None else self.monitor.bounds(meas.t, estimate, estimate[None])
+        bounds = self.bounds if self.monitor is None else self.monitor.bounds(meas.t, estimate, estimate[None],
+                                                                              self.tracks.maneuvering)
         own = np.asarray(meas.own, dtype=np.float64)
         cmd, status = self.filter.filter_tracks(np.asarray(command, dtype=np.float64), own, init, self.tracks.now.p,
                                                 lost, flown=self._flown, accel_max=bounds)

@@ -665,5 +665,5 @@ def safety_parts(s: SolverSettings, others: int, teammates: int) -> tuple[Safety
     team = s.safety_teammate_accel_max
     monitor = None if bounds is None or team is None else TeammateMonitor(
         bounds, team, s.safety_other_accel_max, s.safety_horizon,
-        int(math.ceil((s.dt + s.safety_horizon) / s.dt - 1e-9)) + 1)
+        int(math.ceil((s.dt + s.safety_horizon) / s.dt - 1e-9)) + 1, s.safety_teammate_maneuver_probability)
     return filt, bounds, monitor

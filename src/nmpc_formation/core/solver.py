@@ -81,6 +81,9 @@ class SolverSettings:
     safety_teammate_accel_max: float | None = None
     """The bound the filter assumes for a teammate (the leader, another follower) from the end of the commanded
     step on [m/s^2] (None: ``safety_other_accel_max``); over the commanded step it keeps ``safety_other_accel_max``."""
+    safety_teammate_maneuver_probability: float | None = None
+    """With a teammate bound: a teammate whose track's IMM puts more than this probability on its manoeuvring model
+    gets ``safety_other_accel_max`` back too (core.teammate_monitor; None: its estimate and intent only)."""
     offset_free: bool = False
     """Offset-free slot tracking (ours, issue 26 item 4; ``core.offset_free``, docs/offset_free.md): Eq. 16's
     control cost on the deviation from the input that holds the slot along the leader's predicted path instead of

@@ -50,6 +50,11 @@ class Tracks:
         self.last_seen = np.full(tracker.x.shape[0], -math.inf)
         """(M,) time [s] a measurement of each vehicle last arrived."""
 
+    @property
+    def maneuvering(self) -> NDArray[np.float64] | None:
+        """(M,) each track's IMM probability of its manoeuvring model this step (None: a single filter per track)."""
+        return self.now.mu[:, -1] if self.now.models == 2 else None
+
     def update(self, meas: Measurement) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.bool_],
                                                 NDArray[np.float64], NDArray[np.float64]]:
         """(M, 6) initial states [rho, lambda, rho_dot, lambda_dot, V_m, gamma_m], (M,) rows measured (and not

@@ -59,6 +59,9 @@ def _controller(cn: Node) -> SolverSettings:
     if team is not None and team > kw["safety_other_accel_max"]:
         cn.fail(cn.key("safety_teammate_accel_max_mps2"), team,
                 f"at most controller.safety_other_accel_max_mps2 ({kw['safety_other_accel_max']:g} m/s^2)")
+    if kw["safety_teammate_maneuver_probability"] is not None and team is None:
+        cn.fail(cn.key("safety_teammate_maneuver_probability"), kw["safety_teammate_maneuver_probability"],
+                "null without a teammate bound (controller.safety_teammate_accel_max_mps2): it watches that bound")
     try:
         return SolverSettings(**kw)
     except ValueError as exc:
@@ -283,6 +286,10 @@ def parse_scenario(data: Any, source: str = "<memory>") -> Scenario:
     if estimator.others_maneuver_jerk_psd is not None and not estimator.maneuver_jerk_psd > 0:
         en.fail(en.key("others_maneuver_jerk_psd_m2ps5"), estimator.others_maneuver_jerk_psd,
                 "null with a single filter per track (estimator.maneuver_jerk_psd_m2ps5 0): it sets the IMM's "
+                "manoeuvring model")
+    if controller.safety_teammate_maneuver_probability is not None and not estimator.maneuver_jerk_psd > 0:
+        en.fail("controller.safety_teammate_maneuver_probability", controller.safety_teammate_maneuver_probability,
+                "null with a single filter per track (estimator.maneuver_jerk_psd_m2ps5 0): it reads the IMM's "
                 "manoeuvring model")
     _duration(top, duration, controller.dt, len(followers))
     sensors = _sensors(top.child("sensors", {}), controller.dt)
