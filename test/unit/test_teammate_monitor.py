@@ -153,3 +153,22 @@ def test_the_maneuver_probability_key_is_refused_in_one_line_where_it_cannot_wat
     doc["estimator"] = {}
     sc = parse_scenario(doc, "paper.yaml")
     assert sc.controller.safety_teammate_maneuver_probability == 0.2
+
+
+def test_in_the_radio_less_swap_the_imm_raises_teammates_more_often_and_separation_is_kept(root, margins) -> None:
+    """four_followers_swap.yaml, NMPCF-M (no intents: the estimate alone watched the bound), 1x noise, seed 0, the
+    filter on with teammates at 1 g: with the IMM watching too (0.2) teammates are raised at about three times as
+    many steps (measured 1272 against 419) and no follower comes near R_c either way (46.2 / 47.0 m).
+    config/campaigns/teammate_maneuver.yaml has the 120 flights: it costs terminal error there."""
+    raw = yaml.safe_load((root / "config" / "scenarios" / "four_followers_swap.yaml").read_text(encoding="utf-8"))
+    raw["sensors"] = {"range_noise_m": 1.0, "los_noise_deg": 0.5, "dropout_probability": 0.1, "rates": "estimated"}
+    raw["controller"].update(safety_filter=True, safety_teammate_accel_max_mps2=TEAM)
+    raised = {}
+    for p in (None, 0.2):
+        raw["controller"]["safety_teammate_maneuver_probability"] = p
+        sc = parse_scenario(raw, "four_followers_swap.yaml")
+        s = run_scenario(sc, "nmpcf-m", seed=0)
+        raised[p] = sum(v["safety_raised"] for v in s.meta["safety"].values())
+        d = min_pair_distance(s.states)[:, 1:]
+        margins.above(f"swap, IMM {p}: closest to a follower (m)", float(d.min()), 30.0)
+    margins.above("swap: teammate-steps raised, with the IMM / without", raised[0.2] / raised[None], 2.0)
