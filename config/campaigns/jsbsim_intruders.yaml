@@ -1,0 +1,16 @@
+# Issue 27 on JSBSim truth with an intruder: intruder_crossing_jsbsim.yaml (a J3Cub X1 at 40 m/s across F1's path at
+# right angles; the team's filter on the Cub's envelope and lag, the others bounded at a Cub's 9.84 m/s^2, 3 s
+# backups), 1x noise (1 m, 0.5 deg, 10 % dropout, estimated rates), NMPCF-M, seeds 0-99: as shipped (the NMPC's
+# collision term and the filter), the filter off (the term alone), and the filter alone (mu = 0): 300 flights
+# (docs/safety_filter.md, "Intruders").
+name: jsbsim_intruders
+description: intruder_crossing_jsbsim on J3Cubs, 1x noise, nmpcf-m, seeds 0-99; as shipped / filter off / filter alone
+scenario: ../scenarios/intruder_crossing_jsbsim.yaml
+modes: [nmpcf-m]
+seeds: {start: 0, stop: 100}
+noise:
+  - {name: 1x, range_noise_m: 1.0, los_noise_deg: 0.5, dropout_probability: 0.1, rates: estimated}
+variants:
+  - {name: as shipped, set: {controller.safety_filter: true}}
+  - {name: filter off, set: {controller.safety_filter: false}}
+  - {name: filter alone (mu = 0), set: {controller.mu: 0.0}}
