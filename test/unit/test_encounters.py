@@ -214,7 +214,7 @@ def test_an_adversarial_intruder_at_the_leader(root, speed: float, side: str, ma
     cannot keep R_c (counted). Where the assumptions hold - slower than the leader's top speed (60 m/s), from behind
     or across, seen from 500-700 m - kept out with no infeasible step; abeam at 30-45 m/s through a few. Measured
     (bench/encounters.py --pursuit --target leader): kept out (30.9-34.6 m) in every case but head-on and abeam at
-    55 m/s (19.7, 17.6 m) and every side at 80 m/s (9.5-26.6 m), each flagged infeasible 1.9-3.0 s before the
+    55 m/s (19.7, 17.6 m) and every side at 80 m/s (9.5-26.6 m), each flagged infeasible 1.8-3.0 s before the
     first step below R_c; the followers kept 32.7 m or more throughout."""
     sc, s = _pursuing_the_leader(root, speed, side, avoids=True)
     u = s.commands[:, 0]
