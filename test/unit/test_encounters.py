@@ -105,6 +105,12 @@ def test_each_shipped_encounter_keeps_r_c_as_shipped_and_with_the_filter_alone(r
 
 # --- the adversarial intruder ---------------------------------------------------------------------------------------
 
+def _start(speed: float, side: str) -> list[float]:
+    """X1's [Vx, Vy, X, Y] at ``speed`` [m/s] from ``side`` of the paper's formation, 500-900 m off."""
+    return {"ahead": [-speed, 0.0, 900.0, 0.0], "abeam": [0.0, -speed, 400.0, 700.0],
+            "behind": [speed, 0.0, -500.0, 0.0], "crossing": [0.0, speed, 500.0, -700.0]}[side]
+
+
 def _pursued(root, speed: float, side: str) -> tuple[object, object, list[int], float]:
     """paper.yaml to 60 s, mu = 0 (the filter alone), X1 pursuing at 2 g at ``speed`` from ``side`` of the formation;
     returns (scenario, series, steps at which some follower's filter was infeasible, the first step below R_c
@@ -112,9 +118,7 @@ def _pursued(root, speed: float, side: str) -> tuple[object, object, list[int], 
     raw = yaml.safe_load((root / "config" / "scenarios" / "paper.yaml").read_text(encoding="utf-8"))
     raw["controller"].update(mu=0.0, safety_filter=True)
     raw.pop("reference")
-    start = {"ahead": [-speed, 0.0, 900.0, 0.0], "abeam": [0.0, -speed, 400.0, 700.0],
-             "behind": [speed, 0.0, -500.0, 0.0], "crossing": [0.0, speed, 500.0, -700.0]}[side]
-    raw["intruders"] = {"X1": {"initial": start, "pursuit": {"accel_mps2": 2 * G}}}
+    raw["intruders"] = {"X1": {"initial": _start(speed, side), "pursuit": {"accel_mps2": 2 * G}}}
     sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=60.0)
     s = run_scenario(sc, "nmpcf-m")
     d = min_pair_distance(s.states)[:, 1:3]
@@ -179,9 +183,7 @@ def _pursuing_the_leader(root, speed: float, side: str, avoids: bool):  # type: 
     raw["controller"].update(safety_filter=True)
     raw["leader"]["safety_filter"] = avoids
     raw.pop("reference")
-    start = {"ahead": [-speed, 0.0, 900.0, 0.0], "abeam": [0.0, -speed, 400.0, 700.0],
-             "behind": [speed, 0.0, -500.0, 0.0], "crossing": [0.0, speed, 500.0, -700.0]}[side]
-    raw["intruders"] = {"X1": {"initial": start, "pursuit": {"accel_mps2": 2 * G, "target": "leader"}}}
+    raw["intruders"] = {"X1": {"initial": _start(speed, side), "pursuit": {"accel_mps2": 2 * G, "target": "leader"}}}
     sc = dataclasses.replace(parse_scenario(raw, "paper.yaml"), duration=60.0)
     return sc, run_scenario(sc, "nmpcf-m")
 

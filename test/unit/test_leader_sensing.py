@@ -10,11 +10,10 @@ from typing import Any
 
 import numpy as np
 import pytest
-import rclpy
 from rclpy.serialization import serialize_message
 
-from nmpc_formation.launch.domain import reserve_domain
 from nmpc_formation.ros import convert
+from support.nodes import ros_node
 from support.paths import ROOT
 
 SCENARIO = ROOT / "config" / "scenarios" / "failed_follower_leader.yaml"
@@ -24,18 +23,7 @@ SCENARIO = ROOT / "config" / "scenarios" / "failed_follower_leader.yaml"
 def leader(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     from nmpc_formation.ros.leader_node import LeaderNode
 
-    dom, lock = reserve_domain()
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(dom))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    rclpy.init(args=["--ros-args", "--params-file", str(ROOT / "config" / "ros" / "leader.yaml"),
-                     "-p", f"scenario:={SCENARIO}"])
-    node = LeaderNode()
-    try:
-        yield node
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        lock.close()
+    yield from ros_node(monkeypatch, "leader", LeaderNode, scenario=SCENARIO)
 
 
 def test_the_leaders_bad_sensor_inputs_are_refused_counted_and_logged_as_they_come(leader: Any) -> None:

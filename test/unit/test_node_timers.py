@@ -6,59 +6,41 @@ One node per test."""
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Iterator
 from typing import Any
 
 import pytest
 import rclpy
 
-from nmpc_formation.launch.domain import reserve_domain
-from support.paths import PAPER, ROOT
-
-
-def _node(monkeypatch: pytest.MonkeyPatch, name: str, make: Callable[[], Any], *params: str) -> Iterator[Any]:
-    dom, lock = reserve_domain()
-    monkeypatch.setenv("ROS_DOMAIN_ID", str(dom))
-    monkeypatch.setenv("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-    args = ["--ros-args", "--params-file", str(ROOT / "config" / "ros" / f"{name}.yaml"), "-p", f"scenario:={PAPER}"]
-    for p in params:
-        args += ["-p", p]
-    rclpy.init(args=args)
-    node = make()
-    try:
-        yield node
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-        lock.close()
+from support.nodes import ros_node
 
 
 @pytest.fixture()
 def leader(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     from nmpc_formation.ros.leader_node import LeaderNode
 
-    yield from _node(monkeypatch, "leader", LeaderNode)
+    yield from ros_node(monkeypatch, "leader", LeaderNode)
 
 
 @pytest.fixture()
 def simulator(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     from nmpc_formation.ros.simulator_node import SimulatorNode
 
-    yield from _node(monkeypatch, "simulator", SimulatorNode, "timing:=realtime")
+    yield from ros_node(monkeypatch, "simulator", SimulatorNode, "timing:=realtime")
 
 
 @pytest.fixture()
 def emulator(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     from nmpc_formation.ros.sensor_emulator_node import SensorEmulatorNode
 
-    yield from _node(monkeypatch, "sensor_emulator", SensorEmulatorNode, "executor:=events")
+    yield from ros_node(monkeypatch, "sensor_emulator", SensorEmulatorNode, "executor:=events")
 
 
 @pytest.fixture()
 def follower(monkeypatch: pytest.MonkeyPatch) -> Iterator[Any]:
     from nmpc_formation.ros.follower_node import FollowerNode
 
-    yield from _node(monkeypatch, "follower", FollowerNode, "name:=F1")
+    yield from ros_node(monkeypatch, "follower", FollowerNode, "name:=F1")
 
 
 def test_a_follower_timer_that_fires_after_the_context_is_shut_down_does_nothing_and_raises_nothing(
