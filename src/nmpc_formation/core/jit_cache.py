@@ -23,7 +23,7 @@ from pathlib import Path
 __all__ = ["JIT_MODULES", "source_digest", "cache_dir_for", "configure"]
 
 _CORE = Path(__file__).resolve().parent
-JIT_MODULES = ("dynamics", "kernels", "lbfgs", "offset_free", "safety_filter", "track_kernels")
+JIT_MODULES = ("dynamics", "kernels", "lbfgs", "offset_free", "reach", "safety_filter", "track_kernels")
 """The core's modules with numba-compiled functions (``cache=True``); a test checks the list against the files."""
 
 

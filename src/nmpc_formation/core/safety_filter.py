@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from .reach import box_extents
 from .teammate_monitor import TeammateMonitor
 
 if TYPE_CHECKING:
@@ -101,6 +102,12 @@ class SafetySettings:
     step (``core.kernels``)."""
     lag_n: float = 0.0
     """The same for a_N [s]."""
+    teammate_envelope_residual: float | None = None
+    """With a number r [m/s^2]: a teammate (one of the filter's first ``teammates`` rows) flies the team's airframe,
+    inside the envelope's box but for a residual acceleration r: it is then also where ``core.reach`` puts such a
+    vehicle - a box in its velocity frame, as deep as braking and turning cost it progress and as wide as it can
+    turn, grown by r t^2 / 2 - and not only in the disc (docs/safety_filter.md, "Teammates in the envelope").
+    None: the disc alone, bit for bit."""
 
     @property
     def box(self) -> tuple[float, float, float]:
@@ -136,6 +143,8 @@ class SafetySettings:
             (self.a_n_max is None or 0.0 < self.a_n_max <= self.u_max, "a_n_max", "in (0, u_max] m/s^2 or None"),
             (0.0 <= self.lag_t <= 10.0, "lag_t", "in [0, 10] s"),
             (0.0 <= self.lag_n <= 10.0, "lag_n", "in [0, 10] s"),
+            (self.teammate_envelope_residual is None or 0.0 <= self.teammate_envelope_residual <= 100.0,
+             "teammate_envelope_residual", "in [0, 100] m/s^2 or None"),
         ]
         for ok, key, allowed in checks:
             if not ok:
@@ -241,7 +250,7 @@ def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.
 
 
 class _Work(NamedTuple):
-    """The screen kernel's inputs and outputs for m others (``SafetyFilter._work``)."""
+    """The screen kernel's inputs and outputs for m others (``SafetyFilter._work``): rows as ``p``'s."""
 
     default_acc: NDArray[np.float64]
     """(m,) ``other_accel_max`` for each (read only)."""
@@ -256,13 +265,20 @@ class _Work(NamedTuple):
     growth: NDArray[np.float64]
     near: NDArray[np.int64]
     h0: NDArray[np.float64]
+    box: NDArray[np.float64]
+    """(m, 5) a teammate's box in the envelope: [e_x, e_y (its heading's unit vector), radius [m], growth [m/s],
+    heading bound [rad]]; the last -1 for a row without one (``_box_row``)."""
+    extent: NDArray[np.float64]
+    """(m, J, 4) the box at each sample time: [lo, hi, w, the heading bound's radius] [m] (``core.reach``)."""
 
 
 class SafetyFilter:
-    """Configured once; ``filter(command, own, pos, vel, cov, accel_max) -> (command, status)`` every step."""
+    """Configured once; ``filter(command, own, pos, vel, cov, accel_max) -> (command, status)`` every step.
+    ``teammates``: the first rows of every call that are teammates (with ``teammate_envelope``: in the box)."""
 
-    def __init__(self, settings: SafetySettings) -> None:
+    def __init__(self, settings: SafetySettings, teammates: int = 0) -> None:
         self.settings = s = settings
+        self.teammates = max(int(teammates), 0)
         lo_t, hi_t, n_max = s.box
         self._backups = np.array([[at, an] for an in (-n_max, 0.0, n_max)
                                   for at in (lo_t, 0.0, hi_t)])  # (B, 2) [a_T, a_N]
@@ -272,13 +288,15 @@ class SafetyFilter:
         self._n_backup = max(int(math.ceil(s.horizon / s.sample - 1e-9)), 1)
         self._h_first = s.dt / self._n_first
         # times of the samples: the end of the commanded step, then every ``sample`` along the backup
-        self._t = s.dt + s.sample * np.arange(self._n_backup + 1)  # (J,)
+        self._t: NDArray[np.float64] = np.asarray(s.dt + s.sample * np.arange(self._n_backup + 1), dtype=np.float64)
         # the own acceleration's bound in the screen (sqrt(2) x the box's largest: u_max's as before without one)
         own_acc = math.sqrt(2.0) * max(-lo_t, hi_t, n_max)
         self._params = np.array([s.u_max, s.speed_min, s.speed_max, s.dt, s.collision_radius, s.sigma_k,
                                  s.other_accel_max, s.sample, float(self._t[-1]), lo_t, hi_t, n_max, own_acc,
                                  float(self._n_first), self._h_first, float(self._n_backup), float(s.lagged),
-                                 0.0 if s.teammate_accel_max is None else s.other_accel_max])
+                                 0.0 if s.teammate_accel_max is None else s.other_accel_max,
+                                 0.0 if s.teammate_envelope_residual is None else float(self.teammates),
+                                 0.0 if s.teammate_envelope_residual is None else s.teammate_envelope_residual])
         # the lag: its coefficient over the commanded step and over a backup's sample, per axis
         self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
         self._buffers: dict[int, _Work] = {}
@@ -301,7 +319,8 @@ class SafetyFilter:
         if m not in self._buffers:
             self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.zeros((m, 2, 2)),
                                      np.zeros((m, 4, 4)), np.empty((m, 2)), np.empty((m, 2)),
-                                     np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1))
+                                     np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1),
+                                     np.full((m, 5), -1.0), np.zeros((m, self._t.size, 4)))
         return self._buffers[m]
 
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
@@ -338,7 +357,7 @@ class SafetyFilter:
         p, vo, radius, acc, growth, near, h0 = work.p, work.vo, work.radius, work.acc, work.growth, work.near, work.h0
         self._flown = self._lag_state(flown)
         counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, cmd, p, vo,
-                                radius, acc, growth, near, h0, self._lag, self._flown)
+                                radius, acc, growth, near, h0, self._lag, self._flown, self._t, work.box, work.extent)
         return self._decide(raw, cmd, v, gam, counts, work)
 
     def filter_tracks(self, command: NDArray[np.float64], own: NDArray[np.float64], states: NDArray[np.float64],
@@ -369,7 +388,7 @@ class SafetyFilter:
             cov, dtype=np.float64), exact, np.ascontiguousarray(lost, dtype=np.bool_),
             work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64),
             self._params, self._backups, cmd, work.p, work.vo, work.radius, work.acc, work.growth, work.near,
-            work.h0, self._lag, self._flown)
+            work.h0, self._lag, self._flown, self._t, work.box, work.extent)
         return self._decide(raw, cmd, v, gam, counts, work)
 
     def _decide(self, raw: NDArray[np.float64], cmd: NDArray[np.float64], v: float, gam: float,
@@ -385,7 +404,8 @@ class SafetyFilter:
         if work.h0[0] >= 0.0:
             return cmd, SafetyStatus(active=changed, infeasible=False, barrier=float(work.h0[0]),
                                      vehicle=who0, near=n_near, ignored=ignored, envelope=envelope)
-        others = (work.p[:n_near], work.vo[:n_near], work.radius[:n_near], work.acc[:n_near], work.growth[:n_near])
+        others = (work.p[:n_near], work.vo[:n_near], work.radius[:n_near], work.acc[:n_near], work.growth[:n_near],
+                  work.box[:n_near], work.extent[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
         return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
                                  vehicle=int(work.near[who]), near=n_near, ignored=ignored, envelope=envelope)
@@ -445,14 +465,14 @@ class SafetyFilter:
         samples (C,) its backup keeps clear before the first violation (J: all). The backup chosen is the one
         clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
         s = self.settings
-        p, vo, radius, acc, growth = others
+        p, vo, radius, acc, growth, box, extent = others
         n = cands.shape[0]
         h, who, kept = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
         _barrier_kernel(np.ascontiguousarray(cands), float(v), float(gam), self._backups, self._n_first,
                         self._h_first, self._n_backup, s.sample, min(s.speed_min, v), max(s.speed_max, v),
                         np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
                         np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept,
-                        self._lag, self._flown, s.lagged)
+                        self._lag, self._flown, s.lagged, np.ascontiguousarray(box), np.ascontiguousarray(extent))
         return h, who, kept
 
 
@@ -485,10 +505,12 @@ def _command_in_envelope(raw: NDArray[np.float64], v: float, prm: NDArray[np.flo
 def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64],  # noqa: PLR0913 - a kernel
               vc: NDArray[np.float64], a: float, v: float, cg: float, sg: float, prm: NDArray[np.float64], m: int,
               n: int, p: NDArray[np.float64], vo: NDArray[np.float64], radius: NDArray[np.float64],
-              acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64]) -> int:
+              acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64],
+              times: NDArray[np.float64], box: NDArray[np.float64], extent: NDArray[np.float64]) -> int:
     """Vehicle m's disc from its relative position, velocity, their (2, 2) covariances pc, vc and its acceleration
     bound, made finite and screened: -1 ignored (a non-finite position or velocity), 0 too far to matter, 1 near
-    (written to row n of p, vo, radius, acc, growth, and m to near[n])."""
+    (written to row n of p, vo, radius, acc, growth, box, extent, and m to near[n]; a teammate's box in the envelope
+    at ``times`` (J,) when m < prm[18], ``_box_row``)."""
     if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(qx) and math.isfinite(qy)):
         return -1
     sig = _sigma_max(pc[0, 0], pc[0, 1], pc[1, 0], pc[1, 1], SIGMA_CAP_M)
@@ -512,7 +534,28 @@ def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64
         return 0
     p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
     radius[n], acc[n], growth[n], near[n] = r, a, grow, m
+    box[n, 4] = -1.0
+    if m < prm[18]:
+        _box_row(ox, oy, r + 0.5 * first * prm[3], grow - first, prm, times, box[n], extent[n])
     return 1
+
+
+@njit(cache=True)
+def _box_row(ox: float, oy: float, r: float, grow: float, prm: NDArray[np.float64],  # noqa: PLR0913 - a kernel
+             times: NDArray[np.float64], box: NDArray[np.float64], extent: NDArray[np.float64]) -> None:
+    """A teammate's box in the envelope (``core.reach``) into box (5,) and extent (J, 4), from its velocity (ox, oy)
+    [m/s] known within ``grow`` = k sigma_v [m/s] and the radius r [m] its position's k sigma and R_c give. The box
+    is taken in the estimated heading's frame for a speed within +-grow; the true heading is within eps = asin(grow
+    / V) of it, so every point of the box may be turned by eps: the radius grows by eps times the box's farthest
+    point. Without a heading (grow >= V) there is no box (box[4] = -1)."""
+    speed = math.hypot(ox, oy)
+    if not grow < speed:
+        return
+    eps = math.asin(grow / speed)
+    box_extents(speed - grow, speed + grow, times, prm[9], prm[10], prm[11], prm[19], extent[:, :3])
+    for j in range(times.shape[0]):
+        extent[j, 3] = eps * math.hypot(max(-extent[j, 0], extent[j, 1]), extent[j, 2])
+    box[0], box[1], box[2], box[3], box[4] = ox / speed, oy / speed, r, grow, eps
 
 
 @njit(cache=True)
@@ -520,7 +563,8 @@ def _screen_end(raw: NDArray[np.float64], cmd: NDArray[np.float64], boxed_t: flo
                 v: float, gam: float, n: int, ignored: int, prm: NDArray[np.float64], backups: NDArray[np.float64],
                 p: NDArray[np.float64], vo: NDArray[np.float64], radius: NDArray[np.float64],
                 acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64],
-                h0: NDArray[np.float64], lag: NDArray[np.float64], flown: NDArray[np.float64]) -> NDArray[np.int64]:
+                h0: NDArray[np.float64], lag: NDArray[np.float64], flown: NDArray[np.float64],
+                box: NDArray[np.float64], extent: NDArray[np.float64]) -> NDArray[np.int64]:
     """The barrier of cmd against the n near vehicles (h0[0]) and the screen's counts (``_screen_kernel``)."""
     out = np.zeros(5, dtype=np.int64)
     out[0], out[1] = n, ignored
@@ -530,7 +574,7 @@ def _screen_end(raw: NDArray[np.float64], cmd: NDArray[np.float64], boxed_t: flo
         h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
         _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, int(prm[13]), prm[14], int(prm[15]), prm[7],
                         min(prm[1], v), max(prm[2], v), p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who,
-                        kept, lag, flown, prm[16] > 0.0)
+                        kept, lag, flown, prm[16] > 0.0, box[:n], extent[:n])
         h0[0] = h[0]
         out[2] = near[who[0]]
     return out
@@ -543,7 +587,8 @@ def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
                    backups: NDArray[np.float64], cmd: NDArray[np.float64], p: NDArray[np.float64],
                    vo: NDArray[np.float64], radius: NDArray[np.float64], acc: NDArray[np.float64],
                    growth: NDArray[np.float64], near: NDArray[np.int64], h0: NDArray[np.float64],
-                   lag: NDArray[np.float64], flown: NDArray[np.float64]) -> NDArray[np.int64]:
+                   lag: NDArray[np.float64], flown: NDArray[np.float64], times: NDArray[np.float64],
+                   box: NDArray[np.float64], extent: NDArray[np.float64]) -> NDArray[np.int64]:
     """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
     compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
     against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0, command
@@ -553,10 +598,10 @@ def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
     n, ignored = 0, 0
     for m in range(pos.shape[0]):
         row = _disc_row(pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1], cov[m], vcov[m], acc_in[m], v, cg, sg, prm, m,
-                        n, p, vo, radius, acc, growth, near)
+                        n, p, vo, radius, acc, growth, near, times, box, extent)
         ignored, n = ignored + (row < 0), n + (row > 0)
     return _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, p, vo, radius, acc, growth, near, h0,
-                       lag, flown)
+                       lag, flown, box, extent)
 
 
 @njit(cache=True)
@@ -566,7 +611,8 @@ def _tracks_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
                    cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
                    radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
                    near: NDArray[np.int64], h0: NDArray[np.float64], lag: NDArray[np.float64],
-                   flown: NDArray[np.float64]) -> NDArray[np.int64]:
+                   flown: NDArray[np.float64], times: NDArray[np.float64], box: NDArray[np.float64],
+                   extent: NDArray[np.float64]) -> NDArray[np.int64]:
     """``_screen_kernel`` on the rows of ``states`` not lost, converted as ``relative_tracks`` converts them (the same
     arithmetic, ``_relative_row``); the vehicle indices (counts[2], near) are rows of ``states``."""
     boxed_t = _command_in_envelope(raw, v, prm, cmd)
@@ -578,10 +624,11 @@ def _tracks_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
             continue
         px, py, qx, qy = _relative_row(states[m, 0], states[m, 1], states[m, 2], states[m, 3], states[m, 4],
                                        states[m, 5], v, gam, cov, m, exact, jp, jv, pc, vc)
-        row = _disc_row(px, py, qx, qy, pc, vc, acc_in[m], v, cg, sg, prm, m, n, p, vo, radius, acc, growth, near)
+        row = _disc_row(px, py, qx, qy, pc, vc, acc_in[m], v, cg, sg, prm, m, n, p, vo, radius, acc, growth, near,
+                        times, box, extent)
         ignored, n = ignored + (row < 0), n + (row > 0)
     return _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, p, vo, radius, acc, growth, near, h0,
-                       lag, flown)
+                       lag, flown, box, extent)
 
 
 @njit(cache=True)
@@ -596,14 +643,27 @@ def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h:
 
 
 @njit(cache=True)
+def _box_gap(cx: float, cy: float, t: float, box: NDArray[np.float64], ext: NDArray[np.float64]) -> float:
+    """Distance [m] from the point (cx, cy) (relative to the straight-line centre at t) to the box ext [lo, hi, w,
+    heading radius] in the frame box[0:2], less its radius box[2] + box[3] t + ext[3]."""
+    along, across = cx * box[0] + cy * box[1], cy * box[0] - cx * box[1]
+    da = max(ext[0] - along, along - ext[1], 0.0)
+    dc = max(abs(across) - ext[2], 0.0)
+    return float(math.hypot(da, dc) - (box[2] + box[3] * t + ext[3]))
+
+
+@njit(cache=True)
 def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
                     backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int, sample: float,
                     lo: float, hi: float, p: NDArray[np.float64], vo: NDArray[np.float64],
                     radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
                     out_h: NDArray[np.float64], out_who: NDArray[np.int64], out_kept: NDArray[np.int64],
-                    lag: NDArray[np.float64], flown: NDArray[np.float64], lagged: bool) -> None:
+                    lag: NDArray[np.float64], flown: NDArray[np.float64], lagged: bool, box: NDArray[np.float64],
+                    extent: NDArray[np.float64]) -> None:
     """``SafetyFilter._barrier`` in scalar loops: each candidate held for dt, then each backup; the gap to
-    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup.
+    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup,
+    for a teammate with a box (box[m, 4] >= 0) the larger of that and the gap to its box (``_box_gap``): the
+    vehicle is in both.
     ``lagged``: the airframe flies each command through its lag from ``flown`` [a_T, a_N], over the commanded
     step a = lag[0:2] (flown' = a flown + (1 - a) command, held over the step), over each sample lag[2:4]."""
     n_o = p.shape[0]
@@ -631,8 +691,10 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                     x, y, sp, g = _advance(x, y, sp, g, bt, bn, sample, lo, hi)
                 t = dt + j * sample
                 for m in range(n_o):
-                    gap = math.hypot(x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t) - (
-                        radius[m] + growth[m] * t + 0.5 * acc[m] * t * t)
+                    cx, cy = x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t
+                    gap = math.hypot(cx, cy) - (radius[m] + growth[m] * t + 0.5 * acc[m] * t * t)
+                    if box[m, 4] >= 0.0:
+                        gap = max(gap, _box_gap(cx, cy, t, box[m], extent[m, j]))
                     if math.isnan(gap):  # counts as a violation
                         gap = -math.inf
                     if gap < 0.0 and kept > j:
@@ -660,7 +722,8 @@ def safety_parts(s: SolverSettings, others: int, teammates: int) -> tuple[Safety
         collision_radius=s.collision_radius, u_max=s.u_max, speed_min=s.speed_min, speed_max=s.speed_max,
         dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max,
         teammate_accel_max=s.safety_teammate_accel_max,
-        a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n))
+        a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n,
+        teammate_envelope_residual=s.safety_teammate_envelope_residual), teammates)
     bounds = filt.teammate_bounds(others, teammates)
     team = s.safety_teammate_accel_max
     monitor = None if bounds is None or team is None else TeammateMonitor(

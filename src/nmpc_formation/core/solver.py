@@ -81,6 +81,10 @@ class SolverSettings:
     safety_teammate_accel_max: float | None = None
     """The bound the filter assumes for a teammate (the leader, another follower) from the end of the commanded
     step on [m/s^2] (None: ``safety_other_accel_max``); over the commanded step it keeps ``safety_other_accel_max``."""
+    safety_teammate_envelope_residual: float | None = None
+    """With a number r [m/s^2]: the filter also bounds a teammate by the team's envelope (this box: ``a_t_min`` ..
+    ``a_t_max``, abs(a_N) <= ``a_n_max``, else u_max) as a fixed wing flies it, off it by at most r
+    (``core.reach``'s box), besides the disc. None: the disc alone."""
     safety_teammate_maneuver_probability: float | None = None
     """With a teammate bound: a teammate whose track's IMM puts more than this probability on its manoeuvring model
     gets ``safety_other_accel_max`` back too (core.teammate_monitor; None: its estimate and intent only)."""
