@@ -1,8 +1,9 @@
 # Issue 27 on JSBSim truth with an intruder: intruder_crossing_jsbsim.yaml (a J3Cub X1 at 40 m/s across F1's path at
 # right angles; the team's filter on the Cub's envelope and lag, the others bounded at a Cub's 9.84 m/s^2, 3 s
 # backups), 1x noise (1 m, 0.5 deg, 10 % dropout, estimated rates), NMPCF-M, seeds 0-99: as shipped (the NMPC's
-# collision term and the filter), the filter off (the term alone), and the filter alone (mu = 0): 300 flights
-# (docs/safety_filter.md, "Intruders").
+# collision term and the filter), the filter off (the term alone), and the filter alone (mu = 0): 300 flights; and as
+# shipped with the teammates in their envelope box (r = 2.5 m/s^2) kept for 1.5 s, X1 for the 3 s backups
+# (docs/safety_filter.md, "Intruders", "A teammate's horizon").
 name: jsbsim_intruders
 description: intruder_crossing_jsbsim on J3Cubs, 1x noise, nmpcf-m, seeds 0-99; as shipped / filter off / filter alone
 scenario: ../scenarios/intruder_crossing_jsbsim.yaml
@@ -14,3 +15,5 @@ variants:
   - {name: as shipped, set: {controller.safety_filter: true}}
   - {name: filter off, set: {controller.safety_filter: false}}
   - {name: filter alone (mu = 0), set: {controller.mu: 0.0}}
+  - {name: "teammates: box, 1.5 s", set: {controller.safety_filter: true,
+        controller.safety_teammate_envelope_residual_mps2: 2.5, controller.safety_teammate_horizon_s: 1.5}}

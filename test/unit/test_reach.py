@@ -147,3 +147,52 @@ def test_the_residual_key_is_validated_in_one_line() -> None:
     good = copy.deepcopy(d)
     good["controller"]["safety_teammate_envelope_residual_mps2"] = 2.5
     assert parse_scenario(good, "x.yaml").controller.safety_teammate_envelope_residual == 2.5
+
+
+# --- a teammate's horizon (controller.safety_teammate_horizon_s) ------------------------------------------------------
+
+def _cub_filter_h(residual: float | None, teammate_horizon: float | None, teammates: int = 1) -> SafetyFilter:
+    base = _cub_filter(residual, teammates)
+    return SafetyFilter(SafetySettings(**{**base.settings.__dict__, "teammate_horizon": teammate_horizon}), teammates)
+
+
+def test_a_teammate_horizon_equal_to_the_backups_is_none_bit_for_bit() -> None:
+    rng = np.random.default_rng(2)
+    a, b = _cub_filter_h(1.25, None, teammates=2), _cub_filter_h(1.25, 3.0, teammates=2)
+    for _ in range(200):
+        m = int(rng.integers(1, 4))
+        pos, vel = rng.normal(0.0, 60.0, (m, 2)), rng.normal(0.0, 5.0, (m, 2))
+        cov = np.eye(2)[None] * rng.uniform(0.0, 4.0, (m, 1, 1))
+        vcov = np.eye(2)[None] * rng.uniform(0.0, 2.0, (m, 1, 1))
+        cmd = np.array([rng.uniform(*CUB[:2]), rng.uniform(-CUB[2], CUB[2])])
+        (c_a, s_a), (c_b, s_b) = (f.filter(cmd, np.array([31.5, 0.0]), pos, vel, cov, None, vcov, np.zeros(2))
+                                  for f in (a, b))
+        assert c_a.tobytes() == c_b.tobytes() and s_a == s_b
+
+
+def test_a_shorter_teammate_horizon_keeps_the_teammate_for_that_long_and_an_intruder_for_the_backups() -> None:
+    """The trail case on a 1x-noise track (0.6 m, 1.3 m/s sigma) with the light-turbulence residual 2.5 m/s^2: over
+    3 s backups the teammate's box leaves no backup clear; over 1.5 s it does, and the command is flown. The same
+    vehicle as an intruder (not a teammate row) keeps the 3 s backups and is refused."""
+    pos, vel = np.array([[70.0, 0.0]]), np.zeros((1, 2))
+    cov, vcov = np.eye(2)[None] * 0.36, np.eye(2)[None] * 1.69
+    own, cmd = np.array([31.5, 0.0]), np.array([0.2, 1.0])
+    _, long_ = _cub_filter_h(2.5, None).filter(cmd, own, pos, vel, cov, None, vcov, np.zeros(2))
+    out, short = _cub_filter_h(2.5, 1.5).filter(cmd, own, pos, vel, cov, None, vcov, np.zeros(2))
+    _, intruder = _cub_filter_h(2.5, 1.5, teammates=0).filter(cmd, own, pos, vel, cov, None, vcov, np.zeros(2))
+    assert long_.infeasible and intruder.infeasible
+    assert not short.active and short.barrier > 0.0 and out.tolist() == cmd.tolist()
+
+
+def test_the_teammate_horizon_key_is_validated_in_one_line() -> None:
+    with pytest.raises(ValueError, match="teammate_horizon"):
+        _cub_filter_h(None, 4.0)
+    d = yaml.safe_load((ROOT / "config" / "scenarios" / "intruder_crossing_jsbsim.yaml").read_text())
+    for value, expected in ((4.0, "must be at most controller.safety_horizon_s (3 s)"),
+                            (0.0, "must be a number in (0, safety_horizon_s]"), ("1.5 s", "= '1.5 s'")):
+        bad = copy.deepcopy(d)
+        bad["controller"]["safety_teammate_horizon_s"] = value
+        with pytest.raises(ScenarioError) as err:
+            parse_scenario(bad, "x.yaml")
+        assert "key 'controller.safety_teammate_horizon_s'" in str(err.value) and expected in str(err.value), err.value
+        assert "\n" not in str(err.value)

@@ -108,6 +108,9 @@ class SafetySettings:
     vehicle - a box in its velocity frame, as deep as braking and turning cost it progress and as wide as it can
     turn, grown by r t^2 / 2 - and not only in the disc (docs/safety_filter.md, "Teammates in the envelope").
     None: the disc alone, bit for bit."""
+    teammate_horizon: float | None = None
+    """How long [s] a backup must keep a teammate (one of the first ``teammates`` rows) outside R_c, in (0,
+    ``horizon``] (None: ``horizon``, as every other vehicle): docs/safety_filter.md, "A teammate's horizon"."""
 
     @property
     def box(self) -> tuple[float, float, float]:
@@ -145,6 +148,8 @@ class SafetySettings:
             (0.0 <= self.lag_n <= 10.0, "lag_n", "in [0, 10] s"),
             (self.teammate_envelope_residual is None or 0.0 <= self.teammate_envelope_residual <= 100.0,
              "teammate_envelope_residual", "in [0, 100] m/s^2 or None"),
+            (self.teammate_horizon is None or 0.0 < self.teammate_horizon <= self.horizon,
+             "teammate_horizon", "in (0, horizon] s or None"),
         ]
         for ok, key, allowed in checks:
             if not ok:
@@ -266,8 +271,8 @@ class _Work(NamedTuple):
     near: NDArray[np.int64]
     h0: NDArray[np.float64]
     box: NDArray[np.float64]
-    """(m, 5) a teammate's box in the envelope: [e_x, e_y (its heading's unit vector), radius [m], growth [m/s],
-    heading bound [rad]]; the last -1 for a row without one (``_box_row``)."""
+    """(m, 6) a teammate's box in the envelope: [e_x, e_y (its heading's unit vector), radius [m], growth [m/s],
+    heading bound [rad] (-1: no box, ``_box_row``), the row's last sample checked (its horizon)]."""
     extent: NDArray[np.float64]
     """(m, J, 4) the box at each sample time: [lo, hi, w, the heading bound's radius] [m] (``core.reach``)."""
 
@@ -296,7 +301,10 @@ class SafetyFilter:
                                  float(self._n_first), self._h_first, float(self._n_backup), float(s.lagged),
                                  0.0 if s.teammate_accel_max is None else s.other_accel_max,
                                  0.0 if s.teammate_envelope_residual is None else float(self.teammates),
-                                 0.0 if s.teammate_envelope_residual is None else s.teammate_envelope_residual])
+                                 0.0 if s.teammate_envelope_residual is None else s.teammate_envelope_residual,
+                                 float(self.teammates),
+                                 float(self._n_backup if s.teammate_horizon is None else max(int(math.ceil(
+                                     s.teammate_horizon / s.sample - 1e-9)), 1))])
         # the lag: its coefficient over the commanded step and over a backup's sample, per axis
         self._lag = np.array([*s.lag_coefficients(s.dt), *s.lag_coefficients(s.sample)])
         self._buffers: dict[int, _Work] = {}
@@ -320,7 +328,7 @@ class SafetyFilter:
             self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.zeros((m, 2, 2)),
                                      np.zeros((m, 4, 4)), np.empty((m, 2)), np.empty((m, 2)),
                                      np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1),
-                                     np.full((m, 5), -1.0), np.zeros((m, self._t.size, 4)))
+                                     np.full((m, 6), -1.0), np.zeros((m, self._t.size, 4)))
         return self._buffers[m]
 
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
@@ -535,6 +543,7 @@ def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64
     p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
     radius[n], acc[n], growth[n], near[n] = r, a, grow, m
     box[n, 4] = -1.0
+    box[n, 5] = prm[21] if m < prm[20] else prm[15]  # its horizon: the last backup sample checked
     if m < prm[18]:
         _box_row(ox, oy, r + 0.5 * first * prm[3], grow - first, prm, times, box[n], extent[n])
     return 1
@@ -691,6 +700,8 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                     x, y, sp, g = _advance(x, y, sp, g, bt, bn, sample, lo, hi)
                 t = dt + j * sample
                 for m in range(n_o):
+                    if j > box[m, 5]:  # beyond this vehicle's horizon (a teammate's)
+                        continue
                     cx, cy = x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t
                     gap = math.hypot(cx, cy) - (radius[m] + growth[m] * t + 0.5 * acc[m] * t * t)
                     if box[m, 4] >= 0.0:
@@ -723,7 +734,8 @@ def safety_parts(s: SolverSettings, others: int, teammates: int) -> tuple[Safety
         dt=s.dt, horizon=s.safety_horizon, sigma_k=s.safety_sigma_k, other_accel_max=s.safety_other_accel_max,
         teammate_accel_max=s.safety_teammate_accel_max,
         a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n,
-        teammate_envelope_residual=s.safety_teammate_envelope_residual), teammates)
+        teammate_envelope_residual=s.safety_teammate_envelope_residual,
+        teammate_horizon=s.safety_teammate_horizon), teammates)
     bounds = filt.teammate_bounds(others, teammates)
     team = s.safety_teammate_accel_max
     monitor = None if bounds is None or team is None else TeammateMonitor(

@@ -85,6 +85,9 @@ class SolverSettings:
     """With a number r [m/s^2]: the filter also bounds a teammate by the team's envelope (this box: ``a_t_min`` ..
     ``a_t_max``, abs(a_N) <= ``a_n_max``, else u_max) as a fixed wing flies it, off it by at most r
     (``core.reach``'s box), besides the disc. None: the disc alone."""
+    safety_teammate_horizon: float | None = None
+    """How long [s] the filter's backups must keep a teammate outside R_c, at most ``safety_horizon`` (None:
+    ``safety_horizon``, as every other vehicle)."""
     safety_teammate_maneuver_probability: float | None = None
     """With a teammate bound: a teammate whose track's IMM puts more than this probability on its manoeuvring model
     gets ``safety_other_accel_max`` back too (core.teammate_monitor; None: its estimate and intent only)."""

@@ -59,6 +59,9 @@ def _controller(cn: Node) -> SolverSettings:
     if team is not None and team > kw["safety_other_accel_max"]:
         cn.fail(cn.key("safety_teammate_accel_max_mps2"), team,
                 f"at most controller.safety_other_accel_max_mps2 ({kw['safety_other_accel_max']:g} m/s^2)")
+    if kw["safety_teammate_horizon"] is not None and kw["safety_teammate_horizon"] > kw["safety_horizon"]:
+        cn.fail(cn.key("safety_teammate_horizon_s"), kw["safety_teammate_horizon"],
+                f"at most controller.safety_horizon_s ({kw['safety_horizon']:g} s)")
     if kw["safety_teammate_maneuver_probability"] is not None and team is None:
         cn.fail(cn.key("safety_teammate_maneuver_probability"), kw["safety_teammate_maneuver_probability"],
                 "null without a teammate bound (controller.safety_teammate_accel_max_mps2): it watches that bound")
