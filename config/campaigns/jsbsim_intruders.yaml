@@ -2,8 +2,8 @@
 # right angles; the team's filter on the Cub's envelope and lag, the others bounded at a Cub's 9.84 m/s^2, 3 s
 # backups), 1x noise (1 m, 0.5 deg, 10 % dropout, estimated rates), NMPCF-M, seeds 0-99: as shipped (the NMPC's
 # collision term and the filter), the filter off (the term alone), and the filter alone (mu = 0): 300 flights; and as
-# shipped with the teammates in their envelope box (r = 2.5 m/s^2) kept for 1.5 s, X1 for the 3 s backups
-# (docs/safety_filter.md, "Intruders", "A teammate's horizon").
+# shipped with the teammates in their envelope box (r = 2.5 m/s^2) kept for 1.5 s while X1 is not near, every vehicle
+# for the 3 s backups once it is (docs/safety_filter.md, "Intruders", "A teammate's horizon").
 name: jsbsim_intruders
 description: intruder_crossing_jsbsim on J3Cubs, 1x noise, nmpcf-m, seeds 0-99; as shipped / filter off / filter alone
 scenario: ../scenarios/intruder_crossing_jsbsim.yaml

@@ -196,3 +196,23 @@ def test_the_teammate_horizon_key_is_validated_in_one_line() -> None:
             parse_scenario(bad, "x.yaml")
         assert "key 'controller.safety_teammate_horizon_s'" in str(err.value) and expected in str(err.value), err.value
         assert "\n" not in str(err.value)
+
+
+def test_with_an_intruder_near_every_vehicle_is_checked_over_the_whole_backup() -> None:
+    """Evading an intruder may mean turning towards a teammate: the trail case above, with an intruder near (120 m
+    abeam, closing) the teammate is checked over 3 s again and the step is infeasible; with it far (5 km) the
+    teammate keeps its 1.5 s and the command is flown."""
+    cov, vcov = np.eye(2)[None].repeat(2, 0) * 0.36, np.eye(2)[None].repeat(2, 0) * 1.69
+    vcov[1] = 0.0
+    own, cmd = np.array([31.5, 0.0]), np.array([0.2, 1.0])
+    f = _cub_filter_h(2.5, 1.5)  # row 0 the teammate, row 1 an intruder
+    for intruder, infeasible in (([0.0, 5000.0], False), ([0.0, 120.0], True)):
+        pos, vel = np.array([[70.0, 0.0], intruder]), np.array([[0.0, 0.0], [-31.5, -10.0]])
+        out, st = f.filter(cmd, own, pos, vel, cov, None, vcov, np.zeros(2))
+        assert st.infeasible == infeasible, (intruder, st)
+        if infeasible:  # and it is the teammate, over its 3 s, that no backup clears: without it the step is flown
+            _, alone = _cub_filter_h(2.5, 1.5, teammates=0).filter(cmd, own, pos[1:], vel[1:], cov[1:], None,
+                                                                  vcov[1:], np.zeros(2))
+            assert not alone.infeasible, alone
+        else:
+            assert not st.active and out.tolist() == cmd.tolist()

@@ -109,8 +109,9 @@ class SafetySettings:
     turn, grown by r t^2 / 2 - and not only in the disc (docs/safety_filter.md, "Teammates in the envelope").
     None: the disc alone, bit for bit."""
     teammate_horizon: float | None = None
-    """How long [s] a backup must keep a teammate (one of the first ``teammates`` rows) outside R_c, in (0,
-    ``horizon``] (None: ``horizon``, as every other vehicle): docs/safety_filter.md, "A teammate's horizon"."""
+    """How long [s] a backup must keep a teammate (one of the first ``teammates`` rows) outside R_c while no other
+    vehicle is near, in (0, ``horizon``]; with one near, every vehicle is checked over ``horizon`` (evading it may
+    mean turning towards a teammate). None: ``horizon`` always. docs/safety_filter.md, "A teammate's horizon"."""
 
     @property
     def box(self) -> tuple[float, float, float]:
@@ -579,6 +580,11 @@ def _screen_end(raw: NDArray[np.float64], cmd: NDArray[np.float64], boxed_t: flo
     out[0], out[1] = n, ignored
     # made finite, boxed or kept in the speed envelope (NaN != NaN); a_T limited by the speed envelope
     out[3], out[4] = cmd[0] != raw[0] or cmd[1] != raw[1], cmd[0] != boxed_t
+    if prm[21] < prm[15]:  # a shorter teammate horizon holds only while no other vehicle is near: evading one
+        for i in range(n):  # may mean turning towards a teammate, which is then checked over the whole backup
+            if near[i] >= prm[20]:
+                box[:n, 5] = prm[15]
+                break
     if n > 0:
         h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
         _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, int(prm[13]), prm[14], int(prm[15]), prm[7],

@@ -86,8 +86,8 @@ class SolverSettings:
     ``a_t_max``, abs(a_N) <= ``a_n_max``, else u_max) as a fixed wing flies it, off it by at most r
     (``core.reach``'s box), besides the disc. None: the disc alone."""
     safety_teammate_horizon: float | None = None
-    """How long [s] the filter's backups must keep a teammate outside R_c, at most ``safety_horizon`` (None:
-    ``safety_horizon``, as every other vehicle)."""
+    """How long [s] the filter's backups must keep a teammate outside R_c while no other vehicle is near, at most
+    ``safety_horizon`` (None: ``safety_horizon``, as every other vehicle; with another near, all over it)."""
     safety_teammate_maneuver_probability: float | None = None
     """With a teammate bound: a teammate whose track's IMM puts more than this probability on its manoeuvring model
     gets ``safety_other_accel_max`` back too (core.teammate_monitor; None: its estimate and intent only)."""
