@@ -3,7 +3,8 @@
 # backups), 1x noise (1 m, 0.5 deg, 10 % dropout, estimated rates), NMPCF-M, seeds 0-99: as shipped (the NMPC's
 # collision term and the filter), the filter off (the term alone), and the filter alone (mu = 0): 300 flights; and as
 # shipped with the teammates in their envelope box (r = 2.5 m/s^2) kept for 1.5 s while X1 is not near, every vehicle
-# for the 3 s backups once it is (docs/safety_filter.md, "Intruders", "A teammate's horizon").
+# for the 3 s backups once it is; and both with the NMPC's command flown where no command keeps the barrier
+# (controller.safety_best_effort: command) (docs/safety_filter.md, "Intruders", "A teammate's horizon").
 name: jsbsim_intruders
 description: intruder_crossing_jsbsim on J3Cubs, 1x noise, nmpcf-m, seeds 0-99; as shipped / filter off / filter alone
 scenario: ../scenarios/intruder_crossing_jsbsim.yaml
@@ -17,3 +18,8 @@ variants:
   - {name: filter alone (mu = 0), set: {controller.mu: 0.0}}
   - {name: "teammates: box, 1.5 s", set: {controller.safety_filter: true,
         controller.safety_teammate_envelope_residual_mps2: 2.5, controller.safety_teammate_horizon_s: 1.5}}
+  - {name: "as shipped, best effort: command", set: {controller.safety_filter: true,
+        controller.safety_best_effort: command}}
+  - {name: "teammates: box, 1.5 s, best effort: command", set: {controller.safety_filter: true,
+        controller.safety_teammate_envelope_residual_mps2: 2.5, controller.safety_teammate_horizon_s: 1.5,
+        controller.safety_best_effort: command}}

@@ -7,7 +7,8 @@
 # 9.84 m/s^2 and 3 s backups. Measured (ideal sensors, whole flight): X1's closest approach 49.6-52.3 m as shipped in
 # every mode; the filter alone (mu = 0) 30.1-37.3 m; neither 1.5-5.0 m; the NMPC alone in auto 29.7 m (below R_c).
 # On 1x noise (config/campaigns/jsbsim_intruders.yaml, NMPCF-M, 100 seeds) this filter is infeasible in every flight
-# and 7 of 100 come below R_c, against 2 with the filter off: on noisy sensing fly it with safety_filter: false.
+# and 7 of 100 come below R_c, against 2 with the filter off: on noisy sensing fly it with safety_filter: false
+# (or safety_teammate_horizon_s: 1.5 and safety_best_effort: command: 2 of 100, the filter off's two).
 # docs/safety_filter.md, "Intruders".
 name: intruder_crossing_jsbsim
 description: paper_jsbsim with an intruder J3Cub X1 crossing F1's path at right angles at 40 m/s, at 30 s

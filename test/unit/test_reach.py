@@ -216,3 +216,35 @@ def test_with_an_intruder_near_every_vehicle_is_checked_over_the_whole_backup() 
             assert not alone.infeasible, alone
         else:
             assert not st.active and out.tolist() == cmd.tolist()
+
+
+# --- what is flown where the guarantee is lost (controller.safety_best_effort) ---------------------------------------
+
+def test_where_no_command_keeps_the_barrier_command_flies_the_nmpcs_in_the_envelope_and_says_so() -> None:
+    pos, vel = np.array([[70.0, 0.0]]), np.zeros((1, 2))
+    cov, vcov = np.eye(2)[None] * 0.36, np.eye(2)[None] * 1.69
+    own = np.array([31.5, 0.0])
+    base = _cub_filter(None).settings.__dict__
+    longest = SafetyFilter(SafetySettings(**base), 1)
+    command = SafetyFilter(SafetySettings(**{**base, "best_effort": "command"}), 1)
+    for cmd, flown in ((np.array([0.2, 1.0]), [0.2, 1.0]), (np.array([5.0, -30.0]), [CUB[1], -CUB[2]]),
+                       (np.array([np.nan, 2.0]), [0.0, 2.0])):
+        out_l, st_l = longest.filter(cmd, own, pos, vel, cov, None, vcov, np.zeros(2))
+        out_c, st_c = command.filter(cmd, own, pos, vel, cov, None, vcov, np.zeros(2))
+        assert st_l.infeasible and st_c.infeasible  # the disc case: no command keeps it
+        assert out_c.tolist() == flown and np.isfinite(st_c.barrier) and st_c.barrier < 0.0
+        assert out_l.tolist() != out_c.tolist()  # the default flies the longest-clear grid command instead
+        assert st_c.active == (flown != cmd.tolist())  # changed only where the box or a NaN changed it
+
+
+def test_the_best_effort_key_is_validated_in_one_line() -> None:
+    with pytest.raises(ValueError, match="best_effort"):
+        SafetyFilter(SafetySettings(**{**_cub_filter(None).settings.__dict__, "best_effort": "nmpc"}))
+    d = yaml.safe_load((ROOT / "config" / "scenarios" / "intruder_crossing_jsbsim.yaml").read_text())
+    for value in ("nmpc", 1, None):
+        bad = copy.deepcopy(d)
+        bad["controller"]["safety_best_effort"] = value
+        with pytest.raises(ScenarioError) as err:
+            parse_scenario(bad, "x.yaml")
+        assert "key 'controller.safety_best_effort'" in str(err.value) and "'longest_clear'" in str(err.value)
+        assert "\n" not in str(err.value)

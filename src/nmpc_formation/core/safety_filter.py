@@ -48,6 +48,8 @@ __all__ = ["SafetySettings", "SafetyStatus", "SafetyFilter", "safety_parts", "re
 
 G_ACCEL = 9.81
 """Gravity [m/s^2] (the paper's)."""
+BEST_EFFORTS = ("longest_clear", "command")
+"""What the filter may fly where no command keeps its barrier (``SafetySettings.best_effort``)."""
 SIGMA_CAP_M = 100.0
 """1-sigma [m] taken for a track whose position covariance is not finite (and the largest used for any track)."""
 SIGMA_V_CAP_MPS = 50.0
@@ -108,6 +110,10 @@ class SafetySettings:
     vehicle - a box in its velocity frame, as deep as braking and turning cost it progress and as wide as it can
     turn, grown by r t^2 / 2 - and not only in the disc (docs/safety_filter.md, "Teammates in the envelope").
     None: the disc alone, bit for bit."""
+    best_effort: str = "longest_clear"
+    """What is flown where no command keeps the barrier: ``longest_clear`` (the grid's command whose backup stays
+    clear longest against the worst case, then the largest barrier) or ``command`` (the caller's command, in the
+    box and the speed envelope: the NMPC's likely-case avoidance). Flagged infeasible either way."""
     teammate_horizon: float | None = None
     """How long [s] a backup must keep a teammate (one of the first ``teammates`` rows) outside R_c while no other
     vehicle is near, in (0, ``horizon``]; with one near, every vehicle is checked over ``horizon`` (evading it may
@@ -151,6 +157,7 @@ class SafetySettings:
              "teammate_envelope_residual", "in [0, 100] m/s^2 or None"),
             (self.teammate_horizon is None or 0.0 < self.teammate_horizon <= self.horizon,
              "teammate_horizon", "in (0, horizon] s or None"),
+            (self.best_effort in BEST_EFFORTS, "best_effort", f"one of {', '.join(BEST_EFFORTS)}"),
         ]
         for ok, key, allowed in checks:
             if not ok:
@@ -448,6 +455,9 @@ class SafetyFilter:
         grid = self._rows_in_envelope(self._grid, v)
         h, who, kept = self._barrier(grid, v, gam, others)
         safe = h >= 0.0
+        if not safe.any() and self.settings.best_effort == "command":  # the command itself, in the envelope
+            h1, who1, _ = self._barrier(cmd[None], v, gam, others)
+            return cmd.copy(), float(h1[0]), int(who1[0]), True
         if not safe.any():  # best effort: clear for the longest time, then the largest barrier
             best = int(np.lexsort((-dist_to(grid, cmd), h, kept))[-1])
             return grid[best].copy(), float(h[best]), int(who[best]), True
@@ -741,7 +751,7 @@ def safety_parts(s: SolverSettings, others: int, teammates: int) -> tuple[Safety
         teammate_accel_max=s.safety_teammate_accel_max,
         a_t_min=s.a_t_min, a_t_max=s.a_t_max, a_n_max=s.a_n_max, lag_t=s.airframe_lag_t, lag_n=s.airframe_lag_n,
         teammate_envelope_residual=s.safety_teammate_envelope_residual,
-        teammate_horizon=s.safety_teammate_horizon), teammates)
+        teammate_horizon=s.safety_teammate_horizon, best_effort=s.safety_best_effort), teammates)
     bounds = filt.teammate_bounds(others, teammates)
     team = s.safety_teammate_accel_max
     monitor = None if bounds is None or team is None else TeammateMonitor(

@@ -85,6 +85,9 @@ class SolverSettings:
     """With a number r [m/s^2]: the filter also bounds a teammate by the team's envelope (this box: ``a_t_min`` ..
     ``a_t_max``, abs(a_N) <= ``a_n_max``, else u_max) as a fixed wing flies it, off it by at most r
     (``core.reach``'s box), besides the disc. None: the disc alone."""
+    safety_best_effort: str = "longest_clear"
+    """What the filter flies where no command keeps its barrier: 'longest_clear' (the worst case's longest-clear
+    backup) or 'command' (the NMPC's command, in the envelope)."""
     safety_teammate_horizon: float | None = None
     """How long [s] the filter's backups must keep a teammate outside R_c while no other vehicle is near, at most
     ``safety_horizon`` (None: ``safety_horizon``, as every other vehicle; with another near, all over it)."""

@@ -241,6 +241,8 @@ CONTROLLER = (
             text="a number in [0, safety_other_accel_max_mps2] (m/s^2) or null (as any other vehicle)"),
     _solver("safety_teammate_envelope_residual_mps2", "safety_teammate_envelope_residual", "number_or_null",
             lo=0.0, hi=MAX_ACCEL, text="a number in [0, 100] (m/s^2) or null (the disc alone)"),
+    _solver("safety_best_effort", "safety_best_effort", "choice", choices=("longest_clear", "command"),
+            text="'longest_clear' (the worst case's longest-clear backup) or 'command' (the NMPC's, in the envelope)"),
     _solver("safety_teammate_horizon_s", "safety_teammate_horizon", "number_or_null", lo=0.0, hi=60.0, lo_open=True,
             text="a number in (0, safety_horizon_s] (s) or null (safety_horizon_s)"),
     _solver("safety_teammate_maneuver_probability", "safety_teammate_maneuver_probability", "number_or_null",
