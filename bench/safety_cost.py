@@ -1,6 +1,6 @@
 """The safety filter's cost per step against the solve's, in whole in-process flights (issue 27, item 4).
 
-    .venv/bin/python bench/safety_cost.py [--noise-seed 0]
+    .venv/bin/python bench/safety_cost.py [--noise-seed 0] [--teammates]
 
 Flies each case with ``run_scenario`` (NMPCF-M) and times every call of ``FollowerController._safe`` (the whole
 filter step: the relative tracks from the tracker, the screen, the barrier and, where it acts, the grid and the
@@ -27,12 +27,15 @@ CASES = (("paper.yaml", "ideal sensors", {}), ("paper.yaml", "noise 1x", {"noise
          ("four_followers_swap.yaml", "ideal sensors", {}),
          ("four_followers_swap.yaml", "ideal sensors, mu = 0", {"mu": 0.0}),
          ("intruder_head_on.yaml", "ideal sensors, mu = 0", {"mu": 0.0}))
+TEAMMATES = {"safety_teammate_envelope_residual": 1.25, "safety_teammate_horizon": 1.5}
+"""``--teammates``: the teammates' box (core.reach) and their short horizon, on the same cases."""
 
 
 def _case(name: str, opts: dict[str, object], seed: int) -> tuple[list[tuple[float, bool]], np.ndarray]:
     sc = load_scenario(os.path.join("config", "scenarios", name))
     ctrl = dataclasses.replace(sc.controller, safety_filter=True,
-                               **({"mu": opts["mu"]} if "mu" in opts else {}))
+                               **({"mu": opts["mu"]} if "mu" in opts else {}),
+                               **(TEAMMATES if opts.get("teammates") else {}))
     sc = dataclasses.replace(sc, controller=ctrl)
     if opts.get("noise"):
         sc = dataclasses.replace(sc, sensors=SensorModel(range_noise=1.0, los_noise=np.radians(0.5), dropout=0.1,
@@ -57,6 +60,8 @@ def _case(name: str, opts: dict[str, object], seed: int) -> tuple[list[tuple[flo
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--noise-seed", type=int, default=0)
+    ap.add_argument("--teammates", action="store_true",
+                    help="also fly every case with the teammates' box (r = 1.25 m/s^2) and 1.5 s horizon")
     args = ap.parse_args()
     print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
           f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}")
@@ -64,7 +69,9 @@ def main() -> None:
     print("| scenario | sensors | passed: calls | median (ms) | p99 (ms) | changed: calls | median (ms) | p99 (ms) "
           "| median solve (ms) | median pass / median solve |")
     print("|---|---|---|---|---|---|---|---|---|---|")
-    for name, label, opts in CASES:
+    cases = [c for case in CASES for c in ([case] + ([(case[0], f"{case[1]}, teammates: box, 1.5 s",
+                                                        {**case[2], "teammates": True})] if args.teammates else []))]
+    for name, label, opts in cases:
         calls, solves = _case(name, opts, args.noise_seed)
         cells = []
         for acted in (False, True):
