@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["SUBSTEPS", "envelope_box"]
+__all__ = ["PHI_MONOTONE", "SUBSTEPS", "box_extents", "envelope_box"]
 
 SUBSTEPS = 4
 """Sub-steps of each interval between two sample times in the Riemann sums (the box's over-estimate falls as 1/n)."""

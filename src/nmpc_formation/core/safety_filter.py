@@ -287,7 +287,8 @@ class _Work(NamedTuple):
 
 class SafetyFilter:
     """Configured once; ``filter(command, own, pos, vel, cov, accel_max) -> (command, status)`` every step.
-    ``teammates``: the first rows of every call that are teammates (with ``teammate_envelope``: in the box)."""
+    ``teammates``: the first rows of every call that are teammates (``SafetySettings.teammate_envelope_residual``,
+    ``teammate_horizon``)."""
 
     def __init__(self, settings: SafetySettings, teammates: int = 0) -> None:
         self.settings = s = settings
@@ -563,7 +564,7 @@ def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64
 @njit(cache=True)
 def _box_row(ox: float, oy: float, r: float, grow: float, prm: NDArray[np.float64],  # noqa: PLR0913 - a kernel
              times: NDArray[np.float64], box: NDArray[np.float64], extent: NDArray[np.float64]) -> None:
-    """A teammate's box in the envelope (``core.reach``) into box (5,) and extent (J, 4), from its velocity (ox, oy)
+    """A teammate's box in the envelope (``core.reach``) into box[0:5] and extent (J, 4), from its velocity (ox, oy)
     [m/s] known within ``grow`` = k sigma_v [m/s] and the radius r [m] its position's k sigma and R_c give. The box
     is taken in the estimated heading's frame for a speed within +-grow; the true heading is within eps = asin(grow
     / V) of it, so every point of the box may be turned by eps: the radius grows by eps times the box's farthest
