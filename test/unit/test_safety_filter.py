@@ -115,6 +115,38 @@ def test_the_output_is_finite_and_in_the_envelope_for_random_and_adversarial_inp
     assert np.all(np.isfinite(out)) and st.infeasible and st.barrier == -math.inf
 
 
+@pytest.mark.parametrize("kw", [{}, {"other_accel_max": 0.5}, {"lag_t": 0.6, "lag_n": 0.7, "teammate_horizon": 1.0}])
+def test_the_barrier_does_not_depend_on_the_backup_it_starts_from(kw: dict[str, float]) -> None:
+    """The barrier tries the last step's best backup first (the others are then left early); the result must be
+    the largest (kept, h) at the lowest backup index whatever the start: here on random scenes and on mirrored ones,
+    where turning left and right tie exactly against different vehicles."""
+    rng = np.random.default_rng(11)
+    safe = SafetyFilter(SafetySettings(collision_radius=R_C, u_max=2 * G, speed_min=15.0, speed_max=60.0, dt=0.1,
+                                       horizon=3.0, **kw), teammates=1)
+    mirror = np.array([1.0, -1.0])
+    scenes = []
+    for i in range(120):
+        m = int(rng.integers(1, 4))
+        pos, vel = rng.normal(0, 70, (m, 2)), rng.normal(0, 30, (m, 2))
+        if i % 2:  # random
+            scenes.append((rng.normal(0, 10, 2), np.array([rng.uniform(20, 50), rng.uniform(-3, 3)]), pos, vel))
+        else:  # each vehicle and its mirror image across the follower's track: the turns tie, their vehicles differ
+            scenes.append((np.array([rng.normal(0, 10), 0.0]), np.array([rng.uniform(20, 50), 0.0]),
+                           np.vstack([pos, pos * mirror]), np.vstack([vel, vel * mirror])))
+    near = changed = 0
+    for cmd, own, pos, vel in scenes:
+        cov = np.zeros((pos.shape[0], 2, 2))
+        outs = []
+        for first in range(9):
+            safe._work(pos.shape[0]).stat[6] = first
+            out, st = safe.filter(cmd, own, pos, vel, cov, flown=np.array([1.0, 0.0]))
+            outs.append((out.tolist(), tuple(st)))
+        assert all(o == outs[0] for o in outs), (cmd, own, pos, vel, outs)
+        near += outs[0][1][4] > 0
+        changed += outs[0][1][0]
+    assert near > 60 and changed > 20  # the barrier was computed, and refused commands, in many of the scenes
+
+
 @pytest.mark.parametrize("kw", [{}, {"a_t_min": -0.5, "a_t_max": 0.7, "a_n_max": 9.81, "lag_t": 0.6, "lag_n": 0.7}])
 def test_the_followers_one_call_is_the_filter_on_its_relative_tracks_bit_for_bit(kw: dict[str, float]) -> None:
     """``filter_tracks`` (the follower's every step: polar tracks in, one compiled call) against ``filter`` on

@@ -262,8 +262,18 @@ def dist_to(cands: NDArray[np.float64], cmd: NDArray[np.float64]) -> NDArray[np.
     return np.asarray(np.hypot(cands[:, 0] - cmd[0], cands[:, 1] - cmd[1]))
 
 
+_ROW = 13
+"""Columns of a near vehicle's row (``_Work.rows``): [p_x, p_y (m), v_x, v_y (m/s), radius (m), acc (m/s^2),
+growth (m/s)], then its box in the envelope (``_BOX``)."""
+_RADIUS, _ACC, _GROWTH, _BOX = 4, 5, 6, 7
+"""Column of the disc's radius, acceleration bound and growth, and the first of the box's six: [e_x, e_y (its
+heading's unit vector), radius [m], growth [m/s], heading bound [rad] (-1: no box, ``_box_row``), the row's last
+sample checked (its horizon)]."""
+_HEADING, _LAST = _BOX + 4, _BOX + 5
+
+
 class _Work(NamedTuple):
-    """The screen kernel's inputs and outputs for m others (``SafetyFilter._work``): rows as ``p``'s."""
+    """The screen kernel's inputs and outputs for m others (``SafetyFilter._work``)."""
 
     default_acc: NDArray[np.float64]
     """(m,) ``other_accel_max`` for each (read only)."""
@@ -271,16 +281,14 @@ class _Work(NamedTuple):
     """(m, 2, 2) zeros: the velocity covariance of exact tracks (read only)."""
     zero_cov4: NDArray[np.float64]
     """(m, 4, 4) zeros: the polar covariance of exact tracks (read only)."""
-    p: NDArray[np.float64]
-    vo: NDArray[np.float64]
-    radius: NDArray[np.float64]
-    acc: NDArray[np.float64]
-    growth: NDArray[np.float64]
+    rows: NDArray[np.float64]
+    """(m, ``_ROW``) the near vehicles, compacted to the first rows: disc and box (``_ROW``, ``_BOX``)."""
     near: NDArray[np.int64]
-    h0: NDArray[np.float64]
-    box: NDArray[np.float64]
-    """(m, 6) a teammate's box in the envelope: [e_x, e_y (its heading's unit vector), radius [m], growth [m/s],
-    heading bound [rad] (-1: no box, ``_box_row``), the row's last sample checked (its horizon)]."""
+    """(m,) the index of each near row among the call's rows."""
+    stat: NDArray[np.float64]
+    """(7,) the screen's results: [h0 (the command's barrier [m]), near count, rows ignored (non-finite), the
+    vehicle bounding h0, command changed (0 / 1), a_T limited by the speed envelope (0 / 1)], then the backup
+    that bounded h0 (where the next call's barrier starts: ``_barrier_kernel``)."""
     extent: NDArray[np.float64]
     """(m, J, 4) the box at each sample time: [lo, hi, w, the heading bound's radius] [m] (``core.reach``)."""
 
@@ -335,9 +343,8 @@ class SafetyFilter:
         buffers every call; nothing returned refers to them)."""
         if m not in self._buffers:
             self._buffers[m] = _Work(np.full(m, self.settings.other_accel_max), np.zeros((m, 2, 2)),
-                                     np.zeros((m, 4, 4)), np.empty((m, 2)), np.empty((m, 2)),
-                                     np.empty(m), np.empty(m), np.empty(m), np.empty(m, dtype=np.int64), np.empty(1),
-                                     np.full((m, 6), -1.0), np.zeros((m, self._t.size, 4)))
+                                     np.zeros((m, 4, 4)), np.full((m, _ROW), -1.0), np.empty(m, dtype=np.int64),
+                                     np.zeros(7), np.zeros((m, self._t.size, 4)))
         return self._buffers[m]
 
     def filter(self, command: NDArray[np.float64], own: NDArray[np.float64], pos: NDArray[np.float64],
@@ -371,11 +378,10 @@ class SafetyFilter:
         acc_in = work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64).reshape(
             m_all)
         cmd = np.empty(2)  # returned: its own array every step
-        p, vo, radius, acc, growth, near, h0 = work.p, work.vo, work.radius, work.acc, work.growth, work.near, work.h0
         self._flown = self._lag_state(flown)
-        counts = _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, cmd, p, vo,
-                                radius, acc, growth, near, h0, self._lag, self._flown, self._t, work.box, work.extent)
-        return self._decide(raw, cmd, v, gam, counts, work)
+        _screen_kernel(raw, v, gam, pos, vel, cov, vcov, acc_in, self._params, self._backups, cmd, work.rows,
+                       work.near, work.stat, self._lag, self._flown, self._t, work.extent)
+        return self._decide(raw, cmd, v, gam, work)
 
     def filter_tracks(self, command: NDArray[np.float64], own: NDArray[np.float64], states: NDArray[np.float64],
                       cov: NDArray[np.float64] | None, lost: NDArray[np.bool_],
@@ -401,28 +407,24 @@ class SafetyFilter:
         work = self._work(m_all)
         cmd = np.empty(2)  # returned: its own array every step
         self._flown = self._lag_state(flown)
-        counts = _tracks_kernel(raw, v, gam, states, work.zero_cov4 if exact else np.ascontiguousarray(
-            cov, dtype=np.float64), exact, np.ascontiguousarray(lost, dtype=np.bool_),
-            work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64),
-            self._params, self._backups, cmd, work.p, work.vo, work.radius, work.acc, work.growth, work.near,
-            work.h0, self._lag, self._flown, self._t, work.box, work.extent)
-        return self._decide(raw, cmd, v, gam, counts, work)
+        _tracks_kernel(raw, v, gam, states, work.zero_cov4 if exact else np.ascontiguousarray(cov, dtype=np.float64),
+                       exact, np.ascontiguousarray(lost, dtype=np.bool_),
+                       work.default_acc if accel_max is None else np.ascontiguousarray(accel_max, dtype=np.float64),
+                       self._params, self._backups, cmd, work.rows, work.near, work.stat, self._lag, self._flown,
+                       self._t, work.extent)
+        return self._decide(raw, cmd, v, gam, work)
 
     def _decide(self, raw: NDArray[np.float64], cmd: NDArray[np.float64], v: float, gam: float,
-                counts: NDArray[np.int64], work: _Work) -> tuple[NDArray[np.float64], SafetyStatus]:
+                work: _Work) -> tuple[NDArray[np.float64], SafetyStatus]:
         """After the screen: cmd as it is where it keeps the barrier (or no vehicle is near), else the nearest
-        safe one. ``counts`` [near, ignored, bounding vehicle, changed, envelope] (the screen kernel's), ``work``
-        the buffers it filled."""
-        n_near, ignored, who0 = int(counts[0]), int(counts[1]), int(counts[2])
-        changed, envelope = bool(counts[3]), bool(counts[4])
+        safe one. ``work`` the buffers the screen kernel filled (``_Work.stat``)."""
+        h0, near_f, ignored_f, who_f, changed, envelope, _ = work.stat.tolist()
+        n_near, ignored = int(near_f), int(ignored_f)
         if n_near == 0:
-            return cmd, SafetyStatus(active=changed, infeasible=False, barrier=math.inf, ignored=ignored,
-                                     envelope=envelope)
-        if work.h0[0] >= 0.0:
-            return cmd, SafetyStatus(active=changed, infeasible=False, barrier=float(work.h0[0]),
-                                     vehicle=who0, near=n_near, ignored=ignored, envelope=envelope)
-        others = (work.p[:n_near], work.vo[:n_near], work.radius[:n_near], work.acc[:n_near], work.growth[:n_near],
-                  work.box[:n_near], work.extent[:n_near])
+            return cmd, SafetyStatus(changed > 0.0, False, math.inf, -1, 0, ignored, envelope > 0.0)
+        if h0 >= 0.0:
+            return cmd, SafetyStatus(changed > 0.0, False, h0, int(who_f), n_near, ignored, envelope > 0.0)
+        others = (work.rows[:n_near], work.extent[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
         return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
                                  vehicle=int(work.near[who]), near=n_near, ignored=ignored, envelope=envelope)
@@ -481,18 +483,17 @@ class SafetyFilter:
     def _barrier(self, cands: NDArray[np.float64], v: float, gam: float,
                  others: tuple[NDArray[np.float64], ...]) -> tuple[
             NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
-        """For each candidate command (C, 2): h (C,) [m], which of ``others`` bounds it (C,), and how many
+        """For each candidate command (C, 2): h (C,) [m], which of ``others`` (the near rows and their extents,
+        ``_Work``) bounds it (C,), and how many
         samples (C,) its backup keeps clear before the first violation (J: all). The backup chosen is the one
         clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
         s = self.settings
-        p, vo, radius, acc, growth, box, extent = others
+        rows, extent = others
         n = cands.shape[0]
         h, who, kept = np.empty(n), np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
         _barrier_kernel(np.ascontiguousarray(cands), float(v), float(gam), self._backups, self._n_first,
                         self._h_first, self._n_backup, s.sample, min(s.speed_min, v), max(s.speed_max, v),
-                        np.ascontiguousarray(p), np.ascontiguousarray(vo), np.ascontiguousarray(radius),
-                        np.ascontiguousarray(acc), np.ascontiguousarray(growth), h, who, kept,
-                        self._lag, self._flown, s.lagged, np.ascontiguousarray(box), np.ascontiguousarray(extent))
+                        rows, h, who, kept, self._lag, self._flown, s.lagged, extent, 0)
         return h, who, kept
 
 
@@ -524,13 +525,12 @@ def _command_in_envelope(raw: NDArray[np.float64], v: float, prm: NDArray[np.flo
 @njit(cache=True)
 def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64],  # noqa: PLR0913 - a kernel
               vc: NDArray[np.float64], a: float, v: float, cg: float, sg: float, prm: NDArray[np.float64], m: int,
-              n: int, p: NDArray[np.float64], vo: NDArray[np.float64], radius: NDArray[np.float64],
-              acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64],
-              times: NDArray[np.float64], box: NDArray[np.float64], extent: NDArray[np.float64]) -> int:
+              n: int, rows: NDArray[np.float64], near: NDArray[np.int64], times: NDArray[np.float64],
+              extent: NDArray[np.float64]) -> int:
     """Vehicle m's disc from its relative position, velocity, their (2, 2) covariances pc, vc and its acceleration
     bound, made finite and screened: -1 ignored (a non-finite position or velocity), 0 too far to matter, 1 near
-    (written to row n of p, vo, radius, acc, growth, box, extent, and m to near[n]; a teammate's box in the envelope
-    at ``times`` (J,) when m < prm[18], ``_box_row``)."""
+    (written to rows[n] and extent[n], and m to near[n]; a teammate's box in the envelope at ``times`` (J,) when
+    m < prm[18], ``_box_row``)."""
     if not (math.isfinite(px) and math.isfinite(py) and math.isfinite(qx) and math.isfinite(qy)):
         return -1
     sig = _sigma_max(pc[0, 0], pc[0, 1], pc[1, 0], pc[1, 1], SIGMA_CAP_M)
@@ -552,12 +552,13 @@ def _disc_row(px: float, py: float, qx: float, qy: float, pc: NDArray[np.float64
              + 0.5 * (a + own_acc) * t_end * t_end)
     if math.hypot(px, py) - r > reach:
         return 0
-    p[n, 0], p[n, 1], vo[n, 0], vo[n, 1] = px, py, ox, oy
-    radius[n], acc[n], growth[n], near[n] = r, a, grow, m
-    box[n, 4] = -1.0
-    box[n, 5] = prm[21] if m < prm[20] else prm[15]  # its horizon: the last backup sample checked
+    row = rows[n]
+    row[0], row[1], row[2], row[3] = px, py, ox, oy
+    row[_RADIUS], row[_ACC], row[_GROWTH], near[n] = r, a, grow, m
+    row[_HEADING] = -1.0
+    row[_LAST] = prm[21] if m < prm[20] else prm[15]  # its horizon: the last backup sample checked
     if m < prm[18]:
-        _box_row(ox, oy, r + 0.5 * first * prm[3], grow - first, prm, times, box[n], extent[n])
+        _box_row(ox, oy, r + 0.5 * first * prm[3], grow - first, prm, times, row[_BOX:], extent[n])
     return 1
 
 
@@ -582,65 +583,57 @@ def _box_row(ox: float, oy: float, r: float, grow: float, prm: NDArray[np.float6
 @njit(cache=True)
 def _screen_end(raw: NDArray[np.float64], cmd: NDArray[np.float64], boxed_t: float,  # noqa: PLR0913 - a kernel
                 v: float, gam: float, n: int, ignored: int, prm: NDArray[np.float64], backups: NDArray[np.float64],
-                p: NDArray[np.float64], vo: NDArray[np.float64], radius: NDArray[np.float64],
-                acc: NDArray[np.float64], growth: NDArray[np.float64], near: NDArray[np.int64],
-                h0: NDArray[np.float64], lag: NDArray[np.float64], flown: NDArray[np.float64],
-                box: NDArray[np.float64], extent: NDArray[np.float64]) -> NDArray[np.int64]:
-    """The barrier of cmd against the n near vehicles (h0[0]) and the screen's counts (``_screen_kernel``)."""
-    out = np.zeros(5, dtype=np.int64)
-    out[0], out[1] = n, ignored
+                rows: NDArray[np.float64], near: NDArray[np.int64], stat: NDArray[np.float64],
+                lag: NDArray[np.float64], flown: NDArray[np.float64], extent: NDArray[np.float64]) -> None:
+    """The barrier of cmd against the n near vehicles and the screen's counts, into stat (``_Work.stat``)."""
+    stat[1], stat[2] = n, ignored
     # made finite, boxed or kept in the speed envelope (NaN != NaN); a_T limited by the speed envelope
-    out[3], out[4] = cmd[0] != raw[0] or cmd[1] != raw[1], cmd[0] != boxed_t
+    stat[4] = 1.0 if cmd[0] != raw[0] or cmd[1] != raw[1] else 0.0
+    stat[5] = 1.0 if cmd[0] != boxed_t else 0.0
     if prm[21] < prm[15]:  # a shorter teammate horizon holds only while no other vehicle is near: evading one
         for i in range(n):  # may mean turning towards a teammate, which is then checked over the whole backup
             if near[i] >= prm[20]:
-                box[:n, 5] = prm[15]
+                rows[:n, _LAST] = prm[15]
                 break
+    stat[0], stat[3] = math.inf, -1.0
     if n > 0:
         h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
-        _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, int(prm[13]), prm[14], int(prm[15]), prm[7],
-                        min(prm[1], v), max(prm[2], v), p[:n], vo[:n], radius[:n], acc[:n], growth[:n], h, who,
-                        kept, lag, flown, prm[16] > 0.0, box[:n], extent[:n])
-        h0[0] = h[0]
-        out[2] = near[who[0]]
-    return out
+        best = _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, int(prm[13]), prm[14], int(prm[15]), prm[7],
+                        min(prm[1], v), max(prm[2], v), rows[:n], h, who, kept, lag, flown, prm[16] > 0.0,
+                        extent[:n], int(stat[6]))
+        stat[0], stat[3], stat[6] = h[0], near[who[0]], best
 
 
 @njit(cache=True)
 def _screen_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
                    pos: NDArray[np.float64], vel: NDArray[np.float64], cov: NDArray[np.float64],
                    vcov: NDArray[np.float64], acc_in: NDArray[np.float64], prm: NDArray[np.float64],
-                   backups: NDArray[np.float64], cmd: NDArray[np.float64], p: NDArray[np.float64],
-                   vo: NDArray[np.float64], radius: NDArray[np.float64], acc: NDArray[np.float64],
-                   growth: NDArray[np.float64], near: NDArray[np.int64], h0: NDArray[np.float64],
-                   lag: NDArray[np.float64], flown: NDArray[np.float64], times: NDArray[np.float64],
-                   box: NDArray[np.float64], extent: NDArray[np.float64]) -> NDArray[np.int64]:
+                   backups: NDArray[np.float64], cmd: NDArray[np.float64], rows: NDArray[np.float64],
+                   near: NDArray[np.int64], stat: NDArray[np.float64], lag: NDArray[np.float64],
+                   flown: NDArray[np.float64], times: NDArray[np.float64], extent: NDArray[np.float64]) -> None:
     """The command in the box and the envelope (into cmd), the others made finite and screened (the near ones
-    compacted to the first rows of p, vo, radius, acc, growth; their indices in near), and the barrier of cmd
-    against them (h0[0]). Returns [near count, rows ignored (non-finite), index of the vehicle bounding h0, command
-    changed, a_T limited by the speed envelope]."""
+    compacted to the first rows of rows and extent; their indices in near), and the barrier of cmd against them:
+    into stat [h0, near count, rows ignored (non-finite), the vehicle bounding h0, command changed, a_T limited by
+    the speed envelope] (``_Work``)."""
     boxed_t = _command_in_envelope(raw, v, prm, cmd)
     cg, sg = math.cos(gam), math.sin(gam)
     n, ignored = 0, 0
     for m in range(pos.shape[0]):
         row = _disc_row(pos[m, 0], pos[m, 1], vel[m, 0], vel[m, 1], cov[m], vcov[m], acc_in[m], v, cg, sg, prm, m,
-                        n, p, vo, radius, acc, growth, near, times, box, extent)
+                        n, rows, near, times, extent)
         ignored, n = ignored + (row < 0), n + (row > 0)
-    return _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, p, vo, radius, acc, growth, near, h0,
-                       lag, flown, box, extent)
+    _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, rows, near, stat, lag, flown, extent)
 
 
 @njit(cache=True)
 def _tracks_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
                    states: NDArray[np.float64], cov: NDArray[np.float64], exact: bool, lost: NDArray[np.bool_],
                    acc_in: NDArray[np.float64], prm: NDArray[np.float64], backups: NDArray[np.float64],
-                   cmd: NDArray[np.float64], p: NDArray[np.float64], vo: NDArray[np.float64],
-                   radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
-                   near: NDArray[np.int64], h0: NDArray[np.float64], lag: NDArray[np.float64],
-                   flown: NDArray[np.float64], times: NDArray[np.float64], box: NDArray[np.float64],
-                   extent: NDArray[np.float64]) -> NDArray[np.int64]:
+                   cmd: NDArray[np.float64], rows: NDArray[np.float64], near: NDArray[np.int64],
+                   stat: NDArray[np.float64], lag: NDArray[np.float64], flown: NDArray[np.float64],
+                   times: NDArray[np.float64], extent: NDArray[np.float64]) -> None:
     """``_screen_kernel`` on the rows of ``states`` not lost, converted as ``relative_tracks`` converts them (the same
-    arithmetic, ``_relative_row``); the vehicle indices (counts[2], near) are rows of ``states``."""
+    arithmetic, ``_relative_row``); the vehicle indices (stat[3], near) are rows of ``states``."""
     boxed_t = _command_in_envelope(raw, v, prm, cmd)
     cg, sg = math.cos(gam), math.sin(gam)
     jp, jv, pc, vc = np.zeros((2, 4)), np.zeros((2, 4)), np.zeros((2, 2)), np.zeros((2, 2))
@@ -650,11 +643,9 @@ def _tracks_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
             continue
         px, py, qx, qy = _relative_row(states[m, 0], states[m, 1], states[m, 2], states[m, 3], states[m, 4],
                                        states[m, 5], v, gam, cov, m, exact, jp, jv, pc, vc)
-        row = _disc_row(px, py, qx, qy, pc, vc, acc_in[m], v, cg, sg, prm, m, n, p, vo, radius, acc, growth, near,
-                        times, box, extent)
+        row = _disc_row(px, py, qx, qy, pc, vc, acc_in[m], v, cg, sg, prm, m, n, rows, near, times, extent)
         ignored, n = ignored + (row < 0), n + (row > 0)
-    return _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, p, vo, radius, acc, growth, near, h0,
-                       lag, flown, box, extent)
+    _screen_end(raw, cmd, boxed_t, v, gam, n, ignored, prm, backups, rows, near, stat, lag, flown, extent)
 
 
 @njit(cache=True)
@@ -669,30 +660,45 @@ def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h:
 
 
 @njit(cache=True)
-def _box_gap(cx: float, cy: float, t: float, box: NDArray[np.float64], ext: NDArray[np.float64]) -> float:
+def _advance_kept(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h: float, lo: float,  # noqa: PLR0913
+                  hi: float, gm0: float, cs0: tuple[float, float]) -> tuple[
+        float, float, float, float, float, tuple[float, float]]:
+    """``_advance``, bit for bit, given the last step's midpoint heading gm0 and its (cos, sin) cs0: they are kept
+    where the heading did not change (a straight backup's every step), and returned with the new state."""
+    sp1 = min(max(sp + a_t * h, lo), hi)
+    vm = 0.5 * (sp + sp1)
+    g1 = g + a_n / max(vm, 1.0) * h
+    gm = 0.5 * (g + g1)
+    cs = cs0 if gm == gm0 else (math.cos(gm), math.sin(gm))
+    return x + vm * cs[0] * h, y + vm * cs[1] * h, sp1, g1, gm, cs
+
+
+@njit(cache=True)
+def _box_gap(cx: float, cy: float, t: float, row: NDArray[np.float64], ext: NDArray[np.float64]) -> float:
     """Distance [m] from the point (cx, cy) (relative to the straight-line centre at t) to the box ext [lo, hi, w,
-    heading radius] in the frame box[0:2], less its radius box[2] + box[3] t + ext[3]."""
-    along, across = cx * box[0] + cy * box[1], cy * box[0] - cx * box[1]
+    heading radius] in the frame of the row's box (``_BOX``: e_x, e_y), less its radius + growth t + ext[3]."""
+    ex, ey = row[_BOX], row[_BOX + 1]
+    along, across = cx * ex + cy * ey, cy * ex - cx * ey
     da = max(ext[0] - along, along - ext[1], 0.0)
     dc = max(abs(across) - ext[2], 0.0)
-    return float(math.hypot(da, dc) - (box[2] + box[3] * t + ext[3]))
+    return float(math.hypot(da, dc) - (row[_BOX + 2] + row[_BOX + 3] * t + ext[3]))
 
 
 @njit(cache=True)
 def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0913 - a kernel
                     backups: NDArray[np.float64], n_first: int, h_first: float, n_backup: int, sample: float,
-                    lo: float, hi: float, p: NDArray[np.float64], vo: NDArray[np.float64],
-                    radius: NDArray[np.float64], acc: NDArray[np.float64], growth: NDArray[np.float64],
-                    out_h: NDArray[np.float64], out_who: NDArray[np.int64], out_kept: NDArray[np.int64],
-                    lag: NDArray[np.float64], flown: NDArray[np.float64], lagged: bool, box: NDArray[np.float64],
-                    extent: NDArray[np.float64]) -> None:
+                    lo: float, hi: float, rows: NDArray[np.float64], out_h: NDArray[np.float64],
+                    out_who: NDArray[np.int64], out_kept: NDArray[np.int64], lag: NDArray[np.float64],
+                    flown: NDArray[np.float64], lagged: bool, extent: NDArray[np.float64], first: int) -> int:
     """``SafetyFilter._barrier`` in scalar loops: each candidate held for dt, then each backup; the gap to
-    every other's disc (centre p + vo t, radius + growth t + acc t^2 / 2) at t = dt + j sample, j = 0 .. n_backup,
-    for a teammate with a box (box[m, 4] >= 0) the larger of that and the gap to its box (``_box_gap``): the
-    vehicle is in both.
+    every other's disc (a row of ``rows``: centre p + v t, radius + growth t + acc t^2 / 2) at t = dt + j sample,
+    j = 0 .. its last sample (``_LAST``), for a teammate with a box (heading bound >= 0) the larger of that and
+    the gap to its box (``_box_gap``): the vehicle is in both.
     ``lagged``: the airframe flies each command through its lag from ``flown`` [a_T, a_N], over the commanded
-    step a = lag[0:2] (flown' = a flown + (1 - a) command, held over the step), over each sample lag[2:4]."""
-    n_o = p.shape[0]
+    step a = lag[0:2] (flown' = a flown + (1 - a) command, held over the step), over each sample lag[2:4].
+    The backups are tried from ``first`` on, each candidate's from the best of the one before; returns the last
+    candidate's best backup (a hint for the next call: the results do not depend on it)."""
+    n_o = rows.shape[0]
     dt = h_first * n_first
     for c in range(cands.shape[0]):
         x0, y0, sp0, g0 = 0.0, 0.0, v, gam
@@ -702,11 +708,14 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
             fn = lag[1] * flown[1] + (1.0 - lag[1]) * cands[c, 1]
         for _ in range(n_first):
             x0, y0, sp0, g0 = _advance(x0, y0, sp0, g0, ft, fn, h_first, lo, hi)
-        best_kept, best_h, best_who = -1, -math.inf, 0
-        for b in range(backups.shape[0]):
+        n_b = backups.shape[0]
+        best_kept, best_h, best_who, best_b = -1, -math.inf, 0, n_b
+        for i in range(n_b):  # from the last best backup on: the others are then mostly left early
+            b = (first + i) % n_b
             x, y, sp, g = x0, y0, sp0, g0
             bt, bn = ft, fn
             worst, who, kept = math.inf, 0, n_backup + 1
+            gm, cs = math.nan, (1.0, 0.0)  # the last heading's cosine and sine (a straight backup keeps it)
             for j in range(n_backup + 1):
                 if j > 0:
                     if lagged:
@@ -714,15 +723,16 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                         bn = lag[3] * bn + (1.0 - lag[3]) * backups[b, 1]
                     else:
                         bt, bn = backups[b, 0], backups[b, 1]
-                    x, y, sp, g = _advance(x, y, sp, g, bt, bn, sample, lo, hi)
+                    x, y, sp, g, gm, cs = _advance_kept(x, y, sp, g, bt, bn, sample, lo, hi, gm, cs)
                 t = dt + j * sample
                 for m in range(n_o):
-                    if j > box[m, 5]:  # beyond this vehicle's horizon (a teammate's)
+                    row = rows[m]
+                    if j > row[_LAST]:  # beyond this vehicle's horizon (a teammate's)
                         continue
-                    cx, cy = x - p[m, 0] - vo[m, 0] * t, y - p[m, 1] - vo[m, 1] * t
-                    gap = math.hypot(cx, cy) - (radius[m] + growth[m] * t + 0.5 * acc[m] * t * t)
-                    if box[m, 4] >= 0.0:
-                        gap = max(gap, _box_gap(cx, cy, t, box[m], extent[m, j]))
+                    cx, cy = x - row[0] - row[2] * t, y - row[1] - row[3] * t
+                    gap = math.hypot(cx, cy) - (row[_RADIUS] + row[_GROWTH] * t + 0.5 * row[_ACC] * t * t)
+                    if row[_HEADING] >= 0.0:
+                        gap = max(gap, _box_gap(cx, cy, t, row, extent[m, j]))
                     if math.isnan(gap):  # counts as a violation
                         gap = -math.inf
                     if gap < 0.0 and kept > j:
@@ -731,13 +741,16 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                         worst, who = gap, m
                 # kept and worst only fall: a backup that can no longer beat the best so far is left (the same
                 # best, its h and who, as flying it to its end)
-                if kept < best_kept or (kept == best_kept and worst <= best_h):
+                if kept < best_kept or (kept == best_kept and (worst < best_h or (worst == best_h and b > best_b))):
                     break
-            if kept > best_kept or (kept == best_kept and worst > best_h):
-                best_kept, best_h, best_who = kept, worst, who
+            # the best is the largest (kept, worst), the lowest index among equals: whatever the order they came in
+            if kept > best_kept or (kept == best_kept and (worst > best_h or (worst == best_h and b < best_b))):
+                best_kept, best_h, best_who, best_b = kept, worst, who, b
         out_h[c] = best_h if best_kept > n_backup or best_h < 0.0 else -math.inf
         out_who[c] = best_who
         out_kept[c] = best_kept
+        first = best_b
+    return first
 
 
 def safety_parts(s: SolverSettings, others: int, teammates: int) -> tuple[SafetyFilter, NDArray[np.float64] | None,
