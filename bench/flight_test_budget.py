@@ -1,14 +1,15 @@
 """Where the flight-test cell's terminal error comes from (issue 28): the cell with one ingredient taken out at a time.
 
-    .venv/bin/python bench/flight_test_budget.py [--seeds 0 30]
+    .venv/bin/python bench/flight_test_budget.py [--seeds 0 30] [--tried]
 
 The cell is ``config/campaigns/jsbsim_energy.yaml``'s "light, 0.1 s compensated" (J3Cubs trading height for speed,
 light turbulence, 0.1 s of sensing latency compensated, 1x noise: 1 m, 0.5 deg, 10 % dropout, estimated rates),
 NMPCF-M, flown in-process with the campaign's own scenario for each seed. Rows: as the cell; ideal sensors (no noise,
 no dropout, the latency kept); still air; no latency; NMPCF (the leader's intent over the radio instead of the
-estimate). Per row: terminal range error abs(rho - rho_d) over the three missions and two followers (p50, p90, max)
-and the RMS of the range error over each mission's last 10 s (median, p90): the terminal snapshot and the wander
-around it. Not a timing; every figure is a function of the code.
+estimate); with ``--tried``, ideas measured and not kept (``TRIED``). Per row: terminal range error abs(rho - rho_d)
+over the three missions and two followers (p50, p90, max) and the RMS of the range error over each mission's last
+10 s (median, p90): the terminal snapshot and the wander around it. Not a timing; every figure is a function of
+the code.
 """
 
 from __future__ import annotations
@@ -21,6 +22,8 @@ from typing import Any
 import numpy as np
 
 from nmpc_formation.campaign.spec import apply_axes, load_campaign
+from nmpc_formation.core.follower import FollowerController
+from nmpc_formation.core.offset_free import achieved_accel
 from nmpc_formation.core.scenario import Scenario, parse_scenario
 from nmpc_formation.core.simulator import run_scenario
 
@@ -43,6 +46,23 @@ ROWS: tuple[tuple[str, Any, str], ...] = (
 )
 
 
+def _achieved_track(self, meas):  # type: ignore[no-untyped-def]
+    """``FollowerController._track`` as with ``offset_free``'s first part alone: the tracker predicts over the last
+    step with the acceleration the follower flew (its measured V and gamma), not the one it asked for."""
+    last = self._history.last()
+    if last is not None and meas.t > last[0] + 1e-9:
+        t0, v0, g0, u0 = last
+        self._history.replace_last_input(achieved_accel(v0, g0, float(meas.own[0]), float(meas.own[1]),
+                                                        meas.t - t0, u0))
+    return self.tracks.update(meas)
+
+
+TRIED: tuple[tuple[str, Any], ...] = (
+    ("the tracker on the achieved own acceleration (patched)", _achieved_track),
+)
+"""(name, ``FollowerController._track`` in its place): the cell flown with the follower patched (not a key)."""
+
+
 def _errors(sc: Scenario, mode: str, seed: int) -> tuple[list[float], list[float]]:
     """(terminal abs(rho - rho_d), RMS of rho - rho_d over the last 10 s) per mission and follower [m]."""
     s = run_scenario(sc, mode, seed=seed)
@@ -61,6 +81,7 @@ def _errors(sc: Scenario, mode: str, seed: int) -> tuple[list[float], list[float
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs=2, default=(0, 30), metavar=("START", "STOP"))
+    ap.add_argument("--tried", action="store_true", help="also the ideas measured and not kept (TRIED)")
     args = ap.parse_args()
     seeds = range(*args.seeds)
     runs = [r for r in load_campaign(CAMPAIGN).runs
@@ -68,13 +89,20 @@ def main() -> None:
     print(f"| {len(runs)} seeds ({args.seeds[0]}-{args.seeds[1] - 1}) | terminal p50 / p90 / max (m) "
           "| last 10 s RMS median / p90 (m) |")
     print("|---|---|---|")
-    for name, change, mode in ROWS:
+    rows = [(name, change, mode, None) for name, change, mode in ROWS]
+    rows += [(name, lambda sc: sc, "nmpcf-m", track) for name, track in TRIED] if args.tried else []
+    inner = FollowerController._track
+    for name, change, mode, track in rows:
         term, rms = [], []
-        for r in runs:
-            sc = change(parse_scenario(apply_axes(r.config), f"flight_test_budget seed {r.config['seed']}"))
-            t, q = _errors(sc, mode, int(r.config["seed"]))
-            term += t
-            rms += q
+        FollowerController._track = track or inner  # type: ignore[method-assign]
+        try:
+            for r in runs:
+                sc = change(parse_scenario(apply_axes(r.config), f"flight_test_budget seed {r.config['seed']}"))
+                t, q = _errors(sc, mode, int(r.config["seed"]))
+                term += t
+                rms += q
+        finally:
+            FollowerController._track = inner  # type: ignore[method-assign]
         a, b = np.array(term), np.array(rms)
         print(f"| {name} | {np.median(a):.2f} / {np.percentile(a, 90):.2f} / {a.max():.2f} | "
               f"{np.median(b):.2f} / {np.percentile(b, 90):.2f} |", flush=True)
