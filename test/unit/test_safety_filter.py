@@ -94,6 +94,7 @@ def test_the_output_is_finite_and_in_the_envelope_for_random_and_adversarial_inp
     rng = np.random.default_rng(7)
     safe = _filter()
     bad = [np.nan, np.inf, -np.inf, 0.0, 1e300, -1e300, 1e-300]
+    refused = 0
     for i in range(300):
         m = int(rng.integers(0, 4))
         cmd = rng.normal(0, 30, 2)
@@ -109,7 +110,11 @@ def test_the_output_is_finite_and_in_the_envelope_for_random_and_adversarial_inp
             pos[0] = 0.0  # zero range
         out, st = safe.filter(cmd, np.array([v, rng.uniform(-4, 4)]), pos, vel, cov)
         assert _in_envelope(out, v), (i, cmd, out)
-        assert isinstance(st.active, bool) and isinstance(st.infeasible, bool)
+        assert all(isinstance(x, bool) for x in (st.active, st.infeasible, st.envelope)), st
+        assert all(isinstance(x, int) and not isinstance(x, bool) for x in (st.vehicle, st.near, st.ignored)), st
+        assert isinstance(st.barrier, float), st
+        refused += st.barrier < 0.0 and st.near > 0
+    assert refused > 10  # the types are checked where the filter refused the command, not only where it passed
     out, st = safe.filter(np.array([np.nan, 5.0]), np.array([np.nan, 0.0]), np.zeros((1, 2)), np.zeros((1, 2)),
                           np.full((1, 2, 2), np.nan))
     assert np.all(np.isfinite(out)) and st.infeasible and st.barrier == -math.inf

@@ -427,7 +427,7 @@ class SafetyFilter:
         others = (work.rows[:n_near], work.extent[:n_near])
         out, h, who, infeasible = self._nearest_safe(cmd, v, gam, others)
         return out, SafetyStatus(active=bool(np.any(out != raw)), infeasible=infeasible, barrier=h,
-                                 vehicle=int(work.near[who]), near=n_near, ignored=ignored, envelope=envelope)
+                                 vehicle=int(work.near[who]), near=n_near, ignored=ignored, envelope=envelope > 0.0)
 
     def _lag_state(self, flown: NDArray[np.float64] | None) -> NDArray[np.float64]:
         """(2,) the lag's state as the kernels take it: finite, within abs(a) <= u_max (zeros without a lag)."""
@@ -484,8 +484,8 @@ class SafetyFilter:
                  others: tuple[NDArray[np.float64], ...]) -> tuple[
             NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
         """For each candidate command (C, 2): h (C,) [m], which of ``others`` (the near rows and their extents,
-        ``_Work``) bounds it (C,), and how many
-        samples (C,) its backup keeps clear before the first violation (J: all). The backup chosen is the one
+        ``_Work``) bounds it (C,), and how many samples (C,) its backup keeps clear before the first violation (J:
+        all). The backup chosen is the one
         clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
         s = self.settings
         rows, extent = others
