@@ -104,8 +104,14 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=41)
     ap.add_argument("--teammates", action="store_true", help="with the teammates' box and 1.5 s horizon")
     args = ap.parse_args()
+    if args.rounds < 1:
+        ap.error(f"--rounds {args.rounds}: must be at least 1")
     with tempfile.TemporaryDirectory() as tmp:
-        ref = reference_package(args.reference, Path(tmp))
+        try:
+            ref = reference_package(args.reference, Path(tmp))
+        except (subprocess.CalledProcessError, OSError, ImportError) as exc:
+            sys.exit(f"safety_pass_ab: --reference {args.reference}: not a revision with a safety filter to compare "
+                     f"with ({type(exc).__name__}: {str(exc).splitlines()[0][:120]})")
         print(f"# {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
               f"{', '.join(f'{x:.1f}' for x in os.getloadavg())}; reference {args.reference}")
         print("| scenario | options | passes | changes (identical) | reference (us) | this tree (us) | ratio |")

@@ -485,8 +485,8 @@ class SafetyFilter:
             NDArray[np.float64], NDArray[np.int64], NDArray[np.int64]]:
         """For each candidate command (C, 2): h (C,) [m], which of ``others`` (the near rows and their extents,
         ``_Work``) bounds it (C,), and how many samples (C,) its backup keeps clear before the first violation (J:
-        all). The backup chosen is the one
-        clear longest, then with the largest h: h >= 0 exactly when some backup keeps every sample clear."""
+        all). The backup chosen is the one clear longest, then with the largest h: h >= 0 exactly when some backup
+        keeps every sample clear."""
         s = self.settings
         rows, extent = others
         n = cands.shape[0]
@@ -599,8 +599,8 @@ def _screen_end(raw: NDArray[np.float64], cmd: NDArray[np.float64], boxed_t: flo
     if n > 0:
         h, who, kept = np.empty(1), np.empty(1, dtype=np.int64), np.empty(1, dtype=np.int64)
         best = _barrier_kernel(cmd.reshape(1, 2), v, gam, backups, int(prm[13]), prm[14], int(prm[15]), prm[7],
-                        min(prm[1], v), max(prm[2], v), rows[:n], h, who, kept, lag, flown, prm[16] > 0.0,
-                        extent[:n], int(stat[6]))
+                               min(prm[1], v), max(prm[2], v), rows[:n], h, who, kept, lag, flown, prm[16] > 0.0,
+                               extent[:n], int(stat[6]))
         stat[0], stat[3], stat[6] = h[0], near[who[0]], best
 
 
@@ -649,22 +649,12 @@ def _tracks_kernel(raw: NDArray[np.float64], v: float, gam: float,  # noqa: PLR0
 
 
 @njit(cache=True)
-def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h: float, lo: float,
-             hi: float) -> tuple[float, float, float, float]:
-    """One midpoint step of the point mass [X, Y, V, gamma] under [a_T, a_N] for h [s], V held in [lo, hi]."""
-    sp1 = min(max(sp + a_t * h, lo), hi)
-    vm = 0.5 * (sp + sp1)
-    g1 = g + a_n / max(vm, 1.0) * h
-    gm = 0.5 * (g + g1)
-    return x + vm * math.cos(gm) * h, y + vm * math.sin(gm) * h, sp1, g1
-
-
-@njit(cache=True)
-def _advance_kept(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h: float, lo: float,  # noqa: PLR0913
-                  hi: float, gm0: float, cs0: tuple[float, float]) -> tuple[
+def _advance(x: float, y: float, sp: float, g: float, a_t: float, a_n: float, h: float, lo: float,  # noqa: PLR0913
+             hi: float, gm0: float, cs0: tuple[float, float]) -> tuple[
         float, float, float, float, float, tuple[float, float]]:
-    """``_advance``, bit for bit, given the last step's midpoint heading gm0 and its (cos, sin) cs0: they are kept
-    where the heading did not change (a straight backup's every step), and returned with the new state."""
+    """One midpoint step of the point mass [X, Y, V, gamma] under [a_T, a_N] for h [s], V held in [lo, hi]; returns
+    the new state, its midpoint heading and that heading's (cos, sin). gm0 and cs0 are the last step's: kept where
+    the heading did not change (a straight backup's every step; NaN: none)."""
     sp1 = min(max(sp + a_t * h, lo), hi)
     vm = 0.5 * (sp + sp1)
     g1 = g + a_n / max(vm, 1.0) * h
@@ -707,7 +697,7 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
             ft = lag[0] * flown[0] + (1.0 - lag[0]) * cands[c, 0]
             fn = lag[1] * flown[1] + (1.0 - lag[1]) * cands[c, 1]
         for _ in range(n_first):
-            x0, y0, sp0, g0 = _advance(x0, y0, sp0, g0, ft, fn, h_first, lo, hi)
+            x0, y0, sp0, g0, _, _ = _advance(x0, y0, sp0, g0, ft, fn, h_first, lo, hi, math.nan, (1.0, 0.0))
         n_b = backups.shape[0]
         best_kept, best_h, best_who, best_b = -1, -math.inf, 0, n_b
         for i in range(n_b):  # from the last best backup on: the others are then mostly left early
@@ -723,7 +713,7 @@ def _barrier_kernel(cands: NDArray[np.float64], v: float, gam: float,  # noqa: P
                         bn = lag[3] * bn + (1.0 - lag[3]) * backups[b, 1]
                     else:
                         bt, bn = backups[b, 0], backups[b, 1]
-                    x, y, sp, g, gm, cs = _advance_kept(x, y, sp, g, bt, bn, sample, lo, hi, gm, cs)
+                    x, y, sp, g, gm, cs = _advance(x, y, sp, g, bt, bn, sample, lo, hi, gm, cs)
                 t = dt + j * sample
                 for m in range(n_o):
                     row = rows[m]
