@@ -136,7 +136,7 @@ def test_ctrl_c_keeps_a_consistent_store_that_the_next_run_completes(
     if proc.returncode == 0:  # the campaign had finished before the signal: nothing to resume
         assert len(partial) == 16
     else:
-        # the signal may come while the cluster closes after the last flight (seen in CI: then a traceback, -2)
+        # the signal may come while the last rows are written or the cluster closes (both seen in CI: a traceback, -2)
         assert proc.returncode == 130 and "run the same command again" in err and "Traceback" not in err, err
         assert 0 < len(partial) <= 16 and all(local_rows[k] == r for k, r in partial.items())
     again = _cli(campaign_file, out, "--workers", "2")

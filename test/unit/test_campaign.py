@@ -219,6 +219,30 @@ def test_a_ctrl_c_while_the_cluster_closes_is_noted_not_raised_into_the_close() 
     assert signal.getsignal(signal.SIGINT) is before  # the handler is put back
 
 
+def test_a_ctrl_c_while_rows_are_written_keeps_them_and_is_reported(tmp_path: Path) -> None:
+    """Seen in CI: SIGINT after the last flight, inside the final pq.write_table, lost those rows and ended the CLI
+    with a traceback (exit -2). The write now runs to its end and the Ctrl-C is reported."""
+    import os
+    import signal
+    import time
+
+    from nmpc_formation.campaign.execute import _save
+
+    class Interrupted(ResultStore):
+        def write(self, rows: list[dict]) -> Path | None:
+            os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C while it writes
+            time.sleep(0.05)  # (the signal is handled meanwhile)
+            return super().write(rows)
+
+    store = Interrupted(tmp_path / "runs")
+    row = {"run_key": "a", "status": "ok", "seed": 1, "mode": "nmpcf-m", "terminal_range_m": [0.5]}
+    before = signal.getsignal(signal.SIGINT)
+    assert _save(store, [row]) is True
+    assert store.keys() == {"a"} and not list((tmp_path / "runs").glob(".*.tmp"))
+    assert signal.getsignal(signal.SIGINT) is before  # the handler is put back
+    assert _save(ResultStore(tmp_path / "quiet"), [row]) is False
+
+
 def test_a_cluster_lost_mid_campaign_is_one_line_naming_the_store_and_exit_2(
         tmp_path: Path, root: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     """A LocalCluster whose workers were stopped (SIGSTOP for minutes) and resumed lost its comms: the campaign said

@@ -65,15 +65,16 @@ def run_campaign(campaign: Campaign, store: ResultStore, scheduler: str | None =
     out = Outcome(total=total, skipped=skipped)
     if not todo:
         return out
-    cluster = None
-    if scheduler is None:
-        n = workers or len(os.sched_getaffinity(0))
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
-    client = Client(cluster if cluster is not None else scheduler, timeout="20s")
+    cluster: LocalCluster | None = None
+    client: Client | None = None
     buffer: list[dict[str, Any]] = []
     t0 = last = time.monotonic()
-    try:
+    try:  # a Ctrl-C while the cluster starts closes what had started
+        if scheduler is None:
+            n = workers or len(os.sched_getaffinity(0))
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.ERROR)
+        client = Client(cluster if cluster is not None else scheduler, timeout="20s")
         client.register_plugin(WarmKernels())
         by_key = {f"fly-{r.key}": r for r in todo}
         futures = client.map(fly, todo, key=list(by_key), retries=3, pure=False)
@@ -87,32 +88,57 @@ def run_campaign(campaign: Campaign, store: ResultStore, scheduler: str | None =
             buffer.append(row)
             now = time.monotonic()
             if len(buffer) >= batch or now - last >= flush_s:
-                store.write(buffer)
+                stop = _save(store, buffer)
                 buffer, last = [], now
+                if stop:
+                    raise KeyboardInterrupt
             if progress is not None:
                 progress(out, now - t0)
     except KeyboardInterrupt:
         out.interrupted = True
     finally:
-        store.write(buffer)
+        out.interrupted |= _save(store, buffer)
         out.interrupted |= _close(client, cluster)
     return out
 
 
-def _close(client: Client, cluster: LocalCluster | None) -> bool:
+class _CtrlCDeferred:
+    """Within it, SIGINT (in the main thread) sets ``seen`` instead of raising KeyboardInterrupt, so what runs
+    inside finishes; elsewhere a no-op."""
+
+    def __init__(self) -> None:
+        self.seen = False
+        self._main = threading.current_thread() is threading.main_thread()
+        self._old: Any = None
+
+    def _note(self, _sig: int, _frame: object) -> None:
+        self.seen = True
+
+    def __enter__(self) -> _CtrlCDeferred:
+        if self._main:
+            self._old = signal.signal(signal.SIGINT, self._note)
+        return self
+
+    def __exit__(self, *_exc: object) -> None:
+        if self._main:
+            signal.signal(signal.SIGINT, self._old)
+
+
+def _save(store: ResultStore, rows: list[dict[str, Any]]) -> bool:
+    """Append ``rows`` to ``store`` whatever Ctrl-C comes meanwhile; True when one came. Seen in CI: a SIGINT after
+    the last flight, inside the final write's pq.write_table, lost that batch and ended the CLI with a traceback."""
+    with _CtrlCDeferred() as ctrl_c:
+        store.write(rows)
+    return ctrl_c.seen
+
+
+def _close(client: Client | None, cluster: LocalCluster | None) -> bool:
     """Close the client, then the cluster (its worker processes); True when a Ctrl-C came meanwhile. A Ctrl-C
     during the close is noted, not raised (in the main thread): interrupting distributed's close left its worker
     processes behind, or printed a traceback from inside distributed (``sync``'s cancel callback, a NameError: seen
     in CI and here); the rows are saved already."""
     interrupted = False
-
-    def note(_sig: int, _frame: object) -> None:
-        nonlocal interrupted
-        interrupted = True
-
-    main = threading.current_thread() is threading.main_thread()
-    old = signal.signal(signal.SIGINT, note) if main else None
-    try:
+    with _CtrlCDeferred() as ctrl_c:
         for part in (client, cluster):
             for _ in range(2):  # a KeyboardInterrupt all the same (not the main thread): the close tried once more
                 if part is None:
@@ -125,7 +151,4 @@ def _close(client: Client, cluster: LocalCluster | None) -> bool:
                 except Exception as exc:  # noqa: BLE001 - closing must not hide the rows already saved
                     print(f"campaign: closing the cluster: {exc}", file=sys.stderr)
                     break
-    finally:
-        if main:
-            signal.signal(signal.SIGINT, old)
-    return interrupted
+    return interrupted or ctrl_c.seen
