@@ -1,12 +1,14 @@
 """Where the flight-test cell's terminal error comes from (issue 28): the cell with one ingredient taken out at a time.
 
-    .venv/bin/python bench/flight_test_budget.py [--seeds 0 30] [--tried]
+    .venv/bin/python bench/flight_test_budget.py [--seeds 0 30] [--tried] [--noise-scales 0.577 0.5]
 
 The cell is ``config/campaigns/jsbsim_energy.yaml``'s "light, 0.1 s compensated" (J3Cubs trading height for speed,
 light turbulence, 0.1 s of sensing latency compensated, 1x noise: 1 m, 0.5 deg, 10 % dropout, estimated rates),
 NMPCF-M, flown in-process with the campaign's own scenario for each seed. Rows: as the cell; ideal sensors (no noise,
 no dropout, the latency kept); still air; no latency; NMPCF (the leader's intent over the radio instead of the
-estimate); with ``--tried``, ideas measured and not kept (``TRIED``). Per row: terminal range error abs(rho - rho_d)
+estimate); with ``--tried``, ideas measured and not kept (``TRIED``); with ``--noise-scales``, the cell with its range
+and LOS noise scaled (1 / sqrt(k): what averaging k independent measurements a control step would give, a camera at
+k times the control rate, which ``sensors.rate_hz`` cannot fly). Per row: terminal range error abs(rho - rho_d)
 over the three missions and two followers (p50, p90, max) and the RMS of the range error over each mission's last
 10 s (median, p90): the terminal snapshot and the wander around it. Not a timing; every figure is a function of
 the code.
@@ -46,6 +48,14 @@ ROWS: tuple[tuple[str, Any, str], ...] = (
 )
 
 
+def _scaled(factor: float) -> Any:
+    def change(sc: Scenario) -> Scenario:
+        m = sc.sensors
+        return dataclasses.replace(sc, sensors=dataclasses.replace(m, range_noise=m.range_noise * factor,
+                                                                    los_noise=m.los_noise * factor))
+    return change
+
+
 def _achieved_track(self, meas):  # type: ignore[no-untyped-def]
     """``FollowerController._track`` as with ``offset_free``'s first part alone: the tracker predicts over the last
     step with the acceleration the follower flew (its measured V and gamma), not the one it asked for."""
@@ -82,7 +92,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, nargs=2, default=(0, 30), metavar=("START", "STOP"))
     ap.add_argument("--tried", action="store_true", help="also the ideas measured and not kept (TRIED)")
+    ap.add_argument("--noise-scales", type=float, nargs="*", default=(), metavar="F",
+                    help="also the cell with its range and LOS noise times F (0 < F)")
     args = ap.parse_args()
+    if any(not f > 0.0 for f in args.noise_scales):
+        ap.error(f"--noise-scales {args.noise_scales}: every factor must be > 0")
     seeds = range(*args.seeds)
     runs = [r for r in load_campaign(CAMPAIGN).runs
             if r.config["variant"]["name"] == CELL and r.config["mode"] == "nmpcf-m" and r.config["seed"] in seeds]
@@ -91,6 +105,7 @@ def main() -> None:
     print("|---|---|---|")
     rows = [(name, change, mode, None) for name, change, mode in ROWS]
     rows += [(name, lambda sc: sc, "nmpcf-m", track) for name, track in TRIED] if args.tried else []
+    rows += [(f"noise x {f:g} (range and LOS)", _scaled(f), "nmpcf-m", None) for f in args.noise_scales]
     inner = FollowerController._track
     for name, change, mode, track in rows:
         term, rms = [], []
