@@ -36,3 +36,8 @@ variants:
   - {name: "X1 at 30 m/s, teammates: box, 1.5 s, best effort: command", set: {controller.safety_filter: true,
         controller.safety_teammate_envelope_residual_mps2: 2.5, controller.safety_teammate_horizon_s: 1.5,
         controller.safety_best_effort: command, intruders: {X1: {initial: [-28.654, 8.8853, 1608.77, 356.87]}}}}
+  - {name: "X1 at 30 m/s, as shipped", set: {controller.safety_filter: true,
+        intruders: {X1: {initial: [-28.654, 8.8853, 1608.77, 356.87]}}}}
+  - {name: "X1 at 30 m/s, teammates: box, 1.5 s", set: {controller.safety_filter: true,
+        controller.safety_teammate_envelope_residual_mps2: 2.5, controller.safety_teammate_horizon_s: 1.5,
+        intruders: {X1: {initial: [-28.654, 8.8853, 1608.77, 356.87]}}}}
