@@ -262,3 +262,21 @@ def test_a_cluster_lost_mid_campaign_is_one_line_naming_the_store_and_exit_2(
     assert len(err) == 1, err
     assert err[0].startswith("formation-campaign: the local Dask cluster could not be reached or was lost: in <TCP")
     assert f"every flight finished before is in {tmp_path / 'out' / 'runs'}: run the same command again" in err[0]
+
+
+def test_a_ctrl_c_that_escapes_the_campaign_is_one_line_and_exit_130(
+        tmp_path: Path, root: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
+    """The writes and the close defer a Ctrl-C; one that comes between them still ends the CLI with its line, not a
+    traceback."""
+    from nmpc_formation.cli import campaign as cli
+
+    def interrupted(*_a: object, **_k: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli, "run_campaign", interrupted)
+    camp = _base(tmp_path, root, lambda doc: None)
+    assert cli.main([str(camp), "--out", str(tmp_path / "out"), "--no-plots"]) == 130
+    err = [line for line in capsys.readouterr().err.splitlines() if not line.startswith("campaign t: ") or
+           "interrupted" in line]
+    assert err == [f"campaign t: interrupted; every flight saved is in {tmp_path / 'out' / 'runs'}: run the same "
+                   "command again to resume"], err

@@ -78,6 +78,10 @@ def main(argv: list[str] | None = None) -> int:
         print(f"\nformation-campaign: {where} could not be reached or was lost: {exc}; every flight finished before "
               f"is in {store.folder}: run the same command again to fly the rest", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # a Ctrl-C between the guarded parts (a write, the close): the rows written are kept
+        print(f"campaign {campaign.name}: interrupted; every flight saved is in {store.folder}: run the same command "
+              "again to resume", file=sys.stderr)
+        return 130
     try:
         return _report(args, campaign, store, out)
     except KeyboardInterrupt:  # during the summary or the plots: every flight is saved already
