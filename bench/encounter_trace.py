@@ -56,20 +56,22 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         extra = exc
     if not isinstance(extra, dict):
-        print(f"encounter_trace: --set {a.set!r}: not a JSON object of scenario keys ({extra})", file=sys.stderr)
+        shown = a.set if len(a.set) <= 80 else a.set[:77] + "..."
+        print(f"encounter_trace: --set {shown!r}: not a JSON object of scenario keys ({str(extra)[:120]})",
+              file=sys.stderr)
         return 2
     try:
         camp = load_campaign(a.campaign)
-        runs = [r for r in camp.runs if (ax := row_axes(r))["variant"] == a.variant and ax["seed"] == a.seed
+        runs = [(r, ax) for r in camp.runs if (ax := row_axes(r))["variant"] == a.variant and ax["seed"] == a.seed
                 and ax["mode"] == a.mode and a.scenario in (None, ax["scenario"]) and a.noise in (None, ax["noise"])]
         if not runs:
             raise ValueError(f"no run with variant {a.variant!r}, seed {a.seed} and mode {a.mode!r}"
                              + "".join(f", {k} {v!r}" for k, v in (("scenario", a.scenario), ("noise", a.noise)) if v))
-        cells = sorted({(row_axes(r)["scenario"], row_axes(r)["noise"]) for r in runs})
+        cells = sorted({f"{ax['scenario']} / {ax['noise']}" for _, ax in runs})
         if len(cells) > 1:
-            raise ValueError("several runs match: give --scenario and --noise, one of "
-                             + "; ".join(f"{sc_} / {nz}" for sc_, nz in cells))
-        cfg = copy.deepcopy(runs[0].config)
+            more = f"; and {len(cells) - 10} more" if len(cells) > 10 else ""
+            raise ValueError(f"several runs match: give --scenario and --noise, one of {'; '.join(cells[:10])}{more}")
+        cfg = copy.deepcopy(runs[0][0].config)
         cfg["variant"]["set"].update(extra)
         sc = parse_scenario(apply_axes(cfg), f"encounter_trace seed {a.seed}")
     except (ValueError, CampaignError, FormationError, OSError) as exc:
